@@ -1,0 +1,41 @@
+//! Run-time choice between the estimators (for the named pipelines).
+
+use super::{Ekf, Estimator, EstimatorError, Passthrough, RowEstimate, RowState};
+use crate::row_finder::RowMeasurement;
+
+/// One of the built-in estimators, chosen at run time.
+#[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)]
+pub enum AnyEstimator {
+    /// No filter (`pl`).
+    Passthrough(Passthrough),
+    /// The paper's EKF (`pl-ekf`).
+    Ekf(Ekf),
+}
+
+impl Estimator for AnyEstimator {
+    fn predict(&mut self, speed: f32, yaw_rate: f32, dt: f32) -> Result<(), EstimatorError> {
+        match self {
+            AnyEstimator::Passthrough(e) => e.predict(speed, yaw_rate, dt),
+            AnyEstimator::Ekf(e) => e.predict(speed, yaw_rate, dt),
+        }
+    }
+    fn update(&mut self, m: &RowMeasurement) -> Result<(), EstimatorError> {
+        match self {
+            AnyEstimator::Passthrough(e) => e.update(m),
+            AnyEstimator::Ekf(e) => e.update(m),
+        }
+    }
+    fn estimate(&self) -> RowEstimate {
+        match self {
+            AnyEstimator::Passthrough(e) => e.estimate(),
+            AnyEstimator::Ekf(e) => e.estimate(),
+        }
+    }
+    fn reset(&mut self, initial: RowState) {
+        match self {
+            AnyEstimator::Passthrough(e) => e.reset(initial),
+            AnyEstimator::Ekf(e) => e.reset(initial),
+        }
+    }
+}

@@ -1,0 +1,115 @@
+//! State estimators: the paper's EKF and the no-filter baseline.
+
+mod any;
+mod ekf;
+mod passthrough;
+
+pub use any::AnyEstimator;
+pub use ekf::{Ekf, EkfConfig};
+pub use passthrough::Passthrough;
+
+use crate::row_finder::RowMeasurement;
+
+/// The state every estimator tracks.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RowState {
+    /// Distance to the left row, metres.
+    pub d_left: f32,
+    /// Distance to the right row, metres.
+    pub d_right: f32,
+    /// Heading relative to the rows, radians (nose toward the left row positive).
+    pub heading: f32,
+}
+
+impl RowState {
+    /// Centred in a lane `lane_width` metres wide and aligned with it.
+    pub fn centred(lane_width: f32) -> Self {
+        RowState {
+            d_left: 0.5 * lane_width,
+            d_right: 0.5 * lane_width,
+            heading: 0.0,
+        }
+    }
+
+    /// Cross-track error `0.5 (d_right - d_left)`, metres.
+    pub fn cte(&self) -> f32 {
+        0.5 * (self.d_right - self.d_left)
+    }
+
+    /// Lane width `d_left + d_right`, metres.
+    pub fn lane_width(&self) -> f32 {
+        self.d_left + self.d_right
+    }
+
+    /// True if every component is finite.
+    pub fn is_finite(&self) -> bool {
+        self.d_left.is_finite() && self.d_right.is_finite() && self.heading.is_finite()
+    }
+}
+
+/// An estimate: the state and its covariance (order `d_left`, `d_right`,
+/// `heading`; m², m·rad, rad²).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RowEstimate {
+    /// The estimated state.
+    pub state: RowState,
+    /// Row-major 3×3 covariance.
+    pub covariance: [[f32; 3]; 3],
+}
+
+/// Why an estimator refused a step. The estimator's state is unchanged.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum EstimatorError {
+    /// An input (speed, yaw rate, time step, measurement) is not finite, or the
+    /// time step is negative.
+    NonFiniteInput,
+    /// The innovation covariance could not be factorised.
+    SingularInnovation,
+    /// The step would have made the covariance non-finite or not positive definite.
+    CovarianceBroken,
+}
+
+impl core::fmt::Display for EstimatorError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            EstimatorError::NonFiniteInput => "input is not finite",
+            EstimatorError::SingularInnovation => "innovation covariance is singular",
+            EstimatorError::CovarianceBroken => "covariance would lose positive definiteness",
+        })
+    }
+}
+
+/// A state estimator fed by motion (wheel speed, gyro) and by row measurements.
+///
+/// For implementers: on an error leave the state as it was; never let the state
+/// or covariance become non-finite.
+pub trait Estimator {
+    /// Advances the state by `dt` seconds with forward speed `speed` (m/s) and yaw
+    /// rate `yaw_rate` (rad/s, positive left).
+    fn predict(&mut self, speed: f32, yaw_rate: f32, dt: f32) -> Result<(), EstimatorError>;
+
+    /// Corrects the state with a row measurement.
+    fn update(&mut self, measurement: &RowMeasurement) -> Result<(), EstimatorError>;
+
+    /// The current estimate.
+    fn estimate(&self) -> RowEstimate;
+
+    /// Restarts from `initial` with the estimator's initial uncertainty.
+    fn reset(&mut self, initial: RowState);
+}
+
+impl<T: Estimator + ?Sized> Estimator for &mut T {
+    fn predict(&mut self, speed: f32, yaw_rate: f32, dt: f32) -> Result<(), EstimatorError> {
+        T::predict(self, speed, yaw_rate, dt)
+    }
+    fn update(&mut self, measurement: &RowMeasurement) -> Result<(), EstimatorError> {
+        T::update(self, measurement)
+    }
+    fn estimate(&self) -> RowEstimate {
+        T::estimate(self)
+    }
+    fn reset(&mut self, initial: RowState) {
+        T::reset(self, initial)
+    }
+}

@@ -1,0 +1,56 @@
+//! The no-filter baseline (the paper's "PL"): the estimate is the measurement.
+
+use super::{Estimator, EstimatorError, RowEstimate, RowState};
+use crate::row_finder::RowMeasurement;
+
+/// Passes measurements through unchanged and ignores motion. Its covariance is
+/// the measurement noise it was given, so that reports stay comparable.
+#[derive(Clone, Copy, Debug)]
+pub struct Passthrough {
+    state: RowState,
+    variance: [f32; 3],
+}
+
+impl Passthrough {
+    /// Starts at `initial`; reports `variance` (m², m², rad²) as its covariance.
+    pub fn new(initial: RowState, variance: [f32; 3]) -> Self {
+        Passthrough {
+            state: initial,
+            variance,
+        }
+    }
+}
+
+impl Estimator for Passthrough {
+    fn predict(&mut self, speed: f32, yaw_rate: f32, dt: f32) -> Result<(), EstimatorError> {
+        if !(speed.is_finite() && yaw_rate.is_finite() && dt.is_finite() && dt >= 0.0) {
+            return Err(EstimatorError::NonFiniteInput);
+        }
+        Ok(())
+    }
+
+    fn update(&mut self, m: &RowMeasurement) -> Result<(), EstimatorError> {
+        let next = RowState {
+            d_left: m.d_left,
+            d_right: m.d_right,
+            heading: m.heading,
+        };
+        if !next.is_finite() {
+            return Err(EstimatorError::NonFiniteInput);
+        }
+        self.state = next;
+        Ok(())
+    }
+
+    fn estimate(&self) -> RowEstimate {
+        let [a, b, c] = self.variance;
+        RowEstimate {
+            state: self.state,
+            covariance: [[a, 0.0, 0.0], [0.0, b, 0.0], [0.0, 0.0, c]],
+        }
+    }
+
+    fn reset(&mut self, initial: RowState) {
+        self.state = initial;
+    }
+}

@@ -1,0 +1,342 @@
+//! The Follower: row finder → estimator → guidance → controller, one call per
+//! scan and one per motion sample.
+
+use crate::config_error::{check, positive, ConfigError};
+use crate::estimator::{EkfConfig, Estimator, EstimatorError, RowEstimate, RowState};
+use crate::guidance::{Guidance, VectorFieldConfig};
+use crate::pid::{Controller, PidConfig};
+use crate::row_finder::{RowFinder, RowFinderConfig, RowMeasurement};
+use crate::scan::Scan;
+use crate::time::Instant;
+
+/// Everything a named pipeline needs, with the paper's values as defaults.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FollowerConfig {
+    /// Forward speed commanded, m/s (paper: 0.7 m/s).
+    pub speed: f32,
+    /// Row finder parameters.
+    pub finder: RowFinderConfig,
+    /// EKF noise (used by `pl-ekf`; `pl` reports `r` as its covariance).
+    pub ekf: EkfConfig,
+    /// Vector-field guidance.
+    pub guidance: VectorFieldConfig,
+    /// Heading PID.
+    pub pid: PidConfig,
+    /// Longest single prediction step, seconds: a longer interval between motion
+    /// samples is integrated in steps of at most this length (Euler stays
+    /// accurate), and intervals beyond `max_motion_gap` are not integrated.
+    pub max_prediction_step: f32,
+    /// Longest interval over which held motion inputs are integrated, seconds.
+    /// Past it the inputs are considered unknown (the navigator stops the robot
+    /// long before).
+    pub max_motion_gap: f32,
+}
+
+impl Default for FollowerConfig {
+    fn default() -> Self {
+        FollowerConfig {
+            speed: 0.7,
+            finder: RowFinderConfig::default(),
+            ekf: EkfConfig::default(),
+            guidance: VectorFieldConfig::default(),
+            pid: PidConfig::default(),
+            max_prediction_step: 0.025,
+            max_motion_gap: 1.0,
+        }
+    }
+}
+
+impl FollowerConfig {
+    /// Defaults for rows planted `lane_width` metres apart.
+    pub fn for_lane_width(lane_width: f32) -> Self {
+        FollowerConfig {
+            finder: RowFinderConfig::for_lane_width(lane_width),
+            ..Default::default()
+        }
+    }
+
+    /// Checks every part; names the first bad field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check(
+            self.speed.is_finite() && self.speed >= 0.0 && self.speed <= 5.0,
+            "speed",
+        )?;
+        check(positive(self.max_prediction_step), "max_prediction_step")?;
+        check(positive(self.max_motion_gap), "max_motion_gap")?;
+        self.finder.validate()?;
+        self.ekf.validate()?;
+        self.guidance.validate()?;
+        self.pid.validate()
+    }
+}
+
+/// Why an input was refused. Nothing changed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum InputError {
+    /// A speed or yaw rate is NaN or infinite.
+    NonFinite,
+    /// The scan is not newer than the previous one.
+    StaleScan,
+}
+
+impl core::fmt::Display for InputError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            InputError::NonFinite => "motion sample is not finite",
+            InputError::StaleScan => "scan is not newer than the previous one",
+        })
+    }
+}
+
+/// The follower's own settings, apart from its stages.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FollowerSettings {
+    /// Forward speed commanded, m/s.
+    pub speed: f32,
+    /// State assumed at a start or reset.
+    pub initial: RowState,
+    /// Longest single prediction step, seconds.
+    pub max_prediction_step: f32,
+    /// Longest interval over which held motion inputs are integrated, seconds.
+    pub max_motion_gap: f32,
+}
+
+impl FollowerConfig {
+    /// The settings part of this configuration.
+    pub fn settings(&self) -> FollowerSettings {
+        FollowerSettings {
+            speed: self.speed,
+            initial: RowState::centred(self.finder.nominal_lane_width),
+            max_prediction_step: self.max_prediction_step,
+            max_motion_gap: self.max_motion_gap,
+        }
+    }
+}
+
+/// What the robot should do: forward speed and yaw rate.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DriveCommand {
+    /// Forward speed, m/s.
+    pub speed: f32,
+    /// Yaw rate, rad/s, positive turns left.
+    pub yaw_rate: f32,
+}
+
+impl DriveCommand {
+    /// Standing still.
+    pub const STOP: DriveCommand = DriveCommand {
+        speed: 0.0,
+        yaw_rate: 0.0,
+    };
+}
+
+/// What one scan gave, for logs and scoring.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Report {
+    /// The scan's time stamp.
+    pub stamp: Instant,
+    /// The row finder's measurement.
+    pub measurement: RowMeasurement,
+    /// The estimate after the update.
+    pub estimate: RowEstimate,
+    /// Reference heading from the guidance, radians.
+    pub reference_heading: f32,
+    /// Set if the estimator refused this scan's update (its estimate is then the
+    /// prediction alone).
+    pub estimator_error: Option<EstimatorError>,
+}
+
+/// The result of one scan.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Step {
+    /// The command to send to the motors.
+    pub command: DriveCommand,
+    /// What led to it.
+    pub report: Report,
+}
+
+/// The row follower, generic over its four stages and the beam count `N`.
+///
+/// Motion samples (wheel speed, gyro) are held between arrivals and integrated
+/// by the estimator up to each new sample or scan time. Time is always passed in.
+#[derive(Clone, Debug)]
+pub struct Follower<
+    const N: usize = { crate::scan::UST10LX_BEAMS },
+    F = crate::row_finder::HistogramRowFinder<N>,
+    E = crate::estimator::AnyEstimator,
+    G = crate::guidance::VectorFieldGuidance,
+    C = crate::pid::Pid,
+> {
+    finder: F,
+    estimator: E,
+    guidance: G,
+    controller: C,
+    speed: f32,
+    initial: RowState,
+    max_step: f32,
+    max_gap: f32,
+    held_speed: f32,
+    held_yaw_rate: f32,
+    predicted_to: Option<Instant>,
+    last_scan: Option<Instant>,
+}
+
+impl<const N: usize, F, E, G, C> Follower<N, F, E, G, C>
+where
+    F: RowFinder<N>,
+    E: Estimator,
+    G: Guidance,
+    C: Controller,
+{
+    /// A follower from its stages and settings.
+    pub fn from_parts(
+        finder: F,
+        estimator: E,
+        guidance: G,
+        controller: C,
+        settings: FollowerSettings,
+    ) -> Self {
+        let s = settings;
+        let mut follower = Follower {
+            finder,
+            estimator,
+            guidance,
+            controller,
+            speed: if s.speed.is_finite() { s.speed } else { 0.0 },
+            initial: s.initial,
+            max_step: if positive(s.max_prediction_step) {
+                s.max_prediction_step
+            } else {
+                0.025
+            },
+            max_gap: if positive(s.max_motion_gap) {
+                s.max_motion_gap
+            } else {
+                1.0
+            },
+            held_speed: 0.0,
+            held_yaw_rate: 0.0,
+            predicted_to: None,
+            last_scan: None,
+        };
+        follower.reset();
+        follower
+    }
+
+    /// Restarts as at power-on: centred, aligned, no memory (after an
+    /// intervention).
+    pub fn reset(&mut self) {
+        self.finder.reset();
+        self.estimator.reset(self.initial);
+        self.controller.reset();
+        self.held_speed = 0.0;
+        self.held_yaw_rate = 0.0;
+        self.predicted_to = None;
+        self.last_scan = None;
+    }
+
+    /// Integrates the held motion inputs up to `now`. Samples older than the last
+    /// prediction only update the held inputs.
+    fn advance(&mut self, now: Instant) {
+        let Some(from) = self.predicted_to else {
+            self.predicted_to = Some(now);
+            return;
+        };
+        let Some(mut remaining) = now.seconds_since(from) else {
+            return;
+        };
+        self.predicted_to = Some(now);
+        if remaining > self.max_gap {
+            return;
+        }
+        // Bounded: remaining ≤ max_gap, each step ≥ max_step / 1 (positive).
+        let mut steps = 0u32;
+        while remaining > 0.0 && steps < 10_000 {
+            let dt = remaining.min(self.max_step);
+            // A refused prediction leaves the state as it was; the next scan's
+            // update still corrects it.
+            let _ = self
+                .estimator
+                .predict(self.held_speed, self.held_yaw_rate, dt);
+            remaining -= dt;
+            steps += 1;
+        }
+    }
+
+    /// A wheel-odometry sample: forward speed in m/s at `now`.
+    pub fn on_speed(&mut self, now: Instant, speed: f32) -> Result<(), InputError> {
+        if !speed.is_finite() {
+            return Err(InputError::NonFinite);
+        }
+        self.advance(now);
+        self.held_speed = speed;
+        Ok(())
+    }
+
+    /// A gyro sample: yaw rate in rad/s (positive left) at `now`.
+    pub fn on_yaw_rate(&mut self, now: Instant, yaw_rate: f32) -> Result<(), InputError> {
+        if !yaw_rate.is_finite() {
+            return Err(InputError::NonFinite);
+        }
+        self.advance(now);
+        self.held_yaw_rate = yaw_rate;
+        Ok(())
+    }
+
+    /// Processes one scan and returns the drive command. A scan not newer than
+    /// the previous one is refused.
+    pub fn on_scan(&mut self, scan: &Scan<N>) -> Result<Step, InputError> {
+        let dt = match self.last_scan {
+            Some(prev) => match scan.stamp.seconds_since(prev) {
+                Some(dt) if dt > 0.0 => dt,
+                _ => return Err(InputError::StaleScan),
+            },
+            None => 0.0,
+        };
+        self.last_scan = Some(scan.stamp);
+        self.advance(scan.stamp);
+        let prior = self.estimator.estimate().state.heading;
+        let measurement = self.finder.find(scan, prior);
+        let estimator_error = self.estimator.update(&measurement).err();
+        let estimate = self.estimator.estimate();
+        let reference_heading = self.guidance.reference_heading(&estimate.state);
+        let yaw_rate = self
+            .controller
+            .update(reference_heading, estimate.state.heading, dt);
+        let command = DriveCommand {
+            speed: self.speed,
+            yaw_rate: if yaw_rate.is_finite() { yaw_rate } else { 0.0 },
+        };
+        Ok(Step {
+            command,
+            report: Report {
+                stamp: scan.stamp,
+                measurement,
+                estimate,
+                reference_heading,
+                estimator_error,
+            },
+        })
+    }
+
+    /// The current estimate.
+    pub fn estimate(&self) -> RowEstimate {
+        self.estimator.estimate()
+    }
+
+    /// Forward speed commanded, m/s.
+    pub fn speed(&self) -> f32 {
+        self.speed
+    }
+
+    /// The row finder.
+    pub fn finder(&self) -> &F {
+        &self.finder
+    }
+
+    /// The estimator.
+    pub fn estimator(&self) -> &E {
+        &self.estimator
+    }
+}

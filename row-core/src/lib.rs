@@ -1,0 +1,73 @@
+//! # row-core
+//!
+//! The row-following pipeline of the reference paper (Baquero Velasquez et al.,
+//! *Multi-Sensor Fusion based Robust Row Following for Compact Agricultural Robots*),
+//! written for microcontrollers: `#![no_std]`, no heap, no panics on any input.
+//!
+//! Data flow, one call per scan and one per motion sample:
+//!
+//! ```text
+//! Scan ──► RowFinder ──► RowMeasurement ──► Estimator ──► RowEstimate
+//!                                              ▲               │
+//!                 gyro ω, wheel v ─────────────┘               ▼
+//!                                    DriveCommand ◄── Controller ◄── Guidance
+//! ```
+//!
+//! Frames and signs (see `DESIGN.md` §3): robot frame x forward, y left, angles
+//! counter-clockwise positive, radians. `d_left`/`d_right` are perpendicular
+//! distances in metres from the LiDAR centre to the row lines; `heading` is the
+//! angle from the row direction to the robot's x axis, positive when the nose
+//! points toward the left row; ω positive turns left.
+//!
+//! Time is always passed in as an [`Instant`] (microseconds); nothing here reads a
+//! clock.
+//!
+//! Every stage sits behind a trait ([`RowFinder`], [`Estimator`], [`Guidance`],
+//! [`Controller`]) so that improved stages can be compared with the paper's. The
+//! named pipelines of [`PipelineName`] (`pl`, `pl-ekf`) stay faithful to the paper.
+#![no_std]
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::indexing_slicing,
+        clippy::panic
+    )
+)]
+// `!(a > b)` is how this crate rejects NaN along with out-of-range values.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+#[cfg(test)]
+extern crate std;
+
+pub mod angle;
+pub mod beam_table;
+pub mod config_error;
+pub mod estimator;
+pub mod follower;
+pub mod guidance;
+pub mod pid;
+pub mod pipeline;
+pub mod row_finder;
+pub mod scan;
+pub mod time;
+
+pub use beam_table::BeamTable;
+pub use config_error::ConfigError;
+pub use estimator::{
+    AnyEstimator, Ekf, EkfConfig, Estimator, EstimatorError, Passthrough, RowEstimate, RowState,
+};
+pub use follower::{
+    DriveCommand, Follower, FollowerConfig, FollowerSettings, InputError, Report, Step,
+};
+pub use guidance::{Guidance, VectorFieldConfig, VectorFieldGuidance};
+pub use pid::{Controller, Pid, PidConfig};
+pub use pipeline::{PipelineName, UnknownPipeline};
+pub use row_finder::{
+    HistogramRowFinder, RowFinder, RowFinderConfig, RowMeasurement, SideFit, SideVerdict,
+};
+pub use scan::{BeamGeometry, Scan, ScanError, UST10LX_BEAMS};
+pub use time::Instant;

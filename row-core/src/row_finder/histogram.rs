@@ -1,0 +1,230 @@
+//! The reference paper's row finder ("PL"): one pass over the beams into
+//! per-side histograms of line sums, then a least-squares line through the
+//! peak bins of each side, then validation.
+
+use super::config::{RowFinderConfig, MAX_BINS};
+use super::line_fit::LineSums;
+use super::validation::{SideTracker, SideVerdict};
+use super::{RowFinder, RowMeasurement, SideFit};
+use crate::angle::wrap;
+use crate::beam_table::BeamTable;
+use crate::config_error::ConfigError;
+use crate::scan::Scan;
+
+const LEFT: usize = 0;
+const RIGHT: usize = 1;
+
+/// The histogram row finder of the reference paper, for scans of `N` beams.
+///
+/// Per scan: project each valid beam into the path frame (rotated by the heading
+/// prior), keep it if it falls in the box `x ∈ (box_x_min, box_x_max)`,
+/// `|y| < box_half_width`, and add it to the running line sums of its side's
+/// lateral bin. The peak bin of each side and its neighbours give one
+/// least-squares line; the side's distance is the line's perpendicular distance
+/// from the LiDAR, its heading the prior minus the line's angle. The heading
+/// reported is that of the better-defined valid line (more points, then smaller
+/// residual). Memory is fixed: `2 · MAX_BINS` line sums and one beam table.
+#[derive(Clone, Debug)]
+pub struct HistogramRowFinder<const N: usize> {
+    config: RowFinderConfig,
+    table: BeamTable<N>,
+    bins: [[LineSums; MAX_BINS]; 2],
+    trackers: [SideTracker; 2],
+    held: Held,
+}
+
+/// Values reported while a side or the heading cannot be measured.
+#[derive(Clone, Copy, Debug)]
+struct Held {
+    d_left: f32,
+    d_right: f32,
+    heading: f32,
+}
+
+impl Held {
+    fn initial(config: &RowFinderConfig) -> Self {
+        let half = 0.5 * config.nominal_lane_width;
+        Held {
+            d_left: half,
+            d_right: half,
+            heading: 0.0,
+        }
+    }
+}
+
+impl<const N: usize> HistogramRowFinder<N> {
+    /// A finder with `config`, for scans of the default UST-10LX geometry (the
+    /// table is rebuilt if a scan brings another geometry).
+    pub fn new(config: RowFinderConfig) -> Result<Self, ConfigError> {
+        config.validate()?;
+        Ok(HistogramRowFinder {
+            config,
+            table: BeamTable::new(crate::scan::BeamGeometry::default()),
+            bins: [[LineSums::EMPTY; MAX_BINS]; 2],
+            trackers: [SideTracker::default(); 2],
+            held: Held::initial(&config),
+        })
+    }
+
+    /// The configuration in use.
+    pub fn config(&self) -> &RowFinderConfig {
+        &self.config
+    }
+
+    /// The one pass over the beams.
+    fn accumulate(&mut self, scan: &Scan<N>, prior: f32) {
+        let c = &self.config;
+        let bins = c.bins().min(MAX_BINS);
+        for side in self.bins.iter_mut() {
+            for b in side.iter_mut().take(bins) {
+                *b = LineSums::EMPTY;
+            }
+        }
+        let (sin_p, cos_p) = (libm::sinf(prior), libm::cosf(prior));
+        // Only beams that can reach the box: within atan(Dy / x_min) of the rows'
+        // direction, widened by the prior.
+        let reach = libm::atan2f(c.box_half_width, c.box_x_min) + libm::fabsf(prior);
+        let (first, last) = self.table.forward_window(reach.min(core::f32::consts::PI));
+        let ranges = scan.raw().get(first..last).unwrap_or(&[]);
+        let cos = self.table.cos().get(first..last).unwrap_or(&[]);
+        let sin = self.table.sin().get(first..last).unwrap_or(&[]);
+        let (x0, x1, dy) = (c.box_x_min, c.box_x_max, c.box_half_width);
+        let x_origin = 0.5 * (x0 + x1);
+        let inv_bin = 1.0 / c.bin_width;
+        let (r_min, r_max) = (scan.geometry.range_min.max(0.0), scan.geometry.range_max);
+        for ((&r, &cb), &sb) in ranges.iter().zip(cos).zip(sin) {
+            // Written so that NaN fails the test.
+            if !(r > r_min && r <= r_max) {
+                continue;
+            }
+            let (xr, yr) = (r * cb, r * sb);
+            let x = xr * cos_p - yr * sin_p;
+            let y = xr * sin_p + yr * cos_p;
+            let ay = libm::fabsf(y);
+            if !(x > x0 && x < x1 && ay < dy) {
+                continue;
+            }
+            let side = if y < 0.0 { RIGHT } else { LEFT };
+            let k = (ay * inv_bin) as usize;
+            if let Some(bin) = self.bins.get_mut(side).and_then(|s| s.get_mut(k)) {
+                bin.push(x - x_origin, y);
+            }
+        }
+    }
+
+    /// Line sums of the peak bin of `side` and its neighbours.
+    fn peak_sums(&self, side: usize) -> LineSums {
+        let bins = self.config.bins().min(MAX_BINS);
+        let Some(hist) = self.bins.get(side).and_then(|s| s.get(..bins)) else {
+            return LineSums::EMPTY;
+        };
+        // First maximum wins: on a tie the bin nearer the robot is taken.
+        let mut peak = 0;
+        let mut best = 0;
+        for (k, b) in hist.iter().enumerate() {
+            if b.n > best {
+                best = b.n;
+                peak = k;
+            }
+        }
+        let mut sums = LineSums::EMPTY;
+        if best == 0 {
+            return sums;
+        }
+        let nb = self.config.peak_neighbours;
+        let lo = peak.saturating_sub(nb);
+        let hi = peak.saturating_add(nb).saturating_add(1).min(bins);
+        for b in hist.get(lo..hi).unwrap_or(&[]) {
+            sums.merge(b);
+        }
+        sums
+    }
+
+    /// Fits and validates one side.
+    fn side(&mut self, side: usize, prior: f32) -> SideFit {
+        let sums = self.peak_sums(side);
+        let x_origin = 0.5 * (self.config.box_x_min + self.config.box_x_max);
+        let Some(fit) = sums.fit(x_origin) else {
+            return SideFit {
+                points: sums.n,
+                ..SideFit::NONE
+            };
+        };
+        let heading = wrap(prior - fit.angle());
+        let sign = if side == LEFT { 1.0 } else { -1.0 };
+        let config = self.config;
+        let verdict = match self.trackers.get_mut(side) {
+            Some(t) => t.judge(&fit, sign, heading, prior, &config),
+            None => SideVerdict::TooFewPoints,
+        };
+        SideFit {
+            points: fit.points,
+            length: fit.length,
+            residual_sd: fit.residual_sd,
+            distance: fit.distance_to_origin(),
+            heading,
+            verdict,
+        }
+    }
+}
+
+/// The better-defined of two sides: more points, then the smaller residual.
+fn better<'a>(a: &'a SideFit, b: &'a SideFit) -> &'a SideFit {
+    if a.points > b.points || (a.points == b.points && a.residual_sd <= b.residual_sd) {
+        a
+    } else {
+        b
+    }
+}
+
+impl<const N: usize> RowFinder<N> for HistogramRowFinder<N> {
+    fn find(&mut self, scan: &Scan<N>, heading_prior: f32) -> RowMeasurement {
+        let prior = if heading_prior.is_finite() {
+            wrap(heading_prior)
+        } else {
+            self.held.heading
+        };
+        let geometry_ok = scan.geometry.validate().is_ok();
+        if geometry_ok && *self.table.geometry() != scan.geometry {
+            self.table.rebuild(scan.geometry);
+        }
+        let (left, right) = if geometry_ok {
+            self.accumulate(scan, prior);
+            (self.side(LEFT, prior), self.side(RIGHT, prior))
+        } else {
+            (SideFit::NONE, SideFit::NONE)
+        };
+        let valid_left = left.verdict == SideVerdict::Valid;
+        let valid_right = right.verdict == SideVerdict::Valid;
+        if valid_left {
+            self.held.d_left = left.distance;
+        }
+        if valid_right {
+            self.held.d_right = right.distance;
+        }
+        let heading_from = match (valid_left, valid_right) {
+            (true, true) => Some(better(&left, &right)),
+            (true, false) => Some(&left),
+            (false, true) => Some(&right),
+            (false, false) => None,
+        };
+        if let Some(side) = heading_from {
+            self.held.heading = side.heading;
+        }
+        RowMeasurement {
+            d_left: self.held.d_left,
+            d_right: self.held.d_right,
+            heading: self.held.heading,
+            valid_left,
+            valid_right,
+            valid_heading: heading_from.is_some(),
+            left,
+            right,
+        }
+    }
+
+    fn reset(&mut self) {
+        self.trackers = [SideTracker::default(); 2];
+        self.held = Held::initial(&self.config);
+    }
+}
