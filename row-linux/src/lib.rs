@@ -1,0 +1,8 @@
+//! # row-linux
+//!
+//! rowfollow on Linux (a Raspberry Pi on the robot, or any PC for simulation and
+//! replay): the Hokuyo UST-10LX over SCIP 2.0, and the `row-follow` binary.
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
+pub mod scip;

@@ -1,0 +1,1 @@
+//! Hokuyo SCIP 2.0: codec, TCP client and virtual sensor.
