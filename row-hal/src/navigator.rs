@@ -1,0 +1,590 @@
+//! The Navigator: runs the Follower on devices and owns the safety rules.
+//!
+//! Rules, checked on every [`Navigator::poll`]:
+//! - no scan yet, or the newest scan older than `scan_timeout` → neutral;
+//! - a gyro or encoder that is present but silent for `motion_timeout` → neutral;
+//! - no scan with a valid row for `row_loss_timeout` → neutral;
+//! - any device error → neutral, reported in the [`Tick`];
+//! - a non-finite command → neutral.
+//!
+//! Motion is commanded only from the newest scan's step while every rule
+//! holds, so after a stop the robot moves again only once fresh, valid data
+//! have arrived.
+
+use row_core::{DriveCommand, Follower, Instant, Scan, Step};
+
+use crate::drive::Drive;
+use crate::error::{Error, ErrorKind};
+use crate::gyro::Gyro;
+use crate::lidar::Lidar;
+use crate::odometry::WheelOdometry;
+
+/// Timeouts of the safety rules, microseconds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct NavigatorConfig {
+    /// Newest scan older than this → stop.
+    pub scan_timeout_us: u64,
+    /// A present gyro or encoder silent this long → stop.
+    pub motion_timeout_us: u64,
+    /// No valid row seen this long → stop. Longer than the gaps a row follower
+    /// is expected to drive through (the paper's longest was 2 m ≈ 2.9 s at
+    /// 0.7 m/s).
+    pub row_loss_timeout_us: u64,
+}
+
+impl NavigatorConfig {
+    /// Timeouts for a LiDAR scanning at `rate_hz`: the scan timeout is four scan
+    /// periods but at least 100 ms (100 ms at 40 Hz, 400 ms at 10 Hz, 800 ms at
+    /// 5 Hz), so a slow LiDAR still drives.
+    pub fn for_scan_rate(rate_hz: f32) -> Self {
+        let period_us = if rate_hz.is_finite() && rate_hz > 0.0 {
+            1e6 / rate_hz
+        } else {
+            25_000.0
+        };
+        // `as` saturates; the product is positive and finite here.
+        let scan_timeout_us = ((4.0 * period_us) as u64).max(100_000);
+        NavigatorConfig {
+            scan_timeout_us,
+            motion_timeout_us: 100_000,
+            row_loss_timeout_us: 4_000_000,
+        }
+    }
+}
+
+impl Default for NavigatorConfig {
+    fn default() -> Self {
+        Self::for_scan_rate(40.0)
+    }
+}
+
+/// Why the navigator holds the robot in neutral.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum StopReason {
+    /// No scan has arrived since start or reset.
+    NoScanYet,
+    /// The newest scan is older than the scan timeout.
+    StaleScan,
+    /// The gyro has been silent longer than the motion timeout.
+    StaleGyro,
+    /// The wheel encoders have been silent longer than the motion timeout.
+    StaleOdometry,
+    /// No valid row for longer than the row-loss timeout.
+    RowsLost,
+    /// The follower produced a non-finite command.
+    InvalidCommand,
+    /// A device reported an error this tick.
+    DeviceError(ErrorKind),
+}
+
+impl core::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            StopReason::NoScanYet => f.write_str("no scan yet"),
+            StopReason::StaleScan => f.write_str("scans are stale"),
+            StopReason::StaleGyro => f.write_str("gyro is silent"),
+            StopReason::StaleOdometry => f.write_str("wheel odometry is silent"),
+            StopReason::RowsLost => f.write_str("rows lost"),
+            StopReason::InvalidCommand => f.write_str("invalid command"),
+            StopReason::DeviceError(k) => write!(f, "{k}"),
+        }
+    }
+}
+
+/// Which device failed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NavigatorError {
+    /// The LiDAR.
+    Lidar(ErrorKind),
+    /// The gyro.
+    Gyro(ErrorKind),
+    /// The wheel encoders.
+    Odometry(ErrorKind),
+    /// The motor output (it may not have reached neutral).
+    Drive(ErrorKind),
+}
+
+impl NavigatorError {
+    /// The kind of the device error.
+    pub fn kind(&self) -> ErrorKind {
+        match *self {
+            NavigatorError::Lidar(k)
+            | NavigatorError::Gyro(k)
+            | NavigatorError::Odometry(k)
+            | NavigatorError::Drive(k) => k,
+        }
+    }
+}
+
+/// What one poll did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tick {
+    /// The command sent to the drive (`STOP` when stopped).
+    pub command: DriveCommand,
+    /// `None` while driving; why not otherwise.
+    pub stopped: Option<StopReason>,
+    /// The follower's step if a new scan was processed this poll.
+    pub step: Option<Step>,
+    /// The first device error of this poll, if any.
+    pub error: Option<NavigatorError>,
+}
+
+/// Runs a [`Follower`] on a LiDAR, a gyro, wheel odometry and a drive.
+pub struct Navigator<L, G, O, D, const N: usize = { row_core::UST10LX_BEAMS }> {
+    follower: Follower<N>,
+    lidar: L,
+    gyro: G,
+    odometry: O,
+    drive: D,
+    config: NavigatorConfig,
+    scan: Scan<N>,
+    command: DriveCommand,
+    last_scan: Option<Instant>,
+    last_gyro: Option<Instant>,
+    last_odometry: Option<Instant>,
+    last_rows: Option<Instant>,
+    started: Option<Instant>,
+}
+
+fn older_than(now: Instant, then: Option<Instant>, timeout_us: u64) -> bool {
+    match then {
+        // A stamp from the future (clock skew) counts as fresh, not stale.
+        Some(t) => now.micros_since(t).is_some_and(|age| age > timeout_us),
+        None => true,
+    }
+}
+
+impl<L, G, O, D, const N: usize> Navigator<L, G, O, D, N>
+where
+    L: Lidar<N>,
+    G: Gyro,
+    O: WheelOdometry,
+    D: Drive,
+{
+    /// A navigator. Nothing is commanded until [`start`](Self::start) or the
+    /// first [`poll`](Self::poll), which both begin with neutral.
+    pub fn new(
+        follower: Follower<N>,
+        lidar: L,
+        gyro: G,
+        odometry: O,
+        drive: D,
+        config: NavigatorConfig,
+    ) -> Self {
+        Navigator {
+            follower,
+            lidar,
+            gyro,
+            odometry,
+            drive,
+            config,
+            scan: Scan::default(),
+            command: DriveCommand::STOP,
+            last_scan: None,
+            last_gyro: None,
+            last_odometry: None,
+            last_rows: None,
+            started: None,
+        }
+    }
+
+    /// Commands neutral (VESC safe start) and starts the clocks at `now`.
+    pub fn start(&mut self, now: Instant) -> Result<(), NavigatorError> {
+        self.started = Some(now);
+        self.stop()
+    }
+
+    /// Commands neutral now (shutdown, operator stop).
+    pub fn stop(&mut self) -> Result<(), NavigatorError> {
+        self.command = DriveCommand::STOP;
+        self.drive
+            .neutral()
+            .map_err(|e| NavigatorError::Drive(e.kind()))
+    }
+
+    /// Restarts the follower and forgets all data, as after an intervention; the
+    /// robot stays in neutral until fresh data arrive.
+    pub fn reset(&mut self, now: Instant) -> Result<(), NavigatorError> {
+        self.follower.reset();
+        self.last_scan = None;
+        self.last_gyro = None;
+        self.last_odometry = None;
+        self.last_rows = None;
+        self.start(now)
+    }
+
+    /// Reads every device, runs the follower on a new scan, applies the safety
+    /// rules and commands the drive. Call it often (every millisecond or so on a
+    /// robot, every simulation step in the simulator).
+    pub fn poll(&mut self, now: Instant) -> Tick {
+        if self.started.is_none() {
+            // First poll: neutral before anything else.
+            let _ = self.start(now);
+        }
+        let mut error: Option<NavigatorError> = None;
+
+        // Motion first, so the follower has integrated up to the scan.
+        loop {
+            match self.gyro.poll_yaw_rate() {
+                Ok(Some(s)) => {
+                    if self.follower.on_yaw_rate(s.stamp, s.value).is_ok() {
+                        self.last_gyro = Some(s.stamp);
+                    }
+                }
+                Ok(None) => break,
+                Err(e) => {
+                    error.get_or_insert(NavigatorError::Gyro(e.kind()));
+                    break;
+                }
+            }
+        }
+        loop {
+            match self.odometry.poll_speed() {
+                Ok(Some(s)) => {
+                    if self.follower.on_speed(s.stamp, s.value).is_ok() {
+                        self.last_odometry = Some(s.stamp);
+                    }
+                }
+                Ok(None) => break,
+                Err(e) => {
+                    error.get_or_insert(NavigatorError::Odometry(e.kind()));
+                    break;
+                }
+            }
+        }
+        let mut step = None;
+        match self.lidar.poll_scan(&mut self.scan) {
+            Ok(true) => {
+                if let Ok(s) = self.follower.on_scan(&self.scan) {
+                    self.last_scan = Some(self.scan.stamp);
+                    let m = &s.report.measurement;
+                    if m.valid_left || m.valid_right {
+                        self.last_rows = Some(self.scan.stamp);
+                    }
+                    self.command = s.command;
+                    step = Some(s);
+                }
+            }
+            Ok(false) => {}
+            Err(e) => {
+                error.get_or_insert(NavigatorError::Lidar(e.kind()));
+            }
+        }
+
+        let c = self.config;
+        let rows_since = self.last_rows.or(self.started);
+        let stopped = if let Some(e) = error {
+            Some(StopReason::DeviceError(e.kind()))
+        } else if self.last_scan.is_none() {
+            Some(StopReason::NoScanYet)
+        } else if older_than(now, self.last_scan, c.scan_timeout_us) {
+            Some(StopReason::StaleScan)
+        } else if self.gyro.is_present() && older_than(now, self.last_gyro, c.motion_timeout_us) {
+            Some(StopReason::StaleGyro)
+        } else if self.odometry.is_present()
+            && older_than(now, self.last_odometry, c.motion_timeout_us)
+        {
+            Some(StopReason::StaleOdometry)
+        } else if older_than(now, rows_since, c.row_loss_timeout_us) {
+            Some(StopReason::RowsLost)
+        } else if !(self.command.speed.is_finite() && self.command.yaw_rate.is_finite()) {
+            Some(StopReason::InvalidCommand)
+        } else {
+            None
+        };
+
+        let sent = match stopped {
+            None => match self.drive.drive(self.command) {
+                Ok(()) => self.command,
+                Err(e) => {
+                    error.get_or_insert(NavigatorError::Drive(e.kind()));
+                    let _ = self.drive.neutral();
+                    DriveCommand::STOP
+                }
+            },
+            Some(_) => {
+                if let Err(e) = self.drive.neutral() {
+                    error.get_or_insert(NavigatorError::Drive(e.kind()));
+                }
+                DriveCommand::STOP
+            }
+        };
+        let stopped = match (stopped, error) {
+            (None, Some(e)) => Some(StopReason::DeviceError(e.kind())),
+            (s, _) => s,
+        };
+        Tick {
+            command: sent,
+            stopped,
+            step,
+            error,
+        }
+    }
+
+    /// The follower.
+    pub fn follower(&self) -> &Follower<N> {
+        &self.follower
+    }
+
+    /// The LiDAR.
+    pub fn lidar_mut(&mut self) -> &mut L {
+        &mut self.lidar
+    }
+
+    /// The gyro.
+    pub fn gyro_mut(&mut self) -> &mut G {
+        &mut self.gyro
+    }
+
+    /// The wheel odometry.
+    pub fn odometry_mut(&mut self) -> &mut O {
+        &mut self.odometry
+    }
+
+    /// The drive.
+    pub fn drive_mut(&mut self) -> &mut D {
+        &mut self.drive
+    }
+
+    /// The devices back.
+    pub fn release(self) -> (L, G, O, D) {
+        (self.lidar, self.gyro, self.odometry, self.drive)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::ErrorType;
+    use crate::sample::Sample;
+    use row_core::{BeamGeometry, FollowerConfig, PipelineName};
+    use std::vec::Vec;
+
+    /// Ranges of an ideal lane: two straight walls at ±`half` metres.
+    fn lane_scan(half: f32, stamp: Instant) -> Scan {
+        let g = BeamGeometry::UST10LX;
+        let mut scan = Scan::empty(g);
+        for (i, r) in scan.raw_mut().iter_mut().enumerate() {
+            let s = libm::sinf(g.angle(i));
+            let c = libm::cosf(g.angle(i));
+            // Only forward beams hit a wall within 3 m ahead; a row is dotted every 10 cm.
+            if c > 0.0 && s.abs() > 1e-3 {
+                let d = half / s.abs();
+                let x = d * c;
+                if x < 3.0 && (x * 10.0).fract() < 0.5 {
+                    *r = d;
+                }
+            }
+        }
+        scan.stamp = stamp;
+        scan
+    }
+
+    /// A LiDAR that delivers a scan whenever one is queued.
+    struct QueueLidar(Vec<Scan>);
+    impl ErrorType for QueueLidar {
+        type Error = ErrorKind;
+    }
+    impl Lidar<1081> for QueueLidar {
+        fn poll_scan(&mut self, scan: &mut Scan) -> Result<bool, ErrorKind> {
+            match self.0.pop() {
+                Some(s) => {
+                    *scan = s;
+                    Ok(true)
+                }
+                None => Ok(false),
+            }
+        }
+    }
+
+    struct Steady(Option<Instant>, f32);
+    impl ErrorType for Steady {
+        type Error = ErrorKind;
+    }
+    impl Gyro for Steady {
+        fn poll_yaw_rate(&mut self) -> Result<Option<Sample>, ErrorKind> {
+            Ok(self.0.take().map(|stamp| Sample {
+                stamp,
+                value: self.1,
+            }))
+        }
+    }
+    impl WheelOdometry for Steady {
+        fn poll_speed(&mut self) -> Result<Option<Sample>, ErrorKind> {
+            Ok(self.0.take().map(|stamp| Sample {
+                stamp,
+                value: self.1,
+            }))
+        }
+    }
+
+    #[derive(Default)]
+    struct Recorder(Vec<Option<DriveCommand>>);
+    impl ErrorType for Recorder {
+        type Error = ErrorKind;
+    }
+    impl Drive for Recorder {
+        fn drive(&mut self, c: DriveCommand) -> Result<(), ErrorKind> {
+            self.0.push(Some(c));
+            Ok(())
+        }
+        fn neutral(&mut self) -> Result<(), ErrorKind> {
+            self.0.push(None);
+            Ok(())
+        }
+    }
+
+    type Nav = Navigator<QueueLidar, Steady, Steady, Recorder>;
+
+    fn navigator() -> Nav {
+        let follower =
+            Follower::for_pipeline(PipelineName::PlEkf, &FollowerConfig::default()).unwrap();
+        Navigator::new(
+            follower,
+            QueueLidar(Vec::new()),
+            Steady(None, 0.0),
+            Steady(None, 0.7),
+            Recorder::default(),
+            NavigatorConfig::default(),
+        )
+    }
+
+    /// Feeds fresh gyro, odometry and a scan at `t_ms`, then polls.
+    fn feed(nav: &mut Nav, t_ms: u64, scan: bool) -> Tick {
+        let t = Instant::from_millis(t_ms);
+        nav.gyro.0 = Some(t);
+        nav.odometry.0 = Some(t);
+        if scan {
+            nav.lidar.0.push(lane_scan(0.375, t));
+        }
+        nav.poll(t)
+    }
+
+    #[test]
+    fn starts_in_neutral_and_drives_on_fresh_data() {
+        let mut nav = navigator();
+        let t = nav.poll(Instant::ZERO);
+        assert_eq!(t.stopped, Some(StopReason::NoScanYet));
+        assert_eq!(nav.drive.0.first(), Some(&None), "neutral comes first");
+        let t = feed(&mut nav, 25, true);
+        assert_eq!(t.stopped, None, "{t:?}");
+        assert!((t.command.speed - 0.7).abs() < 1e-6);
+        let m = t.step.unwrap().report.measurement;
+        assert!(m.valid_left && m.valid_right, "{m:?}");
+    }
+
+    #[test]
+    fn stale_scans_stop_the_robot_and_only_fresh_valid_data_restart_it() {
+        let mut nav = navigator();
+        for k in 1..=40 {
+            let t = feed(&mut nav, 25 * k, true);
+            assert_eq!(t.stopped, None, "scan {k}: {t:?}");
+        }
+        // Scans stop at 1000 ms; gyro and odometry continue.
+        let mut stopped_at = None;
+        for ms in (1001..=1300).step_by(5) {
+            let t = feed(&mut nav, ms, false);
+            if ms <= 1100 {
+                assert_eq!(t.stopped, None, "within the 100 ms timeout at {ms}");
+                assert!(t.command.speed > 0.0);
+            } else {
+                assert_eq!(t.stopped, Some(StopReason::StaleScan), "at {ms}");
+                assert_eq!(t.command, DriveCommand::STOP);
+                assert_eq!(nav.drive.0.last(), Some(&None), "neutral written at {ms}");
+                stopped_at.get_or_insert(ms);
+            }
+        }
+        assert_eq!(stopped_at, Some(1101));
+        // A fresh valid scan restarts motion.
+        let t = feed(&mut nav, 1305, true);
+        assert_eq!(t.stopped, None);
+        assert!(t.command.speed > 0.0);
+    }
+
+    #[test]
+    fn silent_gyro_stops() {
+        let mut nav = navigator();
+        feed(&mut nav, 25, true);
+        let t = Instant::from_millis(150);
+        nav.odometry.0 = Some(t);
+        nav.lidar.0.push(lane_scan(0.375, t));
+        let tick = nav.poll(t);
+        assert_eq!(tick.stopped, Some(StopReason::StaleGyro));
+        assert_eq!(tick.command, DriveCommand::STOP);
+    }
+
+    #[test]
+    fn lost_rows_stop_after_the_row_loss_timeout() {
+        let mut nav = navigator();
+        feed(&mut nav, 25, true);
+        let mut first_stop = None;
+        for k in 2..=200 {
+            let t = Instant::from_millis(25 * k);
+            nav.gyro.0 = Some(t);
+            nav.odometry.0 = Some(t);
+            let mut empty = Scan::default();
+            empty.stamp = t;
+            nav.lidar.0.push(empty);
+            let tick = nav.poll(t);
+            if tick.stopped.is_some() {
+                assert_eq!(tick.stopped, Some(StopReason::RowsLost));
+                first_stop.get_or_insert(25 * k);
+            } else {
+                assert!(first_stop.is_none(), "no restart without valid rows");
+            }
+        }
+        // Last valid rows at 25 ms; the 4 s timeout passes at 4025 ms.
+        assert_eq!(first_stop, Some(4050));
+    }
+
+    #[test]
+    fn device_errors_stop_and_are_reported() {
+        struct Broken;
+        impl ErrorType for Broken {
+            type Error = ErrorKind;
+        }
+        impl Lidar<1081> for Broken {
+            fn poll_scan(&mut self, _: &mut Scan) -> Result<bool, ErrorKind> {
+                Err(ErrorKind::Disconnected)
+            }
+        }
+        let follower =
+            Follower::for_pipeline(PipelineName::Pl, &FollowerConfig::default()).unwrap();
+        let mut nav = Navigator::new(
+            follower,
+            Broken,
+            crate::NoGyro,
+            crate::NoOdometry,
+            Recorder::default(),
+            NavigatorConfig::default(),
+        );
+        let t = nav.poll(Instant::from_millis(1));
+        assert_eq!(
+            t.error,
+            Some(NavigatorError::Lidar(ErrorKind::Disconnected))
+        );
+        assert_eq!(
+            t.stopped,
+            Some(StopReason::DeviceError(ErrorKind::Disconnected))
+        );
+        assert!(nav.drive.0.iter().all(|c| c.is_none()));
+    }
+
+    #[test]
+    fn timeouts_scale_with_the_scan_rate() {
+        assert_eq!(
+            NavigatorConfig::for_scan_rate(40.0).scan_timeout_us,
+            100_000
+        );
+        assert_eq!(
+            NavigatorConfig::for_scan_rate(10.0).scan_timeout_us,
+            400_000
+        );
+        assert_eq!(NavigatorConfig::for_scan_rate(5.0).scan_timeout_us, 800_000);
+        assert_eq!(
+            NavigatorConfig::for_scan_rate(f32::NAN).scan_timeout_us,
+            100_000
+        );
+    }
+}
