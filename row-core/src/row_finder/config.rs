@@ -42,6 +42,12 @@ pub struct RowFinderConfig {
     /// the heading prior), radians. Rows are straight over the box; a line tilted
     /// more than this is leaves or clutter.
     pub max_line_tilt: f32,
+    /// Residual-gated refits of each line (0 = the plain least-squares fit).
+    pub trim_passes: u8,
+    /// Gate of a refit in standard deviations of the previous fit's residual.
+    pub trim_sigmas: f32,
+    /// Smallest gate, metres (stalk radius plus placement and range noise).
+    pub trim_floor: f32,
     /// Consecutive scans a side may be rejected for a jump or tilt before the
     /// finder accepts the new line anyway (so a wrong last value cannot lock the
     /// side out for ever). 10 scans = 0.25 s at 40 Hz.
@@ -70,6 +76,9 @@ impl RowFinderConfig {
             max_residual_sd: 0.06,
             max_distance_jump: 0.15,
             max_line_tilt: 20.0 * core::f32::consts::PI / 180.0,
+            trim_passes: 2,
+            trim_sigmas: 2.5,
+            trim_floor: 0.03,
             reacquire_after: 10,
         }
     }
@@ -100,6 +109,9 @@ impl RowFinderConfig {
         check(positive(self.max_residual_sd), "max_residual_sd")?;
         check(positive(self.max_distance_jump), "max_distance_jump")?;
         check(positive(self.max_line_tilt), "max_line_tilt")?;
+        check(self.trim_passes <= 8, "trim_passes")?;
+        check(positive(self.trim_sigmas), "trim_sigmas")?;
+        check(positive(self.trim_floor), "trim_floor")?;
         Ok(())
     }
 }

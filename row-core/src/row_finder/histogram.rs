@@ -3,7 +3,7 @@
 //! peak bins of each side, then validation.
 
 use super::config::{RowFinderConfig, MAX_BINS};
-use super::line_fit::LineSums;
+use super::line_fit::{LineFit, LineSums};
 use super::validation::{SideTracker, SideVerdict};
 use super::{RowFinder, RowMeasurement, SideFit};
 use crate::angle::wrap;
@@ -22,13 +22,23 @@ const RIGHT: usize = 1;
 /// lateral bin. The peak bin of each side and its neighbours give one
 /// least-squares line; the side's distance is the line's perpendicular distance
 /// from the LiDAR, its heading the prior minus the line's angle. The heading
-/// reported is that of the better-defined valid line (more points, then smaller
-/// residual). Memory is fixed: `2 · MAX_BINS` line sums and one beam table.
+/// reported is that of the better-defined valid line (smaller residual, then
+/// more points). Before validation the line is refitted (`trim_passes` times) on
+/// the peak-bin points within a residual gate of the previous fit, so that a
+/// leaf sharing the peak bins does not bend it; this refinement of the
+/// least-squares step is ours. Memory is fixed: `2 · MAX_BINS` line sums, a
+/// beam table and the box points of one scan (`17 · N` bytes).
 #[derive(Clone, Debug)]
 pub struct HistogramRowFinder<const N: usize> {
     config: RowFinderConfig,
     table: BeamTable<N>,
     bins: [[LineSums; MAX_BINS]; 2],
+    /// Points kept by the box, path frame (x relative to the box centre), m.
+    kept_x: [f32; N],
+    kept_y: [f32; N],
+    /// Histogram bin of each kept point; right-side bins are offset by `MAX_BINS`.
+    kept_bin: [u8; N],
+    kept: usize,
     trackers: [SideTracker; 2],
     held: Held,
 }
@@ -61,6 +71,10 @@ impl<const N: usize> HistogramRowFinder<N> {
             config,
             table: BeamTable::new(crate::scan::BeamGeometry::default()),
             bins: [[LineSums::EMPTY; MAX_BINS]; 2],
+            kept_x: [0.0; N],
+            kept_y: [0.0; N],
+            kept_bin: [0; N],
+            kept: 0,
             trackers: [SideTracker::default(); 2],
             held: Held::initial(&config),
         })
@@ -92,6 +106,7 @@ impl<const N: usize> HistogramRowFinder<N> {
         let x_origin = 0.5 * (x0 + x1);
         let inv_bin = 1.0 / c.bin_width;
         let (r_min, r_max) = (scan.geometry.range_min.max(0.0), scan.geometry.range_max);
+        let mut kept = 0;
         for ((&r, &cb), &sb) in ranges.iter().zip(cos).zip(sin) {
             // Written so that NaN fails the test.
             if !(r > r_min && r <= r_max) {
@@ -108,15 +123,61 @@ impl<const N: usize> HistogramRowFinder<N> {
             let k = (ay * inv_bin) as usize;
             if let Some(bin) = self.bins.get_mut(side).and_then(|s| s.get_mut(k)) {
                 bin.push(x - x_origin, y);
+                if let (Some(px), Some(py), Some(pb)) = (
+                    self.kept_x.get_mut(kept),
+                    self.kept_y.get_mut(kept),
+                    self.kept_bin.get_mut(kept),
+                ) {
+                    *px = x - x_origin;
+                    *py = y;
+                    // k < MAX_BINS = 64, so the tag fits in a u8.
+                    *pb = (k + side * MAX_BINS) as u8;
+                    kept += 1;
+                }
             }
         }
+        self.kept = kept;
     }
 
-    /// Line sums of the peak bin of `side` and its neighbours.
-    fn peak_sums(&self, side: usize) -> LineSums {
+    /// Refits the line through the points of bins `[lo, hi)` of `side` that lie
+    /// within a residual gate of the previous fit: leaves and clutter that share
+    /// the peak bins with the row are dropped from the least-squares fit.
+    fn trimmed(&self, side: usize, lo: usize, hi: usize, mut fit: LineFit) -> LineFit {
+        let c = &self.config;
+        let x_origin = 0.5 * (c.box_x_min + c.box_x_max);
+        let (lo, hi) = (lo + side * MAX_BINS, hi + side * MAX_BINS);
+        let n = self.kept.min(N);
+        let (xs, ys, bins) = (
+            self.kept_x.get(..n).unwrap_or(&[]),
+            self.kept_y.get(..n).unwrap_or(&[]),
+            self.kept_bin.get(..n).unwrap_or(&[]),
+        );
+        for _ in 0..c.trim_passes {
+            let gate = (c.trim_sigmas * fit.residual_sd)
+                .clamp(c.trim_floor, c.max_residual_sd.max(c.trim_floor));
+            // The fit is in the un-centred frame; evaluate it at centred x.
+            let a = fit.intercept + fit.slope * x_origin;
+            let mut sums = LineSums::EMPTY;
+            for ((&x, &y), &b) in xs.iter().zip(ys).zip(bins) {
+                let b = usize::from(b);
+                if b >= lo && b < hi && libm::fabsf(y - (a + fit.slope * x)) <= gate {
+                    sums.push(x, y);
+                }
+            }
+            match sums.fit(x_origin) {
+                Some(f) if f.points >= 2 => fit = f,
+                _ => break,
+            }
+        }
+        fit
+    }
+
+    /// Line sums of the peak bin of `side` and its neighbours, and the bin range
+    /// `[lo, hi)` they cover.
+    fn peak_sums(&self, side: usize) -> (LineSums, usize, usize) {
         let bins = self.config.bins().min(MAX_BINS);
         let Some(hist) = self.bins.get(side).and_then(|s| s.get(..bins)) else {
-            return LineSums::EMPTY;
+            return (LineSums::EMPTY, 0, 0);
         };
         // First maximum wins: on a tie the bin nearer the robot is taken.
         let mut peak = 0;
@@ -129,20 +190,29 @@ impl<const N: usize> HistogramRowFinder<N> {
         }
         let mut sums = LineSums::EMPTY;
         if best == 0 {
-            return sums;
+            return (sums, 0, 0);
         }
         let nb = self.config.peak_neighbours;
         let lo = peak.saturating_sub(nb);
         let hi = peak.saturating_add(nb).saturating_add(1).min(bins);
-        for b in hist.get(lo..hi).unwrap_or(&[]) {
-            sums.merge(b);
+        if self.config.trim_passes > 0 {
+            // The trimmed refit starts from the peak bin alone, the part of the
+            // histogram least mixed with leaves, and gathers the row's points
+            // from the neighbours by their residual.
+            if let Some(b) = hist.get(peak) {
+                sums.merge(b);
+            }
+        } else {
+            for b in hist.get(lo..hi).unwrap_or(&[]) {
+                sums.merge(b);
+            }
         }
-        sums
+        (sums, lo, hi)
     }
 
     /// Fits and validates one side.
     fn side(&mut self, side: usize, prior: f32) -> SideFit {
-        let sums = self.peak_sums(side);
+        let (sums, lo, hi) = self.peak_sums(side);
         let x_origin = 0.5 * (self.config.box_x_min + self.config.box_x_max);
         let Some(fit) = sums.fit(x_origin) else {
             return SideFit {
@@ -150,6 +220,7 @@ impl<const N: usize> HistogramRowFinder<N> {
                 ..SideFit::NONE
             };
         };
+        let fit = self.trimmed(side, lo, hi, fit);
         let heading = wrap(prior - fit.angle());
         let sign = if side == LEFT { 1.0 } else { -1.0 };
         let config = self.config;
@@ -168,9 +239,10 @@ impl<const N: usize> HistogramRowFinder<N> {
     }
 }
 
-/// The better-defined of two sides: more points, then the smaller residual.
+/// The better-defined of two sides: the tighter line (smaller residual), then
+/// the one with more points.
 fn better<'a>(a: &'a SideFit, b: &'a SideFit) -> &'a SideFit {
-    if a.points > b.points || (a.points == b.points && a.residual_sd <= b.residual_sd) {
+    if a.residual_sd < b.residual_sd || (a.residual_sd == b.residual_sd && a.points >= b.points) {
         a
     } else {
         b

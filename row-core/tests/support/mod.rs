@@ -1,0 +1,119 @@
+//! Synthetic two-row scans for the property tests: stalks (circles) and leaves
+//! (segments) ray-cast analytically, with range noise and dropouts.
+
+#![allow(dead_code)]
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use row_core::{BeamGeometry, Instant, Scan};
+
+/// A straight lane seen from a robot at a lateral offset and heading.
+#[derive(Clone, Copy, Debug)]
+pub struct Lane {
+    /// Row spacing, m.
+    pub width: f32,
+    /// Robot's lateral position from the lane centre, m, left positive.
+    pub offset: f32,
+    /// Robot heading relative to the rows, rad, nose toward the left positive.
+    pub heading: f32,
+    /// Leaves crossing the scan plane.
+    pub leaves: usize,
+}
+
+impl Lane {
+    pub fn d_left(&self) -> f32 {
+        0.5 * self.width - self.offset
+    }
+    pub fn d_right(&self) -> f32 {
+        0.5 * self.width + self.offset
+    }
+}
+
+/// Obstacles of one generated lane, in the world frame (rows along +x, robot at
+/// the origin of x).
+pub struct World {
+    circles: Vec<(f64, f64, f64)>,
+    segments: Vec<((f64, f64), (f64, f64))>,
+}
+
+impl World {
+    pub fn generate(lane: &Lane, seed: u64) -> World {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut circles = Vec::new();
+        for side in [1.0f64, -1.0] {
+            let y_row = side * 0.5 * lane.width as f64;
+            let mut x = -1.0 + rng.random_range(0.0..0.1);
+            while x < 4.0 {
+                let radius = 0.5 * rng.random_range(0.018..0.030);
+                let jitter = rng.random_range(-0.01..0.01);
+                circles.push((x, y_row + jitter, radius));
+                x += rng.random_range(0.07..0.13);
+            }
+        }
+        let mut segments = Vec::new();
+        for _ in 0..lane.leaves {
+            let (cx, cy, _) = circles[rng.random_range(0..circles.len())];
+            let len = rng.random_range(0.10..0.30);
+            // Leaves grow into the lane from their stalk.
+            let inward = if cy > 0.0 { -1.0 } else { 1.0 };
+            let angle: f64 = rng.random_range(-1.2..1.2);
+            let end = (cx + len * angle.sin(), cy + inward * len * angle.cos());
+            segments.push(((cx, cy), end));
+        }
+        World { circles, segments }
+    }
+
+    /// Distance along a ray from `(ox, oy)` in direction `(dx, dy)` (unit) to the
+    /// nearest obstacle.
+    fn cast(&self, ox: f64, oy: f64, dx: f64, dy: f64) -> Option<f64> {
+        let mut best = f64::INFINITY;
+        for &(cx, cy, r) in &self.circles {
+            let (fx, fy) = (ox - cx, oy - cy);
+            let b = fx * dx + fy * dy;
+            let c = fx * fx + fy * fy - r * r;
+            let disc = b * b - c;
+            if disc >= 0.0 {
+                let t = -b - disc.sqrt();
+                if t > 0.0 && t < best {
+                    best = t;
+                }
+            }
+        }
+        for &((ax, ay), (bx, by)) in &self.segments {
+            let (ex, ey) = (bx - ax, by - ay);
+            let denom = dx * ey - dy * ex;
+            if denom.abs() < 1e-12 {
+                continue;
+            }
+            let (wx, wy) = (ax - ox, ay - oy);
+            let t = (wx * ey - wy * ex) / denom;
+            let u = (wx * dy - wy * dx) / denom;
+            if t > 0.0 && (0.0..=1.0).contains(&u) && t < best {
+                best = t;
+            }
+        }
+        best.is_finite().then_some(best)
+    }
+
+    /// One UST-10LX scan from a robot at lateral `offset` and `heading`, with
+    /// 13 mm range noise and 1 % dropouts drawn from `seed`.
+    pub fn scan(&self, lane: &Lane, seed: u64, stamp: Instant) -> Scan {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
+        let noise = Normal::new(0.0, 0.013).unwrap();
+        let g = BeamGeometry::UST10LX;
+        let mut scan = Scan::empty(g);
+        for (i, r) in scan.raw_mut().iter_mut().enumerate() {
+            let a = lane.heading as f64 + g.angle(i) as f64;
+            let hit = self.cast(0.0, lane.offset as f64, a.cos(), a.sin());
+            *r = match hit {
+                Some(d) if d < 10.0 && !rng.random_bool(0.01) => {
+                    (d + noise.sample(&mut rng)) as f32
+                }
+                _ => f32::NAN,
+            };
+        }
+        scan.stamp = stamp;
+        scan
+    }
+}
