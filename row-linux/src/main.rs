@@ -1,1 +1,48 @@
-fn main() {}
+//! `row-follow`: the rowfollow command line (DESIGN.md §7).
+//!
+//! Exit codes: 0 success, 2 bad input (file, key or value named on stderr in one
+//! sentence), 1 runtime failure. Never a panic or backtrace.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use row_linux::cli;
+
+#[derive(Parser)]
+#[command(
+    name = "row-follow",
+    version,
+    about = "Under-canopy row following with a 2D LiDAR, gyro and wheel odometry"
+)]
+struct Args {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Perception only, offline: one JSON object per scan line of FILE.
+    Estimate(cli::estimate::EstimateArgs),
+}
+
+fn main() -> ExitCode {
+    let args = match Args::try_parse() {
+        Ok(a) => a,
+        Err(e) => {
+            // Help and version go to stdout and succeed; usage mistakes are bad input.
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    let result = match args.command {
+        Command::Estimate(a) => cli::estimate::run(&a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("row-follow: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
