@@ -300,3 +300,101 @@ impl<const N: usize> RowFinder<N> for HistogramRowFinder<N> {
         self.held = Held::initial(&self.config);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scan::BeamGeometry;
+
+    /// Sets the first free beam whose direction gives a point at lateral `y` and
+    /// forward distance in `[x_lo, x_hi]`, `count` times, spaced along x.
+    fn place(scan: &mut Scan<1081>, y: f32, x_lo: f32, x_hi: f32, count: usize) {
+        let g = BeamGeometry::UST10LX;
+        for k in 0..count {
+            let x_target = x_lo + (x_hi - x_lo) * k as f32 / (count.max(2) - 1) as f32;
+            let theta = libm::atan2f(y, x_target);
+            let i = libm::roundf((theta - g.angle_min) / g.angle_increment) as usize;
+            let s = libm::sinf(g.angle(i));
+            scan.raw_mut()[i] = y / s;
+        }
+    }
+
+    /// By hand: 10 points at y = 0.42 (bin 8 of 0.05 m), 3 at y = 0.47 (bin 9),
+    /// 4 at y = 0.27 (bin 5). The peak is bin 8; with its neighbours (7, 9) the
+    /// plain paper fit uses 13 points and leaves bin 5 out.
+    #[test]
+    fn histogram_peak_and_neighbours() {
+        let config = RowFinderConfig {
+            trim_passes: 0,
+            min_points: 4,
+            ..Default::default()
+        };
+        let mut finder: HistogramRowFinder<1081> = HistogramRowFinder::new(config).unwrap();
+        let mut scan: Scan<1081> = Scan::empty(BeamGeometry::UST10LX);
+        place(&mut scan, 0.42, 0.3, 1.5, 10);
+        place(&mut scan, 0.47, 0.6, 1.2, 3);
+        place(&mut scan, 0.27, 0.5, 0.65, 4);
+        finder.accumulate(&scan, 0.0);
+        let counts: std::vec::Vec<u32> = finder.bins[LEFT][..10].iter().map(|b| b.n).collect();
+        assert_eq!(counts, [0, 0, 0, 0, 0, 4, 0, 0, 10, 3]);
+        let (sums, lo, hi) = finder.peak_sums(LEFT);
+        assert_eq!((sums.n, lo, hi), (13, 7, 10));
+        let m = finder.find(&scan, 0.0);
+        assert_eq!(m.left.points, 13);
+        assert!(
+            m.left.distance > 0.42 && m.left.distance < 0.47,
+            "{:?}",
+            m.left
+        );
+        assert_eq!(m.right.points, 0);
+        assert!(m.valid_left && !m.valid_right);
+    }
+
+    /// With the trimmed refit the three off-row points of bin 9 are gated out
+    /// and the line lies on y = 0.42.
+    #[test]
+    fn trimmed_refit_drops_off_row_points() {
+        let config = RowFinderConfig {
+            min_points: 4,
+            ..Default::default()
+        };
+        let mut finder: HistogramRowFinder<1081> = HistogramRowFinder::new(config).unwrap();
+        let mut scan: Scan<1081> = Scan::empty(BeamGeometry::UST10LX);
+        place(&mut scan, 0.42, 0.3, 1.5, 10);
+        place(&mut scan, 0.47, 0.6, 1.2, 3);
+        let m = finder.find(&scan, 0.0);
+        assert_eq!(m.left.points, 10);
+        assert!((m.left.distance - 0.42).abs() < 1e-3, "{:?}", m.left);
+        assert!(m.heading.abs() < 1e-3);
+    }
+
+    #[test]
+    fn rotation_by_the_prior_aligns_tilted_rows() {
+        // Rows tilted by -0.1 rad in the robot frame = robot heading +0.1 rad.
+        let g = BeamGeometry::UST10LX;
+        let mut scan: Scan<1081> = Scan::empty(g);
+        let phi: f32 = 0.1;
+        for (i, r) in scan.raw_mut().iter_mut().enumerate() {
+            let a = g.angle(i) + phi; // beam direction in the row frame
+            let (s, c) = (libm::sinf(a), libm::cosf(a));
+            for wall in [0.35f32, -0.40] {
+                if s * wall > 0.0 {
+                    let t = wall / s;
+                    if t * c > 0.15 && t * c < 1.8 {
+                        *r = t;
+                    }
+                }
+            }
+        }
+        let mut finder: HistogramRowFinder<1081> =
+            HistogramRowFinder::new(RowFinderConfig::default()).unwrap();
+        let m1 = finder.find(&scan, 0.0);
+        assert!((m1.heading - phi).abs() < 2e-3, "{m1:?}");
+        let m2 = finder.find(&scan, m1.heading);
+        assert!((m2.heading - phi).abs() < 1e-3);
+        assert!(
+            (m2.d_left - 0.35).abs() < 2e-3 && (m2.d_right - 0.40).abs() < 2e-3,
+            "{m2:?}"
+        );
+    }
+}
