@@ -67,7 +67,8 @@ pub use guidance::{Guidance, VectorFieldConfig, VectorFieldGuidance};
 pub use pid::{Controller, Pid, PidConfig};
 pub use pipeline::{PipelineName, UnknownPipeline};
 pub use row_finder::{
-    HistogramRowFinder, RowFinder, RowFinderConfig, RowMeasurement, SideFit, SideVerdict,
+    HistogramRowFinder, RowFinder, RowFinderConfig, RowMeasurement, SideFit, SideValidator,
+    SideVerdict,
 };
 pub use scan::{BeamGeometry, Scan, ScanError, UST10LX_BEAMS};
 pub use time::Instant;

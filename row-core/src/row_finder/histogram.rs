@@ -4,7 +4,7 @@
 
 use super::config::{RowFinderConfig, MAX_BINS};
 use super::line_fit::{LineFit, LineSums};
-use super::validation::{SideTracker, SideVerdict};
+use super::validation::{SideValidator, SideVerdict};
 use super::{RowFinder, RowMeasurement, SideFit};
 use crate::angle::wrap;
 use crate::beam_table::BeamTable;
@@ -39,7 +39,7 @@ pub struct HistogramRowFinder<const N: usize> {
     /// Histogram bin of each kept point; right-side bins are offset by `MAX_BINS`.
     kept_bin: [u8; N],
     kept: usize,
-    trackers: [SideTracker; 2],
+    trackers: [SideValidator; 2],
     held: Held,
 }
 
@@ -75,7 +75,7 @@ impl<const N: usize> HistogramRowFinder<N> {
             kept_y: [0.0; N],
             kept_bin: [0; N],
             kept: 0,
-            trackers: [SideTracker::default(); 2],
+            trackers: [SideValidator::default(); 2],
             held: Held::initial(&config),
         })
     }
@@ -85,8 +85,10 @@ impl<const N: usize> HistogramRowFinder<N> {
         &self.config
     }
 
-    /// The one pass over the beams.
-    fn accumulate(&mut self, scan: &Scan<N>, prior: f32) {
+    /// Stage 1, one pass over the beams: projection to the path frame (rotated by
+    /// `prior`, radians), box filter and per-side histogram of line sums. Public
+    /// so that the stage can be benchmarked alone; [`RowFinder::find`] calls it.
+    pub fn project_and_bin(&mut self, scan: &Scan<N>, prior: f32) {
         let c = &self.config;
         let bins = c.bins().min(MAX_BINS);
         for side in self.bins.iter_mut() {
@@ -261,7 +263,7 @@ impl<const N: usize> RowFinder<N> for HistogramRowFinder<N> {
             self.table.rebuild(scan.geometry);
         }
         let (left, right) = if geometry_ok {
-            self.accumulate(scan, prior);
+            self.project_and_bin(scan, prior);
             (self.side(LEFT, prior), self.side(RIGHT, prior))
         } else {
             (SideFit::NONE, SideFit::NONE)
@@ -296,7 +298,7 @@ impl<const N: usize> RowFinder<N> for HistogramRowFinder<N> {
     }
 
     fn reset(&mut self) {
-        self.trackers = [SideTracker::default(); 2];
+        self.trackers = [SideValidator::default(); 2];
         self.held = Held::initial(&self.config);
     }
 }
@@ -334,7 +336,7 @@ mod tests {
         place(&mut scan, 0.42, 0.3, 1.5, 10);
         place(&mut scan, 0.47, 0.6, 1.2, 3);
         place(&mut scan, 0.27, 0.5, 0.65, 4);
-        finder.accumulate(&scan, 0.0);
+        finder.project_and_bin(&scan, 0.0);
         let counts: std::vec::Vec<u32> = finder.bins[LEFT][..10].iter().map(|b| b.n).collect();
         assert_eq!(counts, [0, 0, 0, 0, 0, 4, 0, 0, 10, 3]);
         let (sums, lo, hi) = finder.peak_sums(LEFT);

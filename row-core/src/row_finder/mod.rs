@@ -11,7 +11,7 @@ mod validation;
 
 pub use config::{RowFinderConfig, MAX_BINS};
 pub use histogram::HistogramRowFinder;
-pub use validation::SideVerdict;
+pub use validation::{SideValidator, SideVerdict};
 
 use crate::scan::Scan;
 

@@ -24,18 +24,24 @@ pub enum SideVerdict {
     Tilted,
 }
 
-/// Per-side memory of the validation step.
+/// The validation step for one side, with its memory (last valid distance and
+/// the candidate being reacquired).
 #[derive(Clone, Copy, Debug, Default)]
-pub(crate) struct SideTracker {
+pub struct SideValidator {
     /// Last accepted distance, metres.
-    pub last_valid: Option<f32>,
+    last_valid: Option<f32>,
     /// Last rejected-but-plausible candidate `(distance m, heading rad)`.
     candidate: Option<(f32, f32)>,
     /// Consecutive scans with a consistent rejected candidate.
     rejections: u8,
 }
 
-impl SideTracker {
+impl SideValidator {
+    /// The last accepted distance, metres.
+    pub fn last_valid(&self) -> Option<f32> {
+        self.last_valid
+    }
+
     /// Judges `fit` for a side whose line must have an intercept of sign
     /// `side_sign` (+1 left, -1 right). `heading` is the heading the line implies
     /// and `heading_prior` the one the points were rotated by (radians).
@@ -110,7 +116,7 @@ mod tests {
     #[test]
     fn each_rule_rejects() {
         let c = RowFinderConfig::default();
-        let mut t = SideTracker::default();
+        let mut t = SideValidator::default();
         assert_eq!(
             t.judge(&line(0.4, 3, 1.0, 0.01), 1.0, 0.0, 0.0, &c),
             SideVerdict::TooFewPoints
@@ -131,23 +137,23 @@ mod tests {
             t.judge(&line(0.4, 30, 1.0, 0.01), 1.0, 0.5, 0.0, &c),
             SideVerdict::Tilted
         );
-        assert_eq!(t.last_valid, None);
+        assert_eq!(t.last_valid(), None);
         assert_eq!(
             t.judge(&line(0.4, 30, 1.0, 0.01), 1.0, 0.0, 0.0, &c),
             SideVerdict::Valid
         );
-        assert_eq!(t.last_valid, Some(0.4));
+        assert_eq!(t.last_valid(), Some(0.4));
         assert_eq!(
             t.judge(&line(0.6, 30, 1.0, 0.01), 1.0, 0.0, 0.0, &c),
             SideVerdict::Jumped
         );
-        assert_eq!(t.last_valid, Some(0.4));
+        assert_eq!(t.last_valid(), Some(0.4));
     }
 
     #[test]
     fn a_consistent_new_line_is_reacquired() {
         let c = RowFinderConfig::default();
-        let mut t = SideTracker {
+        let mut t = SideValidator {
             last_valid: Some(0.2),
             ..Default::default()
         };
@@ -161,13 +167,13 @@ mod tests {
             t.judge(&line(0.5, 30, 1.0, 0.01), 1.0, 0.0, 0.0, &c),
             SideVerdict::Valid
         );
-        assert_eq!(t.last_valid, Some(0.5));
+        assert_eq!(t.last_valid(), Some(0.5));
     }
 
     #[test]
     fn inconsistent_candidates_restart_the_count() {
         let c = RowFinderConfig::default();
-        let mut t = SideTracker {
+        let mut t = SideValidator {
             last_valid: Some(0.1),
             ..Default::default()
         };
