@@ -60,17 +60,39 @@ pub fn decode(chars: &[u8]) -> Result<u32, DecodeError> {
         .try_fold(0u32, |acc, c| Ok((acc << 6) | u32::from(decode_char(*c)?)))
 }
 
-/// Appends `value` encoded in `width` characters to `out`; fails (appending
-/// nothing) if the value does not fit.
-pub fn encode(value: u32, width: Width, out: &mut Vec<u8>) -> Result<(), EncodeOverflow> {
+/// One encoded value: up to 4 characters, on the stack.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Encoded {
+    chars: [u8; 4],
+    len: usize,
+}
+
+impl Encoded {
+    /// The characters.
+    pub fn as_bytes(&self) -> &[u8] {
+        self.chars.get(..self.len).unwrap_or(&[])
+    }
+}
+
+/// Encodes `value` in `width` characters; fails if the value does not fit.
+pub fn encode_value(value: u32, width: Width) -> Result<Encoded, EncodeOverflow> {
     if value > width.max_value() {
         return Err(EncodeOverflow { value, width });
     }
-    for k in (0..width.chars()).rev() {
-        // Masked to 6 bits, so the cast cannot truncate anything that matters.
-        let six = ((value >> (6 * k)) & u32::from(CHAR_MAX)) as u8;
-        out.push(six + CHAR_OFFSET);
+    let mut chars = [0u8; 4];
+    let len = width.chars();
+    for (k, slot) in chars.iter_mut().take(len).enumerate() {
+        let shift = 6 * (len - 1 - k);
+        // Masked to 6 bits, so the cast is exact.
+        *slot = ((value >> shift) & u32::from(CHAR_MAX)) as u8 + CHAR_OFFSET;
     }
+    Ok(Encoded { chars, len })
+}
+
+/// Appends `value` encoded in `width` characters to `out`; fails (appending
+/// nothing) if the value does not fit.
+pub fn encode(value: u32, width: Width, out: &mut Vec<u8>) -> Result<(), EncodeOverflow> {
+    out.extend_from_slice(encode_value(value, width)?.as_bytes());
     Ok(())
 }
 

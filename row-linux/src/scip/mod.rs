@@ -1,1 +1,31 @@
 //! Hokuyo SCIP 2.0: codec, TCP client and virtual sensor.
+//!
+//! - The codec is pure and I/O-free, in the style of smoltcp's `wire`
+//!   module: [`encoding`] (6-bit characters), [`checksum`], [`status`],
+//!   [`command`] (building and parsing command lines), [`codec`] (checked
+//!   zero-copy views of replies: [`Reply`], [`ScanReply`]), [`params`]
+//!   (`PP`/`VV`/`II`/`%ST` as typed structs), [`timestamp`] (unwrapping the
+//!   24-bit sensor clock) and [`emit`] (writing replies, for the emulator).
+//!   **No function of the codec panics, whatever the bytes**: every fault is a
+//!   typed [`DecodeError`], and once a view is checked its accessors cannot
+//!   fail.
+//!
+//! Units: ranges in mm on the wire and metres in [`row_core::Scan`]; sensor
+//! time stamps in ms; angles in radians.
+
+pub mod checksum;
+pub mod codec;
+pub mod command;
+pub mod emit;
+pub mod encoding;
+pub mod error;
+pub mod params;
+pub mod status;
+pub mod timestamp;
+
+pub use codec::{reply_len, LineRule, Reply, ScanReply};
+pub use command::{Command, CommandError, ParsedCommand, StepRange, TimeControl};
+pub use error::DecodeError;
+pub use params::{SensorInfo, SensorParams, UstState, VersionInfo};
+pub use status::{CommandFault, Status, StatusError};
+pub use timestamp::StampUnwrapper;

@@ -1,0 +1,462 @@
+//! The `KEY:VALUE;c` replies of `PP` (parameters), `VV` (version), `II`
+//! (state) and the UST's `%ST`, as typed structs; and writing them back (the
+//! emulator's side).
+//!
+//! Parsing works on a checked [`Reply`], so it cannot panic; a missing key or
+//! a non-numeric number is a typed [`DecodeError`].
+
+use super::codec::Reply;
+use super::emit::emit_key_value;
+use super::error::DecodeError;
+use super::status::Status;
+use row_core::BeamGeometry;
+
+/// One `KEY:VALUE` pair of a parameter reply, borrowed from the reply.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct KeyValue<'a> {
+    /// The key, e.g. `DMIN`.
+    pub key: &'a [u8],
+    /// The value, as sent (not trimmed).
+    pub value: &'a [u8],
+}
+
+/// The `KEY:VALUE` pairs of a reply, in order; a line without `:` is a
+/// [`DecodeError::BadKeyValue`].
+pub fn key_values<'a>(
+    reply: &Reply<'a>,
+) -> impl Iterator<Item = Result<KeyValue<'a>, DecodeError>> + 'a {
+    reply.lines().enumerate().map(|(i, line)| {
+        let colon = line
+            .iter()
+            .position(|c| *c == b':')
+            .ok_or(DecodeError::BadKeyValue { line: i + 2 })?;
+        Ok(KeyValue {
+            key: line.get(..colon).unwrap_or(&[]),
+            value: line.get(colon + 1..).unwrap_or(&[]),
+        })
+    })
+}
+
+/// Checks the echo and status of a parameter reply, then collects its pairs
+/// into `fill` by key.
+fn visit<'a>(
+    reply: &Reply<'a>,
+    code: &[u8],
+    mut fill: impl FnMut(&'a [u8], &'a [u8]),
+) -> Result<(), DecodeError> {
+    if !reply.echo().starts_with(code) {
+        return Err(DecodeError::UnexpectedEcho);
+    }
+    if let Status::Error(e) = reply.status() {
+        return Err(DecodeError::Status(e));
+    }
+    for kv in key_values(reply) {
+        let kv = kv?;
+        fill(kv.key, kv.value);
+    }
+    Ok(())
+}
+
+fn text(v: &[u8]) -> String {
+    String::from_utf8_lossy(v).into_owned()
+}
+
+fn number(v: Option<&[u8]>, key: &'static str) -> Result<u32, DecodeError> {
+    let v = v.ok_or(DecodeError::MissingKey(key))?.trim_ascii();
+    if v.is_empty() || v.len() > 9 || !v.iter().all(u8::is_ascii_digit) {
+        return Err(DecodeError::BadNumber(key));
+    }
+    // At most 9 digits: fits in a u32.
+    Ok(v.iter().fold(0u32, |acc, d| acc * 10 + u32::from(d - b'0')))
+}
+
+/// Sensor parameters from `PP`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SensorParams {
+    /// `MODL`: model text.
+    pub model: String,
+    /// `DMIN`: shortest range, mm; smaller values are error codes.
+    pub dmin_mm: u32,
+    /// `DMAX`: longest range, mm.
+    pub dmax_mm: u32,
+    /// `ARES`: steps in a full turn (angular resolution).
+    pub ares: u32,
+    /// `AMIN`: first measured step.
+    pub amin: u32,
+    /// `AMAX`: last measured step.
+    pub amax: u32,
+    /// `AFRT`: step pointing straight ahead.
+    pub afrt: u32,
+    /// `SCAN`: motor speed, rpm (one scan a turn).
+    pub scan_rpm: u32,
+}
+
+impl SensorParams {
+    /// A UST-10LX as a real one reports itself.
+    pub fn ust10lx() -> Self {
+        SensorParams {
+            model: "UST-10LX".to_owned(),
+            dmin_mm: 20,
+            dmax_mm: 30_000,
+            ares: 1440,
+            amin: 0,
+            amax: 1080,
+            afrt: 540,
+            scan_rpm: 2400,
+        }
+    }
+
+    /// Parses and checks a `PP` reply: all of `DMIN`, `DMAX`, `ARES`, `AMIN`,
+    /// `AMAX`, `AFRT`, `SCAN` present and decimal, with `0 < ARES`, `AMIN <=
+    /// AMAX <= 9999`, `DMIN < DMAX` and `SCAN > 0`; `MODL` may be missing.
+    pub fn parse(reply: &Reply<'_>) -> Result<Self, DecodeError> {
+        let mut v: [Option<&[u8]>; 8] = [None; 8];
+        const KEYS: [&str; 8] = [
+            "MODL", "DMIN", "DMAX", "ARES", "AMIN", "AMAX", "AFRT", "SCAN",
+        ];
+        visit(reply, b"PP", |key, value| {
+            if let Some(i) = KEYS.iter().position(|k| k.as_bytes() == key) {
+                if let Some(slot) = v.get_mut(i) {
+                    *slot = Some(value);
+                }
+            }
+        })?;
+        let [modl, dmin, dmax, ares, amin, amax, afrt, scan] = v;
+        let p = SensorParams {
+            model: modl.map(text).unwrap_or_default(),
+            dmin_mm: number(dmin, "DMIN")?,
+            dmax_mm: number(dmax, "DMAX")?,
+            ares: number(ares, "ARES")?,
+            amin: number(amin, "AMIN")?,
+            amax: number(amax, "AMAX")?,
+            afrt: number(afrt, "AFRT")?,
+            scan_rpm: number(scan, "SCAN")?,
+        };
+        let ok = p.ares > 0
+            && p.amin <= p.amax
+            && p.amax <= 9999
+            && p.dmin_mm < p.dmax_mm
+            && p.scan_rpm > 0;
+        if ok {
+            Ok(p)
+        } else {
+            Err(DecodeError::BadParameters)
+        }
+    }
+
+    /// Number of steps from `AMIN` to `AMAX`.
+    pub fn steps(&self) -> usize {
+        // Checked AMIN <= AMAX <= 9999 in parse; saturates otherwise.
+        usize::try_from(self.amax.saturating_sub(self.amin))
+            .unwrap_or(0)
+            .saturating_add(1)
+    }
+
+    /// Angle of step `i`, radians, counter-clockwise positive:
+    /// `(i - AFRT) · 2π / ARES`.
+    pub fn step_angle(&self, step: u32) -> f32 {
+        let d = f64::from(step) - f64::from(self.afrt);
+        (d * core::f64::consts::TAU / f64::from(self.ares.max(1))) as f32
+    }
+
+    /// Beam geometry of a scan of steps `AMIN..=AMAX`: beam 0 is step `AMIN`,
+    /// beams 2π/ARES apart, ranges DMIN..DMAX converted to metres.
+    pub fn beam_geometry(&self) -> BeamGeometry {
+        BeamGeometry {
+            angle_min: self.step_angle(self.amin),
+            angle_increment: (core::f64::consts::TAU / f64::from(self.ares.max(1))) as f32,
+            range_min: self.dmin_mm as f32 * 1e-3,
+            range_max: self.dmax_mm as f32 * 1e-3,
+        }
+    }
+
+    /// Time of one scan, µs (60 s / SCAN rpm).
+    pub fn scan_period_us(&self) -> u64 {
+        60_000_000 / u64::from(self.scan_rpm.max(1))
+    }
+
+    /// Appends the `PP` data lines.
+    pub fn emit(&self, out: &mut Vec<u8>) {
+        emit_key_value(out, b"MODL", self.model.as_bytes());
+        for (k, v) in [
+            (&b"DMIN"[..], self.dmin_mm),
+            (b"DMAX", self.dmax_mm),
+            (b"ARES", self.ares),
+            (b"AMIN", self.amin),
+            (b"AMAX", self.amax),
+            (b"AFRT", self.afrt),
+            (b"SCAN", self.scan_rpm),
+        ] {
+            emit_key_value(out, k, v.to_string().as_bytes());
+        }
+    }
+}
+
+/// Version information from `VV`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct VersionInfo {
+    /// `VEND`: vendor.
+    pub vendor: String,
+    /// `PROD`: product.
+    pub product: String,
+    /// `FIRM`: firmware version.
+    pub firmware: String,
+    /// `PROT`: protocol version, e.g. `SCIP 2.0`.
+    pub protocol: String,
+    /// `SERI`: serial number.
+    pub serial: String,
+}
+
+impl VersionInfo {
+    /// Parses a `VV` reply; every key must be present.
+    pub fn parse(reply: &Reply<'_>) -> Result<Self, DecodeError> {
+        let mut v: [Option<&[u8]>; 5] = [None; 5];
+        const KEYS: [&str; 5] = ["VEND", "PROD", "FIRM", "PROT", "SERI"];
+        visit(reply, b"VV", |key, value| {
+            if let Some(i) = KEYS.iter().position(|k| k.as_bytes() == key) {
+                if let Some(slot) = v.get_mut(i) {
+                    *slot = Some(value);
+                }
+            }
+        })?;
+        let get = |i: usize| -> Result<String, DecodeError> {
+            let key = KEYS.get(i).copied().unwrap_or("?");
+            v.get(i)
+                .copied()
+                .flatten()
+                .map(text)
+                .ok_or(DecodeError::MissingKey(key))
+        };
+        Ok(VersionInfo {
+            vendor: get(0)?,
+            product: get(1)?,
+            firmware: get(2)?,
+            protocol: get(3)?,
+            serial: get(4)?,
+        })
+    }
+
+    /// Appends the `VV` data lines.
+    pub fn emit(&self, out: &mut Vec<u8>) {
+        emit_key_value(out, b"VEND", self.vendor.as_bytes());
+        emit_key_value(out, b"PROD", self.product.as_bytes());
+        emit_key_value(out, b"FIRM", self.firmware.as_bytes());
+        emit_key_value(out, b"PROT", self.protocol.as_bytes());
+        emit_key_value(out, b"SERI", self.serial.as_bytes());
+    }
+}
+
+/// Sensor state from `II`. Only `LASR` and `STAT` are required; the other
+/// fields' formats differ between models, so they are kept as text.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct SensorInfo {
+    /// `MODL`: model.
+    pub model: Option<String>,
+    /// `LASR`: laser state, `ON` or `OFF`.
+    pub laser: String,
+    /// `SCSP`: motor speed text.
+    pub scan_speed: Option<String>,
+    /// `MESM`: measurement mode text.
+    pub measure_mode: Option<String>,
+    /// `SBPS`: link speed text.
+    pub bit_rate: Option<String>,
+    /// `TIME`: sensor clock text.
+    pub time: Option<String>,
+    /// `STAT`: health text.
+    pub status: String,
+}
+
+impl SensorInfo {
+    /// Parses an `II` reply.
+    pub fn parse(reply: &Reply<'_>) -> Result<Self, DecodeError> {
+        let mut info = SensorInfo::default();
+        let (mut laser, mut status) = (None, None);
+        visit(reply, b"II", |key, value| match key {
+            b"MODL" => info.model = Some(text(value)),
+            b"LASR" => laser = Some(text(value)),
+            b"SCSP" => info.scan_speed = Some(text(value)),
+            b"MESM" => info.measure_mode = Some(text(value)),
+            b"SBPS" => info.bit_rate = Some(text(value)),
+            b"TIME" => info.time = Some(text(value)),
+            b"STAT" => status = Some(text(value)),
+            _ => {}
+        })?;
+        info.laser = laser.ok_or(DecodeError::MissingKey("LASR"))?;
+        info.status = status.ok_or(DecodeError::MissingKey("STAT"))?;
+        Ok(info)
+    }
+
+    /// True if `LASR` says the laser is on.
+    pub fn laser_on(&self) -> bool {
+        self.laser.trim().eq_ignore_ascii_case("ON")
+    }
+
+    /// Appends the `II` data lines (the optional ones only if present).
+    pub fn emit(&self, out: &mut Vec<u8>) {
+        let opt = |out: &mut Vec<u8>, k: &[u8], v: &Option<String>| {
+            if let Some(v) = v {
+                emit_key_value(out, k, v.as_bytes());
+            }
+        };
+        opt(out, b"MODL", &self.model);
+        emit_key_value(out, b"LASR", self.laser.as_bytes());
+        opt(out, b"SCSP", &self.scan_speed);
+        opt(out, b"MESM", &self.measure_mode);
+        opt(out, b"SBPS", &self.bit_rate);
+        opt(out, b"TIME", &self.time);
+        emit_key_value(out, b"STAT", self.status.as_bytes());
+    }
+}
+
+/// The reply of the UST's `%ST`. Its keys are not published in the SCIP 2.0
+/// specification, so every pair is kept; [`UstState::get`] looks one up.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct UstState {
+    /// The `KEY:VALUE` pairs, in order, as text.
+    pub pairs: Vec<(String, String)>,
+}
+
+impl UstState {
+    /// Parses a `%ST` reply.
+    pub fn parse(reply: &Reply<'_>) -> Result<Self, DecodeError> {
+        let mut pairs = Vec::new();
+        visit(reply, b"%ST", |k, v| pairs.push((text(k), text(v))))?;
+        Ok(UstState { pairs })
+    }
+
+    /// The value of `key`, if present.
+    pub fn get(&self, key: &str) -> Option<&str> {
+        self.pairs
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
+    }
+
+    /// Appends the `%ST` data lines.
+    pub fn emit(&self, out: &mut Vec<u8>) {
+        for (k, v) in &self.pairs {
+            emit_key_value(out, k.as_bytes(), v.as_bytes());
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scip::emit::{emit_echo, emit_end, emit_status};
+
+    /// The URG-04LX `PP` reply of the SCIP 2.0 specification, byte for byte
+    /// (checksums as printed there, except `MODL`, computed here).
+    #[test]
+    fn parses_the_spec_example() {
+        let mut bytes = b"PP\n00P\n".to_vec();
+        emit_key_value(&mut bytes, b"MODL", b"URG-04LX(Hokuyo Automatic Co.,Ltd.)");
+        bytes.extend_from_slice(
+            b"DMIN:20;4\nDMAX:5600;_\nARES:1024;\\\nAMIN:44;7\nAMAX:725;o\nAFRT:384;6\nSCAN:600;e\n\n",
+        );
+        let reply = Reply::parse(&bytes).unwrap();
+        let p = SensorParams::parse(&reply).unwrap();
+        assert_eq!(p.dmin_mm, 20);
+        assert_eq!(p.dmax_mm, 5600);
+        assert_eq!(p.ares, 1024);
+        assert_eq!((p.amin, p.amax, p.afrt), (44, 725, 384));
+        assert_eq!(p.scan_rpm, 600);
+        assert_eq!(p.steps(), 682);
+        assert_eq!(p.model, "URG-04LX(Hokuyo Automatic Co.,Ltd.)");
+    }
+
+    #[test]
+    fn ust10lx_round_trip_and_geometry() {
+        let p = SensorParams::ust10lx();
+        let mut bytes = Vec::new();
+        emit_echo(&mut bytes, b"PP");
+        emit_status(&mut bytes, Status::Ok);
+        p.emit(&mut bytes);
+        emit_end(&mut bytes);
+        let reply = Reply::parse(&bytes).unwrap();
+        let q = SensorParams::parse(&reply).unwrap();
+        assert_eq!(p, q);
+        assert_eq!(q.steps(), 1081);
+        assert_eq!(q.scan_period_us(), 25_000);
+        let g = q.beam_geometry();
+        let ust = BeamGeometry::UST10LX;
+        assert!((g.angle_min - ust.angle_min).abs() < 1e-6);
+        assert!((g.angle_increment - ust.angle_increment).abs() < 1e-7);
+        assert!((g.range_min - 0.02).abs() < 1e-7);
+        assert!((g.range_max - 30.0).abs() < 1e-4);
+        assert!(q.step_angle(540).abs() < 1e-7);
+    }
+
+    #[test]
+    fn missing_and_bad_keys() {
+        let reply_of = |lines: &[(&[u8], &[u8])]| {
+            let mut b = b"PP\n00P\n".to_vec();
+            for (k, v) in lines {
+                emit_key_value(&mut b, k, v);
+            }
+            b.push(b'\n');
+            b
+        };
+        let b = reply_of(&[(b"DMIN", b"20")]);
+        assert_eq!(
+            SensorParams::parse(&Reply::parse(&b).unwrap()),
+            Err(DecodeError::MissingKey("DMAX"))
+        );
+        let b = reply_of(&[(b"DMIN", b"2x")]);
+        assert_eq!(
+            SensorParams::parse(&Reply::parse(&b).unwrap()),
+            Err(DecodeError::BadNumber("DMIN"))
+        );
+        // Bad checksum on a KEY:VALUE line.
+        assert!(matches!(
+            Reply::parse(b"PP\n00P\nDMIN:20;5\n\n"),
+            Err(DecodeError::BadChecksum { line: 2, .. })
+        ));
+        // A line without ';'.
+        assert_eq!(
+            Reply::parse(b"VV\n00P\nabc\n\n"),
+            Err(DecodeError::BadKeyValue { line: 2 })
+        );
+        // The wrong reply.
+        let b = reply_of(&[]);
+        let r = Reply::parse(&b).unwrap();
+        assert_eq!(VersionInfo::parse(&r), Err(DecodeError::UnexpectedEcho));
+    }
+
+    #[test]
+    fn version_info_and_state() {
+        let vv = VersionInfo {
+            vendor: "Hokuyo Automatic Co., Ltd.".into(),
+            product: "SOKUIKI Sensor UST-10LX".into(),
+            firmware: "1.0".into(),
+            protocol: "SCIP 2.0".into(),
+            serial: "H0000001".into(),
+        };
+        let mut b = b"VV\n00P\n".to_vec();
+        vv.emit(&mut b);
+        b.push(b'\n');
+        assert_eq!(VersionInfo::parse(&Reply::parse(&b).unwrap()), Ok(vv));
+
+        let ii = SensorInfo {
+            laser: "ON".into(),
+            status: "Stable 000 no error.".into(),
+            time: Some("00AB12".into()),
+            ..Default::default()
+        };
+        let mut b = b"II\n00P\n".to_vec();
+        ii.emit(&mut b);
+        b.push(b'\n');
+        let parsed = SensorInfo::parse(&Reply::parse(&b).unwrap()).unwrap();
+        assert!(parsed.laser_on());
+        assert_eq!(parsed, ii);
+
+        let st = UstState {
+            pairs: vec![("STAT".into(), "000 normal".into())],
+        };
+        let mut b = b"%ST\n00P\n".to_vec();
+        st.emit(&mut b);
+        b.push(b'\n');
+        let parsed = UstState::parse(&Reply::parse(&b).unwrap()).unwrap();
+        assert_eq!(parsed.get("STAT"), Some("000 normal"));
+    }
+}
