@@ -33,12 +33,16 @@ pub struct HistogramRowFinder<const N: usize> {
     config: RowFinderConfig,
     table: BeamTable<N>,
     bins: [[LineSums; MAX_BINS]; 2],
-    /// Points kept by the box, path frame (x relative to the box centre), m.
+    /// Points kept by the box, path frame (x relative to the box centre), m:
+    /// left-side points from index 0 up to `left_end`, right-side points from
+    /// `right_start` up to `N` (each beam gives at most one point, so the two
+    /// never meet).
     kept_x: [f32; N],
     kept_y: [f32; N],
-    /// Histogram bin of each kept point; right-side bins are offset by `MAX_BINS`.
+    /// Histogram bin of each kept point.
     kept_bin: [u8; N],
-    kept: usize,
+    left_end: usize,
+    right_start: usize,
     trackers: [SideValidator; 2],
     held: Held,
 }
@@ -74,7 +78,8 @@ impl<const N: usize> HistogramRowFinder<N> {
             kept_x: [0.0; N],
             kept_y: [0.0; N],
             kept_bin: [0; N],
-            kept: 0,
+            left_end: 0,
+            right_start: N,
             trackers: [SideValidator::default(); 2],
             held: Held::initial(&config),
         })
@@ -108,7 +113,7 @@ impl<const N: usize> HistogramRowFinder<N> {
         let x_origin = 0.5 * (x0 + x1);
         let inv_bin = 1.0 / c.bin_width;
         let (r_min, r_max) = (scan.geometry.range_min.max(0.0), scan.geometry.range_max);
-        let mut kept = 0;
+        let (mut left_end, mut right_start) = (0, N);
         for ((&r, &cb), &sb) in ranges.iter().zip(cos).zip(sin) {
             // Written so that NaN fails the test.
             if !(r > r_min && r <= r_max) {
@@ -125,20 +130,32 @@ impl<const N: usize> HistogramRowFinder<N> {
             let k = (ay * inv_bin) as usize;
             if let Some(bin) = self.bins.get_mut(side).and_then(|s| s.get_mut(k)) {
                 bin.push(x - x_origin, y);
-                if let (Some(px), Some(py), Some(pb)) = (
-                    self.kept_x.get_mut(kept),
-                    self.kept_y.get_mut(kept),
-                    self.kept_bin.get_mut(kept),
-                ) {
-                    *px = x - x_origin;
-                    *py = y;
-                    // k < MAX_BINS = 64, so the tag fits in a u8.
-                    *pb = (k + side * MAX_BINS) as u8;
-                    kept += 1;
+                let slot = if side == LEFT {
+                    left_end
+                } else {
+                    right_start.wrapping_sub(1)
+                };
+                if slot >= left_end && slot < right_start {
+                    if let (Some(px), Some(py), Some(pb)) = (
+                        self.kept_x.get_mut(slot),
+                        self.kept_y.get_mut(slot),
+                        self.kept_bin.get_mut(slot),
+                    ) {
+                        *px = x - x_origin;
+                        *py = y;
+                        // k < MAX_BINS = 64 fits in a u8.
+                        *pb = k as u8;
+                        if side == LEFT {
+                            left_end += 1;
+                        } else {
+                            right_start -= 1;
+                        }
+                    }
                 }
             }
         }
-        self.kept = kept;
+        self.left_end = left_end;
+        self.right_start = right_start;
     }
 
     /// Refits the line through the points of bins `[lo, hi)` of `side` that lie
@@ -147,13 +164,17 @@ impl<const N: usize> HistogramRowFinder<N> {
     fn trimmed(&self, side: usize, lo: usize, hi: usize, mut fit: LineFit) -> LineFit {
         let c = &self.config;
         let x_origin = 0.5 * (c.box_x_min + c.box_x_max);
-        let (lo, hi) = (lo + side * MAX_BINS, hi + side * MAX_BINS);
-        let n = self.kept.min(N);
+        let range = if side == LEFT {
+            0..self.left_end
+        } else {
+            self.right_start..N
+        };
         let (xs, ys, bins) = (
-            self.kept_x.get(..n).unwrap_or(&[]),
-            self.kept_y.get(..n).unwrap_or(&[]),
-            self.kept_bin.get(..n).unwrap_or(&[]),
+            self.kept_x.get(range.clone()).unwrap_or(&[]),
+            self.kept_y.get(range.clone()).unwrap_or(&[]),
+            self.kept_bin.get(range).unwrap_or(&[]),
         );
+        let (lo, hi) = (lo as u8, hi as u8);
         for _ in 0..c.trim_passes {
             let gate = (c.trim_sigmas * fit.residual_sd)
                 .clamp(c.trim_floor, c.max_residual_sd.max(c.trim_floor));
@@ -161,8 +182,7 @@ impl<const N: usize> HistogramRowFinder<N> {
             let a = fit.intercept + fit.slope * x_origin;
             let mut sums = LineSums::EMPTY;
             for ((&x, &y), &b) in xs.iter().zip(ys).zip(bins) {
-                let b = usize::from(b);
-                if b >= lo && b < hi && libm::fabsf(y - (a + fit.slope * x)) <= gate {
+                if b >= lo && b < hi && (y - (a + fit.slope * x)).abs() <= gate {
                     sums.push(x, y);
                 }
             }

@@ -68,8 +68,13 @@ impl LineSums {
         self.sxx += x * x;
         self.sxy += x * y;
         self.syy += y * y;
-        self.x_min = self.x_min.min(x);
-        self.x_max = self.x_max.max(x);
+        // Plain comparisons: points are finite here, and `f32::min` pays for NaN.
+        if x < self.x_min {
+            self.x_min = x;
+        }
+        if x > self.x_max {
+            self.x_max = x;
+        }
     }
 
     /// Adds another set of sums with the same origin.
