@@ -29,3 +29,9 @@ pub use error::DecodeError;
 pub use params::{SensorInfo, SensorParams, UstState, VersionInfo};
 pub use status::{CommandFault, Status, StatusError};
 pub use timestamp::StampUnwrapper;
+
+pub mod client;
+pub mod emulator;
+
+pub use client::{ClientConfig, ClientError, ScanMeta, Ust10lx};
+pub use emulator::{EmulatorConfig, EmulatorHandle, Faults, ScanSource, TestPattern};
