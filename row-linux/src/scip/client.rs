@@ -264,8 +264,10 @@ impl Ust10lx {
         if self.conn.is_none() {
             self.open()?;
         }
+        // One deadline for the whole call, however many stray replies come.
+        let deadline = std::time::Instant::now() + self.config.read_timeout;
         for _ in 0..MAX_STRAY_REPLIES {
-            let n = self.next_reply()?;
+            let n = self.next_reply(deadline)?;
             let received = std::time::Instant::now();
             let result = self.take_scan(n, scan, received);
             if let Some(conn) = self.conn.as_mut() {
@@ -330,9 +332,8 @@ impl Ust10lx {
     }
 
     /// Length of the next complete reply at the front of the receive
-    /// buffer, reading more until one is there or the read timeout passes.
-    fn next_reply(&mut self) -> Result<usize, ClientError> {
-        let deadline = std::time::Instant::now() + self.config.read_timeout;
+    /// buffer, reading more until one is there or `deadline` passes.
+    fn next_reply(&mut self, deadline: std::time::Instant) -> Result<usize, ClientError> {
         let result = loop {
             let Some(conn) = self.conn.as_mut() else {
                 return Err(ClientError::Closed);
@@ -468,8 +469,9 @@ impl Ust10lx {
             *e = *b;
         }
         let echo = echo.get(..len).unwrap_or(&[]);
+        let deadline = std::time::Instant::now() + self.config.read_timeout;
         for _ in 0..MAX_STRAY_REPLIES {
-            let n = self.next_reply()?;
+            let n = self.next_reply(deadline)?;
             let conn = self.conn.as_mut().ok_or(ClientError::Closed)?;
             let outcome = match Reply::parse(conn.rx.get(..n).unwrap_or(&[])) {
                 Ok(r) if r.echo() == echo => Some(match r.status() {

@@ -275,6 +275,10 @@ struct Server {
     ranges: Vec<f32>,
     intensities: Vec<u32>,
     out: Vec<u8>,
+    echo: Vec<u8>,
+    /// Per-value buffers for `ME`/`GE` replies.
+    value_ranges: Vec<u32>,
+    value_intensities: Vec<u32>,
 }
 
 /// What the connection loop does after handling input or a scan.
@@ -302,6 +306,9 @@ impl Server {
             ranges: vec![f32::NAN; steps],
             intensities: vec![0; steps],
             out: Vec::with_capacity(16 * 1024),
+            echo: Vec::with_capacity(32),
+            value_ranges: Vec::with_capacity(steps),
+            value_intensities: Vec::with_capacity(steps),
         }
     }
 
@@ -389,7 +396,10 @@ impl Server {
             Some(r) => r.saturating_sub(1),
             None => 0,
         };
-        let mut echo = st.echo_head.clone();
+        // Reuse the echo buffer: no allocation per scan.
+        let mut echo = std::mem::take(&mut self.echo);
+        echo.clear();
+        echo.extend_from_slice(&st.echo_head);
         echo.push(b'0' + remaining / 10 % 10);
         echo.push(b'0' + remaining % 10);
         echo.extend_from_slice(&st.echo_tail);
@@ -416,6 +426,7 @@ impl Server {
                 corrupt_first_data_checksum(&mut self.out);
             }
         }
+        self.echo = echo;
         if every(faults.close_mid_scan_every) {
             let half = self.out.get(..self.out.len() / 2).unwrap_or(&[]);
             stream.write_all(half)?;
@@ -454,8 +465,21 @@ impl Server {
                 .unwrap_or((NO_RETURN_MM, 0))
         });
         if intensity {
-            let (r, i): (Vec<u32>, Vec<u32>) = values.unzip();
-            emit_scan(&mut self.out, echo, status, stamp, r, Some(i));
+            // Reused buffers: no allocation per scan once they have grown.
+            self.value_ranges.clear();
+            self.value_intensities.clear();
+            for (r, i) in values {
+                self.value_ranges.push(r);
+                self.value_intensities.push(i);
+            }
+            emit_scan(
+                &mut self.out,
+                echo,
+                status,
+                stamp,
+                self.value_ranges.iter().copied(),
+                Some(self.value_intensities.iter().copied()),
+            );
         } else {
             emit_scan(
                 &mut self.out,

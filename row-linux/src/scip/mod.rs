@@ -9,6 +9,10 @@
 //!   **No function of the codec panics, whatever the bytes**: every fault is a
 //!   typed [`DecodeError`], and once a view is checked its accessors cannot
 //!   fail.
+//! - [`client`]: [`Ust10lx`], the UST-10LX over TCP, with start-up,
+//!   resynchronisation after bad bytes and reconnection with back-off.
+//! - [`emulator`]: a virtual UST-10LX server fed by a [`ScanSource`], with
+//!   fault injection for tests.
 //!
 //! Units: ranges in mm on the wire and metres in [`row_core::Scan`]; sensor
 //! time stamps in ms; angles in radians.
