@@ -373,3 +373,31 @@ fn a_decode_error_names_the_fault() {
     assert!(matches!(err, DecodeError::BadChecksum { line: 1, .. }));
     assert!(err.to_string().contains("checksum"));
 }
+
+#[test]
+fn the_client_recovers_when_the_sensor_comes_back() {
+    within(Duration::from_secs(20), || {
+        let emu = emulator(Faults::default(), 200.0, 0);
+        let addr = emu.local_addr();
+        let mut client = Ust10lx::new(client_config(addr));
+        let mut scan: Scan<BEAMS> = Scan::default();
+        client.read_scan(&mut scan).expect("first scan");
+        emu.stop();
+        // The sensor is gone: errors, each returned promptly.
+        let mut failures = 0;
+        while client.read_scan(&mut scan).is_ok() {
+            failures += 1;
+            assert!(failures < 10, "scans after the server stopped");
+        }
+        assert!(!client.is_connected());
+        // The same address comes back (std sets SO_REUSEADDR on Unix).
+        let mut cfg = EmulatorConfig::new(addr);
+        cfg.scan_rate_hz = 200.0;
+        let _emu = emulator::start(cfg, TestPattern).expect("restarts on the same port");
+        let meta = (0..20)
+            .find_map(|_| client.read_scan(&mut scan).ok())
+            .expect("scans again after the restart");
+        assert_matches_pattern(&scan, meta.raw_stamp_ms);
+        assert_eq!(client.connects(), 2);
+    });
+}
