@@ -1,1 +1,49 @@
-//! Simulated corn field.
+//! # row-sim
+//!
+//! A closed-loop simulator of a compact robot following a corn row, faithful
+//! enough that the reference paper's field findings reproduce in it (DESIGN
+//! §6). A field file ([`FieldSpec`]) and a seed generate a [`Field`]: rows of
+//! stalks with leaves, gaps, curves, weeds, lodged and fallen stalks. The
+//! simulated UST-10LX ([`SimLidar`]), gyro ([`SimGyro`]), wheel odometry
+//! ([`SimOdometry`]) and PWM motors ([`Robot`]) implement the row-hal traits,
+//! and row-hal's `Navigator` runs a named row-core pipeline on them,
+//! unmodified. [`run()`] scores one run the paper's way (interventions by
+//! cause, distance per intervention); [`run_trial`] runs many on all cores;
+//! [`paper_suite`] is the paper's set of scenarios.
+//!
+//! Everything is deterministic: the same spec, seed and options give the same
+//! [`RunResult`], bit for bit.
+
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
+pub mod field;
+pub mod field_file;
+pub mod geometry;
+pub mod imu;
+pub mod layout;
+pub mod lidar;
+pub mod odometry;
+pub mod raycast;
+pub mod robot;
+pub mod run;
+pub mod scoring;
+pub mod suite;
+pub mod summary;
+pub mod trial;
+
+pub use field::{Field, FieldGeometry, Stalk};
+pub use field_file::{
+    Border, Curve, FieldFileError, FieldSpec, Gap, GapsEvery, LidarSpec, RobotSpec, Side,
+};
+pub use imu::SimGyro;
+pub use lidar::SimLidar;
+pub use odometry::SimOdometry;
+pub use raycast::Scene;
+pub use robot::{MotorChannel, Robot, RobotParams};
+pub use row_core::PipelineName;
+pub use run::{run, run_on, InterventionEvent, RunOptions, RunResult, SimError, TracePoint};
+pub use scoring::{Cause, Interventions, Rmse, Trigger};
+pub use suite::{paper_suite, scenario, SCENARIOS};
+pub use summary::{format_table, summarize, SummaryRow};
+pub use trial::{jobs, run_trial, Job, Progress};

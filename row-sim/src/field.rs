@@ -1,0 +1,342 @@
+//! A generated field: every stalk, leaf, weed and fallen stalk of one lane and
+//! its neighbours, drawn from a [`FieldSpec`] and a seed, with the two spatial
+//! indexes the simulator needs (what the LiDAR sees at scan height, what the
+//! robot's body can touch).
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal, Poisson};
+use serde::Serialize;
+
+use crate::field_file::FieldSpec;
+use crate::geometry::{Circle, Segment};
+use crate::layout::{GapZone, Layout};
+use crate::raycast::Scene;
+
+/// Cell size of the spatial indexes, metres: about two plants of a row per
+/// cell, so a beam tests a handful of objects per cell.
+const CELL: f32 = 0.2;
+
+/// A deterministic random stream for one purpose of one run.
+pub fn stream(seed: u64, name: &str, purpose: u64) -> ChaCha8Rng {
+    // FNV-1a of the scenario name, so different scenarios with the same seed
+    // get different fields, and one scenario at different rates the same one.
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in name.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    let mixed = seed
+        .wrapping_mul(0x9e37_79b9_7f4a_7c15)
+        .wrapping_add(h)
+        .wrapping_add(purpose.wrapping_mul(0xd1b5_4a32_d192_ed03));
+    ChaCha8Rng::seed_from_u64(mixed)
+}
+
+/// One plant's stalk.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Stalk {
+    /// Where it stands on the ground: what the robot's body can touch.
+    pub base: Circle,
+    /// Where it crosses the scan plane (moved into the lane if lodged).
+    pub scan: Circle,
+    /// Row index (±1: the lane's own rows; see [`crate::layout::RowLine`]).
+    pub row: i32,
+    /// Leans into the lane at scan height.
+    pub lodged: bool,
+}
+
+/// Everything in a field, for a top-down picture. World frame, metres.
+#[derive(Clone, Debug, Serialize)]
+pub struct FieldGeometry {
+    /// Lane length, metres.
+    pub length: f32,
+    /// Nominal row spacing, metres.
+    pub lane_width: f32,
+    /// The lane's centreline, every 0.5 m.
+    pub centreline: Vec<(f32, f32)>,
+    /// The lane's left and right row lines (planting lines), every 0.5 m.
+    pub row_lines: [Vec<(f32, f32)>; 2],
+    /// All stalks.
+    pub stalks: Vec<Stalk>,
+    /// Leaves crossing the scan plane.
+    pub leaves: Vec<Segment>,
+    /// Weed and grass stems.
+    pub weed_stems: Vec<Circle>,
+    /// Weed leaves and grass blades.
+    pub weed_blades: Vec<Segment>,
+    /// Fallen stalks.
+    pub fallen: Vec<Segment>,
+    /// Gap zones along the lane.
+    pub gaps: Vec<GapZone>,
+}
+
+/// A generated field.
+#[derive(Clone, Debug)]
+pub struct Field {
+    /// The spec it was generated from.
+    pub spec: FieldSpec,
+    /// Centreline, rows and gaps.
+    pub layout: Layout,
+    /// All stalks.
+    pub stalks: Vec<Stalk>,
+    /// Leaves crossing the scan plane.
+    pub leaves: Vec<Segment>,
+    /// Weed and grass stems.
+    pub weed_stems: Vec<Circle>,
+    /// Weed leaves and grass blades.
+    pub weed_blades: Vec<Segment>,
+    /// Fallen stalks (in the scan plane and obstacles for the body).
+    pub fallen: Vec<Segment>,
+    scan_scene: Scene,
+    body_scene: Scene,
+}
+
+fn uniform(rng: &mut impl Rng, r: [f32; 2]) -> f32 {
+    if r[1] > r[0] {
+        rng.random_range(r[0]..=r[1])
+    } else {
+        r[0]
+    }
+}
+
+fn poisson(rng: &mut impl Rng, mean: f32) -> u32 {
+    if mean <= 0.0 {
+        return 0;
+    }
+    match Poisson::new(f64::from(mean)) {
+        Ok(p) => p.sample(rng) as u32,
+        Err(_) => 0,
+    }
+}
+
+impl Field {
+    /// Generates the field of `spec` for `seed`.
+    pub fn generate(spec: &FieldSpec, seed: u64) -> Field {
+        let mut rng = stream(seed, &spec.name, 1);
+        let layout = Layout::new(spec, &mut rng);
+        let lw = spec.lane_width;
+        let spacing_noise = Normal::new(0.0f32, spec.plant_spacing_sd.max(0.0)).ok();
+        let jitter = Normal::new(0.0f32, spec.plant_jitter.max(0.0)).ok();
+        let mut stalks = Vec::new();
+        let mut leaves = Vec::new();
+        let (s_begin, s_end) = (-1.0f32, spec.length + 3.0);
+        for row in layout.rows() {
+            let mut s = s_begin + rng.random_range(0.0..spec.plant_spacing);
+            while s < s_end {
+                let here = s;
+                let step = spec.plant_spacing + spacing_noise.map_or(0.0, |n| n.sample(&mut rng));
+                s += step.max(0.25 * spec.plant_spacing).max(0.01);
+                if layout.in_gap(row, here) {
+                    continue;
+                }
+                if spec.missing_prob > 0.0 && rng.random::<f32>() < spec.missing_prob {
+                    continue;
+                }
+                let offset =
+                    layout.row_offset(row, here) + jitter.map_or(0.0, |n| n.sample(&mut rng));
+                let (x, y) = layout.point(here, offset);
+                let r = 0.5 * uniform(&mut rng, spec.stalk_diameter);
+                let base = Circle { x, y, r };
+                // Toward the robot's lane for its own rows; either way for neighbours.
+                let inward = if row.index.abs() == 1 {
+                    -(row.index.signum() as f32)
+                } else if rng.random::<bool>() {
+                    1.0
+                } else {
+                    -1.0
+                };
+                let lodged = spec.lodging_prob > 0.0 && rng.random::<f32>() < spec.lodging_prob;
+                let scan = if lodged {
+                    let shift = uniform(&mut rng, spec.lodging_shift);
+                    let along = rng.random_range(-0.05..0.05);
+                    let (sx, sy) = layout.point(here + along, offset + inward * shift);
+                    Circle { x: sx, y: sy, r }
+                } else {
+                    base
+                };
+                stalks.push(Stalk {
+                    base,
+                    scan,
+                    row: row.index,
+                    lodged,
+                });
+                let theta = layout.centre(here).theta;
+                for _ in 0..poisson(&mut rng, spec.leaves_per_plant) {
+                    // Leaves grow on both sides of the stalk; one pointing into
+                    // a lane crosses it at any angle from the row direction.
+                    let side = if rng.random::<bool>() {
+                        inward
+                    } else {
+                        -inward
+                    };
+                    let angle = rng.random_range(10f32.to_radians()..170f32.to_radians());
+                    let dir = theta + side * angle;
+                    let start = rng.random_range(0.0..0.12f32);
+                    let len = uniform(&mut rng, spec.leaf_length);
+                    let (ux, uy) = (dir.cos(), dir.sin());
+                    leaves.push(Segment {
+                        ax: scan.x + ux * (scan.r + start),
+                        ay: scan.y + uy * (scan.r + start),
+                        bx: scan.x + ux * (scan.r + start + len),
+                        by: scan.y + uy * (scan.r + start + len),
+                    });
+                }
+            }
+        }
+        // Weeds and grass inside the lane: stems (circles) and blades (segments).
+        let mut weed_stems = Vec::new();
+        let mut weed_blades = Vec::new();
+        let area = spec.length * lw;
+        for _ in 0..poisson(&mut rng, spec.weeds_per_m2 * area) {
+            let s = rng.random_range(0.0..spec.length);
+            let (left, right) = layout.lane_rows(s);
+            let margin = 0.04;
+            if left - right <= 2.0 * margin {
+                continue;
+            }
+            let d = rng.random_range(right + margin..left - margin);
+            let (x, y) = layout.point(s, d);
+            if rng.random::<f32>() < 0.6 {
+                weed_stems.push(Circle {
+                    x,
+                    y,
+                    r: 0.5 * rng.random_range(0.005..0.03f32),
+                });
+            } else {
+                let a = rng.random_range(0.0..std::f32::consts::TAU);
+                let l = rng.random_range(0.05..0.25f32);
+                let (hx, hy) = (0.5 * l * a.cos(), 0.5 * l * a.sin());
+                weed_blades.push(Segment {
+                    ax: x - hx,
+                    ay: y - hy,
+                    bx: x + hx,
+                    by: y + hy,
+                });
+            }
+        }
+        // Fallen stalks: broken at the base, lying along a row and into the
+        // lane, propped up by neighbours at scan height.
+        let mut fallen = Vec::new();
+        for _ in 0..poisson(&mut rng, spec.fallen_stalks_per_100m * spec.length / 100.0) {
+            let s = rng.random_range(0.0..spec.length);
+            let left_side = rng.random::<bool>();
+            let (left, right) = layout.lane_rows(s);
+            let (row_off, inward) = if left_side {
+                (left, -1.0)
+            } else {
+                (right, 1.0)
+            };
+            let (x, y) = layout.point(s, row_off);
+            let theta = layout.centre(s).theta;
+            let forward = if rng.random::<bool>() {
+                0.0
+            } else {
+                std::f32::consts::PI
+            };
+            let alpha = rng.random_range(5f32.to_radians()..30f32.to_radians());
+            let intrusion = rng.random_range(0.05..0.25f32);
+            let len = (intrusion / alpha.sin()).min(2.0);
+            // Angle into the lane relative to the chosen direction along it.
+            let turn = if forward == 0.0 { inward } else { -inward };
+            let dir = theta + forward + turn * alpha;
+            fallen.push(Segment {
+                ax: x,
+                ay: y,
+                bx: x + len * dir.cos(),
+                by: y + len * dir.sin(),
+            });
+        }
+        let mut scan_circles: Vec<Circle> = stalks.iter().map(|s| s.scan).collect();
+        scan_circles.extend_from_slice(&weed_stems);
+        let mut scan_segments = leaves.clone();
+        scan_segments.extend_from_slice(&weed_blades);
+        scan_segments.extend_from_slice(&fallen);
+        let scan_scene = Scene::new(scan_circles, scan_segments, CELL);
+        let body_scene = Scene::new(
+            stalks.iter().map(|s| s.base).collect(),
+            fallen.clone(),
+            CELL,
+        );
+        Field {
+            spec: spec.clone(),
+            layout,
+            stalks,
+            leaves,
+            weed_stems,
+            weed_blades,
+            fallen,
+            scan_scene,
+            body_scene,
+        }
+    }
+
+    /// What the LiDAR sees: stalks at scan height, leaves, weeds, fallen stalks.
+    pub fn scan_scene(&self) -> &Scene {
+        &self.scan_scene
+    }
+
+    /// What the robot's body can touch: stalk bases and fallen stalks. Leaves,
+    /// grass and weeds bend away; a lodged stalk is pushed aside above the
+    /// ground, so only its base counts.
+    pub fn body_scene(&self) -> &Scene {
+        &self.body_scene
+    }
+
+    /// Copies of every object, for drawing.
+    pub fn geometry(&self) -> FieldGeometry {
+        let step = 0.5;
+        let n = (self.layout.length / step).ceil() as usize;
+        let mut lines = [Vec::new(), Vec::new()];
+        for k in 0..=n {
+            let s = (k as f32 * step).min(self.layout.length);
+            let (l, r) = self.layout.lane_rows(s);
+            lines[0].push(self.layout.point(s, l));
+            lines[1].push(self.layout.point(s, r));
+        }
+        FieldGeometry {
+            length: self.layout.length,
+            lane_width: self.layout.lane_width,
+            centreline: self.layout.centreline(step),
+            row_lines: lines,
+            stalks: self.stalks.clone(),
+            leaves: self.leaves.clone(),
+            weed_stems: self.weed_stems.clone(),
+            weed_blades: self.weed_blades.clone(),
+            fallen: self.fallen.clone(),
+            gaps: self.layout.gaps().to_vec(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::field_file::{Gap, Side};
+
+    #[test]
+    fn rows_are_planted_at_the_spacing_with_gaps_empty() {
+        let spec = FieldSpec {
+            length: 50.0,
+            gaps: vec![Gap {
+                at: 20.0,
+                length: 2.0,
+                side: Side::Left,
+            }],
+            ..Default::default()
+        };
+        let f = Field::generate(&spec, 3);
+        let left: Vec<&Stalk> = f.stalks.iter().filter(|s| s.row == 1).collect();
+        // 54 m of row at 0.1 m, minus the 2 m gap.
+        assert!((500..560).contains(&left.len()), "{}", left.len());
+        let in_gap = |st: &Stalk| {
+            let (s, _) = f.layout.project(st.base.x, st.base.y, st.base.x);
+            (20.0..22.0).contains(&s)
+        };
+        assert_eq!(left.iter().filter(|s| in_gap(s)).count(), 0);
+        assert!(f.stalks.iter().filter(|s| s.row == -1).any(in_gap));
+        // Same seed, same field; another seed, another field.
+        assert_eq!(Field::generate(&spec, 3).stalks, f.stalks);
+        assert_ne!(Field::generate(&spec, 4).stalks, f.stalks);
+    }
+}

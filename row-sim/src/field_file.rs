@@ -1,0 +1,833 @@
+//! Field files: the TOML description of a lane (DESIGN §6, CONTRACT keys).
+//!
+//! Every key is optional and defaults to the documented value. Reading a file
+//! checks it in three steps, each failure naming the key at fault:
+//! 1. TOML syntax;
+//! 2. the key schema (unknown keys, wrong types), walked by hand so the
+//!    message carries the dotted key path (`lidar.rate`, `gap[2].side`);
+//! 3. the values ([`FieldSpec::validate`]): lengths positive, ranges ordered,
+//!    probabilities in `[0, 1]`, `rows >= 2`, curves no tighter than the
+//!    robot can turn, gaps and curves inside the lane, rates positive.
+//!
+//! [`FieldSpec`] itself deserialises with `deny_unknown_fields`, so a spec
+//! built by serde from any other format gets the same key discipline.
+
+use serde::{Deserialize, Serialize};
+
+/// Tightest curve radius the robot follows, metres: a skid steer at 0.7 m/s
+/// and the controller's 1.5 rad/s limit turns on ~0.5 m, but the perception
+/// assumes parallel rows over its 1.9 m box, so curves below 1 m are refused.
+pub const MIN_CURVE_RADIUS: f32 = 1.0;
+
+/// Which side of a lane a gap or border is on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Side {
+    /// Both rows.
+    Both,
+    /// The left row only.
+    Left,
+    /// The right row only.
+    Right,
+}
+
+/// Which side of the lane has no neighbour rows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Border {
+    /// Neighbour rows on both sides.
+    #[default]
+    None,
+    /// No neighbour rows on the left (the lane is at the field's left edge).
+    Left,
+    /// No neighbour rows on the right.
+    Right,
+}
+
+/// A planned gap: plants removed over `length` metres from `at`.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Gap {
+    /// Start, metres from the lane start.
+    pub at: f32,
+    /// Length along the lane, metres.
+    pub length: f32,
+    /// Rows affected.
+    pub side: Side,
+}
+
+impl Default for Gap {
+    fn default() -> Self {
+        Gap {
+            at: 40.0,
+            length: 1.0,
+            side: Side::Both,
+        }
+    }
+}
+
+/// Periodic gaps: planted sections of `section` metres separated by `gap`
+/// metres of bare ground across every row (research plots and their alleys).
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GapsEvery {
+    /// Planted length, metres.
+    pub section: f32,
+    /// Gap between sections, metres.
+    pub gap: f32,
+}
+
+impl Default for GapsEvery {
+    fn default() -> Self {
+        GapsEvery {
+            section: 5.0,
+            gap: 0.5,
+        }
+    }
+}
+
+/// An arc of the lane's centreline.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Curve {
+    /// Start, metres from the lane start.
+    pub at: f32,
+    /// Arc length, metres.
+    pub length: f32,
+    /// Radius, metres; positive turns left, negative right.
+    pub radius: f32,
+}
+
+impl Default for Curve {
+    fn default() -> Self {
+        Curve {
+            at: 150.0,
+            length: 25.0,
+            radius: 8.0,
+        }
+    }
+}
+
+/// The `[robot]` table.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobotSpec {
+    /// Commanded forward speed, m/s.
+    pub speed: f32,
+}
+
+impl Default for RobotSpec {
+    fn default() -> Self {
+        RobotSpec { speed: 0.7 }
+    }
+}
+
+/// The `[lidar]` table.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LidarSpec {
+    /// Scan rate, Hz.
+    pub rate: f32,
+    /// Gaussian range noise, standard deviation, metres.
+    pub range_noise: f32,
+    /// Chance that a beam returns nothing.
+    pub dropout: f32,
+    /// Longest usable range, metres (no return beyond).
+    pub max_range: f32,
+}
+
+impl Default for LidarSpec {
+    fn default() -> Self {
+        LidarSpec {
+            rate: 40.0,
+            range_noise: 0.013,
+            dropout: 0.01,
+            max_range: 10.0,
+        }
+    }
+}
+
+/// A field: the lane the robot drives and everything around it. Field files
+/// deserialise into it; every key has the documented default.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FieldSpec {
+    /// Scenario name.
+    pub name: String,
+    /// Lane length, metres.
+    pub length: f32,
+    /// Nominal row spacing, metres.
+    pub lane_width: f32,
+    /// Standard deviation of the slow along-lane variation of the row spacing, metres.
+    pub lane_width_sd: f32,
+    /// Rows modelled (>= 2); the robot's lane is in the middle.
+    pub rows: u32,
+    /// Mean spacing of plants along a row, metres.
+    pub plant_spacing: f32,
+    /// Standard deviation of the plant spacing, metres.
+    pub plant_spacing_sd: f32,
+    /// Lateral placement error of plants, standard deviation, metres.
+    pub plant_jitter: f32,
+    /// Stalk diameter at scan height, uniform range `[min, max]`, metres.
+    pub stalk_diameter: [f32; 2],
+    /// Chance that a plant is absent.
+    pub missing_prob: f32,
+    /// Chance that a stalk leans into the lane at scan height.
+    pub lodging_prob: f32,
+    /// How far a lodged stalk leans at scan height, uniform range, metres.
+    pub lodging_shift: [f32; 2],
+    /// Mean number of leaves per plant crossing the scan plane.
+    pub leaves_per_plant: f32,
+    /// Length of a leaf's cut through the scan plane, uniform range, metres.
+    pub leaf_length: [f32; 2],
+    /// Weeds and grass inside the lane, per square metre.
+    pub weeds_per_m2: f32,
+    /// Fallen stalks per 100 m of lane.
+    pub fallen_stalks_per_100m: f32,
+    /// Chance per scan that pitching puts the ground into the scan plane.
+    pub ground_hits_prob: f32,
+    /// Side without neighbour rows.
+    pub border: Border,
+    /// Planned gaps (`[[gap]]`).
+    #[serde(rename = "gap")]
+    pub gaps: Vec<Gap>,
+    /// Periodic gaps (`[gaps_every]`).
+    pub gaps_every: Option<GapsEvery>,
+    /// Curves (`[[curve]]`).
+    #[serde(rename = "curve")]
+    pub curves: Vec<Curve>,
+    /// The robot.
+    pub robot: RobotSpec,
+    /// The LiDAR.
+    pub lidar: LidarSpec,
+}
+
+impl Default for FieldSpec {
+    fn default() -> Self {
+        FieldSpec {
+            name: "my-field".into(),
+            length: 220.0,
+            lane_width: 0.76,
+            lane_width_sd: 0.03,
+            rows: 4,
+            plant_spacing: 0.10,
+            plant_spacing_sd: 0.03,
+            plant_jitter: 0.02,
+            stalk_diameter: [0.018, 0.030],
+            missing_prob: 0.0,
+            lodging_prob: 0.0,
+            lodging_shift: [0.05, 0.20],
+            leaves_per_plant: 0.5,
+            leaf_length: [0.10, 0.45],
+            weeds_per_m2: 0.0,
+            fallen_stalks_per_100m: 0.0,
+            ground_hits_prob: 0.0,
+            border: Border::None,
+            gaps: Vec::new(),
+            gaps_every: None,
+            curves: Vec::new(),
+            robot: RobotSpec::default(),
+            lidar: LidarSpec::default(),
+        }
+    }
+}
+
+/// A field file or spec that cannot be used. Its `Display` is one sentence
+/// naming the key (the caller adds the file name).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FieldFileError {
+    /// The dotted key at fault (`lidar.rate`, `gap[1].side`), empty for a
+    /// syntax error of the file as a whole.
+    pub key: String,
+    /// What is wrong, as the end of a sentence.
+    pub problem: String,
+}
+
+impl FieldFileError {
+    fn new(key: impl Into<String>, problem: impl Into<String>) -> Self {
+        FieldFileError {
+            key: key.into(),
+            problem: problem.into(),
+        }
+    }
+}
+
+impl core::fmt::Display for FieldFileError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        if self.key.is_empty() {
+            write!(f, "{}", self.problem)
+        } else {
+            write!(f, "key `{}` {}", self.key, self.problem)
+        }
+    }
+}
+
+impl std::error::Error for FieldFileError {}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Kind {
+    Number,
+    Integer,
+    Text,
+    Range,
+    Table(&'static [(&'static str, Kind)]),
+    ArrayOfTables(&'static [(&'static str, Kind)]),
+}
+
+const GAP_KEYS: &[(&str, Kind)] = &[
+    ("at", Kind::Number),
+    ("length", Kind::Number),
+    ("side", Kind::Text),
+];
+const GAPS_EVERY_KEYS: &[(&str, Kind)] = &[("section", Kind::Number), ("gap", Kind::Number)];
+const CURVE_KEYS: &[(&str, Kind)] = &[
+    ("at", Kind::Number),
+    ("length", Kind::Number),
+    ("radius", Kind::Number),
+];
+const ROBOT_KEYS: &[(&str, Kind)] = &[("speed", Kind::Number)];
+const LIDAR_KEYS: &[(&str, Kind)] = &[
+    ("rate", Kind::Number),
+    ("range_noise", Kind::Number),
+    ("dropout", Kind::Number),
+    ("max_range", Kind::Number),
+];
+const TOP_KEYS: &[(&str, Kind)] = &[
+    ("name", Kind::Text),
+    ("length", Kind::Number),
+    ("lane_width", Kind::Number),
+    ("lane_width_sd", Kind::Number),
+    ("rows", Kind::Integer),
+    ("plant_spacing", Kind::Number),
+    ("plant_spacing_sd", Kind::Number),
+    ("plant_jitter", Kind::Number),
+    ("stalk_diameter", Kind::Range),
+    ("missing_prob", Kind::Number),
+    ("lodging_prob", Kind::Number),
+    ("lodging_shift", Kind::Range),
+    ("leaves_per_plant", Kind::Number),
+    ("leaf_length", Kind::Range),
+    ("weeds_per_m2", Kind::Number),
+    ("fallen_stalks_per_100m", Kind::Number),
+    ("ground_hits_prob", Kind::Number),
+    ("border", Kind::Text),
+    ("gap", Kind::ArrayOfTables(GAP_KEYS)),
+    ("gaps_every", Kind::Table(GAPS_EVERY_KEYS)),
+    ("curve", Kind::ArrayOfTables(CURVE_KEYS)),
+    ("robot", Kind::Table(ROBOT_KEYS)),
+    ("lidar", Kind::Table(LIDAR_KEYS)),
+];
+
+fn describe(v: &toml::Value) -> &'static str {
+    match v {
+        toml::Value::String(_) => "a string",
+        toml::Value::Integer(_) => "an integer",
+        toml::Value::Float(_) => "a number",
+        toml::Value::Boolean(_) => "a boolean",
+        toml::Value::Datetime(_) => "a date",
+        toml::Value::Array(_) => "an array",
+        toml::Value::Table(_) => "a table",
+    }
+}
+
+fn is_number(v: &toml::Value) -> bool {
+    matches!(v, toml::Value::Integer(_) | toml::Value::Float(_))
+}
+
+fn check_table(
+    table: &toml::Table,
+    schema: &[(&'static str, Kind)],
+    prefix: &str,
+) -> Result<(), FieldFileError> {
+    for (key, value) in table {
+        let path = if prefix.is_empty() {
+            key.clone()
+        } else {
+            format!("{prefix}.{key}")
+        };
+        let Some((_, kind)) = schema.iter().find(|(k, _)| k == key) else {
+            let known: Vec<&str> = schema.iter().map(|(k, _)| *k).collect();
+            return Err(FieldFileError::new(
+                path,
+                format!("is not a known key (known here: {})", known.join(", ")),
+            ));
+        };
+        let wrong = |expected: &str| {
+            FieldFileError::new(
+                path.clone(),
+                format!("must be {expected}, not {}", describe(value)),
+            )
+        };
+        match *kind {
+            Kind::Number if !is_number(value) => return Err(wrong("a number")),
+            Kind::Integer if !matches!(value, toml::Value::Integer(_)) => {
+                return Err(wrong("an integer"))
+            }
+            Kind::Text if !matches!(value, toml::Value::String(_)) => {
+                return Err(wrong("a string"))
+            }
+            Kind::Range => {
+                let ok = value
+                    .as_array()
+                    .is_some_and(|a| a.len() == 2 && a.iter().all(is_number));
+                if !ok {
+                    return Err(wrong("a range of two numbers `[min, max]`"));
+                }
+            }
+            Kind::Table(sub) => match value.as_table() {
+                Some(t) => check_table(t, sub, &path)?,
+                None => return Err(wrong("a table")),
+            },
+            Kind::ArrayOfTables(sub) => {
+                let Some(items) = value.as_array() else {
+                    return Err(wrong("an array of tables"));
+                };
+                for (i, item) in items.iter().enumerate() {
+                    let p = format!("{path}[{i}]");
+                    match item.as_table() {
+                        Some(t) => check_table(t, sub, &p)?,
+                        None => {
+                            return Err(FieldFileError::new(
+                                p,
+                                format!("must be a table, not {}", describe(item)),
+                            ))
+                        }
+                    }
+                }
+            }
+            _ => {}
+        }
+        // Enumerated strings.
+        if let Some(s) = value.as_str() {
+            let allowed: &[&str] = match key.as_str() {
+                "side" => &["both", "left", "right"],
+                "border" => &["none", "left", "right"],
+                _ => &[],
+            };
+            if !allowed.is_empty() && !allowed.contains(&s) {
+                return Err(FieldFileError::new(
+                    path,
+                    format!("must be one of {}, not \"{s}\"", allowed.join(", ")),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+impl FieldSpec {
+    /// Parses and validates a field file's text.
+    pub fn from_toml_str(text: &str) -> Result<FieldSpec, FieldFileError> {
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+            FieldFileError::new("", format!("is not valid TOML: {}", e.message()))
+        })?;
+        check_table(&table, TOP_KEYS, "")?;
+        let spec: FieldSpec = toml::from_str(text)
+            .map_err(|e: toml::de::Error| FieldFileError::new("", e.message().to_string()))?;
+        spec.validate()?;
+        Ok(spec)
+    }
+
+    /// Reads a field file. An I/O failure is reported as an error without a key.
+    pub fn load(path: &std::path::Path) -> Result<FieldSpec, FieldFileError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| FieldFileError::new("", format!("cannot be read: {e}")))?;
+        FieldSpec::from_toml_str(&text)
+    }
+
+    /// Lane width at its narrowest plausible point is positive and rows fit.
+    /// Checks every value; names the first bad key.
+    pub fn validate(&self) -> Result<(), FieldFileError> {
+        fn positive(key: &str, v: f32) -> Result<(), FieldFileError> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(FieldFileError::new(
+                    key,
+                    format!("must be greater than 0, not {v}"),
+                ))
+            }
+        }
+        fn non_negative(key: &str, v: f32) -> Result<(), FieldFileError> {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(FieldFileError::new(
+                    key,
+                    format!("must not be negative, not {v}"),
+                ))
+            }
+        }
+        fn probability(key: &str, v: f32) -> Result<(), FieldFileError> {
+            if v.is_finite() && (0.0..=1.0).contains(&v) {
+                Ok(())
+            } else {
+                Err(FieldFileError::new(
+                    key,
+                    format!("is a probability and must lie between 0 and 1, not {v}"),
+                ))
+            }
+        }
+        fn range(key: &str, r: [f32; 2], allow_zero: bool) -> Result<(), FieldFileError> {
+            let [a, b] = r;
+            let ok_low = if allow_zero { a >= 0.0 } else { a > 0.0 };
+            if !(a.is_finite() && b.is_finite() && ok_low) {
+                let bound = if allow_zero {
+                    "not be negative"
+                } else {
+                    "be greater than 0"
+                };
+                return Err(FieldFileError::new(
+                    key,
+                    format!("must {bound}, not [{a}, {b}]"),
+                ));
+            }
+            if a > b {
+                return Err(FieldFileError::new(
+                    key,
+                    format!("is a range whose minimum {a} exceeds its maximum {b}"),
+                ));
+            }
+            Ok(())
+        }
+        if self.name.trim().is_empty() {
+            return Err(FieldFileError::new("name", "must not be empty"));
+        }
+        positive("length", self.length)?;
+        if self.length > 100_000.0 {
+            return Err(FieldFileError::new("length", "must be at most 100 km"));
+        }
+        positive("lane_width", self.lane_width)?;
+        if self.lane_width < 0.4 || self.lane_width > 3.0 {
+            return Err(FieldFileError::new(
+                "lane_width",
+                format!(
+                    "must lie between 0.4 m (the robot is 0.32 m wide) and 3 m, not {}",
+                    self.lane_width
+                ),
+            ));
+        }
+        non_negative("lane_width_sd", self.lane_width_sd)?;
+        if self.lane_width_sd > 0.25 * self.lane_width {
+            return Err(FieldFileError::new(
+                "lane_width_sd",
+                "must be at most a quarter of lane_width",
+            ));
+        }
+        if self.rows < 2 {
+            return Err(FieldFileError::new(
+                "rows",
+                format!(
+                    "must be at least 2 (the lane's own rows), not {}",
+                    self.rows
+                ),
+            ));
+        }
+        if self.rows > 64 {
+            return Err(FieldFileError::new("rows", "must be at most 64"));
+        }
+        positive("plant_spacing", self.plant_spacing)?;
+        if self.plant_spacing < 0.01 {
+            return Err(FieldFileError::new(
+                "plant_spacing",
+                "must be at least 0.01 m",
+            ));
+        }
+        non_negative("plant_spacing_sd", self.plant_spacing_sd)?;
+        non_negative("plant_jitter", self.plant_jitter)?;
+        if self.plant_jitter > 0.25 * self.lane_width {
+            return Err(FieldFileError::new(
+                "plant_jitter",
+                "must be at most a quarter of lane_width",
+            ));
+        }
+        range("stalk_diameter", self.stalk_diameter, false)?;
+        if self.stalk_diameter[1] > 0.2 {
+            return Err(FieldFileError::new(
+                "stalk_diameter",
+                "must be at most 0.2 m",
+            ));
+        }
+        probability("missing_prob", self.missing_prob)?;
+        probability("lodging_prob", self.lodging_prob)?;
+        range("lodging_shift", self.lodging_shift, true)?;
+        if self.lodging_shift[1] > 0.5 * self.lane_width {
+            return Err(FieldFileError::new(
+                "lodging_shift",
+                "must not exceed half the lane width",
+            ));
+        }
+        non_negative("leaves_per_plant", self.leaves_per_plant)?;
+        if self.leaves_per_plant > 20.0 {
+            return Err(FieldFileError::new(
+                "leaves_per_plant",
+                "must be at most 20",
+            ));
+        }
+        range("leaf_length", self.leaf_length, false)?;
+        if self.leaf_length[1] > 2.0 {
+            return Err(FieldFileError::new("leaf_length", "must be at most 2 m"));
+        }
+        non_negative("weeds_per_m2", self.weeds_per_m2)?;
+        if self.weeds_per_m2 > 200.0 {
+            return Err(FieldFileError::new("weeds_per_m2", "must be at most 200"));
+        }
+        non_negative("fallen_stalks_per_100m", self.fallen_stalks_per_100m)?;
+        if self.fallen_stalks_per_100m > 1000.0 {
+            return Err(FieldFileError::new(
+                "fallen_stalks_per_100m",
+                "must be at most 1000",
+            ));
+        }
+        probability("ground_hits_prob", self.ground_hits_prob)?;
+        for (i, g) in self.gaps.iter().enumerate() {
+            non_negative(&format!("gap[{i}].at"), g.at)?;
+            positive(&format!("gap[{i}].length"), g.length)?;
+            if g.at + g.length > self.length {
+                return Err(FieldFileError::new(
+                    format!("gap[{i}].at"),
+                    format!(
+                        "puts the gap ({} m to {} m) beyond the lane's length of {} m",
+                        g.at,
+                        g.at + g.length,
+                        self.length
+                    ),
+                ));
+            }
+        }
+        if let Some(e) = &self.gaps_every {
+            positive("gaps_every.section", e.section)?;
+            positive("gaps_every.gap", e.gap)?;
+            if e.section < 0.5 {
+                return Err(FieldFileError::new(
+                    "gaps_every.section",
+                    "must be at least 0.5 m",
+                ));
+            }
+            if e.section + e.gap > self.length {
+                return Err(FieldFileError::new(
+                    "gaps_every.section",
+                    "plus gaps_every.gap must not exceed the lane's length",
+                ));
+            }
+        }
+        let mut arcs: Vec<(usize, &Curve)> = self.curves.iter().enumerate().collect();
+        for (i, c) in &arcs {
+            non_negative(&format!("curve[{i}].at"), c.at)?;
+            positive(&format!("curve[{i}].length"), c.length)?;
+            let key = format!("curve[{i}].radius");
+            if !c.radius.is_finite() || c.radius.abs() < MIN_CURVE_RADIUS {
+                return Err(FieldFileError::new(
+                    key,
+                    format!(
+                        "must be at least {MIN_CURVE_RADIUS} m in magnitude (the robot's turning limit), not {}",
+                        c.radius
+                    ),
+                ));
+            }
+            let outer = 0.5 * self.lane_width * self.rows as f32 + 0.5;
+            if c.radius.abs() <= outer {
+                return Err(FieldFileError::new(
+                    key,
+                    format!(
+                        "must exceed {outer} m in magnitude so that all {} rows fit inside the curve",
+                        self.rows
+                    ),
+                ));
+            }
+            if c.at + c.length > self.length {
+                return Err(FieldFileError::new(
+                    format!("curve[{i}].at"),
+                    format!(
+                        "puts the curve ({} m to {} m) beyond the lane's length of {} m",
+                        c.at,
+                        c.at + c.length,
+                        self.length
+                    ),
+                ));
+            }
+        }
+        arcs.sort_by(|a, b| a.1.at.total_cmp(&b.1.at));
+        for w in arcs.windows(2) {
+            if w[0].1.at + w[0].1.length > w[1].1.at + 1e-4 {
+                return Err(FieldFileError::new(
+                    format!("curve[{}].at", w[1].0),
+                    format!("makes the curve overlap curve[{}]", w[0].0),
+                ));
+            }
+        }
+        let speed = self.robot.speed;
+        if !(speed.is_finite() && speed > 0.0 && speed <= 1.2) {
+            return Err(FieldFileError::new(
+                "robot.speed",
+                format!("must be greater than 0 and at most 1.2 m/s (the motors' top speed), not {speed}"),
+            ));
+        }
+        let l = &self.lidar;
+        positive("lidar.rate", l.rate)?;
+        if l.rate > 200.0 {
+            return Err(FieldFileError::new("lidar.rate", "must be at most 200 Hz"));
+        }
+        non_negative("lidar.range_noise", l.range_noise)?;
+        if l.range_noise > 1.0 {
+            return Err(FieldFileError::new(
+                "lidar.range_noise",
+                "must be at most 1 m",
+            ));
+        }
+        probability("lidar.dropout", l.dropout)?;
+        positive("lidar.max_range", l.max_range)?;
+        if l.max_range <= 0.02 || l.max_range > 30.0 {
+            return Err(FieldFileError::new(
+                "lidar.max_range",
+                "must lie between 0.02 m and 30 m",
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn err(text: &str) -> FieldFileError {
+        FieldSpec::from_toml_str(text).unwrap_err()
+    }
+
+    #[test]
+    fn empty_file_is_the_defaults() {
+        assert_eq!(FieldSpec::from_toml_str("").unwrap(), FieldSpec::default());
+    }
+
+    #[test]
+    fn the_design_example_parses() {
+        let text = r#"
+name = "my-field"
+length = 220.0
+lane_width = 0.76
+lane_width_sd = 0.03
+rows = 4
+plant_spacing = 0.10
+plant_spacing_sd = 0.03
+plant_jitter = 0.02
+stalk_diameter = [0.018, 0.030]
+missing_prob = 0.0
+lodging_prob = 0.0
+lodging_shift = [0.05, 0.20]
+leaves_per_plant = 0.5
+leaf_length = [0.10, 0.45]
+weeds_per_m2 = 0.0
+fallen_stalks_per_100m = 0.0
+ground_hits_prob = 0.0
+border = "none"
+
+[[gap]]
+at = 40.0
+length = 1.0
+side = "both"
+
+[gaps_every]
+section = 5.0
+gap = 0.5
+
+[[curve]]
+at = 150.0
+length = 25.0
+radius = 8.0
+
+[robot]
+speed = 0.7
+
+[lidar]
+rate = 40.0
+range_noise = 0.013
+dropout = 0.01
+max_range = 10.0
+"#;
+        let s = FieldSpec::from_toml_str(text).unwrap();
+        assert_eq!(s.gaps.len(), 1);
+        assert_eq!(s.curves[0].radius, 8.0);
+        assert_eq!(s.gaps_every, Some(GapsEvery::default()));
+        // Integers are accepted where numbers are expected.
+        let s = FieldSpec::from_toml_str("length = 100\n[lidar]\nrate = 10").unwrap();
+        assert_eq!((s.length, s.lidar.rate), (100.0, 10.0));
+    }
+
+    #[test]
+    fn unknown_keys_are_named() {
+        let e = err("lenght = 3.0");
+        assert_eq!(e.key, "lenght");
+        assert!(e.to_string().contains("`lenght`"), "{e}");
+        assert_eq!(err("[lidar]\nrte = 3.0").key, "lidar.rte");
+        assert_eq!(err("[[gap]]\nat = 3.0\nwidth = 1.0").key, "gap[0].width");
+        assert_eq!(err("[sensor]\nx = 1").key, "sensor");
+    }
+
+    #[test]
+    fn wrong_types_are_named() {
+        let e = err("length = \"long\"");
+        assert_eq!(e.key, "length");
+        assert!(e.to_string().contains("must be a number"), "{e}");
+        assert_eq!(err("rows = 4.5").key, "rows");
+        assert_eq!(err("stalk_diameter = 0.02").key, "stalk_diameter");
+        assert_eq!(err("stalk_diameter = [0.02]").key, "stalk_diameter");
+        assert_eq!(err("border = 3").key, "border");
+        assert_eq!(err("border = \"top\"").key, "border");
+        assert_eq!(err("lidar = 3").key, "lidar");
+        assert_eq!(err("[[gap]]\nside = \"middle\"").key, "gap[0].side");
+        assert_eq!(err("gap = 5").key, "gap");
+    }
+
+    #[test]
+    fn bad_values_are_named() {
+        let cases = [
+            ("length = -5.0", "length"),
+            ("length = 0", "length"),
+            ("lane_width = 0.0", "lane_width"),
+            ("plant_spacing = -0.1", "plant_spacing"),
+            ("plant_spacing_sd = -0.1", "plant_spacing_sd"),
+            ("stalk_diameter = [0.03, 0.02]", "stalk_diameter"),
+            ("leaf_length = [-0.1, 0.2]", "leaf_length"),
+            ("lodging_shift = [0.3, 0.1]", "lodging_shift"),
+            ("missing_prob = 1.5", "missing_prob"),
+            ("lodging_prob = -0.1", "lodging_prob"),
+            ("ground_hits_prob = 2", "ground_hits_prob"),
+            ("rows = 1", "rows"),
+            ("weeds_per_m2 = -1", "weeds_per_m2"),
+            ("[[curve]]\nat = 10\nlength = 5\nradius = 0.5", "curve[0].radius"),
+            ("[[curve]]\nat = 10\nlength = 5\nradius = -0.9", "curve[0].radius"),
+            ("[[curve]]\nat = 10\nlength = 5\nradius = 0", "curve[0].radius"),
+            ("length = 50\n[[curve]]\nat = 48\nlength = 5\nradius = 20", "curve[0].at"),
+            ("[[curve]]\nat = 10\nlength = -5\nradius = 20", "curve[0].length"),
+            (
+                "[[curve]]\nat = 10\nlength = 5\nradius = 20\n[[curve]]\nat = 12\nlength = 5\nradius = 20",
+                "curve[1].at",
+            ),
+            ("length = 50\n[[gap]]\nat = 49.5\nlength = 1", "gap[0].at"),
+            ("[[gap]]\nat = 10\nlength = 0", "gap[0].length"),
+            ("[[gap]]\nat = -1\nlength = 1", "gap[0].at"),
+            ("[gaps_every]\nsection = 0\ngap = 0.5", "gaps_every.section"),
+            ("[gaps_every]\nsection = 5\ngap = -0.5", "gaps_every.gap"),
+            ("[robot]\nspeed = 0", "robot.speed"),
+            ("[lidar]\nrate = 0", "lidar.rate"),
+            ("[lidar]\nrate = -40", "lidar.rate"),
+            ("[lidar]\ndropout = 1.1", "lidar.dropout"),
+            ("[lidar]\nmax_range = 0", "lidar.max_range"),
+            ("[lidar]\nrange_noise = -0.01", "lidar.range_noise"),
+            ("name = \"\"", "name"),
+        ];
+        for (text, key) in cases {
+            let e = err(text);
+            assert_eq!(e.key, key, "{text}: {e}");
+            assert!(e.to_string().contains(&format!("`{key}`")), "{e}");
+        }
+    }
+
+    #[test]
+    fn syntax_errors_are_sentences() {
+        let e = err("length = ");
+        assert_eq!(e.key, "");
+        assert!(e.to_string().starts_with("is not valid TOML"), "{e}");
+    }
+}

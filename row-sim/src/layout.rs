@@ -1,0 +1,360 @@
+//! The lane's shape: its centreline (straight stretches and arcs), the
+//! lateral offsets of every row along it (with slow width variation), and the
+//! gap zones. Everything is a function of the arc length `s` along the
+//! centreline, from the lane start (`s = 0`) to its end (`s = length`).
+
+use rand::Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+use crate::field_file::{Border, FieldSpec, Side};
+
+/// Distance before the lane start that the layout covers, metres.
+pub const LEAD_IN: f32 = 3.0;
+/// Distance past the lane end that the layout covers, metres.
+pub const LEAD_OUT: f32 = 5.0;
+const TABLE_STEP: f32 = 0.1;
+
+/// Smooth 1-D noise of unit standard deviation: Gaussian values at knots every
+/// `period` metres, joined by cubic (Catmull–Rom) interpolation.
+#[derive(Clone, Debug)]
+pub struct SmoothNoise {
+    start: f32,
+    period: f32,
+    knots: Vec<f32>,
+}
+
+impl SmoothNoise {
+    /// Noise over `[start, end]` with knots every `period` metres.
+    pub fn new(rng: &mut impl Rng, start: f32, end: f32, period: f32) -> Self {
+        let n = ((end - start) / period).ceil() as usize + 4;
+        // Catmull–Rom through unit-variance knots has ~0.8 of their variance
+        // between knots; scale it back up.
+        let knots = (0..n)
+            .map(|_| {
+                let v: f32 = StandardNormal.sample(rng);
+                v * 1.12
+            })
+            .collect();
+        SmoothNoise {
+            start: start - period,
+            period,
+            knots,
+        }
+    }
+
+    /// Value at `s`.
+    pub fn at(&self, s: f32) -> f32 {
+        let u = ((s - self.start) / self.period).max(0.0);
+        let i = (u as usize).min(self.knots.len().saturating_sub(4));
+        let t = (u - i as f32).clamp(0.0, 1.0);
+        let k = |j: usize| self.knots.get(i + j).copied().unwrap_or(0.0);
+        let (p0, p1, p2, p3) = (k(0), k(1), k(2), k(3));
+        0.5 * (2.0 * p1
+            + (-p0 + p2) * t
+            + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * t * t
+            + (-p0 + 3.0 * p1 - 3.0 * p2 + p3) * t * t * t)
+    }
+}
+
+/// A point of the centreline.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CentrePoint {
+    /// World x, metres.
+    pub x: f32,
+    /// World y, metres.
+    pub y: f32,
+    /// Direction of the lane, radians.
+    pub theta: f32,
+}
+
+/// A stretch of lane where plants are missing on purpose.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct GapZone {
+    /// Start, metres along the lane.
+    pub start: f32,
+    /// End, metres along the lane.
+    pub end: f32,
+    /// Rows of the robot's lane affected.
+    #[serde(serialize_with = "side_name")]
+    pub side: Side,
+    /// True for the periodic plot alleys (every row), false for planned gaps
+    /// (the lane's own rows only).
+    pub all_rows: bool,
+}
+
+fn side_name<S: serde::Serializer>(side: &Side, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(match side {
+        Side::Both => "both",
+        Side::Left => "left",
+        Side::Right => "right",
+    })
+}
+
+/// One row: its index (negative right of the lane, positive left; ±1 are the
+/// lane's own rows) and the smooth wander of its line.
+#[derive(Clone, Debug)]
+pub struct RowLine {
+    /// `-1`/`+1`: the lane's right/left row; `±2, ±3…`: neighbours.
+    pub index: i32,
+    nominal: f32,
+    wander: SmoothNoise,
+    wander_sd: f32,
+}
+
+/// The lane: centreline, rows and gaps.
+#[derive(Clone, Debug)]
+pub struct Layout {
+    /// Lane length, metres.
+    pub length: f32,
+    /// Nominal row spacing, metres.
+    pub lane_width: f32,
+    table: Vec<CentrePoint>,
+    rows: Vec<RowLine>,
+    gaps: Vec<GapZone>,
+}
+
+impl Layout {
+    /// The layout of `spec`, its random parts drawn from `rng`.
+    pub fn new(spec: &FieldSpec, rng: &mut impl Rng) -> Layout {
+        let (s0, s1) = (-LEAD_IN, spec.length + LEAD_OUT);
+        let n = ((s1 - s0) / TABLE_STEP).ceil() as usize + 1;
+        let mut table = Vec::with_capacity(n);
+        let (mut x, mut y, mut theta) = (0.0f32, 0.0f32, 0.0f32);
+        // Start before the lane on the straight line through the origin.
+        x += s0;
+        let curvature = |s: f32| -> f32 {
+            spec.curves
+                .iter()
+                .find(|c| s >= c.at && s < c.at + c.length)
+                .map_or(0.0, |c| 1.0 / c.radius)
+        };
+        for k in 0..n {
+            table.push(CentrePoint { x, y, theta });
+            let s = s0 + k as f32 * TABLE_STEP;
+            let kappa = curvature(s + 0.5 * TABLE_STEP);
+            let dtheta = kappa * TABLE_STEP;
+            // Exact arc of constant curvature over the step (chord at the mid angle).
+            let chord = if kappa.abs() > 1e-9 {
+                2.0 * (0.5 * dtheta).sin() / kappa
+            } else {
+                TABLE_STEP
+            };
+            let mid = theta + 0.5 * dtheta;
+            x += chord * mid.cos();
+            y += chord * mid.sin();
+            theta += dtheta;
+        }
+        let lw = spec.lane_width;
+        let left_rows = spec.rows - spec.rows / 2;
+        let right_rows = spec.rows / 2;
+        let mut rows = Vec::new();
+        // Each lane row wanders with sd lane_width_sd/√2, so the width varies with
+        // sd lane_width_sd and the lane centre wanders a little too.
+        let wander_sd = spec.lane_width_sd / std::f32::consts::SQRT_2;
+        let mut indices = Vec::new();
+        for k in (1..=right_rows).rev() {
+            if k == 1 || spec.border != Border::Right {
+                indices.push(-(k as i32));
+            }
+        }
+        for k in 1..=left_rows {
+            if k == 1 || spec.border != Border::Left {
+                indices.push(k as i32);
+            }
+        }
+        for index in indices {
+            let magnitude = index.unsigned_abs() as f32 - 0.5;
+            let nominal = index.signum() as f32 * magnitude * lw;
+            rows.push(RowLine {
+                index,
+                nominal,
+                wander: SmoothNoise::new(rng, s0, s1, 6.0),
+                wander_sd,
+            });
+        }
+        let mut gaps: Vec<GapZone> = spec
+            .gaps
+            .iter()
+            .map(|g| GapZone {
+                start: g.at,
+                end: g.at + g.length,
+                side: g.side,
+                all_rows: false,
+            })
+            .collect();
+        if let Some(e) = &spec.gaps_every {
+            let mut s = e.section;
+            while s < spec.length {
+                gaps.push(GapZone {
+                    start: s,
+                    end: (s + e.gap).min(spec.length),
+                    side: Side::Both,
+                    all_rows: true,
+                });
+                s += e.section + e.gap;
+            }
+        }
+        gaps.sort_by(|a, b| a.start.total_cmp(&b.start));
+        Layout {
+            length: spec.length,
+            lane_width: lw,
+            table,
+            rows,
+            gaps,
+        }
+    }
+
+    /// The centreline at arc length `s` (clamped to the covered stretch).
+    pub fn centre(&self, s: f32) -> CentrePoint {
+        let u = ((s + LEAD_IN) / TABLE_STEP).max(0.0);
+        let last = self.table.len() - 1;
+        let i = (u as usize).min(last - 1);
+        let t = (u - i as f32).min(1.0 + (u - last as f32).max(0.0));
+        let (a, b) = (self.table[i], self.table[i + 1]);
+        CentrePoint {
+            x: a.x + (b.x - a.x) * t,
+            y: a.y + (b.y - a.y) * t,
+            theta: a.theta + (b.theta - a.theta) * t,
+        }
+    }
+
+    /// World position of the point `offset` metres left of the centreline at `s`.
+    pub fn point(&self, s: f32, offset: f32) -> (f32, f32) {
+        let c = self.centre(s);
+        (c.x - offset * c.theta.sin(), c.y + offset * c.theta.cos())
+    }
+
+    /// Arc length and lateral offset (left positive) of the world point
+    /// `(x, y)`, searching near `hint`.
+    pub fn project(&self, x: f32, y: f32, hint: f32) -> (f32, f32) {
+        let mut s = hint;
+        for _ in 0..4 {
+            let c = self.centre(s);
+            let (dx, dy) = (x - c.x, y - c.y);
+            let along = dx * c.theta.cos() + dy * c.theta.sin();
+            s += along;
+            if along.abs() < 1e-4 {
+                break;
+            }
+        }
+        let c = self.centre(s);
+        let lateral = -(x - c.x) * c.theta.sin() + (y - c.y) * c.theta.cos();
+        (s, lateral)
+    }
+
+    /// The rows, right to left.
+    pub fn rows(&self) -> &[RowLine] {
+        &self.rows
+    }
+
+    /// Lateral offset of `row` from the centreline at `s`, metres.
+    pub fn row_offset(&self, row: &RowLine, s: f32) -> f32 {
+        row.nominal + row.wander_sd * row.wander.at(s)
+    }
+
+    /// Offsets of the lane's left and right rows at `s`, metres (left positive).
+    pub fn lane_rows(&self, s: f32) -> (f32, f32) {
+        let mut left = 0.5 * self.lane_width;
+        let mut right = -0.5 * self.lane_width;
+        for r in &self.rows {
+            match r.index {
+                1 => left = self.row_offset(r, s),
+                -1 => right = self.row_offset(r, s),
+                _ => {}
+            }
+        }
+        (left, right)
+    }
+
+    /// The gap zones, ordered by start.
+    pub fn gaps(&self) -> &[GapZone] {
+        &self.gaps
+    }
+
+    /// True if `row` has no plants at `s`.
+    pub fn in_gap(&self, row: &RowLine, s: f32) -> bool {
+        self.gaps.iter().any(|g| {
+            s >= g.start
+                && s < g.end
+                && (g.all_rows
+                    || matches!(
+                        (g.side, row.index),
+                        (Side::Both, 1 | -1) | (Side::Left, 1) | (Side::Right, -1)
+                    ))
+        })
+    }
+
+    /// True if `s` lies inside a gap or within `after` metres past its end.
+    pub fn near_gap(&self, s: f32, after: f32) -> bool {
+        self.gaps.iter().any(|g| s >= g.start && s < g.end + after)
+    }
+
+    /// Centreline points every `step` metres from the lane start to its end.
+    pub fn centreline(&self, step: f32) -> Vec<(f32, f32)> {
+        let n = (self.length / step).ceil() as usize;
+        (0..=n)
+            .map(|k| {
+                let c = self.centre((k as f32 * step).min(self.length));
+                (c.x, c.y)
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::field_file::Curve;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn a_quarter_circle_ends_where_geometry_says() {
+        let spec = FieldSpec {
+            length: 40.0,
+            curves: vec![Curve {
+                at: 10.0,
+                length: std::f32::consts::FRAC_PI_2 * 8.0,
+                radius: 8.0,
+            }],
+            ..Default::default()
+        };
+        let l = Layout::new(&spec, &mut ChaCha8Rng::seed_from_u64(1));
+        let end = l.centre(10.0 + std::f32::consts::FRAC_PI_2 * 8.0);
+        assert!(
+            (end.x - 18.0).abs() < 0.01 && (end.y - 8.0).abs() < 0.01,
+            "{end:?}"
+        );
+        assert!((end.theta - std::f32::consts::FRAC_PI_2).abs() < 1e-3);
+        // Projection inverts point().
+        let (x, y) = l.point(14.0, 0.3);
+        let (s, d) = l.project(x, y, 13.0);
+        assert!((s - 14.0).abs() < 0.01 && (d - 0.3).abs() < 0.01, "{s} {d}");
+    }
+
+    #[test]
+    fn rows_and_gaps() {
+        let spec = FieldSpec {
+            rows: 4,
+            lane_width_sd: 0.0,
+            gaps_every: Some(crate::field_file::GapsEvery {
+                section: 5.0,
+                gap: 0.5,
+            }),
+            ..Default::default()
+        };
+        let l = Layout::new(&spec, &mut ChaCha8Rng::seed_from_u64(1));
+        let idx: Vec<i32> = l.rows().iter().map(|r| r.index).collect();
+        assert_eq!(idx, [-2, -1, 1, 2]);
+        assert_eq!(l.lane_rows(3.0), (0.38, -0.38));
+        assert!(l.near_gap(5.2, 2.0) && l.near_gap(7.4, 2.0) && !l.near_gap(8.1, 2.0));
+        let spec = FieldSpec {
+            rows: 3,
+            border: Border::Left,
+            ..spec
+        };
+        let l = Layout::new(&spec, &mut ChaCha8Rng::seed_from_u64(1));
+        let idx: Vec<i32> = l.rows().iter().map(|r| r.index).collect();
+        assert_eq!(idx, [-1, 1]);
+    }
+}

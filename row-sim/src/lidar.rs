@@ -1,0 +1,270 @@
+//! The Hokuyo UST-10LX model: 1081 beams over 270° in 0.25° steps, a
+//! configurable rate (40 Hz by default), usable range 0.02–`max_range` (10 m),
+//! Gaussian range noise, dropouts (NaN) and no return beyond range. It also
+//! puts the ground into the scan plane when the robot pitches on rough ground.
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use row_core::{BeamGeometry, Instant, Scan, UST10LX_BEAMS};
+use row_hal::{ErrorType, Lidar};
+
+use crate::field_file::LidarSpec;
+use crate::raycast::Scene;
+
+/// Shortest range the UST-10LX measures, metres.
+pub const MIN_RANGE: f32 = 0.02;
+
+/// A LiDAR pose in the world: position of the optical centre, metres, and the
+/// direction of beam 540, radians.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorPose {
+    /// World x, metres.
+    pub x: f32,
+    /// World y, metres.
+    pub y: f32,
+    /// Heading, radians.
+    pub yaw: f32,
+}
+
+/// The simulated UST-10LX. The simulation loop [`capture`](SimLidar::capture)s
+/// a scan at the sensor's rate; the navigator then takes it through
+/// [`Lidar::poll_scan`].
+#[derive(Clone, Debug)]
+pub struct SimLidar {
+    rate_hz: f32,
+    max_range: f32,
+    noise: Option<Normal<f32>>,
+    dropout: f32,
+    ground_hits_prob: f32,
+    cos: Vec<f32>,
+    sin: Vec<f32>,
+    scan: Scan<UST10LX_BEAMS>,
+    ready: bool,
+    rng: ChaCha8Rng,
+    ground_hits: u64,
+}
+
+impl SimLidar {
+    /// A LiDAR as `spec` describes it, scanning at `rate_hz`, with the
+    /// field's chance of ground hits per scan.
+    pub fn new(spec: &LidarSpec, rate_hz: f32, ground_hits_prob: f32, rng: ChaCha8Rng) -> Self {
+        let g = BeamGeometry::UST10LX;
+        let (cos, sin) = (0..UST10LX_BEAMS)
+            .map(|i| {
+                let a = g.angle(i);
+                (a.cos(), a.sin())
+            })
+            .unzip();
+        SimLidar {
+            rate_hz,
+            max_range: spec.max_range,
+            noise: (spec.range_noise > 0.0)
+                .then(|| Normal::new(0.0, spec.range_noise).ok())
+                .flatten(),
+            dropout: spec.dropout,
+            ground_hits_prob,
+            cos,
+            sin,
+            scan: Scan::empty(g),
+            ready: false,
+            rng,
+            ground_hits: 0,
+        }
+    }
+
+    /// Scan rate, Hz.
+    pub fn rate_hz(&self) -> f32 {
+        self.rate_hz
+    }
+
+    /// Time between scans, microseconds.
+    pub fn period_us(&self) -> u64 {
+        (1e6 / f64::from(self.rate_hz)).round() as u64
+    }
+
+    /// Scans with the ground in view so far.
+    pub fn ground_hits(&self) -> u64 {
+        self.ground_hits
+    }
+
+    /// The last scan captured.
+    pub fn last_scan(&self) -> &Scan<UST10LX_BEAMS> {
+        &self.scan
+    }
+
+    /// Forgets a scan not yet taken (after an intervention).
+    pub fn clear(&mut self) {
+        self.ready = false;
+    }
+
+    /// Scans `scene` from `pose` and holds the scan, stamped `stamp`, until
+    /// polled.
+    pub fn capture(&mut self, scene: &Scene, pose: SensorPose, stamp: Instant) {
+        let (cy, sy) = (pose.yaw.cos(), pose.yaw.sin());
+        // Pitching on rough ground: the scan plane meets the ground along a line
+        // `x = r0 + k·y` ahead (robot frame), k from the roll.
+        let ground =
+            if self.ground_hits_prob > 0.0 && self.rng.random::<f32>() < self.ground_hits_prob {
+                self.ground_hits += 1;
+                Some((
+                    self.rng.random_range(0.5..3.0f32),
+                    self.rng.random_range(-0.35..0.35f32),
+                ))
+            } else {
+                None
+            };
+        let max = self.max_range;
+        let ranges = self.scan.raw_mut();
+        for (i, r) in ranges.iter_mut().enumerate() {
+            let (cb, sb) = (self.cos[i], self.sin[i]);
+            let (dx, dy) = (cb * cy - sb * sy, cb * sy + sb * cy);
+            let mut hit = scene.cast(pose.x, pose.y, dx, dy, max);
+            if let Some((r0, k)) = ground {
+                let denom = cb - k * sb;
+                if denom > 0.05 {
+                    let t = r0 / denom;
+                    if t < hit.unwrap_or(f32::INFINITY) && t <= max {
+                        hit = Some(t + self.rng.random_range(-0.03..0.03f32));
+                    }
+                }
+            }
+            *r = match hit {
+                Some(t) => {
+                    if self.dropout > 0.0 && self.rng.random::<f32>() < self.dropout {
+                        f32::NAN
+                    } else {
+                        let noisy = t + self.noise.map_or(0.0, |n| n.sample(&mut self.rng));
+                        if noisy >= MIN_RANGE && noisy <= max {
+                            noisy
+                        } else {
+                            f32::NAN
+                        }
+                    }
+                }
+                None => f32::NAN,
+            };
+        }
+        self.scan.stamp = stamp;
+        self.ready = true;
+    }
+}
+
+impl ErrorType for SimLidar {
+    type Error = core::convert::Infallible;
+}
+
+impl Lidar<UST10LX_BEAMS> for SimLidar {
+    fn poll_scan(&mut self, scan: &mut Scan<UST10LX_BEAMS>) -> Result<bool, Self::Error> {
+        if !self.ready {
+            return Ok(false);
+        }
+        self.ready = false;
+        scan.clone_from(&self.scan);
+        Ok(true)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Segment;
+    use rand::SeedableRng;
+
+    #[test]
+    fn a_wall_ahead_reads_its_distance() {
+        let wall = Scene::new(
+            vec![],
+            vec![Segment {
+                ax: 2.0,
+                ay: -5.0,
+                bx: 2.0,
+                by: 5.0,
+            }],
+            0.2,
+        );
+        let spec = LidarSpec {
+            range_noise: 0.0,
+            dropout: 0.0,
+            ..Default::default()
+        };
+        let mut lidar = SimLidar::new(&spec, 40.0, 0.0, ChaCha8Rng::seed_from_u64(1));
+        assert_eq!(lidar.period_us(), 25_000);
+        let mut scan = Scan::default();
+        assert!(!lidar.poll_scan(&mut scan).unwrap());
+        lidar.capture(
+            &wall,
+            SensorPose {
+                x: 0.0,
+                y: 0.0,
+                yaw: 0.0,
+            },
+            Instant::from_millis(5),
+        );
+        assert!(lidar.poll_scan(&mut scan).unwrap());
+        assert!(
+            !lidar.poll_scan(&mut scan).unwrap(),
+            "a scan is delivered once"
+        );
+        assert_eq!(scan.stamp, Instant::from_millis(5));
+        assert!((scan.range(540).unwrap() - 2.0).abs() < 1e-4);
+        // Beam 720 is 45° left: 2 / cos 45°.
+        assert!((scan.range(720).unwrap() - 2.0 * 2f32.sqrt()).abs() < 1e-3);
+        // Sideways and backwards: nothing within 10 m.
+        assert!(scan.range(900).is_none() && scan.range(0).is_none());
+        // Beyond max range: no return.
+        let near = LidarSpec {
+            max_range: 1.5,
+            ..spec
+        };
+        let mut lidar = SimLidar::new(&near, 40.0, 0.0, ChaCha8Rng::seed_from_u64(1));
+        lidar.capture(
+            &wall,
+            SensorPose {
+                x: 0.0,
+                y: 0.0,
+                yaw: 0.0,
+            },
+            Instant::ZERO,
+        );
+        assert!(lidar.last_scan().range(540).is_none());
+    }
+
+    #[test]
+    fn noise_dropouts_and_ground_hits() {
+        let wall = Scene::new(
+            vec![],
+            vec![Segment {
+                ax: 5.0,
+                ay: -5.0,
+                bx: 5.0,
+                by: 5.0,
+            }],
+            0.2,
+        );
+        let spec = LidarSpec {
+            dropout: 0.1,
+            ..Default::default()
+        };
+        let mut lidar = SimLidar::new(&spec, 40.0, 1.0, ChaCha8Rng::seed_from_u64(2));
+        lidar.capture(
+            &wall,
+            SensorPose {
+                x: 0.0,
+                y: 0.0,
+                yaw: 0.0,
+            },
+            Instant::ZERO,
+        );
+        let s = lidar.last_scan();
+        let forward = 360..720;
+        let dropped = forward.clone().filter(|&i| s.raw()[i].is_nan()).count();
+        assert!((15..70).contains(&dropped), "{dropped}");
+        // The ground is hit closer than the wall (r0 < 3 m).
+        let short = forward
+            .filter(|&i| s.range(i).is_some_and(|r| r < 4.0))
+            .count();
+        assert!(short > 100, "{short}");
+        assert_eq!(lidar.ground_hits(), 1);
+    }
+}

@@ -1,0 +1,270 @@
+//! A TerraSentia-like robot: 0.54 m × 0.32 m, the LiDAR at the front centre,
+//! skid-steer kinematics with first-order motor lag, wheel slip and yaw
+//! disturbances from rough ground. Its motors are simulated embedded-hal
+//! [`SetDutyCycle`] channels, so the navigator drives it through row-hal's
+//! real [`PwmDrive`]: the duty becomes a PPM pulse, the pulse a wheel speed
+//! ([`PpmMapping::speed_for_pulse`]).
+
+use std::cell::Cell;
+use std::rc::Rc;
+
+use embedded_hal::pwm::{ErrorType as PwmErrorType, SetDutyCycle};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use row_hal::{PpmMapping, PwmDrive, SkidSteerMixer};
+
+use crate::geometry::OrientedBox;
+use crate::lidar::SensorPose;
+
+/// Robot length, metres.
+pub const LENGTH: f32 = 0.54;
+/// Robot width, metres.
+pub const WIDTH: f32 = 0.32;
+/// Full duty of the simulated PWM channels (1 unit per µs of a 20 ms frame).
+pub const MAX_DUTY: u16 = 20_000;
+
+/// One simulated PWM output: the duty written by the drive, read by the motor.
+#[derive(Clone, Debug)]
+pub struct MotorChannel {
+    duty: Rc<Cell<u16>>,
+}
+
+impl PwmErrorType for MotorChannel {
+    type Error = core::convert::Infallible;
+}
+
+impl SetDutyCycle for MotorChannel {
+    fn max_duty_cycle(&self) -> u16 {
+        MAX_DUTY
+    }
+
+    fn set_duty_cycle(&mut self, duty: u16) -> Result<(), Self::Error> {
+        self.duty.set(duty.min(MAX_DUTY));
+        Ok(())
+    }
+}
+
+/// The drive the navigator gets.
+pub type SimDrive = PwmDrive<MotorChannel, MotorChannel>;
+
+/// Physical parameters of the robot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RobotParams {
+    /// Time constant of the wheel speed following its command, seconds.
+    pub motor_lag: f32,
+    /// Effective track width of the real robot on this soil, metres (the
+    /// mixer's nominal value is 0.40 m; the truth differs a little).
+    pub effective_track: f32,
+    /// Mean longitudinal slip (fraction of wheel speed lost).
+    pub slip_mean: f32,
+    /// Standard deviation of the slowly varying slip.
+    pub slip_sd: f32,
+    /// Standard deviation of the yaw-rate disturbance from bumps, rad/s.
+    pub yaw_disturbance_sd: f32,
+    /// Correlation time of slip and disturbance, seconds.
+    pub disturbance_time: f32,
+}
+
+impl Default for RobotParams {
+    fn default() -> Self {
+        RobotParams {
+            motor_lag: 0.1,
+            effective_track: 0.40,
+            slip_mean: 0.03,
+            slip_sd: 0.015,
+            yaw_disturbance_sd: 0.05,
+            disturbance_time: 0.4,
+        }
+    }
+}
+
+/// The robot's state in the world.
+#[derive(Clone, Debug)]
+pub struct Robot {
+    params: RobotParams,
+    /// Body centre, world x, metres.
+    pub x: f32,
+    /// Body centre, world y, metres.
+    pub y: f32,
+    /// Heading, radians.
+    pub yaw: f32,
+    wheel: [f32; 2],
+    slip_noise: f32,
+    yaw_noise: f32,
+    yaw_rate: f32,
+    speed: f32,
+    duty: [Rc<Cell<u16>>; 2],
+    ppm: PpmMapping,
+}
+
+impl Robot {
+    /// A robot at rest with its body centre at `(x, y)` heading `yaw`, and the
+    /// drive that commands it.
+    pub fn new(params: RobotParams, x: f32, y: f32, yaw: f32) -> (Robot, SimDrive) {
+        let ppm = PpmMapping::default();
+        let neutral = ppm.neutral_duty(MAX_DUTY);
+        let duty = [Rc::new(Cell::new(neutral)), Rc::new(Cell::new(neutral))];
+        let drive = PwmDrive::new(
+            MotorChannel {
+                duty: duty[0].clone(),
+            },
+            MotorChannel {
+                duty: duty[1].clone(),
+            },
+            SkidSteerMixer::default(),
+            ppm,
+            ppm,
+        );
+        let robot = Robot {
+            params,
+            x,
+            y,
+            yaw,
+            wheel: [0.0; 2],
+            slip_noise: 0.0,
+            yaw_noise: 0.0,
+            yaw_rate: 0.0,
+            speed: 0.0,
+            duty,
+            ppm,
+        };
+        (robot, drive)
+    }
+
+    /// Carries the robot to a new pose and stops its wheels (an intervention).
+    pub fn place(&mut self, x: f32, y: f32, yaw: f32) {
+        self.x = x;
+        self.y = y;
+        self.yaw = yaw;
+        self.wheel = [0.0; 2];
+        self.yaw_rate = 0.0;
+        self.speed = 0.0;
+    }
+
+    /// Wheel speed commanded on a side by its PWM channel, m/s.
+    fn commanded(&self, side: usize) -> f32 {
+        let pulse = self.ppm.pulse_for_duty(self.duty[side].get(), MAX_DUTY);
+        self.ppm.speed_for_pulse(pulse)
+    }
+
+    /// Advances `dt` seconds. Returns the wheel travel (left, right), metres,
+    /// for the encoders.
+    pub fn step(&mut self, dt: f32, rng: &mut ChaCha8Rng) -> (f32, f32) {
+        let p = self.params;
+        let a = (dt / p.motor_lag.max(dt)).min(1.0);
+        for side in 0..2 {
+            let target = self.commanded(side);
+            self.wheel[side] += a * (target - self.wheel[side]);
+        }
+        // Ornstein–Uhlenbeck processes for slip and yaw bumps.
+        let decay = (-dt / p.disturbance_time).exp();
+        let kick = (1.0 - decay * decay).sqrt();
+        let n1: f32 = StandardNormal.sample(rng);
+        let n2: f32 = StandardNormal.sample(rng);
+        self.slip_noise = decay * self.slip_noise + kick * n1;
+        self.yaw_noise = decay * self.yaw_noise + kick * n2;
+        let slip = (p.slip_mean + p.slip_sd * self.slip_noise).clamp(0.0, 0.5);
+        let [l, r] = self.wheel;
+        let moving = (0.5 * (l.abs() + r.abs())).min(1.0) / 0.7;
+        self.speed = 0.5 * (l + r) * (1.0 - slip);
+        self.yaw_rate = (r - l) / p.effective_track * (1.0 - slip)
+            + p.yaw_disturbance_sd * self.yaw_noise * moving.min(1.5);
+        let mid = self.yaw + 0.5 * self.yaw_rate * dt;
+        self.x += self.speed * mid.cos() * dt;
+        self.y += self.speed * mid.sin() * dt;
+        self.yaw += self.yaw_rate * dt;
+        (l * dt, r * dt)
+    }
+
+    /// True yaw rate, rad/s.
+    pub fn yaw_rate(&self) -> f32 {
+        self.yaw_rate
+    }
+
+    /// True ground speed, m/s.
+    pub fn speed(&self) -> f32 {
+        self.speed
+    }
+
+    /// The LiDAR's pose: front centre of the body.
+    pub fn lidar_pose(&self) -> SensorPose {
+        SensorPose {
+            x: self.x + 0.5 * LENGTH * self.yaw.cos(),
+            y: self.y + 0.5 * LENGTH * self.yaw.sin(),
+            yaw: self.yaw,
+        }
+    }
+
+    /// Body centre for a LiDAR at `(x, y)` heading `yaw`.
+    pub fn centre_for_lidar(x: f32, y: f32, yaw: f32) -> (f32, f32) {
+        (x - 0.5 * LENGTH * yaw.cos(), y - 0.5 * LENGTH * yaw.sin())
+    }
+
+    /// The footprint.
+    pub fn footprint(&self) -> OrientedBox {
+        OrientedBox {
+            cx: self.x,
+            cy: self.y,
+            ux: self.yaw.cos(),
+            uy: self.yaw.sin(),
+            half_length: 0.5 * LENGTH,
+            half_width: 0.5 * WIDTH,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use row_core::DriveCommand;
+    use row_hal::Drive;
+
+    #[test]
+    fn drives_through_pwm_with_lag() {
+        let params = RobotParams {
+            slip_mean: 0.0,
+            slip_sd: 0.0,
+            yaw_disturbance_sd: 0.0,
+            ..Default::default()
+        };
+        let (mut robot, mut drive) = Robot::new(params, 0.0, 0.0, 0.0);
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        drive.neutral().unwrap();
+        robot.step(0.005, &mut rng);
+        assert_eq!(robot.speed(), 0.0);
+        drive
+            .drive(DriveCommand {
+                speed: 0.7,
+                yaw_rate: 0.0,
+            })
+            .unwrap();
+        robot.step(0.005, &mut rng);
+        assert!(
+            robot.speed() > 0.0 && robot.speed() < 0.1,
+            "lagged: {}",
+            robot.speed()
+        );
+        for _ in 0..200 {
+            robot.step(0.005, &mut rng);
+        }
+        assert!((robot.speed() - 0.7).abs() < 0.005, "{}", robot.speed());
+        assert!(robot.y.abs() < 1e-6 && robot.x > 0.6);
+        drive
+            .drive(DriveCommand {
+                speed: 0.7,
+                yaw_rate: 0.5,
+            })
+            .unwrap();
+        for _ in 0..200 {
+            robot.step(0.005, &mut rng);
+        }
+        assert!(
+            (robot.yaw_rate() - 0.5).abs() < 0.01,
+            "{}",
+            robot.yaw_rate()
+        );
+        let l = robot.lidar_pose();
+        assert!(((l.x - robot.x).hypot(l.y - robot.y) - 0.27).abs() < 1e-5);
+    }
+}

@@ -1,0 +1,383 @@
+//! One closed-loop run: a generated field, the simulated devices, row-hal's
+//! Navigator running the named pipeline unmodified, and the scoring.
+//!
+//! Physics advances in fixed 5 ms steps; the gyro samples at 100 Hz, the
+//! odometry at 50 Hz, the LiDAR at its rate, each on its own clock. After every
+//! step the navigator is polled, exactly as on the robot.
+
+use serde::Serialize;
+
+use rand::Rng;
+use rand_distr::{Distribution, Normal};
+use row_core::{Follower, FollowerConfig, Instant, PipelineName, UST10LX_BEAMS};
+use row_hal::{Navigator, NavigatorConfig};
+
+use crate::field::{stream, Field};
+use crate::field_file::{FieldFileError, FieldSpec};
+use crate::imu::{SimGyro, GYRO_PERIOD_US};
+use crate::lidar::SimLidar;
+use crate::odometry::{SimOdometry, ODOMETRY_PERIOD_US};
+use crate::robot::{Robot, RobotParams, SimDrive};
+use crate::scoring::{
+    self, Accuracy, Cause, EstimateError, Interventions, Rmse, Trigger, Truth, RESET_ADVANCE_M,
+    STALL_SECONDS,
+};
+
+/// Physics step, microseconds.
+pub const PHYSICS_STEP_US: u64 = 5_000;
+
+/// How to run a field.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunOptions {
+    /// The pipeline to run.
+    pub pipeline: PipelineName,
+    /// Seed of the field and of every noise source.
+    pub seed: u64,
+    /// LiDAR rate, Hz (default: the field's `lidar.rate`).
+    pub rate_hz: Option<f32>,
+    /// Commanded speed, m/s (default: the field's `robot.speed`).
+    pub speed_mps: Option<f32>,
+    /// Keep the per-scan time series.
+    pub record_trace: bool,
+}
+
+impl RunOptions {
+    /// `pipeline` with `seed`, the field's rate and speed, no trace.
+    pub fn new(pipeline: PipelineName, seed: u64) -> Self {
+        RunOptions {
+            pipeline,
+            seed,
+            rate_hz: None,
+            speed_mps: None,
+            record_trace: false,
+        }
+    }
+}
+
+/// Why a run could not be made.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SimError {
+    /// The field spec is invalid.
+    Field(FieldFileError),
+    /// An option is out of range (names it).
+    Option(String),
+    /// The pipeline refused its configuration.
+    Config(row_core::ConfigError),
+}
+
+impl core::fmt::Display for SimError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            SimError::Field(e) => write!(f, "{e}"),
+            SimError::Option(m) => f.write_str(m),
+            SimError::Config(e) => write!(f, "the pipeline refused its configuration: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for SimError {}
+
+/// One intervention.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct InterventionEvent {
+    /// Simulated time, seconds.
+    pub time_s: f64,
+    /// Distance of the LiDAR along the lane, metres.
+    pub s: f32,
+    /// World position of the body centre, metres.
+    pub x: f32,
+    /// See `x`.
+    pub y: f32,
+    /// What happened.
+    pub trigger: Trigger,
+    /// The paper's cause.
+    pub cause: Cause,
+    /// Error of the latest estimate then, if there was one.
+    pub estimate_error: Option<EstimateError>,
+}
+
+/// One scan's worth of the time series.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct TracePoint {
+    /// Simulated time, seconds.
+    pub t: f64,
+    /// Distance along the lane, metres.
+    pub s: f32,
+    /// LiDAR world x, metres.
+    pub x: f32,
+    /// LiDAR world y, metres.
+    pub y: f32,
+    /// Robot yaw, radians.
+    pub yaw: f32,
+    /// True cross-track error, metres.
+    pub cte_true: f32,
+    /// Measured (row finder) cross-track error, metres.
+    pub cte_measured: f32,
+    /// Estimated cross-track error, metres.
+    pub cte_estimate: f32,
+    /// True heading, radians.
+    pub heading_true: f32,
+    /// Measured heading, radians.
+    pub heading_measured: f32,
+    /// Estimated heading, radians.
+    pub heading_estimate: f32,
+    /// True lane width, metres.
+    pub lane_width_true: f32,
+    /// Estimated lane width, metres.
+    pub lane_width_estimate: f32,
+    /// The left side was valid in this scan.
+    pub valid_left: bool,
+    /// The right side was valid in this scan.
+    pub valid_right: bool,
+    /// Yaw rate commanded, rad/s.
+    pub yaw_rate_command: f32,
+}
+
+/// The result of one run (CONTRACT field names; extra fields added).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunResult {
+    /// Scenario (field) name.
+    pub scenario: String,
+    /// Pipeline name.
+    pub pipeline: String,
+    /// Seed.
+    pub seed: u64,
+    /// LiDAR rate, Hz.
+    pub rate_hz: f32,
+    /// Commanded speed, m/s.
+    pub speed_mps: f32,
+    /// Distance driven autonomously along the lane, metres.
+    pub distance_m: f64,
+    /// Interventions by cause.
+    pub interventions: Interventions,
+    /// 1 if the robot reached the end of the lane.
+    pub end_of_lane: u32,
+    /// `distance_m / interventions.total`, `None` without interventions.
+    pub distance_per_intervention_m: Option<f64>,
+    /// Estimate errors against the truth, over all scans.
+    pub rmse: Rmse,
+    /// Fraction of lane-width estimates within 5 cm of the true lane width.
+    pub lane_width_within_5cm: f64,
+    /// Simulated time, seconds.
+    pub sim_seconds: f64,
+    /// Wall-clock time the run took, seconds (not serialised: it would make
+    /// results differ between identical runs).
+    #[serde(skip)]
+    pub wall_seconds: f64,
+    /// Scans processed.
+    pub scans: u64,
+    /// Every intervention, in order.
+    pub events: Vec<InterventionEvent>,
+    /// Per-scan time series, when asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub trace: Option<Vec<TracePoint>>,
+}
+
+type SimNavigator = Navigator<SimLidar, SimGyro, SimOdometry, SimDrive, UST10LX_BEAMS>;
+
+/// Robot parameters for a field: rough ground (the fields whose pitching
+/// brings the ground into view) also knocks the heading about more.
+fn robot_params(spec: &FieldSpec, rng: &mut impl Rng) -> RobotParams {
+    let base = RobotParams::default();
+    RobotParams {
+        effective_track: base.effective_track * rng.random_range(0.92..1.08f32),
+        yaw_disturbance_sd: base.yaw_disturbance_sd + 0.6 * spec.ground_hits_prob,
+        slip_mean: base.slip_mean + 0.2 * spec.ground_hits_prob,
+        ..base
+    }
+}
+
+/// Runs `spec` with `options`.
+pub fn run(spec: &FieldSpec, options: &RunOptions) -> Result<RunResult, SimError> {
+    spec.validate().map_err(SimError::Field)?;
+    let field = Field::generate(spec, options.seed);
+    run_on(&field, options)
+}
+
+/// Runs an already generated field (see [`Field::generate`]) with `options`.
+pub fn run_on(field: &Field, options: &RunOptions) -> Result<RunResult, SimError> {
+    let wall = std::time::Instant::now();
+    let spec = &field.spec;
+    let rate = options.rate_hz.unwrap_or(spec.lidar.rate);
+    if !(rate.is_finite() && rate > 0.0 && rate <= 200.0) {
+        return Err(SimError::Option(format!(
+            "the LiDAR rate must be greater than 0 and at most 200 Hz, not {rate}"
+        )));
+    }
+    let speed = options.speed_mps.unwrap_or(spec.robot.speed);
+    if !(speed.is_finite() && speed > 0.0 && speed <= 1.2) {
+        return Err(SimError::Option(format!(
+            "the speed must be greater than 0 and at most 1.2 m/s, not {speed}"
+        )));
+    }
+    let mut config = FollowerConfig::for_lane_width(spec.lane_width);
+    config.speed = speed;
+    let follower = Follower::<UST10LX_BEAMS>::for_pipeline(options.pipeline, &config)
+        .map_err(SimError::Config)?;
+
+    let name = &spec.name;
+    let seed = options.seed;
+    let mut physics_rng = stream(seed, name, 2);
+    let params = robot_params(spec, &mut physics_rng);
+    let layout = &field.layout;
+    let start = layout.centre(0.0);
+    let (cx, cy) = Robot::centre_for_lidar(start.x, start.y, start.theta);
+    let (mut robot, drive) = Robot::new(params, cx, cy, start.theta);
+    let lidar = SimLidar::new(
+        &spec.lidar,
+        rate,
+        spec.ground_hits_prob,
+        stream(seed, name, 3),
+    );
+    let bias = Normal::new(0.0f32, 0.003).map_or(0.0, |n| n.sample(&mut physics_rng));
+    let gyro = SimGyro::new(bias, 0.01, stream(seed, name, 4));
+    let mut nav: SimNavigator = Navigator::new(
+        follower,
+        lidar,
+        gyro,
+        SimOdometry::default(),
+        drive,
+        NavigatorConfig::for_scan_rate(rate),
+    );
+    let scan_period = nav.lidar_mut().period_us();
+
+    let mut interventions = Interventions::default();
+    let mut events = Vec::new();
+    let mut accuracy = Accuracy::default();
+    let mut trace = options.record_trace.then(Vec::new);
+    let mut scans = 0u64;
+
+    let mut t_us: u64 = 0;
+    let (mut next_gyro, mut next_odo, mut next_scan) = (0u64, 0u64, 0u64);
+    let mut centre_s = -0.5 * crate::robot::LENGTH;
+    let mut lidar_s = 0.0f32;
+    let mut segment_start = 0.0f32;
+    let mut distance = 0.0f64;
+    let mut end_of_lane = 0;
+    let mut last_scan_truth: Option<Truth> = None;
+    let mut last_error: Option<EstimateError> = None;
+    let mut progress_mark = (0u64, 0.0f32);
+    // Generous: four times the time the lane takes at speed, plus a minute.
+    let limit_us = ((4.0 * spec.length / speed + 60.0) * 1e6) as u64;
+    let dt = PHYSICS_STEP_US as f32 * 1e-6;
+
+    while t_us < limit_us {
+        t_us += PHYSICS_STEP_US;
+        let now = Instant::from_micros(t_us);
+        let (wl, wr) = robot.step(dt, &mut physics_rng);
+        nav.odometry_mut().advance(wl, wr);
+        if t_us >= next_gyro {
+            nav.gyro_mut().measure(now, robot.yaw_rate());
+            next_gyro = t_us + GYRO_PERIOD_US;
+        }
+        if t_us >= next_odo {
+            nav.odometry_mut().measure(now);
+            next_odo = t_us + ODOMETRY_PERIOD_US;
+        }
+        let pose = robot.lidar_pose();
+        let truth = Truth::at(layout, pose, lidar_s);
+        lidar_s = truth.s;
+        if t_us >= next_scan {
+            nav.lidar_mut().capture(field.scan_scene(), pose, now);
+            last_scan_truth = Some(truth);
+            next_scan = t_us + scan_period;
+        }
+        let tick = nav.poll(now);
+        if let (Some(step), Some(truth)) = (tick.step, last_scan_truth) {
+            scans += 1;
+            let est = step.report.estimate.state;
+            accuracy.add(est.d_left, est.d_right, est.heading, &truth);
+            last_error = Some(EstimateError {
+                cte: est.cte() - truth.cte(),
+                heading: scoring::wrap(est.heading - truth.heading),
+            });
+            if let Some(tr) = trace.as_mut() {
+                let m = &step.report.measurement;
+                tr.push(TracePoint {
+                    t: t_us as f64 * 1e-6,
+                    s: truth.s,
+                    x: pose.x,
+                    y: pose.y,
+                    yaw: pose.yaw,
+                    cte_true: truth.cte(),
+                    cte_measured: m.cte(),
+                    cte_estimate: est.cte(),
+                    heading_true: truth.heading,
+                    heading_measured: m.heading,
+                    heading_estimate: est.heading,
+                    lane_width_true: truth.lane_width(),
+                    lane_width_estimate: est.lane_width(),
+                    valid_left: m.valid_left,
+                    valid_right: m.valid_right,
+                    yaw_rate_command: step.command.yaw_rate,
+                });
+            }
+        }
+        if lidar_s >= spec.length {
+            distance += f64::from((lidar_s - segment_start).max(0.0));
+            end_of_lane = 1;
+            break;
+        }
+        let (mut trig, s_body) = scoring::trigger(field, &robot, centre_s);
+        centre_s = s_body;
+        if lidar_s > progress_mark.1 + 0.1 {
+            progress_mark = (t_us, lidar_s);
+        } else if trig.is_none() && (t_us - progress_mark.0) as f32 * 1e-6 > STALL_SECONDS {
+            trig = Some(Trigger::Stalled);
+        }
+        if let Some(trigger) = trig {
+            let cause = scoring::cause(layout, lidar_s, lidar_s - segment_start, last_error);
+            interventions.add(cause);
+            events.push(InterventionEvent {
+                time_s: t_us as f64 * 1e-6,
+                s: lidar_s,
+                x: robot.x,
+                y: robot.y,
+                trigger,
+                cause,
+                estimate_error: last_error,
+            });
+            distance += f64::from((lidar_s - segment_start).max(0.0));
+            // The operator carries the robot 0.5 m on, centred and aligned.
+            let s_new = lidar_s.max(segment_start) + RESET_ADVANCE_M;
+            if s_new >= spec.length {
+                end_of_lane = 1;
+                break;
+            }
+            let (left, right) = layout.lane_rows(s_new);
+            let (lx, ly) = layout.point(s_new, 0.5 * (left + right));
+            let theta = layout.centre(s_new).theta;
+            let (bx, by) = Robot::centre_for_lidar(lx, ly, theta);
+            robot.place(bx, by, theta);
+            centre_s = s_new - 0.5 * crate::robot::LENGTH;
+            lidar_s = s_new;
+            segment_start = s_new;
+            progress_mark = (t_us, s_new);
+            last_error = None;
+            last_scan_truth = None;
+            nav.lidar_mut().clear();
+            nav.gyro_mut().clear();
+            nav.odometry_mut().clear();
+            let _ = nav.reset(now);
+        }
+    }
+    let total = interventions.total;
+    Ok(RunResult {
+        scenario: spec.name.clone(),
+        pipeline: options.pipeline.as_str().to_string(),
+        seed,
+        rate_hz: rate,
+        speed_mps: speed,
+        distance_m: distance,
+        interventions,
+        end_of_lane,
+        distance_per_intervention_m: (total > 0).then(|| distance / f64::from(total)),
+        rmse: accuracy.rmse(),
+        lane_width_within_5cm: accuracy.lane_width_within(),
+        sim_seconds: t_us as f64 * 1e-6,
+        wall_seconds: wall.elapsed().as_secs_f64(),
+        scans,
+        events,
+        trace,
+    })
+}

@@ -1,0 +1,274 @@
+//! The built-in paper suite (CONTRACT names): the reference paper's controlled
+//! tests in the research farm (lanes A–F) and the production field, and the
+//! two uncontrolled third-party fields (ES 1, ES 2).
+//!
+//! Each scenario's features are physically plausible for corn at growth stage
+//! R4–R5 under the canopy, and each is there for the failure it produces;
+//! every constructor documents which.
+
+use crate::field_file::{Border, Curve, FieldSpec, Gap, GapsEvery, Side};
+
+/// Scenario names of the paper suite, in table order.
+pub const SCENARIOS: [&str; 9] = [
+    "lane-a",
+    "lane-b",
+    "sparse-c",
+    "sparse-d",
+    "cluttered-e",
+    "cluttered-f",
+    "production",
+    "es1",
+    "es2",
+];
+
+/// A well-kept research-farm lane (the common base of lanes A and B).
+fn research_lane(name: &str) -> FieldSpec {
+    FieldSpec {
+        name: name.into(),
+        length: 220.0,
+        lane_width: 0.76,
+        lane_width_sd: 0.03,
+        rows: 4,
+        plant_spacing: 0.10,
+        plant_spacing_sd: 0.03,
+        plant_jitter: 0.02,
+        stalk_diameter: [0.018, 0.030],
+        missing_prob: 0.03,
+        leaves_per_plant: 0.05,
+        leaf_length: [0.10, 0.45],
+        weeds_per_m2: 0.2,
+        ground_hits_prob: 0.01,
+        ..FieldSpec::default()
+    }
+}
+
+/// `lane-a`: 220 m, straight, both rows continuous. Leaves hanging across
+/// the scan plane are the only trouble: where several point the same way near
+/// one row, the row finder's best line follows them and the heading
+/// measurement jumps; without the filter the jump goes straight into the
+/// heading prior of the next scan and into the controller.
+pub fn lane_a() -> FieldSpec {
+    research_lane("lane-a")
+}
+
+/// `lane-b`: lane A with 12 planned gaps of 0.5–1 m and one of 2 m in both
+/// rows. Approaching a gap the rows thin out, inside it the few stalks left in
+/// the box (and leaves at the gap's edges) give short, badly tilted lines;
+/// the unfiltered heading wanders, the robot leaves the gap misaligned and
+/// hits a row or crosses into the neighbouring lane. The EKF carries the
+/// heading through the gap on the gyro.
+pub fn lane_b() -> FieldSpec {
+    let mut spec = research_lane("lane-b");
+    let lengths = [0.5, 0.7, 1.0, 0.6, 0.8, 0.9, 0.5, 1.0, 0.7, 0.6, 0.8, 1.0];
+    let mut at = 14.0;
+    for (k, &length) in lengths.iter().enumerate() {
+        spec.gaps.push(Gap {
+            at,
+            length,
+            side: Side::Both,
+        });
+        at += 15.5;
+        if k == 6 {
+            spec.gaps.push(Gap {
+                at,
+                length: 2.0,
+                side: Side::Both,
+            });
+            at += 15.5;
+        }
+    }
+    spec
+}
+
+/// `sparse-c`: 125 m with many missing plants, hanging leaves and fallen
+/// stalks. With a third of the stalks missing, a cluster of leaves outnumbers
+/// the stalks of a row in the histogram, so the fitted line is the leaves'
+/// (heading and distance errors); fallen stalks lying along a row into the
+/// lane look like a converging row and are obstacles.
+pub fn sparse_c() -> FieldSpec {
+    FieldSpec {
+        name: "sparse-c".into(),
+        length: 125.0,
+        lane_width_sd: 0.04,
+        missing_prob: 0.3,
+        leaves_per_plant: 0.8,
+        leaf_length: [0.10, 0.45],
+        fallen_stalks_per_100m: 2.0,
+        weeds_per_m2: 0.3,
+        ground_hits_prob: 0.01,
+        ..research_lane("sparse-c")
+    }
+}
+
+/// `sparse-d`: like `sparse-c` but an internal border lane (no neighbour rows
+/// on the left, open ground there), with even sparser rows: nothing behind
+/// the thin left row backs it up, and when it fails the heading must come from
+/// the right row alone.
+pub fn sparse_d() -> FieldSpec {
+    FieldSpec {
+        name: "sparse-d".into(),
+        border: Border::Left,
+        missing_prob: 0.35,
+        ..sparse_c()
+    }
+}
+
+/// `cluttered-e`: 125 m of a less cared-for lane with high grass and weeds in
+/// the lane and rough ground. Grass blades and weed stems add points between
+/// the rows that pull the histogram peak and the fitted lines off the rows;
+/// pitching on the rough ground puts a band of ground returns ahead of the
+/// robot, hiding the far part of the rows.
+pub fn cluttered_e() -> FieldSpec {
+    FieldSpec {
+        name: "cluttered-e".into(),
+        length: 125.0,
+        weeds_per_m2: 4.0,
+        ground_hits_prob: 0.05,
+        leaves_per_plant: 0.6,
+        ..research_lane("cluttered-e")
+    }
+}
+
+/// `cluttered-f`: like `cluttered-e`, with denser grass and rougher ground.
+pub fn cluttered_f() -> FieldSpec {
+    FieldSpec {
+        name: "cluttered-f".into(),
+        weeds_per_m2: 6.0,
+        ground_hits_prob: 0.07,
+        ..cluttered_e()
+    }
+}
+
+/// `production`: ≈300 m of a production field left untouched for the season,
+/// with every challenge at once: a curve tightening to an 8 m radius (rows
+/// not parallel over the box: the line fits disagree), lodged stalks leaning
+/// into the lane (an inner "row" closer than the real one), many long dry
+/// leaves (occlusion and converging patterns), fallen plants (obstacles and
+/// false rows), ground clutter and rough ground (ground returns and a heading
+/// knocked about).
+pub fn production() -> FieldSpec {
+    FieldSpec {
+        name: "production".into(),
+        length: 300.0,
+        lane_width: 0.76,
+        lane_width_sd: 0.05,
+        plant_jitter: 0.03,
+        missing_prob: 0.05,
+        lodging_prob: 0.08,
+        lodging_shift: [0.05, 0.18],
+        leaves_per_plant: 1.2,
+        leaf_length: [0.15, 0.50],
+        weeds_per_m2: 1.5,
+        fallen_stalks_per_100m: 4.0,
+        ground_hits_prob: 0.08,
+        curves: vec![
+            Curve {
+                at: 140.0,
+                length: 6.0,
+                radius: 20.0,
+            },
+            Curve {
+                at: 146.0,
+                length: 5.0,
+                radius: 8.0,
+            },
+            Curve {
+                at: 151.0,
+                length: 6.0,
+                radius: 20.0,
+            },
+        ],
+        ..research_lane("production")
+    }
+}
+
+/// `es1`: third-party research field (ES 1), 140 m lanes of 5 m plots with
+/// 0.5 m alleys across every row. Every 5.5 m the rows end and begin again:
+/// the gaps dominate its interventions.
+pub fn es1() -> FieldSpec {
+    FieldSpec {
+        name: "es1".into(),
+        length: 140.0,
+        gaps_every: Some(GapsEvery {
+            section: 5.0,
+            gap: 0.5,
+        }),
+        ..research_lane("es1")
+    }
+}
+
+/// `es2`: third-party research field (ES 2), 397 m lanes of seventy-five 4.8 m
+/// sections with 0.5 m gaps and 0.8 m rows; well kept otherwise.
+pub fn es2() -> FieldSpec {
+    FieldSpec {
+        name: "es2".into(),
+        length: 397.0,
+        lane_width: 0.8,
+        gaps_every: Some(GapsEvery {
+            section: 4.8,
+            gap: 0.5,
+        }),
+        ..research_lane("es2")
+    }
+}
+
+/// The scenario of that name at its own rate.
+pub fn scenario(name: &str) -> Option<FieldSpec> {
+    Some(match name {
+        "lane-a" => lane_a(),
+        "lane-b" => lane_b(),
+        "sparse-c" => sparse_c(),
+        "sparse-d" => sparse_d(),
+        "cluttered-e" => cluttered_e(),
+        "cluttered-f" => cluttered_f(),
+        "production" => production(),
+        "es1" => es1(),
+        "es2" => es2(),
+        _ => return None,
+    })
+}
+
+/// The paper suite: every scenario at 40 Hz, then lane A and lane B again at
+/// 10 Hz and at 5 Hz (same names, told apart by the LiDAR rate).
+pub fn paper_suite() -> Vec<FieldSpec> {
+    let mut out: Vec<FieldSpec> = SCENARIOS.iter().filter_map(|n| scenario(n)).collect();
+    for rate in [10.0, 5.0] {
+        for mut spec in [lane_a(), lane_b()] {
+            spec.lidar.rate = rate;
+            out.push(spec);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_scenario_is_valid_and_named() {
+        let suite = paper_suite();
+        assert_eq!(suite.len(), 13);
+        for spec in &suite {
+            assert_eq!(spec.validate(), Ok(()), "{}", spec.name);
+            assert!(SCENARIOS.contains(&spec.name.as_str()));
+        }
+        assert_eq!(lane_b().gaps.len(), 13);
+        assert_eq!(lane_b().gaps.iter().filter(|g| g.length == 2.0).count(), 1);
+        let rates: Vec<f32> = suite
+            .iter()
+            .filter(|s| s.name == "lane-a")
+            .map(|s| s.lidar.rate)
+            .collect();
+        assert_eq!(rates, [40.0, 10.0, 5.0]);
+        assert!(scenario("nope").is_none());
+    }
+
+    #[test]
+    fn specs_round_trip_through_toml() {
+        for spec in paper_suite() {
+            let text = toml::to_string(&spec).unwrap();
+            assert_eq!(FieldSpec::from_toml_str(&text).unwrap(), spec, "{text}");
+        }
+    }
+}
