@@ -232,17 +232,31 @@ impl<const N: usize> HistogramRowFinder<N> {
         (sums, lo, hi)
     }
 
-    /// Fits and validates one side.
-    fn side(&mut self, side: usize, prior: f32) -> SideFit {
+    /// Stage 2 for one side (`left` or right), after
+    /// [`project_and_bin`](Self::project_and_bin): the least-squares line of the
+    /// peak bins with its trimmed refits, in the path frame. `Err(points)` when
+    /// no line can be fitted.
+    pub fn fit_line(&self, left: bool) -> Result<LineFit, u32> {
+        let side = if left { LEFT } else { RIGHT };
         let (sums, lo, hi) = self.peak_sums(side);
         let x_origin = 0.5 * (self.config.box_x_min + self.config.box_x_max);
-        let Some(fit) = sums.fit(x_origin) else {
-            return SideFit {
-                points: sums.n,
-                ..SideFit::NONE
-            };
+        match sums.fit(x_origin) {
+            Some(fit) => Ok(self.trimmed(side, lo, hi, fit)),
+            None => Err(sums.n),
+        }
+    }
+
+    /// Fits and validates one side.
+    fn side(&mut self, side: usize, prior: f32) -> SideFit {
+        let fit = match self.fit_line(side == LEFT) {
+            Ok(fit) => fit,
+            Err(points) => {
+                return SideFit {
+                    points,
+                    ..SideFit::NONE
+                }
+            }
         };
-        let fit = self.trimmed(side, lo, hi, fit);
         let heading = wrap(prior - fit.angle());
         let sign = if side == LEFT { 1.0 } else { -1.0 };
         let config = self.config;

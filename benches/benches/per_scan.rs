@@ -1,0 +1,106 @@
+//! Per-stage and whole-scan cost of the `pl` and `pl-ekf` pipelines.
+//!
+//! `cargo bench -p rowfollow-benches` — criterion reports the median per call.
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use row_core::row_finder::line_fit::LineFit;
+use row_core::{
+    BeamGeometry, Controller, Ekf, EkfConfig, Estimator, Follower, FollowerConfig, Guidance,
+    HistogramRowFinder, Instant, Pid, PidConfig, PipelineName, RowFinder, RowFinderConfig,
+    RowState, Scan, SideValidator, VectorFieldConfig, VectorFieldGuidance, UST10LX_BEAMS,
+};
+use rowfollow_examples::lane_scans;
+
+fn scans() -> Vec<(&'static str, Scan<UST10LX_BEAMS>)> {
+    let lane = lane_scans();
+    vec![(
+        "straight",
+        Scan::new(lane[0], Instant::ZERO, BeamGeometry::UST10LX),
+    )]
+}
+
+fn stages(c: &mut Criterion) {
+    let config = RowFinderConfig::for_lane_width(0.76);
+    for (name, scan) in scans() {
+        let mut finder: HistogramRowFinder<UST10LX_BEAMS> =
+            HistogramRowFinder::new(config).unwrap();
+        let prior = finder.find(&scan, 0.0).heading;
+        c.bench_function(&format!("{name}/projection+box+histogram"), |b| {
+            b.iter(|| finder.project_and_bin(black_box(&scan), black_box(prior)))
+        });
+        finder.project_and_bin(&scan, prior);
+        c.bench_function(&format!("{name}/line fit (both sides, trimmed)"), |b| {
+            b.iter(|| {
+                (
+                    finder.fit_line(black_box(true)),
+                    finder.fit_line(black_box(false)),
+                )
+            })
+        });
+        let fit: LineFit = finder.fit_line(true).unwrap();
+        c.bench_function(&format!("{name}/validation"), |b| {
+            b.iter(|| {
+                let mut v = SideValidator::default();
+                v.judge(black_box(&fit), 1.0, black_box(0.01), 0.0, &config)
+            })
+        });
+        c.bench_function(&format!("{name}/finder (pl measurement)"), |b| {
+            b.iter(|| finder.find(black_box(&scan), black_box(prior)))
+        });
+    }
+    let mut ekf = Ekf::new(EkfConfig::default(), RowState::centred(0.76)).unwrap();
+    c.bench_function("ekf predict", |b| {
+        b.iter(|| ekf.predict(black_box(0.7), black_box(0.01), black_box(0.01)))
+    });
+    let mut finder: HistogramRowFinder<UST10LX_BEAMS> = HistogramRowFinder::new(config).unwrap();
+    let m = finder.find(&scans()[0].1, 0.0);
+    // Each update starts from the same predicted filter: repeated updates alone
+    // would shrink the covariance into denormals and measure those.
+    ekf.predict(0.7, 0.0, 0.025).unwrap();
+    c.bench_function("ekf update", |b| {
+        b.iter_batched(
+            || ekf.clone(),
+            |mut e| e.update(black_box(&m)),
+            BatchSize::SmallInput,
+        )
+    });
+    let guidance = VectorFieldGuidance::new(VectorFieldConfig::default()).unwrap();
+    let state = RowState {
+        d_left: 0.3,
+        d_right: 0.45,
+        heading: 0.02,
+    };
+    c.bench_function("guidance", |b| {
+        b.iter(|| guidance.reference_heading(black_box(&state)))
+    });
+    let mut pid = Pid::new(PidConfig::default()).unwrap();
+    c.bench_function("pid", |b| {
+        b.iter(|| pid.update(black_box(0.05), black_box(0.01), black_box(0.025)))
+    });
+}
+
+fn whole_scan(c: &mut Criterion) {
+    for pipeline in PipelineName::ALL {
+        for (name, scan) in scans() {
+            let mut follower: Follower =
+                Follower::for_pipeline(pipeline, &FollowerConfig::for_lane_width(0.76)).unwrap();
+            let mut scan = scan.clone();
+            let mut t = 0u64;
+            c.bench_function(&format!("{name}/whole scan {pipeline}"), |b| {
+                b.iter(|| {
+                    t += 25_000;
+                    let now = Instant::from_micros(t);
+                    let _ = follower.on_speed(now, 0.7);
+                    let _ = follower.on_yaw_rate(now, 0.0);
+                    scan.stamp = now;
+                    follower.on_scan(black_box(&scan))
+                })
+            });
+        }
+    }
+}
+
+criterion_group!(benches, stages, whole_scan);
+criterion_main!(benches);
