@@ -23,6 +23,10 @@ struct Args {
 enum Command {
     /// Perception only, offline: one JSON object per scan line of FILE.
     Estimate(cli::estimate::EstimateArgs),
+    /// One closed-loop run in a simulated field.
+    Sim(cli::sim::SimArgs),
+    /// Many runs (scenario × pipeline × seed) on every core, with the paper's table.
+    Trial(cli::trial::TrialArgs),
 }
 
 fn main() -> ExitCode {
@@ -37,6 +41,8 @@ fn main() -> ExitCode {
     };
     let result = match args.command {
         Command::Estimate(a) => cli::estimate::run(&a),
+        Command::Sim(a) => cli::sim::run_sim(&a),
+        Command::Trial(a) => cli::trial::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

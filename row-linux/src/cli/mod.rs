@@ -2,5 +2,10 @@
 
 mod error;
 pub mod estimate;
+mod field_arg;
+mod results_json;
+pub mod sim;
+mod svg;
+pub mod trial;
 
 pub use error::CliError;

@@ -1,0 +1,33 @@
+//! The `{"results": [...]}` document of `sim` and `trial` (CONTRACT, DESIGN §7).
+
+use std::path::Path;
+
+use row_sim::RunResult;
+use serde::Serialize;
+
+use super::CliError;
+
+#[derive(Serialize)]
+struct Document<'a> {
+    results: &'a [RunResult],
+}
+
+/// Writes `results` to `path` (`-` for stdout) as the CONTRACT JSON document.
+/// Per-scan traces are left out; they belong in recordings and pictures.
+pub fn write(path: &Path, results: &[RunResult]) -> Result<(), CliError> {
+    let lean: Vec<RunResult> = results
+        .iter()
+        .map(|r| RunResult {
+            trace: None,
+            ..r.clone()
+        })
+        .collect();
+    let json = serde_json::to_string_pretty(&Document { results: &lean })
+        .map_err(|e| CliError::Runtime(format!("cannot encode results: {e}")))?;
+    if path == Path::new("-") {
+        println!("{json}");
+        return Ok(());
+    }
+    std::fs::write(path, json + "\n")
+        .map_err(|e| CliError::Runtime(format!("cannot write {}: {e}", path.display())))
+}

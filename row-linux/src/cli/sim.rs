@@ -1,0 +1,83 @@
+//! `row-follow sim`: one closed-loop run in the simulated field.
+
+use std::path::PathBuf;
+
+use row_core::PipelineName;
+use row_sim::{format_table, run, summarize, RunOptions};
+
+use super::{field_arg, results_json, CliError};
+
+/// Arguments of `sim`.
+#[derive(clap::Args, Debug)]
+pub struct SimArgs {
+    /// A built-in scenario (lane-a, lane-b, sparse-c, sparse-d, cluttered-e,
+    /// cluttered-f, production, es1, es2) or a field file (TOML).
+    #[arg(long, value_name = "NAME|FILE")]
+    pub field: String,
+    /// Pipeline: pl or pl-ekf.
+    #[arg(long, default_value = "pl-ekf", value_parser = parse_pipeline)]
+    pub pipeline: PipelineName,
+    /// Seed of the field and of every noise source.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// LiDAR rate, Hz (default: the field's).
+    #[arg(long, value_name = "HZ")]
+    pub rate: Option<f32>,
+    /// Commanded speed, m/s (default: the field's).
+    #[arg(long, value_name = "MPS")]
+    pub speed: Option<f32>,
+    /// Write the results as JSON (`-` for stdout).
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Draw the lane, the path and the estimates as SVG.
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
+}
+
+/// Parses a pipeline name for clap.
+pub fn parse_pipeline(s: &str) -> Result<PipelineName, String> {
+    PipelineName::parse(s).map_err(|e| format!("{s:?}: {e}"))
+}
+
+/// Checks a rate or speed option: finite and positive.
+pub fn check_positive(name: &str, v: Option<f32>) -> Result<(), CliError> {
+    match v {
+        Some(x) if !(x.is_finite() && x > 0.0) => Err(CliError::BadInput(format!(
+            "--{name} must be a positive number, got {x}"
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// Runs `sim`.
+pub fn run_sim(args: &SimArgs) -> Result<(), CliError> {
+    check_positive("rate", args.rate)?;
+    check_positive("speed", args.speed)?;
+    let spec = field_arg::resolve(&args.field)?;
+    let options = RunOptions {
+        pipeline: args.pipeline,
+        seed: args.seed,
+        rate_hz: args.rate,
+        speed_mps: args.speed,
+        record_trace: args.svg.is_some(),
+    };
+    let result = run(&spec, &options)
+        .map_err(|e| CliError::BadInput(format!("field {}: {e}", args.field)))?;
+    print!(
+        "{}",
+        format_table(&summarize(std::slice::from_ref(&result)))
+    );
+    for e in &result.events {
+        println!(
+            "  intervention at {:.1} m ({:.1} s): {:?}, cause {:?}",
+            e.s, e.time_s, e.trigger, e.cause
+        );
+    }
+    if let Some(path) = &args.json {
+        results_json::write(path, std::slice::from_ref(&result))?;
+    }
+    if let Some(path) = &args.svg {
+        super::svg::write_run(path, &spec, &options, &result)?;
+    }
+    Ok(())
+}
