@@ -6,5 +6,6 @@
 #![deny(missing_docs)]
 
 pub mod cli;
+pub mod config;
 pub mod devices;
 pub mod scip;

@@ -1,0 +1,697 @@
+//! The resolved drive configuration: defaults filled in, every value checked,
+//! and the types the devices, the follower and the navigator take.
+
+use std::net::{IpAddr, SocketAddr};
+use std::path::PathBuf;
+use std::time::Duration;
+
+use row_core::{
+    EkfConfig, Follower, FollowerConfig, PidConfig, PipelineName, RowFinderConfig,
+    VectorFieldConfig,
+};
+use row_hal::{NavigatorConfig, PpmMapping, SkidSteerMixer};
+
+use super::error::{ConfigError, ConfigWarning};
+use super::schema::{Device, RawDriveConfig, RawEncoders, RawImu, RawMotors};
+use crate::devices::bno055_gyro::{BiasConfig, Bno055Config};
+use crate::devices::hall_encoders::{HallEncoderConfig, TickConfig, TickEdge};
+use crate::devices::sysfs_pwm::{SysfsPwmConfig, SYSFS_PWM_ROOT};
+
+/// Default Hokuyo UST-10LX address.
+pub const DEFAULT_LIDAR_ADDRESS: &str = "192.168.0.10";
+/// Default SCIP 2.0 TCP port.
+pub const DEFAULT_LIDAR_PORT: u16 = 10940;
+
+/// Where the LiDAR is and how fast it scans.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LidarConfig {
+    /// The sensor's (or emulator's) TCP address.
+    pub address: SocketAddr,
+    /// Scan rate, Hz (the timeouts scale with it).
+    pub rate_hz: f32,
+    /// Connect timeout.
+    pub connect_timeout: Duration,
+}
+
+/// The two motor outputs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MotorsConfig {
+    /// Left VESC's PWM channel.
+    pub left: SysfsPwmConfig,
+    /// Right VESC's PWM channel.
+    pub right: SysfsPwmConfig,
+    /// Left wheel speed → pulse.
+    pub left_ppm: PpmMapping,
+    /// Right wheel speed → pulse.
+    pub right_ppm: PpmMapping,
+}
+
+/// Everything `row-follow drive` needs, checked.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DriveConfig {
+    /// The pipeline to run (forced to `pl` without gyro or encoders).
+    pub pipeline: PipelineName,
+    /// Seconds between info lines.
+    pub info_interval: Duration,
+    /// The LiDAR.
+    pub lidar: LidarConfig,
+    /// The BNO055, or `None` for `imu = "none"`.
+    pub imu: Option<Bno055Config>,
+    /// The hall encoders, or `None` for `encoders = "none"`.
+    pub encoders: Option<HallEncoderConfig>,
+    /// The motor outputs.
+    pub motors: MotorsConfig,
+    /// `(v, ω)` → wheel speeds.
+    pub mixer: SkidSteerMixer,
+    /// The follower's parameters (speed, finder, EKF, guidance, PID).
+    pub follower: FollowerConfig,
+    /// The navigator's safety timeouts.
+    pub navigator: NavigatorConfig,
+    /// What the caller should tell the user.
+    pub warnings: Vec<ConfigWarning>,
+}
+
+impl DriveConfig {
+    /// The follower of the configured pipeline.
+    pub fn build_follower(&self) -> Result<Follower, ConfigError> {
+        Follower::for_pipeline(self.pipeline, &self.follower)
+            .map_err(|e| ConfigError::invalid(core_key(e.field), "is out of range"))
+    }
+}
+
+impl From<&DriveConfig> for FollowerConfig {
+    fn from(c: &DriveConfig) -> Self {
+        c.follower
+    }
+}
+
+impl From<&DriveConfig> for NavigatorConfig {
+    fn from(c: &DriveConfig) -> Self {
+        c.navigator
+    }
+}
+
+impl From<&DriveConfig> for SkidSteerMixer {
+    fn from(c: &DriveConfig) -> Self {
+        c.mixer
+    }
+}
+
+/// The file's key for a row-core config field name.
+fn core_key(field: &str) -> String {
+    let section = match field {
+        "speed" => return "speed".into(),
+        "max_prediction_step" => return "prediction.max_step".into(),
+        "max_motion_gap" => return "prediction.max_motion_gap".into(),
+        "nominal_lane_width" => return "finder.lane_width".into(),
+        "q" | "r" | "q_period" | "initial_variance" => "ekf",
+        "b" | "c" | "e" | "d_ref" => "guidance",
+        "kp" | "ki" | "kd" | "integral_limit" | "output_limit" => "pid",
+        _ => "finder",
+    };
+    format!("{section}.{field}")
+}
+
+fn fmt_value(v: f32) -> String {
+    format!("{v}")
+}
+
+/// A finite value above zero.
+fn positive(key: &str, v: f32) -> Result<f32, ConfigError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(ConfigError::invalid(
+            key,
+            format!("must be a finite number above zero (got {})", fmt_value(v)),
+        ))
+    }
+}
+
+/// A finite value at or above zero.
+fn non_negative(key: &str, v: f32) -> Result<f32, ConfigError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(ConfigError::invalid(
+            key,
+            format!(
+                "must be a finite number, zero or more (got {})",
+                fmt_value(v)
+            ),
+        ))
+    }
+}
+
+/// A finite value in `[lo, hi]`.
+fn within(key: &str, v: f32, lo: f32, hi: f32) -> Result<f32, ConfigError> {
+    if v.is_finite() && (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        Err(ConfigError::invalid(
+            key,
+            format!("must be between {lo} and {hi} (got {})", fmt_value(v)),
+        ))
+    }
+}
+
+/// Seconds (positive, at most `max_s`) to microseconds.
+fn seconds_us(key: &str, v: f32, max_s: f32) -> Result<u64, ConfigError> {
+    let s = positive(key, v)?;
+    if s > max_s {
+        return Err(ConfigError::invalid(
+            key,
+            format!("must be at most {max_s} s (got {})", fmt_value(v)),
+        ));
+    }
+    // Positive and bounded: the cast cannot saturate.
+    Ok((f64::from(s) * 1e6).round() as u64)
+}
+
+fn seconds(key: &str, v: f32, max_s: f32) -> Result<Duration, ConfigError> {
+    seconds_us(key, v, max_s).map(Duration::from_micros)
+}
+
+fn array3(key: &str, v: [f32; 3]) -> Result<[f32; 3], ConfigError> {
+    for x in v {
+        positive(key, x).map_err(|_| {
+            ConfigError::invalid(
+                key,
+                format!("must hold three finite numbers above zero (got {:?})", v),
+            )
+        })?;
+    }
+    Ok(v)
+}
+
+/// Resolves and checks the file's contents.
+pub(crate) fn resolve(raw: RawDriveConfig) -> Result<DriveConfig, ConfigError> {
+    let requested = match raw.pipeline.as_deref() {
+        None => None,
+        Some(name) => Some(PipelineName::parse(name).map_err(|_| {
+            ConfigError::invalid(
+                "pipeline",
+                format!("must be \"pl\" or \"pl-ekf\" (got \"{name}\")"),
+            )
+        })?),
+    };
+    let info_interval = seconds("info_interval", raw.info_interval.unwrap_or(1.0), 3600.0)?;
+
+    // LiDAR.
+    let l = &raw.lidar;
+    let host = l.address.as_deref().unwrap_or(DEFAULT_LIDAR_ADDRESS);
+    let ip: IpAddr = host.parse().map_err(|_| {
+        ConfigError::invalid(
+            "lidar.address",
+            format!("must be an IP address such as 192.168.0.10 (got \"{host}\")"),
+        )
+    })?;
+    let port = l.port.unwrap_or(DEFAULT_LIDAR_PORT);
+    if port == 0 {
+        return Err(ConfigError::invalid("lidar.port", "must not be 0"));
+    }
+    let rate_hz = within("lidar.rate", l.rate.unwrap_or(40.0), 1.0, 100.0)?;
+    let lidar = LidarConfig {
+        address: SocketAddr::new(ip, port),
+        rate_hz,
+        connect_timeout: seconds(
+            "lidar.connect_timeout",
+            l.connect_timeout.unwrap_or(2.0),
+            60.0,
+        )?,
+    };
+
+    // Geometry and mixing.
+    let g = &raw.geometry;
+    let track_width = within(
+        "geometry.track_width",
+        g.track_width.unwrap_or(0.27),
+        0.05,
+        3.0,
+    )?;
+    let factor = within(
+        "geometry.track_width_factor",
+        g.track_width_factor.unwrap_or(1.5),
+        1.0,
+        3.0,
+    )?;
+    let max_wheel_speed = within(
+        "geometry.max_wheel_speed",
+        g.max_wheel_speed.unwrap_or(1.2),
+        0.01,
+        10.0,
+    )?;
+    let mixer = SkidSteerMixer {
+        effective_track_width: track_width * factor,
+        max_wheel_speed,
+    };
+    let wheel_radius = within(
+        "geometry.wheel_radius",
+        g.wheel_radius.unwrap_or(0.1),
+        0.01,
+        2.0,
+    )?;
+    let ticks_per_rev = g.ticks_per_rev.unwrap_or(90);
+    if ticks_per_rev == 0 {
+        return Err(ConfigError::invalid(
+            "geometry.ticks_per_rev",
+            "must be at least 1",
+        ));
+    }
+
+    let motors = resolve_motors(&raw.motors)?;
+
+    let imu = match &raw.imu {
+        Device::None => None,
+        Device::Some(i) => Some(resolve_imu(i)?),
+    };
+    let encoders = match &raw.encoders {
+        Device::None => None,
+        Device::Some(e) => Some(resolve_encoders(e, wheel_radius, ticks_per_rev, mixer)?),
+    };
+
+    // Pipeline: pl-ekf needs both motion sensors.
+    let missing = match (imu.is_none(), encoders.is_none()) {
+        (true, true) => Some("imu and encoders"),
+        (true, false) => Some("imu"),
+        (false, true) => Some("encoders"),
+        (false, false) => None,
+    };
+    let mut warnings = Vec::new();
+    let pipeline = match (requested, missing) {
+        (Some(PipelineName::Pl), _) => PipelineName::Pl,
+        (_, Some(missing)) => {
+            warnings.push(ConfigWarning::PipelineForcedToPl { missing });
+            PipelineName::Pl
+        }
+        (Some(p), None) => p,
+        (None, None) => PipelineName::PlEkf,
+    };
+
+    let follower = resolve_follower(&raw)?;
+    let navigator = resolve_timeouts(&raw, rate_hz, imu.as_ref(), encoders.as_ref())?;
+
+    if follower.speed > max_wheel_speed {
+        return Err(ConfigError::invalid(
+            "speed",
+            format!(
+                "({} m/s) must not exceed geometry.max_wheel_speed ({} m/s)",
+                follower.speed, max_wheel_speed
+            ),
+        ));
+    }
+
+    Ok(DriveConfig {
+        pipeline,
+        info_interval,
+        lidar,
+        imu,
+        encoders,
+        motors,
+        mixer,
+        follower,
+        navigator,
+        warnings,
+    })
+}
+
+fn resolve_motors(m: &RawMotors) -> Result<MotorsConfig, ConfigError> {
+    let root = m
+        .root
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(SYSFS_PWM_ROOT));
+    let chip = m.chip.unwrap_or(0);
+    let left_channel = m.left_channel.unwrap_or(0);
+    let right_channel = m.right_channel.unwrap_or(1);
+    if left_channel == right_channel {
+        return Err(ConfigError::invalid(
+            "motors.right_channel",
+            format!("must differ from motors.left_channel (both are {left_channel})"),
+        ));
+    }
+    let period_us = within(
+        "motors.period_us",
+        m.period_us.unwrap_or(20_000.0),
+        2_500.0,
+        60_000.0,
+    )?;
+    let neutral_us = within(
+        "motors.neutral_us",
+        m.neutral_us.unwrap_or(1_500.0),
+        500.0,
+        2_500.0,
+    )?;
+    let full_scale_us = within(
+        "motors.full_scale_us",
+        m.full_scale_us.unwrap_or(500.0),
+        1.0,
+        1_000.0,
+    )?;
+    let min_us = within("motors.min_us", m.min_us.unwrap_or(1_000.0), 500.0, 2_500.0)?;
+    let max_us = within("motors.max_us", m.max_us.unwrap_or(2_000.0), 500.0, 2_500.0)?;
+    if !(min_us <= neutral_us && neutral_us <= max_us) {
+        return Err(ConfigError::invalid(
+            "motors.neutral_us",
+            format!("({neutral_us} µs) must lie between motors.min_us ({min_us}) and motors.max_us ({max_us})"),
+        ));
+    }
+    if max_us >= period_us {
+        return Err(ConfigError::invalid(
+            "motors.max_us",
+            format!("({max_us} µs) must be shorter than motors.period_us ({period_us})"),
+        ));
+    }
+    let full_speed = within("motors.full_speed", m.full_speed.unwrap_or(1.2), 0.01, 10.0)?;
+    let export_timeout = seconds(
+        "motors.export_timeout",
+        m.export_timeout.unwrap_or(2.0),
+        60.0,
+    )?;
+    let ppm = PpmMapping {
+        period_us,
+        neutral_us,
+        full_scale_us,
+        min_us,
+        max_us,
+        full_speed,
+        reversed: false,
+    };
+    let pwm = |channel| SysfsPwmConfig {
+        root: root.clone(),
+        chip,
+        channel,
+        // Whole µs in, so the product is exact and far below u32::MAX.
+        period_ns: (period_us * 1000.0).round() as u32,
+        neutral_ns: (neutral_us * 1000.0).round() as u32,
+        export_timeout,
+    };
+    Ok(MotorsConfig {
+        left: pwm(left_channel),
+        right: pwm(right_channel),
+        left_ppm: PpmMapping {
+            reversed: m.left_reversed.unwrap_or(false),
+            ..ppm
+        },
+        right_ppm: PpmMapping {
+            reversed: m.right_reversed.unwrap_or(false),
+            ..ppm
+        },
+    })
+}
+
+fn resolve_imu(i: &RawImu) -> Result<Bno055Config, ConfigError> {
+    let d = Bno055Config::default();
+    let address = i.address.unwrap_or(d.address);
+    if address != 0x28 && address != 0x29 {
+        return Err(ConfigError::invalid(
+            "imu.address",
+            format!("must be 0x28 or 0x29 (got {address:#04x})"),
+        ));
+    }
+    let bias_samples = i.bias_samples.unwrap_or(d.bias.samples);
+    if !(10..=10_000).contains(&bias_samples) {
+        return Err(ConfigError::invalid(
+            "imu.bias_samples",
+            format!("must be between 10 and 10000 (got {bias_samples})"),
+        ));
+    }
+    Ok(Bno055Config {
+        bus: i.bus.clone().unwrap_or(d.bus),
+        address,
+        inverted: i.inverted.unwrap_or(false),
+        sample_period_us: seconds_us("imu.sample_period", i.sample_period.unwrap_or(0.01), 1.0)?,
+        calibration_file: i.calibration_file.clone(),
+        bias: BiasConfig {
+            samples: bias_samples,
+            max_sd: positive("imu.bias_max_sd", i.bias_max_sd.unwrap_or(d.bias.max_sd))?,
+            max_deviation: positive(
+                "imu.bias_max_deviation",
+                i.bias_max_deviation.unwrap_or(d.bias.max_deviation),
+            )?,
+            max_bias: positive("imu.bias_max", i.bias_max.unwrap_or(d.bias.max_bias))?,
+        },
+    })
+}
+
+fn resolve_encoders(
+    e: &RawEncoders,
+    wheel_radius: f32,
+    ticks_per_rev: u32,
+    mixer: SkidSteerMixer,
+) -> Result<HallEncoderConfig, ConfigError> {
+    let d = HallEncoderConfig::default();
+    let left_lines = e.left_lines.clone().unwrap_or(d.left_lines);
+    let right_lines = e.right_lines.clone().unwrap_or(d.right_lines);
+    if left_lines.is_empty() && right_lines.is_empty() {
+        return Err(ConfigError::invalid(
+            "encoders.left_lines",
+            "and encoders.right_lines must not both be empty (use encoders = \"none\")",
+        ));
+    }
+    let mut seen = Vec::new();
+    for (key, lines) in [
+        ("encoders.left_lines", &left_lines),
+        ("encoders.right_lines", &right_lines),
+    ] {
+        for l in lines {
+            if seen.contains(l) {
+                return Err(ConfigError::invalid(key, format!("lists line {l} twice")));
+            }
+            seen.push(*l);
+        }
+    }
+    let edge = match e.edge.as_deref().unwrap_or("rising") {
+        "rising" => TickEdge::Rising,
+        "falling" => TickEdge::Falling,
+        "both" => TickEdge::Both,
+        other => {
+            return Err(ConfigError::invalid(
+                "encoders.edge",
+                format!("must be \"rising\", \"falling\" or \"both\" (got \"{other}\")"),
+            ))
+        }
+    };
+    let debounce = non_negative("encoders.debounce", e.debounce.unwrap_or(0.0002))?;
+    if debounce > 0.1 {
+        return Err(ConfigError::invalid(
+            "encoders.debounce",
+            format!("must be at most 0.1 s (got {debounce})"),
+        ));
+    }
+    let min_interval = non_negative("encoders.min_interval", e.min_interval.unwrap_or(0.0005))?;
+    let timeout_us = seconds_us("encoders.timeout", e.timeout.unwrap_or(0.25), 10.0)?;
+    let min_interval_us = (f64::from(min_interval) * 1e6).round() as u64;
+    if min_interval_us >= timeout_us {
+        return Err(ConfigError::invalid(
+            "encoders.min_interval",
+            "must be shorter than encoders.timeout",
+        ));
+    }
+    let window = e.window.unwrap_or(4);
+    if !(2..=crate::devices::hall_encoders::MAX_WINDOW).contains(&window) {
+        return Err(ConfigError::invalid(
+            "encoders.window",
+            format!(
+                "must be between 2 and {} (got {window})",
+                crate::devices::hall_encoders::MAX_WINDOW
+            ),
+        ));
+    }
+    Ok(HallEncoderConfig {
+        chip: e.chip.clone().unwrap_or(d.chip),
+        left_lines,
+        right_lines,
+        edge,
+        pull_up: e.pull_up.unwrap_or(false),
+        debounce_us: (f64::from(debounce) * 1e6).round() as u32,
+        ticks: TickConfig {
+            ticks_per_rev,
+            wheel_radius,
+            timeout_us,
+            min_interval_us,
+            window,
+        },
+        sample_period_us: seconds_us(
+            "encoders.sample_period",
+            e.sample_period.unwrap_or(0.02),
+            1.0,
+        )?,
+        mixer,
+    })
+}
+
+fn resolve_follower(raw: &RawDriveConfig) -> Result<FollowerConfig, ConfigError> {
+    let f = &raw.finder;
+    let lane_width = within("finder.lane_width", f.lane_width.unwrap_or(0.75), 0.2, 3.0)?;
+    let d = RowFinderConfig::for_lane_width(lane_width);
+    let finder = RowFinderConfig {
+        nominal_lane_width: lane_width,
+        box_x_min: non_negative("finder.box_x_min", f.box_x_min.unwrap_or(d.box_x_min))?,
+        box_x_max: positive("finder.box_x_max", f.box_x_max.unwrap_or(d.box_x_max))?,
+        box_half_width: positive(
+            "finder.box_half_width",
+            f.box_half_width.unwrap_or(d.box_half_width),
+        )?,
+        bin_width: positive("finder.bin_width", f.bin_width.unwrap_or(d.bin_width))?,
+        peak_neighbours: f.peak_neighbours.unwrap_or(d.peak_neighbours),
+        min_points: f.min_points.unwrap_or(d.min_points),
+        min_line_length: non_negative(
+            "finder.min_line_length",
+            f.min_line_length.unwrap_or(d.min_line_length),
+        )?,
+        max_residual_sd: positive(
+            "finder.max_residual_sd",
+            f.max_residual_sd.unwrap_or(d.max_residual_sd),
+        )?,
+        max_distance_jump: positive(
+            "finder.max_distance_jump",
+            f.max_distance_jump.unwrap_or(d.max_distance_jump),
+        )?,
+        max_line_tilt: within(
+            "finder.max_line_tilt",
+            f.max_line_tilt.unwrap_or(d.max_line_tilt),
+            1e-3,
+            core::f32::consts::FRAC_PI_2,
+        )?,
+        trim_passes: f.trim_passes.unwrap_or(d.trim_passes),
+        trim_sigmas: positive("finder.trim_sigmas", f.trim_sigmas.unwrap_or(d.trim_sigmas))?,
+        trim_floor: positive("finder.trim_floor", f.trim_floor.unwrap_or(d.trim_floor))?,
+        reacquire_after: f.reacquire_after.unwrap_or(d.reacquire_after),
+    };
+    if finder.box_x_max <= finder.box_x_min {
+        return Err(ConfigError::invalid(
+            "finder.box_x_max",
+            format!(
+                "({}) must be greater than finder.box_x_min ({})",
+                finder.box_x_max, finder.box_x_min
+            ),
+        ));
+    }
+    if finder.min_points < 2 {
+        return Err(ConfigError::invalid(
+            "finder.min_points",
+            format!("must be at least 2 (got {})", finder.min_points),
+        ));
+    }
+
+    let e = &raw.ekf;
+    let de = EkfConfig::default();
+    let ekf = EkfConfig {
+        q: array3("ekf.q", e.q.unwrap_or(de.q))?,
+        r: array3("ekf.r", e.r.unwrap_or(de.r))?,
+        q_period: positive("ekf.q_period", e.q_period.unwrap_or(de.q_period))?,
+        initial_variance: array3(
+            "ekf.initial_variance",
+            e.initial_variance.unwrap_or(de.initial_variance),
+        )?,
+    };
+
+    let g = &raw.guidance;
+    let dg = VectorFieldConfig::default();
+    let guidance = VectorFieldConfig {
+        b: positive("guidance.b", g.b.unwrap_or(dg.b))?,
+        c: positive("guidance.c", g.c.unwrap_or(dg.c))?,
+        e: positive("guidance.e", g.e.unwrap_or(dg.e))?,
+        d_ref: within("guidance.d_ref", g.d_ref.unwrap_or(dg.d_ref), -1.0, 1.0)?,
+    };
+
+    let p = &raw.pid;
+    let dp = PidConfig::default();
+    let pid = PidConfig {
+        kp: non_negative("pid.kp", p.kp.unwrap_or(dp.kp))?,
+        ki: non_negative("pid.ki", p.ki.unwrap_or(dp.ki))?,
+        kd: non_negative("pid.kd", p.kd.unwrap_or(dp.kd))?,
+        integral_limit: non_negative(
+            "pid.integral_limit",
+            p.integral_limit.unwrap_or(dp.integral_limit),
+        )?,
+        output_limit: positive(
+            "pid.output_limit",
+            p.output_limit.unwrap_or(dp.output_limit),
+        )?,
+    };
+
+    let defaults = FollowerConfig::default();
+    let config = FollowerConfig {
+        speed: within("speed", raw.speed.unwrap_or(defaults.speed), 0.0, 5.0)?,
+        finder,
+        ekf,
+        guidance,
+        pid,
+        max_prediction_step: positive(
+            "prediction.max_step",
+            raw.prediction
+                .max_step
+                .unwrap_or(defaults.max_prediction_step),
+        )?,
+        max_motion_gap: positive(
+            "prediction.max_motion_gap",
+            raw.prediction
+                .max_motion_gap
+                .unwrap_or(defaults.max_motion_gap),
+        )?,
+    };
+    // row-core's own checks catch what the ranges above do not (bin count).
+    config.validate().map_err(|e| {
+        ConfigError::invalid(core_key(e.field), "is out of range for the row finder")
+    })?;
+    Ok(config)
+}
+
+fn resolve_timeouts(
+    raw: &RawDriveConfig,
+    rate_hz: f32,
+    imu: Option<&Bno055Config>,
+    encoders: Option<&HallEncoderConfig>,
+) -> Result<NavigatorConfig, ConfigError> {
+    let t = &raw.timeouts;
+    let scaled = NavigatorConfig::for_scan_rate(rate_hz);
+    let scan_timeout_us = match t.scan {
+        Some(s) => seconds_us("timeouts.scan", s, 10.0)?,
+        None => scaled.scan_timeout_us,
+    };
+    let period_us = (1e6 / f64::from(rate_hz)) as u64;
+    if scan_timeout_us < 2 * period_us {
+        return Err(ConfigError::invalid(
+            "timeouts.scan",
+            format!(
+                "({} s) must be at least two scan periods at lidar.rate = {rate_hz} Hz ({} s)",
+                scan_timeout_us as f64 * 1e-6,
+                2.0 * period_us as f64 * 1e-6
+            ),
+        ));
+    }
+    let motion_timeout_us = match t.motion {
+        Some(s) => seconds_us("timeouts.motion", s, 10.0)?,
+        None => scaled.motion_timeout_us,
+    };
+    for (key, period) in [
+        ("imu.sample_period", imu.map(|i| i.sample_period_us)),
+        (
+            "encoders.sample_period",
+            encoders.map(|e| e.sample_period_us),
+        ),
+    ] {
+        if let Some(p) = period {
+            if motion_timeout_us < 2 * p {
+                return Err(ConfigError::invalid(
+                    "timeouts.motion",
+                    format!(
+                        "({} s) must be at least twice {key} ({} s)",
+                        motion_timeout_us as f64 * 1e-6,
+                        p as f64 * 1e-6
+                    ),
+                ));
+            }
+        }
+    }
+    let row_loss_timeout_us = match t.row_loss {
+        Some(s) => seconds_us("timeouts.row_loss", s, 60.0)?,
+        None => scaled.row_loss_timeout_us,
+    };
+    Ok(NavigatorConfig {
+        scan_timeout_us,
+        motion_timeout_us,
+        row_loss_timeout_us,
+    })
+}

@@ -1,0 +1,83 @@
+//! The configuration file of `row-follow drive --config FILE`.
+//!
+//! TOML; unknown keys are errors; every key outside the device tables has the
+//! reference paper's value (or ours, documented in row-core) as its default.
+//! `lidar` and `motors` are tables, `imu` and `encoders` are tables or the
+//! string `"none"`; with either `"none"` the pipeline is `pl` and
+//! [`DriveConfig::warnings`] says so. Units: metres, radians, seconds (times),
+//! Hz (rates), except the PPM pulse widths, in microseconds as VESC
+//! documentation gives them. `row-linux/config/terrasentia.toml` lists every
+//! key with its default.
+//!
+//! Errors ([`ConfigError`]) are one sentence naming the key (`pid.kp`) or the
+//! line at fault; the CLI prints them and exits with code 2.
+
+mod drive;
+mod error;
+mod schema;
+
+use std::path::Path;
+
+pub use drive::{
+    DriveConfig, LidarConfig, MotorsConfig, DEFAULT_LIDAR_ADDRESS, DEFAULT_LIDAR_PORT,
+};
+pub use error::{ConfigError, ConfigWarning};
+
+/// 1-based line of a byte offset in `text`.
+fn line_of(text: &str, offset: usize) -> usize {
+    let end = offset.min(text.len());
+    text.as_bytes()
+        .get(..end)
+        .map_or(0, |b| b.iter().filter(|c| **c == b'\n').count())
+        + 1
+}
+
+/// serde names Rust types ("expected f32"); say what to write instead.
+fn plain_types(message: &str) -> String {
+    let mut m = message.to_string();
+    for (rust, plain) in [
+        ("expected f32", "expected a number"),
+        ("expected u8", "expected a whole number from 0 to 255"),
+        ("expected u16", "expected a whole number from 0 to 65535"),
+        ("expected u32", "expected a whole number, zero or more"),
+        ("expected usize", "expected a whole number, zero or more"),
+        ("expected a boolean", "expected true or false"),
+    ] {
+        if let Some(rest) = m.strip_suffix(rust).map(str::to_string) {
+            m = format!("{rest}{plain}");
+        }
+    }
+    m
+}
+
+/// Parses and checks a drive configuration.
+pub fn parse(text: &str) -> Result<DriveConfig, ConfigError> {
+    let deserializer = toml::Deserializer::parse(text).map_err(|e| ConfigError::Syntax {
+        line: e.span().map(|s| line_of(text, s.start)),
+        message: e.message().trim().to_string(),
+    })?;
+    let raw: schema::RawDriveConfig =
+        serde_path_to_error::deserialize(deserializer).map_err(|e| {
+            let key = e.path().to_string();
+            let inner = e.into_inner();
+            ConfigError::Schema {
+                key: if key == "." { String::new() } else { key },
+                line: inner.span().map(|s| line_of(text, s.start)),
+                message: plain_types(inner.message().trim()),
+            }
+        })?;
+    drive::resolve(raw)
+}
+
+/// Reads and parses a configuration file; errors name the file.
+pub fn load(path: &Path) -> Result<DriveConfig, ConfigError> {
+    let in_file = |error| ConfigError::InFile {
+        path: path.to_path_buf(),
+        error: Box::new(error),
+    };
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse(&text).map_err(in_file)
+}

@@ -1,0 +1,273 @@
+//! The TOML schema of `row-follow drive --config FILE`, as written: every
+//! table refuses unknown keys, and every key with a default is optional.
+//! [`super::drive`] resolves it into typed, validated settings.
+
+use std::fmt;
+use std::marker::PhantomData;
+use std::path::PathBuf;
+
+use serde::de::{self, Deserializer, MapAccess, Visitor};
+use serde::Deserialize;
+
+/// A device table, or the string `"none"` for a robot without that device.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Device<T> {
+    /// `key = "none"`.
+    None,
+    /// `[key]` table.
+    Some(T),
+}
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for Device<T> {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct DeviceVisitor<T>(PhantomData<T>);
+        impl<'de, T: Deserialize<'de>> Visitor<'de> for DeviceVisitor<T> {
+            type Value = Device<T>;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a table or the string \"none\"")
+            }
+            fn visit_str<E: de::Error>(self, s: &str) -> Result<Self::Value, E> {
+                if s == "none" {
+                    Ok(Device::None)
+                } else {
+                    Err(E::invalid_value(de::Unexpected::Str(s), &self))
+                }
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Self::Value, A::Error> {
+                T::deserialize(de::value::MapAccessDeserializer::new(map)).map(Device::Some)
+            }
+        }
+        deserializer.deserialize_any(DeviceVisitor(PhantomData))
+    }
+}
+
+/// The whole file.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawDriveConfig {
+    /// `pl` or `pl-ekf` (default `pl-ekf`).
+    pub pipeline: Option<String>,
+    /// Forward speed, m/s.
+    pub speed: Option<f32>,
+    /// Seconds between info lines.
+    pub info_interval: Option<f32>,
+    /// The LiDAR.
+    pub lidar: RawLidar,
+    /// The BNO055, or `"none"`.
+    pub imu: Device<RawImu>,
+    /// The hall encoders, or `"none"`.
+    pub encoders: Device<RawEncoders>,
+    /// The motor outputs.
+    pub motors: RawMotors,
+    /// Robot geometry.
+    #[serde(default)]
+    pub geometry: RawGeometry,
+    /// Row finder.
+    #[serde(default)]
+    pub finder: RawFinder,
+    /// EKF noise.
+    #[serde(default)]
+    pub ekf: RawEkf,
+    /// Guidance vector field.
+    #[serde(default)]
+    pub guidance: RawGuidance,
+    /// Heading PID.
+    #[serde(default)]
+    pub pid: RawPid,
+    /// Motion integration between samples.
+    #[serde(default)]
+    pub prediction: RawPrediction,
+    /// Safety timeouts.
+    #[serde(default)]
+    pub timeouts: RawTimeouts,
+}
+
+/// `[lidar]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawLidar {
+    /// IP address of the sensor or emulator.
+    pub address: Option<String>,
+    /// TCP port.
+    pub port: Option<u16>,
+    /// Scan rate, Hz.
+    pub rate: Option<f32>,
+    /// Connect timeout, s.
+    pub connect_timeout: Option<f32>,
+}
+
+/// `[imu]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawImu {
+    /// I2C bus device.
+    pub bus: Option<PathBuf>,
+    /// 0x28 or 0x29.
+    pub address: Option<u8>,
+    /// Board mounted upside down.
+    pub inverted: Option<bool>,
+    /// Shortest interval between reads, s.
+    pub sample_period: Option<f32>,
+    /// Calibration profile file.
+    pub calibration_file: Option<PathBuf>,
+    /// Samples averaged for the bias.
+    pub bias_samples: Option<u32>,
+    /// Largest sd of the bias samples, rad/s.
+    pub bias_max_sd: Option<f32>,
+    /// Largest distance of a bias sample from the mean, rad/s.
+    pub bias_max_deviation: Option<f32>,
+    /// Largest plausible bias, rad/s.
+    pub bias_max: Option<f32>,
+}
+
+/// `[encoders]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawEncoders {
+    /// GPIO character device.
+    pub chip: Option<PathBuf>,
+    /// Left wheels' line offsets.
+    pub left_lines: Option<Vec<u32>>,
+    /// Right wheels' line offsets.
+    pub right_lines: Option<Vec<u32>>,
+    /// `rising`, `falling` or `both`.
+    pub edge: Option<String>,
+    /// Enable the pull-up.
+    pub pull_up: Option<bool>,
+    /// Kernel debounce, s.
+    pub debounce: Option<f32>,
+    /// Ticks closer than this are bounces, s.
+    pub min_interval: Option<f32>,
+    /// No tick for this long → 0 m/s, s.
+    pub timeout: Option<f32>,
+    /// Ticks averaged.
+    pub window: Option<usize>,
+    /// Interval between samples, s.
+    pub sample_period: Option<f32>,
+}
+
+/// `[motors]`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMotors {
+    /// Sysfs PWM root.
+    pub root: Option<PathBuf>,
+    /// `pwmchipN`.
+    pub chip: Option<u32>,
+    /// Left channel.
+    pub left_channel: Option<u32>,
+    /// Right channel.
+    pub right_channel: Option<u32>,
+    /// Left motor mounted mirrored.
+    pub left_reversed: Option<bool>,
+    /// Right motor mounted mirrored.
+    pub right_reversed: Option<bool>,
+    /// Frame period, µs.
+    pub period_us: Option<f32>,
+    /// Neutral pulse, µs.
+    pub neutral_us: Option<f32>,
+    /// Pulse change from neutral to full speed, µs.
+    pub full_scale_us: Option<f32>,
+    /// Shortest pulse, µs.
+    pub min_us: Option<f32>,
+    /// Longest pulse, µs.
+    pub max_us: Option<f32>,
+    /// Wheel speed at full scale, m/s.
+    pub full_speed: Option<f32>,
+    /// Seconds to wait for an exported channel.
+    pub export_timeout: Option<f32>,
+}
+
+/// `[geometry]`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawGeometry {
+    /// Between wheel centres, m.
+    pub track_width: Option<f32>,
+    /// Effective / geometric track width on soil.
+    pub track_width_factor: Option<f32>,
+    /// Fastest wheel speed, m/s.
+    pub max_wheel_speed: Option<f32>,
+    /// Wheel radius, m.
+    pub wheel_radius: Option<f32>,
+    /// Encoder ticks per wheel revolution.
+    pub ticks_per_rev: Option<u32>,
+}
+
+/// `[finder]`: row-core's `RowFinderConfig`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawFinder {
+    pub lane_width: Option<f32>,
+    pub box_x_min: Option<f32>,
+    pub box_x_max: Option<f32>,
+    pub box_half_width: Option<f32>,
+    pub bin_width: Option<f32>,
+    pub peak_neighbours: Option<usize>,
+    pub min_points: Option<u32>,
+    pub min_line_length: Option<f32>,
+    pub max_residual_sd: Option<f32>,
+    pub max_distance_jump: Option<f32>,
+    pub max_line_tilt: Option<f32>,
+    pub trim_passes: Option<u8>,
+    pub trim_sigmas: Option<f32>,
+    pub trim_floor: Option<f32>,
+    pub reacquire_after: Option<u8>,
+}
+
+/// `[ekf]`: row-core's `EkfConfig`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawEkf {
+    pub q: Option<[f32; 3]>,
+    pub r: Option<[f32; 3]>,
+    pub q_period: Option<f32>,
+    pub initial_variance: Option<[f32; 3]>,
+}
+
+/// `[guidance]`: row-core's `VectorFieldConfig`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawGuidance {
+    pub b: Option<f32>,
+    pub c: Option<f32>,
+    pub e: Option<f32>,
+    pub d_ref: Option<f32>,
+}
+
+/// `[pid]`: row-core's `PidConfig`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawPid {
+    pub kp: Option<f32>,
+    pub ki: Option<f32>,
+    pub kd: Option<f32>,
+    pub integral_limit: Option<f32>,
+    pub output_limit: Option<f32>,
+}
+
+/// `[prediction]`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPrediction {
+    /// Longest single prediction step, s.
+    pub max_step: Option<f32>,
+    /// Longest interval integrated, s.
+    pub max_motion_gap: Option<f32>,
+}
+
+/// `[timeouts]`, seconds.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTimeouts {
+    /// Newest scan older than this → stop.
+    pub scan: Option<f32>,
+    /// Gyro or encoders silent this long → stop.
+    pub motion: Option<f32>,
+    /// No valid row this long → stop.
+    pub row_loss: Option<f32>,
+}
