@@ -75,6 +75,10 @@ pub struct GapsEvery {
     pub section: f32,
     /// Gap between sections, metres.
     pub gap: f32,
+    /// Lateral offset of each section's rows from the row line, standard
+    /// deviation, metres (an addition to the CONTRACT keys): plots are planted
+    /// one at a time, so consecutive sections do not line up exactly.
+    pub offset_sd: f32,
 }
 
 impl Default for GapsEvery {
@@ -82,6 +86,7 @@ impl Default for GapsEvery {
         GapsEvery {
             section: 5.0,
             gap: 0.5,
+            offset_sd: 0.0,
         }
     }
 }
@@ -279,7 +284,11 @@ const GAP_KEYS: &[(&str, Kind)] = &[
     ("length", Kind::Number),
     ("side", Kind::Text),
 ];
-const GAPS_EVERY_KEYS: &[(&str, Kind)] = &[("section", Kind::Number), ("gap", Kind::Number)];
+const GAPS_EVERY_KEYS: &[(&str, Kind)] = &[
+    ("section", Kind::Number),
+    ("gap", Kind::Number),
+    ("offset_sd", Kind::Number),
+];
 const CURVE_KEYS: &[(&str, Kind)] = &[
     ("at", Kind::Number),
     ("length", Kind::Number),
@@ -598,6 +607,13 @@ impl FieldSpec {
         if let Some(e) = &self.gaps_every {
             positive("gaps_every.section", e.section)?;
             positive("gaps_every.gap", e.gap)?;
+            non_negative("gaps_every.offset_sd", e.offset_sd)?;
+            if e.offset_sd > 0.25 * self.lane_width {
+                return Err(FieldFileError::new(
+                    "gaps_every.offset_sd",
+                    "must be at most a quarter of lane_width",
+                ));
+            }
             if e.section < 0.5 {
                 return Err(FieldFileError::new(
                     "gaps_every.section",
@@ -809,6 +825,10 @@ max_range = 10.0
             ("[[gap]]\nat = -1\nlength = 1", "gap[0].at"),
             ("[gaps_every]\nsection = 0\ngap = 0.5", "gaps_every.section"),
             ("[gaps_every]\nsection = 5\ngap = -0.5", "gaps_every.gap"),
+            (
+                "[gaps_every]\nsection = 5\ngap = 0.5\noffset_sd = -0.1",
+                "gaps_every.offset_sd",
+            ),
             ("[robot]\nspeed = 0", "robot.speed"),
             ("[lidar]\nrate = 0", "lidar.rate"),
             ("[lidar]\nrate = -40", "lidar.rate"),

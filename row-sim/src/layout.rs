@@ -99,6 +99,8 @@ pub struct RowLine {
     nominal: f32,
     wander: SmoothNoise,
     wander_sd: f32,
+    /// Lateral offset of each planted section (periodic gaps), metres.
+    section_offsets: Vec<f32>,
 }
 
 /// The lane: centreline, rows and gaps.
@@ -108,6 +110,7 @@ pub struct Layout {
     pub length: f32,
     /// Nominal row spacing, metres.
     pub lane_width: f32,
+    section_period: f32,
     table: Vec<CentrePoint>,
     rows: Vec<RowLine>,
     gaps: Vec<GapZone>,
@@ -162,14 +165,30 @@ impl Layout {
                 indices.push(k as i32);
             }
         }
+        let period = spec.gaps_every.map(|e| (e.section + e.gap, e.offset_sd));
         for index in indices {
             let magnitude = index.unsigned_abs() as f32 - 0.5;
             let nominal = index.signum() as f32 * magnitude * lw;
+            let wander = SmoothNoise::new(rng, s0, s1, 6.0);
+            let section_offsets = match period {
+                Some((p, sd)) if sd > 0.0 => {
+                    let n = (s1 / p).ceil() as usize + 2;
+                    (0..n)
+                        .map(|_| {
+                            let v: f32 = StandardNormal.sample(rng);
+                            // Clamped at 2 sd: a planter is never that far off.
+                            sd * v.clamp(-2.0, 2.0)
+                        })
+                        .collect()
+                }
+                _ => Vec::new(),
+            };
             rows.push(RowLine {
                 index,
                 nominal,
-                wander: SmoothNoise::new(rng, s0, s1, 6.0),
+                wander,
                 wander_sd,
+                section_offsets,
             });
         }
         let mut gaps: Vec<GapZone> = spec
@@ -198,6 +217,7 @@ impl Layout {
         Layout {
             length: spec.length,
             lane_width: lw,
+            section_period: period.map_or(0.0, |(p, _)| p),
             table,
             rows,
             gaps,
@@ -249,7 +269,13 @@ impl Layout {
 
     /// Lateral offset of `row` from the centreline at `s`, metres.
     pub fn row_offset(&self, row: &RowLine, s: f32) -> f32 {
-        row.nominal + row.wander_sd * row.wander.at(s)
+        let section = if self.section_period > 0.0 {
+            let k = (s.max(0.0) / self.section_period) as usize;
+            row.section_offsets.get(k).copied().unwrap_or(0.0)
+        } else {
+            0.0
+        };
+        row.nominal + row.wander_sd * row.wander.at(s) + section
     }
 
     /// Offsets of the lane's left and right rows at `s`, metres (left positive).
@@ -340,6 +366,7 @@ mod tests {
             gaps_every: Some(crate::field_file::GapsEvery {
                 section: 5.0,
                 gap: 0.5,
+                offset_sd: 0.0,
             }),
             ..Default::default()
         };

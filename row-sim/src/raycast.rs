@@ -24,6 +24,12 @@ pub struct Scene {
     /// `cell_start[c]..cell_start[c + 1]` index `items` for cell `c`.
     cell_start: Vec<u32>,
     items: Vec<u32>,
+    /// Per cell, `(first circle, first segment)` in the inline copies below.
+    inline_start: Vec<(u32, u32)>,
+    /// Circles by cell, copied inline for the ray loop (no indirection).
+    inline_circles: Vec<Circle>,
+    /// Segments by cell, copied inline.
+    inline_segments: Vec<Segment>,
 }
 
 impl Scene {
@@ -67,6 +73,9 @@ impl Scene {
             ny,
             cell_start: Vec::new(),
             items: Vec::new(),
+            inline_start: Vec::new(),
+            inline_circles: Vec::new(),
+            inline_segments: Vec::new(),
         };
         scene.build();
         scene
@@ -135,6 +144,22 @@ impl Scene {
         }
         self.cell_start = counts;
         self.items = items;
+        let mut inline_start = Vec::with_capacity(n_cells + 1);
+        let (mut circles, mut segments) = (Vec::new(), Vec::new());
+        for c in 0..n_cells {
+            inline_start.push((circles.len() as u32, segments.len() as u32));
+            for &item in self.cell_items(c) {
+                if item & SEGMENT_FLAG != 0 {
+                    segments.push(self.segments[(item & !SEGMENT_FLAG) as usize]);
+                } else {
+                    circles.push(self.circles[item as usize]);
+                }
+            }
+        }
+        inline_start.push((circles.len() as u32, segments.len() as u32));
+        self.inline_start = inline_start;
+        self.inline_circles = circles;
+        self.inline_segments = segments;
     }
 
     /// The circles, in the order given.
@@ -154,13 +179,22 @@ impl Scene {
         &self.items[a..b]
     }
 
+    /// Nearest hit among the objects of cell `c`, or `best` if none is nearer.
     #[inline]
-    fn hit_item(&self, item: u32, ox: f32, oy: f32, dx: f32, dy: f32) -> Option<f32> {
-        if item & SEGMENT_FLAG != 0 {
-            self.segments[(item & !SEGMENT_FLAG) as usize].ray_hit(ox, oy, dx, dy)
-        } else {
-            self.circles[item as usize].ray_hit(ox, oy, dx, dy)
+    fn cell_hit(&self, c: usize, ox: f32, oy: f32, dx: f32, dy: f32, mut best: f32) -> f32 {
+        let (c0, s0) = self.inline_start[c];
+        let (c1, s1) = self.inline_start[c + 1];
+        for circle in &self.inline_circles[c0 as usize..c1 as usize] {
+            if let Some(t) = circle.ray_hit(ox, oy, dx, dy) {
+                best = best.min(t);
+            }
         }
+        for segment in &self.inline_segments[s0 as usize..s1 as usize] {
+            if let Some(t) = segment.ray_hit(ox, oy, dx, dy) {
+                best = best.min(t);
+            }
+        }
+        best
     }
 
     /// Distance from `(ox, oy)` along the unit direction `(dx, dy)` to the
@@ -218,13 +252,7 @@ impl Scene {
         let mut best = f32::INFINITY;
         loop {
             let c = j as usize * self.nx + i as usize;
-            for &item in self.cell_items(c) {
-                if let Some(t) = self.hit_item(item, ox, oy, dx, dy) {
-                    if t < best {
-                        best = t;
-                    }
-                }
-            }
+            best = self.cell_hit(c, ox, oy, dx, dy, best);
             let t_exit = t_max_x.min(t_max_y);
             if best <= t_exit || t_exit > t_leave {
                 break;

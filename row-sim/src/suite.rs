@@ -34,7 +34,7 @@ fn research_lane(name: &str) -> FieldSpec {
         plant_jitter: 0.02,
         stalk_diameter: [0.018, 0.030],
         missing_prob: 0.03,
-        leaves_per_plant: 0.05,
+        leaves_per_plant: 0.04,
         leaf_length: [0.10, 0.45],
         weeds_per_m2: 0.2,
         ground_hits_prob: 0.01,
@@ -91,9 +91,9 @@ pub fn sparse_c() -> FieldSpec {
         length: 125.0,
         lane_width_sd: 0.04,
         missing_prob: 0.3,
-        leaves_per_plant: 0.8,
+        leaves_per_plant: 0.07,
         leaf_length: [0.10, 0.45],
-        fallen_stalks_per_100m: 2.0,
+        fallen_stalks_per_100m: 1.0,
         weeds_per_m2: 0.3,
         ground_hits_prob: 0.01,
         ..research_lane("sparse-c")
@@ -122,9 +122,9 @@ pub fn cluttered_e() -> FieldSpec {
     FieldSpec {
         name: "cluttered-e".into(),
         length: 125.0,
-        weeds_per_m2: 4.0,
-        ground_hits_prob: 0.05,
-        leaves_per_plant: 0.6,
+        weeds_per_m2: 2.0,
+        ground_hits_prob: 0.04,
+        leaves_per_plant: 0.05,
         ..research_lane("cluttered-e")
     }
 }
@@ -133,8 +133,8 @@ pub fn cluttered_e() -> FieldSpec {
 pub fn cluttered_f() -> FieldSpec {
     FieldSpec {
         name: "cluttered-f".into(),
-        weeds_per_m2: 6.0,
-        ground_hits_prob: 0.07,
+        weeds_per_m2: 3.0,
+        ground_hits_prob: 0.05,
         ..cluttered_e()
     }
 }
@@ -151,16 +151,16 @@ pub fn production() -> FieldSpec {
         name: "production".into(),
         length: 300.0,
         lane_width: 0.76,
-        lane_width_sd: 0.05,
-        plant_jitter: 0.03,
+        lane_width_sd: 0.04,
+        plant_jitter: 0.02,
         missing_prob: 0.05,
-        lodging_prob: 0.08,
+        lodging_prob: 0.05,
         lodging_shift: [0.05, 0.18],
-        leaves_per_plant: 1.2,
-        leaf_length: [0.15, 0.50],
-        weeds_per_m2: 1.5,
-        fallen_stalks_per_100m: 4.0,
-        ground_hits_prob: 0.08,
+        leaves_per_plant: 0.10,
+        leaf_length: [0.10, 0.45],
+        weeds_per_m2: 0.6,
+        fallen_stalks_per_100m: 1.5,
+        ground_hits_prob: 0.04,
         curves: vec![
             Curve {
                 at: 140.0,
@@ -183,8 +183,11 @@ pub fn production() -> FieldSpec {
 }
 
 /// `es1`: third-party research field (ES 1), 140 m lanes of 5 m plots with
-/// 0.5 m alleys across every row. Every 5.5 m the rows end and begin again:
-/// the gaps dominate its interventions.
+/// 0.5 m alleys across every row. Every 5.5 m the rows end and begin again,
+/// and each plot was planted on its own, so its rows sit a few centimetres
+/// (sd 8 cm, at most 16 cm) to the side of the last plot's: after each alley
+/// the lane jumps sideways and may narrow, while the row finder's lines mix
+/// stalks of both plots. The gaps dominate its interventions.
 pub fn es1() -> FieldSpec {
     FieldSpec {
         name: "es1".into(),
@@ -192,13 +195,15 @@ pub fn es1() -> FieldSpec {
         gaps_every: Some(GapsEvery {
             section: 5.0,
             gap: 0.5,
+            offset_sd: 0.08,
         }),
         ..research_lane("es1")
     }
 }
 
 /// `es2`: third-party research field (ES 2), 397 m lanes of seventy-five 4.8 m
-/// sections with 0.5 m gaps and 0.8 m rows; well kept otherwise.
+/// sections with 0.5 m gaps and 0.8 m rows; plots better aligned (sd 2 cm)
+/// and well kept otherwise, so the EKF crosses nearly every gap.
 pub fn es2() -> FieldSpec {
     FieldSpec {
         name: "es2".into(),
@@ -207,6 +212,7 @@ pub fn es2() -> FieldSpec {
         gaps_every: Some(GapsEvery {
             section: 4.8,
             gap: 0.5,
+            offset_sd: 0.02,
         }),
         ..research_lane("es2")
     }
