@@ -1,0 +1,67 @@
+//! Writes the fuzz seed corpora (ignored by default; run with
+//! `cargo test -p row-linux --test fuzz_seeds -- --ignored`):
+//! - `fuzz/corpus/scip_decode/seed-*`: the replies of the virtual UST-10LX to a
+//!   client's start-up sequence and a few streamed scans, captured on loopback;
+//! - `fuzz/corpus/field_file/seed-*`: every built-in scenario as a field file,
+//!   and the example field files.
+
+use std::io::{Read, Write};
+use std::net::TcpStream;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use row_linux::scip::{emulator, reply_len, EmulatorConfig, TestPattern};
+
+fn corpus(target: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fuzz/corpus").join(target);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+#[ignore = "writes the fuzz seed corpora"]
+fn write_scip_seeds() {
+    let emu = emulator::start(EmulatorConfig::new("127.0.0.1:0".parse().unwrap()), TestPattern).unwrap();
+    let mut s = TcpStream::connect_timeout(&emu.local_addr(), Duration::from_secs(2)).unwrap();
+    s.set_read_timeout(Some(Duration::from_millis(100))).unwrap();
+    s.write_all(b"\nQT\nPP\nVV\nII\n%ST\nGD0000108000\nBM\nBM\nTM0\nTM1\nTM2\nXX\nMD0000200001\nGD0000108001\nMD0000108000003\n")
+        .unwrap();
+    let mut bytes = Vec::new();
+    let deadline = Instant::now() + Duration::from_millis(800);
+    let mut buf = [0u8; 65536];
+    while Instant::now() < deadline {
+        match s.read(&mut buf) {
+            Ok(0) => break,
+            Ok(n) => bytes.extend_from_slice(&buf[..n]),
+            Err(_) => {}
+        }
+    }
+    emu.stop();
+    let dir = corpus("scip_decode");
+    let mut rest = bytes.as_slice();
+    let mut k = 0;
+    while let Some(n) = reply_len(rest) {
+        let (one, tail) = rest.split_at(n);
+        std::fs::write(dir.join(format!("seed-{k:02}")), one).unwrap();
+        rest = tail;
+        k += 1;
+    }
+    std::fs::write(dir.join("seed-stream"), &bytes).unwrap();
+    assert!(k >= 15, "captured only {k} replies");
+}
+
+#[test]
+#[ignore = "writes the fuzz seed corpora"]
+fn write_field_file_seeds() {
+    let dir = corpus("field_file");
+    for spec in row_sim::paper_suite().into_iter().take(row_sim::SCENARIOS.len()) {
+        let text = toml::to_string(&spec).unwrap();
+        std::fs::write(dir.join(format!("seed-{}.toml", spec.name)), text).unwrap();
+    }
+    let examples = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/fields");
+    for entry in std::fs::read_dir(examples).unwrap() {
+        let p = entry.unwrap().path();
+        let name = p.file_name().unwrap().to_string_lossy().to_string();
+        std::fs::copy(&p, dir.join(format!("seed-example-{name}"))).unwrap();
+    }
+}
