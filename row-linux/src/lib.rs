@@ -8,4 +8,5 @@
 pub mod cli;
 pub mod config;
 pub mod devices;
+pub mod record;
 pub mod scip;
