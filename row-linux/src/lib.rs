@@ -10,3 +10,4 @@ pub mod config;
 pub mod devices;
 pub mod record;
 pub mod scip;
+pub mod sim_scans;

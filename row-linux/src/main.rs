@@ -27,6 +27,10 @@ enum Command {
     Sim(cli::sim::SimArgs),
     /// Many runs (scenario × pipeline × seed) on every core, with the paper's table.
     Trial(cli::trial::TrialArgs),
+    /// A virtual UST-10LX on the network serving simulated scans.
+    Emulate(cli::emulate::EmulateArgs),
+    /// Drive the real robot.
+    Drive(cli::drive::DriveArgs),
 }
 
 fn main() -> ExitCode {
@@ -43,6 +47,8 @@ fn main() -> ExitCode {
         Command::Estimate(a) => cli::estimate::run(&a),
         Command::Sim(a) => cli::sim::run_sim(&a),
         Command::Trial(a) => cli::trial::run(&a),
+        Command::Emulate(a) => cli::emulate::run(&a),
+        Command::Drive(a) => cli::drive::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

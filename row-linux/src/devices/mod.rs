@@ -6,6 +6,9 @@
 //!   estimated at start-up.
 //! - [`HallEncoders`]: hall-effect wheel sensors as a
 //!   [`row_hal::WheelOdometry`].
+//! - [`NetworkLidar`]: the UST-10LX over SCIP 2.0 as a non-blocking
+//!   [`row_hal::Lidar`], stamped with the host clock.
+//! - [`Optional`]: a gyro or odometry the robot may not have.
 //! - [`Clock`]/[`MonotonicClock`]: the time base every sample is stamped in;
 //!   pass the same clock's `now` to [`row_hal::Navigator::poll`].
 //!
@@ -15,6 +18,8 @@
 pub mod bno055_gyro;
 pub mod clock;
 pub mod hall_encoders;
+pub mod network_lidar;
+pub mod optional;
 pub mod sysfs_pwm;
 
 pub use bno055_gyro::{
@@ -26,4 +31,6 @@ pub use hall_encoders::{
     HallEncoderConfig, HallEncoderError, HallEncoders, Side, TickConfig, TickEdge, TickOdometry,
     TickSpeed,
 };
+pub use network_lidar::{LidarLost, NetworkLidar};
+pub use optional::Optional;
 pub use sysfs_pwm::{SysfsPwm, SysfsPwmConfig, SysfsPwmError};
