@@ -31,6 +31,8 @@ enum Command {
     Emulate(cli::emulate::EmulateArgs),
     /// Drive the real robot.
     Drive(cli::drive::DriveArgs),
+    /// Runs a pipeline on a recording (rowfollow or ROS 2 MCAP).
+    Replay(cli::replay::ReplayArgs),
 }
 
 fn main() -> ExitCode {
@@ -49,6 +51,7 @@ fn main() -> ExitCode {
         Command::Trial(a) => cli::trial::run(&a),
         Command::Emulate(a) => cli::emulate::run(&a),
         Command::Drive(a) => cli::drive::run(&a),
+        Command::Replay(a) => cli::replay::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -7,6 +7,7 @@ pub mod estimate;
 mod field_arg;
 mod results_json;
 mod stop_signal;
+pub mod replay;
 pub mod sim;
 mod svg;
 pub mod trial;
