@@ -56,4 +56,9 @@ fn main() {
         "{n} scans of pl-ekf: {ns:.0} ns/scan, {:.3} % of the 25 ms period at 40 Hz",
         ns / 25e6 * 100.0
     );
+    println!(
+        "size_of Follower (pl-ekf, 1081 beams): {} bytes; size_of Scan: {} bytes",
+        std::mem::size_of::<Follower>(),
+        std::mem::size_of::<Scan<UST10LX_BEAMS>>()
+    );
 }
