@@ -31,3 +31,13 @@ pub fn write(path: &Path, results: &[RunResult]) -> Result<(), CliError> {
     std::fs::write(path, json + "\n")
         .map_err(|e| CliError::Runtime(format!("cannot write {}: {e}", path.display())))
 }
+
+/// Where the human-readable report goes: stdout, or stderr when the JSON
+/// document itself is written to stdout (`--json -`), so the two never mix.
+pub fn human_output(json: Option<&Path>) -> Box<dyn std::io::Write> {
+    if json == Some(Path::new("-")) {
+        Box::new(std::io::stderr())
+    } else {
+        Box::new(std::io::stdout())
+    }
+}

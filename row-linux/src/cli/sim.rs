@@ -1,5 +1,6 @@
 //! `row-follow sim`: one closed-loop run in the simulated field.
 
+use std::io::Write;
 use std::path::PathBuf;
 
 use row_core::PipelineName;
@@ -63,12 +64,15 @@ pub fn run_sim(args: &SimArgs) -> Result<(), CliError> {
     };
     let result = run(&spec, &options)
         .map_err(|e| CliError::BadInput(format!("field {}: {e}", args.field)))?;
-    print!(
+    let mut out = results_json::human_output(args.json.as_deref());
+    let _ = write!(
+        out,
         "{}",
         format_table(&summarize(std::slice::from_ref(&result)))
     );
     for e in &result.events {
-        println!(
+        let _ = writeln!(
+            out,
             "  intervention at {:.1} m ({:.1} s): {:?}, cause {:?}",
             e.s, e.time_s, e.trigger, e.cause
         );

@@ -1,5 +1,6 @@
 //! `row-follow trial`: many runs (scenario × pipeline × seed) on every core.
 
+use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -79,10 +80,12 @@ pub fn run(args: &TrialArgs) -> Result<(), CliError> {
             }
         }
     }
-    print!("{}", format_table(&summarize(&results)));
+    let mut out = results_json::human_output(args.json.as_deref());
+    let _ = write!(out, "{}", format_table(&summarize(&results)));
     let sim_s: f64 = results.iter().map(|r| r.sim_seconds).sum();
     let run_wall_s: f64 = results.iter().map(|r| r.wall_seconds).sum();
-    println!(
+    let _ = writeln!(
+        out,
         "{} runs, {:.0} simulated s in {:.1} wall s: {:.0}× real time per core, {:.0}× overall",
         results.len(),
         sim_s,
