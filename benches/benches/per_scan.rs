@@ -11,14 +11,20 @@ use row_core::{
     HistogramRowFinder, Instant, Pid, PidConfig, PipelineName, RowFinder, RowFinderConfig,
     RowState, Scan, SideValidator, VectorFieldConfig, VectorFieldGuidance, UST10LX_BEAMS,
 };
-use rowfollow_examples::lane_scans;
+use rowfollow_examples::{simulated_scans, SceneKind};
 
 fn scans() -> Vec<(&'static str, Scan<UST10LX_BEAMS>)> {
-    let lane = lane_scans();
-    vec![(
-        "straight",
-        Scan::new(lane[0], Instant::ZERO, BeamGeometry::UST10LX),
-    )]
+    SceneKind::ALL
+        .iter()
+        .map(|k| {
+            // The 40th scan: the finder has settled on the earlier ones.
+            let ranges = simulated_scans(*k, 40).pop().unwrap();
+            (
+                k.name(),
+                Scan::new(ranges, Instant::ZERO, BeamGeometry::UST10LX),
+            )
+        })
+        .collect()
 }
 
 fn stages(c: &mut Criterion) {

@@ -1,5 +1,6 @@
 //! `per-scan N`: runs N scans of the full `pl-ekf` pipeline (row finder, EKF
-//! predict and update, guidance, PID) and prints the time per scan and its
+//! predict and update, guidance, PID) on fixed simulated scans (straight,
+//! cluttered, gap; seed 0) and prints the time per scan and its
 //! share of the 25 ms period of a 40 Hz LiDAR.
 //!
 //! Instructions per scan, by the difference of two runs:
@@ -16,7 +17,7 @@ use std::time::Instant as WallClock;
 use row_core::{
     BeamGeometry, Follower, FollowerConfig, Instant, PipelineName, Scan, UST10LX_BEAMS,
 };
-use rowfollow_examples::lane_scans;
+use rowfollow_examples::{simulated_scans, SceneKind};
 
 fn main() {
     let n: u64 = match std::env::args().nth(1).map(|a| a.parse()) {
@@ -27,7 +28,11 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let scans = lane_scans();
+    // 200 scans of each kind: straight, cluttered, into a gap.
+    let scans: Vec<_> = SceneKind::ALL
+        .iter()
+        .flat_map(|k| simulated_scans(*k, 200))
+        .collect();
     let mut follower: Follower =
         match Follower::for_pipeline(PipelineName::PlEkf, &FollowerConfig::for_lane_width(0.76)) {
             Ok(f) => f,
