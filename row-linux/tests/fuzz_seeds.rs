@@ -13,7 +13,9 @@ use std::time::{Duration, Instant};
 use row_linux::scip::{emulator, reply_len, EmulatorConfig, TestPattern};
 
 fn corpus(target: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fuzz/corpus").join(target);
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../fuzz/corpus")
+        .join(target);
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
@@ -21,9 +23,14 @@ fn corpus(target: &str) -> PathBuf {
 #[test]
 #[ignore = "writes the fuzz seed corpora"]
 fn write_scip_seeds() {
-    let emu = emulator::start(EmulatorConfig::new("127.0.0.1:0".parse().unwrap()), TestPattern).unwrap();
+    let emu = emulator::start(
+        EmulatorConfig::new("127.0.0.1:0".parse().unwrap()),
+        TestPattern,
+    )
+    .unwrap();
     let mut s = TcpStream::connect_timeout(&emu.local_addr(), Duration::from_secs(2)).unwrap();
-    s.set_read_timeout(Some(Duration::from_millis(100))).unwrap();
+    s.set_read_timeout(Some(Duration::from_millis(100)))
+        .unwrap();
     s.write_all(b"\nQT\nPP\nVV\nII\n%ST\nGD0000108000\nBM\nBM\nTM0\nTM1\nTM2\nXX\nMD0000200001\nGD0000108001\nMD0000108000003\n")
         .unwrap();
     let mut bytes = Vec::new();
@@ -54,7 +61,10 @@ fn write_scip_seeds() {
 #[ignore = "writes the fuzz seed corpora"]
 fn write_field_file_seeds() {
     let dir = corpus("field_file");
-    for spec in row_sim::paper_suite().into_iter().take(row_sim::SCENARIOS.len()) {
+    for spec in row_sim::paper_suite()
+        .into_iter()
+        .take(row_sim::SCENARIOS.len())
+    {
         let text = toml::to_string(&spec).unwrap();
         std::fs::write(dir.join(format!("seed-{}.toml", spec.name)), text).unwrap();
     }

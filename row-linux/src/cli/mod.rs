@@ -5,10 +5,10 @@ pub mod emulate;
 mod error;
 pub mod estimate;
 mod field_arg;
-mod results_json;
-mod stop_signal;
 pub mod replay;
+mod results_json;
 pub mod sim;
+mod stop_signal;
 mod svg;
 pub mod trial;
 
