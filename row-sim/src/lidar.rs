@@ -10,7 +10,7 @@ use row_core::{BeamGeometry, Instant, Scan, UST10LX_BEAMS};
 use row_hal::{ErrorType, Lidar};
 
 use crate::field_file::LidarSpec;
-use crate::raycast::Scene;
+use crate::raycast::{Fan, Scene};
 
 /// Shortest range the UST-10LX measures, metres.
 pub const MIN_RANGE: f32 = 0.02;
@@ -37,8 +37,14 @@ pub struct SimLidar {
     noise: Option<Normal<f32>>,
     dropout: f32,
     ground_hits_prob: f32,
+    angle_min: f32,
+    increment: f32,
     cos: Vec<f32>,
     sin: Vec<f32>,
+    /// Per-scan scratch: beam directions in the world and their distances.
+    dx: Vec<f32>,
+    dy: Vec<f32>,
+    hits: Vec<f32>,
     scan: Scan<UST10LX_BEAMS>,
     ready: bool,
     rng: ChaCha8Rng,
@@ -64,8 +70,13 @@ impl SimLidar {
                 .flatten(),
             dropout: spec.dropout,
             ground_hits_prob,
+            angle_min: g.angle_min,
+            increment: g.angle_increment,
             cos,
             sin,
+            dx: vec![0.0; UST10LX_BEAMS],
+            dy: vec![0.0; UST10LX_BEAMS],
+            hits: vec![f32::INFINITY; UST10LX_BEAMS],
             scan: Scan::empty(g),
             ready: false,
             rng,
@@ -115,11 +126,26 @@ impl SimLidar {
                 None
             };
         let max = self.max_range;
+        for i in 0..UST10LX_BEAMS {
+            let (cb, sb) = (self.cos[i], self.sin[i]);
+            self.dx[i] = cb * cy - sb * sy;
+            self.dy[i] = cb * sy + sb * cy;
+        }
+        let fan = Fan {
+            ox: pose.x,
+            oy: pose.y,
+            yaw: pose.yaw,
+            angle_min: self.angle_min,
+            increment: self.increment,
+            dx: &self.dx,
+            dy: &self.dy,
+        };
+        scene.cast_fan(&fan, max, &mut self.hits);
         let ranges = self.scan.raw_mut();
         for (i, r) in ranges.iter_mut().enumerate() {
             let (cb, sb) = (self.cos[i], self.sin[i]);
-            let (dx, dy) = (cb * cy - sb * sy, cb * sy + sb * cy);
-            let mut hit = scene.cast(pose.x, pose.y, dx, dy, max);
+            let t = self.hits[i];
+            let mut hit = (t <= max).then_some(t);
             if let Some((r0, k)) = ground {
                 let denom = cb - k * sb;
                 if denom > 0.05 {

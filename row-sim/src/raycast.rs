@@ -5,10 +5,303 @@
 //! (Amanatides–Woo DDA) and stops as soon as the nearest hit found lies within
 //! the cell being visited, so a beam costs the cells up to its first hit,
 //! never more than `max_range`.
+//!
+//! A whole scan is cast faster as a *sweep* ([`Scene::cast_fan`]): the objects
+//! within `max_range` of the sensor are gathered from a coarse index (each
+//! object once), each one's angular interval as seen from the sensor is
+//! turned into the range of beams it can meet, and only those beams are
+//! tested against it, keeping the nearest hit per beam. The intersection
+//! formulas are the same as [`Scene::cast`]'s, so a beam's distance is the
+//! same float; the intervals are widened by more than the rounding of the
+//! formulas and of the angle approximation, so no object a beam can hit is
+//! left out.
 
 use crate::geometry::{Circle, OrientedBox, Segment};
 
 const SEGMENT_FLAG: u32 = 1 << 31;
+
+/// Cell size of the sweep's coarse index, metres.
+const SWEEP_CELL: f32 = 1.0;
+
+/// Widening of every angular interval, radians: ten times the error of
+/// [`atan2_approx`] plus the rounding of beam directions and indices.
+const ANGLE_MARGIN: f32 = 2e-4;
+
+/// Extra squared radius a circle is widened by, relative to `1 + d²`: the
+/// rounding of `b² - c` in [`Circle::ray_hit`] at distance `d` is a few
+/// `f32::EPSILON · d²` (about `1.2e-7 · d²`), so a ray passing just outside
+/// the circle may be counted as a hit; this covers such rays many times over.
+const CIRCLE_SLACK: f32 = 1e-5;
+
+/// Perpendicular slack for segments, metres: the rounding of the crossing
+/// point of [`Segment::ray_hit`] (a few `f32::EPSILON` times the distance),
+/// many times over.
+const SEGMENT_SLACK: f32 = 1e-4;
+
+/// `atan2(y, x)` within 1.1e-5 rad (Hastings' odd polynomial on [0, 1]).
+#[inline]
+fn atan2_approx(y: f32, x: f32) -> f32 {
+    use core::f32::consts::{FRAC_PI_2, PI};
+    let (ax, ay) = (x.abs(), y.abs());
+    let (lo, hi) = if ax > ay { (ay, ax) } else { (ax, ay) };
+    if hi == 0.0 {
+        return 0.0;
+    }
+    let a = lo / hi;
+    let s = a * a;
+    let mut r =
+        ((((0.020_835_1 * s - 0.085_133) * s + 0.180_141) * s - 0.330_299_5) * s + 0.999_866) * a;
+    if ay > ax {
+        r = FRAC_PI_2 - r;
+    }
+    if x < 0.0 {
+        r = PI - r;
+    }
+    if y < 0.0 {
+        -r
+    } else {
+        r
+    }
+}
+
+/// `a` wrapped into `[-π, π]` (up to rounding; callers widen intervals).
+#[inline]
+fn wrap_angle(a: f32) -> f32 {
+    use core::f32::consts::{PI, TAU};
+    if (-PI..=PI).contains(&a) {
+        a
+    } else {
+        a - TAU * (a / TAU).round()
+    }
+}
+
+/// Lowers `out[i]` to `hit(dx[i], dy[i])` (infinity for a miss) where that
+/// is nearer, for the beams `i0..=i1`.
+#[inline(always)]
+fn test_beams(
+    dx: &[f32],
+    dy: &[f32],
+    out: &mut [f32],
+    (i0, i1): (usize, usize),
+    hit: impl Fn(f32, f32) -> f32,
+) {
+    let beams = dx[i0..=i1].iter().zip(&dy[i0..=i1]);
+    for ((&dx, &dy), o) in beams.zip(&mut out[i0..=i1]) {
+        let t = hit(dx, dy);
+        *o = if t < *o { t } else { *o };
+    }
+}
+
+/// A fan of beams from one origin, as a scanning LiDAR casts them: beam `i`
+/// points along the unit vector `(dx[i], dy[i])`, which must be the direction
+/// `yaw + angle_min + i · increment` to within 1e-5 rad.
+#[derive(Clone, Copy, Debug)]
+pub struct Fan<'a> {
+    /// Origin, world x, metres.
+    pub ox: f32,
+    /// Origin, world y, metres.
+    pub oy: f32,
+    /// Heading the beam angles are relative to, radians.
+    pub yaw: f32,
+    /// Angle of beam 0 relative to `yaw`, radians.
+    pub angle_min: f32,
+    /// Angle between neighbouring beams, radians (> 0).
+    pub increment: f32,
+    /// Unit direction, x, per beam.
+    pub dx: &'a [f32],
+    /// Unit direction, y, per beam.
+    pub dy: &'a [f32],
+}
+
+impl Fan<'_> {
+    /// Number of beams.
+    pub fn len(&self) -> usize {
+        self.dx.len().min(self.dy.len())
+    }
+
+    /// True without beams.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Beams whose directions lie in `[lo, hi]` (radians relative to `yaw`,
+    /// `lo <= hi`, within 2π of `[-π, π]`), as at most two index ranges.
+    #[inline]
+    fn beams(&self, lo: f32, hi: f32, n: usize, mut f: impl FnMut(usize, usize)) {
+        use core::f32::consts::{PI, TAU};
+        let last = n as f32 - 1.0;
+        let mut one = |lo: f32, hi: f32| {
+            // Beam positions, clamped to the fan (NaN-safe: empty).
+            let a = ((lo - self.angle_min) / self.increment).max(0.0);
+            let b = ((hi - self.angle_min) / self.increment).min(last);
+            if a <= b {
+                // Truncation is floor for non-negative values (no libm call).
+                let (ka, kb) = (a as usize, b as usize);
+                let i0 = if (ka as f32) < a { ka + 1 } else { ka };
+                if i0 <= kb {
+                    f(i0, kb);
+                }
+            }
+        };
+        one(lo, hi);
+        if lo < -PI {
+            one(lo + TAU, hi + TAU);
+        }
+        if hi > PI {
+            one(lo - TAU, hi - TAU);
+        }
+    }
+}
+
+/// The sensor's frame for a sweep: directions relative to the fan's `yaw`,
+/// and the wedge behind the sensor that no beam enters.
+struct View {
+    /// `cos yaw`, `sin yaw`.
+    cos: f32,
+    sin: f32,
+    /// The blind wedge, if it is convex: the unit vector along its axis and
+    /// the sine and cosine of its half-angle (narrowed by [`ANGLE_MARGIN`]).
+    blind: Option<(f32, f32, f32, f32)>,
+}
+
+impl View {
+    fn new(fan: &Fan<'_>, n: usize) -> View {
+        use core::f32::consts::{FRAC_PI_2, PI};
+        let first = fan.angle_min;
+        let last = fan.angle_min + (n as f32 - 1.0) * fan.increment;
+        let half = PI - 0.5 * (last - first) - 2.0 * ANGLE_MARGIN;
+        let axis = 0.5 * (first + last) + PI;
+        View {
+            cos: fan.yaw.cos(),
+            sin: fan.yaw.sin(),
+            blind: (half > 0.0 && half < FRAC_PI_2).then(|| {
+                let (s, c) = half.sin_cos();
+                (axis.cos(), axis.sin(), s, c)
+            }),
+        }
+    }
+
+    /// `(px, py)` (world offsets from the sensor) in the fan's frame.
+    #[inline]
+    fn rel(&self, px: f32, py: f32) -> (f32, f32) {
+        (
+            px * self.cos + py * self.sin,
+            -px * self.sin + py * self.cos,
+        )
+    }
+
+    /// True if the disc of radius `margin` at `(x, y)` (fan frame) lies
+    /// inside the blind wedge.
+    #[inline]
+    fn blind(&self, x: f32, y: f32, margin: f32) -> bool {
+        self.blind.is_some_and(|(ux, uy, s, c)| {
+            // Along the wedge's axis and across it.
+            let along = x * ux + y * uy;
+            let across = (-x * uy + y * ux).abs();
+            // Distance inside the nearer side line.
+            along * s - across * c > margin + 1e-5
+        })
+    }
+}
+
+/// Objects binned once each (circles by their centre, segments by their
+/// midpoint) into coarse cells, for gathering what a sweep can hit.
+#[derive(Clone, Debug, Default)]
+struct SweepIndex {
+    x0: f32,
+    y0: f32,
+    inv_cell: f32,
+    nx: usize,
+    ny: usize,
+    circle_start: Vec<u32>,
+    circles: Vec<Circle>,
+    segment_start: Vec<u32>,
+    segments: Vec<Segment>,
+    /// Farthest any point of a circle lies from its centre, metres.
+    circle_reach: f32,
+    /// Farthest any point of a segment lies from its midpoint, metres.
+    segment_reach: f32,
+}
+
+impl SweepIndex {
+    fn new(circles: &[Circle], segments: &[Segment], x0: f32, y0: f32, w: f32, h: f32) -> Self {
+        let mut cell = SWEEP_CELL;
+        while (w / cell).ceil() * (h / cell).ceil() > 4.0e6 {
+            cell *= 1.5;
+        }
+        let nx = ((w / cell).ceil() as usize).max(1);
+        let ny = ((h / cell).ceil() as usize).max(1);
+        let mut index = SweepIndex {
+            x0,
+            y0,
+            inv_cell: 1.0 / cell,
+            nx,
+            ny,
+            ..Default::default()
+        };
+        let cells: Vec<usize> = circles.iter().map(|c| index.cell_of(c.x, c.y)).collect();
+        (index.circle_start, index.circles) = bin(circles, &cells, nx * ny);
+        let cells: Vec<usize> = segments
+            .iter()
+            .map(|s| index.cell_of(0.5 * (s.ax + s.bx), 0.5 * (s.ay + s.by)))
+            .collect();
+        (index.segment_start, index.segments) = bin(segments, &cells, nx * ny);
+        // Slightly widened: the midpoint and half-length are rounded.
+        index.circle_reach = circles.iter().fold(0.0f32, |m, c| m.max(c.r)) * 1.001 + 1e-4;
+        index.segment_reach =
+            segments.iter().fold(0.0f32, |m, s| m.max(0.5 * s.length())) * 1.001 + 1e-4;
+        index
+    }
+
+    fn cell_of(&self, x: f32, y: f32) -> usize {
+        let (i, j) = self.coords(x, y);
+        j * self.nx + i
+    }
+
+    fn coords(&self, x: f32, y: f32) -> (usize, usize) {
+        let i = (((x - self.x0) * self.inv_cell).floor().max(0.0) as usize).min(self.nx - 1);
+        let j = (((y - self.y0) * self.inv_cell).floor().max(0.0) as usize).min(self.ny - 1);
+        (i, j)
+    }
+
+    /// Calls `f` with the objects (by `start`/`items`) of every cell whose
+    /// reference points may lie within `radius` of `(x, y)`.
+    fn around<'a, T>(
+        &self,
+        start: &'a [u32],
+        items: &'a [T],
+        x: f32,
+        y: f32,
+        radius: f32,
+        mut f: impl FnMut(&'a [T]),
+    ) {
+        let (i0, j0) = self.coords(x - radius, y - radius);
+        let (i1, j1) = self.coords(x + radius, y + radius);
+        for j in j0..=j1 {
+            // The cells of one row are contiguous, and so are their items.
+            let a = start[j * self.nx + i0] as usize;
+            let b = start[j * self.nx + i1 + 1] as usize;
+            f(&items[a..b]);
+        }
+    }
+}
+
+/// Counting sort of `items` by `cells` (each below `n`): CSR offsets and the
+/// items in cell order.
+fn bin<T: Copy>(items: &[T], cells: &[usize], n: usize) -> (Vec<u32>, Vec<T>) {
+    let mut start = vec![0u32; n + 1];
+    for &c in cells {
+        start[c + 1] += 1;
+    }
+    for c in 0..n {
+        start[c + 1] += start[c];
+    }
+    // Stable: objects keep their given order within a cell.
+    let mut order: Vec<usize> = (0..items.len()).collect();
+    order.sort_by_key(|&k| cells[k]);
+    let out = order.iter().map(|&k| items[k]).collect();
+    (start, out)
+}
 
 /// Circles and segments with a grid index for rays and box queries.
 #[derive(Clone, Debug)]
@@ -24,6 +317,8 @@ pub struct Scene {
     /// `cell_start[c]..cell_start[c + 1]` index `items` for cell `c`.
     cell_start: Vec<u32>,
     items: Vec<u32>,
+    /// The coarse index of [`Scene::cast_fan`].
+    sweep: SweepIndex,
     /// Per cell, `(first circle, first segment)` in the inline copies below.
     inline_start: Vec<(u32, u32)>,
     /// Circles by cell, copied inline for the ray loop (no indirection).
@@ -62,7 +357,9 @@ impl Scene {
         let nx = ((w / cell).ceil() as usize).max(1);
         let ny = ((h / cell).ceil() as usize).max(1);
         let inv_cell = 1.0 / cell;
+        let sweep = SweepIndex::new(&circles, &segments, x0, y0, w, h);
         let mut scene = Scene {
+            sweep,
             circles,
             segments,
             x0,
@@ -274,6 +571,152 @@ impl Scene {
         (best <= max_range).then_some(best)
     }
 
+    /// Casts every beam of `fan` at once (a sweep; see the module notes):
+    /// `out[i]` becomes the distance along beam `i` to the nearest object if
+    /// one lies within `max_range` metres, else infinity. Each distance is
+    /// bit for bit the nearest of the same intersections [`Scene::cast`]
+    /// computes. Beams beyond `out.len()` are not cast.
+    pub fn cast_fan(&self, fan: &Fan<'_>, max_range: f32, out: &mut [f32]) {
+        let n = fan.len().min(out.len());
+        let out = &mut out[..n];
+        out.fill(f32::INFINITY);
+        if n == 0 {
+            return;
+        }
+        if !(fan.increment > 0.0 && fan.increment.is_finite() && max_range.is_finite()) {
+            // Not a fan the intervals can be mapped onto: beam by beam.
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = self
+                    .cast(fan.ox, fan.oy, fan.dx[i], fan.dy[i], max_range)
+                    .unwrap_or(f32::INFINITY);
+            }
+            return;
+        }
+        let (ox, oy) = (fan.ox, fan.oy);
+        let (dxs, dys) = (&fan.dx[..n], &fan.dy[..n]);
+        let view = View::new(fan, n);
+        let sweep = &self.sweep;
+        let test_circle = |c: &Circle, i0: usize, i1: usize, out: &mut [f32]| {
+            // `Circle::ray_hit`, its per-object terms hoisted, without branches.
+            let (px, py) = (ox - c.x, oy - c.y);
+            let cc = px * px + py * py - c.r * c.r;
+            test_beams(dxs, dys, out, (i0, i1), |dx, dy| {
+                let b = px * dx + py * dy;
+                let disc = b * b - cc;
+                let s = disc.sqrt();
+                let (t0, t1) = (-b - s, -b + s);
+                let t = if t0 >= 0.0 {
+                    t0
+                } else if t1 >= 0.0 {
+                    t1
+                } else {
+                    f32::INFINITY
+                };
+                if (cc > 0.0 && b > 0.0) || disc < 0.0 {
+                    f32::INFINITY
+                } else {
+                    t
+                }
+            });
+        };
+        sweep.around(
+            &sweep.circle_start,
+            &sweep.circles,
+            ox,
+            oy,
+            max_range + sweep.circle_reach,
+            |circles| {
+                for c in circles {
+                    let (px, py) = (c.x - ox, c.y - oy);
+                    let d2 = px * px + py * py;
+                    let reach = max_range + c.r + 1e-3;
+                    if d2 > reach * reach {
+                        continue;
+                    }
+                    // Rays within the widened radius may be counted as hits.
+                    let e2 = c.r * c.r + CIRCLE_SLACK * (1.0 + d2);
+                    if d2 <= e2 {
+                        test_circle(c, 0, n - 1, out);
+                        continue;
+                    }
+                    let (rx, ry) = view.rel(px, py);
+                    let r_wide = e2.sqrt();
+                    if view.blind(rx, ry, r_wide) {
+                        continue;
+                    }
+                    let sin = r_wide / d2.sqrt();
+                    // asin(x) <= 1.0472 x for x <= 0.5.
+                    let half = if sin <= 0.5 {
+                        1.048 * sin
+                    } else {
+                        1.0001 * sin.min(1.0).asin()
+                    } + ANGLE_MARGIN;
+                    let a = atan2_approx(ry, rx);
+                    fan.beams(a - half, a + half, n, |i0, i1| test_circle(c, i0, i1, out));
+                }
+            },
+        );
+        let test_segment = |s: &Segment, i0: usize, i1: usize, out: &mut [f32]| {
+            // `Segment::ray_hit`, its per-object terms hoisted, without branches.
+            let (ex, ey) = (s.bx - s.ax, s.by - s.ay);
+            let (wx, wy) = (s.ax - ox, s.ay - oy);
+            let tn = wx * ey - wy * ex;
+            test_beams(dxs, dys, out, (i0, i1), |dx, dy| {
+                let denom = dx * ey - dy * ex;
+                let t = tn / denom;
+                let u = (wx * dy - wy * dx) / denom;
+                if denom.abs() >= 1e-12 && t >= 0.0 && (0.0..=1.0).contains(&u) {
+                    t
+                } else {
+                    f32::INFINITY
+                }
+            });
+        };
+        sweep.around(
+            &sweep.segment_start,
+            &sweep.segments,
+            ox,
+            oy,
+            max_range + sweep.segment_reach,
+            |segments| {
+                for s in segments {
+                    let d_min = s.distance_sq(ox, oy).sqrt();
+                    if d_min > max_range + 1e-3 {
+                        continue;
+                    }
+                    let (ax, ay) = view.rel(s.ax - ox, s.ay - oy);
+                    let (bx, by) = view.rel(s.bx - ox, s.by - oy);
+                    // Both ends in the (convex) blind wedge: all of it is.
+                    if view.blind(ax, ay, SEGMENT_SLACK) && view.blind(bx, by, SEGMENT_SLACK) {
+                        continue;
+                    }
+                    let a = atan2_approx(ay, ax);
+                    let span = wrap_angle(atan2_approx(by, bx) - a);
+                    // Near the segment's line the interval approaches a half
+                    // turn and its side becomes uncertain: every beam.
+                    if d_min < 1e-3 || span.abs() > 2.5 {
+                        test_segment(s, 0, n - 1, out);
+                        continue;
+                    }
+                    let margin = SEGMENT_SLACK / d_min + ANGLE_MARGIN;
+                    let (lo, hi) = if span < 0.0 {
+                        (a + span, a)
+                    } else {
+                        (a, a + span)
+                    };
+                    fan.beams(lo - margin, hi + margin, n, |i0, i1| {
+                        test_segment(s, i0, i1, out)
+                    });
+                }
+            },
+        );
+        for o in out.iter_mut() {
+            if *o > max_range {
+                *o = f32::INFINITY;
+            }
+        }
+    }
+
     /// True if any object touches the box.
     pub fn touches(&self, b: &OrientedBox) -> bool {
         self.first_touch(b).is_some()
@@ -325,6 +768,154 @@ mod tests {
         c.chain(s)
             .fold(None, |a: Option<f32>, t| Some(a.map_or(t, |a| a.min(t))))
             .filter(|t| *t <= max)
+    }
+
+    /// A fan of `n` beams over `fov` radians centred on `yaw`, as the LiDAR
+    /// computes its directions.
+    fn fan_dirs(n: usize, fov: f32, yaw: f32) -> (f32, f32, Vec<f32>, Vec<f32>) {
+        let (angle_min, inc) = (-0.5 * fov, fov / (n - 1) as f32);
+        let (cy, sy) = (yaw.cos(), yaw.sin());
+        let (dx, dy) = (0..n)
+            .map(|i| {
+                let a = angle_min + inc * i as f32;
+                let (cb, sb) = (a.cos(), a.sin());
+                (cb * cy - sb * sy, cb * sy + sb * cy)
+            })
+            .unzip();
+        (angle_min, inc, dx, dy)
+    }
+
+    #[test]
+    fn atan2_approximation_is_within_its_bound() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut worst = 0.0f32;
+        for _ in 0..200_000 {
+            let (y, x): (f32, f32) = (rng.random_range(-9.0..9.0), rng.random_range(-9.0..9.0));
+            let e = (atan2_approx(y, x) - y.atan2(x)).abs();
+            worst = worst.max(e.min(core::f32::consts::TAU - e));
+        }
+        for (y, x) in [(0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0), (1.0, 1.0)] {
+            let e = (atan2_approx(y, x) - f32::atan2(y, x)).abs();
+            worst = worst.max(e.min(core::f32::consts::TAU - e));
+        }
+        assert!(worst < 1.2e-5, "{worst}");
+        assert!(worst * 10.0 < ANGLE_MARGIN);
+    }
+
+    /// The sweep must give exactly the nearest of all intersections (the
+    /// brute force over every object), for every beam, bit for bit.
+    #[test]
+    fn sweep_is_bit_identical_to_brute_force() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut circles: Vec<Circle> = (0..600)
+            .map(|_| Circle {
+                x: rng.random_range(-12.0..12.0),
+                y: rng.random_range(-3.0..3.0),
+                r: rng.random_range(0.0025..0.02),
+            })
+            .collect();
+        // A few large ones, which the sensor may stand next to or inside.
+        circles.extend((0..20).map(|_| Circle {
+            x: rng.random_range(-6.0..6.0),
+            y: rng.random_range(-2.0..2.0),
+            r: rng.random_range(0.1..0.6),
+        }));
+        let segments: Vec<Segment> = (0..150)
+            .map(|_| {
+                let (x, y): (f32, f32) =
+                    (rng.random_range(-12.0..12.0), rng.random_range(-3.0..3.0));
+                let a: f32 = rng.random_range(0.0..6.3);
+                let l: f32 = rng.random_range(0.02..2.0);
+                Segment {
+                    ax: x,
+                    ay: y,
+                    bx: x + l * a.cos(),
+                    by: y + l * a.sin(),
+                }
+            })
+            .collect();
+        let scene = Scene::new(circles, segments, 0.2);
+        let mut out = vec![0.0; 1081];
+        let (mut hits, mut misses) = (0, 0);
+        for k in 0..300 {
+            let (ox, oy): (f32, f32) = (rng.random_range(-8.0..8.0), rng.random_range(-2.5..2.5));
+            // Any heading, including several turns either way.
+            let yaw: f32 = rng.random_range(-20.0..20.0);
+            let max = if k % 3 == 0 { 3.0 } else { 10.0 };
+            let (fov, n) = if k % 5 == 0 {
+                (6.0, 700) // nearly all round: no convex blind wedge
+            } else {
+                (270f32.to_radians(), 1081)
+            };
+            let (angle_min, increment, dx, dy) = fan_dirs(n, fov, yaw);
+            let fan = Fan {
+                ox,
+                oy,
+                yaw,
+                angle_min,
+                increment,
+                dx: &dx,
+                dy: &dy,
+            };
+            scene.cast_fan(&fan, max, &mut out);
+            for i in 0..n {
+                let b = brute(&scene, ox, oy, dx[i], dy[i], max);
+                let got = (out[i] <= max).then_some(out[i]);
+                assert_eq!(
+                    got.map(f32::to_bits),
+                    b.map(f32::to_bits),
+                    "beam {i} from ({ox}, {oy}) yaw {yaw}: {got:?} vs {b:?}"
+                );
+                if b.is_some() {
+                    hits += 1;
+                } else {
+                    misses += 1;
+                    assert_eq!(out[i], f32::INFINITY);
+                }
+            }
+        }
+        assert!(hits > 20_000 && misses > 20_000, "{hits} {misses}");
+    }
+
+    #[test]
+    fn sweep_agrees_with_the_grid_in_a_field() {
+        let spec = crate::FieldSpec {
+            length: 30.0,
+            leaves_per_plant: 1.0,
+            weeds_per_m2: 2.0,
+            fallen_stalks_per_100m: 20.0,
+            ..Default::default()
+        };
+        let field = crate::Field::generate(&spec, 5);
+        let scene = field.scan_scene();
+        let g = row_core::BeamGeometry::UST10LX;
+        let mut out = vec![0.0; 1081];
+        for k in 0..60 {
+            let c = field.layout.centre(1.0 + k as f32 * 0.45);
+            let yaw = c.theta + 0.3 * ((k as f32) * 0.7).sin();
+            let (cy, sy) = (yaw.cos(), yaw.sin());
+            let (dx, dy): (Vec<f32>, Vec<f32>) = (0..1081)
+                .map(|i| {
+                    let (cb, sb) = (g.angle(i).cos(), g.angle(i).sin());
+                    (cb * cy - sb * sy, cb * sy + sb * cy)
+                })
+                .unzip();
+            let fan = Fan {
+                ox: c.x,
+                oy: c.y,
+                yaw,
+                angle_min: g.angle_min,
+                increment: g.angle_increment,
+                dx: &dx,
+                dy: &dy,
+            };
+            scene.cast_fan(&fan, 10.0, &mut out);
+            for i in 0..1081 {
+                let grid = scene.cast(c.x, c.y, dx[i], dy[i], 10.0);
+                let got = (out[i] <= 10.0).then_some(out[i]);
+                assert_eq!(got.map(f32::to_bits), grid.map(f32::to_bits), "beam {i}");
+            }
+        }
     }
 
     #[test]
