@@ -36,10 +36,13 @@ impl SimGyro {
         self.bias
     }
 
-    /// Measures the true yaw rate (rad/s, positive left) at `now`.
-    pub fn measure(&mut self, now: Instant, true_rate: f32) {
+    /// Measures the true yaw rate (rad/s, positive left) at `now`; returns
+    /// the sample the navigator will read.
+    pub fn measure(&mut self, now: Instant, true_rate: f32) -> Sample {
         let value = true_rate + self.bias + self.noise.sample(&mut self.rng);
-        self.pending = Some(Sample { stamp: now, value });
+        let sample = Sample { stamp: now, value };
+        self.pending = Some(sample);
+        sample
     }
 
     /// Drops a sample not yet taken.

@@ -37,12 +37,15 @@ pub use field_file::{
     Border, Curve, FieldFileError, FieldSpec, Gap, GapsEvery, LidarSpec, RobotSpec, Side,
 };
 pub use imu::SimGyro;
-pub use lidar::SimLidar;
+pub use lidar::{SensorPose, SimLidar};
 pub use odometry::SimOdometry;
 pub use raycast::Scene;
 pub use robot::{MotorChannel, Robot, RobotParams};
 pub use row_core::PipelineName;
-pub use run::{run, run_on, InterventionEvent, RunOptions, RunResult, SimError, TracePoint};
+pub use run::{
+    run, run_on, run_with, run_with_lidar, InterventionEvent, LidarLink, NoHooks, RunHooks,
+    RunOptions, RunResult, SimError, TracePoint, TruthSample,
+};
 pub use scoring::{Cause, Interventions, Rmse, Trigger};
 pub use suite::{paper_suite, scenario, SCENARIOS};
 pub use summary::{format_table, summarize, SummaryRow};

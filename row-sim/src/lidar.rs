@@ -15,6 +15,11 @@ use crate::raycast::{Fan, Scene};
 /// Shortest range the UST-10LX measures, metres.
 pub const MIN_RANGE: f32 = 0.02;
 
+/// Time between scans at `rate_hz`, microseconds.
+pub fn period_us(rate_hz: f32) -> u64 {
+    (1e6 / f64::from(rate_hz)).round() as u64
+}
+
 /// A LiDAR pose in the world: position of the optical centre, metres, and the
 /// direction of beam 540, radians.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -91,7 +96,7 @@ impl SimLidar {
 
     /// Time between scans, microseconds.
     pub fn period_us(&self) -> u64 {
-        (1e6 / f64::from(self.rate_hz)).round() as u64
+        period_us(self.rate_hz)
     }
 
     /// Scans with the ground in view so far.

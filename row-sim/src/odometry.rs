@@ -41,8 +41,9 @@ impl SimOdometry {
         self.travelled[1] += f64::from(right);
     }
 
-    /// Produces a sample at `now` (every [`ODOMETRY_PERIOD_US`]).
-    pub fn measure(&mut self, now: Instant) {
+    /// Produces a sample at `now` (every [`ODOMETRY_PERIOD_US`]) and returns
+    /// it.
+    pub fn measure(&mut self, now: Instant) -> Sample {
         let ticks = [
             (self.travelled[0] / f64::from(TICK_M)).floor() as i64,
             (self.travelled[1] / f64::from(TICK_M)).floor() as i64,
@@ -58,7 +59,9 @@ impl SimOdometry {
             let counted = (ticks[0] - old[0] + ticks[1] - old[1]) as f32 * 0.5;
             counted * TICK_M / (span as f32 * ODOMETRY_PERIOD_US as f32 * 1e-6)
         };
-        self.pending = Some(Sample { stamp: now, value });
+        let sample = Sample { stamp: now, value };
+        self.pending = Some(sample);
+        sample
     }
 
     /// Restarts the window (after an intervention, the robot was carried).

@@ -4,20 +4,29 @@
 //! Physics advances in fixed 5 ms steps; the gyro samples at 100 Hz, the
 //! odometry at 50 Hz, the LiDAR at its rate, each on its own clock. After every
 //! step the navigator is polled, exactly as on the robot.
+//!
+//! [`run_with`] is the same loop with [`RunHooks`] called as things happen
+//! (scans, gyro and odometry samples, navigator ticks, the truth,
+//! interventions), for a recorder; [`run_with_lidar`] runs it with another
+//! LiDAR in place of the simulated one (a real client talking to an emulator
+//! of the sensor, say), told where the sensor is at each capture time through
+//! a [`LidarLink`].
 
 use serde::Serialize;
 
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
-use row_core::{Follower, FollowerConfig, Instant, PipelineName, UST10LX_BEAMS};
-use row_hal::{Navigator, NavigatorConfig};
+use row_core::{
+    DriveCommand, Follower, FollowerConfig, Instant, PipelineName, Scan, UST10LX_BEAMS,
+};
+use row_hal::{ErrorType, Lidar, Navigator, NavigatorConfig, Tick};
 
 use crate::field::{stream, Field};
 use crate::field_file::{FieldFileError, FieldSpec};
 use crate::imu::{SimGyro, GYRO_PERIOD_US};
-use crate::lidar::SimLidar;
+use crate::lidar::{period_us, SensorPose, SimLidar};
 use crate::odometry::{SimOdometry, ODOMETRY_PERIOD_US};
-use crate::robot::{Robot, RobotParams, SimDrive};
+use crate::robot::{Robot, RobotParams};
 use crate::scoring::{
     self, Accuracy, Cause, EstimateError, Interventions, Rmse, Trigger, Truth, RESET_ADVANCE_M,
     STALL_SECONDS,
@@ -173,7 +182,161 @@ pub struct RunResult {
     pub trace: Option<Vec<TracePoint>>,
 }
 
-type SimNavigator = Navigator<SimLidar, SimGyro, SimOdometry, SimDrive, UST10LX_BEAMS>;
+/// The true state of the LiDAR at a scan (see [`RunHooks::on_truth`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct TruthSample {
+    /// Distance along the lane, metres.
+    pub s: f32,
+    /// Perpendicular distance to the left row line, metres.
+    pub d_left: f32,
+    /// Perpendicular distance to the right row line, metres.
+    pub d_right: f32,
+    /// Heading relative to the rows, radians (nose toward the left row
+    /// positive).
+    pub heading: f32,
+    /// World x of the LiDAR, metres.
+    pub x: f32,
+    /// World y of the LiDAR, metres.
+    pub y: f32,
+    /// World yaw of the LiDAR (direction of beam 540), radians.
+    pub yaw: f32,
+}
+
+/// Callbacks of [`run_with`] and [`run_with_lidar`], for recording a run.
+/// Every method does nothing by default; stamps are simulated time, the
+/// clock every sample of the run is stamped with. Within one 5 ms physics
+/// step they come in this order: `on_yaw_rate`, `on_speed`, `on_truth` and
+/// `on_scan` (at a LiDAR capture time), `on_tick`, `on_intervention`.
+pub trait RunHooks {
+    /// A scan as the LiDAR captured it, before the navigator sees it. (With
+    /// [`run_with_lidar`]: as the substituted LiDAR delivered it, right after
+    /// the navigator took it and before that poll's `on_tick`.)
+    fn on_scan(&mut self, _stamp: Instant, _scan: &Scan<UST10LX_BEAMS>) {}
+    /// A gyro sample as the navigator will read it (bias and noise
+    /// included), rad/s, positive left.
+    fn on_yaw_rate(&mut self, _stamp: Instant, _rad_s: f32) {}
+    /// A wheel-odometry speed sample as the navigator will read it, m/s.
+    fn on_speed(&mut self, _stamp: Instant, _m_s: f32) {}
+    /// A navigator poll that processed a scan or changed the command.
+    fn on_tick(&mut self, _stamp: Instant, _tick: &Tick) {}
+    /// The truth at each LiDAR capture time.
+    fn on_truth(&mut self, _stamp: Instant, _truth: &TruthSample) {}
+    /// An intervention, as it is added to the result.
+    fn on_intervention(&mut self, _event: &InterventionEvent) {}
+}
+
+/// Hooks that do nothing: [`run_with`]`(field, options, &mut NoHooks)` is
+/// [`run_on`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoHooks;
+
+impl RunHooks for NoHooks {}
+
+/// Stands between the simulation and a substituted LiDAR in
+/// [`run_with_lidar`].
+///
+/// At every LiDAR capture time (the sensor's rate, in simulated time) the
+/// loop calls [`capture`](LidarLink::capture) with the LiDAR's true pose and
+/// the simulated time; the link makes a scan from that pose reach `lidar`
+/// (for a network LiDAR fed by an emulator of the sensor: hand the pose to the
+/// emulator and wait, bounded, until the scan is in). The navigator then polls
+/// `lidar` as usual in the same step; the scan it takes should be stamped
+/// `now` (in simulated time) for the staleness rules to hold.
+pub trait LidarLink<L> {
+    /// A scan is due from `pose` at simulated time `now`.
+    fn capture(&mut self, lidar: &mut L, pose: SensorPose, now: Instant);
+    /// After an intervention the pipeline restarts: forget any scan not yet
+    /// taken. Does nothing by default.
+    fn clear(&mut self, _lidar: &mut L) {}
+}
+
+/// How the loop makes scans happen: the simulated UST-10LX, or a substituted
+/// LiDAR through a [`LidarLink`].
+trait LidarSide<L> {
+    fn capture(
+        &mut self,
+        lidar: &mut L,
+        field: &Field,
+        pose: SensorPose,
+        now: Instant,
+        hooks: &mut dyn RunHooks,
+    );
+    /// After a poll: report a scan the navigator took, if not done already.
+    fn delivered(&mut self, lidar: &mut L, hooks: &mut dyn RunHooks);
+    fn clear(&mut self, lidar: &mut L);
+}
+
+struct Simulated;
+
+impl LidarSide<SimLidar> for Simulated {
+    fn capture(
+        &mut self,
+        lidar: &mut SimLidar,
+        field: &Field,
+        pose: SensorPose,
+        now: Instant,
+        hooks: &mut dyn RunHooks,
+    ) {
+        lidar.capture(field.scan_scene(), pose, now);
+        hooks.on_scan(now, lidar.last_scan());
+    }
+
+    fn delivered(&mut self, _lidar: &mut SimLidar, _hooks: &mut dyn RunHooks) {}
+
+    fn clear(&mut self, lidar: &mut SimLidar) {
+        lidar.clear();
+    }
+}
+
+/// A substituted LiDAR with a copy of the last scan it delivered, for
+/// [`RunHooks::on_scan`].
+struct Tapped<L> {
+    inner: L,
+    scan: Scan<UST10LX_BEAMS>,
+    fresh: bool,
+}
+
+impl<L: ErrorType> ErrorType for Tapped<L> {
+    type Error = L::Error;
+}
+
+impl<L: Lidar<UST10LX_BEAMS>> Lidar<UST10LX_BEAMS> for Tapped<L> {
+    fn poll_scan(&mut self, scan: &mut Scan<UST10LX_BEAMS>) -> Result<bool, Self::Error> {
+        let got = self.inner.poll_scan(scan)?;
+        if got {
+            self.scan.clone_from(scan);
+            self.fresh = true;
+        }
+        Ok(got)
+    }
+}
+
+struct Linked<'a, L>(&'a mut dyn LidarLink<L>);
+
+impl<L: Lidar<UST10LX_BEAMS>> LidarSide<Tapped<L>> for Linked<'_, L> {
+    fn capture(
+        &mut self,
+        lidar: &mut Tapped<L>,
+        _field: &Field,
+        pose: SensorPose,
+        now: Instant,
+        _hooks: &mut dyn RunHooks,
+    ) {
+        self.0.capture(&mut lidar.inner, pose, now);
+    }
+
+    fn delivered(&mut self, lidar: &mut Tapped<L>, hooks: &mut dyn RunHooks) {
+        if lidar.fresh {
+            lidar.fresh = false;
+            hooks.on_scan(lidar.scan.stamp, &lidar.scan);
+        }
+    }
+
+    fn clear(&mut self, lidar: &mut Tapped<L>) {
+        self.0.clear(&mut lidar.inner);
+        lidar.fresh = false;
+    }
+}
 
 /// Robot parameters for a field: rough ground (the fields whose pitching
 /// brings the ground into view) also knocks the heading about more.
@@ -196,25 +359,102 @@ pub fn run(spec: &FieldSpec, options: &RunOptions) -> Result<RunResult, SimError
 
 /// Runs an already generated field (see [`Field::generate`]) with `options`.
 pub fn run_on(field: &Field, options: &RunOptions) -> Result<RunResult, SimError> {
-    let wall = std::time::Instant::now();
-    let spec = &field.spec;
-    let rate = options.rate_hz.unwrap_or(spec.lidar.rate);
-    if !(rate.is_finite() && rate > 0.0 && rate <= 200.0) {
-        return Err(SimError::Option(format!(
-            "the LiDAR rate must be greater than 0 and at most 200 Hz, not {rate}"
-        )));
-    }
-    let speed = options.speed_mps.unwrap_or(spec.robot.speed);
-    if !(speed.is_finite() && speed > 0.0 && speed <= 1.2) {
-        return Err(SimError::Option(format!(
-            "the speed must be greater than 0 and at most 1.2 m/s, not {speed}"
-        )));
-    }
-    let mut config = FollowerConfig::for_lane_width(spec.lane_width);
-    config.speed = speed;
-    let follower = Follower::<UST10LX_BEAMS>::for_pipeline(options.pipeline, &config)
-        .map_err(SimError::Config)?;
+    run_with(field, options, &mut NoHooks)
+}
 
+/// [`run_on`], calling `hooks` as the run goes (see [`RunHooks`]). The
+/// result is the same as `run_on`'s, whatever the hooks do.
+pub fn run_with(
+    field: &Field,
+    options: &RunOptions,
+    hooks: &mut dyn RunHooks,
+) -> Result<RunResult, SimError> {
+    let wall = std::time::Instant::now();
+    let setup = Setup::new(field, options)?;
+    let spec = &field.spec;
+    let lidar = SimLidar::new(
+        &spec.lidar,
+        setup.rate,
+        spec.ground_hits_prob,
+        stream(options.seed, &spec.name, 3),
+    );
+    closed_loop(field, options, setup, wall, hooks, lidar, &mut Simulated)
+}
+
+/// [`run_with`] with `lidar` in place of the simulated UST-10LX: the same
+/// field, physics, gyro, odometry, motors and scoring, but the navigator
+/// polls `lidar`, and at each LiDAR capture time (`options.rate_hz` or the
+/// field's rate, in simulated time) `link` is told the sensor's true pose so
+/// that a scan from there reaches `lidar` (see [`LidarLink`]). On an
+/// intervention `link.clear` is called where the simulated LiDAR would drop a
+/// scan not yet taken. `hooks.on_scan` sees each scan the navigator takes.
+pub fn run_with_lidar<L: Lidar<UST10LX_BEAMS>>(
+    field: &Field,
+    options: &RunOptions,
+    hooks: &mut dyn RunHooks,
+    lidar: L,
+    link: &mut dyn LidarLink<L>,
+) -> Result<RunResult, SimError> {
+    let wall = std::time::Instant::now();
+    let setup = Setup::new(field, options)?;
+    let lidar = Tapped {
+        inner: lidar,
+        scan: Scan::default(),
+        fresh: false,
+    };
+    closed_loop(field, options, setup, wall, hooks, lidar, &mut Linked(link))
+}
+
+/// What a run needs besides its LiDAR: checked options and the pipeline.
+struct Setup {
+    rate: f32,
+    speed: f32,
+    follower: Follower<UST10LX_BEAMS>,
+}
+
+impl Setup {
+    fn new(field: &Field, options: &RunOptions) -> Result<Setup, SimError> {
+        let spec = &field.spec;
+        let rate = options.rate_hz.unwrap_or(spec.lidar.rate);
+        if !(rate.is_finite() && rate > 0.0 && rate <= 200.0) {
+            return Err(SimError::Option(format!(
+                "the LiDAR rate must be greater than 0 and at most 200 Hz, not {rate}"
+            )));
+        }
+        let speed = options.speed_mps.unwrap_or(spec.robot.speed);
+        if !(speed.is_finite() && speed > 0.0 && speed <= 1.2) {
+            return Err(SimError::Option(format!(
+                "the speed must be greater than 0 and at most 1.2 m/s, not {speed}"
+            )));
+        }
+        let mut config = FollowerConfig::for_lane_width(spec.lane_width);
+        config.speed = speed;
+        let follower = Follower::<UST10LX_BEAMS>::for_pipeline(options.pipeline, &config)
+            .map_err(SimError::Config)?;
+        Ok(Setup {
+            rate,
+            speed,
+            follower,
+        })
+    }
+}
+
+/// The closed loop, on whichever LiDAR.
+fn closed_loop<L: Lidar<UST10LX_BEAMS>>(
+    field: &Field,
+    options: &RunOptions,
+    setup: Setup,
+    wall: std::time::Instant,
+    hooks: &mut dyn RunHooks,
+    lidar: L,
+    side: &mut dyn LidarSide<L>,
+) -> Result<RunResult, SimError> {
+    let spec = &field.spec;
+    let Setup {
+        rate,
+        speed,
+        follower,
+    } = setup;
     let name = &spec.name;
     let seed = options.seed;
     let mut physics_rng = stream(seed, name, 2);
@@ -223,15 +463,9 @@ pub fn run_on(field: &Field, options: &RunOptions) -> Result<RunResult, SimError
     let start = layout.centre(0.0);
     let (cx, cy) = Robot::centre_for_lidar(start.x, start.y, start.theta);
     let (mut robot, drive) = Robot::new(params, cx, cy, start.theta);
-    let lidar = SimLidar::new(
-        &spec.lidar,
-        rate,
-        spec.ground_hits_prob,
-        stream(seed, name, 3),
-    );
     let bias = Normal::new(0.0f32, 0.003).map_or(0.0, |n| n.sample(&mut physics_rng));
     let gyro = SimGyro::new(bias, 0.01, stream(seed, name, 4));
-    let mut nav: SimNavigator = Navigator::new(
+    let mut nav = Navigator::new(
         follower,
         lidar,
         gyro,
@@ -239,7 +473,8 @@ pub fn run_on(field: &Field, options: &RunOptions) -> Result<RunResult, SimError
         drive,
         NavigatorConfig::for_scan_rate(rate),
     );
-    let scan_period = nav.lidar_mut().period_us();
+    let scan_period = period_us(rate);
+    let mut last_command: Option<DriveCommand> = None;
 
     let mut interventions = Interventions::default();
     let mut events = Vec::new();
@@ -267,22 +502,41 @@ pub fn run_on(field: &Field, options: &RunOptions) -> Result<RunResult, SimError
         let (wl, wr) = robot.step(dt, &mut physics_rng);
         nav.odometry_mut().advance(wl, wr);
         if t_us >= next_gyro {
-            nav.gyro_mut().measure(now, robot.yaw_rate());
+            let sample = nav.gyro_mut().measure(now, robot.yaw_rate());
+            hooks.on_yaw_rate(now, sample.value);
             next_gyro = t_us + GYRO_PERIOD_US;
         }
         if t_us >= next_odo {
-            nav.odometry_mut().measure(now);
+            let sample = nav.odometry_mut().measure(now);
+            hooks.on_speed(now, sample.value);
             next_odo = t_us + ODOMETRY_PERIOD_US;
         }
         let pose = robot.lidar_pose();
         let truth = Truth::at(layout, pose, lidar_s);
         lidar_s = truth.s;
         if t_us >= next_scan {
-            nav.lidar_mut().capture(field.scan_scene(), pose, now);
+            hooks.on_truth(
+                now,
+                &TruthSample {
+                    s: truth.s,
+                    d_left: truth.d_left,
+                    d_right: truth.d_right,
+                    heading: truth.heading,
+                    x: pose.x,
+                    y: pose.y,
+                    yaw: pose.yaw,
+                },
+            );
+            side.capture(nav.lidar_mut(), field, pose, now, hooks);
             last_scan_truth = Some(truth);
             next_scan = t_us + scan_period;
         }
         let tick = nav.poll(now);
+        side.delivered(nav.lidar_mut(), hooks);
+        if tick.step.is_some() || last_command != Some(tick.command) {
+            hooks.on_tick(now, &tick);
+            last_command = Some(tick.command);
+        }
         if let (Some(step), Some(truth)) = (tick.step, last_scan_truth) {
             scans += 1;
             let est = step.report.estimate.state;
@@ -328,7 +582,7 @@ pub fn run_on(field: &Field, options: &RunOptions) -> Result<RunResult, SimError
         if let Some(trigger) = trig {
             let cause = scoring::cause(layout, lidar_s, lidar_s - segment_start, last_error);
             interventions.add(cause);
-            events.push(InterventionEvent {
+            let event = InterventionEvent {
                 time_s: t_us as f64 * 1e-6,
                 s: lidar_s,
                 x: robot.x,
@@ -336,7 +590,9 @@ pub fn run_on(field: &Field, options: &RunOptions) -> Result<RunResult, SimError
                 trigger,
                 cause,
                 estimate_error: last_error,
-            });
+            };
+            hooks.on_intervention(&event);
+            events.push(event);
             distance += f64::from((lidar_s - segment_start).max(0.0));
             // The operator carries the robot 0.5 m on, centred and aligned.
             let s_new = lidar_s.max(segment_start) + RESET_ADVANCE_M;
@@ -355,7 +611,7 @@ pub fn run_on(field: &Field, options: &RunOptions) -> Result<RunResult, SimError
             progress_mark = (t_us, s_new);
             last_error = None;
             last_scan_truth = None;
-            nav.lidar_mut().clear();
+            side.clear(nav.lidar_mut());
             nav.gyro_mut().clear();
             nav.odometry_mut().clear();
             let _ = nav.reset(now);
