@@ -124,8 +124,15 @@ fn outputs_go_neutral_when_the_sensor_stops_and_drive_again_when_it_returns() {
     let emu = start_emulator("127.0.0.1:0".parse().unwrap());
     let addr = emu.local_addr();
     let cfg = config(dir.path(), addr.port(), &root);
+    let recording = dir.path().join("drive.mcap");
     let child = Command::new(env!("CARGO_BIN_EXE_row-follow"))
-        .args(["drive", "--config", cfg.to_str().unwrap()])
+        .args([
+            "drive",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--record",
+            recording.to_str().unwrap(),
+        ])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -180,4 +187,21 @@ fn outputs_go_neutral_when_the_sensor_stops_and_drive_again_when_it_returns() {
     assert!(status.success(), "{status:?}");
     assert_eq!(both(&root), Some((NEUTRAL_NS, NEUTRAL_NS)));
     emu.stop();
+
+    // The drive was recorded, and the recording replays.
+    let out = Command::new(env!("CARGO_BIN_EXE_row-follow"))
+        .args(["replay", recording.to_str().unwrap(), "--pipeline", "pl"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        lines.lines().count() > 20,
+        "only {} lines replayed: {lines}",
+        lines.lines().count()
+    );
 }

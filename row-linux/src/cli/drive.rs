@@ -11,17 +11,24 @@
 //!   (A `kill -9` cannot be caught: the VESC's own 1 s input timeout is then
 //!   the last line of defence.)
 
-use std::path::PathBuf;
-use std::sync::atomic::Ordering;
+use std::cell::RefCell;
+use std::io::{Seek, Write};
+use std::path::{Path, PathBuf};
+use std::rc::Rc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use row_core::Instant;
-use row_hal::{Navigator, PwmDrive, Tick};
+use row_core::{DriveCommand, Instant, UST10LX_BEAMS};
+use row_hal::{Drive, Gyro, Lidar, Navigator, PwmDrive, Tick, WheelOdometry};
 
 use crate::config::{self, DriveConfig};
 use crate::devices::{
     Bno055Gyro, Clock, HallEncoders, MonotonicClock, NetworkLidar, Optional, SysfsPwm,
 };
+use crate::record::tap::{
+    record_tick, RecordingGyro, RecordingLidar, RecordingOdometry, SharedRecorder,
+};
+use crate::record::{RecordCompression, Recorder, RecorderOptions, RunInfo};
 use crate::scip::ClientConfig;
 
 use super::{stop_signal, CliError};
@@ -32,6 +39,10 @@ pub struct DriveArgs {
     /// Drive configuration (TOML): devices, geometry, pipeline, gains, timeouts.
     #[arg(long, value_name = "FILE")]
     pub config: PathBuf,
+    /// Record scans, gyro, odometry, commands and estimates as MCAP (ROS 2
+    /// messages, lz4 chunks: the cheapest to write on a Pi).
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
 }
 
 /// Runs `drive` until SIGINT or SIGTERM.
@@ -41,7 +52,27 @@ pub fn run(args: &DriveArgs) -> Result<(), CliError> {
         eprintln!("row-follow: warning: {w}");
     }
     let stop = stop_signal::install()?;
-    drive(&cfg, &stop)
+    drive(&cfg, &stop, args.record.as_deref())
+}
+
+/// Odometry that wants to know the wheel command (hall sensors on one line
+/// give no direction: the command's sign is taken).
+trait TakesCommand {
+    fn set_command(&mut self, command: DriveCommand);
+}
+
+impl TakesCommand for Optional<HallEncoders> {
+    fn set_command(&mut self, command: DriveCommand) {
+        if let Some(enc) = self.as_mut() {
+            enc.set_command(command);
+        }
+    }
+}
+
+impl<O: TakesCommand, W: Write + Seek> TakesCommand for RecordingOdometry<O, W> {
+    fn set_command(&mut self, command: DriveCommand) {
+        self.inner.set_command(command);
+    }
 }
 
 /// Scan rate and the last tick, for the info line.
@@ -83,8 +114,9 @@ fn info_line(now: Instant, stats: &Stats, seconds: f32) -> String {
     )
 }
 
-/// The drive loop on the devices `cfg` names, until `stop` is set.
-pub fn drive(cfg: &DriveConfig, stop: &std::sync::atomic::AtomicBool) -> Result<(), CliError> {
+/// The drive loop on the devices `cfg` names, until `stop` is set; records to
+/// `record` if given.
+pub fn drive(cfg: &DriveConfig, stop: &AtomicBool, record: Option<&Path>) -> Result<(), CliError> {
     let clock = MonotonicClock;
     let open_pwm = |c: &crate::devices::SysfsPwmConfig| {
         SysfsPwm::open(c)
@@ -124,14 +156,69 @@ pub fn drive(cfg: &DriveConfig, stop: &std::sync::atomic::AtomicBool) -> Result<
     let follower = cfg
         .build_follower()
         .map_err(|e| CliError::BadInput(e.to_string()))?;
-    let mut nav = Navigator::new(follower, lidar, gyro, encoders, drive, cfg.navigator);
+    let Some(path) = record else {
+        let mut nav = Navigator::new(follower, lidar, gyro, encoders, drive, cfg.navigator);
+        return run_loop(&mut nav, cfg, stop, |_, _| {});
+    };
+    let info = RunInfo {
+        pipeline: cfg.pipeline.as_str().to_string(),
+        lane_width: cfg.follower.finder.nominal_lane_width,
+        speed: cfg.follower.speed,
+        source: "drive".into(),
+    };
+    let options = RecorderOptions {
+        compression: RecordCompression::Lz4,
+        ..RecorderOptions::default()
+    };
+    let recorder = Recorder::create(path, options, &info)
+        .map_err(|e| CliError::Runtime(format!("cannot record to {}: {e}", path.display())))?;
+    let shared: SharedRecorder<_> = Rc::new(RefCell::new(recorder));
+    let mut nav = Navigator::new(
+        follower,
+        RecordingLidar::new(lidar, Rc::clone(&shared)),
+        RecordingGyro::new(gyro, Rc::clone(&shared)),
+        RecordingOdometry::new(encoders, Rc::clone(&shared)),
+        drive,
+        cfg.navigator,
+    );
+    let result = run_loop(&mut nav, cfg, stop, |now, tick| {
+        record_tick(&shared, now, tick)
+    });
+    drop(nav);
+    let recorder = Rc::try_unwrap(shared)
+        .map_err(|_| CliError::Runtime("the recorder is still in use".into()))?
+        .into_inner();
+    match recorder.finish() {
+        Ok(stats) => eprintln!("row-follow: recorded {stats:?} to {}", path.display()),
+        Err(e) => eprintln!(
+            "row-follow: the recording {} is incomplete: {e}",
+            path.display()
+        ),
+    }
+    result
+}
+
+/// Polls the navigator every millisecond until `stop`, with the info line and
+/// stop/resume messages; `after` sees every tick. Ends with neutral.
+fn run_loop<L, G, O, D>(
+    nav: &mut Navigator<L, G, O, D>,
+    cfg: &DriveConfig,
+    stop: &AtomicBool,
+    mut after: impl FnMut(Instant, &Tick),
+) -> Result<(), CliError>
+where
+    L: Lidar<UST10LX_BEAMS>,
+    G: Gyro,
+    O: WheelOdometry + TakesCommand,
+    D: Drive,
+{
+    let clock = MonotonicClock;
     nav.start(clock.now())
         .map_err(|e| CliError::Runtime(format!("cannot command neutral: {e:?}")))?;
     eprintln!(
         "row-follow: driving with {} (LiDAR {}), stop with Ctrl-C",
         cfg.pipeline, cfg.lidar.address
     );
-
     let interval_us = cfg.info_interval.as_micros().max(1) as u64;
     let mut next_info = clock.now().plus_micros(interval_us);
     let mut stats = Stats {
@@ -142,10 +229,8 @@ pub fn drive(cfg: &DriveConfig, stop: &std::sync::atomic::AtomicBool) -> Result<
     while !stop.load(Ordering::Relaxed) {
         let now = clock.now();
         let tick = nav.poll(now);
-        if let Some(enc) = nav.odometry_mut().as_mut() {
-            // Hall sensors on one line give no direction: take the command's.
-            enc.set_command(tick.command);
-        }
+        nav.odometry_mut().set_command(tick.command);
+        after(now, &tick);
         if tick.step.is_some() {
             stats.scans += 1;
         }
@@ -171,6 +256,5 @@ pub fn drive(cfg: &DriveConfig, stop: &std::sync::atomic::AtomicBool) -> Result<
     }
     let result = nav.stop();
     eprintln!("row-follow: stopped, motors neutral");
-    result.map_err(|e| CliError::Runtime(format!("could not command neutral at exit: {e:?}")))?;
-    Ok(())
+    result.map_err(|e| CliError::Runtime(format!("could not command neutral at exit: {e:?}")))
 }

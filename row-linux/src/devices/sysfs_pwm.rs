@@ -179,6 +179,9 @@ pub struct SysfsPwm {
     period_ns: u32,
     neutral_ns: u32,
     max_duty: u16,
+    /// Last duty cycle written successfully, ns: an unchanged command is not
+    /// written again (the navigator commands every millisecond).
+    written_ns: std::cell::Cell<Option<u64>>,
 }
 
 fn write_file(path: &Path, value: &str, action: PwmAction) -> Result<(), SysfsPwmError> {
@@ -264,6 +267,7 @@ impl SysfsPwm {
             neutral_ns: config.neutral_ns,
             max_duty: duty_steps(config.period_ns),
             channel_dir,
+            written_ns: std::cell::Cell::new(None),
         };
         pwm.write_duty_ns(u64::from(pwm.neutral_ns))?;
         pwm.set_enabled(true)?;
@@ -308,7 +312,9 @@ impl SysfsPwm {
     }
 
     fn write_duty_ns(&self, ns: u64) -> Result<(), SysfsPwmError> {
-        write_file(&self.duty_path, &ns.to_string(), PwmAction::SetDutyCycle)
+        write_file(&self.duty_path, &ns.to_string(), PwmAction::SetDutyCycle)?;
+        self.written_ns.set(Some(ns));
+        Ok(())
     }
 }
 
@@ -331,7 +337,11 @@ impl SetDutyCycle for SysfsPwm {
     /// Writes `duty / max_duty_cycle()` of the period; values above the
     /// maximum are clamped to it.
     fn set_duty_cycle(&mut self, duty: u16) -> Result<(), Self::Error> {
-        self.write_duty_ns(self.duty_to_ns(duty))
+        let ns = self.duty_to_ns(duty);
+        if self.written_ns.get() == Some(ns) {
+            return Ok(());
+        }
+        self.write_duty_ns(ns)
     }
 }
 

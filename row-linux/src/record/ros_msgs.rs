@@ -1,6 +1,6 @@
 //! The standard ROS 2 message types rowfollow records and replays, as plain
 //! structs with CDR encoding and decoding (field order and types exactly as in
-//! their `.msg` definitions, see [`schemas`](super::schemas)).
+//! their `.msg` definitions, see the `schemas` module).
 
 use row_core::Instant;
 
