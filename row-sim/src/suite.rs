@@ -156,7 +156,7 @@ pub fn production() -> FieldSpec {
         missing_prob: 0.05,
         lodging_prob: 0.05,
         lodging_shift: [0.05, 0.18],
-        leaves_per_plant: 0.10,
+        leaves_per_plant: 0.12,
         leaf_length: [0.10, 0.45],
         weeds_per_m2: 0.6,
         fallen_stalks_per_100m: 1.5,
@@ -195,7 +195,7 @@ pub fn es1() -> FieldSpec {
         gaps_every: Some(GapsEvery {
             section: 5.0,
             gap: 0.5,
-            offset_sd: 0.08,
+            offset_sd: 0.09,
         }),
         ..research_lane("es1")
     }

@@ -22,8 +22,8 @@ const RIGHT: usize = 1;
 /// lateral bin. The peak bin of each side and its neighbours give one
 /// least-squares line; the side's distance is the line's perpendicular distance
 /// from the LiDAR, its heading the prior minus the line's angle. The heading
-/// reported is that of the better-defined valid line (smaller residual, then
-/// more points). Before validation the line is refitted (`trim_passes` times) on
+/// reported is that of the better-defined valid line (longer along the rows
+/// for its residual). Before validation the line is refitted (`trim_passes` times) on
 /// the peak-bin points within a residual gate of the previous fit, so that a
 /// leaf sharing the peak bins does not bend it; this refinement of the
 /// least-squares step is ours. Memory is fixed: `2 · MAX_BINS` line sums, a
@@ -275,10 +275,17 @@ impl<const N: usize> HistogramRowFinder<N> {
     }
 }
 
-/// The better-defined of two sides: the tighter line (smaller residual), then
-/// the one with more points.
+/// How well a side's line is defined: its length along the rows over its
+/// residual (a row spans the box; a leaf is short, however straight and
+/// however many beams hit it up close). The residual is floored at 1 cm so a
+/// near-perfect short segment cannot win on tightness alone.
+fn definition(side: &SideFit) -> f32 {
+    side.length / side.residual_sd.max(0.01)
+}
+
+/// The better-defined of two sides (ties go to the left).
 fn better<'a>(a: &'a SideFit, b: &'a SideFit) -> &'a SideFit {
-    if a.residual_sd < b.residual_sd || (a.residual_sd == b.residual_sd && a.points >= b.points) {
+    if definition(a) >= definition(b) {
         a
     } else {
         b
