@@ -8,6 +8,7 @@ mod field_arg;
 pub mod replay;
 mod results_json;
 pub mod sim;
+mod sim_record;
 mod stop_signal;
 mod svg;
 pub mod trial;

@@ -4,7 +4,10 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use row_core::PipelineName;
-use row_sim::{format_table, run, summarize, RunOptions};
+use row_sim::{format_table, run, run_with, summarize, Field, RunOptions};
+
+use super::sim_record::SimRecorder;
+use crate::record::{Recorder, RecorderOptions, RunInfo};
 
 use super::{field_arg, results_json, CliError};
 
@@ -33,6 +36,10 @@ pub struct SimArgs {
     /// Draw the lane, the path and the estimates as SVG.
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
+    /// Record the run as MCAP (ROS 2 messages, zstd): scans, gyro, odometry,
+    /// commands, estimates, ground truth, transforms.
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
 }
 
 /// Parses a pipeline name for clap.
@@ -62,8 +69,34 @@ pub fn run_sim(args: &SimArgs) -> Result<(), CliError> {
         speed_mps: args.speed,
         record_trace: args.svg.is_some(),
     };
-    let result = run(&spec, &options)
-        .map_err(|e| CliError::BadInput(format!("field {}: {e}", args.field)))?;
+    let bad = |e: row_sim::SimError| CliError::BadInput(format!("field {}: {e}", args.field));
+    let result = match &args.record {
+        None => run(&spec, &options).map_err(bad)?,
+        Some(path) => {
+            spec.validate()
+                .map_err(|e| bad(row_sim::SimError::Field(e)))?;
+            let info = RunInfo {
+                pipeline: options.pipeline.as_str().to_string(),
+                lane_width: spec.lane_width,
+                speed: options.speed_mps.unwrap_or(spec.robot.speed),
+                source: format!("sim {} seed {}", spec.name, options.seed),
+            };
+            let recorder =
+                Recorder::create(path, RecorderOptions::default(), &info).map_err(|e| {
+                    CliError::Runtime(format!("cannot record to {}: {e}", path.display()))
+                })?;
+            let mut hooks = SimRecorder::new(recorder);
+            let field = Field::generate(&spec, options.seed);
+            let result = run_with(&field, &options, &mut hooks).map_err(bad)?;
+            hooks.finish().map_err(|e| {
+                CliError::Runtime(format!(
+                    "cannot finish the recording {}: {e}",
+                    path.display()
+                ))
+            })?;
+            result
+        }
+    };
     let mut out = results_json::human_output(args.json.as_deref());
     let _ = write!(
         out,
