@@ -168,6 +168,15 @@ fn outputs_go_neutral_when_the_sensor_stops_and_drive_again_when_it_returns() {
         l != NEUTRAL_NS && r != NEUTRAL_NS
     });
     assert!(resumed.is_some(), "did not resume: {:?}", both(&root));
+    // Drive on for a second (about 40 scans) before stopping.
+    std::thread::sleep(Duration::from_secs(1));
+    assert!(
+        wait_for(&root, Duration::from_millis(100), |l, r| l != NEUTRAL_NS
+            && r != NEUTRAL_NS)
+        .is_some(),
+        "stopped driving with the sensor there: {:?}",
+        both(&root)
+    );
 
     // SIGTERM: a clean exit with neutral written.
     let pid = driver.0.id().to_string();
