@@ -69,6 +69,8 @@ fn gappy() -> Field {
     spec.length = 60.0;
     spec.gaps.retain(|g| g.at + g.length < 59.0);
     spec.lidar.rate = 5.0;
+    // A dense canopy, so that `pl` needs interventions (and resets) here.
+    spec.leaves_per_plant = 0.5;
     spec.validate().unwrap();
     Field::generate(&spec, SEED)
 }
