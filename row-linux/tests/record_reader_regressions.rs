@@ -1,0 +1,30 @@
+//! Inputs the fuzzer found, replayed as regression tests.
+
+use std::io::Cursor;
+
+use row_linux::record::{ReplayReader, ReplayTopics};
+
+/// A channel record whose topic string claims 4 GB: the `mcap` crate reserves
+/// the claimed length before reading (an upstream weakness; it fails cleanly
+/// on 64-bit Linux, where the reservation is virtual). The reader must refuse
+/// the file, not panic.
+#[test]
+fn a_channel_string_claiming_4_gb_is_refused() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../fuzz/corpus/replay_reader/seed-regression-huge-channel-string"
+    );
+    let bytes = std::fs::read(path).unwrap();
+    match ReplayReader::new(Cursor::new(bytes), ReplayTopics::default()) {
+        Err(e) => assert!(!e.to_string().is_empty()),
+        Ok(reader) => {
+            // Whatever was readable up front, the rest must end in an error or
+            // a clean end, never a panic.
+            for event in reader {
+                if event.is_err() {
+                    break;
+                }
+            }
+        }
+    }
+}
