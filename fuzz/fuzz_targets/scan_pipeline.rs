@@ -1,42 +1,63 @@
 //! Arbitrary ranges and odometry sequences through every named pipeline: no
 //! panic, finite outputs, finite covariance, bounded yaw rate.
+//!
+//! Input: 4 bytes of lane width (f32 LE), then frames, each a tag byte and a
+//! 2-byte time step (µs, LE) followed by:
+//! - tag 0: a scan as 1081 u16 LE ranges in millimetres (0 = no return), the
+//!   form of the seed corpus made from simulated scans;
+//! - tag 1: a scan as 1081 raw f32 LE ranges (NaN, ±inf, negative, huge…);
+//! - tag 2: a wheel speed (f32 LE, m/s);
+//! - tag 3: a yaw rate (f32 LE, rad/s).
+//!
+//! A short frame ends the input.
 #![no_main]
 
-use arbitrary::Arbitrary;
 use libfuzzer_sys::fuzz_target;
 use row_core::{BeamGeometry, Follower, FollowerConfig, Instant, PipelineName, Scan, UST10LX_BEAMS};
 
-#[derive(Arbitrary, Debug)]
-enum Event {
-    /// A scan: a few range values repeated over the beams (so small inputs
-    /// still reach every beam), and the time since the previous event.
-    Scan { pattern: Vec<f32>, dt_us: u32 },
-    Speed { v: f32, dt_us: u16 },
-    YawRate { w: f32, dt_us: u16 },
+fn f32_at(b: &[u8]) -> f32 {
+    f32::from_le_bytes([b[0], b[1], b[2], b[3]])
 }
 
-#[derive(Arbitrary, Debug)]
-struct Input {
-    lane_width: f32,
-    events: Vec<Event>,
-}
-
-fuzz_target!(|input: Input| {
-    let mut config = FollowerConfig::default();
-    if input.lane_width.is_finite() && (0.3..=2.0).contains(&input.lane_width) {
-        config = FollowerConfig::for_lane_width(input.lane_width);
+fuzz_target!(|data: &[u8]| {
+    if data.len() < 4 {
+        return;
     }
+    let lane_width = f32_at(data);
+    let config = if lane_width.is_finite() && (0.3..=2.0).contains(&lane_width) {
+        FollowerConfig::for_lane_width(lane_width)
+    } else {
+        FollowerConfig::default()
+    };
     for name in PipelineName::ALL {
         let mut follower: Follower = Follower::for_pipeline(name, &config).expect("valid config");
         let mut now = Instant::ZERO;
         let mut scan: Scan = Scan::empty(BeamGeometry::UST10LX);
-        for e in &input.events {
-            match e {
-                Event::Scan { pattern, dt_us } => {
-                    now = now.plus_micros(u64::from(*dt_us));
-                    let ranges = scan.raw_mut();
-                    for (i, r) in ranges.iter_mut().enumerate().take(UST10LX_BEAMS) {
-                        *r = if pattern.is_empty() { f32::NAN } else { pattern[i % pattern.len()] };
+        let mut rest = &data[4..];
+        while rest.len() >= 3 {
+            let tag = rest[0] % 4;
+            let dt = u64::from(u16::from_le_bytes([rest[1], rest[2]]));
+            rest = &rest[3..];
+            now = now.plus_micros(dt);
+            let need = match tag {
+                0 => 2 * UST10LX_BEAMS,
+                1 => 4 * UST10LX_BEAMS,
+                _ => 4,
+            };
+            if rest.len() < need {
+                break;
+            }
+            let (body, tail) = rest.split_at(need);
+            rest = tail;
+            match tag {
+                0 | 1 => {
+                    for (i, r) in scan.raw_mut().iter_mut().enumerate() {
+                        *r = if tag == 0 {
+                            let mm = u16::from_le_bytes([body[2 * i], body[2 * i + 1]]);
+                            if mm == 0 { f32::NAN } else { f32::from(mm) * 1e-3 }
+                        } else {
+                            f32_at(&body[4 * i..])
+                        };
                     }
                     scan.stamp = now;
                     if let Ok(step) = follower.on_scan(&scan) {
@@ -49,13 +70,11 @@ fuzz_target!(|input: Input| {
                         assert!(m.d_left.is_finite() && m.d_right.is_finite() && m.heading.is_finite());
                     }
                 }
-                Event::Speed { v, dt_us } => {
-                    now = now.plus_micros(u64::from(*dt_us));
-                    let _ = follower.on_speed(now, *v);
+                2 => {
+                    let _ = follower.on_speed(now, f32_at(body));
                 }
-                Event::YawRate { w, dt_us } => {
-                    now = now.plus_micros(u64::from(*dt_us));
-                    let _ = follower.on_yaw_rate(now, *w);
+                _ => {
+                    let _ = follower.on_yaw_rate(now, f32_at(body));
                 }
             }
         }

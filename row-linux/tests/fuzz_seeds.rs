@@ -75,3 +75,41 @@ fn write_field_file_seeds() {
         std::fs::copy(&p, dir.join(format!("seed-example-{name}"))).unwrap();
     }
 }
+
+#[test]
+#[ignore = "writes the fuzz seed corpora"]
+fn write_scan_pipeline_seeds() {
+    use row_linux::scip::ScanSource;
+    use row_linux::sim_scans::{Carrier, FieldScanSource};
+    let dir = corpus("scan_pipeline");
+    for (name, start) in [
+        ("lane-a", 50.0),
+        ("cluttered-f", 50.0),
+        ("lane-b", 121.0),
+        ("production", 145.0),
+    ] {
+        let spec = row_sim::scenario(name).unwrap();
+        let mut source = FieldScanSource::new(&spec, 0, Carrier::Centreline { start, speed: 0.7 });
+        let mut bytes = spec.lane_width.to_le_bytes().to_vec();
+        let mut ranges = [0f32; 1081];
+        for k in 0..20u32 {
+            // Gyro and wheel speed every scan, then the scan, 25 ms apart.
+            bytes.extend_from_slice(&[3, 0, 0]);
+            bytes.extend_from_slice(&0.0f32.to_le_bytes());
+            bytes.extend_from_slice(&[2, 0, 0]);
+            bytes.extend_from_slice(&0.7f32.to_le_bytes());
+            source.next_scan(&mut ranges, 25 * k);
+            bytes.push(0);
+            bytes.extend_from_slice(&25_000u16.to_le_bytes());
+            for r in ranges {
+                let mm = if r.is_finite() && r > 0.0 {
+                    (r * 1000.0).round().min(65_535.0) as u16
+                } else {
+                    0
+                };
+                bytes.extend_from_slice(&mm.to_le_bytes());
+            }
+        }
+        std::fs::write(dir.join(format!("seed-{name}")), bytes).unwrap();
+    }
+}
