@@ -8,20 +8,6 @@ use row_sim::{Field, SimLidar};
 /// One scan's ranges, metres.
 pub type Ranges = [f32; UST10LX_BEAMS];
 
-/// The 40 example scans of `examples/data/straight-lane.csv`.
-pub fn lane_scans() -> Vec<Ranges> {
-    let text = include_str!("../data/straight-lane.csv");
-    text.lines()
-        .map(|line| {
-            let mut out = [f32::NAN; UST10LX_BEAMS];
-            for (slot, v) in out.iter_mut().zip(line.split(',')) {
-                *slot = v.parse().unwrap_or(f32::NAN);
-            }
-            out
-        })
-        .collect()
-}
-
 /// Kinds of simulated scans for benchmarks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SceneKind {

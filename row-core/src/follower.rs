@@ -250,7 +250,8 @@ where
         if remaining > self.max_gap {
             return;
         }
-        // Bounded: remaining ≤ max_gap, each step ≥ max_step / 1 (positive).
+        // remaining ≤ max_gap, so at most max_gap / max_step steps; the cap only
+        // guards against a pathological (tiny) max_step.
         let mut steps = 0u32;
         while remaining > 0.0 && steps < 10_000 {
             let dt = remaining.min(self.max_step);

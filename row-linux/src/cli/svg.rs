@@ -129,7 +129,6 @@ pub fn write_run(
 /// against time to `path` as SVG, under the heading `title`.
 ///
 /// For `row-follow replay --svg` (no field geometry there).
-#[allow(dead_code)] // Until `replay` calls it; exercised by the tests below.
 pub fn write_series(path: &Path, title: &str, samples: &[SeriesPoint]) -> Result<(), CliError> {
     let svg = render_series(title, samples);
     write_file(path, &svg)
