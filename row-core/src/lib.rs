@@ -53,6 +53,7 @@ pub mod pid;
 pub mod pipeline;
 pub mod row_finder;
 pub mod scan;
+pub mod sensor_stamp;
 pub mod time;
 
 pub use beam_table::BeamTable;
@@ -71,4 +72,5 @@ pub use row_finder::{
     SideVerdict,
 };
 pub use scan::{BeamGeometry, Scan, ScanError, UST10LX_BEAMS};
+pub use sensor_stamp::SensorStamp;
 pub use time::Instant;

@@ -4,6 +4,7 @@
 //! that cannot be a distance (0, NaN, ±inf, negative, below `range_min`, above
 //! `range_max`) are never used: [`Scan::range`] gives `None` for them.
 
+use crate::sensor_stamp::SensorStamp;
 use crate::time::Instant;
 
 /// Beams of a Hokuyo UST-10LX scan: 270° in 0.25° steps.
@@ -92,8 +93,12 @@ impl core::fmt::Display for ScanError {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scan<const N: usize = UST10LX_BEAMS> {
     ranges: [f32; N],
-    /// Time of the scan, microseconds.
+    /// Time of the scan, microseconds, in the clock the caller polls with.
     pub stamp: Instant,
+    /// The sensor's own time stamp of the scan, if its driver knows it. The
+    /// navigator takes a scan as new only when this moves on; `None` leaves
+    /// freshness to [`stamp`](Self::stamp) alone.
+    pub sensor_stamp: Option<SensorStamp>,
     /// Beam directions and range limits.
     pub geometry: BeamGeometry,
 }
@@ -110,6 +115,7 @@ impl<const N: usize> Scan<N> {
         Scan {
             ranges: [f32::NAN; N],
             stamp: Instant::ZERO,
+            sensor_stamp: None,
             geometry,
         }
     }
@@ -119,12 +125,14 @@ impl<const N: usize> Scan<N> {
         Scan {
             ranges,
             stamp,
+            sensor_stamp: None,
             geometry,
         }
     }
 
-    /// Copies `ranges` (metres) into the scan; fails without changing it if the
-    /// count is not `N`.
+    /// Copies `ranges` (metres) into the scan and clears its sensor stamp (set
+    /// it afterwards if the sensor gave one); fails without changing the scan if
+    /// the count is not `N`.
     pub fn fill_from(&mut self, ranges: &[f32], stamp: Instant) -> Result<(), ScanError> {
         if ranges.len() != N {
             return Err(ScanError::WrongBeamCount {
@@ -134,6 +142,7 @@ impl<const N: usize> Scan<N> {
         }
         self.ranges.copy_from_slice(ranges);
         self.stamp = stamp;
+        self.sensor_stamp = None;
         Ok(())
     }
 

@@ -41,6 +41,7 @@ extern crate std;
 mod absent;
 mod drive;
 mod error;
+pub mod freshness;
 mod gyro;
 mod lidar;
 mod mixer;
@@ -52,10 +53,14 @@ mod sample;
 pub use absent::{NoGyro, NoOdometry};
 pub use drive::{Drive, DriveError, PwmDrive};
 pub use error::{Error, ErrorKind, ErrorType};
+pub use freshness::{ScanFreshness, Staleness};
 pub use gyro::Gyro;
 pub use lidar::Lidar;
 pub use mixer::{SkidSteerMixer, WheelSpeeds};
-pub use navigator::{Navigator, NavigatorConfig, NavigatorError, StopReason, Tick};
+pub use navigator::{
+    Navigator, NavigatorConfig, NavigatorError, StopReason, Tick, MAX_SAMPLES_PER_POLL,
+    MOVING_SPEED,
+};
 pub use odometry::WheelOdometry;
-pub use ppm::PpmMapping;
+pub use ppm::{PpmError, PpmMapping, PpmSettings};
 pub use sample::Sample;

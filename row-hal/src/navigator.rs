@@ -1,7 +1,11 @@
 //! The Navigator: runs the Follower on devices and owns the safety rules.
 //!
 //! Rules, checked on every [`Navigator::poll`]:
-//! - no scan yet, or the newest scan older than `scan_timeout` → neutral;
+//! - no scan yet, or the newest *new* scan older than `scan_timeout` → neutral.
+//!   A scan is new only if the sensor's own time stamp moved on and its ranges
+//!   are not frozen (see [`crate::freshness`]); a repeated scan is neither
+//!   given to the follower nor counts as fresh, so a frozen LiDAR stops the
+//!   robot like a silent one;
 //! - a gyro or encoder that is present but silent for `motion_timeout` → neutral;
 //! - no scan with a valid row for `row_loss_timeout` → neutral;
 //! - any device error → neutral, reported in the [`Tick`];
@@ -15,13 +19,28 @@ use row_core::{DriveCommand, Follower, Instant, Scan, Step};
 
 use crate::drive::Drive;
 use crate::error::{Error, ErrorKind};
+use crate::freshness::{ScanFreshness, Staleness};
 use crate::gyro::Gyro;
 use crate::lidar::Lidar;
 use crate::odometry::WheelOdometry;
 
-/// Timeouts of the safety rules, microseconds.
+/// Gyro or odometry samples taken per poll at most; the rest wait for the
+/// next poll, so a device that always has a sample cannot hang the loop.
+pub const MAX_SAMPLES_PER_POLL: usize = 32;
+
+/// Below this forward speed (m/s, by odometry or command) the robot counts as
+/// standing for the frozen-ranges check.
+pub const MOVING_SPEED: f32 = 0.05;
+
+/// Timeouts and freshness rules of the safety checks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct NavigatorConfig {
+    /// Nominal time between scans, microseconds: a sensor stamp must advance by
+    /// at least half of it for a scan to be new.
+    pub scan_period_us: u64,
+    /// Consecutive scans with bit-identical ranges, while moving, after which
+    /// the LiDAR counts as frozen (0: never).
+    pub identical_scans_limit: u32,
     /// Newest scan older than this → stop.
     pub scan_timeout_us: u64,
     /// A present gyro or encoder silent this long → stop.
@@ -44,7 +63,12 @@ impl NavigatorConfig {
         };
         // `as` saturates; the product is positive and finite here.
         let scan_timeout_us = ((4.0 * period_us) as u64).max(100_000);
+        let scan_period_us = period_us as u64;
+        // About one second of scans, at least four.
+        let identical_scans_limit = ((1e6 / period_us) as u32).max(4);
         NavigatorConfig {
+            scan_period_us,
+            identical_scans_limit,
             scan_timeout_us,
             motion_timeout_us: 100_000,
             row_loss_timeout_us: 4_000_000,
@@ -66,6 +90,9 @@ pub enum StopReason {
     NoScanYet,
     /// The newest scan is older than the scan timeout.
     StaleScan,
+    /// Scans arrive but none has been new for the scan timeout: the sensor
+    /// repeats itself.
+    FrozenScan(Staleness),
     /// The gyro has been silent longer than the motion timeout.
     StaleGyro,
     /// The wheel encoders have been silent longer than the motion timeout.
@@ -83,6 +110,15 @@ impl core::fmt::Display for StopReason {
         match self {
             StopReason::NoScanYet => f.write_str("no scan yet"),
             StopReason::StaleScan => f.write_str("scans are stale"),
+            StopReason::FrozenScan(Staleness::RepeatedStamp) => {
+                f.write_str("scans are frozen (the sensor time stamp does not advance)")
+            }
+            StopReason::FrozenScan(Staleness::BackwardStamp) => {
+                f.write_str("scans are frozen (the sensor time stamp went backwards)")
+            }
+            StopReason::FrozenScan(Staleness::IdenticalRanges) => {
+                f.write_str("scans are frozen (identical ranges while moving)")
+            }
             StopReason::StaleGyro => f.write_str("gyro is silent"),
             StopReason::StaleOdometry => f.write_str("wheel odometry is silent"),
             StopReason::RowsLost => f.write_str("rows lost"),
@@ -139,6 +175,11 @@ pub struct Navigator<L, G, O, D, const N: usize = { row_core::UST10LX_BEAMS }> {
     drive: D,
     config: NavigatorConfig,
     scan: Scan<N>,
+    freshness: ScanFreshness,
+    /// Why the newest scans were not new, while none has been since the last
+    /// new one.
+    rejected: Option<Staleness>,
+    speed: f32,
     command: DriveCommand,
     last_scan: Option<Instant>,
     last_gyro: Option<Instant>,
@@ -180,6 +221,9 @@ where
             drive,
             config,
             scan: Scan::default(),
+            freshness: ScanFreshness::new(config.scan_period_us, config.identical_scans_limit),
+            rejected: None,
+            speed: 0.0,
             command: DriveCommand::STOP,
             last_scan: None,
             last_gyro: None,
@@ -204,9 +248,11 @@ where
     }
 
     /// Restarts the follower and forgets all data, as after an intervention; the
-    /// robot stays in neutral until fresh data arrive.
+    /// robot stays in neutral until fresh data arrive. The sensor's clock is
+    /// not forgotten: a frozen LiDAR stays frozen across a reset.
     pub fn reset(&mut self, now: Instant) -> Result<(), NavigatorError> {
         self.follower.reset();
+        self.rejected = None;
         self.last_scan = None;
         self.last_gyro = None;
         self.last_odometry = None;
@@ -225,7 +271,7 @@ where
         let mut error: Option<NavigatorError> = None;
 
         // Motion first, so the follower has integrated up to the scan.
-        loop {
+        for _ in 0..MAX_SAMPLES_PER_POLL {
             match self.gyro.poll_yaw_rate() {
                 Ok(Some(s)) => {
                     if self.follower.on_yaw_rate(s.stamp, s.value).is_ok() {
@@ -239,11 +285,12 @@ where
                 }
             }
         }
-        loop {
+        for _ in 0..MAX_SAMPLES_PER_POLL {
             match self.odometry.poll_speed() {
                 Ok(Some(s)) => {
                     if self.follower.on_speed(s.stamp, s.value).is_ok() {
                         self.last_odometry = Some(s.stamp);
+                        self.speed = s.value;
                     }
                 }
                 Ok(None) => break,
@@ -254,18 +301,27 @@ where
             }
         }
         let mut step = None;
+        let moving = if self.odometry.is_present() {
+            self.speed.abs() > MOVING_SPEED
+        } else {
+            self.command.speed.abs() > MOVING_SPEED
+        };
         match self.lidar.poll_scan(&mut self.scan) {
-            Ok(true) => {
-                if let Ok(s) = self.follower.on_scan(&self.scan) {
-                    self.last_scan = Some(self.scan.stamp);
-                    let m = &s.report.measurement;
-                    if m.valid_left || m.valid_right {
-                        self.last_rows = Some(self.scan.stamp);
+            Ok(true) => match self.freshness.judge(&self.scan, moving) {
+                Err(why) => self.rejected = Some(why),
+                Ok(()) => {
+                    self.rejected = None;
+                    if let Ok(s) = self.follower.on_scan(&self.scan) {
+                        self.last_scan = Some(self.scan.stamp);
+                        let m = &s.report.measurement;
+                        if m.valid_left || m.valid_right {
+                            self.last_rows = Some(self.scan.stamp);
+                        }
+                        self.command = s.command;
+                        step = Some(s);
                     }
-                    self.command = s.command;
-                    step = Some(s);
                 }
-            }
+            },
             Ok(false) => {}
             Err(e) => {
                 error.get_or_insert(NavigatorError::Lidar(e.kind()));
@@ -279,7 +335,10 @@ where
         } else if self.last_scan.is_none() {
             Some(StopReason::NoScanYet)
         } else if older_than(now, self.last_scan, c.scan_timeout_us) {
-            Some(StopReason::StaleScan)
+            Some(match self.rejected {
+                Some(why) => StopReason::FrozenScan(why),
+                None => StopReason::StaleScan,
+            })
         } else if self.gyro.is_present() && older_than(now, self.last_gyro, c.motion_timeout_us) {
             Some(StopReason::StaleGyro)
         } else if self.odometry.is_present()
@@ -373,7 +432,10 @@ mod tests {
                 let d = half / s.abs();
                 let x = d * c;
                 if x < 3.0 && (x * 10.0).fract() < 0.5 {
-                    *r = d;
+                    // Millimetre noise that changes from scan to scan, as a
+                    // real sensor's does.
+                    let noise = ((i as u64 * 7 + stamp.as_micros() / 25_000) % 5) as f32;
+                    *r = d + 1e-3 * noise;
                 }
             }
         }
@@ -498,6 +560,50 @@ mod tests {
         assert_eq!(stopped_at, Some(1101));
         // A fresh valid scan restarts motion.
         let t = feed(&mut nav, 1305, true);
+        assert_eq!(t.stopped, None);
+        assert!(t.command.speed > 0.0);
+    }
+
+    #[test]
+    fn a_frozen_sensor_stops_the_robot_within_the_scan_timeout_and_it_resumes() {
+        let mut nav = navigator();
+        let stamped = |t_ms: u64, raw: u32| {
+            let mut s = lane_scan(0.375, Instant::from_millis(t_ms));
+            s.sensor_stamp = Some(row_core::SensorStamp::scip(raw));
+            s
+        };
+        let poll = |nav: &mut Nav, t_ms: u64, scan: Scan| {
+            let t = Instant::from_millis(t_ms);
+            nav.gyro.0 = Some(t);
+            nav.odometry.0 = Some(t);
+            nav.lidar.0.push(scan);
+            nav.poll(t)
+        };
+        for k in 1..=20u64 {
+            let t = poll(&mut nav, 25 * k, stamped(25 * k, 25 * k as u32));
+            assert_eq!(t.stopped, None, "scan {k}");
+        }
+        // From 525 ms on the sensor re-sends its last frame (stamp 500) on time.
+        let mut stopped_at = None;
+        for k in 21..=40u64 {
+            let t = poll(&mut nav, 25 * k, stamped(25 * k, 500));
+            assert!(
+                t.step.is_none(),
+                "a repeated scan never reaches the follower"
+            );
+            if t.stopped.is_some() {
+                assert_eq!(
+                    t.stopped,
+                    Some(StopReason::FrozenScan(Staleness::RepeatedStamp))
+                );
+                assert_eq!(t.command, DriveCommand::STOP);
+                stopped_at.get_or_insert(25 * k);
+            }
+        }
+        // The last new scan was at 500 ms; the 100 ms timeout passes after 600.
+        assert_eq!(stopped_at, Some(625));
+        // The sensor moves on: driving resumes at once.
+        let t = poll(&mut nav, 1025, stamped(1025, 1025));
         assert_eq!(t.stopped, None);
         assert!(t.command.speed > 0.0);
     }

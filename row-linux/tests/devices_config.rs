@@ -82,7 +82,7 @@ fn the_shipped_example_parses_as_documented() {
     assert_eq!(c.motors.left.period_ns, 20_000_000);
     assert_eq!(c.motors.right.neutral_ns, 1_500_000);
     assert_eq!((c.motors.left.channel, c.motors.right.channel), (0, 1));
-    assert!(!c.motors.left_ppm.reversed && c.motors.right_ppm.reversed);
+    assert!(!c.motors.left_ppm.settings().reversed && c.motors.right_ppm.settings().reversed);
     assert!((c.mixer.effective_track_width - 0.405).abs() < 1e-6);
     assert_eq!(c.navigator, NavigatorConfig::for_scan_rate(40.0));
     assert_eq!(c.info_interval, Duration::from_secs(1));

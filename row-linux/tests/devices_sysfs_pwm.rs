@@ -141,10 +141,7 @@ fn a_pwm_drive_over_two_channels() {
         right,
         SkidSteerMixer::default(),
         PpmMapping::default(),
-        PpmMapping {
-            reversed: true,
-            ..PpmMapping::default()
-        },
+        PpmMapping::default().with_reversed(true),
     );
     drive
         .drive(DriveCommand {

@@ -35,7 +35,7 @@ use std::sync::mpsc;
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::Duration;
 
-use row_core::{Instant, Scan, UST10LX_BEAMS};
+use row_core::{Instant, Scan, SensorStamp, UST10LX_BEAMS};
 use row_hal::{ErrorType, Lidar};
 use row_linux::devices::{Clock, LidarLost, NetworkLidar};
 use row_linux::scip::emulator::{self, EmulatorConfig};
@@ -163,6 +163,11 @@ impl Lidar<UST10LX_BEAMS> for LockstepLidar {
         }
         self.ready = false;
         scan.clone_from(&self.scan);
+        // The emulator runs fast-forward, so its sensor stamps count wall
+        // time; in lockstep the sensor's clock is the simulated one, as the
+        // host clock is (SimClock).
+        let ms = scan.stamp.as_micros() / 1000 % (1 << 24);
+        scan.sensor_stamp = u32::try_from(ms).ok().map(SensorStamp::scip);
         Ok(true)
     }
 }

@@ -6,7 +6,7 @@
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
-use row_core::{BeamGeometry, Instant, Scan, UST10LX_BEAMS};
+use row_core::{BeamGeometry, Instant, Scan, SensorStamp, UST10LX_BEAMS};
 use row_hal::{ErrorType, Lidar};
 
 use crate::field_file::LidarSpec;
@@ -177,6 +177,11 @@ impl SimLidar {
             };
         }
         self.scan.stamp = stamp;
+        // The sensor's own 24-bit millisecond counter, as a UST-10LX sends it
+        // (the modulo keeps it below 2^24, so the cast is exact).
+        self.scan.sensor_stamp = Some(SensorStamp::scip(
+            (stamp.as_micros() / 1000 % (1 << 24)) as u32,
+        ));
         self.ready = true;
     }
 }

@@ -9,7 +9,7 @@ use row_core::{
     EkfConfig, Follower, FollowerConfig, PidConfig, PipelineName, RowFinderConfig,
     VectorFieldConfig,
 };
-use row_hal::{NavigatorConfig, PpmMapping, SkidSteerMixer};
+use row_hal::{NavigatorConfig, PpmMapping, PpmSettings, SkidSteerMixer};
 
 use super::error::{ConfigError, ConfigWarning};
 use super::schema::{Device, RawDriveConfig, RawEncoders, RawImu, RawMotors};
@@ -367,7 +367,7 @@ fn resolve_motors(m: &RawMotors) -> Result<MotorsConfig, ConfigError> {
         m.export_timeout.unwrap_or(2.0),
         60.0,
     )?;
-    let ppm = PpmMapping {
+    let ppm = PpmMapping::new(PpmSettings {
         period_us,
         neutral_us,
         full_scale_us,
@@ -375,7 +375,8 @@ fn resolve_motors(m: &RawMotors) -> Result<MotorsConfig, ConfigError> {
         max_us,
         full_speed,
         reversed: false,
-    };
+    })
+    .map_err(|e| ConfigError::invalid("motors", e.to_string()))?;
     let pwm = |channel| SysfsPwmConfig {
         root: root.clone(),
         chip,
@@ -388,14 +389,8 @@ fn resolve_motors(m: &RawMotors) -> Result<MotorsConfig, ConfigError> {
     Ok(MotorsConfig {
         left: pwm(left_channel),
         right: pwm(right_channel),
-        left_ppm: PpmMapping {
-            reversed: m.left_reversed.unwrap_or(false),
-            ..ppm
-        },
-        right_ppm: PpmMapping {
-            reversed: m.right_reversed.unwrap_or(false),
-            ..ppm
-        },
+        left_ppm: ppm.with_reversed(m.left_reversed.unwrap_or(false)),
+        right_ppm: ppm.with_reversed(m.right_reversed.unwrap_or(false)),
     })
 }
 
@@ -691,6 +686,8 @@ fn resolve_timeouts(
     };
     Ok(NavigatorConfig {
         scan_timeout_us,
+        scan_period_us: scaled.scan_period_us,
+        identical_scans_limit: scaled.identical_scans_limit,
         motion_timeout_us,
         row_loss_timeout_us,
     })

@@ -4,7 +4,9 @@
 //! reconnects with backoff) and leaves the newest complete scan in a one-slot
 //! mailbox; [`poll_scan`](row_hal::Lidar::poll_scan) takes it without waiting.
 //! Scans are stamped with the host clock on arrival, the clock the navigator
-//! polls with, so the staleness rules compare like with like. A scan skipped
+//! polls with, so the staleness rules compare like with like; the sensor's own
+//! 24-bit stamp goes along as [`Scan::sensor_stamp`], by which the navigator
+//! tells a new scan from a frame sent again. A scan skipped
 //! for corruption simply never arrives; a lost sensor is reported as
 //! [`ErrorKind::Disconnected`] until it is back.
 
@@ -56,6 +58,8 @@ impl NetworkLidar {
                     let Ok(mut slot) = m.lock() else { break };
                     match result {
                         Ok(_) => {
+                            // The client left the sensor's stamp in
+                            // `scan.sensor_stamp`; only the host stamp changes.
                             scan.stamp = stamp;
                             // Newest wins: an unread older scan is simply replaced.
                             slot.scan.clone_from(&scan);

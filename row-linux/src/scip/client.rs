@@ -23,7 +23,8 @@
 //! call makes at most one connection attempt, so it returns within about
 //! `backoff_max + connect_timeout + 5 · read_timeout`.
 //!
-//! Time stamps: a scan's [`Scan::stamp`] is the sensor's own 24-bit ms clock,
+//! Time stamps: a scan's [`Scan::sensor_stamp`] is the raw 24-bit stamp as
+//! sent, and its [`Scan::stamp`] the sensor's own 24-bit ms clock,
 //! unwrapped into 64 bits by a [`StampUnwrapper`] kept across reconnects (so
 //! it never goes backwards), as an [`Instant`] whose epoch is the sensor's
 //! clock zero. It is not the host clock: the sensor stamp is taken at step 0
@@ -36,7 +37,7 @@ use std::io::{self, ErrorKind, Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::time::Duration;
 
-use row_core::{BeamGeometry, Instant, Scan};
+use row_core::{BeamGeometry, Instant, Scan, SensorStamp};
 
 use super::codec::{reply_len, Reply, ScanReply};
 use super::command::{Command, StepRange};
@@ -319,6 +320,7 @@ impl Ust10lx {
         let raw = data.timestamp_ms();
         let stamp = Instant::from_millis(self.unwrapper.unwrap(raw));
         scan.stamp = stamp;
+        scan.sensor_stamp = Some(SensorStamp::scip(raw));
         scan.geometry = params.beam_geometry();
         Some(Ok(ScanMeta {
             raw_stamp_ms: raw,

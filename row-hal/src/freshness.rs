@@ -1,0 +1,248 @@
+//! Telling a new scan from a repeated one.
+//!
+//! Arrival time alone cannot tell a frozen LiDAR from a working one: a sensor
+//! stuck on one rotation, or a switch or proxy re-sending the last frame,
+//! delivers scans on time that show an old world. Two checks catch it:
+//! - the sensor's own time stamp must move on by at least half a scan period
+//!   from the last scan taken as new (a repeated or backwards stamp is
+//!   stale). After a sensor restart its counter starts again from zero; the new
+//!   timeline is taken once [`RESYNC_SCANS`] scans in a row have each advanced
+//!   from the one before, which a replay of old frames never does;
+//! - a long run of bit-identical range arrays while the robot is moving: real
+//!   ranges carry noise on every beam and change as the robot moves, so they
+//!   never repeat exactly. A standing robot in a noise-free simulation does see
+//!   identical scans, so the check applies only while moving.
+
+use row_core::{Scan, SensorStamp};
+
+/// Consecutive scans that must advance among themselves before a stamp that
+/// went backwards (a restarted sensor) is believed.
+pub const RESYNC_SCANS: u8 = 8;
+
+/// Scans with fewer believable returns than this are not checked for being
+/// identical.
+pub const MIN_RETURNS: usize = 10;
+
+/// Why a scan is not new.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Staleness {
+    /// The sensor stamp did not move on (by at least half a scan period).
+    RepeatedStamp,
+    /// The sensor stamp went backwards.
+    BackwardStamp,
+    /// The ranges have been bit-identical for too many scans while moving.
+    IdenticalRanges,
+}
+
+/// The judge of scan freshness; one per LiDAR.
+#[derive(Clone, Copy, Debug)]
+pub struct ScanFreshness {
+    min_advance_ms: u32,
+    identical_limit: u32,
+    last_accepted: Option<SensorStamp>,
+    last_received: Option<SensorStamp>,
+    consistent: u8,
+    last_hash: Option<u64>,
+    identical_run: u32,
+}
+
+impl ScanFreshness {
+    /// A judge for scans `period_us` microseconds apart: a stamp must advance by
+    /// at least half a period (and at least 1 ms); `identical_limit` scans with
+    /// the same ranges in a row while moving are frozen (0 turns that check
+    /// off).
+    pub fn new(period_us: u64, identical_limit: u32) -> Self {
+        let half_ms = period_us / 2_000;
+        ScanFreshness {
+            min_advance_ms: u32::try_from(half_ms).unwrap_or(u32::MAX).max(1),
+            identical_limit,
+            last_accepted: None,
+            last_received: None,
+            consistent: 0,
+            last_hash: None,
+            identical_run: 0,
+        }
+    }
+
+    /// Forgets every scan seen (after a reset).
+    pub fn reset(&mut self) {
+        self.last_accepted = None;
+        self.last_received = None;
+        self.consistent = 0;
+        self.last_hash = None;
+        self.identical_run = 0;
+    }
+
+    /// Judges `scan`; `moving` says whether the robot is moving (by odometry,
+    /// or by its command where it has no odometry). `Ok` for a new scan.
+    pub fn judge<const N: usize>(&mut self, scan: &Scan<N>, moving: bool) -> Result<(), Staleness> {
+        let stamp = self.judge_stamp(scan.sensor_stamp);
+        let ranges = self.judge_ranges(scan, moving);
+        stamp.and(ranges)
+    }
+
+    fn judge_stamp(&mut self, stamp: Option<SensorStamp>) -> Result<(), Staleness> {
+        let Some(s) = stamp else {
+            // No sensor clock: freshness rests on the arrival time alone.
+            return Ok(());
+        };
+        let min = self.min_advance_ms;
+        let advanced =
+            |from: Option<SensorStamp>| from.map(|f| s.advance_since(f).map(|d| d >= min));
+        let verdict = match advanced(self.last_accepted) {
+            None | Some(Some(true)) => Ok(()),
+            Some(Some(false)) => Err(Staleness::RepeatedStamp),
+            Some(None) => Err(Staleness::BackwardStamp),
+        };
+        // Count scans that advance from the one received just before: a
+        // restarted sensor builds such a run, a replayed frame breaks it.
+        self.consistent = match advanced(self.last_received) {
+            Some(Some(true)) => self.consistent.saturating_add(1),
+            _ => 0,
+        };
+        self.last_received = Some(s);
+        match verdict {
+            Ok(()) => {
+                self.last_accepted = Some(s);
+                Ok(())
+            }
+            Err(_) if self.consistent >= RESYNC_SCANS => {
+                self.last_accepted = Some(s);
+                Ok(())
+            }
+            Err(e) => Err(e),
+        }
+    }
+
+    fn judge_ranges<const N: usize>(
+        &mut self,
+        scan: &Scan<N>,
+        moving: bool,
+    ) -> Result<(), Staleness> {
+        // A scan with (almost) no returns says nothing: open ground looks the
+        // same from everywhere.
+        if self.identical_limit == 0 || scan.valid_count() < MIN_RETURNS {
+            self.last_hash = None;
+            self.identical_run = 0;
+            return Ok(());
+        }
+        let hash = ranges_hash(scan.raw());
+        self.identical_run = if self.last_hash == Some(hash) {
+            self.identical_run.saturating_add(1)
+        } else {
+            0
+        };
+        self.last_hash = Some(hash);
+        if moving && self.identical_run >= self.identical_limit {
+            Err(Staleness::IdenticalRanges)
+        } else {
+            Ok(())
+        }
+    }
+}
+
+/// FNV-1a over the bit patterns of the ranges: equal arrays, equal hashes;
+/// a 64-bit collision between two different noisy scans is not a concern.
+fn ranges_hash(ranges: &[f32]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for r in ranges {
+        for b in r.to_bits().to_le_bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use row_core::Instant;
+
+    fn scan(stamp_ms: Option<u32>, salt: f32) -> Scan<16> {
+        let mut s = Scan::new([1.0 + salt; 16], Instant::ZERO, Default::default());
+        s.sensor_stamp = stamp_ms.map(SensorStamp::scip);
+        s
+    }
+
+    #[test]
+    fn a_repeated_stamp_is_stale_and_a_moving_one_fresh() {
+        let mut f = ScanFreshness::new(25_000, 0);
+        assert_eq!(f.judge(&scan(Some(100), 0.0), true), Ok(()));
+        assert_eq!(f.judge(&scan(Some(125), 0.0), true), Ok(()));
+        for _ in 0..50 {
+            assert_eq!(
+                f.judge(&scan(Some(125), 0.0), true),
+                Err(Staleness::RepeatedStamp)
+            );
+        }
+        // Too small a step is a repeat too (half a period is 12 ms).
+        assert_eq!(
+            f.judge(&scan(Some(130), 0.0), true),
+            Err(Staleness::RepeatedStamp)
+        );
+        assert_eq!(f.judge(&scan(Some(150), 0.0), true), Ok(()));
+        // A dropped scan or two is fine.
+        assert_eq!(f.judge(&scan(Some(225), 0.0), true), Ok(()));
+    }
+
+    #[test]
+    fn the_24_bit_wrap_is_not_a_step_back() {
+        let mut f = ScanFreshness::new(25_000, 0);
+        let top = (1u32 << 24) - 10;
+        assert_eq!(f.judge(&scan(Some(top), 0.0), true), Ok(()));
+        assert_eq!(f.judge(&scan(Some(15), 0.0), true), Ok(()));
+        assert_eq!(
+            f.judge(&scan(Some(top), 0.0), true),
+            Err(Staleness::BackwardStamp)
+        );
+    }
+
+    #[test]
+    fn alternating_old_frames_never_pass_but_a_restarted_sensor_does() {
+        let mut f = ScanFreshness::new(25_000, 0);
+        assert_eq!(f.judge(&scan(Some(1000), 0.0), true), Ok(()));
+        assert_eq!(f.judge(&scan(Some(1025), 0.0), true), Ok(()));
+        // A switch replaying the last two frames in turn.
+        for k in 0..40 {
+            let s = if k % 2 == 0 { 1000 } else { 1025 };
+            assert!(f.judge(&scan(Some(s), 0.0), true).is_err(), "replay {k}");
+        }
+        // The sensor restarts at 0 and counts on: stale until RESYNC_SCANS
+        // consecutive advances, then fresh.
+        let mut first_fresh = None;
+        for k in 0..20u32 {
+            if f.judge(&scan(Some(25 * k), 0.0), true).is_ok() {
+                first_fresh.get_or_insert(k);
+            }
+        }
+        assert_eq!(first_fresh, Some(u32::from(RESYNC_SCANS)));
+    }
+
+    #[test]
+    fn identical_ranges_are_frozen_only_while_moving() {
+        let mut f = ScanFreshness::new(25_000, 40);
+        for k in 0..100u32 {
+            // Standing still: identical scans are what a noise-free world gives.
+            assert_eq!(f.judge(&scan(Some(25 * k), 0.0), false), Ok(()));
+        }
+        let mut f = ScanFreshness::new(25_000, 40);
+        let mut first_frozen = None;
+        for k in 0..100u32 {
+            if f.judge(&scan(Some(25 * k), 0.0), true) == Err(Staleness::IdenticalRanges) {
+                first_frozen.get_or_insert(k);
+            }
+        }
+        assert_eq!(first_frozen, Some(40));
+        // One changed range ends the run.
+        assert_eq!(f.judge(&scan(Some(5000), 0.5), true), Ok(()));
+    }
+
+    #[test]
+    fn scans_without_a_sensor_stamp_rest_on_arrival() {
+        let mut f = ScanFreshness::new(25_000, 0);
+        for k in 0..5 {
+            assert_eq!(f.judge(&scan(None, k as f32), true), Ok(()));
+        }
+    }
+}
