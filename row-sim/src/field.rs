@@ -247,18 +247,7 @@ impl Field {
                 by: y + len * dir.sin(),
             });
         }
-        let mut scan_circles: Vec<Circle> = stalks.iter().map(|s| s.scan).collect();
-        scan_circles.extend_from_slice(&weed_stems);
-        let mut scan_segments = leaves.clone();
-        scan_segments.extend_from_slice(&weed_blades);
-        scan_segments.extend_from_slice(&fallen);
-        let scan_scene = Scene::new(scan_circles, scan_segments, CELL);
-        let body_scene = Scene::new(
-            stalks.iter().map(|s| s.base).collect(),
-            fallen.clone(),
-            CELL,
-        );
-        Field {
+        let mut field = Field {
             spec: spec.clone(),
             layout,
             stalks,
@@ -266,9 +255,35 @@ impl Field {
             weed_stems,
             weed_blades,
             fallen,
-            scan_scene,
-            body_scene,
-        }
+            scan_scene: Scene::new(Vec::new(), Vec::new(), CELL),
+            body_scene: Scene::new(Vec::new(), Vec::new(), CELL),
+        };
+        field.index();
+        field
+    }
+
+    /// This field with `extra` fallen stalks added to the generated ones, in
+    /// the scan plane and in the body's way (for scenes built by hand: one
+    /// stalk across the lane, say). World frame, metres.
+    pub fn with_fallen(mut self, extra: impl IntoIterator<Item = Segment>) -> Field {
+        self.fallen.extend(extra);
+        self.index();
+        self
+    }
+
+    /// Builds the two spatial indexes from the objects.
+    fn index(&mut self) {
+        let mut scan_circles: Vec<Circle> = self.stalks.iter().map(|s| s.scan).collect();
+        scan_circles.extend_from_slice(&self.weed_stems);
+        let mut scan_segments = self.leaves.clone();
+        scan_segments.extend_from_slice(&self.weed_blades);
+        scan_segments.extend_from_slice(&self.fallen);
+        self.scan_scene = Scene::new(scan_circles, scan_segments, CELL);
+        self.body_scene = Scene::new(
+            self.stalks.iter().map(|s| s.base).collect(),
+            self.fallen.clone(),
+            CELL,
+        );
     }
 
     /// What the LiDAR sees: stalks at scan height, leaves, weeds, fallen stalks.

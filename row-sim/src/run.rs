@@ -5,6 +5,13 @@
 //! odometry at 50 Hz, the LiDAR at its rate, each on its own clock. After every
 //! step the navigator is polled, exactly as on the robot.
 //!
+//! After an intervention the simulated operator carries the robot on: it is
+//! put down centred in the lane and aligned with the rows at the first place,
+//! at least half a metre further along, where its footprint touches nothing
+//! ([`scoring::reset_place`]), and the pipeline restarts there as at the
+//! start. The carried stretch does not count as driven; if nothing is clear
+//! before the lane end, the run ends as it would there.
+//!
 //! [`run_with`] is the same loop with [`RunHooks`] called as things happen
 //! (scans, gyro and odometry samples, navigator ticks, the truth,
 //! interventions), for a recorder; [`run_with_lidar`] runs it with another
@@ -28,8 +35,7 @@ use crate::lidar::{period_us, SensorPose, SimLidar};
 use crate::odometry::{SimOdometry, ODOMETRY_PERIOD_US};
 use crate::robot::{Robot, RobotParams};
 use crate::scoring::{
-    self, Accuracy, Cause, EstimateError, Interventions, Rmse, Trigger, Truth, RESET_ADVANCE_M,
-    STALL_SECONDS,
+    self, Accuracy, Cause, EstimateError, Interventions, Rmse, Trigger, Truth, STALL_SECONDS,
 };
 
 /// Physics step, microseconds.
@@ -103,6 +109,11 @@ pub struct InterventionEvent {
     pub cause: Cause,
     /// Error of the latest estimate then, if there was one.
     pub estimate_error: Option<EstimateError>,
+    /// Distance of the LiDAR along the lane where the operator put the robot
+    /// down again, metres: the first place at least 0.5 m on where the
+    /// footprint, centred and aligned, touches nothing. `None` when there was
+    /// none before the lane end, which ended the run.
+    pub resumed_s: Option<f32>,
 }
 
 /// One scan's worth of the time series.
@@ -582,6 +593,8 @@ fn closed_loop<L: Lidar<UST10LX_BEAMS>>(
         if let Some(trigger) = trig {
             let cause = scoring::cause(layout, lidar_s, lidar_s - segment_start, last_error);
             interventions.add(cause);
+            // The operator carries the robot on past what it touched.
+            let place = scoring::reset_place(field, lidar_s.max(segment_start));
             let event = InterventionEvent {
                 time_s: t_us as f64 * 1e-6,
                 s: lidar_s,
@@ -590,21 +603,18 @@ fn closed_loop<L: Lidar<UST10LX_BEAMS>>(
                 trigger,
                 cause,
                 estimate_error: last_error,
+                resumed_s: place.map(|p| p.s),
             };
             hooks.on_intervention(&event);
             events.push(event);
             distance += f64::from((lidar_s - segment_start).max(0.0));
-            // The operator carries the robot 0.5 m on, centred and aligned.
-            let s_new = lidar_s.max(segment_start) + RESET_ADVANCE_M;
-            if s_new >= spec.length {
+            let Some(place) = place else {
+                // Nothing clear before the lane end: the run is over.
                 end_of_lane = 1;
                 break;
-            }
-            let (left, right) = layout.lane_rows(s_new);
-            let (lx, ly) = layout.point(s_new, 0.5 * (left + right));
-            let theta = layout.centre(s_new).theta;
-            let (bx, by) = Robot::centre_for_lidar(lx, ly, theta);
-            robot.place(bx, by, theta);
+            };
+            let s_new = place.s;
+            robot.place(place.x, place.y, place.yaw);
             centre_s = s_new - 0.5 * crate::robot::LENGTH;
             lidar_s = s_new;
             segment_start = s_new;

@@ -9,12 +9,20 @@
 //! `bad_start` within 1 m of a start or reset; `gap` inside a gap or within
 //! 2 m after one; `perception` when the latest estimate was off the truth by
 //! more than 0.1 m in cross-track error or 10° in heading; else `control`.
+//!
+//! After an intervention the operator carries the robot on past whatever it
+//! touched and puts it down in the middle of the lane, aligned with the rows,
+//! at the first place at least [`RESET_ADVANCE_M`] further along where its
+//! footprint is clear of stalks and fallen stalks ([`reset_place`]). One
+//! obstacle is therefore one intervention, not one for every half metre of it.
 
 use serde::Serialize;
 
+use crate::field::Field;
+use crate::geometry::OrientedBox;
 use crate::layout::Layout;
 use crate::lidar::SensorPose;
-use crate::robot::Robot;
+use crate::robot::{self, Robot};
 
 /// Distance after a start or reset within which a failure is a bad start, metres.
 pub const BAD_START_M: f32 = 1.0;
@@ -28,8 +36,12 @@ pub const PERCEPTION_HEADING_DEG: f32 = 10.0;
 pub const MAX_HEADING_DEG: f32 = 45.0;
 /// No progress for this long is an intervention, seconds.
 pub const STALL_SECONDS: f32 = 10.0;
-/// How far along the operator puts the robot down after an intervention, metres.
+/// How far along, at least, the operator puts the robot down after an
+/// intervention, metres (LiDAR to LiDAR).
 pub const RESET_ADVANCE_M: f32 = 0.5;
+/// Step of the operator's search, beyond [`RESET_ADVANCE_M`], for a place
+/// where the robot's footprint touches nothing, metres.
+pub const RESET_SEARCH_STEP_M: f32 = 0.02;
 /// Accuracy of a lane-width estimate that counts as good, metres.
 pub const LANE_WIDTH_TOLERANCE_M: f32 = 0.05;
 
@@ -137,6 +149,65 @@ pub fn trigger(field: &crate::field::Field, robot: &Robot, hint: f32) -> (Option
         return (Some(Trigger::Heading), s);
     }
     (None, s)
+}
+
+/// Where the operator puts the robot down after an intervention.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ResetPlace {
+    /// Distance of the LiDAR along the lane, metres.
+    pub s: f32,
+    /// World position of the body centre, metres.
+    pub x: f32,
+    /// See `x`.
+    pub y: f32,
+    /// Heading: the rows' direction there, radians.
+    pub yaw: f32,
+}
+
+impl ResetPlace {
+    /// The robot's footprint put down here.
+    pub fn footprint(&self) -> OrientedBox {
+        OrientedBox {
+            cx: self.x,
+            cy: self.y,
+            ux: self.yaw.cos(),
+            uy: self.yaw.sin(),
+            half_length: 0.5 * robot::LENGTH,
+            half_width: 0.5 * robot::WIDTH,
+        }
+    }
+}
+
+/// The robot centred in the lane and aligned with the rows, its LiDAR at
+/// distance `s` along the lane.
+pub fn centred_at(layout: &Layout, s: f32) -> ResetPlace {
+    let (left, right) = layout.lane_rows(s);
+    let (lx, ly) = layout.point(s, 0.5 * (left + right));
+    let yaw = layout.centre(s).theta;
+    let (x, y) = Robot::centre_for_lidar(lx, ly, yaw);
+    ResetPlace { s, x, y, yaw }
+}
+
+/// Where the operator puts the robot down after an intervention with the
+/// LiDAR at `s` metres along the lane: centred and aligned
+/// ([`centred_at`]) at the first distance `s + RESET_ADVANCE_M + k ·
+/// RESET_SEARCH_STEP_M` (k = 0, 1, …) where the footprint touches nothing
+/// the body can touch (stalk bases, fallen stalks). `None` when no such
+/// place is left before the lane end: the run is over there.
+pub fn reset_place(field: &Field, s: f32) -> Option<ResetPlace> {
+    let first = s + RESET_ADVANCE_M;
+    let end = field.layout.length;
+    if !first.is_finite() || first >= end {
+        return None;
+    }
+    // A whole number of steps, so that the places tried do not depend on
+    // rounding accumulated along the search.
+    let steps = ((end - first) / RESET_SEARCH_STEP_M).ceil() as u32;
+    (0..steps)
+        .map(|k| first + k as f32 * RESET_SEARCH_STEP_M)
+        .take_while(|&s| s < end)
+        .map(|s| centred_at(&field.layout, s))
+        .find(|place| !field.body_scene().touches(&place.footprint()))
 }
 
 /// The cause of an intervention with the LiDAR at `s`, `since_start` metres
