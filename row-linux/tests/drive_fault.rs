@@ -3,117 +3,14 @@
 //! 200 ms of the sensor going away, and it drives again when the sensor is
 //! back. Loopback only; every wait is bounded.
 
-use std::net::SocketAddr;
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::{Command, Stdio};
+use std::time::Duration;
 
 use row_linux::devices::sysfs_pwm::create_fake_pwm_chip;
-use row_linux::scip::{emulator, EmulatorConfig, EmulatorHandle};
-use row_linux::sim_scans::{Carrier, FieldScanSource};
+use row_linux::record::ros_msgs::{RosMessage, StringMsg};
 
-const NEUTRAL_NS: u64 = 1_500_000;
-
-/// Starts the emulator on `addr`; a port just freed by the previous emulator
-/// may take a moment, so binding is retried for up to 5 s.
-fn start_emulator(addr: SocketAddr) -> EmulatorHandle {
-    let deadline = Instant::now() + Duration::from_secs(5);
-    loop {
-        let spec = row_sim::scenario("lane-a").unwrap();
-        let source = FieldScanSource::new(
-            &spec,
-            3,
-            Carrier::Centreline {
-                start: 20.0,
-                speed: 0.7,
-            },
-        );
-        match emulator::start(EmulatorConfig::new(addr), source) {
-            Ok(h) => return h,
-            Err(e) if Instant::now() < deadline => {
-                eprintln!("bind {addr}: {e}, retrying");
-                std::thread::sleep(Duration::from_millis(100));
-            }
-            Err(e) => panic!("cannot start the emulator: {e}"),
-        }
-    }
-}
-
-fn duty(root: &Path, channel: u32) -> Option<u64> {
-    let text =
-        std::fs::read_to_string(root.join(format!("pwmchip0/pwm{channel}/duty_cycle"))).ok()?;
-    text.trim().parse().ok()
-}
-
-/// Both duty cycles, ns. A plain file (unlike sysfs) can be read mid-write,
-/// empty: such a read is retried.
-fn both(root: &Path) -> Option<(u64, u64)> {
-    (0..20).find_map(|_| {
-        let d = (duty(root, 0), duty(root, 1));
-        match d {
-            (Some(l), Some(r)) => Some((l, r)),
-            _ => {
-                std::thread::sleep(Duration::from_micros(200));
-                None
-            }
-        }
-    })
-}
-
-/// Polls every millisecond until `pred` holds for both outputs; returns the
-/// time it took, or `None` after `limit`.
-fn wait_for(root: &Path, limit: Duration, pred: impl Fn(u64, u64) -> bool) -> Option<Duration> {
-    let start = Instant::now();
-    while start.elapsed() < limit {
-        if let Some((l, r)) = both(root) {
-            if pred(l, r) {
-                return Some(start.elapsed());
-            }
-        }
-        std::thread::sleep(Duration::from_millis(1));
-    }
-    None
-}
-
-struct Driver(Child);
-
-impl Drop for Driver {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn config(dir: &Path, port: u16, root: &Path) -> PathBuf {
-    let text = format!(
-        r#"
-pipeline = "pl"
-speed = 0.7
-info_interval = 0.5
-imu = "none"
-encoders = "none"
-
-[lidar]
-address = "127.0.0.1"
-port = {port}
-rate = 40.0
-connect_timeout = 0.5
-
-[motors]
-root = "{root}"
-chip = 0
-left_channel = 0
-right_channel = 1
-
-[finder]
-lane_width = 0.76
-"#,
-        root = root.display()
-    );
-    let path = dir.join("drive.toml");
-    std::fs::write(&path, text).unwrap();
-    path
-}
+mod drive_support;
+use drive_support::{both, config, start_emulator, wait_for, Driver, NEUTRAL_NS};
 
 #[test]
 fn outputs_go_neutral_when_the_sensor_stops_and_drive_again_when_it_returns() {
@@ -179,23 +76,31 @@ fn outputs_go_neutral_when_the_sensor_stops_and_drive_again_when_it_returns() {
     );
 
     // SIGTERM: a clean exit with neutral written.
-    let pid = driver.0.id().to_string();
-    assert!(Command::new("kill")
-        .args(["-TERM", &pid])
-        .status()
-        .unwrap()
-        .success());
-    let deadline = Instant::now() + Duration::from_secs(5);
-    let status = loop {
-        if let Some(s) = driver.0.try_wait().unwrap() {
-            break s;
-        }
-        assert!(Instant::now() < deadline, "drive did not exit on SIGTERM");
-        std::thread::sleep(Duration::from_millis(10));
-    };
+    let status = driver.terminate();
     assert!(status.success(), "{status:?}");
     assert_eq!(both(&root), Some((NEUTRAL_NS, NEUTRAL_NS)));
     emu.stop();
+
+    // The recording says when and why the robot held neutral.
+    let bytes = std::fs::read(&recording).unwrap();
+    let states: Vec<String> = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(|m| m.unwrap())
+        .filter(|m| m.channel.topic == "/rowfollow/state")
+        .map(|m| StringMsg::decode(&m.data).unwrap().data)
+        .collect();
+    assert_eq!(
+        states.first().map(String::as_str),
+        Some("neutral: no scan yet")
+    );
+    // The sensor's going away is seen as its connection lost (or, first, as
+    // scans going stale).
+    let stale = states
+        .iter()
+        .position(|s| s == "neutral: device disconnected" || s == "neutral: scans are stale")
+        .unwrap_or_else(|| panic!("the lost sensor is not recorded: {states:?}"));
+    assert!(states[..stale].iter().any(|s| s == "driving"), "{states:?}");
+    assert!(states[stale..].iter().any(|s| s == "driving"), "{states:?}");
 
     // The drive was recorded, and the recording replays.
     let out = Command::new(env!("CARGO_BIN_EXE_row-follow"))

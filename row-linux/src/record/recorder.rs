@@ -21,12 +21,12 @@ use std::path::Path;
 use mcap::records::MessageHeader;
 use mcap::{Compression, WriteOptions, Writer};
 use row_core::{DriveCommand, Instant, Report, RowState, Scan};
-use row_hal::Sample;
+use row_hal::{Sample, StopReason};
 
 use super::error::RecordError;
 use super::ros_msgs::{
-    Header, Imu, LaserScan, Odometry, Quaternion, RosMessage, TfMessage, TransformStamped, Twist,
-    Vector3,
+    Header, Imu, LaserScan, Odometry, Quaternion, RosMessage, StringMsg, TfMessage,
+    TransformStamped, Twist, Vector3,
 };
 use super::row_estimate_msg::RowEstimateMsg;
 use super::run_info::RunInfo;
@@ -101,6 +101,7 @@ struct Channels {
     ground_truth: u16,
     tf: u16,
     reset: u16,
+    state: u16,
 }
 
 /// Dead reckoning from the recorded wheel speed and yaw rate, for `odom → base_link`.
@@ -145,6 +146,8 @@ pub struct Recorder<W: Write + Seek = BufWriter<File>> {
     scan_msg: LaserScan,
     pose: DeadReckoning,
     first_error: Option<RecordError>,
+    /// The state last written to `/rowfollow/state`.
+    last_state: Option<Option<StopReason>>,
 }
 
 impl Recorder<BufWriter<File>> {
@@ -200,6 +203,7 @@ impl<W: Write + Seek> Recorder<W> {
             ground_truth: add_channel::<RowEstimateMsg, _>(w, topics::GROUND_TRUTH, &none)?,
             tf: add_channel::<TfMessage, _>(w, topics::TF, &none)?,
             reset: add_channel::<Header, _>(w, topics::RESET, &none)?,
+            state: add_channel::<StringMsg, _>(w, topics::STATE, &none)?,
         };
         Ok(Recorder {
             writer,
@@ -214,6 +218,7 @@ impl<W: Write + Seek> Recorder<W> {
             scan_msg: LaserScan::default(),
             pose: DeadReckoning::default(),
             first_error: None,
+            last_state: None,
         })
     }
 
@@ -431,6 +436,20 @@ impl<W: Write + Seek> Recorder<W> {
         self.pose.at = None;
         let msg = Header::new(now, topics::BASE_LINK);
         self.write(self.channels.reset, now, &msg)
+    }
+
+    /// The navigator's state (`None`: driving; else why it holds neutral),
+    /// written to `/rowfollow/state` only when it changes.
+    pub fn state(&mut self, now: Instant, stopped: Option<StopReason>) -> Result<(), RecordError> {
+        if self.last_state == Some(stopped) {
+            return Ok(());
+        }
+        self.last_state = Some(stopped);
+        let data = match stopped {
+            None => "driving".to_owned(),
+            Some(why) => format!("neutral: {why}"),
+        };
+        self.write(self.channels.state, now, &StringMsg { data })
     }
 
     /// Messages written so far.

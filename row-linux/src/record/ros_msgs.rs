@@ -127,6 +127,26 @@ impl RosMessage for Header {
     }
 }
 
+/// `std_msgs/msg/String`: one text.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct StringMsg {
+    /// The text.
+    pub data: String,
+}
+
+impl RosMessage for StringMsg {
+    const NAME: &'static str = "std_msgs/msg/String";
+    const DEFINITION: &'static str = schemas::STRING;
+
+    fn encode_fields(&self, w: &mut CdrWriter<'_>) {
+        w.string(&self.data);
+    }
+
+    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
+        Ok(StringMsg { data: r.string()? })
+    }
+}
+
 /// `geometry_msgs/msg/Vector3` (also the wire layout of `geometry_msgs/msg/Point`).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Vector3 {

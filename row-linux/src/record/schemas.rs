@@ -75,6 +75,9 @@ pub const IMU: &str = concat!(
     dep!("geometry_msgs/Vector3", vector3_def!())
 );
 
+/// `std_msgs/msg/String`.
+pub const STRING: &str = "string data\n";
+
 /// `geometry_msgs/msg/Twist`.
 pub const TWIST: &str = concat!(twist_def!(), dep!("geometry_msgs/Vector3", vector3_def!()));
 

@@ -16,6 +16,9 @@ pub const GROUND_TRUTH: &str = "/ground_truth";
 pub const TF: &str = "/tf";
 /// A follower reset (start, intervention), `std_msgs/msg/Header`.
 pub const RESET: &str = "/rowfollow/reset";
+/// The navigator's state whenever it changes (`driving`, or `neutral: ` and
+/// why), `std_msgs/msg/String`; written by `drive`.
+pub const STATE: &str = "/rowfollow/state";
 
 /// Frame of the robot: the LiDAR centre, x forward, y left (DESIGN §3).
 pub const BASE_LINK: &str = "base_link";
