@@ -1,4 +1,4 @@
-//! Closed loop through the network (issue 4): the navigator's scans come from
+//! Closed loop through the network: the navigator's scans come from
 //! the virtual UST-10LX over loopback TCP through the real SCIP client
 //! (`NetworkLidar`), while the gyro, the wheel odometry, the motors and the
 //! robot's physics are row-sim's, in this process. `pl-ekf` drives 50 m of a
@@ -9,10 +9,10 @@
 //! * at each LiDAR capture time (in simulated time) the link publishes the
 //!   sensor's true pose to the emulator's scan source and asks for one scan;
 //! * the scan source (a [`FieldScanSource`] behind a gate), called by the
-//!   emulator when a streamed scan is due (it is set to 2 kHz, so: as soon as
-//!   it can), waits until it is asked, then scans the field from that pose;
-//!   when nobody asks within [`IDLE`] it serves an empty scan (no returns) so
-//!   that the client's read timeout never fires;
+//!   emulator when a streamed scan is due (its rotation clock is set to
+//!   2 kHz, so: as soon as it can), waits until it is asked, then scans the
+//!   field from that pose; when nobody asks within [`IDLE`] it serves an
+//!   empty scan (no returns) so that the client's read timeout never fires;
 //! * the `NetworkLidar` stamps each scan it receives with a [`Clock`] that
 //!   reads the simulated time of the scan served last;
 //! * the link waits (at most [`SCAN_WAIT`]) until the `NetworkLidar` hands
@@ -21,14 +21,12 @@
 //!   simulated LiDAR would.
 //!
 //! The sequence of poses, hence of scans, depends only on the seed, so the run
-//! is deterministic. Its wall time is one emulator loop per scan: the
-//! emulator waits for client input with a socket read timeout of at least
-//! 1 ms, which the kernel rounds up to whole jiffies (about 8 ms here), so
-//! the lockstep manages only about 100 scans per wall second. At the
-//! UST-10LX's 40 Hz the 55 m would take some 3,200 scans and half a minute;
-//! the simulated sensor therefore scans at [`RATE_HZ`] (a rate the paper
-//! suite also runs lane-a at), about 800 scans. Every wait is bounded and the
-//! whole test runs under a deadline.
+//! is deterministic. Its wall time is one round trip per scan: the emulator
+//! wakes on its rotation clock (a 0.5 ms period here) and on client input
+//! without socket timeouts, so a scan costs well under a millisecond of wall
+//! time besides the simulation's own work, and the simulated sensor scans at
+//! the UST-10LX's [`RATE_HZ`] (some 3,200 scans for the 55 m, in a few
+//! seconds). Every wait is bounded and the whole test runs under a deadline.
 
 use std::net::SocketAddr;
 use std::sync::mpsc;
@@ -46,12 +44,12 @@ use row_sim::{
 };
 
 /// The simulated LiDAR's scan rate (simulated time).
-const RATE_HZ: f32 = 10.0;
+const RATE_HZ: f32 = 40.0;
 /// Longest the scan source waits for a request before serving an empty scan.
 const IDLE: Duration = Duration::from_millis(100);
 /// Longest the link waits for the scan it asked for.
 const SCAN_WAIT: Duration = Duration::from_secs(2);
-/// The whole test (it takes about 8 s).
+/// The whole test (it takes about 2 s).
 const DEADLINE: Duration = Duration::from_secs(30);
 
 /// Requests and deliveries between the simulation and the scan source.

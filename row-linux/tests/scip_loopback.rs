@@ -269,8 +269,8 @@ fn the_emulator_answers_like_a_sensor() {
         let ii = raw.ask(b"II\n");
         let ii = SensorInfo::parse(&Reply::parse(&ii).unwrap()).unwrap();
         assert!(!ii.laser_on());
-        let st = raw.ask(b"%ST\n");
-        assert!(UstState::parse(&Reply::parse(&st).unwrap()).is_ok());
+        // %ST: the three-digit state with its checksum, as a UST sends it.
+        assert_eq!(raw.ask(b"%ST\n"), b"%ST\n00P\n000@\n\n", "standby");
 
         // GD needs the laser.
         assert_eq!(
@@ -279,6 +279,11 @@ fn the_emulator_answers_like_a_sensor() {
         );
         assert_eq!(raw.ask(b"BM\n"), b"BM\n00P\n\n");
         assert_eq!(raw.ask(b"BM\n"), b"BM\n02R\n\n", "02: already on");
+        let st = raw.ask(b"%ST\n");
+        assert_eq!(
+            UstState::parse(&Reply::parse(&st).unwrap()),
+            Ok(UstState::SingleScan)
+        );
         let gd = raw.ask(b"GD0000108003;tag\n");
         let reply = Reply::parse(&gd).unwrap();
         assert_eq!(reply.echo(), b"GD0000108003;tag");
@@ -295,6 +300,7 @@ fn the_emulator_answers_like_a_sensor() {
             Status::Error(StatusError::Parameter(4))
         );
         assert_eq!(raw.ask(b"TM0\n"), b"TM0\n00P\n\n");
+        assert_eq!(raw.ask(b"%ST\n"), b"%ST\n00P\n002B\n\n", "time adjust");
         assert_eq!(
             status_of(&raw.ask(b"TM0\n")),
             Status::Error(StatusError::Parameter(2))
@@ -321,14 +327,19 @@ fn the_emulator_answers_like_a_sensor() {
             ))
         );
 
-        // MD of 3 scans, one in two: ack, then remaining counts 2, 1, 0.
+        // MD of 3 scans, one in two: ack, then remaining counts 2, 1, 0,
+        // every other rotation (5 ms at 200 Hz).
         assert_eq!(raw.ask(b"MD0000108001103\n"), b"MD0000108001103\n00P\n\n");
+        let mut last_stamp = None;
         for remaining in [b"02", b"01", b"00"] {
             let bytes = raw.reply();
             let reply = Reply::parse(&bytes).unwrap();
             assert_eq!(reply.status(), Status::Data);
             assert_eq!(&reply.echo()[13..], remaining);
             let scan = ScanReply::parse(&reply).unwrap();
+            if let Some(prev) = last_stamp.replace(scan.timestamp_ms()) {
+                assert_eq!(scan.timestamp_ms() - prev, 10, "two rotations apart");
+            }
             assert!(matches!(scan.command(), Command::Stream { .. }));
             let mut out = [0.0f32; BEAMS];
             scan.decode_ranges(&mut out, 20, 30_000).unwrap();

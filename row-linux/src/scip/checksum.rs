@@ -2,7 +2,7 @@
 //!
 //! Every status and data line of a reply ends with one checksum character:
 //! `((sum of the line's bytes before it) & 0x3F) + 0x30`. In the `KEY:VALUE;c`
-//! lines of `PP`, `VV`, `II` (and `%ST`) the sum leaves out the `;` before the
+//! lines of `PP`, `VV` and `II` the sum leaves out the `;` before the
 //! checksum character.
 //!
 //! Pure functions over bytes; none of them can panic.

@@ -47,17 +47,18 @@ pub fn reply_len(buf: &[u8]) -> Option<usize> {
 /// How the data lines of a reply carry their checksum.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LineRule {
-    /// Checksum over all bytes before the checksum character (scan data, time).
+    /// Checksum over all bytes before the checksum character (scan data,
+    /// time, the `%ST` state code).
     Data,
     /// `KEY:VALUE;c`: checksum over the bytes before the `;` (`PP`, `VV`,
-    /// `II`, `%ST`).
+    /// `II`).
     KeyValue,
 }
 
 impl LineRule {
     /// The rule of the data lines of a reply to the command `echo` starts with.
     pub fn for_echo(echo: &[u8]) -> LineRule {
-        let kv = [&b"PP"[..], b"VV", b"II", b"%ST"]
+        let kv = [&b"PP"[..], b"VV", b"II"]
             .iter()
             .any(|code| echo.starts_with(code));
         if kv {

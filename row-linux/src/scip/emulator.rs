@@ -2,33 +2,51 @@
 //! sensor, so that this crate's client and other Hokuyo client libraries can
 //! run against a simulation.
 //!
-//! - Serves one client at a time; when it disconnects, accepts the next.
-//! - Scans come from a [`ScanSource`] at the scan rate (40 Hz by default),
-//!   stamped with a 24-bit millisecond clock that starts at
-//!   [`EmulatorConfig::stamp_offset_ms`] when the server starts.
+//! - Serves one client at a time; when it disconnects, accepts the next, with
+//!   a fresh sensor state.
+//! - Timing follows a rotation clock, as the sensor's mirror turns: rotation
+//!   `k` starts `k` scan periods (25 ms at 40 Hz) after the server starts and
+//!   is stamped at its start with a 24-bit millisecond clock that starts at
+//!   [`EmulatorConfig::stamp_offset_ms`]. Its scan comes from a
+//!   [`ScanSource`], asked with that stamp when the scan is sent.
+//! - `MD`/`ME` send each rotation as it completes (every `interval + 1`th),
+//!   so stamps of consecutive scans differ by exactly one period. A stream
+//!   that falls behind (a scan source that blocks, a busy host) sends the
+//!   rotations it missed, stamps unchanged, unless it is more than a second
+//!   behind; then it skips to the newest.
+//! - `GD`/`GE` answer the newest completed rotation measured with the laser
+//!   on, each rotation at most once: a second `GD` within one rotation waits
+//!   until the next rotation completes (and the commands after it wait too).
+//! - Client input is read by a thread of its own that blocks on the socket;
+//!   the session wakes on input or when the next rotation it needs
+//!   completes, so commands are answered at once and scans leave on time,
+//!   with no socket timeout in between and no busy polling.
 //! - Answers the start-up sequence of a real sensor: a bare LF (an empty
 //!   line back), `QT`, `RS`, `RT`, `BM` (`00`, or `02` if the laser is already
-//!   on), `PP`/`VV`/`II`/`%ST`, `TM0`/`TM1`/`TM2` (`02`/`03`/`04` on mode
-//!   conflicts, `01` for another control code), `GD`/`GE` (`10` if the laser
-//!   is off), `MD`/`ME` (a `00` acknowledgement, then one `99` scan every
-//!   `interval + 1` scans with the remaining count in the echo; count `00`
-//!   streams until `QT`; the laser goes off after the last scan).
+//!   on), `PP`/`VV`/`II`, `%ST` (the three-digit state: `000` standby, `002`
+//!   time adjustment, `003` laser on, `004` streaming), `TM0`/`TM1`/`TM2`
+//!   (`02`/`03`/`04` on mode conflicts, `01` for another control code),
+//!   `GD`/`GE` (`10` if the laser is off), `MD`/`ME` (a `00` acknowledgement,
+//!   then one `99` scan every `interval + 1` rotations with the remaining
+//!   count in the echo; count `00` streams until `QT`; the laser goes off
+//!   after the last scan).
 //! - Malformed commands get the status the SCIP 2.0 specification lists
 //!   (see [`CommandError`](super::command::CommandError)): `0E` unknown
 //!   command, `0C` wrong parameter length, `01`–`07` faulty parameter, `0G`/`0H`
 //!   bad string tag. Choices the specification leaves open, made here: in
 //!   time-adjust mode `BM`, `MD`/`ME` and `GD`/`GE` are refused with `0B`;
-//!   the laser and time-adjust state reset when a client disconnects; a
-//!   return outside DMIN..DMAX is sent as [`NO_RETURN_MM`]; the `%ST` reply
-//!   is one `STAT` line (its real keys are not published).
+//!   the first rotation measured after the laser goes on is the first that
+//!   starts after it; a return outside DMIN..DMAX is sent as
+//!   [`NO_RETURN_MM`].
 //! - [`Faults`] inject errors for tests: a wrong checksum, a truncated line,
 //!   an unstable (`0M`) scan, or the connection closed in the middle of a scan.
 //!
 //! Stop it with [`EmulatorHandle::stop`] or by dropping the handle.
 
 use std::io::{self, ErrorKind, Read, Write};
-use std::net::{SocketAddr, TcpListener, TcpStream};
+use std::net::{Shutdown, SocketAddr, TcpListener, TcpStream};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, TryRecvError};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -47,7 +65,8 @@ pub const NO_RETURN_MM: u32 = 65_533;
 pub trait ScanSource: Send {
     /// Fills `ranges_m` with one scan: one range per step `AMIN..=AMAX`, in
     /// metres; NaN, infinities or values outside DMIN..DMAX mean no return.
-    /// `stamp_ms` is the sensor time of the scan (24 bits, ms).
+    /// `stamp_ms` is the sensor time of the scan (24 bits, ms): the start of
+    /// its rotation. Called when the scan is sent.
     fn next_scan(&mut self, ranges_m: &mut [f32], stamp_ms: u32);
 
     /// Fills `out` with the intensities (no unit, 18 bits at most) of the
@@ -208,6 +227,13 @@ impl Drop for EmulatorHandle {
 
 /// How often the idle server looks for a new client or a stop request.
 const POLL: Duration = Duration::from_millis(5);
+/// The longest a connected session waits before looking at the stop flag.
+const SESSION_POLL: Duration = Duration::from_millis(20);
+
+/// How far a stream may fall behind the rotation clock (a blocking scan
+/// source, a busy host) and still catch up by sending every missed rotation;
+/// beyond this it skips to the latest one.
+const MAX_BACKLOG: Duration = Duration::from_secs(1);
 
 /// Starts an emulator serving `source` with `config`; returns once it
 /// listens.
@@ -238,6 +264,68 @@ pub fn start<S: ScanSource + 'static>(
     })
 }
 
+/// The sensor's rotation clock. Rotation `k` starts `k` periods after the
+/// server started and ends when rotation `k + 1` starts; its time stamp is
+/// the 24-bit ms clock at its start (step 0), so stamps of consecutive
+/// rotations are one period apart, whenever the scans are sent.
+#[derive(Clone, Copy, Debug)]
+struct RotationClock {
+    started: Instant,
+    period_ns: u64,
+    offset_ms: u32,
+}
+
+impl RotationClock {
+    fn new(rate_hz: f64, offset_ms: u32) -> Self {
+        // A positive, finite rate (checked by `start`): the cast saturates.
+        let period_ns = ((1e9 / rate_hz).round() as u64).max(1);
+        RotationClock {
+            started: Instant::now(),
+            period_ns,
+            offset_ms,
+        }
+    }
+
+    /// The rotation in progress at `t`.
+    fn rotation_at(&self, t: Instant) -> u64 {
+        let ns = t.saturating_duration_since(self.started).as_nanos();
+        u64::try_from(ns / u128::from(self.period_ns)).unwrap_or(u64::MAX)
+    }
+
+    /// The newest rotation completed at `t`, if any.
+    fn completed_at(&self, t: Instant) -> Option<u64> {
+        self.rotation_at(t).checked_sub(1)
+    }
+
+    /// When rotation `k` starts (`None` beyond the range of `Instant`).
+    fn start_of(&self, k: u64) -> Option<Instant> {
+        self.started
+            .checked_add(Duration::from_nanos(k.saturating_mul(self.period_ns)))
+    }
+
+    /// The stamp of rotation `k`, ms, 24 bits.
+    fn stamp(&self, k: u64) -> u32 {
+        let ms = u128::from(k) * u128::from(self.period_ns) / 1_000_000;
+        mask24(ms.wrapping_add(u128::from(self.offset_ms)))
+    }
+
+    /// The sensor clock now, ms, 24 bits.
+    fn now_ms(&self) -> u32 {
+        let ms = self.started.elapsed().as_millis();
+        mask24(ms.wrapping_add(u128::from(self.offset_ms)))
+    }
+
+    /// Rotations in [`MAX_BACKLOG`].
+    fn max_backlog(&self) -> u64 {
+        u64::try_from(MAX_BACKLOG.as_nanos() / u128::from(self.period_ns)).unwrap_or(u64::MAX)
+    }
+}
+
+fn mask24(ms: u128) -> u32 {
+    // Masked to 24 bits: the cast is exact.
+    (ms & 0x00FF_FFFF) as u32
+}
+
 /// An `MD`/`ME` in progress.
 #[derive(Clone, Debug)]
 struct Stream {
@@ -246,22 +334,60 @@ struct Stream {
     interval: u8,
     /// Scans still to send; `None` streams forever.
     remaining: Option<u8>,
-    /// Scans to skip before the next one is sent.
-    skip: u8,
+    /// The rotation to send next.
+    next: u64,
     /// The echo up to (not including) the count: code and 11 digits.
     echo_head: Vec<u8>,
     /// `;tag` as received, or empty.
     echo_tail: Vec<u8>,
 }
 
+/// A `GD`/`GE` waiting for its rotation to complete.
+#[derive(Clone, Debug)]
+struct PendingSingle {
+    line: Vec<u8>,
+    intensity: bool,
+    range: StepRange,
+    rotation: u64,
+}
+
 /// Per-connection sensor state.
 #[derive(Debug, Default)]
 struct Session {
     laser_on: bool,
+    /// The first rotation measured with the laser on for the whole turn.
+    first_lit: u64,
     time_adjust: bool,
     stream: Option<Stream>,
+    /// The rotation last sent for a `GD`/`GE`: each is sent at most once.
+    last_single: Option<u64>,
+    /// Commands after it wait until it is answered, as on the sensor.
+    pending: Option<PendingSingle>,
     /// A CR ended the last line; a LF right after it belongs to it.
     after_cr: bool,
+}
+
+impl Session {
+    /// The state `%ST` reports.
+    fn state(&self) -> UstState {
+        if self.time_adjust {
+            UstState::TimeAdjust
+        } else if self.stream.is_some() {
+            UstState::MultiScan
+        } else if self.laser_on {
+            UstState::SingleScan
+        } else {
+            UstState::Standby
+        }
+    }
+
+    /// Turns the laser on (if it is off) during rotation `now`.
+    fn light(&mut self, now: u64) {
+        if !self.laser_on {
+            self.laser_on = true;
+            self.first_lit = now.saturating_add(1);
+        }
+    }
 }
 
 struct Server {
@@ -269,8 +395,7 @@ struct Server {
     source: Box<dyn ScanSource>,
     stop: Arc<AtomicBool>,
     counters: Arc<Counters>,
-    started: Instant,
-    period: Duration,
+    clock: RotationClock,
     /// Buffers reused for every scan: ranges per step (m), intensities.
     ranges: Vec<f32>,
     intensities: Vec<u32>,
@@ -281,10 +406,36 @@ struct Server {
     value_intensities: Vec<u32>,
 }
 
-/// What the connection loop does after handling input or a scan.
+/// What the connection loop does after a streamed scan.
 enum Next {
     Continue,
     Close,
+}
+
+/// Reads from the client on its own thread, blocking with no timeout, and
+/// hands the bytes to the session; ends (dropping its sender) when the client
+/// closes or the session shuts the socket down.
+fn spawn_reader(mut stream: TcpStream) -> io::Result<(Receiver<Vec<u8>>, JoinHandle<()>)> {
+    let (tx, rx) = mpsc::channel();
+    let thread = std::thread::Builder::new()
+        .name("scip-emulator-rx".to_owned())
+        .spawn(move || {
+            let mut buf = [0u8; 512];
+            loop {
+                match stream.read(&mut buf) {
+                    Ok(0) => return,
+                    Ok(n) => {
+                        let chunk = buf.get(..n).unwrap_or(&[]).to_vec();
+                        if tx.send(chunk).is_err() {
+                            return;
+                        }
+                    }
+                    Err(e) if e.kind() == ErrorKind::Interrupted => {}
+                    Err(_) => return,
+                }
+            }
+        })?;
+    Ok((rx, thread))
 }
 
 impl Server {
@@ -295,14 +446,13 @@ impl Server {
         counters: Arc<Counters>,
     ) -> Self {
         let steps = config.params.steps();
-        let period = Duration::from_secs_f64(1.0 / config.scan_rate_hz);
+        let clock = RotationClock::new(config.scan_rate_hz, config.stamp_offset_ms);
         Server {
             config,
             source,
             stop,
             counters,
-            started: Instant::now(),
-            period,
+            clock,
             ranges: vec![f32::NAN; steps],
             intensities: vec![0; steps],
             out: Vec::with_capacity(16 * 1024),
@@ -329,36 +479,46 @@ impl Server {
         }
     }
 
-    /// Sensor clock now, ms, 24 bits.
-    fn stamp_ms(&self) -> u32 {
-        let ms = self.started.elapsed().as_millis() as u64 + u64::from(self.config.stamp_offset_ms);
-        // Masked to 24 bits: the cast is exact.
-        (ms & 0x00FF_FFFF) as u32
-    }
-
-    fn serve(&mut self, mut stream: TcpStream) -> io::Result<()> {
+    /// Serves one client until it disconnects, a write fails, a fault closes
+    /// the connection or the server stops; then closes the socket and joins
+    /// the reader.
+    fn serve(&mut self, stream: TcpStream) -> io::Result<()> {
         stream.set_nonblocking(false)?;
         stream.set_nodelay(true)?;
         stream.set_write_timeout(Some(self.config.write_timeout))?;
-        let mut session = Session::default();
+        let (rx, reader) = spawn_reader(stream.try_clone()?)?;
+        let mut stream = stream;
+        let result = self.session(&mut stream, &rx);
+        // Wakes the reader's blocking read, so that it ends.
+        let _ = stream.shutdown(Shutdown::Both);
+        // The reader does not panic; if it did, there is nothing to add.
+        let _ = reader.join();
+        result
+    }
+
+    /// The connection loop: waits for client input or the next rotation due
+    /// (a streamed scan, a waiting `GD`), whichever comes first.
+    fn session(&mut self, stream: &mut TcpStream, rx: &Receiver<Vec<u8>>) -> io::Result<()> {
+        let mut s = Session::default();
         let mut input: Vec<u8> = Vec::with_capacity(256);
-        let mut buf = [0u8; 512];
-        let mut next_tick = Instant::now() + self.period;
         while !self.stopped() {
-            let wait = next_tick
-                .saturating_duration_since(Instant::now())
-                .clamp(Duration::from_millis(1), POLL * 4);
-            stream.set_read_timeout(Some(wait))?;
-            match stream.read(&mut buf) {
-                Ok(0) => return Ok(()),
-                Ok(n) => input.extend_from_slice(buf.get(..n).unwrap_or(&[])),
-                Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {}
-                Err(e) if e.kind() == ErrorKind::Interrupted => {}
-                Err(e) => return Err(e),
-            }
+            let now = Instant::now();
+            let completed = self.clock.completed_at(now);
             self.out.clear();
-            while let Some(line) = take_line(&mut input, &mut session.after_cr) {
-                self.handle(&line, &mut session);
+            // A waiting GD/GE whose rotation is complete.
+            if let Some(p) = s.pending.take() {
+                if completed.is_some_and(|c| c >= p.rotation) {
+                    self.answer_single(&p.line, p.intensity, p.range, p.rotation, &mut s);
+                } else {
+                    s.pending = Some(p);
+                }
+            }
+            // Commands, in order, until one has to wait for a rotation.
+            while s.pending.is_none() {
+                let Some(line) = take_line(&mut input, &mut s.after_cr) else {
+                    break;
+                };
+                self.handle(&line, &mut s, now);
             }
             if input.len() > 1024 {
                 // No line ending in 1 KiB: not SCIP; drop it rather than grow.
@@ -367,31 +527,57 @@ impl Server {
             if !self.out.is_empty() {
                 stream.write_all(&self.out)?;
             }
-            let now = Instant::now();
-            if now >= next_tick {
-                next_tick += self.period;
-                if next_tick < now {
-                    // Fell behind (a slow client): skip the missed scans.
-                    next_tick = now + self.period;
+            // A streamed scan whose rotation is complete.
+            let due = s.stream.as_ref().map(|st| st.next);
+            if let (Some(next), Some(done)) = (due, completed) {
+                if done >= next {
+                    let rotation = if done - next > self.clock.max_backlog() {
+                        done
+                    } else {
+                        next
+                    };
+                    if let Next::Close = self.stream_scan(&mut s, rotation, stream)? {
+                        return Ok(());
+                    }
+                    // More may be due already: look again without waiting.
+                    match rx.try_recv() {
+                        Ok(bytes) => input.extend_from_slice(&bytes),
+                        Err(TryRecvError::Empty) => {}
+                        Err(TryRecvError::Disconnected) => return Ok(()),
+                    }
+                    continue;
                 }
-                if let Next::Close = self.tick(&mut session, &mut stream)? {
-                    return Ok(());
-                }
+            }
+            // Sleep until the next rotation that matters completes, or input.
+            let wake = [due, s.pending.as_ref().map(|p| p.rotation)]
+                .into_iter()
+                .flatten()
+                .min()
+                .and_then(|r| self.clock.start_of(r.saturating_add(1)));
+            let wait = wake.map_or(SESSION_POLL, |w| {
+                w.saturating_duration_since(Instant::now())
+                    .min(SESSION_POLL)
+            });
+            match rx.recv_timeout(wait) {
+                Ok(bytes) => input.extend_from_slice(&bytes),
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => return Ok(()),
             }
         }
         Ok(())
     }
 
-    /// One scan period: sends a streamed scan if one is due.
-    fn tick(&mut self, session: &mut Session, stream: &mut TcpStream) -> io::Result<Next> {
+    /// Sends rotation `rotation` of the stream in progress.
+    fn stream_scan(
+        &mut self,
+        session: &mut Session,
+        rotation: u64,
+        stream: &mut TcpStream,
+    ) -> io::Result<Next> {
         let Some(st) = session.stream.as_mut() else {
             return Ok(Next::Continue);
         };
-        if st.skip > 0 {
-            st.skip -= 1;
-            return Ok(Next::Continue);
-        }
-        st.skip = st.interval;
+        st.next = rotation.saturating_add(u64::from(st.interval) + 1);
         let remaining = match st.remaining {
             Some(r) => r.saturating_sub(1),
             None => 0,
@@ -419,7 +605,7 @@ impl Server {
         if every(faults.unstable_every) {
             emit_simple_reply(&mut self.out, &echo, Status::Error(StatusError::Unstable));
         } else {
-            self.emit_measurement(&echo, Status::Data, intensity, range);
+            self.emit_measurement(&echo, Status::Data, intensity, range, rotation);
             if every(faults.truncate_line_every) {
                 truncate_first_data_line(&mut self.out);
             } else if every(faults.corrupt_checksum_every) {
@@ -436,9 +622,29 @@ impl Server {
         Ok(Next::Continue)
     }
 
-    /// Appends a scan reply for `range`, measured now.
-    fn emit_measurement(&mut self, echo: &[u8], status: Status, intensity: bool, range: StepRange) {
-        let stamp = self.stamp_ms();
+    /// Appends the `GD`/`GE` reply carrying rotation `rotation`.
+    fn answer_single(
+        &mut self,
+        line: &[u8],
+        intensity: bool,
+        range: StepRange,
+        rotation: u64,
+        s: &mut Session,
+    ) {
+        s.last_single = Some(rotation);
+        self.emit_measurement(line, Status::Ok, intensity, range, rotation);
+    }
+
+    /// Appends a scan reply for `range`: the scan of rotation `rotation`.
+    fn emit_measurement(
+        &mut self,
+        echo: &[u8],
+        status: Status,
+        intensity: bool,
+        range: StepRange,
+        rotation: u64,
+    ) {
+        let stamp = self.clock.stamp(rotation);
         self.source.next_scan(&mut self.ranges, stamp);
         if intensity {
             self.source.intensities(&self.ranges, &mut self.intensities);
@@ -492,8 +698,10 @@ impl Server {
         }
     }
 
-    /// Answers one command line (without its line ending) into `self.out`.
-    fn handle(&mut self, line: &[u8], s: &mut Session) {
+    /// Answers one command line (without its line ending) into `self.out`,
+    /// received at `now`; a `GD`/`GE` whose rotation is not complete yet is
+    /// left in `s.pending` instead.
+    fn handle(&mut self, line: &[u8], s: &mut Session, now: Instant) {
         let max_step = u16::try_from(self.config.params.amax).unwrap_or(u16::MAX);
         let parsed = match Command::parse(line, max_step) {
             Ok(p) => p,
@@ -513,6 +721,7 @@ impl Server {
             emit_simple_reply(&mut self.out, line, busy);
             return;
         }
+        let rotation = self.clock.rotation_at(now);
         match parsed.command {
             Command::Empty => emit_end(&mut self.out),
             Command::Stream {
@@ -521,23 +730,39 @@ impl Server {
                 interval,
                 count,
             } => {
-                s.laser_on = true;
+                s.light(rotation);
                 s.stream = Some(Stream {
                     intensity,
                     range,
                     interval,
                     remaining: (count > 0).then_some(count),
-                    skip: 0,
+                    // The rotation under way if the laser was on already.
+                    next: rotation.max(s.first_lit),
                     echo_head: line.get(..13).unwrap_or(line).to_vec(),
                     echo_tail: line.get(15..).unwrap_or(&[]).to_vec(),
                 });
                 emit_simple_reply(&mut self.out, line, ok);
             }
             Command::Single { intensity, range } => {
-                if s.laser_on {
-                    self.emit_measurement(line, ok, intensity, range);
-                } else {
+                if !s.laser_on {
                     emit_simple_reply(&mut self.out, line, err(StatusError::LaserOff));
+                    return;
+                }
+                // The newest complete rotation not sent yet, measured with
+                // the laser on; if there is none, the next one to complete.
+                let fresh = s.last_single.map_or(s.first_lit, |l| l.saturating_add(1));
+                match rotation.checked_sub(1) {
+                    Some(done) if done >= fresh => {
+                        self.answer_single(line, intensity, range, done, s);
+                    }
+                    _ => {
+                        s.pending = Some(PendingSingle {
+                            line: line.to_vec(),
+                            intensity,
+                            range,
+                            rotation: fresh,
+                        });
+                    }
                 }
             }
             Command::LaserOn => {
@@ -546,7 +771,7 @@ impl Server {
                 } else {
                     ok
                 };
-                s.laser_on = true;
+                s.light(rotation);
                 emit_simple_reply(&mut self.out, line, status);
             }
             Command::Quit | Command::Reset | Command::PartialReset => {
@@ -575,7 +800,7 @@ impl Server {
                         }
                         TimeControl::Leave => s.time_adjust = false,
                         TimeControl::Read => {
-                            let now = self.stamp_ms();
+                            let now = self.clock.now_ms();
                             emit_timestamp(&mut self.out, now);
                         }
                     }
@@ -609,7 +834,7 @@ impl Server {
                         .to_owned(),
                     ),
                     bit_rate: Some("Ethernet 100 [Mbps]".to_owned()),
-                    time: Some(format!("{:06X}", self.stamp_ms())),
+                    time: Some(format!("{:06X}", self.clock.now_ms())),
                     status: "Stable 000 no error.".to_owned(),
                 };
                 emit_echo(&mut self.out, line);
@@ -618,12 +843,9 @@ impl Server {
                 emit_end(&mut self.out);
             }
             Command::UstState => {
-                let st = UstState {
-                    pairs: vec![("STAT".to_owned(), "000 Sensor works well.".to_owned())],
-                };
                 emit_echo(&mut self.out, line);
                 emit_status(&mut self.out, ok);
-                st.emit(&mut self.out);
+                s.state().emit(&mut self.out);
                 emit_end(&mut self.out);
             }
         }

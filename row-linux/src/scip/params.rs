@@ -1,12 +1,12 @@
-//! The `KEY:VALUE;c` replies of `PP` (parameters), `VV` (version), `II`
-//! (state) and the UST's `%ST`, as typed structs; and writing them back (the
-//! emulator's side).
+//! The `KEY:VALUE;c` replies of `PP` (parameters), `VV` (version) and `II`
+//! (state), and the UST's `%ST` state code, as typed values; and writing them
+//! back (the emulator's side).
 //!
 //! Parsing works on a checked [`Reply`], so it cannot panic; a missing key or
 //! a non-numeric number is a typed [`DecodeError`].
 
 use super::codec::Reply;
-use super::emit::emit_key_value;
+use super::emit::{emit_data_line, emit_key_value};
 use super::error::DecodeError;
 use super::status::Status;
 use row_core::BeamGeometry;
@@ -308,35 +308,93 @@ impl SensorInfo {
     }
 }
 
-/// The reply of the UST's `%ST`. Its keys are not published in the SCIP 2.0
-/// specification, so every pair is kept; [`UstState::get`] looks one up.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct UstState {
-    /// The `KEY:VALUE` pairs, in order, as text.
-    pub pairs: Vec<(String, String)>,
+/// The state a UST reports for `%ST`: one data line of three digits (with
+/// its checksum, no `KEY:VALUE`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum UstState {
+    /// `000`: standby, laser off.
+    Standby,
+    /// `001`: booting.
+    Booting,
+    /// `002`: time adjustment (between `TM0` and `TM2`).
+    TimeAdjust,
+    /// `003`: single scan: the laser is on (`BM`), scans on request (`GD`/`GE`).
+    SingleScan,
+    /// `004`: multi scan: scans are streamed (`MD`/`ME`).
+    MultiScan,
+    /// `005`: sleep (`%SL`): laser and motor off.
+    Sleep,
+    /// `006`: waking up from sleep.
+    WakingUp,
+    /// `1nn`: going from the state `0nn` (the number) to unstable.
+    BecomingUnstable(u8),
+    /// `900`: an error was detected.
+    Error,
+    /// Any other three characters.
+    Unknown([u8; 3]),
 }
 
 impl UstState {
-    /// Parses a `%ST` reply.
-    pub fn parse(reply: &Reply<'_>) -> Result<Self, DecodeError> {
-        let mut pairs = Vec::new();
-        visit(reply, b"%ST", |k, v| pairs.push((text(k), text(v))))?;
-        Ok(UstState { pairs })
-    }
+    const NAMED: [(&'static [u8; 3], UstState); 8] = [
+        (b"000", UstState::Standby),
+        (b"001", UstState::Booting),
+        (b"002", UstState::TimeAdjust),
+        (b"003", UstState::SingleScan),
+        (b"004", UstState::MultiScan),
+        (b"005", UstState::Sleep),
+        (b"006", UstState::WakingUp),
+        (b"900", UstState::Error),
+    ];
 
-    /// The value of `key`, if present.
-    pub fn get(&self, key: &str) -> Option<&str> {
-        self.pairs
-            .iter()
-            .find(|(k, _)| k == key)
-            .map(|(_, v)| v.as_str())
-    }
-
-    /// Appends the `%ST` data lines.
-    pub fn emit(&self, out: &mut Vec<u8>) {
-        for (k, v) in &self.pairs {
-            emit_key_value(out, k.as_bytes(), v.as_bytes());
+    /// Interprets three state characters. Never fails: unknown codes are kept.
+    pub fn from_code(code: [u8; 3]) -> UstState {
+        if let Some((_, s)) = Self::NAMED.iter().find(|(c, _)| **c == code) {
+            return *s;
         }
+        match code {
+            [b'1', a, b] if a.is_ascii_digit() && b.is_ascii_digit() => {
+                UstState::BecomingUnstable((a - b'0') * 10 + (b - b'0'))
+            }
+            _ => UstState::Unknown(code),
+        }
+    }
+
+    /// The three characters of this state. A `BecomingUnstable` number above
+    /// 99 (which [`UstState::from_code`] never makes) keeps its last two
+    /// digits.
+    pub fn code(self) -> [u8; 3] {
+        match self {
+            UstState::BecomingUnstable(n) => [b'1', b'0' + (n / 10) % 10, b'0' + n % 10],
+            UstState::Unknown(c) => c,
+            named => Self::NAMED
+                .iter()
+                .find(|(_, s)| *s == named)
+                .map_or(*b"900", |(c, _)| **c),
+        }
+    }
+
+    /// Parses a `%ST` reply: its first data line must be three characters.
+    pub fn parse(reply: &Reply<'_>) -> Result<Self, DecodeError> {
+        if !reply.echo().starts_with(b"%ST") {
+            return Err(DecodeError::UnexpectedEcho);
+        }
+        if let Status::Error(e) = reply.status() {
+            return Err(DecodeError::Status(e));
+        }
+        let line = reply.lines().next().unwrap_or(&[]);
+        match line {
+            [a, b, c] => Ok(UstState::from_code([*a, *b, *c])),
+            _ => Err(DecodeError::BadLength {
+                expected: 3,
+                got: line.len(),
+            }),
+        }
+    }
+
+    /// Appends the `%ST` data line: the code and its checksum.
+    pub fn emit(&self, out: &mut Vec<u8>) {
+        emit_data_line(out, &self.code());
     }
 }
 
@@ -449,14 +507,38 @@ mod tests {
         let parsed = SensorInfo::parse(&Reply::parse(&b).unwrap()).unwrap();
         assert!(parsed.laser_on());
         assert_eq!(parsed, ii);
+    }
 
-        let st = UstState {
-            pairs: vec![("STAT".into(), "000 normal".into())],
+    #[test]
+    fn ust_state_bytes_and_round_trip() {
+        // As a UST answers in standby and while streaming: "000" sums to
+        // 0x90, checksum 0x10 + 0x30 = '@'; "004" gives 'D'.
+        let reply = |st: UstState| {
+            let mut b = b"%ST\n00P\n".to_vec();
+            st.emit(&mut b);
+            b.push(b'\n');
+            b
         };
-        let mut b = b"%ST\n00P\n".to_vec();
-        st.emit(&mut b);
-        b.push(b'\n');
-        let parsed = UstState::parse(&Reply::parse(&b).unwrap()).unwrap();
-        assert_eq!(parsed.get("STAT"), Some("000 normal"));
+        assert_eq!(reply(UstState::Standby), b"%ST\n00P\n000@\n\n");
+        assert_eq!(reply(UstState::MultiScan), b"%ST\n00P\n004D\n\n");
+        for code in [*b"000", *b"002", *b"003", *b"104", *b"900", *b"0x7"] {
+            let st = UstState::from_code(code);
+            assert_eq!(st.code(), code);
+            let b = reply(st);
+            assert_eq!(UstState::parse(&Reply::parse(&b).unwrap()), Ok(st));
+        }
+        assert_eq!(UstState::from_code(*b"103"), UstState::BecomingUnstable(3));
+        assert_eq!(UstState::from_code(*b"0x7"), UstState::Unknown(*b"0x7"));
+        // Any other line is not a state code.
+        let mut kv = b"%ST\n00P\n".to_vec();
+        emit_data_line(&mut kv, b"STAT:000");
+        kv.push(b'\n');
+        let r = Reply::parse(&kv).unwrap();
+        assert!(matches!(
+            UstState::parse(&r),
+            Err(DecodeError::BadLength { expected: 3, .. })
+        ));
+        let err = Reply::parse(b"%ST\n0Ee\n\n").unwrap();
+        assert!(matches!(UstState::parse(&err), Err(DecodeError::Status(_))));
     }
 }
