@@ -262,6 +262,10 @@ fn st_reports_the_state_of_the_session() {
             }
         }
         assert_eq!(state(&mut raw), UstState::Standby);
+        // Sleep and reboot are not emulated (docs/emulator.md says why).
+        assert_eq!(raw.ask(b"%SL\n"), b"%SL\n0Ee\n\n");
+        assert_eq!(raw.ask(b"RB\n"), b"RB\n0Ee\n\n");
+        assert_eq!(state(&mut raw), UstState::Standby);
         emu.stop();
     });
 }
