@@ -981,7 +981,7 @@ mod tests {
     fn gd_answers_each_rotation_once_and_only_lit_ones() {
         let (mut server, t0) = server_at_40hz();
         let mut s = Session::default();
-        let mut ask = |server: &mut Server, s: &mut Session, line: &[u8], at: u64| {
+        let ask = |server: &mut Server, s: &mut Session, line: &[u8], at: u64| {
             server.out.clear();
             server.handle(line, s, ms(t0, at));
             server.out.clone()
