@@ -361,6 +361,29 @@ fn the_emulator_answers_like_a_sensor() {
 }
 
 #[test]
+fn a_flood_of_input_is_dropped_and_commands_after_it_are_answered() {
+    within(Duration::from_secs(10), || {
+        let emu = emulator(Faults::default(), 200.0, 0);
+        let mut raw = Raw::connect(emu.local_addr());
+        // 200 kB without a line ending, then a command.
+        let mut flood = vec![b'x'; 200_000];
+        flood.extend_from_slice(b"\nQT\n");
+        raw.send(&flood);
+        let mut replies = 0;
+        loop {
+            let bytes = raw.reply();
+            replies += 1;
+            assert!(replies < 10, "QT not answered");
+            if bytes.starts_with(b"QT") {
+                assert_eq!(bytes, b"QT\n00P\n\n");
+                break;
+            }
+        }
+        emu.stop();
+    });
+}
+
+#[test]
 fn clients_are_served_one_after_another_and_stop_is_prompt() {
     within(Duration::from_secs(10), || {
         let emu = emulator(Faults::default(), 200.0, 0);

@@ -412,11 +412,15 @@ enum Next {
     Close,
 }
 
+/// Chunks of client input the reader may hold for the session; beyond them
+/// it stops reading, and TCP holds back a client that floods the sensor.
+const INPUT_CHUNKS: usize = 64;
+
 /// Reads from the client on its own thread, blocking with no timeout, and
 /// hands the bytes to the session; ends (dropping its sender) when the client
-/// closes or the session shuts the socket down.
+/// closes, the session shuts the socket down or drops the receiver.
 fn spawn_reader(mut stream: TcpStream) -> io::Result<(Receiver<Vec<u8>>, JoinHandle<()>)> {
-    let (tx, rx) = mpsc::channel();
+    let (tx, rx) = mpsc::sync_channel(INPUT_CHUNKS);
     let thread = std::thread::Builder::new()
         .name("scip-emulator-rx".to_owned())
         .spawn(move || {
@@ -489,8 +493,9 @@ impl Server {
         let (rx, reader) = spawn_reader(stream.try_clone()?)?;
         let mut stream = stream;
         let result = self.session(&mut stream, &rx);
-        // Wakes the reader's blocking read, so that it ends.
+        // Wakes the reader's blocking read or send, so that it ends.
         let _ = stream.shutdown(Shutdown::Both);
+        drop(rx);
         // The reader does not panic; if it did, there is nothing to add.
         let _ = reader.join();
         result
