@@ -137,7 +137,8 @@ pub struct EmulatorConfig {
     /// Address to listen on, e.g. `127.0.0.1:0` (any free port) or
     /// `0.0.0.0:10940` (the sensor's port).
     pub listen: SocketAddr,
-    /// Scans per second (40 for a UST-10LX).
+    /// Rotations (scans) per second, Hz: 40 for a UST-10LX, a scan every
+    /// 25 ms.
     pub scan_rate_hz: f64,
     /// What `PP` reports; also the steps and range limits served.
     pub params: SensorParams,
