@@ -88,7 +88,7 @@ fn stages(c: &mut Criterion) {
 }
 
 fn whole_scan(c: &mut Criterion) {
-    for pipeline in PipelineName::ALL {
+    for &pipeline in PipelineName::ALL {
         for (name, scan) in scans() {
             let mut follower: Follower =
                 Follower::for_pipeline(pipeline, &FollowerConfig::for_lane_width(0.76)).unwrap();

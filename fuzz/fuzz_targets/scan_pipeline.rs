@@ -29,7 +29,7 @@ fuzz_target!(|data: &[u8]| {
     } else {
         FollowerConfig::default()
     };
-    for name in PipelineName::ALL {
+    for &name in PipelineName::ALL {
         let mut follower: Follower = Follower::for_pipeline(name, &config).expect("valid config");
         let mut now = Instant::ZERO;
         let mut scan: Scan = Scan::empty(BeamGeometry::UST10LX);

@@ -163,7 +163,7 @@ pub struct Step {
 #[derive(Clone, Debug)]
 pub struct Follower<
     const N: usize = { crate::scan::UST10LX_BEAMS },
-    F = crate::row_finder::HistogramRowFinder<N>,
+    F = crate::row_finder::AnyRowFinder<N>,
     E = crate::estimator::AnyEstimator,
     G = crate::guidance::VectorFieldGuidance,
     C = crate::pid::Pid,
@@ -297,8 +297,8 @@ where
         };
         self.last_scan = Some(scan.stamp);
         self.advance(scan.stamp);
-        let prior = self.estimator.estimate().state.heading;
-        let measurement = self.finder.find(scan, prior);
+        let prior = self.estimator.estimate().state;
+        let measurement = self.finder.find_with_prior(scan, &prior);
         let estimator_error = self.estimator.update(&measurement).err();
         let estimate = self.estimator.estimate();
         let reference_heading = self.guidance.reference_heading(&estimate.state);

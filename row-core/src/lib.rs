@@ -66,10 +66,10 @@ pub use follower::{
 };
 pub use guidance::{Guidance, VectorFieldConfig, VectorFieldGuidance};
 pub use pid::{Controller, Pid, PidConfig};
-pub use pipeline::{PipelineName, UnknownPipeline};
+pub use pipeline::{PipelineEntry, PipelineName, UnknownPipeline};
 pub use row_finder::{
-    HistogramRowFinder, RowFinder, RowFinderConfig, RowMeasurement, SideFit, SideValidator,
-    SideVerdict,
+    AnyRowFinder, HistogramRowFinder, RowFinder, RowFinderConfig, RowMeasurement, SideFit,
+    SideValidator, SideVerdict,
 };
 pub use scan::{BeamGeometry, Scan, ScanError, UST10LX_BEAMS};
 pub use sensor_stamp::SensorStamp;

@@ -1,12 +1,19 @@
-//! The named pipelines (`pl`, `pl-ekf`): the CLI and the simulator build
-//! followers by these names. Both stay faithful to the reference paper.
+//! The registry of named pipelines: the CLI, the simulator, the replayer and
+//! the drive configuration build followers by these names, and learn from the
+//! registry what each needs and does.
+//!
+//! Adding a pipeline: its stage file(s) (a finder under `row_finder/`, an
+//! estimator under `estimator/`, each with a variant in `AnyRowFinder` /
+//! `AnyEstimator`), then one entry here — a variant of [`PipelineName`], its
+//! line in [`PipelineName::ALL`] and its arms in `entry` and `stages`. Every
+//! command that takes a pipeline picks it up from here.
 
 use crate::config_error::ConfigError;
 use crate::estimator::{AnyEstimator, Ekf, Passthrough, RowState};
 use crate::follower::{Follower, FollowerConfig};
 use crate::guidance::VectorFieldGuidance;
 use crate::pid::Pid;
-use crate::row_finder::HistogramRowFinder;
+use crate::row_finder::{AnyRowFinder, HistogramRowFinder};
 
 /// A pipeline by name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -18,34 +25,100 @@ pub enum PipelineName {
     PlEkf,
 }
 
+/// What the registry knows of a pipeline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PipelineEntry {
+    /// The name as the CLI and JSON spell it.
+    pub name: &'static str,
+    /// One line for `--help` and the docs.
+    pub description: &'static str,
+    /// Whether it fuses a gyro and wheel odometry (a robot without them runs
+    /// [`fallback`](Self::fallback) instead).
+    pub needs_motion_sensors: bool,
+    /// The pipeline to run when the motion sensors are missing.
+    pub fallback: PipelineName,
+}
+
 /// The name is not a known pipeline.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct UnknownPipeline;
 
 impl core::fmt::Display for UnknownPipeline {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.write_str("unknown pipeline (known: pl, pl-ekf)")
+        f.write_str("unknown pipeline (known: ")?;
+        for (i, p) in PipelineName::ALL.iter().enumerate() {
+            if i > 0 {
+                f.write_str(", ")?;
+            }
+            f.write_str(p.as_str())?;
+        }
+        f.write_str(")")
     }
 }
 
 impl PipelineName {
-    /// Every named pipeline.
-    pub const ALL: [PipelineName; 2] = [PipelineName::Pl, PipelineName::PlEkf];
+    /// Every registered pipeline, in the order tables list them.
+    pub const ALL: &'static [PipelineName] = &[PipelineName::Pl, PipelineName::PlEkf];
 
-    /// The name as the CLI and JSON spell it.
-    pub const fn as_str(self) -> &'static str {
+    /// The registry entry.
+    pub const fn entry(self) -> PipelineEntry {
         match self {
-            PipelineName::Pl => "pl",
-            PipelineName::PlEkf => "pl-ekf",
+            PipelineName::Pl => PipelineEntry {
+                name: "pl",
+                description: "the reference paper's row finder, guidance and PID, no filter",
+                needs_motion_sensors: false,
+                fallback: PipelineName::Pl,
+            },
+            PipelineName::PlEkf => PipelineEntry {
+                name: "pl-ekf",
+                description: "the reference paper's full system: row finder, EKF with gyro and wheel odometry, guidance, PID",
+                needs_motion_sensors: true,
+                fallback: PipelineName::Pl,
+            },
         }
     }
 
-    /// Parses `pl` or `pl-ekf`.
+    /// The name as the CLI and JSON spell it.
+    pub const fn as_str(self) -> &'static str {
+        self.entry().name
+    }
+
+    /// One line describing the pipeline.
+    pub const fn description(self) -> &'static str {
+        self.entry().description
+    }
+
+    /// Whether the pipeline needs a gyro and wheel odometry.
+    pub const fn needs_motion_sensors(self) -> bool {
+        self.entry().needs_motion_sensors
+    }
+
+    /// Parses a registered name.
     pub fn parse(name: &str) -> Result<Self, UnknownPipeline> {
         PipelineName::ALL
-            .into_iter()
+            .iter()
+            .copied()
             .find(|p| p.as_str() == name)
             .ok_or(UnknownPipeline)
+    }
+
+    /// The row finder and estimator of this pipeline.
+    fn stages<const N: usize>(
+        self,
+        config: &FollowerConfig,
+    ) -> Result<(AnyRowFinder<N>, AnyEstimator), ConfigError> {
+        let initial = RowState::centred(config.finder.nominal_lane_width);
+        let histogram = || HistogramRowFinder::new(config.finder).map(AnyRowFinder::Histogram);
+        Ok(match self {
+            PipelineName::Pl => (
+                histogram()?,
+                AnyEstimator::Passthrough(Passthrough::new(initial, config.ekf.r)),
+            ),
+            PipelineName::PlEkf => (
+                histogram()?,
+                AnyEstimator::Ekf(Ekf::new(config.ekf, initial)?),
+            ),
+        })
     }
 }
 
@@ -66,13 +139,9 @@ impl<const N: usize> Follower<N> {
     /// The follower of a named pipeline with `config`.
     pub fn for_pipeline(name: PipelineName, config: &FollowerConfig) -> Result<Self, ConfigError> {
         config.validate()?;
-        let initial = RowState::centred(config.finder.nominal_lane_width);
-        let estimator = match name {
-            PipelineName::Pl => AnyEstimator::Passthrough(Passthrough::new(initial, config.ekf.r)),
-            PipelineName::PlEkf => AnyEstimator::Ekf(Ekf::new(config.ekf, initial)?),
-        };
+        let (finder, estimator) = name.stages(config)?;
         Ok(Follower::from_parts(
-            HistogramRowFinder::new(config.finder)?,
+            finder,
             estimator,
             VectorFieldGuidance::new(config.guidance)?,
             Pid::new(config.pid)?,
@@ -87,11 +156,22 @@ mod tests {
 
     #[test]
     fn names_round_trip() {
-        for p in PipelineName::ALL {
+        for &p in PipelineName::ALL {
             assert_eq!(PipelineName::parse(p.as_str()), Ok(p));
+            assert!(!p.description().is_empty());
+            assert!(!p.entry().fallback.needs_motion_sensors());
         }
         assert_eq!(PipelineName::parse("PL"), Err(UnknownPipeline));
         assert_eq!("pl-ekf".parse::<PipelineName>(), Ok(PipelineName::PlEkf));
+    }
+
+    #[test]
+    fn the_unknown_name_message_lists_every_pipeline() {
+        use std::string::ToString;
+        let text = UnknownPipeline.to_string();
+        for p in PipelineName::ALL {
+            assert!(text.contains(p.as_str()), "{text}");
+        }
     }
 
     #[test]

@@ -131,7 +131,9 @@ fn without_motion_sensors_the_pipeline_is_pl_with_a_warning() {
     assert!(c.imu.is_none() && c.encoders.is_none());
     assert_eq!(
         c.warnings,
-        vec![ConfigWarning::PipelineForcedToPl {
+        vec![ConfigWarning::PipelineFallback {
+            wanted: PipelineName::PlEkf,
+            fallback: PipelineName::Pl,
             missing: "imu and encoders"
         }]
     );
@@ -142,7 +144,11 @@ fn without_motion_sensors_the_pipeline_is_pl_with_a_warning() {
     assert_eq!(c.pipeline, PipelineName::Pl);
     assert_eq!(
         c.warnings,
-        vec![ConfigWarning::PipelineForcedToPl { missing: "imu" }]
+        vec![ConfigWarning::PipelineFallback {
+            wanted: PipelineName::PlEkf,
+            fallback: PipelineName::Pl,
+            missing: "imu"
+        }]
     );
 
     // Asking for pl is no reason to warn.

@@ -19,7 +19,7 @@ fn main() {
         if !(only.is_empty() || only.contains(&spec.name) || only.contains(&tag)) {
             continue;
         }
-        for pipeline in PipelineName::ALL {
+        for &pipeline in PipelineName::ALL {
             for seed in 0..seeds {
                 jobs.push((spec.clone(), pipeline, seed));
             }

@@ -69,7 +69,7 @@ fn main() {
     // Whole closed-loop runs.
     let (mut sim, mut wall) = (0.0f64, 0.0f64);
     let cpu0 = thread_cpu_seconds();
-    for p in PipelineName::ALL {
+    for &p in PipelineName::ALL {
         for seed in 0..seeds {
             let r = match run(&spec, &RunOptions::new(p, seed)) {
                 Ok(r) => r,

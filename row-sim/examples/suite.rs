@@ -33,7 +33,7 @@ fn main() {
             .collect(),
         Err(_) => suite,
     };
-    let jobs = jobs(&suite, &PipelineName::ALL, seeds);
+    let jobs = jobs(&suite, PipelineName::ALL, seeds);
     let wall = std::time::Instant::now();
     let results = run_trial(&jobs, 0, |p| {
         if let Some(r) = p.result {

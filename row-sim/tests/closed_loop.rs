@@ -102,7 +102,7 @@ fn options_override_rate_and_speed() {
 fn trials_keep_job_order() {
     let mut spec = short_lane_a();
     spec.length = 4.0;
-    let js = jobs(&[spec], &PipelineName::ALL, 3);
+    let js = jobs(&[spec], PipelineName::ALL, 3);
     let seen = std::sync::atomic::AtomicUsize::new(0);
     let results = run_trial(&js, 2, |_| {
         seen.fetch_add(1, std::sync::atomic::Ordering::Relaxed);

@@ -66,7 +66,7 @@ fn the_search_starts_half_a_metre_on_and_steps_past_what_is_in_the_way() {
 #[test]
 fn one_fallen_stalk_across_the_lane_is_one_intervention() {
     let (field, seg) = field_with(|f| stalk_across(f, 8.0, 8.3));
-    for pipeline in PipelineName::ALL {
+    for &pipeline in PipelineName::ALL {
         let r = row_sim::run_on(&field, &RunOptions::new(pipeline, 0)).unwrap();
         assert_eq!(r.interventions.total, 1, "{pipeline:?}: {:#?}", r.events);
         let e = r.events[0];

@@ -4,15 +4,18 @@
 //! per-side histogram of the lateral coordinate, least-squares line through the
 //! peak bins, validation. Other finders implement [`RowFinder`] too.
 
+mod any;
 mod config;
 mod histogram;
 pub mod line_fit;
 mod validation;
 
+pub use any::AnyRowFinder;
 pub use config::{RowFinderConfig, MAX_BINS};
 pub use histogram::HistogramRowFinder;
 pub use validation::{SideValidator, SideVerdict};
 
+use crate::estimator::RowState;
 use crate::scan::Scan;
 
 /// What the finder made of one side of the lane in one scan.
@@ -91,6 +94,13 @@ pub trait RowFinder<const N: usize> {
     /// heading estimate, used to rotate the points so that the rows lie along x.
     fn find(&mut self, scan: &Scan<N>, heading_prior: f32) -> RowMeasurement;
 
+    /// Measures the rows in `scan` given the whole predicted row state (where
+    /// the rows should be, metres, and the heading, radians). The follower
+    /// calls this; a finder that uses only the heading keeps the default.
+    fn find_with_prior(&mut self, scan: &Scan<N>, prior: &RowState) -> RowMeasurement {
+        self.find(scan, prior.heading)
+    }
+
     /// Forgets everything learned from earlier scans (after an intervention).
     fn reset(&mut self);
 }
@@ -98,6 +108,9 @@ pub trait RowFinder<const N: usize> {
 impl<const N: usize, T: RowFinder<N> + ?Sized> RowFinder<N> for &mut T {
     fn find(&mut self, scan: &Scan<N>, heading_prior: f32) -> RowMeasurement {
         T::find(self, scan, heading_prior)
+    }
+    fn find_with_prior(&mut self, scan: &Scan<N>, prior: &RowState) -> RowMeasurement {
+        T::find_with_prior(self, scan, prior)
     }
     fn reset(&mut self) {
         T::reset(self)

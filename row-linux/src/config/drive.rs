@@ -188,12 +188,10 @@ fn array3(key: &str, v: [f32; 3]) -> Result<[f32; 3], ConfigError> {
 pub(crate) fn resolve(raw: RawDriveConfig) -> Result<DriveConfig, ConfigError> {
     let requested = match raw.pipeline.as_deref() {
         None => None,
-        Some(name) => Some(PipelineName::parse(name).map_err(|_| {
-            ConfigError::invalid(
-                "pipeline",
-                format!("must be \"pl\" or \"pl-ekf\" (got \"{name}\")"),
-            )
-        })?),
+        Some(name) => Some(
+            PipelineName::parse(name)
+                .map_err(|e| ConfigError::invalid("pipeline", format!("{e}: got \"{name}\"")))?,
+        ),
     };
     let info_interval = seconds("info_interval", raw.info_interval.unwrap_or(1.0), 3600.0)?;
 
@@ -270,7 +268,8 @@ pub(crate) fn resolve(raw: RawDriveConfig) -> Result<DriveConfig, ConfigError> {
         Device::Some(e) => Some(resolve_encoders(e, wheel_radius, ticks_per_rev, mixer)?),
     };
 
-    // Pipeline: pl-ekf needs both motion sensors.
+    // Pipeline: one that fuses motion needs both motion sensors; without them
+    // its registered fallback runs.
     let missing = match (imu.is_none(), encoders.is_none()) {
         (true, true) => Some("imu and encoders"),
         (true, false) => Some("imu"),
@@ -278,14 +277,18 @@ pub(crate) fn resolve(raw: RawDriveConfig) -> Result<DriveConfig, ConfigError> {
         (false, false) => None,
     };
     let mut warnings = Vec::new();
-    let pipeline = match (requested, missing) {
-        (Some(PipelineName::Pl), _) => PipelineName::Pl,
-        (_, Some(missing)) => {
-            warnings.push(ConfigWarning::PipelineForcedToPl { missing });
-            PipelineName::Pl
+    let wanted = requested.unwrap_or(PipelineName::PlEkf);
+    let pipeline = match missing {
+        Some(missing) if wanted.needs_motion_sensors() => {
+            let fallback = wanted.entry().fallback;
+            warnings.push(ConfigWarning::PipelineFallback {
+                wanted,
+                fallback,
+                missing,
+            });
+            fallback
         }
-        (Some(p), None) => p,
-        (None, None) => PipelineName::PlEkf,
+        _ => wanted,
     };
 
     let follower = resolve_follower(&raw)?;

@@ -3,6 +3,8 @@
 use std::fmt;
 use std::path::PathBuf;
 
+use row_core::PipelineName;
+
 /// A configuration that cannot be used. [`Display`](fmt::Display) is one
 /// sentence naming the key (dotted, as in the file) or the line at fault.
 #[derive(Debug)]
@@ -108,9 +110,13 @@ impl std::error::Error for ConfigError {
 #[derive(Clone, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum ConfigWarning {
-    /// `pl-ekf` needs a gyro and wheel odometry; with one of them `none` the
-    /// pipeline is `pl`.
-    PipelineForcedToPl {
+    /// The pipeline asked for needs a gyro and wheel odometry; with one of
+    /// them `none` its fallback runs instead.
+    PipelineFallback {
+        /// The pipeline the file asked for (or the default).
+        wanted: PipelineName,
+        /// The pipeline that runs.
+        fallback: PipelineName,
         /// The missing device's key (`imu`, `encoders` or `imu and encoders`).
         missing: &'static str,
     },
@@ -119,9 +125,13 @@ pub enum ConfigWarning {
 impl fmt::Display for ConfigWarning {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            ConfigWarning::PipelineForcedToPl { missing } => write!(
+            ConfigWarning::PipelineFallback {
+                wanted,
+                fallback,
+                missing,
+            } => write!(
                 f,
-                "{missing} set to \"none\": the pl-ekf pipeline needs a gyro and wheel odometry, running pl instead"
+                "{missing} set to \"none\": the {wanted} pipeline needs a gyro and wheel odometry, running {fallback} instead"
             ),
         }
     }

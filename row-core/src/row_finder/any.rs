@@ -1,0 +1,35 @@
+//! Run-time choice between the row finders of the named pipelines.
+
+use super::{HistogramRowFinder, RowFinder, RowMeasurement};
+use crate::estimator::RowState;
+use crate::scan::Scan;
+
+/// One of the built-in row finders, chosen at run time by a pipeline's
+/// registry entry (see [`PipelineName`](crate::PipelineName)). A new finder
+/// gets a variant here and an arm in each method.
+#[derive(Clone, Debug)]
+#[non_exhaustive]
+pub enum AnyRowFinder<const N: usize> {
+    /// The reference paper's histogram finder (`pl`, `pl-ekf`).
+    Histogram(HistogramRowFinder<N>),
+}
+
+impl<const N: usize> RowFinder<N> for AnyRowFinder<N> {
+    fn find(&mut self, scan: &Scan<N>, heading_prior: f32) -> RowMeasurement {
+        match self {
+            AnyRowFinder::Histogram(f) => f.find(scan, heading_prior),
+        }
+    }
+
+    fn find_with_prior(&mut self, scan: &Scan<N>, prior: &RowState) -> RowMeasurement {
+        match self {
+            AnyRowFinder::Histogram(f) => f.find_with_prior(scan, prior),
+        }
+    }
+
+    fn reset(&mut self) {
+        match self {
+            AnyRowFinder::Histogram(f) => f.reset(),
+        }
+    }
+}
