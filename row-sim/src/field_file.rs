@@ -1,13 +1,25 @@
-//! Field files: the TOML description of a lane (DESIGN §6, CONTRACT keys).
+//! Field files: the TOML description of a lane.
 //!
 //! Every key is optional and defaults to the documented value. Reading a file
-//! checks it in three steps, each failure naming the key at fault:
+//! checks it in four steps, each failure naming the key at fault:
 //! 1. TOML syntax;
-//! 2. the key schema (unknown keys, wrong types), walked by hand so the
-//!    message carries the dotted key path (`lidar.rate`, `gap[2].side`);
+//! 2. the key schema (unknown keys, wrong types, whole numbers in range),
+//!    walked by hand so the message carries the dotted key path
+//!    (`lidar.rate`, `gap[2].side`);
 //! 3. the values ([`FieldSpec::validate`]): lengths positive, ranges ordered,
-//!    probabilities in `[0, 1]`, `rows >= 2`, curves no tighter than the
-//!    robot can turn, gaps and curves inside the lane, rates positive.
+//!    probabilities in `[0, 1]`, `rows` from 2 to 64, curves no tighter than
+//!    the robot can turn, gaps and curves inside the lane, the LiDAR rate from
+//!    [`MIN_LIDAR_RATE_HZ`] to [`MAX_LIDAR_RATE_HZ`], the speed from
+//!    [`MIN_SPEED_MPS`] to [`MAX_SPEED_MPS`];
+//! 4. the resource budget: a field whose keys describe more than
+//!    [`MAX_FIELD_OBJECTS`] objects (stalks, leaves, weeds and grass, fallen
+//!    stalks; see [`FieldSpec::object_estimate`]) is refused before anything
+//!    is generated, with the keys that make it so big named. At about
+//!    [`BYTES_PER_OBJECT`] bytes each while a field is built and indexed, the
+//!    budget is about 4 GB per field (`trial` builds one per worker thread).
+//!
+//! A value quoted in a message is cut to [`QUOTE_LIMIT`] characters with an
+//! ellipsis, so a careless 200 kB string never floods the terminal.
 //!
 //! [`FieldSpec`] itself deserialises with `deny_unknown_fields`, so a spec
 //! built by serde from any other format gets the same key discipline.
@@ -18,6 +30,89 @@ use serde::{Deserialize, Serialize};
 /// and the controller's 1.5 rad/s limit turns on ~0.5 m, but the perception
 /// assumes parallel rows over its 1.9 m box, so curves below 1 m are refused.
 pub const MIN_CURVE_RADIUS: f32 = 1.0;
+
+/// Slowest LiDAR rate a field (or `--rate`) may ask for, Hz: below it the
+/// robot travels metres blind between scans.
+pub const MIN_LIDAR_RATE_HZ: f32 = 1.0;
+
+/// Fastest LiDAR rate a field (or `--rate`) may ask for, Hz (the UST-10LX
+/// scans at 40 Hz).
+pub const MAX_LIDAR_RATE_HZ: f32 = 100.0;
+
+/// Slowest commanded speed, m/s: slower runs take hours of simulated time for
+/// nothing the paper measures.
+pub const MIN_SPEED_MPS: f32 = 0.1;
+
+/// Fastest commanded speed, m/s (the motors' top speed).
+pub const MAX_SPEED_MPS: f32 = 1.2;
+
+/// Most objects (stalks, leaves, weeds and grass, fallen stalks) one field
+/// may hold. See [`FieldSpec::object_estimate`].
+pub const MAX_FIELD_OBJECTS: f64 = 20.0e6;
+
+/// Peak memory per object while a field is generated and indexed for ray
+/// casting, bytes (measured: about 170 for a stalk, 210 for a leaf).
+pub const BYTES_PER_OBJECT: f64 = 200.0;
+
+/// Longest part of a value quoted in an error message, characters.
+pub const QUOTE_LIMIT: usize = 40;
+
+/// `text` cut to [`QUOTE_LIMIT`] characters, with an ellipsis if it was longer.
+fn excerpt(text: &str) -> String {
+    match text.char_indices().nth(QUOTE_LIMIT) {
+        Some((end, _)) => format!("{}…", text.get(..end).unwrap_or_default()),
+        None => text.to_string(),
+    }
+}
+
+/// `message` with every span between backticks or double quotes longer than
+/// [`QUOTE_LIMIT`] cut short: for messages of the TOML parser, which quote
+/// what they refuse.
+fn shorten_quoted(message: &str) -> String {
+    let mut out = String::with_capacity(message.len().min(4 * QUOTE_LIMIT));
+    let mut rest = message;
+    while let Some(open) = rest.find(['`', '"']) {
+        let (before, tail) = rest.split_at(open);
+        out.push_str(before);
+        let quote = if tail.starts_with('`') { '`' } else { '"' };
+        let inner = tail.get(1..).unwrap_or_default();
+        match inner.find(quote) {
+            Some(close) => {
+                out.push(quote);
+                out.push_str(&excerpt(inner.get(..close).unwrap_or_default()));
+                out.push(quote);
+                rest = inner.get(close + 1..).unwrap_or_default();
+            }
+            None => {
+                out.push(quote);
+                out.push_str(&excerpt(inner));
+                rest = "";
+            }
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
+/// A number for a message: plain when short, else in scientific notation
+/// (`1e-30`, not thirty zeros).
+fn num(v: f32) -> String {
+    let plain = format!("{v}");
+    if plain.len() <= 12 {
+        plain
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// Millions, for the budget message.
+fn millions(n: f64) -> String {
+    if n >= 10.0e6 {
+        format!("{:.0} M", n / 1e6)
+    } else {
+        format!("{:.1} M", n / 1e6)
+    }
+}
 
 /// Which side of a lane a gap or border is on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
@@ -272,7 +367,8 @@ impl std::error::Error for FieldFileError {}
 #[derive(Clone, Copy, PartialEq)]
 enum Kind {
     Number,
-    Integer,
+    /// A whole number in `[min, max]`.
+    Integer(i64, i64),
     Text,
     Range,
     Table(&'static [(&'static str, Kind)]),
@@ -306,7 +402,7 @@ const TOP_KEYS: &[(&str, Kind)] = &[
     ("length", Kind::Number),
     ("lane_width", Kind::Number),
     ("lane_width_sd", Kind::Number),
-    ("rows", Kind::Integer),
+    ("rows", Kind::Integer(2, 64)),
     ("plant_spacing", Kind::Number),
     ("plant_spacing_sd", Kind::Number),
     ("plant_jitter", Kind::Number),
@@ -350,9 +446,9 @@ fn check_table(
 ) -> Result<(), FieldFileError> {
     for (key, value) in table {
         let path = if prefix.is_empty() {
-            key.clone()
+            excerpt(key)
         } else {
-            format!("{prefix}.{key}")
+            format!("{prefix}.{}", excerpt(key))
         };
         let Some((_, kind)) = schema.iter().find(|(k, _)| k == key) else {
             let known: Vec<&str> = schema.iter().map(|(k, _)| *k).collect();
@@ -369,9 +465,16 @@ fn check_table(
         };
         match *kind {
             Kind::Number if !is_number(value) => return Err(wrong("a number")),
-            Kind::Integer if !matches!(value, toml::Value::Integer(_)) => {
-                return Err(wrong("an integer"))
-            }
+            Kind::Integer(min, max) => match value.as_integer() {
+                None => return Err(wrong("an integer")),
+                Some(i) if !(min..=max).contains(&i) => {
+                    return Err(FieldFileError::new(
+                        path,
+                        format!("must be a whole number from {min} to {max}, not {i}"),
+                    ))
+                }
+                Some(_) => {}
+            },
             Kind::Text if !matches!(value, toml::Value::String(_)) => {
                 return Err(wrong("a string"))
             }
@@ -416,7 +519,11 @@ fn check_table(
             if !allowed.is_empty() && !allowed.contains(&s) {
                 return Err(FieldFileError::new(
                     path,
-                    format!("must be one of {}, not \"{s}\"", allowed.join(", ")),
+                    format!(
+                        "must be one of {}, not \"{}\"",
+                        allowed.join(", "),
+                        excerpt(s)
+                    ),
                 ));
             }
         }
@@ -428,11 +535,14 @@ impl FieldSpec {
     /// Parses and validates a field file's text.
     pub fn from_toml_str(text: &str) -> Result<FieldSpec, FieldFileError> {
         let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-            FieldFileError::new("", format!("is not valid TOML: {}", e.message()))
+            FieldFileError::new(
+                "",
+                format!("is not valid TOML: {}", shorten_quoted(e.message())),
+            )
         })?;
         check_table(&table, TOP_KEYS, "")?;
         let spec: FieldSpec = toml::from_str(text)
-            .map_err(|e: toml::de::Error| FieldFileError::new("", e.message().to_string()))?;
+            .map_err(|e: toml::de::Error| FieldFileError::new("", shorten_quoted(e.message())))?;
         spec.validate()?;
         Ok(spec)
     }
@@ -453,7 +563,7 @@ impl FieldSpec {
             } else {
                 Err(FieldFileError::new(
                     key,
-                    format!("must be greater than 0, not {v}"),
+                    format!("must be greater than 0, not {}", num(v)),
                 ))
             }
         }
@@ -463,7 +573,7 @@ impl FieldSpec {
             } else {
                 Err(FieldFileError::new(
                     key,
-                    format!("must not be negative, not {v}"),
+                    format!("must not be negative, not {}", num(v)),
                 ))
             }
         }
@@ -473,7 +583,10 @@ impl FieldSpec {
             } else {
                 Err(FieldFileError::new(
                     key,
-                    format!("is a probability and must lie between 0 and 1, not {v}"),
+                    format!(
+                        "is a probability and must lie between 0 and 1, not {}",
+                        num(v)
+                    ),
                 ))
             }
         }
@@ -488,13 +601,17 @@ impl FieldSpec {
                 };
                 return Err(FieldFileError::new(
                     key,
-                    format!("must {bound}, not [{a}, {b}]"),
+                    format!("must {bound}, not [{}, {}]", num(a), num(b)),
                 ));
             }
             if a > b {
                 return Err(FieldFileError::new(
                     key,
-                    format!("is a range whose minimum {a} exceeds its maximum {b}"),
+                    format!(
+                        "is a range whose minimum {} exceeds its maximum {}",
+                        num(a),
+                        num(b)
+                    ),
                 ));
             }
             Ok(())
@@ -512,7 +629,7 @@ impl FieldSpec {
                 "lane_width",
                 format!(
                     "must lie between 0.4 m (the robot is 0.32 m wide) and 3 m, not {}",
-                    self.lane_width
+                    num(self.lane_width)
                 ),
             ));
         }
@@ -637,7 +754,7 @@ impl FieldSpec {
                     key,
                     format!(
                         "must be at least {MIN_CURVE_RADIUS} m in magnitude (the robot's turning limit), not {}",
-                        c.radius
+                        num(c.radius)
                     ),
                 ));
             }
@@ -673,16 +790,24 @@ impl FieldSpec {
             }
         }
         let speed = self.robot.speed;
-        if !(speed.is_finite() && speed > 0.0 && speed <= 1.2) {
+        if !(speed.is_finite() && (MIN_SPEED_MPS..=MAX_SPEED_MPS).contains(&speed)) {
             return Err(FieldFileError::new(
                 "robot.speed",
-                format!("must be greater than 0 and at most 1.2 m/s (the motors' top speed), not {speed}"),
+                format!(
+                    "must lie between {MIN_SPEED_MPS} and {MAX_SPEED_MPS} m/s (the motors' top speed), not {}",
+                    num(speed)
+                ),
             ));
         }
         let l = &self.lidar;
-        positive("lidar.rate", l.rate)?;
-        if l.rate > 200.0 {
-            return Err(FieldFileError::new("lidar.rate", "must be at most 200 Hz"));
+        if !(l.rate.is_finite() && (MIN_LIDAR_RATE_HZ..=MAX_LIDAR_RATE_HZ).contains(&l.rate)) {
+            return Err(FieldFileError::new(
+                "lidar.rate",
+                format!(
+                    "must lie between {MIN_LIDAR_RATE_HZ} and {MAX_LIDAR_RATE_HZ} Hz, not {}",
+                    num(l.rate)
+                ),
+            ));
         }
         non_negative("lidar.range_noise", l.range_noise)?;
         if l.range_noise > 1.0 {
@@ -699,7 +824,132 @@ impl FieldSpec {
                 "must lie between 0.02 m and 30 m",
             ));
         }
-        Ok(())
+        self.check_budget()
+    }
+
+    /// About how many objects [`Field::generate`](crate::Field::generate)
+    /// would make of this spec, by kind: the expected counts from the keys,
+    /// before gaps (an upper estimate). Cheap: nothing is generated.
+    pub fn object_estimate(&self) -> ObjectEstimate {
+        // Plants are placed from 1 m before the lane to 3 m beyond it; the
+        // mean step is at least the spacing (short steps are clamped).
+        let row_length = f64::from(self.length) + 4.0;
+        let spacing = f64::from(self.plant_spacing).max(0.01);
+        let kept = (1.0 - f64::from(self.missing_prob)).clamp(0.0, 1.0);
+        let plants = f64::from(self.rows) * (row_length / spacing).ceil() * kept;
+        let leaves = plants * f64::from(self.leaves_per_plant).max(0.0);
+        let weeds = f64::from(self.weeds_per_m2).max(0.0)
+            * f64::from(self.length)
+            * f64::from(self.lane_width);
+        let fallen =
+            f64::from(self.fallen_stalks_per_100m).max(0.0) * f64::from(self.length) / 100.0;
+        ObjectEstimate {
+            plants,
+            leaves,
+            weeds,
+            fallen,
+        }
+    }
+
+    /// Refuses a spec over the object budget, naming the keys behind the bulk.
+    fn check_budget(&self) -> Result<(), FieldFileError> {
+        let e = self.object_estimate();
+        let total = e.total();
+        if !total.is_finite() {
+            return Err(FieldFileError::new(
+                "",
+                "describes an unbounded number of objects",
+            ));
+        }
+        if total <= MAX_FIELD_OBJECTS {
+            return Ok(());
+        }
+        let plant_keys = format!(
+            "length = {}, rows = {} and plant_spacing = {}",
+            num(self.length),
+            self.rows,
+            num(self.plant_spacing)
+        );
+        let mut parts = vec![
+            (
+                e.plants,
+                format!("{} plants from {plant_keys}", millions(e.plants)),
+            ),
+            (
+                e.leaves,
+                format!(
+                    "{} leaves from leaves_per_plant = {} on those plants",
+                    millions(e.leaves),
+                    num(self.leaves_per_plant)
+                ),
+            ),
+            (
+                e.weeds,
+                format!(
+                    "{} weeds from weeds_per_m2 = {} over length × lane_width",
+                    millions(e.weeds),
+                    num(self.weeds_per_m2)
+                ),
+            ),
+            (
+                e.fallen,
+                format!(
+                    "{} fallen stalks from fallen_stalks_per_100m = {} over length",
+                    millions(e.fallen),
+                    num(self.fallen_stalks_per_100m)
+                ),
+            ),
+        ];
+        // Name what matters: the kinds that make up at least a tenth of it,
+        // and the plants whenever their leaves are named.
+        let leaves_named = e.leaves >= 0.1 * total;
+        if let Some(plants) = parts.first_mut() {
+            if leaves_named {
+                plants.0 = plants.0.max(e.leaves);
+            }
+        }
+        parts.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let named: Vec<String> = parts
+            .into_iter()
+            .filter(|(n, _)| *n >= 0.1 * total)
+            .map(|(_, text)| text)
+            .collect();
+        Err(FieldFileError::new(
+            "",
+            format!(
+                "is too big to simulate: about {} objects ({}), more than the budget of {} objects (about {:.0} GB); shorten length or lower the keys named",
+                millions(total),
+                named.join("; "),
+                millions(MAX_FIELD_OBJECTS),
+                MAX_FIELD_OBJECTS * BYTES_PER_OBJECT / 1e9
+            ),
+        ))
+    }
+}
+
+/// The expected number of objects of a field, by kind (see
+/// [`FieldSpec::object_estimate`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ObjectEstimate {
+    /// Stalks of every row.
+    pub plants: f64,
+    /// Leaves crossing the scan plane.
+    pub leaves: f64,
+    /// Weed stems and grass blades in the lane.
+    pub weeds: f64,
+    /// Fallen stalks.
+    pub fallen: f64,
+}
+
+impl ObjectEstimate {
+    /// All objects.
+    pub fn total(&self) -> f64 {
+        self.plants + self.leaves + self.weeds + self.fallen
+    }
+
+    /// Peak memory to generate and index them, bytes (about).
+    pub fn bytes(&self) -> f64 {
+        self.total() * BYTES_PER_OBJECT
     }
 }
 
@@ -832,6 +1082,14 @@ max_range = 10.0
             ("[robot]\nspeed = 0", "robot.speed"),
             ("[lidar]\nrate = 0", "lidar.rate"),
             ("[lidar]\nrate = -40", "lidar.rate"),
+            ("[lidar]\nrate = 1e-30", "lidar.rate"),
+            ("[lidar]\nrate = 0.5", "lidar.rate"),
+            ("[lidar]\nrate = 150", "lidar.rate"),
+            ("[robot]\nspeed = 1e-30", "robot.speed"),
+            ("[robot]\nspeed = 2", "robot.speed"),
+            ("rows = -1", "rows"),
+            ("rows = 65", "rows"),
+            ("rows = 5000000000", "rows"),
             ("[lidar]\ndropout = 1.1", "lidar.dropout"),
             ("[lidar]\nmax_range = 0", "lidar.max_range"),
             ("[lidar]\nrange_noise = -0.01", "lidar.range_noise"),
@@ -849,5 +1107,119 @@ max_range = 10.0
         let e = err("length = ");
         assert_eq!(e.key, "");
         assert!(e.to_string().starts_with("is not valid TOML"), "{e}");
+    }
+
+    #[test]
+    fn rates_and_speeds_at_the_limits_are_accepted() {
+        for text in [
+            "[lidar]\nrate = 1",
+            "[lidar]\nrate = 100",
+            "[robot]\nspeed = 0.1",
+            "[robot]\nspeed = 1.2",
+        ] {
+            assert!(FieldSpec::from_toml_str(text).is_ok(), "{text}");
+        }
+        let e = err("[lidar]\nrate = 1e-30");
+        assert_eq!(
+            e.to_string(),
+            "key `lidar.rate` must lie between 1 and 100 Hz, not 1e-30"
+        );
+        assert_eq!(
+            err("rows = -1").to_string(),
+            "key `rows` must be a whole number from 2 to 64, not -1"
+        );
+    }
+
+    #[test]
+    fn long_values_are_quoted_short() {
+        let long = "x".repeat(200_000);
+        for text in [
+            format!("border = \"{long}\""),
+            format!("{long} = 1"),
+            format!("[lidar]\n{long} = 1"),
+            format!("name = \"{long}"),
+            format!("length = {long}"),
+        ] {
+            let m = err(&text).to_string();
+            assert!(m.len() < 400, "{} characters: {}", m.len(), &m[..400]);
+        }
+        let e = err(&format!("border = \"{long}\""));
+        assert!(
+            e.to_string().contains(&format!("\"{}…\"", "x".repeat(40))),
+            "{e}"
+        );
+        assert_eq!(excerpt("short"), "short");
+        assert_eq!(excerpt(&"é".repeat(41)), format!("{}…", "é".repeat(40)));
+        assert_eq!(
+            shorten_quoted(&format!("unknown `{long}`, expected \"ab\"")),
+            format!("unknown `{}…`, expected \"ab\"", "x".repeat(40))
+        );
+        assert_eq!(shorten_quoted("no quotes"), "no quotes");
+        assert_eq!(shorten_quoted("open `abc"), "open `abc");
+    }
+
+    #[test]
+    fn the_object_estimate_matches_a_generated_field() {
+        let spec = FieldSpec {
+            length: 60.0,
+            leaves_per_plant: 2.0,
+            weeds_per_m2: 3.0,
+            fallen_stalks_per_100m: 20.0,
+            ..FieldSpec::default()
+        };
+        let e = spec.object_estimate();
+        let f = crate::Field::generate(&spec, 1);
+        let near = |est: f64, n: usize, tol: f64| {
+            let n = n as f64;
+            assert!(
+                (est - n).abs() <= tol * n.max(10.0),
+                "estimate {est}, made {n}"
+            );
+        };
+        near(e.plants, f.stalks.len(), 0.05);
+        near(e.leaves, f.leaves.len(), 0.05);
+        near(e.weeds, f.weed_stems.len() + f.weed_blades.len(), 0.3);
+        near(e.fallen, f.fallen.len(), 0.5);
+        assert!(e.total() < 2.0 * FieldSpec::default().object_estimate().total());
+    }
+
+    #[test]
+    fn fields_over_the_budget_are_refused_naming_the_keys() {
+        let text = "length = 1000\nrows = 64\nplant_spacing = 0.01\nleaves_per_plant = 20";
+        let started = std::time::Instant::now();
+        let e = err(text);
+        assert!(
+            started.elapsed().as_secs_f64() < 1.0,
+            "it must not generate"
+        );
+        let m = e.to_string();
+        for key in [
+            "length",
+            "rows",
+            "plant_spacing",
+            "leaves_per_plant",
+            "20 M",
+        ] {
+            assert!(m.contains(key), "{key} missing from: {m}");
+        }
+        assert!(m.starts_with("is too big to simulate: about 135 M objects (6.4 M plants from length = 1000, rows = 64 and plant_spacing = 0.01; 129 M leaves"), "{m}");
+        // Weeds alone can be too many too, and only their keys are named.
+        let m = err("length = 100000\nlane_width = 3\nweeds_per_m2 = 200").to_string();
+        assert!(m.contains("weeds_per_m2 = 200"), "{m}");
+        assert!(!m.contains("leaves_per_plant"), "{m}");
+        // Every built-in scenario is far inside it.
+        for spec in crate::paper_suite() {
+            assert!(spec.object_estimate().total() < 0.01 * MAX_FIELD_OBJECTS);
+        }
+        // Just inside it is accepted.
+        let ok = FieldSpec {
+            length: 4000.0,
+            rows: 40,
+            plant_spacing: 0.01,
+            leaves_per_plant: 0.0,
+            ..FieldSpec::default()
+        };
+        assert!(ok.object_estimate().total() < MAX_FIELD_OBJECTS);
+        assert_eq!(ok.validate(), Ok(()));
     }
 }
