@@ -4,10 +4,12 @@
 //! replay): the Hokuyo UST-10LX over SCIP 2.0, and the `row-follow` binary.
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
 pub mod cli;
 pub mod config;
 pub mod devices;
+mod excerpt;
 pub mod record;
 pub mod scip;
 pub mod sim_scans;

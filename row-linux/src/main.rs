@@ -1,12 +1,15 @@
-//! `row-follow`: the rowfollow command line (DESIGN.md §7).
+//! `row-follow`: the rowfollow command line.
 //!
 //! Exit codes: 0 success, 2 bad input (file, key or value named on stderr in one
-//! sentence), 1 runtime failure. Never a panic or backtrace.
+//! sentence), 1 runtime failure. Never a panic or backtrace: a closed stdout
+//! or stderr is not a failure (see `cli::output`).
+#![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use row_linux::cli;
+use row_linux::cli::output::{note, one_line};
 
 #[derive(Parser)]
 #[command(
@@ -56,7 +59,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("row-follow: {e}");
+            note(one_line(&e.to_string()));
             ExitCode::from(e.exit_code())
         }
     }

@@ -1,5 +1,9 @@
 //! Many runs (scenario × pipeline × seed) on every core, results in the order
 //! of the jobs whatever the scheduling.
+//!
+//! A [`Plan`] names the runs without making them: job `k` is computed from
+//! `k` when a worker takes it, so planning costs the same for 5 seeds or for
+//! [`MAX_RUNS`]; only finished runs' results take memory.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -8,6 +12,11 @@ use row_core::PipelineName;
 
 use crate::field_file::FieldSpec;
 use crate::run::{run, RunOptions, RunResult, SimError};
+
+/// Most runs one trial may plan. Each run simulates minutes of driving (a
+/// second or more of computing) and keeps its result for the table, so a
+/// million is already weeks of work on a few cores.
+pub const MAX_RUNS: u64 = 1_000_000;
 
 /// One run to make.
 #[derive(Clone, Debug)]
@@ -19,6 +28,7 @@ pub struct Job {
 }
 
 /// Jobs for every spec × pipeline × seed `0..seeds`, in that nesting order.
+/// This materialises every job; [`Plan`] does not.
 pub fn jobs(specs: &[FieldSpec], pipelines: &[PipelineName], seeds: u64) -> Vec<Job> {
     let mut out = Vec::new();
     for spec in specs {
@@ -32,6 +42,107 @@ pub fn jobs(specs: &[FieldSpec], pipelines: &[PipelineName], seeds: u64) -> Vec<
         }
     }
     out
+}
+
+/// Why a [`Plan`] cannot be made.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlanError {
+    /// No spec, no pipeline or no seed: nothing to run.
+    NoRuns,
+    /// More than [`MAX_RUNS`] runs (the count, which may exceed `u64`).
+    TooManyRuns {
+        /// specs × pipelines × seeds.
+        runs: u128,
+    },
+}
+
+impl core::fmt::Display for PlanError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            PlanError::NoRuns => f.write_str("the trial has no runs"),
+            PlanError::TooManyRuns { runs } => write!(
+                f,
+                "the trial has {runs} runs, more than the {MAX_RUNS} one trial may make"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for PlanError {}
+
+/// One run of a [`Plan`], borrowed from it.
+#[derive(Clone, Copy, Debug)]
+pub struct PlannedRun<'a> {
+    /// The field.
+    pub spec: &'a FieldSpec,
+    /// How to run it.
+    pub options: RunOptions,
+}
+
+/// The runs spec × pipeline × seed `0..seeds` (in that nesting order), made
+/// on demand: its size does not depend on how many runs it names.
+#[derive(Clone, Copy, Debug)]
+pub struct Plan<'a> {
+    specs: &'a [FieldSpec],
+    pipelines: &'a [PipelineName],
+    seeds: u64,
+    len: usize,
+}
+
+impl<'a> Plan<'a> {
+    /// A plan of at least one and at most [`MAX_RUNS`] runs.
+    pub fn new(
+        specs: &'a [FieldSpec],
+        pipelines: &'a [PipelineName],
+        seeds: u64,
+    ) -> Result<Plan<'a>, PlanError> {
+        let runs = specs.len() as u128 * pipelines.len() as u128 * u128::from(seeds);
+        if runs == 0 {
+            return Err(PlanError::NoRuns);
+        }
+        if runs > u128::from(MAX_RUNS) {
+            return Err(PlanError::TooManyRuns { runs });
+        }
+        let len = usize::try_from(runs).map_err(|_| PlanError::TooManyRuns { runs })?;
+        Ok(Plan {
+            specs,
+            pipelines,
+            seeds,
+            len,
+        })
+    }
+
+    /// Runs in the plan.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Never true for a plan made by [`Plan::new`].
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Run `k` (`None` past the end).
+    pub fn get(&self, k: usize) -> Option<PlannedRun<'a>> {
+        if k >= self.len {
+            return None;
+        }
+        let k = k as u64;
+        let per_spec = self.pipelines.len() as u64 * self.seeds;
+        let spec = self.specs.get(usize::try_from(k / per_spec).ok()?)?;
+        let pipeline = *self
+            .pipelines
+            .get(usize::try_from((k / self.seeds) % self.pipelines.len() as u64).ok()?)?;
+        Some(PlannedRun {
+            spec,
+            options: RunOptions::new(pipeline, k % self.seeds),
+        })
+    }
+
+    /// Every run, in order.
+    pub fn iter(&self) -> impl Iterator<Item = PlannedRun<'a>> + '_ {
+        (0..self.len).filter_map(|k| self.get(k))
+    }
 }
 
 /// Progress of a trial, given to the callback after each finished run.
@@ -51,38 +162,123 @@ pub fn run_trial<F>(jobs: &[Job], threads: usize, progress: F) -> Vec<Result<Run
 where
     F: Fn(Progress<'_>) + Sync,
 {
+    run_indexed(
+        jobs.len(),
+        |k| jobs.get(k).map(|j| (&j.spec, j.options)),
+        threads,
+        progress,
+    )
+}
+
+/// Runs every run of `plan` on `threads` threads (0: all cores) and returns
+/// their results in plan order; memory grows with the runs finished only.
+/// `progress` is called from the worker threads after each run.
+pub fn run_plan<F>(plan: &Plan<'_>, threads: usize, progress: F) -> Vec<Result<RunResult, SimError>>
+where
+    F: Fn(Progress<'_>) + Sync,
+{
+    run_indexed(
+        plan.len(),
+        |k| plan.get(k).map(|r| (r.spec, r.options)),
+        threads,
+        progress,
+    )
+}
+
+fn run_indexed<'s, G, F>(
+    total: usize,
+    get: G,
+    threads: usize,
+    progress: F,
+) -> Vec<Result<RunResult, SimError>>
+where
+    G: Fn(usize) -> Option<(&'s FieldSpec, RunOptions)> + Sync,
+    F: Fn(Progress<'_>) + Sync,
+{
     let threads = if threads == 0 {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     } else {
         threads
     }
-    .min(jobs.len().max(1));
+    .min(total.max(1));
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
-    let slots: Mutex<Vec<Option<Result<RunResult, SimError>>>> =
-        Mutex::new((0..jobs.len()).map(|_| None).collect());
+    // Filled as runs finish (not sized up front), sorted at the end.
+    let finished: Mutex<Vec<(usize, Result<RunResult, SimError>)>> = Mutex::new(Vec::new());
     std::thread::scope(|scope| {
         for _ in 0..threads {
             scope.spawn(|| loop {
                 let k = next.fetch_add(1, Ordering::Relaxed);
-                let Some(job) = jobs.get(k) else { break };
-                let result = run(&job.spec, &job.options);
-                let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
+                let Some((spec, options)) = get(k) else { break };
+                let result = run(spec, &options);
+                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                 progress(Progress {
-                    done: finished,
-                    total: jobs.len(),
+                    done: n,
+                    total,
                     result: result.as_ref().ok(),
                 });
-                if let Ok(mut s) = slots.lock() {
-                    s[k] = Some(result);
+                if let Ok(mut f) = finished.lock() {
+                    f.push((k, result));
                 }
             });
         }
     });
-    slots
-        .into_inner()
-        .unwrap_or_default()
-        .into_iter()
-        .map(|r| r.unwrap_or_else(|| Err(SimError::Option("a run did not finish".into()))))
-        .collect()
+    let mut finished = finished.into_inner().unwrap_or_default();
+    finished.sort_by_key(|(k, _)| *k);
+    let mut out = Vec::with_capacity(total);
+    let mut runs = finished.into_iter().peekable();
+    for k in 0..total {
+        match runs.next_if(|(j, _)| *j == k) {
+            Some((_, r)) => out.push(r),
+            None => out.push(Err(SimError::Option("a run did not finish".into()))),
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_plan_names_the_same_runs_as_the_jobs() {
+        let specs = [
+            crate::suite::lane_a(),
+            crate::suite::lane_b(),
+            crate::suite::es1(),
+        ];
+        let pipelines = PipelineName::ALL;
+        let js = jobs(&specs, &pipelines, 3);
+        let plan = Plan::new(&specs, &pipelines, 3).unwrap();
+        assert_eq!(plan.len(), js.len());
+        let planned: Vec<(String, RunOptions)> = plan
+            .iter()
+            .map(|r| (r.spec.name.clone(), r.options))
+            .collect();
+        let listed: Vec<(String, RunOptions)> = js
+            .iter()
+            .map(|j| (j.spec.name.clone(), j.options))
+            .collect();
+        assert_eq!(planned, listed);
+        assert!(plan.get(plan.len()).is_none());
+    }
+
+    #[test]
+    fn absurd_plans_are_refused_without_allocating() {
+        let specs = [crate::suite::lane_a()];
+        let p = [PipelineName::Pl];
+        assert_eq!(Plan::new(&specs, &p, 0).unwrap_err(), PlanError::NoRuns);
+        assert_eq!(Plan::new(&[], &p, 5).unwrap_err(), PlanError::NoRuns);
+        assert_eq!(
+            Plan::new(&specs, &p, u64::MAX).unwrap_err(),
+            PlanError::TooManyRuns {
+                runs: u128::from(u64::MAX)
+            }
+        );
+        assert!(Plan::new(&specs, &p, MAX_RUNS).is_ok());
+        let big = Plan::new(&specs, &p, MAX_RUNS).unwrap();
+        let last = big.get(big.len() - 1).unwrap();
+        assert_eq!(last.options.seed, MAX_RUNS - 1);
+        assert!(Plan::new(&specs, &p, MAX_RUNS + 1).is_err());
+    }
 }

@@ -31,6 +31,7 @@ use crate::record::tap::{
 use crate::record::{RecordCompression, Recorder, RecorderOptions, RunInfo};
 use crate::scip::ClientConfig;
 
+use super::output::{note, Out};
 use super::{stop_signal, CliError};
 
 /// Arguments of `drive`.
@@ -49,7 +50,7 @@ pub struct DriveArgs {
 pub fn run(args: &DriveArgs) -> Result<(), CliError> {
     let cfg = config::load(&args.config).map_err(|e| CliError::BadInput(e.to_string()))?;
     for w in &cfg.warnings {
-        eprintln!("row-follow: warning: {w}");
+        note(format_args!("warning: {w}"));
     }
     let stop = stop_signal::install()?;
     drive(&cfg, &stop, args.record.as_deref())
@@ -135,7 +136,7 @@ pub fn drive(cfg: &DriveConfig, stop: &AtomicBool, record: Option<&Path>) -> Res
 
     let gyro = match &cfg.imu {
         Some(imu) => {
-            eprintln!("row-follow: estimating the gyro bias, keep the robot still");
+            note("estimating the gyro bias, keep the robot still");
             let g = Bno055Gyro::open(imu, clock)
                 .map_err(|e| CliError::Runtime(format!("cannot start the BNO055: {e}")))?;
             Optional::Present(g)
@@ -189,11 +190,11 @@ pub fn drive(cfg: &DriveConfig, stop: &AtomicBool, record: Option<&Path>) -> Res
         .map_err(|_| CliError::Runtime("the recorder is still in use".into()))?
         .into_inner();
     match recorder.finish() {
-        Ok(stats) => eprintln!("row-follow: recorded {stats:?} to {}", path.display()),
-        Err(e) => eprintln!(
-            "row-follow: the recording {} is incomplete: {e}",
+        Ok(stats) => note(format_args!("recorded {stats:?} to {}", path.display())),
+        Err(e) => note(format_args!(
+            "the recording {} is incomplete: {e}",
             path.display()
-        ),
+        )),
     }
     result
 }
@@ -215,10 +216,13 @@ where
     let clock = MonotonicClock;
     nav.start(clock.now())
         .map_err(|e| CliError::Runtime(format!("cannot command neutral: {e:?}")))?;
-    eprintln!(
-        "row-follow: driving with {} (LiDAR {}), stop with Ctrl-C",
+    note(format_args!(
+        "driving with {} (LiDAR {}), stop with Ctrl-C",
         cfg.pipeline, cfg.lidar.address
-    );
+    ));
+    // The info line is for a person watching: if stdout goes away (or fails)
+    // the robot drives on and the lines are dropped.
+    let mut info = Out::new(std::io::stdout(), "stdout");
     let interval_us = cfg.info_interval.as_micros().max(1) as u64;
     let mut next_info = clock.now().plus_micros(interval_us);
     let mut stats = Stats {
@@ -236,8 +240,8 @@ where
         }
         if tick.stopped != last_stop {
             match tick.stopped {
-                Some(reason) => eprintln!("row-follow: neutral: {reason}"),
-                None => eprintln!("row-follow: fresh valid data, driving"),
+                Some(reason) => note(format_args!("neutral: {reason}")),
+                None => note("fresh valid data, driving"),
             }
             last_stop = tick.stopped;
         }
@@ -248,13 +252,13 @@ where
             last.stopped = tick.stopped;
         }
         if now >= next_info {
-            println!("{}", info_line(now, &stats, interval_us as f32 * 1e-6));
+            let _ = info.line(info_line(now, &stats, interval_us as f32 * 1e-6));
             stats.scans = 0;
             next_info = now.plus_micros(interval_us);
         }
         std::thread::sleep(Duration::from_millis(1));
     }
     let result = nav.stop();
-    eprintln!("row-follow: stopped, motors neutral");
+    note("stopped, motors neutral");
     result.map_err(|e| CliError::Runtime(format!("could not command neutral at exit: {e:?}")))
 }

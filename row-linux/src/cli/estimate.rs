@@ -2,10 +2,17 @@
 //!
 //! FILE holds one scan per line: 1081 comma-separated ranges in metres, where an
 //! empty field, `nan` or `0` means no return. The heading measured on one line
-//! is the prior of the next, as on the robot. The whole file is checked before
-//! anything is printed, so a bad line never leaves half an output.
+//! is the prior of the next, as on the robot.
+//!
+//! The file is read a line at a time, so memory does not grow with its length
+//! (a line may hold at most [`MAX_LINE_BYTES`]). A regular file is checked in
+//! a first pass before anything is printed, so a bad line never leaves half an
+//! output; a pipe (`--scans -` for stdin, or a FIFO) cannot be read twice, so
+//! each line is estimated and printed as it arrives and a bad line stops the
+//! output there (exit 2, as for a file).
 
-use std::io::Write;
+use std::fs::File;
+use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 
 use row_core::{
@@ -13,17 +20,24 @@ use row_core::{
 };
 use serde::Serialize;
 
+use super::output::Out;
 use super::CliError;
+use crate::excerpt::excerpt;
+
+/// Longest line of a scan file, bytes: 1081 ranges of up to 60 characters
+/// each. A longer line is refused before more of it is read.
+pub const MAX_LINE_BYTES: usize = 64 * 1024;
 
 /// Arguments of `estimate`.
 #[derive(clap::Args, Debug)]
 pub struct EstimateArgs {
-    /// Scan file: one scan per line, 1081 comma-separated ranges in metres.
+    /// Scan file: one scan per line, 1081 comma-separated ranges in metres
+    /// (`-` for stdin, estimated line by line as it arrives).
     #[arg(long, value_name = "FILE")]
     pub scans: PathBuf,
 }
 
-/// One output line (CONTRACT: DESIGN.md §7).
+/// One output line.
 #[derive(Serialize, Debug, Clone, Copy, PartialEq)]
 pub struct EstimateLine {
     /// Distance to the left row, metres.
@@ -49,12 +63,13 @@ pub fn parse_ranges(line: &str, out: &mut [f32; UST10LX_BEAMS]) -> Result<(), St
         } else {
             field
                 .parse::<f32>()
-                .map_err(|_| format!("value {} ({field:?}) is not a number", i + 1))?
+                .map_err(|_| format!("value {} ({:?}) is not a number", i + 1, excerpt(field)))?
         };
         if value.is_infinite() || value < 0.0 {
             return Err(format!(
-                "value {} ({field}) is not a range in metres",
-                i + 1
+                "value {} ({}) is not a range in metres",
+                i + 1,
+                excerpt(field)
             ));
         }
         if let Some(slot) = out.get_mut(i) {
@@ -68,67 +83,205 @@ pub fn parse_ranges(line: &str, out: &mut [f32; UST10LX_BEAMS]) -> Result<(), St
     Ok(())
 }
 
-/// Reads and checks every scan of `path`.
-pub fn read_scans(path: &Path) -> Result<Vec<[f32; UST10LX_BEAMS]>, CliError> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        CliError::BadInput(format!("cannot read scan file {}: {e}", path.display()))
-    })?;
-    let mut scans = Vec::new();
-    for (n, line) in text.lines().enumerate() {
-        if line.trim().is_empty() {
-            continue;
+/// The scans of a reader, one line at a time, with a reused line buffer.
+pub struct ScanLines<R> {
+    reader: R,
+    name: String,
+    line: Vec<u8>,
+    number: usize,
+}
+
+impl<R: BufRead> ScanLines<R> {
+    /// Reads `reader`, called `name` in messages.
+    pub fn new(reader: R, name: impl Into<String>) -> Self {
+        ScanLines {
+            reader,
+            name: name.into(),
+            line: Vec::new(),
+            number: 0,
         }
-        let mut ranges = [f32::NAN; UST10LX_BEAMS];
-        parse_ranges(line, &mut ranges)
-            .map_err(|m| CliError::BadInput(format!("{} line {}: {m}", path.display(), n + 1)))?;
+    }
+
+    /// The next scan into `ranges`: `Ok(false)` at the end; blank lines are
+    /// skipped. Errors name the file and the line.
+    pub fn next_scan(&mut self, ranges: &mut [f32; UST10LX_BEAMS]) -> Result<bool, CliError> {
+        loop {
+            self.line.clear();
+            self.number += 1;
+            let limit = MAX_LINE_BYTES as u64 + 1;
+            let n = (&mut self.reader)
+                .take(limit)
+                .read_until(b'\n', &mut self.line)
+                .map_err(|e| {
+                    CliError::Runtime(format!(
+                        "cannot read scan file {} (line {}): {e}",
+                        self.name, self.number
+                    ))
+                })?;
+            if n == 0 {
+                return Ok(false);
+            }
+            if self.line.len() > MAX_LINE_BYTES && !self.line.ends_with(b"\n") {
+                return Err(self.bad(format!(
+                    "the line is longer than {MAX_LINE_BYTES} bytes (1081 ranges need far fewer)"
+                )));
+            }
+            let text = std::str::from_utf8(&self.line)
+                .map_err(|_| self.bad("the line is not text".into()))?;
+            if text.trim().is_empty() {
+                continue;
+            }
+            let text = text.trim_end_matches(['\n', '\r']);
+            parse_ranges(text, ranges).map_err(|m| self.bad(m))?;
+            return Ok(true);
+        }
+    }
+
+    fn bad(&self, m: String) -> CliError {
+        CliError::BadInput(format!("{} line {}: {m}", self.name, self.number))
+    }
+}
+
+/// Reads and checks every scan of `path` into memory (small files only;
+/// `estimate` itself streams).
+pub fn read_scans(path: &Path) -> Result<Vec<[f32; UST10LX_BEAMS]>, CliError> {
+    let file = open(path)?;
+    let mut lines = ScanLines::new(BufReader::new(file), path.display().to_string());
+    let mut scans = Vec::new();
+    let mut ranges = [f32::NAN; UST10LX_BEAMS];
+    while lines.next_scan(&mut ranges)? {
         scans.push(ranges);
     }
     if scans.is_empty() {
-        return Err(CliError::BadInput(format!(
-            "{} holds no scans",
-            path.display()
-        )));
+        return Err(no_scans(&path.display().to_string()));
     }
     Ok(scans)
 }
 
-/// The estimates for a sequence of scans, 25 ms apart (40 Hz).
-pub fn estimate(scans: &[[f32; UST10LX_BEAMS]]) -> Result<Vec<EstimateLine>, CliError> {
-    let mut finder: HistogramRowFinder<UST10LX_BEAMS> =
-        HistogramRowFinder::new(RowFinderConfig::default())
+fn open(path: &Path) -> Result<File, CliError> {
+    let file = File::open(path).map_err(|e| {
+        CliError::BadInput(format!("cannot read scan file {}: {e}", path.display()))
+    })?;
+    if file.metadata().is_ok_and(|m| m.is_dir()) {
+        return Err(CliError::BadInput(format!(
+            "cannot read scan file {}: it is a directory, not a file of scan lines",
+            path.display()
+        )));
+    }
+    Ok(file)
+}
+
+fn no_scans(name: &str) -> CliError {
+    CliError::BadInput(format!("{name} holds no scans"))
+}
+
+/// The `pl` row finder with the heading prior carried from scan to scan,
+/// scans 25 ms apart (40 Hz).
+pub struct Estimator {
+    finder: HistogramRowFinder<UST10LX_BEAMS>,
+    prior: f32,
+    scans: u64,
+}
+
+impl Estimator {
+    /// A finder with the default configuration.
+    pub fn new() -> Result<Self, CliError> {
+        let finder = HistogramRowFinder::new(RowFinderConfig::default())
             .map_err(|e| CliError::Runtime(e.to_string()))?;
-    let mut prior = 0.0;
-    let mut out = Vec::with_capacity(scans.len());
-    for (k, ranges) in scans.iter().enumerate() {
-        let stamp = Instant::from_micros(25_000 * k as u64);
+        Ok(Estimator {
+            finder,
+            prior: 0.0,
+            scans: 0,
+        })
+    }
+
+    /// The estimate of the next scan.
+    pub fn feed(&mut self, ranges: &[f32; UST10LX_BEAMS]) -> EstimateLine {
+        let stamp = Instant::from_micros(25_000u64.saturating_mul(self.scans));
+        self.scans += 1;
         let scan = Scan::new(*ranges, stamp, BeamGeometry::UST10LX);
-        let m = finder.find(&scan, prior);
-        prior = m.heading;
-        out.push(EstimateLine {
+        let m = self.finder.find(&scan, self.prior);
+        self.prior = m.heading;
+        EstimateLine {
             d_left: m.d_left,
             d_right: m.d_right,
             heading: m.heading,
             valid_left: m.valid_left,
             valid_right: m.valid_right,
-        });
+        }
     }
-    Ok(out)
+}
+
+/// The estimates for a sequence of scans, 25 ms apart (40 Hz).
+pub fn estimate(scans: &[[f32; UST10LX_BEAMS]]) -> Result<Vec<EstimateLine>, CliError> {
+    let mut estimator = Estimator::new()?;
+    Ok(scans.iter().map(|r| estimator.feed(r)).collect())
+}
+
+/// Estimates every scan of `lines` and prints it; stops early if stdout's
+/// reader goes away. `flush_each` pushes every line out at once (for input
+/// that arrives over time). Returns how many scans were read.
+fn estimate_all<R: BufRead>(
+    lines: &mut ScanLines<R>,
+    out: &mut Out<impl std::io::Write>,
+    flush_each: bool,
+) -> Result<u64, CliError> {
+    let mut estimator = Estimator::new()?;
+    let mut ranges = [f32::NAN; UST10LX_BEAMS];
+    let mut n = 0u64;
+    while lines.next_scan(&mut ranges)? {
+        n += 1;
+        let line = estimator.feed(&ranges);
+        let json = serde_json::to_string(&line).map_err(|e| CliError::Runtime(e.to_string()))?;
+        out.line(json)?;
+        if flush_each {
+            out.flush()?;
+        }
+        if out.is_closed() {
+            // The reader went away (e.g. `| head`): stop quietly.
+            break;
+        }
+    }
+    out.flush()?;
+    Ok(n)
 }
 
 /// Runs `estimate`.
 pub fn run(args: &EstimateArgs) -> Result<(), CliError> {
-    let scans = read_scans(&args.scans)?;
-    let lines = estimate(&scans)?;
-    let stdout = std::io::stdout();
-    let mut out = std::io::BufWriter::new(stdout.lock());
-    for l in &lines {
-        let json = serde_json::to_string(l).map_err(|e| CliError::Runtime(e.to_string()))?;
-        if writeln!(out, "{json}").is_err() {
-            // The reader went away (e.g. `| head`): stop quietly.
-            return Ok(());
+    let mut out = Out::stdout();
+    if args.scans.as_os_str() == "-" {
+        let stdin = std::io::stdin();
+        let mut lines = ScanLines::new(stdin.lock(), "stdin");
+        if estimate_all(&mut lines, &mut out, true)? == 0 {
+            return Err(no_scans("stdin"));
         }
+        return Ok(());
     }
-    let _ = out.flush();
+    let path = &args.scans;
+    let name = path.display().to_string();
+    let file = open(path)?;
+    let regular = file.metadata().is_ok_and(|m| m.is_file());
+    if !regular {
+        // A FIFO or a device: one pass, as it arrives.
+        let mut lines = ScanLines::new(BufReader::new(file), name.clone());
+        if estimate_all(&mut lines, &mut out, true)? == 0 {
+            return Err(no_scans(&name));
+        }
+        return Ok(());
+    }
+    // First pass: every line checked, nothing kept.
+    let mut lines = ScanLines::new(BufReader::new(file), name.clone());
+    let mut ranges = [f32::NAN; UST10LX_BEAMS];
+    let mut scans = 0u64;
+    while lines.next_scan(&mut ranges)? {
+        scans += 1;
+    }
+    if scans == 0 {
+        return Err(no_scans(&name));
+    }
+    // Second pass: estimate and print.
+    let mut lines = ScanLines::new(BufReader::new(open(path)?), name);
+    estimate_all(&mut lines, &mut out, false)?;
     Ok(())
 }
 
@@ -151,6 +304,44 @@ mod tests {
         parse_ranges(&line_of(&fields), &mut out).unwrap();
         assert!(out[..4].iter().all(|v| v.is_nan()));
         assert_eq!(out[4], 1.5);
+    }
+
+    #[test]
+    fn lines_are_read_one_at_a_time() {
+        let good = line_of(&vec!["1.5"; UST10LX_BEAMS]);
+        let text = format!("{good}\r\n\n  \n{good}\n{}\n", line_of(&["1"; 3]));
+        let mut lines = ScanLines::new(text.as_bytes(), "f.csv");
+        let mut out = [0.0; UST10LX_BEAMS];
+        assert_eq!(lines.next_scan(&mut out), Ok(true));
+        assert_eq!(out[1080], 1.5);
+        assert_eq!(lines.next_scan(&mut out), Ok(true));
+        assert_eq!(
+            lines.next_scan(&mut out),
+            Err(CliError::BadInput(
+                "f.csv line 5: expected 1081 ranges, found 3".into()
+            ))
+        );
+        let long = "1,".repeat(MAX_LINE_BYTES);
+        let mut lines = ScanLines::new(long.as_bytes(), "g.csv");
+        let e = lines.next_scan(&mut out).unwrap_err().to_string();
+        assert!(
+            e.starts_with("g.csv line 1: the line is longer than"),
+            "{e}"
+        );
+        let mut lines = ScanLines::new(&b""[..], "h.csv");
+        assert_eq!(lines.next_scan(&mut out), Ok(false));
+    }
+
+    #[test]
+    fn long_bad_values_are_quoted_short() {
+        let mut fields = vec!["1.0".to_string(); UST10LX_BEAMS];
+        fields[2] = "y".repeat(50_000);
+        let mut out = [0.0; UST10LX_BEAMS];
+        let e = parse_ranges(&fields.join(","), &mut out).unwrap_err();
+        assert_eq!(
+            e,
+            format!("value 3 (\"{}…\") is not a number", "y".repeat(40))
+        );
     }
 
     #[test]

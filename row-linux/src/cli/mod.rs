@@ -5,6 +5,7 @@ pub mod emulate;
 mod error;
 pub mod estimate;
 mod field_arg;
+pub mod output;
 pub mod replay;
 mod results_json;
 pub mod sim;

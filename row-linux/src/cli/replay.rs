@@ -10,12 +10,12 @@
 //! other bags use the defaults. A file that is truncated, not MCAP, lacks a
 //! topic or holds the wrong type on it exits 2 with one sentence.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use row_core::{FollowerConfig, PipelineName, Step};
 use serde::Serialize;
 
+use super::output::{note, Out};
 use super::sim::parse_pipeline;
 use super::svg::{write_series, SeriesPoint};
 use super::CliError;
@@ -136,19 +136,51 @@ fn replay_error(file: &Path, e: ReplayError) -> CliError {
     }
 }
 
-fn out_error(e: std::io::Error) -> CliError {
-    CliError::Runtime(format!("cannot write the output: {e}"))
+fn encode_error(e: serde_json::Error) -> CliError {
+    CliError::Runtime(format!("cannot encode the output: {e}"))
+}
+
+/// Refuses what cannot be a recording before it is opened.
+fn check_file(file: &Path) -> Result<(), CliError> {
+    match std::fs::metadata(file) {
+        Ok(m) if m.is_dir() => {
+            // A ROS 2 bag is a directory holding the .mcap: point at it.
+            let inside = std::fs::read_dir(file).ok().and_then(|entries| {
+                entries
+                    .take(1000)
+                    .filter_map(Result::ok)
+                    .map(|e| e.path())
+                    .find(|p| p.extension().is_some_and(|x| x == "mcap"))
+            });
+            let hint = match inside {
+                Some(p) => format!(" (this one holds {})", p.display()),
+                None => String::new(),
+            };
+            Err(CliError::BadInput(format!(
+                "{} is a directory, but replay expects a recording file (.mcap, as written by `sim --record` or `drive --record`, or the .mcap inside a ROS 2 bag directory){hint}",
+                file.display()
+            )))
+        }
+        Ok(m) if !m.is_file() => Err(CliError::BadInput(format!(
+            "{} is not a regular file; replay expects one recording file (.mcap)",
+            file.display()
+        ))),
+        Ok(_) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(CliError::BadInput(format!(
+            "{}: no such recording file",
+            file.display()
+        ))),
+        Err(e) => Err(CliError::BadInput(format!(
+            "cannot read the recording {}: {e}",
+            file.display()
+        ))),
+    }
 }
 
 /// Runs `replay`.
 pub fn run(args: &ReplayArgs) -> Result<(), CliError> {
     let file = &args.file;
-    if !file.is_file() {
-        return Err(CliError::BadInput(format!(
-            "{}: no such recording file",
-            file.display()
-        )));
-    }
+    check_file(file)?;
     let topics = ReplayTopics {
         scan: args.scan_topic.clone(),
         imu: args.imu_topic.clone().unwrap_or_else(|| "/imu".into()),
@@ -176,8 +208,7 @@ pub fn run(args: &ReplayArgs) -> Result<(), CliError> {
         ))
     })?;
 
-    let stdout = std::io::stdout();
-    let mut out = std::io::BufWriter::new(stdout.lock());
+    let mut out = Out::stdout();
     let keep = args.json.is_some() || args.svg.is_some();
     let mut lines = Vec::new();
     let mut series = Vec::new();
@@ -199,8 +230,11 @@ pub fn run(args: &ReplayArgs) -> Result<(), CliError> {
         right += u64::from(line.valid_right);
         first_t.get_or_insert(line.t);
         last_t = line.t;
-        serde_json::to_writer(&mut out, &line).map_err(|e| out_error(e.into()))?;
-        out.write_all(b"\n").map_err(out_error)?;
+        out.line(serde_json::to_string(&line).map_err(encode_error)?)?;
+        if out.is_closed() && !keep {
+            // Nobody reads the lines and nothing else is asked for: stop.
+            return Ok(());
+        }
         if keep {
             lines.push(line);
         }
@@ -245,31 +279,29 @@ pub fn run(args: &ReplayArgs) -> Result<(), CliError> {
         valid_left_fraction: fraction(left),
         valid_right_fraction: fraction(right),
     };
-    serde_json::to_writer(&mut out, &SummaryLine { summary: &summary })
-        .map_err(|e| out_error(e.into()))?;
-    out.write_all(b"\n").map_err(out_error)?;
-    out.flush().map_err(out_error)?;
-    drop(out);
+    out.line(serde_json::to_string(&SummaryLine { summary: &summary }).map_err(encode_error)?)?;
+    out.flush()?;
     if counts.imu == 0 {
-        eprintln!(
-            "row-follow: note: {} has no gyro messages; replayed with yaw rate 0.",
+        note(format_args!(
+            "note: {} has no gyro messages; replayed with yaw rate 0.",
             file.display()
-        );
+        ));
     }
     if counts.odom == 0 {
-        eprintln!(
-            "row-follow: note: {} has no odometry messages; replayed with speed 0.",
+        note(format_args!(
+            "note: {} has no odometry messages; replayed with speed 0.",
             file.display()
-        );
+        ));
     }
     if let Some(path) = &args.json {
         let doc = JsonDocument {
             scans: &lines,
             summary: &summary,
         };
-        let text = serde_json::to_string(&doc).map_err(|e| out_error(e.into()))?;
+        let text = serde_json::to_string(&doc).map_err(encode_error)?;
         if path.as_os_str() == "-" {
-            println!("{text}");
+            out.line(text)?;
+            out.flush()?;
         } else {
             std::fs::write(path, text + "\n")
                 .map_err(|e| CliError::Runtime(format!("cannot write {}: {e}", path.display())))?;

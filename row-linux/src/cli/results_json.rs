@@ -1,10 +1,11 @@
-//! The `{"results": [...]}` document of `sim` and `trial` (CONTRACT, DESIGN §7).
+//! The `{"results": [...]}` document of `sim` and `trial`.
 
 use std::path::Path;
 
 use row_sim::RunResult;
 use serde::Serialize;
 
+use super::output::Out;
 use super::CliError;
 
 #[derive(Serialize)]
@@ -12,7 +13,8 @@ struct Document<'a> {
     results: &'a [RunResult],
 }
 
-/// Writes `results` to `path` (`-` for stdout) as the CONTRACT JSON document.
+/// Writes `results` to `path` (`-` for stdout; a closed stdout is quietly
+/// skipped) as the results document.
 /// Per-scan traces are left out; they belong in recordings and pictures.
 pub fn write(path: &Path, results: &[RunResult]) -> Result<(), CliError> {
     let lean: Vec<RunResult> = results
@@ -25,8 +27,9 @@ pub fn write(path: &Path, results: &[RunResult]) -> Result<(), CliError> {
     let json = serde_json::to_string_pretty(&Document { results: &lean })
         .map_err(|e| CliError::Runtime(format!("cannot encode results: {e}")))?;
     if path == Path::new("-") {
-        println!("{json}");
-        return Ok(());
+        let mut out = Out::stdout();
+        out.line(json)?;
+        return out.flush();
     }
     std::fs::write(path, json + "\n")
         .map_err(|e| CliError::Runtime(format!("cannot write {}: {e}", path.display())))
@@ -34,10 +37,6 @@ pub fn write(path: &Path, results: &[RunResult]) -> Result<(), CliError> {
 
 /// Where the human-readable report goes: stdout, or stderr when the JSON
 /// document itself is written to stdout (`--json -`), so the two never mix.
-pub fn human_output(json: Option<&Path>) -> Box<dyn std::io::Write> {
-    if json == Some(Path::new("-")) {
-        Box::new(std::io::stderr())
-    } else {
-        Box::new(std::io::stdout())
-    }
+pub fn human_output(json: Option<&Path>) -> Out<Box<dyn std::io::Write>> {
+    Out::boxed(json == Some(Path::new("-")))
 }

@@ -1,9 +1,9 @@
 //! `row-follow sim`: one closed-loop run in the simulated field.
 
-use std::io::Write;
 use std::path::PathBuf;
 
 use row_core::PipelineName;
+use row_sim::field_file::{MAX_LIDAR_RATE_HZ, MAX_SPEED_MPS, MIN_LIDAR_RATE_HZ, MIN_SPEED_MPS};
 use row_sim::{format_table, run, run_with, summarize, Field, RunOptions};
 
 use super::sim_record::SimRecorder;
@@ -24,10 +24,10 @@ pub struct SimArgs {
     /// Seed of the field and of every noise source.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// LiDAR rate, Hz (default: the field's).
+    /// LiDAR rate, 1 to 100 Hz (default: the field's).
     #[arg(long, value_name = "HZ")]
     pub rate: Option<f32>,
-    /// Commanded speed, m/s (default: the field's).
+    /// Commanded speed, 0.1 to 1.2 m/s (default: the field's).
     #[arg(long, value_name = "MPS")]
     pub speed: Option<f32>,
     /// Write the results as JSON (`-` for stdout).
@@ -47,7 +47,8 @@ pub fn parse_pipeline(s: &str) -> Result<PipelineName, String> {
     PipelineName::parse(s).map_err(|e| format!("{s:?}: {e}"))
 }
 
-/// Checks a rate or speed option: finite and positive.
+/// Checks a rate or speed option: finite and positive. (`sim` and `trial`
+/// use the tighter [`check_rate_and_speed`].)
 pub fn check_positive(name: &str, v: Option<f32>) -> Result<(), CliError> {
     match v {
         Some(x) if !(x.is_finite() && x > 0.0) => Err(CliError::BadInput(format!(
@@ -57,10 +58,38 @@ pub fn check_positive(name: &str, v: Option<f32>) -> Result<(), CliError> {
     }
 }
 
+/// Checks an optional flag's value: finite and within `[lo, hi]` `unit`.
+pub fn check_within(
+    flag: &str,
+    v: Option<f32>,
+    lo: f32,
+    hi: f32,
+    unit: &str,
+) -> Result<(), CliError> {
+    match v {
+        Some(x) if !(x.is_finite() && (lo..=hi).contains(&x)) => {
+            let shown = if format!("{x}").len() > 12 {
+                format!("{x:e}")
+            } else {
+                format!("{x}")
+            };
+            Err(CliError::BadInput(format!(
+                "--{flag} must lie between {lo} and {hi} {unit}, not {shown}"
+            )))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Checks `--rate` (Hz) and `--speed` (m/s) against the limits field files have.
+pub fn check_rate_and_speed(rate: Option<f32>, speed: Option<f32>) -> Result<(), CliError> {
+    check_within("rate", rate, MIN_LIDAR_RATE_HZ, MAX_LIDAR_RATE_HZ, "Hz")?;
+    check_within("speed", speed, MIN_SPEED_MPS, MAX_SPEED_MPS, "m/s")
+}
+
 /// Runs `sim`.
 pub fn run_sim(args: &SimArgs) -> Result<(), CliError> {
-    check_positive("rate", args.rate)?;
-    check_positive("speed", args.speed)?;
+    check_rate_and_speed(args.rate, args.speed)?;
     let spec = field_arg::resolve(&args.field)?;
     let options = RunOptions {
         pipeline: args.pipeline,
@@ -98,18 +127,14 @@ pub fn run_sim(args: &SimArgs) -> Result<(), CliError> {
         }
     };
     let mut out = results_json::human_output(args.json.as_deref());
-    let _ = write!(
-        out,
-        "{}",
-        format_table(&summarize(std::slice::from_ref(&result)))
-    );
+    out.text(&format_table(&summarize(std::slice::from_ref(&result))))?;
     for e in &result.events {
-        let _ = writeln!(
-            out,
+        out.line(format_args!(
             "  intervention at {:.1} m ({:.1} s): {:?}, cause {:?}",
             e.s, e.time_s, e.trigger, e.cause
-        );
+        ))?;
     }
+    out.flush()?;
     if let Some(path) = &args.json {
         results_json::write(path, std::slice::from_ref(&result))?;
     }

@@ -1,12 +1,12 @@
 //! `row-follow trial`: many runs (scenario × pipeline × seed) on every core.
 
-use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use row_core::PipelineName;
-use row_sim::{format_table, jobs, paper_suite, run_trial, summarize, FieldSpec, RunResult};
+use row_sim::trial::{run_plan, Plan, PlanError, MAX_RUNS};
+use row_sim::{format_table, paper_suite, summarize, FieldSpec, RunResult};
 
 use super::{field_arg, results_json, CliError};
 
@@ -22,7 +22,8 @@ pub struct TrialArgs {
     /// Pipelines, comma-separated.
     #[arg(long, default_value = "pl,pl-ekf", value_delimiter = ',', value_parser = super::sim::parse_pipeline)]
     pub pipelines: Vec<PipelineName>,
-    /// Seeds per scenario and pipeline (0..N).
+    /// Seeds per scenario and pipeline (0..N); a trial makes at most
+    /// 1000000 runs (scenarios × pipelines × seeds).
     #[arg(long, default_value_t = 5)]
     pub seeds: u64,
     /// Worker threads (0: every core).
@@ -55,15 +56,26 @@ pub fn run(args: &TrialArgs) -> Result<(), CliError> {
     if args.pipelines.is_empty() {
         return Err(CliError::BadInput("--pipelines names no pipeline".into()));
     }
-    let jobs = jobs(&specs, &args.pipelines, args.seeds);
-    let bar = ProgressBar::new(jobs.len() as u64);
+    // Checked before anything is planned: a plan makes its runs one at a
+    // time, but the results of a million runs are all the memory wanted.
+    let plan = Plan::new(&specs, &args.pipelines, args.seeds).map_err(|e| match e {
+        PlanError::NoRuns => CliError::BadInput("the trial has no runs".into()),
+        PlanError::TooManyRuns { runs } => CliError::BadInput(format!(
+            "--seeds {} makes {runs} runs ({} scenarios × {} pipelines × {} seeds), more than the {MAX_RUNS} a trial may make",
+            args.seeds,
+            specs.len(),
+            args.pipelines.len(),
+            args.seeds
+        )),
+    })?;
+    let bar = ProgressBar::new(plan.len() as u64);
     bar.set_style(
         ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} runs {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
     let wall = Instant::now();
-    let outcomes = run_trial(&jobs, args.threads, |p| {
+    let outcomes = run_plan(&plan, args.threads, |p| {
         bar.set_position(p.done as u64);
         if let Some(r) = p.result {
             bar.set_message(format!("{} {} seed {}", r.scenario, r.pipeline, r.seed));
@@ -72,7 +84,7 @@ pub fn run(args: &TrialArgs) -> Result<(), CliError> {
     bar.finish_and_clear();
     let wall_s = wall.elapsed().as_secs_f64();
     let mut results: Vec<RunResult> = Vec::with_capacity(outcomes.len());
-    for (job, outcome) in jobs.iter().zip(outcomes) {
+    for (job, outcome) in plan.iter().zip(outcomes) {
         match outcome {
             Ok(r) => results.push(r),
             Err(e) => {
@@ -81,11 +93,10 @@ pub fn run(args: &TrialArgs) -> Result<(), CliError> {
         }
     }
     let mut out = results_json::human_output(args.json.as_deref());
-    let _ = write!(out, "{}", format_table(&summarize(&results)));
+    out.text(&format_table(&summarize(&results)))?;
     let sim_s: f64 = results.iter().map(|r| r.sim_seconds).sum();
     let run_wall_s: f64 = results.iter().map(|r| r.wall_seconds).sum();
-    let _ = writeln!(
-        out,
+    out.line(format_args!(
         "{} runs, {:.0} simulated s in {:.1} wall s: {:.0}× real time per core, {:.0}× overall",
         results.len(),
         sim_s,
@@ -96,7 +107,8 @@ pub fn run(args: &TrialArgs) -> Result<(), CliError> {
             0.0
         },
         if wall_s > 0.0 { sim_s / wall_s } else { 0.0 },
-    );
+    ))?;
+    out.flush()?;
     if let Some(path) = &args.json {
         results_json::write(path, &results)?;
     }

@@ -1,6 +1,7 @@
 //! The resolved drive configuration: defaults filled in, every value checked,
 //! and the types the devices, the follower and the navigator take.
 
+use crate::excerpt::excerpt;
 use std::net::{IpAddr, SocketAddr};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -191,7 +192,7 @@ pub(crate) fn resolve(raw: RawDriveConfig) -> Result<DriveConfig, ConfigError> {
         Some(name) => Some(PipelineName::parse(name).map_err(|_| {
             ConfigError::invalid(
                 "pipeline",
-                format!("must be \"pl\" or \"pl-ekf\" (got \"{name}\")"),
+                format!("must be \"pl\" or \"pl-ekf\" (got \"{}\")", excerpt(name)),
             )
         })?),
     };
@@ -203,7 +204,10 @@ pub(crate) fn resolve(raw: RawDriveConfig) -> Result<DriveConfig, ConfigError> {
     let ip: IpAddr = host.parse().map_err(|_| {
         ConfigError::invalid(
             "lidar.address",
-            format!("must be an IP address such as 192.168.0.10 (got \"{host}\")"),
+            format!(
+                "must be an IP address such as 192.168.0.10 (got \"{}\")",
+                excerpt(host)
+            ),
         )
     })?;
     let port = l.port.unwrap_or(DEFAULT_LIDAR_PORT);
@@ -467,7 +471,10 @@ fn resolve_encoders(
         other => {
             return Err(ConfigError::invalid(
                 "encoders.edge",
-                format!("must be \"rising\", \"falling\" or \"both\" (got \"{other}\")"),
+                format!(
+                    "must be \"rising\", \"falling\" or \"both\" (got \"{}\")",
+                    excerpt(other)
+                ),
             ))
         }
     };

@@ -38,6 +38,17 @@ pub enum ConfigError {
         /// What is wrong, e.g. `must be above zero (got -1)`.
         message: String,
     },
+    /// The path names something other than a file (a directory).
+    NotAFile {
+        /// What it is instead (`a directory`).
+        what: &'static str,
+    },
+    /// The file is larger than any configuration (see
+    /// [`MAX_FILE_BYTES`](super::MAX_FILE_BYTES)).
+    TooBig {
+        /// Its size, bytes.
+        bytes: u64,
+    },
     /// An error in a named file.
     InFile {
         /// The file.
@@ -88,6 +99,14 @@ impl fmt::Display for ConfigError {
                 write!(f, ": {message}")
             }
             ConfigError::Invalid { key, message } => write!(f, "key `{key}` {message}"),
+            ConfigError::NotAFile { what } => {
+                write!(f, "is {what}, not a configuration file (TOML)")
+            }
+            ConfigError::TooBig { bytes } => write!(
+                f,
+                "is {bytes} bytes long, more than the {} bytes a configuration may have",
+                super::MAX_FILE_BYTES
+            ),
             ConfigError::InFile { path, error } => write!(f, "{}: {error}", path.display()),
         }
     }

@@ -18,10 +18,16 @@ mod schema;
 
 use std::path::Path;
 
+use crate::excerpt::{excerpt, shorten_quoted};
+
 pub use drive::{
     DriveConfig, LidarConfig, MotorsConfig, DEFAULT_LIDAR_ADDRESS, DEFAULT_LIDAR_PORT,
 };
 pub use error::{ConfigError, ConfigWarning};
+
+/// Largest configuration file read, bytes: a complete file with comments is
+/// a few kilobytes.
+pub const MAX_FILE_BYTES: u64 = 1 << 20;
 
 /// 1-based line of a byte offset in `text`.
 fn line_of(text: &str, offset: usize) -> usize {
@@ -54,16 +60,20 @@ fn plain_types(message: &str) -> String {
 pub fn parse(text: &str) -> Result<DriveConfig, ConfigError> {
     let deserializer = toml::Deserializer::parse(text).map_err(|e| ConfigError::Syntax {
         line: e.span().map(|s| line_of(text, s.start)),
-        message: e.message().trim().to_string(),
+        message: shorten_quoted(e.message().trim()),
     })?;
     let raw: schema::RawDriveConfig =
         serde_path_to_error::deserialize(deserializer).map_err(|e| {
             let key = e.path().to_string();
             let inner = e.into_inner();
             ConfigError::Schema {
-                key: if key == "." { String::new() } else { key },
+                key: if key == "." {
+                    String::new()
+                } else {
+                    excerpt(&key)
+                },
                 line: inner.span().map(|s| line_of(text, s.start)),
-                message: plain_types(inner.message().trim()),
+                message: shorten_quoted(&plain_types(inner.message().trim())),
             }
         })?;
     drive::resolve(raw)
@@ -75,9 +85,31 @@ pub fn load(path: &Path) -> Result<DriveConfig, ConfigError> {
         path: path.to_path_buf(),
         error: Box::new(error),
     };
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+    let read = |source| ConfigError::Read {
         path: path.to_path_buf(),
         source,
-    })?;
+    };
+    let file = std::fs::File::open(path).map_err(read)?;
+    let meta = file.metadata().map_err(read)?;
+    if meta.is_dir() {
+        return Err(in_file(ConfigError::NotAFile {
+            what: "a directory",
+        }));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(in_file(ConfigError::TooBig { bytes: meta.len() }));
+    }
+    let mut text = String::new();
+    // At most one byte more than allowed, in case the file grows meanwhile.
+    std::io::Read::read_to_string(
+        &mut std::io::Read::take(file, MAX_FILE_BYTES + 1),
+        &mut text,
+    )
+    .map_err(read)?;
+    if text.len() as u64 > MAX_FILE_BYTES {
+        return Err(in_file(ConfigError::TooBig {
+            bytes: text.len() as u64,
+        }));
+    }
     parse(&text).map_err(in_file)
 }
