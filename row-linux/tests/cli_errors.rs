@@ -1,0 +1,173 @@
+//! Rough edges a careless user finds: each is one sentence on stderr naming
+//! the flag, key or file at fault, exit code 2, and a bad value is quoted
+//! short however long it is.
+
+use std::path::Path;
+use std::process::Command;
+
+fn row_follow(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_row-follow"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// Exit 2, nothing on stdout, one line on stderr containing every `expect`.
+fn bad_input(args: &[&str], expect: &[&str]) -> String {
+    let out = row_follow(args);
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    assert!(out.stdout.is_empty(), "{args:?}");
+    assert_eq!(err.lines().count(), 1, "one sentence: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    for e in expect {
+        assert!(err.contains(e), "{e:?} not in: {err}");
+    }
+    err
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+#[test]
+fn negative_rows_name_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(dir.path(), "rows.toml", "rows = -1\n");
+    bad_input(
+        &["sim", "--field", &f],
+        &[&f, "key `rows`", "from 2 to 64", "-1"],
+    );
+}
+
+#[test]
+fn rates_and_speeds_outside_the_sane_range_are_refused() {
+    for (flag, value) in [
+        ("--rate", "1e-30"),
+        ("--rate", "0.5"),
+        ("--rate", "1000"),
+        ("--rate", "NaN"),
+        ("--speed", "1e-30"),
+        ("--speed", "5"),
+    ] {
+        bad_input(
+            &["sim", "--field", "lane-a", flag, value],
+            &[&format!("{flag} must lie between")],
+        );
+    }
+    let err = bad_input(&["sim", "--field", "lane-a", "--rate", "1e-30"], &["1e-30"]);
+    assert!(err.contains("1 and 100 Hz"), "{err}");
+    let dir = tempfile::tempdir().unwrap();
+    let f = write(dir.path(), "rate.toml", "[lidar]\nrate = 1e-30\n");
+    bad_input(
+        &["sim", "--field", &f],
+        &["key `lidar.rate`", "between 1 and 100 Hz", "1e-30"],
+    );
+    let f = write(dir.path(), "speed.toml", "[robot]\nspeed = 1e-30\n");
+    bad_input(&["trial", "--field", &f], &["key `robot.speed`"]);
+}
+
+#[test]
+fn replaying_a_directory_says_it_is_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let err = bad_input(&["replay", d], &[d, "is a directory", ".mcap"]);
+    assert!(!err.contains("no such"), "{err}");
+    // A ROS 2 bag directory: the file inside is pointed at.
+    let bag = dir.path().join("bag");
+    std::fs::create_dir(&bag).unwrap();
+    write(&bag, "bag_0.mcap", "");
+    bad_input(&["replay", bag.to_str().unwrap()], &["bag_0.mcap"]);
+    // A missing file is still called missing.
+    let missing = dir.path().join("none.mcap");
+    bad_input(
+        &["replay", missing.to_str().unwrap()],
+        &["no such recording file"],
+    );
+}
+
+#[test]
+fn long_bad_values_are_quoted_short() {
+    let dir = tempfile::tempdir().unwrap();
+    let long = "v".repeat(200_000);
+    let cut = format!("{}…", "v".repeat(40));
+    let limit = 600;
+
+    // Field files: an enumerated string, an unknown key, a broken value.
+    for (name, text) in [
+        ("border.toml", format!("border = \"{long}\"\n")),
+        ("key.toml", format!("{long} = 1\n")),
+        ("syntax.toml", format!("length = {long}\n")),
+    ] {
+        let f = write(dir.path(), name, &text);
+        let err = bad_input(&["sim", "--field", &f], &[&f]);
+        assert!(err.len() < limit, "{name}: {} bytes", err.len());
+    }
+    let f = write(dir.path(), "b.toml", &format!("border = \"{long}\"\n"));
+    bad_input(&["sim", "--field", &f], &[&cut]);
+
+    // Drive configurations: a bad string value and an unknown key; refused
+    // before any device is touched.
+    let tables = |address: &str| {
+        format!(
+            "imu = \"none\"\nencoders = \"none\"\n[lidar]\naddress = \"{address}\"\n\
+             [motors]\nroot = \"/nonexistent\"\n"
+        )
+    };
+    let good = tables("127.0.0.1");
+    for (name, text) in [
+        ("pipe.toml", format!("pipeline = \"{long}\"\n{good}")),
+        ("unknown.toml", format!("{long} = 1\n{good}")),
+        ("addr.toml", tables(&long)),
+    ] {
+        let f = write(dir.path(), name, &text);
+        let err = bad_input(&["drive", "--config", &f], &[&f]);
+        assert!(err.len() < limit, "{name}: {} bytes: {err}", err.len());
+        assert!(err.contains('…'), "{name}: {err}");
+    }
+
+    // Scan files.
+    let mut fields = vec!["1.0".to_string(); 1081];
+    fields[5] = "v".repeat(30_000);
+    let f = write(dir.path(), "scan.csv", &fields.join(","));
+    let err = bad_input(&["estimate", "--scans", &f], &["line 1: value 6", &cut]);
+    assert!(err.len() < limit, "{} bytes", err.len());
+    // A line too long to be a scan is refused without being read whole.
+    fields[5] = long.clone();
+    let f = write(dir.path(), "line.csv", &fields.join(","));
+    let err = bad_input(
+        &["estimate", "--scans", &f],
+        &["line 1: the line is longer than"],
+    );
+    assert!(err.len() < limit, "{} bytes", err.len());
+
+    // A --field argument that is neither a scenario nor a file.
+    // (one argument may be at most 128 kB)
+    let arg = "v".repeat(100_000);
+    let err = bad_input(
+        &["sim", "--field", &arg],
+        &["neither a built-in scenario", &cut],
+    );
+    assert!(err.len() < limit, "{} bytes", err.len());
+}
+
+#[test]
+fn oversized_input_files_are_refused_unread() {
+    let dir = tempfile::tempdir().unwrap();
+    let big = format!("# {}\n", "c".repeat(2 << 20));
+    let f = write(dir.path(), "big.toml", &big);
+    bad_input(
+        &["sim", "--field", &f],
+        &[&f, "bytes a field file may have"],
+    );
+    bad_input(
+        &["drive", "--config", &f],
+        &[&f, "bytes a configuration may have"],
+    );
+    let d = dir.path().to_str().unwrap();
+    bad_input(&["sim", "--field", d], &["is a directory"]);
+    bad_input(&["drive", "--config", d], &["is a directory"]);
+    bad_input(&["estimate", "--scans", d], &["is a directory"]);
+}
