@@ -171,8 +171,8 @@ pub struct GapsEvery {
     /// Gap between sections, metres.
     pub gap: f32,
     /// Lateral offset of each section's rows from the row line, standard
-    /// deviation, metres (an addition to the CONTRACT keys): plots are planted
-    /// one at a time, so consecutive sections do not line up exactly.
+    /// deviation, metres: plots are planted one at a time, so consecutive
+    /// sections do not line up exactly.
     pub offset_sd: f32,
 }
 

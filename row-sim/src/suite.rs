@@ -1,6 +1,6 @@
-//! The built-in paper suite (CONTRACT names): the reference paper's controlled
-//! tests in the research farm (lanes A–F) and the production field, and the
-//! two uncontrolled third-party fields (ES 1, ES 2).
+//! The built-in paper suite (names fixed: results and tables use them): the
+//! reference paper's controlled tests in the research farm (lanes A–F) and the
+//! production field, and the two uncontrolled third-party fields (ES 1, ES 2).
 //!
 //! Each scenario's features are physically plausible for corn at growth stage
 //! R4–R5 under the canopy, and each is there for the failure it produces;

@@ -17,7 +17,7 @@ pub const TF: &str = "/tf";
 /// A follower reset (start, intervention), `std_msgs/msg/Header`.
 pub const RESET: &str = "/rowfollow/reset";
 
-/// Frame of the robot: the LiDAR centre, x forward, y left (DESIGN §3).
+/// Frame of the robot: the LiDAR centre, x forward, y left.
 pub const BASE_LINK: &str = "base_link";
 /// Frame of the scans: the same origin as `base_link`.
 pub const LASER: &str = "laser";
