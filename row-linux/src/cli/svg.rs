@@ -28,8 +28,8 @@ use super::CliError;
 /// One sample of the time series that [`write_series`] draws (one scan).
 ///
 /// Distances in metres, angles in radians, signs of the robot frame (x
-/// forward, y left): the cross-track error is positive left of the lane centre, the heading positive
-/// with the nose toward the left row.
+/// forward, y left): the cross-track error is positive left of the lane
+/// centre, the heading positive with the nose toward the left row.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SeriesPoint {
     /// Time, seconds.
