@@ -9,7 +9,7 @@ use std::time::Duration;
 use crate::scip::{emulator, EmulatorConfig, TestPattern};
 use crate::sim_scans::{Carrier, FieldScanSource};
 
-use super::sim::check_positive;
+use super::sim::check_rate_and_speed;
 use super::{field_arg, stop_signal, CliError};
 
 /// Arguments of `emulate`.
@@ -37,8 +37,7 @@ pub struct EmulateArgs {
 
 /// Runs `emulate` until SIGINT or SIGTERM.
 pub fn run(args: &EmulateArgs) -> Result<(), CliError> {
-    check_positive("rate", args.rate)?;
-    check_positive("speed", args.speed)?;
+    check_rate_and_speed(args.rate, args.speed)?;
     let stop = stop_signal::install()?;
     let mut config = EmulatorConfig::new(args.listen);
     let bind_error =

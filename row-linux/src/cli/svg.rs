@@ -27,9 +27,9 @@ use super::CliError;
 
 /// One sample of the time series that [`write_series`] draws (one scan).
 ///
-/// Distances in metres, angles in radians, signs as in DESIGN §3: the
-/// cross-track error is positive left of the lane centre, the heading positive
-/// with the nose toward the left row.
+/// Distances in metres, angles in radians, signs of the robot frame (x
+/// forward, y left): the cross-track error is positive left of the lane
+/// centre, the heading positive with the nose toward the left row.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SeriesPoint {
     /// Time, seconds.

@@ -1,6 +1,7 @@
 //! The resolved drive configuration: defaults filled in, every value checked,
 //! and the types the devices, the follower and the navigator take.
 
+use crate::excerpt::excerpt;
 use std::net::{IpAddr, SocketAddr};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -188,10 +189,9 @@ fn array3(key: &str, v: [f32; 3]) -> Result<[f32; 3], ConfigError> {
 pub(crate) fn resolve(raw: RawDriveConfig) -> Result<DriveConfig, ConfigError> {
     let requested = match raw.pipeline.as_deref() {
         None => None,
-        Some(name) => Some(
-            PipelineName::parse(name)
-                .map_err(|e| ConfigError::invalid("pipeline", format!("{e}: got \"{name}\"")))?,
-        ),
+        Some(name) => Some(PipelineName::parse(name).map_err(|e| {
+            ConfigError::invalid("pipeline", format!("{e}: got \"{}\"", excerpt(name)))
+        })?),
     };
     let info_interval = seconds("info_interval", raw.info_interval.unwrap_or(1.0), 3600.0)?;
 
@@ -201,7 +201,10 @@ pub(crate) fn resolve(raw: RawDriveConfig) -> Result<DriveConfig, ConfigError> {
     let ip: IpAddr = host.parse().map_err(|_| {
         ConfigError::invalid(
             "lidar.address",
-            format!("must be an IP address such as 192.168.0.10 (got \"{host}\")"),
+            format!(
+                "must be an IP address such as 192.168.0.10 (got \"{}\")",
+                excerpt(host)
+            ),
         )
     })?;
     let port = l.port.unwrap_or(DEFAULT_LIDAR_PORT);
@@ -465,7 +468,10 @@ fn resolve_encoders(
         other => {
             return Err(ConfigError::invalid(
                 "encoders.edge",
-                format!("must be \"rising\", \"falling\" or \"both\" (got \"{other}\")"),
+                format!(
+                    "must be \"rising\", \"falling\" or \"both\" (got \"{}\")",
+                    excerpt(other)
+                ),
             ))
         }
     };

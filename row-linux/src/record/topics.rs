@@ -20,7 +20,7 @@ pub const RESET: &str = "/rowfollow/reset";
 /// why), `std_msgs/msg/String`; written by `drive`.
 pub const STATE: &str = "/rowfollow/state";
 
-/// Frame of the robot: the LiDAR centre, x forward, y left (DESIGN §3).
+/// Frame of the robot: the LiDAR centre, x forward, y left.
 pub const BASE_LINK: &str = "base_link";
 /// Frame of the scans: the same origin as `base_link`.
 pub const LASER: &str = "laser";
