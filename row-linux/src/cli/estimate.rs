@@ -1,8 +1,11 @@
-//! `row-follow estimate --scans FILE`: the `pl` row finder on recorded scans.
+//! `row-follow estimate --scans FILE [--pipeline P]`: a pipeline's perception
+//! and estimator on recorded scans (by default `pl`: the row finder alone).
 //!
 //! FILE holds one scan per line: 1081 comma-separated ranges in metres, where an
-//! empty field, `nan` or `0` means no return. The heading measured on one line
-//! is the prior of the next, as on the robot.
+//! empty field, `nan` or `0` means no return. Scans are taken 25 ms apart
+//! (40 Hz) with the robot standing (no motion samples); the estimate after one
+//! line is the prior of the next, as on the robot. For `pl` the estimate is
+//! the finder's measurement itself, its heading carried from scan to scan.
 //!
 //! The file is read a line at a time, so memory does not grow with its length
 //! (a line may hold at most [`MAX_LINE_BYTES`]). A regular file is checked in
@@ -16,7 +19,7 @@ use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 
 use row_core::{
-    BeamGeometry, HistogramRowFinder, Instant, RowFinder, RowFinderConfig, Scan, UST10LX_BEAMS,
+    BeamGeometry, Follower, FollowerConfig, Instant, PipelineName, Scan, UST10LX_BEAMS,
 };
 use serde::Serialize;
 
@@ -35,6 +38,9 @@ pub struct EstimateArgs {
     /// (`-` for stdin, estimated line by line as it arrives).
     #[arg(long, value_name = "FILE")]
     pub scans: PathBuf,
+    /// Pipeline whose row finder and estimator run on the scans.
+    #[arg(long, default_value = "pl", value_parser = super::sim::parse_pipeline)]
+    pub pipeline: PipelineName,
 }
 
 /// One output line.
@@ -175,46 +181,59 @@ fn no_scans(name: &str) -> CliError {
     CliError::BadInput(format!("{name} holds no scans"))
 }
 
-/// The `pl` row finder with the heading prior carried from scan to scan,
-/// scans 25 ms apart (40 Hz).
+/// A pipeline's follower on scans 25 ms apart (40 Hz), the robot standing.
 pub struct Estimator {
-    finder: HistogramRowFinder<UST10LX_BEAMS>,
-    prior: f32,
+    follower: Follower<UST10LX_BEAMS>,
     scans: u64,
 }
 
 impl Estimator {
-    /// A finder with the default configuration.
-    pub fn new() -> Result<Self, CliError> {
-        let finder = HistogramRowFinder::new(RowFinderConfig::default())
+    /// The follower of `pipeline` with the default configuration.
+    pub fn new(pipeline: PipelineName) -> Result<Self, CliError> {
+        let follower = Follower::for_pipeline(pipeline, &FollowerConfig::default())
             .map_err(|e| CliError::Runtime(e.to_string()))?;
-        Ok(Estimator {
-            finder,
-            prior: 0.0,
-            scans: 0,
-        })
+        Ok(Estimator { follower, scans: 0 })
     }
 
-    /// The estimate of the next scan.
+    /// The estimate after the next scan.
     pub fn feed(&mut self, ranges: &[f32; UST10LX_BEAMS]) -> EstimateLine {
         let stamp = Instant::from_micros(25_000u64.saturating_mul(self.scans));
         self.scans += 1;
         let scan = Scan::new(*ranges, stamp, BeamGeometry::UST10LX);
-        let m = self.finder.find(&scan, self.prior);
-        self.prior = m.heading;
-        EstimateLine {
-            d_left: m.d_left,
-            d_right: m.d_right,
-            heading: m.heading,
-            valid_left: m.valid_left,
-            valid_right: m.valid_right,
+        match self.follower.on_scan(&scan) {
+            Ok(step) => {
+                let e = step.report.estimate.state;
+                let m = step.report.measurement;
+                EstimateLine {
+                    d_left: e.d_left,
+                    d_right: e.d_right,
+                    heading: e.heading,
+                    valid_left: m.valid_left,
+                    valid_right: m.valid_right,
+                }
+            }
+            // Stamps always advance, so a refusal cannot happen; report the
+            // estimate unchanged with nothing measured if it ever did.
+            Err(_) => {
+                let e = self.follower.estimate().state;
+                EstimateLine {
+                    d_left: e.d_left,
+                    d_right: e.d_right,
+                    heading: e.heading,
+                    valid_left: false,
+                    valid_right: false,
+                }
+            }
         }
     }
 }
 
-/// The estimates for a sequence of scans, 25 ms apart (40 Hz).
-pub fn estimate(scans: &[[f32; UST10LX_BEAMS]]) -> Result<Vec<EstimateLine>, CliError> {
-    let mut estimator = Estimator::new()?;
+/// The estimates of `pipeline` for a sequence of scans, 25 ms apart (40 Hz).
+pub fn estimate(
+    scans: &[[f32; UST10LX_BEAMS]],
+    pipeline: PipelineName,
+) -> Result<Vec<EstimateLine>, CliError> {
+    let mut estimator = Estimator::new(pipeline)?;
     Ok(scans.iter().map(|r| estimator.feed(r)).collect())
 }
 
@@ -225,8 +244,9 @@ fn estimate_all<R: BufRead>(
     lines: &mut ScanLines<R>,
     out: &mut Out<impl std::io::Write>,
     flush_each: bool,
+    pipeline: PipelineName,
 ) -> Result<u64, CliError> {
-    let mut estimator = Estimator::new()?;
+    let mut estimator = Estimator::new(pipeline)?;
     let mut ranges = [f32::NAN; UST10LX_BEAMS];
     let mut n = 0u64;
     while lines.next_scan(&mut ranges)? {
@@ -252,7 +272,7 @@ pub fn run(args: &EstimateArgs) -> Result<(), CliError> {
     if args.scans.as_os_str() == "-" {
         let stdin = std::io::stdin();
         let mut lines = ScanLines::new(stdin.lock(), "stdin");
-        if estimate_all(&mut lines, &mut out, true)? == 0 {
+        if estimate_all(&mut lines, &mut out, true, args.pipeline)? == 0 {
             return Err(no_scans("stdin"));
         }
         return Ok(());
@@ -264,7 +284,7 @@ pub fn run(args: &EstimateArgs) -> Result<(), CliError> {
     if !regular {
         // A FIFO or a device: one pass, as it arrives.
         let mut lines = ScanLines::new(BufReader::new(file), name.clone());
-        if estimate_all(&mut lines, &mut out, true)? == 0 {
+        if estimate_all(&mut lines, &mut out, true, args.pipeline)? == 0 {
             return Err(no_scans(&name));
         }
         return Ok(());
@@ -281,7 +301,7 @@ pub fn run(args: &EstimateArgs) -> Result<(), CliError> {
     }
     // Second pass: estimate and print.
     let mut lines = ScanLines::new(BufReader::new(open(path)?), name);
-    estimate_all(&mut lines, &mut out, false)?;
+    estimate_all(&mut lines, &mut out, false, args.pipeline)?;
     Ok(())
 }
 
