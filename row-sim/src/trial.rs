@@ -79,13 +79,15 @@ pub struct PlannedRun<'a> {
     pub options: RunOptions,
 }
 
-/// The runs spec × pipeline × seed `0..seeds` (in that nesting order), made
-/// on demand: its size does not depend on how many runs it names.
+/// The runs spec × pipeline × seed `first_seed..first_seed + seeds` (in that
+/// nesting order), made on demand: its size does not depend on how many runs
+/// it names.
 #[derive(Clone, Copy, Debug)]
 pub struct Plan<'a> {
     specs: &'a [FieldSpec],
     pipelines: &'a [PipelineName],
     seeds: u64,
+    first_seed: u64,
     len: usize,
 }
 
@@ -108,8 +110,18 @@ impl<'a> Plan<'a> {
             specs,
             pipelines,
             seeds,
+            first_seed: 0,
             len,
         })
+    }
+
+    /// The same plan with seeds counted from `first` (results reported on
+    /// seeds never tuned on, say 100..120). The seeds saturate at `u64::MAX`.
+    pub fn starting_at(self, first: u64) -> Plan<'a> {
+        Plan {
+            first_seed: first,
+            ..self
+        }
     }
 
     /// Runs in the plan.
@@ -135,7 +147,7 @@ impl<'a> Plan<'a> {
             .get(usize::try_from((k / self.seeds) % self.pipelines.len() as u64).ok()?)?;
         Some(PlannedRun {
             spec,
-            options: RunOptions::new(pipeline, k % self.seeds),
+            options: RunOptions::new(pipeline, self.first_seed.saturating_add(k % self.seeds)),
         })
     }
 
@@ -248,8 +260,8 @@ mod tests {
             crate::suite::es1(),
         ];
         let pipelines = PipelineName::ALL;
-        let js = jobs(&specs, &pipelines, 3);
-        let plan = Plan::new(&specs, &pipelines, 3).unwrap();
+        let js = jobs(&specs, pipelines, 3);
+        let plan = Plan::new(&specs, pipelines, 3).unwrap();
         assert_eq!(plan.len(), js.len());
         let planned: Vec<(String, RunOptions)> = plan
             .iter()
@@ -261,6 +273,23 @@ mod tests {
             .collect();
         assert_eq!(planned, listed);
         assert!(plan.get(plan.len()).is_none());
+    }
+
+    #[test]
+    fn a_plan_can_start_at_any_seed() {
+        let specs = [crate::suite::lane_a()];
+        let p = [PipelineName::Pl, PipelineName::PlEkf];
+        let plan = Plan::new(&specs, &p, 20).unwrap().starting_at(100);
+        let seeds: Vec<(PipelineName, u64)> = plan
+            .iter()
+            .map(|r| (r.options.pipeline, r.options.seed))
+            .collect();
+        assert_eq!(seeds.len(), 40);
+        assert_eq!(seeds[0], (PipelineName::Pl, 100));
+        assert_eq!(seeds[19], (PipelineName::Pl, 119));
+        assert_eq!(seeds[20], (PipelineName::PlEkf, 100));
+        let top = Plan::new(&specs, &p, 2).unwrap().starting_at(u64::MAX);
+        assert!(top.iter().all(|r| r.options.seed == u64::MAX));
     }
 
     #[test]

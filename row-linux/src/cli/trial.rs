@@ -26,6 +26,10 @@ pub struct TrialArgs {
     /// 1000000 runs (scenarios × pipelines × seeds).
     #[arg(long, default_value_t = 5)]
     pub seeds: u64,
+    /// First seed: the runs use seeds FIRST..FIRST+N (report on seeds you
+    /// never tuned on).
+    #[arg(long, value_name = "FIRST", default_value_t = 0)]
+    pub seed_start: u64,
     /// Worker threads (0: every core).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
@@ -67,7 +71,8 @@ pub fn run(args: &TrialArgs) -> Result<(), CliError> {
             args.pipelines.len(),
             args.seeds
         )),
-    })?;
+    })?
+    .starting_at(args.seed_start);
     let bar = ProgressBar::new(plan.len() as u64);
     bar.set_style(
         ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} runs {msg}")
