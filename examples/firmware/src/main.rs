@@ -8,11 +8,12 @@
 //! bytes with the same code; `firmware-sequence compare` checks the two agree.
 //!
 //! Besides the `est` lines it prints, per scan, the SysTick ticks `on_scan`
-//! took (`ticks`), and at the end the ticks of a calibration loop of known
-//! length. Under `qemu-system-arm -icount shift=0` virtual time advances
-//! 1 ns per executed instruction, so ticks × (calibration instructions /
-//! calibration ticks) counts the instructions of each scan. Without
-//! `-icount` the ticks follow the host's clock and mean nothing.
+//! took and the instructions they stand for (`insn` lines): a calibration
+//! loop of known length, run first, gives instructions per tick. Under
+//! `qemu-system-arm -icount shift=0` virtual time advances 1 ns per executed
+//! instruction, so this counts instructions (not cycles). Without `-icount`
+//! the ticks follow the host's clock and the counts mean nothing. At the end
+//! it prints the deepest stack use (found by painting the stack).
 #![no_std]
 #![no_main]
 
@@ -141,6 +142,35 @@ fn build_follower(
     Ok(slot.write(Follower::for_pipeline(PipelineName::PlEkf, &config)?))
 }
 
+/// Why the firmware stopped early.
+enum Failure {
+    /// The follower refused its configuration.
+    Config(row_core::ConfigError),
+    /// The sequence is malformed or the follower refused an input.
+    Replay(sequence::ReplayError),
+}
+
+impl From<sequence::ReplayError> for Failure {
+    fn from(e: sequence::ReplayError) -> Self {
+        Failure::Replay(e)
+    }
+}
+
+impl From<sequence::FormatError> for Failure {
+    fn from(e: sequence::FormatError) -> Self {
+        Failure::Replay(e.into())
+    }
+}
+
+impl fmt::Display for Failure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Failure::Config(e) => write!(f, "the follower refused its configuration: {e}"),
+            Failure::Replay(e) => write!(f, "{e}"),
+        }
+    }
+}
+
 #[entry]
 fn main() -> ! {
     // `static mut` inside the entry function: cortex-m-rt hands out a
@@ -171,7 +201,7 @@ fn run(
     out: &mut Option<hio::HostStream>,
     line: &mut Line,
     painted_from: usize,
-) -> Result<(), sequence::ReplayError> {
+) -> Result<(), Failure> {
     let mut syst = cortex_m::Peripherals::take().map(|p| p.SYST);
     if let Some(s) = syst.as_mut() {
         s.set_clock_source(SystClkSource::Core);
@@ -181,15 +211,16 @@ fn run(
     }
     let now = || SYST::get_current();
 
+    // Instructions per SysTick tick, from a loop of known length (meaningful
+    // under `-icount`, where virtual time counts instructions).
+    let before = now();
+    calibration_loop(CALIBRATION_ITERATIONS);
+    let calibration_ticks = u64::from(ticks_between(before, now())).max(1);
+    let calibration_insns = 2 * u64::from(CALIBRATION_ITERATIONS);
+    let insns = |ticks: u64| ticks * calibration_insns / calibration_ticks;
+
     let (header, events) = sequence::parse(SEQUENCE)?;
-    let follower = match build_follower(follower) {
-        Ok(f) => f,
-        Err(e) => {
-            let _ = writeln!(line, "error: the follower refused its configuration: {e}");
-            line.send(out);
-            return Ok(());
-        }
-    };
+    let follower = build_follower(follower).map_err(Failure::Config)?;
     let construction_stack = stack_used(painted_from);
     let painted_from = paint_stack();
     let _ = writeln!(
@@ -201,9 +232,14 @@ fn run(
         core::mem::size_of::<Follower>()
     );
     line.send(out);
+    let _ = writeln!(
+        line,
+        "calibration {calibration_insns} instructions in {calibration_ticks} ticks"
+    );
+    line.send(out);
 
     let mut index = 0usize;
-    let mut total_ticks = 0u64;
+    let (mut total, mut least, mut most) = (0u64, u64::MAX, 0u64);
     for event in events {
         let event = event?;
         let sequence::Event::Scan { stamp, millimetres } = event else {
@@ -211,38 +247,38 @@ fn run(
             continue;
         };
         // Decoding the millimetres stands in for the LiDAR driver; only the
-        // follower's work on the scan is timed.
+        // follower's work on the scan is counted.
         sequence::fill_scan(scan, millimetres, stamp)?;
         let before = now();
         let step = follower.on_scan(scan);
-        let ticks = ticks_between(before, now());
-        {
-            let step = step?;
-            let _ = sequence::write_estimate(line, index, &step);
-            line.send(out);
-            let _ = writeln!(line, "ticks {index} {ticks}");
-            line.send(out);
-            total_ticks += u64::from(ticks);
-            index += 1;
-        }
+        let ticks = u64::from(ticks_between(before, now()));
+        let step = step.map_err(sequence::ReplayError::Input)?;
+        let _ = sequence::write_estimate(line, index, &step);
+        line.send(out);
+        let n = insns(ticks);
+        let _ = writeln!(line, "insn {index} {ticks} ticks {n} instructions");
+        line.send(out);
+        total += n;
+        least = least.min(n);
+        most = most.max(n);
+        index += 1;
     }
 
-    let before = now();
-    calibration_loop(CALIBRATION_ITERATIONS);
-    let calibration = ticks_between(before, now());
     let _ = writeln!(
         line,
-        "calibration {} instructions {calibration} ticks",
-        2 * CALIBRATION_ITERATIONS
+        "on_scan: {} instructions per scan on average (least {}, most {}) over {index} scans",
+        total / (index as u64).max(1),
+        if index == 0 { 0 } else { least },
+        most
     );
     line.send(out);
     let _ = writeln!(
         line,
-        "stack {construction_stack} bytes at most building the follower, {} bytes at most replaying",
+        "stack: {construction_stack} bytes at most building the follower, {} bytes at most replaying",
         stack_used(painted_from)
     );
     line.send(out);
-    let _ = writeln!(line, "done {index} scans, {total_ticks} ticks in on_scan");
+    let _ = writeln!(line, "done {index} scans");
     line.send(out);
     Ok(())
 }
