@@ -3,11 +3,16 @@
 //! heading within ±15°, 13 mm noise, 1 % dropouts, a few leaves. After a few
 //! scans of the same geometry it must recover both distances within 3 cm and
 //! the heading within 2° in at least 95 % of the cases.
+//!
+//! The 400 lanes come from proptest's deterministic generator, so the rate
+//! printed (`cargo test -p row-core --test finder_properties -- --nocapture`)
+//! is the same on every run and every machine, and moves only when the finder
+//! or the generator does.
 
 mod support;
 
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestRunner};
+use proptest::test_runner::{Config, TestRng, TestRunner};
 use row_core::{HistogramRowFinder, Instant, RowFinder, RowFinderConfig};
 use std::cell::Cell;
 use support::{Lane, World};
@@ -56,11 +61,14 @@ fn recover(lane: &Lane, seed: u64) -> (f32, f32, f32) {
 fn recovers_the_rows_in_at_least_95_percent_of_cases() {
     let cases = 400u32;
     let ok = Cell::new(0u32);
-    let mut runner = TestRunner::new(Config {
+    let config = Config {
         cases,
         failure_persistence: None,
         ..Config::default()
-    });
+    };
+    // A fixed generator: the same 400 lanes every time.
+    let rng = TestRng::deterministic_rng(config.rng_algorithm);
+    let mut runner = TestRunner::new_with_rng(config, rng);
     runner
         .run(&lanes(), |(lane, seed)| {
             let (el, er, eh) = recover(&lane, seed);
@@ -72,8 +80,9 @@ fn recovers_the_rows_in_at_least_95_percent_of_cases() {
         .unwrap();
     let rate = f64::from(ok.get()) / f64::from(cases);
     println!(
-        "pl finder recovered {:.1} % of {cases} synthetic lanes",
-        100.0 * rate
+        "pl finder recovered {:.1} % of {cases} synthetic lanes ({} of {cases})",
+        100.0 * rate,
+        ok.get()
     );
     assert!(rate >= 0.95, "recovered only {:.1} %", 100.0 * rate);
 }
