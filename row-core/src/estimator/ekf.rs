@@ -191,18 +191,34 @@ mod tests {
         }
     }
 
-    /// One predict + update by hand.
+    /// `e` agrees with `x` and `p` to a relative 1e-6: each state component
+    /// relative to the state's size, each covariance entry relative to
+    /// `√(P_ii P_jj)`.
+    fn assert_close(e: &RowEstimate, x: [f64; 3], p: [[f64; 3]; 3]) {
+        let got = [e.state.d_left, e.state.d_right, e.state.heading];
+        let size = libm::sqrt(x.iter().map(|v| v * v).sum::<f64>());
+        for i in 0..3 {
+            let err = (f64::from(got[i]) - x[i]).abs();
+            assert!(err <= 1e-6 * size, "x[{i}]: {} vs {} ({e:?})", got[i], x[i]);
+            for j in 0..3 {
+                let scale = libm::sqrt(p[i][i] * p[j][j]);
+                let err = (f64::from(e.covariance[i][j]) - p[i][j]).abs();
+                assert!(err <= 1e-6 * scale, "P[{i}][{j}]: {e:?} vs {}", p[i][j]);
+            }
+        }
+    }
+
+    /// One predict + update, against the exact result.
     ///
     /// x = (0.4, 0.35, 0.1), P = diag(0.04, 0.04, 0.07), v = 0.7, ω = 0.2,
     /// dt = 0.025 (so Q is added once):
-    /// sin 0.1 = 0.0998334, cos 0.1 = 0.9950042;
-    /// x⁻ = (0.4 - 0.0017471, 0.35 + 0.0017471, 0.105) = (0.3982529, 0.3517471, 0.105);
-    /// F₁₃ = -0.0174126, F₂₃ = +0.0174126;
-    /// P⁻₁₁ = 0.04 + 0.07·0.0174126² + 0.001 = 0.0410212, P⁻₁₂ = -0.0000212,
-    /// P⁻₁₃ = -0.0012189, P⁻₃₃ = 0.08.
-    /// Update with z = (0.42, 0.33, 0.0), R = diag(0.05, 0.05, 0.5): the heading
-    /// gain is P⁻₃₃/(P⁻₃₃+0.5) ≈ 0.1379 (the small cross terms change it by < 1e-3),
-    /// so φ⁺ ≈ 0.105 - 0.1379·0.105 ≈ 0.0905; the d gains ≈ 0.0410/0.0910 ≈ 0.4507.
+    /// x⁻ = (0.4 − 0.7·sin 0.1·0.025, 0.35 + …, 0.105), F₁₃ = −0.7·cos 0.1·0.025
+    /// = −F₂₃, P⁻ = F P Fᵀ + Q. Then z = (0.42, 0.33, 0.0) with
+    /// R = diag(0.05, 0.05, 0.5): S = P⁻ + R, K = P⁻ S⁻¹, x⁺ = x⁻ + K (z − x⁻),
+    /// P⁺ = (I − K) P⁻ (I − K)ᵀ + K R Kᵀ. The figures below are those
+    /// equations evaluated in f64 from the same (f32) inputs, as
+    /// `tests/ekf_exact.rs` does; the cross terms of P⁻ make the heading gain
+    /// differ from the scalar P⁻₃₃ / (P⁻₃₃ + R₃₃) (which would give 0.0905).
     #[test]
     fn hand_computed_predict_and_update() {
         let mut ekf = Ekf::new(
@@ -215,23 +231,26 @@ mod tests {
         )
         .unwrap();
         ekf.predict(0.7, 0.2, 0.025).unwrap();
-        let e = ekf.estimate();
-        assert!((e.state.d_left - 0.398_252_9).abs() < 1e-6, "{e:?}");
-        assert!((e.state.d_right - 0.351_747_1).abs() < 1e-6);
-        assert!((e.state.heading - 0.105).abs() < 1e-6);
-        assert!((e.covariance[0][0] - 0.041_021_2).abs() < 1e-6);
-        assert!((e.covariance[0][1] + 0.000_021_2).abs() < 1e-6);
-        assert!((e.covariance[0][2] + 0.001_218_9).abs() < 1e-6);
-        assert!((e.covariance[2][2] - 0.08).abs() < 1e-6);
+        assert_close(
+            &ekf.estimate(),
+            [0.398_252_921_1, 0.351_747_078_9, 0.105_000_001_6],
+            [
+                [0.041_021_223_0, -0.000_021_223_839, -0.001_218_880_10],
+                [-0.000_021_223_839, 0.041_021_223_0, 0.001_218_880_10],
+                [-0.001_218_880_10, 0.001_218_880_10, 0.080_000_000_1],
+            ],
+        );
 
         ekf.update(&measurement(0.42, 0.33, 0.0)).unwrap();
-        let e = ekf.estimate();
-        assert!((e.state.heading - 0.0905).abs() < 1e-3, "{e:?}");
-        let gain = 0.041_021_2 / (0.041_021_2 + 0.05);
-        let expect_left = 0.398_252_9 + gain * (0.42 - 0.398_252_9);
-        assert!((e.state.d_left - expect_left).abs() < 2e-3, "{e:?}");
-        // Variance shrinks after a measurement.
-        assert!(e.covariance[0][0] < 0.041 && e.covariance[2][2] < 0.08);
+        assert_close(
+            &ekf.estimate(),
+            [0.408_177_140_1, 0.341_822_859_9, 0.090_020_324_4],
+            [
+                [0.022_533_104_2, -0.000_005_631_774_5, -0.000_577_103_255],
+                [-0.000_005_631_774_5, 0.022_533_104_2, 0.000_577_103_255],
+                [-0.000_577_103_255, 0.000_577_103_255, 0.068_941_261_4],
+            ],
+        );
     }
 
     #[test]
