@@ -1,27 +1,55 @@
-//! Writes the fuzz seed corpora (ignored by default; run with
-//! `cargo test -p row-linux --test fuzz_seeds -- --ignored`):
+//! The generators of the fuzz seed corpora:
 //! - `fuzz/corpus/scip_decode/seed-*`: the replies of the virtual UST-10LX to a
 //!   client's start-up sequence and a few streamed scans, captured on loopback;
 //! - `fuzz/corpus/field_file/seed-*`: every built-in scenario as a field file,
-//!   and the example field files.
+//!   and the example field files;
+//! - `fuzz/corpus/scan_pipeline/seed-*`: framed simulated scans and motion
+//!   samples (straight, cluttered, a gap, the production curve).
+//!
+//! As ordinary tests they write into a temporary directory and check what they
+//! wrote, so the generators keep working; the source tree is left alone. To
+//! refresh the checked-in corpora (after a change to the SCIP replies, the
+//! field-file format or the scenarios), set `ROWFOLLOW_REGENERATE=1`, which is
+//! what `scripts/regenerate-fixtures.sh fuzz-seeds` does.
 
 use std::io::{Read, Write};
 use std::net::TcpStream;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use row_linux::scip::{emulator, reply_len, EmulatorConfig, TestPattern};
 
-fn corpus(target: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../fuzz/corpus")
-        .join(target);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// Where a generator writes: the checked-in corpus when regenerating, else a
+/// temporary directory removed at the end of the test.
+struct Corpus {
+    dir: PathBuf,
+    _temp: Option<tempfile::TempDir>,
+}
+
+impl Corpus {
+    fn path(&self) -> &Path {
+        &self.dir
+    }
+}
+
+fn corpus(target: &str) -> Corpus {
+    if std::env::var("ROWFOLLOW_REGENERATE").is_ok_and(|v| v == "1") {
+        let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../fuzz/corpus")
+            .join(target);
+        std::fs::create_dir_all(&dir).unwrap();
+        println!("writing {}", dir.display());
+        Corpus { dir, _temp: None }
+    } else {
+        let temp = tempfile::tempdir().unwrap();
+        Corpus {
+            dir: temp.path().to_path_buf(),
+            _temp: Some(temp),
+        }
+    }
 }
 
 #[test]
-#[ignore = "writes the fuzz seed corpora"]
 fn write_scip_seeds() {
     let emu = emulator::start(
         EmulatorConfig::new("127.0.0.1:0".parse().unwrap()),
@@ -44,7 +72,8 @@ fn write_scip_seeds() {
         }
     }
     emu.stop();
-    let dir = corpus("scip_decode");
+    let out = corpus("scip_decode");
+    let dir = out.path();
     let mut rest = bytes.as_slice();
     let mut k = 0;
     while let Some(n) = reply_len(rest) {
@@ -58,30 +87,42 @@ fn write_scip_seeds() {
 }
 
 #[test]
-#[ignore = "writes the fuzz seed corpora"]
 fn write_field_file_seeds() {
-    let dir = corpus("field_file");
+    let out = corpus("field_file");
+    let dir = out.path();
     for spec in row_sim::paper_suite()
         .into_iter()
         .take(row_sim::SCENARIOS.len())
     {
         let text = toml::to_string(&spec).unwrap();
-        std::fs::write(dir.join(format!("seed-{}.toml", spec.name)), text).unwrap();
+        let path = dir.join(format!("seed-{}.toml", spec.name));
+        std::fs::write(&path, text).unwrap();
+        // Each seed reads back as the scenario it was written from.
+        let back = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(
+            row_sim::FieldSpec::from_toml_str(&back).unwrap(),
+            spec,
+            "{}",
+            path.display()
+        );
     }
     let examples = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/fields");
+    let mut copied = 0;
     for entry in std::fs::read_dir(examples).unwrap() {
         let p = entry.unwrap().path();
         let name = p.file_name().unwrap().to_string_lossy().to_string();
         std::fs::copy(&p, dir.join(format!("seed-example-{name}"))).unwrap();
+        copied += 1;
     }
+    assert!(copied > 0, "no example field files found");
 }
 
 #[test]
-#[ignore = "writes the fuzz seed corpora"]
 fn write_scan_pipeline_seeds() {
     use row_linux::scip::ScanSource;
     use row_linux::sim_scans::{Carrier, FieldScanSource};
-    let dir = corpus("scan_pipeline");
+    let out = corpus("scan_pipeline");
+    let dir = out.path();
     for (name, start) in [
         ("lane-a", 50.0),
         ("cluttered-f", 50.0),
@@ -99,6 +140,8 @@ fn write_scan_pipeline_seeds() {
             bytes.extend_from_slice(&[2, 0, 0]);
             bytes.extend_from_slice(&0.7f32.to_le_bytes());
             source.next_scan(&mut ranges, 25 * k);
+            let returns = ranges.iter().filter(|r| r.is_finite() && **r > 0.0).count();
+            assert!(returns > 200, "{name}, scan {k}: only {returns} returns");
             bytes.push(0);
             bytes.extend_from_slice(&25_000u16.to_le_bytes());
             for r in ranges {
@@ -110,6 +153,8 @@ fn write_scan_pipeline_seeds() {
                 bytes.extend_from_slice(&mm.to_le_bytes());
             }
         }
+        // The lane width, then 20 × (gyro 7 B, speed 7 B, scan 3 + 2 · 1081 B).
+        assert_eq!(bytes.len(), 4 + 20 * (7 + 7 + 3 + 2 * 1081), "{name}");
         std::fs::write(dir.join(format!("seed-{name}")), bytes).unwrap();
     }
 }

@@ -1,11 +1,16 @@
 //! Writes the MCAP that `tests/interop/mcap_interop.py` decodes with the
 //! Python `mcap-ros2-support` package, and the values it must find: every
 //! message, in file order, with its fields (floats as exact f64 values,
-//! non-finite ones as strings). Run by `tests/interop/run.sh`:
+//! non-finite ones as strings). `tests/interop/run.sh` runs it with the
+//! directory to write to:
 //!
 //! ```text
-//! ROWFOLLOW_INTEROP_DIR=target/interop cargo test -p row-linux --test record_interop -- --ignored
+//! ROWFOLLOW_INTEROP_DIR=target/interop cargo test -p row-linux --test record_interop
 //! ```
+//!
+//! Without `ROWFOLLOW_INTEROP_DIR` it writes into a temporary directory, so
+//! that the ordinary test run keeps the writer working without leaving files
+//! behind.
 
 mod record_support;
 
@@ -13,7 +18,7 @@ use std::io::Cursor;
 
 use row_core::PipelineName;
 use row_linux::record::ros_msgs::{
-    Header, Imu, LaserScan, Odometry, Quaternion, RosMessage, TfMessage, Twist, Vector3,
+    Header, Imu, LaserScan, Odometry, Quaternion, RosMessage, StringMsg, TfMessage, Twist, Vector3,
 };
 use row_linux::record::{RecorderOptions, RowEstimateMsg};
 use serde_json::{json, Value};
@@ -123,16 +128,16 @@ fn fields(schema: &str, data: &[u8]) -> Value {
             })
         }
         "std_msgs/msg/Header" => header(&<Header as RosMessage>::decode(data).unwrap()),
+        "std_msgs/msg/String" => json!({ "data": StringMsg::decode(data).unwrap().data }),
         other => panic!("unexpected schema {other}"),
     }
 }
 
 #[test]
-#[ignore = "writes files for tests/interop/run.sh"]
 fn write_interop_recording() {
-    let dir = std::path::PathBuf::from(
-        std::env::var("ROWFOLLOW_INTEROP_DIR").unwrap_or_else(|_| "target/interop".into()),
-    );
+    let temp = tempfile::tempdir().unwrap();
+    let dir = std::env::var_os("ROWFOLLOW_INTEROP_DIR")
+        .map_or_else(|| temp.path().to_path_buf(), std::path::PathBuf::from);
     std::fs::create_dir_all(&dir).unwrap();
     let (_, out) = record_support::record_sim_run(
         Cursor::new(Vec::new()),
@@ -172,5 +177,11 @@ fn write_interop_recording() {
         serde_json::to_string(&expected).unwrap(),
     )
     .unwrap();
+    // What was written reads back.
+    let written = std::fs::read(dir.join("ours.mcap")).unwrap();
+    assert_eq!(written, bytes);
+    let text = std::fs::read_to_string(dir.join("ours.expected.json")).unwrap();
+    let back: Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(back.as_array().map(Vec::len), Some(expected.len()));
     println!("wrote {} messages to {}", expected.len(), dir.display());
 }

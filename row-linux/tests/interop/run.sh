@@ -45,7 +45,7 @@ replay_python_bag() {
 
 decode_our_recording() {
   ROWFOLLOW_INTEROP_DIR="$OUT" cargo test --quiet -p row-linux --test record_interop \
-    -- --ignored >/dev/null &&
+    write_interop_recording >/dev/null &&
     "$PY" "$SCRIPT" check-ours "$OUT/ours.mcap" "$OUT/ours.expected.json"
 }
 
