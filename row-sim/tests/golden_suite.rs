@@ -11,12 +11,12 @@
 //! When a change is meant to move them, regenerate the file deliberately:
 //!
 //! ```text
-//! ROWFOLLOW_BLESS=1 cargo test -p row-sim --test golden_suite
+//! ROWFOLLOW_REGENERATE=1 cargo test -p row-sim --test golden_suite
 //! ```
 //!
-//! (or `scripts/regenerate-fixtures.sh`), and commit it with the change.
+//! (or `scripts/regenerate-fixtures.sh golden`), and commit it with the change.
 //!
-//! Whether blessing or not, the suite must also show the filter's benefit
+//! Whether regenerating or not, the suite must also show the filter's benefit
 //! where the reference paper reports it (all of these fields): summed over
 //! the suite, `pl-ekf` needs no more interventions than `pl` and drives at
 //! least as far per intervention.
@@ -29,7 +29,7 @@ use row_sim::{
 use serde_json::Value;
 
 /// Set to `1` to rewrite the golden file instead of comparing with it.
-const BLESS_VAR: &str = "ROWFOLLOW_BLESS";
+const REGENERATE_VAR: &str = "ROWFOLLOW_REGENERATE";
 const SEEDS: u64 = 2;
 
 fn golden_path() -> PathBuf {
@@ -200,7 +200,7 @@ fn small_suite_matches_the_golden_results() {
     );
 
     let path = golden_path();
-    if std::env::var(BLESS_VAR).is_ok_and(|v| v == "1") {
+    if std::env::var(REGENERATE_VAR).is_ok_and(|v| v == "1") {
         let text = serde_json::to_string_pretty(&actual).unwrap() + "\n";
         std::fs::create_dir_all(path.parent().unwrap()).unwrap();
         std::fs::write(&path, text).unwrap();
@@ -209,7 +209,7 @@ fn small_suite_matches_the_golden_results() {
     }
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
         panic!(
-            "cannot read {}: {e}; create it with {BLESS_VAR}=1",
+            "cannot read {}: {e}; create it with {REGENERATE_VAR}=1",
             path.display()
         )
     });
@@ -228,7 +228,7 @@ fn small_suite_matches_the_golden_results() {
         changed.dedup();
         panic!(
             "the small suite no longer gives the golden results ({} differences; runs changed: {}):\n{}\n\
-             if the change is intended, regenerate with {BLESS_VAR}=1 and commit {}",
+             if the change is intended, regenerate with {REGENERATE_VAR}=1 and commit {}",
             lines.len(),
             changed.join(", "),
             lines.iter().take(40).cloned().collect::<Vec<_>>().join("\n"),
