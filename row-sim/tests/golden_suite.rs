@@ -16,10 +16,13 @@
 //!
 //! (or `scripts/regenerate-fixtures.sh golden`), and commit it with the change.
 //!
-//! Whether regenerating or not, the suite must also show the filter's benefit
-//! where the reference paper reports it (all of these fields): summed over
-//! the suite, `pl-ekf` needs no more interventions than `pl` and drives at
-//! least as far per intervention.
+//! Whether regenerating or not, the suite must also show the filter's benefit,
+//! which the reference paper reports in all of these fields: summed over the
+//! suite, and in the production field and in ES 1 alone, `pl-ekf` needs no
+//! more interventions than `pl` and drives at least as far per intervention.
+//!
+//! Twenty runs take a few seconds with the workspace's test profile
+//! (`opt-level = 1`); unoptimised they take over a minute.
 
 use std::path::PathBuf;
 
@@ -161,19 +164,22 @@ fn small_suite_matches_the_golden_results() {
     );
     let actual = serde_json::json!({ "results": results });
 
-    // The filter's benefit, checked before anything is written: on the
-    // research-farm lanes together, in the production field, in ES 1, and
-    // over the whole suite.
-    let groups: [(&str, &[&str]); 4] = [
-        ("research farm", &["lane-b", "sparse-d", "cluttered-f"]),
-        ("production", &["production"]),
-        ("es1", &["es1"]),
+    // The filter's benefit, checked before anything is written: over the
+    // whole suite, in the production field and in ES 1. The research-farm
+    // lanes are printed too, but a 260 m sample holds one or two interventions
+    // per pipeline there, too few to rank the pipelines on their own.
+    let all: &[&str] = &["lane-b", "sparse-d", "cluttered-f", "production", "es1"];
+    let groups: [(&str, &[&str], bool); 4] = [
+        ("whole suite", all, true),
+        ("production", &["production"], true),
+        ("es1", &["es1"], true),
         (
-            "whole suite",
-            &["lane-b", "sparse-d", "cluttered-f", "production", "es1"],
+            "research farm",
+            &["lane-b", "sparse-d", "cluttered-f"],
+            false,
         ),
     ];
-    for (group, scenarios) in groups {
+    for (group, scenarios, checked) in groups {
         let pl = aggregate(&results, scenarios, "pl");
         let ekf = aggregate(&results, scenarios, "pl-ekf");
         println!(
@@ -185,6 +191,9 @@ fn small_suite_matches_the_golden_results() {
             ekf.interventions,
             ekf.per_intervention()
         );
+        if !checked {
+            continue;
+        }
         assert!(
             ekf.interventions <= pl.interventions,
             "{group}: pl-ekf needed more interventions than pl: {ekf:?} vs {pl:?}"
@@ -195,7 +204,7 @@ fn small_suite_matches_the_golden_results() {
         );
     }
     assert!(
-        aggregate(&results, groups[3].1, "pl").interventions > 0,
+        aggregate(&results, all, "pl").interventions >= 5,
         "the small suite must be hard enough for pl to need help, or it guards nothing"
     );
 
