@@ -1,8 +1,8 @@
 //! Golden results of a small deterministic suite: shortened versions of five
 //! paper scenarios (lane B with its first gaps, the sparse border lane D,
 //! cluttered lane F, the production field with its curve moved near the
-//! start, ES 1 with its plot alleys) × seeds 0 and 1 × pipelines `pl` and
-//! `pl-ekf`.
+//! start, ES 1 with its plot alleys) and lane B again at 5 Hz, × seeds 0 and
+//! 1 × pipelines `pl` and `pl-ekf`.
 //!
 //! The results, in the structure `row-follow trial --json` writes, are kept in
 //! `tests/golden/suite.json` and must come out the same: any change to the
@@ -21,7 +21,7 @@
 //! suite, and in the production field and in ES 1 alone, `pl-ekf` needs no
 //! more interventions than `pl` and drives at least as far per intervention.
 //!
-//! Twenty runs take a few seconds with the workspace's test profile
+//! The 24 runs take a few seconds with the workspace's test profile
 //! (`opt-level = 1`); unoptimised they take over a minute.
 
 use std::path::PathBuf;
@@ -57,7 +57,11 @@ fn small_suite() -> Vec<FieldSpec> {
     }
     let mut es1 = suite::es1();
     es1.length = 40.0; // seven 5 m plots with 0.5 m alleys
-    vec![lane_b, sparse_d, cluttered_f, production, es1]
+                       // Lane B again with the LiDAR at 5 Hz, where the unfiltered heading
+                       // suffers most from the slow updates.
+    let mut lane_b_5hz = lane_b.clone();
+    lane_b_5hz.lidar.rate = 5.0;
+    vec![lane_b, sparse_d, cluttered_f, production, es1, lane_b_5hz]
 }
 
 fn run_small_suite() -> Vec<RunResult> {
@@ -166,7 +170,7 @@ fn small_suite_matches_the_golden_results() {
 
     // The filter's benefit, checked before anything is written: over the
     // whole suite, in the production field and in ES 1. The research-farm
-    // lanes are printed too, but a 260 m sample holds one or two interventions
+    // lanes are printed too, but a sample of this size holds a few interventions
     // per pipeline there, too few to rank the pipelines on their own.
     let all: &[&str] = &["lane-b", "sparse-d", "cluttered-f", "production", "es1"];
     let groups: [(&str, &[&str], bool); 4] = [
