@@ -120,8 +120,9 @@ fn diff(path: &str, expected: &Value, actual: &Value, out: &mut Vec<String>) {
 fn label(results: &Value, k: usize) -> String {
     let r = &results["results"][k];
     format!(
-        "{} {} seed {}",
+        "{} {} Hz {} seed {}",
         r["scenario"].as_str().unwrap_or("?"),
+        r["rate_hz"],
         r["pipeline"].as_str().unwrap_or("?"),
         r["seed"]
     )
