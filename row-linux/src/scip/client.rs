@@ -40,7 +40,7 @@ use std::time::Duration;
 use row_core::{BeamGeometry, Instant, Scan, SensorStamp};
 
 use super::codec::{reply_len, Reply, ScanReply};
-use super::command::{Command, StepRange};
+use super::command::{Command, CommandVecExt, StepRange};
 use super::error::DecodeError;
 use super::params::SensorParams;
 use super::status::{Status, StatusError};

@@ -1,375 +1,35 @@
-//! SCIP 2.0 commands: building the line a host sends, and parsing one (which
-//! the emulator does, and which reads the echo of a streamed scan).
-//!
-//! A command line is the command code, its fixed-width decimal parameters, an
-//! optional string tag of at most 16 characters, and LF. Parsing never panics:
-//! any bytes give a [`Command`] or a [`CommandError`] that names the status a
-//! sensor would answer with.
+//! SCIP 2.0 commands (see [`row_scip::command`]), with [`CommandVecExt`]
+//! appending command lines to a `Vec<u8>`.
 
-use super::status::{CommandFault, StatusError};
+pub use row_scip::command::*;
 
-/// Longest string tag a command may carry, characters.
-pub const MAX_TAG_LEN: usize = 16;
+use super::emit::append;
+use row_scip::EmitError;
 
-/// A span of steps and how many adjacent steps are merged into one value.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct StepRange {
-    /// First step (0 ..= 9999).
-    pub start: u16,
-    /// Last step, inclusive (`start` ..= 9999).
-    pub end: u16,
-    /// Steps merged into one value (0 ..= 99; 0 and 1 both mean none).
-    pub cluster: u8,
-}
-
-impl StepRange {
-    /// Number of values a reply carries for this range: `ceil((end - start + 1)
-    /// / cluster)`, or 0 if `end < start`.
-    pub fn values(&self) -> usize {
-        let steps = usize::from(self.end)
-            .checked_sub(usize::from(self.start))
-            .map_or(0, |d| d + 1);
-        let cluster = usize::from(self.cluster.max(1));
-        steps.div_ceil(cluster)
-    }
-}
-
-/// Time-adjust control codes of `TM`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum TimeControl {
-    /// `TM0`: enter time-adjust mode (the laser goes off).
-    Enter,
-    /// `TM1`: read the sensor's 24-bit millisecond clock.
-    Read,
-    /// `TM2`: leave time-adjust mode.
-    Leave,
-}
-
-/// One SCIP 2.0 command.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Command {
-    /// A bare LF: the sensor answers with an empty line. Clears a half-sent
-    /// command from the sensor's input.
-    Empty,
-    /// `MD` (ranges) or `ME` (ranges and intensities): stream scans.
-    Stream {
-        /// `ME` if true, `MD` if false.
-        intensity: bool,
-        /// Steps to measure.
-        range: StepRange,
-        /// Scans skipped between two sent (0 ..= 9).
-        interval: u8,
-        /// Scans to send (1 ..= 99), 0 for forever. In the echo of a streamed
-        /// scan this field carries the scans remaining.
-        count: u8,
-    },
-    /// `GD` (ranges) or `GE` (ranges and intensities): one scan; needs `BM`.
-    Single {
-        /// `GE` if true, `GD` if false.
-        intensity: bool,
-        /// Steps to measure.
-        range: StepRange,
-    },
-    /// `BM`: laser on.
-    LaserOn,
-    /// `QT`: stop streaming, laser off.
-    Quit,
-    /// `RS`: reset all settings.
-    Reset,
-    /// `RT`: partial reset (UST series).
-    PartialReset,
-    /// `TM0`/`TM1`/`TM2`: time adjustment.
-    Time(TimeControl),
-    /// `VV`: version information.
-    Version,
-    /// `PP`: sensor parameters.
-    Parameters,
-    /// `II`: sensor state.
-    Info,
-    /// `%ST` (UST series): sensor state.
-    UstState,
-}
-
-/// A parameter of a command does not fit its fixed decimal width, so the
-/// command cannot be written.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct ParameterOutOfRange {
-    /// Name of the parameter.
-    pub name: &'static str,
-    /// Its value.
-    pub value: u32,
-}
-
-impl core::fmt::Display for ParameterOutOfRange {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(
-            f,
-            "command parameter {} = {} is out of range",
-            self.name, self.value
-        )
-    }
-}
-
-impl std::error::Error for ParameterOutOfRange {}
-
-/// Why a command line was refused, with the status a sensor answers.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum CommandError {
-    /// Unknown command code: status `0E`.
-    Undefined,
-    /// Too few (or too many) parameter characters: status `0C`.
-    WrongLength,
-    /// A parameter is not decimal digits, or out of range: status `01`–`07`
-    /// (the number), as the command defines.
-    Parameter(u8),
-    /// The string tag is longer than 16 characters: status `0G`.
-    TagTooLong,
-    /// The string tag has a control or non-ASCII character: status `0H`.
-    TagInvalid,
-}
-
-impl CommandError {
-    /// The status a sensor replies with.
-    pub fn status(self) -> StatusError {
-        match self {
-            CommandError::Undefined => StatusError::Command(CommandFault::UndefinedCommand),
-            CommandError::WrongLength => StatusError::Command(CommandFault::MissingParameters),
-            CommandError::Parameter(n) => StatusError::Parameter(n),
-            CommandError::TagTooLong => StatusError::Command(CommandFault::TagTooLong),
-            CommandError::TagInvalid => StatusError::Command(CommandFault::TagInvalid),
-        }
-    }
-}
-
-impl core::fmt::Display for CommandError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(f, "command refused with status {}", self.status())
-    }
-}
-
-impl std::error::Error for CommandError {}
-
-/// A parsed command line.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct ParsedCommand<'a> {
-    /// The command.
-    pub command: Command,
-    /// Its string tag (after `;`), empty if none.
-    pub tag: &'a [u8],
-}
-
-fn push_decimal(
-    out: &mut Vec<u8>,
-    value: u32,
-    digits: u32,
-    name: &'static str,
-) -> Result<(), ParameterOutOfRange> {
-    if value >= 10u32.pow(digits) {
-        return Err(ParameterOutOfRange { name, value });
-    }
-    for k in (0..digits).rev() {
-        // A decimal digit, so the cast is exact.
-        out.push(b'0' + ((value / 10u32.pow(k)) % 10) as u8);
-    }
-    Ok(())
-}
-
-fn parse_decimal(digits: &[u8]) -> Option<u32> {
-    if digits.is_empty() {
-        return None;
-    }
-    digits.iter().try_fold(0u32, |acc, d| {
-        if !d.is_ascii_digit() {
-            return None;
-        }
-        acc.checked_mul(10)?.checked_add(u32::from(d - b'0'))
-    })
-}
-
-impl Command {
+/// Writing a [`Command`] line at the end of a `Vec<u8>`.
+pub trait CommandVecExt {
     /// Appends the command line, without tag, ending in LF.
-    pub fn emit(&self, out: &mut Vec<u8>) -> Result<(), ParameterOutOfRange> {
-        self.emit_tagged(b"", out)
-    }
+    fn emit(&self, out: &mut Vec<u8>) -> Result<(), ParameterOutOfRange>;
 
     /// Appends the command line with the string tag `tag` (`;tag`, left out if
     /// empty), ending in LF. Fails, appending nothing, if a parameter does not
     /// fit or the tag is longer than 16 characters or not printable ASCII.
-    pub fn emit_tagged(&self, tag: &[u8], out: &mut Vec<u8>) -> Result<(), ParameterOutOfRange> {
-        if tag.len() > MAX_TAG_LEN || !tag.iter().all(|c| c.is_ascii_graphic() || *c == b' ') {
-            return Err(ParameterOutOfRange {
-                name: "tag",
-                value: u32::try_from(tag.len()).unwrap_or(u32::MAX),
-            });
-        }
-        let mark = out.len();
-        let result = self.emit_body(out);
-        if result.is_err() {
-            out.truncate(mark);
-            return result;
-        }
-        if !tag.is_empty() {
-            out.push(b';');
-            out.extend_from_slice(tag);
-        }
-        out.push(b'\n');
-        Ok(())
+    fn emit_tagged(&self, tag: &[u8], out: &mut Vec<u8>) -> Result<(), ParameterOutOfRange>;
+}
+
+impl CommandVecExt for Command {
+    fn emit(&self, out: &mut Vec<u8>) -> Result<(), ParameterOutOfRange> {
+        self.emit_tagged(b"", out)
     }
 
-    fn emit_body(&self, out: &mut Vec<u8>) -> Result<(), ParameterOutOfRange> {
-        let range = |out: &mut Vec<u8>, r: &StepRange| {
-            push_decimal(out, r.start.into(), 4, "start step")?;
-            push_decimal(out, r.end.into(), 4, "end step")?;
-            push_decimal(out, r.cluster.into(), 2, "cluster count")
-        };
-        match self {
-            Command::Empty => {}
-            Command::Stream {
-                intensity,
-                range: r,
-                interval,
-                count,
-            } => {
-                out.extend_from_slice(if *intensity { b"ME" } else { b"MD" });
-                range(out, r)?;
-                push_decimal(out, (*interval).into(), 1, "scan interval")?;
-                push_decimal(out, (*count).into(), 2, "number of scans")?;
-            }
-            Command::Single {
-                intensity,
-                range: r,
-            } => {
-                out.extend_from_slice(if *intensity { b"GE" } else { b"GD" });
-                range(out, r)?;
-            }
-            Command::LaserOn => out.extend_from_slice(b"BM"),
-            Command::Quit => out.extend_from_slice(b"QT"),
-            Command::Reset => out.extend_from_slice(b"RS"),
-            Command::PartialReset => out.extend_from_slice(b"RT"),
-            Command::Time(TimeControl::Enter) => out.extend_from_slice(b"TM0"),
-            Command::Time(TimeControl::Read) => out.extend_from_slice(b"TM1"),
-            Command::Time(TimeControl::Leave) => out.extend_from_slice(b"TM2"),
-            Command::Version => out.extend_from_slice(b"VV"),
-            Command::Parameters => out.extend_from_slice(b"PP"),
-            Command::Info => out.extend_from_slice(b"II"),
-            Command::UstState => out.extend_from_slice(b"%ST"),
+    fn emit_tagged(&self, tag: &[u8], out: &mut Vec<u8>) -> Result<(), ParameterOutOfRange> {
+        let len = self.line_len(tag)?;
+        match append(out, len, |w| self.emit_line(tag, w)) {
+            Ok(()) => Ok(()),
+            Err(EmitError::Parameter(p)) => Err(p),
+            // line_len() checked the parameters and sized the buffer.
+            Err(_) => Ok(()),
         }
-        Ok(())
-    }
-
-    /// Parses one command line, without its line ending (LF, CR or CRLF).
-    ///
-    /// An empty line is [`Command::Empty`]. The string tag is what follows the
-    /// first `;`. Parameter faults get the status numbers of the `MD`/`GD`
-    /// specification: `01` start, `02` end, `03` cluster not numeric, `04` end
-    /// step beyond `max_step`, `05` end before start, `06` interval and `07`
-    /// number of scans not numeric; `TM` with another control code gets `01`.
-    pub fn parse(line: &[u8], max_step: u16) -> Result<ParsedCommand<'_>, CommandError> {
-        let (body, tag) = match line.iter().position(|c| *c == b';') {
-            Some(i) => (
-                line.get(..i).unwrap_or(&[]),
-                line.get(i + 1..).unwrap_or(&[]),
-            ),
-            None => (line, &[][..]),
-        };
-        if tag.len() > MAX_TAG_LEN {
-            return Err(CommandError::TagTooLong);
-        }
-        if !tag.iter().all(|c| c.is_ascii_graphic() || *c == b' ') {
-            return Err(CommandError::TagInvalid);
-        }
-        let command = Self::parse_body(body, max_step)?;
-        Ok(ParsedCommand { command, tag })
-    }
-
-    fn parse_body(body: &[u8], max_step: u16) -> Result<Command, CommandError> {
-        let exact = |cmd: Command| {
-            if body.len() == 2 {
-                Ok(cmd)
-            } else {
-                Err(CommandError::WrongLength)
-            }
-        };
-        match body.get(..2) {
-            None if body.is_empty() => Ok(Command::Empty),
-            None => Err(CommandError::Undefined),
-            Some(b"MD") | Some(b"ME") => {
-                let intensity = body.get(1) == Some(&b'E');
-                let params = body.get(2..).unwrap_or(&[]);
-                if params.len() != 13 {
-                    return Err(CommandError::WrongLength);
-                }
-                let range = Self::parse_range(params, max_step)?;
-                let field = |a: usize, b: usize, n: u8| {
-                    params
-                        .get(a..b)
-                        .and_then(parse_decimal)
-                        .ok_or(CommandError::Parameter(n))
-                };
-                let interval = field(10, 11, 6)?;
-                let count = field(11, 13, 7)?;
-                Ok(Command::Stream {
-                    intensity,
-                    range,
-                    // One and two decimal digits: both fit in a u8.
-                    interval: u8::try_from(interval).map_err(|_| CommandError::Parameter(6))?,
-                    count: u8::try_from(count).map_err(|_| CommandError::Parameter(7))?,
-                })
-            }
-            Some(b"GD") | Some(b"GE") => {
-                let intensity = body.get(1) == Some(&b'E');
-                let params = body.get(2..).unwrap_or(&[]);
-                if params.len() != 10 {
-                    return Err(CommandError::WrongLength);
-                }
-                let range = Self::parse_range(params, max_step)?;
-                Ok(Command::Single { intensity, range })
-            }
-            Some(b"BM") => exact(Command::LaserOn),
-            Some(b"QT") => exact(Command::Quit),
-            Some(b"RS") => exact(Command::Reset),
-            Some(b"RT") => exact(Command::PartialReset),
-            Some(b"VV") => exact(Command::Version),
-            Some(b"PP") => exact(Command::Parameters),
-            Some(b"II") => exact(Command::Info),
-            Some(b"TM") => match body.get(2..) {
-                Some(b"0") => Ok(Command::Time(TimeControl::Enter)),
-                Some(b"1") => Ok(Command::Time(TimeControl::Read)),
-                Some(b"2") => Ok(Command::Time(TimeControl::Leave)),
-                Some([]) | None => Err(CommandError::WrongLength),
-                Some(_) => Err(CommandError::Parameter(1)),
-            },
-            Some(b"%S") if body == b"%ST" => Ok(Command::UstState),
-            Some(_) => Err(CommandError::Undefined),
-        }
-    }
-
-    /// Start (4), end (4), cluster (2) digits at the front of `params`.
-    fn parse_range(params: &[u8], max_step: u16) -> Result<StepRange, CommandError> {
-        let field = |a: usize, b: usize, n: u8| {
-            params
-                .get(a..b)
-                .and_then(parse_decimal)
-                .ok_or(CommandError::Parameter(n))
-        };
-        let start = field(0, 4, 1)?;
-        let end = field(4, 8, 2)?;
-        let cluster = field(8, 10, 3)?;
-        if end > u32::from(max_step) {
-            return Err(CommandError::Parameter(4));
-        }
-        if end < start {
-            return Err(CommandError::Parameter(5));
-        }
-        // Four and two decimal digits: the conversions cannot fail.
-        let start = u16::try_from(start).map_err(|_| CommandError::Parameter(1))?;
-        let end = u16::try_from(end).map_err(|_| CommandError::Parameter(2))?;
-        let cluster = u8::try_from(cluster).map_err(|_| CommandError::Parameter(3))?;
-        Ok(StepRange {
-            start,
-            end,
-            cluster,
-        })
     }
 }
 
@@ -377,143 +37,41 @@ impl Command {
 mod tests {
     use super::*;
 
-    const FULL: StepRange = StepRange {
-        start: 0,
-        end: 1080,
-        cluster: 0,
-    };
-
-    fn line(cmd: Command) -> Vec<u8> {
-        let mut out = Vec::new();
-        cmd.emit(&mut out).unwrap();
-        out
-    }
-
     #[test]
-    fn emits_the_start_up_sequence() {
-        assert_eq!(line(Command::Empty), b"\n");
-        assert_eq!(line(Command::Quit), b"QT\n");
-        assert_eq!(line(Command::Parameters), b"PP\n");
-        assert_eq!(line(Command::LaserOn), b"BM\n");
+    fn appends_lines() {
+        let mut out = b"x".to_vec();
+        Command::Quit.emit(&mut out).unwrap();
+        Command::Version.emit_tagged(b"abc", &mut out).unwrap();
         let md = Command::Stream {
             intensity: false,
-            range: FULL,
+            range: StepRange {
+                start: 0,
+                end: 1080,
+                cluster: 0,
+            },
             interval: 0,
             count: 0,
         };
-        assert_eq!(line(md), b"MD0000108000000\n");
-        let me = Command::Stream {
-            intensity: true,
-            range: StepRange {
-                start: 44,
-                end: 725,
-                cluster: 1,
-            },
-            interval: 2,
-            count: 15,
-        };
-        assert_eq!(line(me), b"ME0044072501215\n");
-        let gd = Command::Single {
-            intensity: false,
-            range: FULL,
-        };
-        assert_eq!(line(gd), b"GD0000108000\n");
-        assert_eq!(line(Command::Time(TimeControl::Read)), b"TM1\n");
-        assert_eq!(line(Command::UstState), b"%ST\n");
-        let mut out = Vec::new();
-        Command::Version.emit_tagged(b"abc", &mut out).unwrap();
-        assert_eq!(out, b"VV;abc\n");
+        md.emit(&mut out).unwrap();
+        assert_eq!(out, b"xQT\nVV;abc\nMD0000108000000\n");
     }
 
     #[test]
-    fn out_of_range_parameters_write_nothing() {
+    fn refusals_append_nothing() {
         let mut out = b"x".to_vec();
         let bad = Command::Stream {
             intensity: false,
-            range: FULL,
+            range: StepRange {
+                start: 0,
+                end: 1080,
+                cluster: 0,
+            },
             interval: 10,
             count: 0,
         };
-        let err = bad.emit(&mut out).unwrap_err();
-        assert_eq!(err.name, "scan interval");
-        assert_eq!(out, b"x");
+        assert_eq!(bad.emit(&mut out).unwrap_err().name, "scan interval");
         assert!(Command::Quit.emit_tagged(&[b'a'; 17], &mut out).is_err());
         assert!(Command::Quit.emit_tagged(b"a\nb", &mut out).is_err());
         assert_eq!(out, b"x");
-    }
-
-    #[test]
-    fn parses_what_it_emits() {
-        let cmds = [
-            Command::Empty,
-            Command::Stream {
-                intensity: true,
-                range: FULL,
-                interval: 9,
-                count: 99,
-            },
-            Command::Single {
-                intensity: true,
-                range: FULL,
-            },
-            Command::LaserOn,
-            Command::Quit,
-            Command::Reset,
-            Command::PartialReset,
-            Command::Time(TimeControl::Enter),
-            Command::Time(TimeControl::Leave),
-            Command::Version,
-            Command::Parameters,
-            Command::Info,
-            Command::UstState,
-        ];
-        for cmd in cmds {
-            let mut out = Vec::new();
-            cmd.emit_tagged(b"t1", &mut out).unwrap();
-            let text = out.strip_suffix(b"\n").unwrap();
-            let parsed = Command::parse(text, 1080).unwrap();
-            assert_eq!(parsed.command, cmd);
-            assert_eq!(parsed.tag, b"t1");
-        }
-    }
-
-    #[test]
-    fn refusals_carry_the_sensor_status() {
-        let err = |l: &[u8]| Command::parse(l, 1080).unwrap_err();
-        assert_eq!(err(b"XX"), CommandError::Undefined);
-        assert_eq!(err(b"X"), CommandError::Undefined);
-        assert_eq!(err(b"MD00001080"), CommandError::WrongLength);
-        assert_eq!(err(b"MDx000108000000"), CommandError::Parameter(1));
-        assert_eq!(err(b"MD0000x08000000"), CommandError::Parameter(2));
-        assert_eq!(err(b"MD000010800x000"), CommandError::Parameter(3));
-        assert_eq!(err(b"MD0000108100000"), CommandError::Parameter(4));
-        assert_eq!(err(b"MD0500010000000"), CommandError::Parameter(5));
-        assert_eq!(err(b"MD0000108000x00"), CommandError::Parameter(6));
-        assert_eq!(err(b"MD000010800000x"), CommandError::Parameter(7));
-        assert_eq!(err(b"GD00001081000"), CommandError::WrongLength);
-        assert_eq!(err(b"BMX"), CommandError::WrongLength);
-        assert_eq!(err(b"TM"), CommandError::WrongLength);
-        assert_eq!(err(b"TM7"), CommandError::Parameter(1));
-        assert_eq!(err(b"QT;12345678901234567"), CommandError::TagTooLong);
-        assert_eq!(err(b"QT;a\x01"), CommandError::TagInvalid);
-        assert_eq!(err(b"%SX"), CommandError::Undefined);
-        assert_eq!(
-            CommandError::Undefined.status().code(),
-            *b"0E",
-            "unknown commands get 0E"
-        );
-    }
-
-    #[test]
-    fn value_counts() {
-        assert_eq!(FULL.values(), 1081);
-        let c3 = StepRange { cluster: 3, ..FULL };
-        assert_eq!(c3.values(), 361);
-        let back = StepRange {
-            start: 5,
-            end: 4,
-            cluster: 1,
-        };
-        assert_eq!(back.values(), 0);
     }
 }

@@ -1,70 +1,92 @@
-//! Writing SCIP 2.0 replies, as a sensor (or the emulator) sends them: echo,
-//! status with checksum, encoded data split into lines of 64 characters each
-//! with its checksum, `KEY:VALUE;c` lines, and the empty terminator line.
+//! Writing SCIP 2.0 replies into a growing `Vec<u8>`, for the emulator: the
+//! emitters of [`row_scip::emit`] (which write into a fixed `&mut [u8]`)
+//! with the buffer sized for them. The bytes are the same.
 //!
 //! Everything is appended to a caller's `Vec<u8>`, which can be reused from
 //! reply to reply. Nothing here can panic.
 
-use super::checksum::checksum;
-use super::codec::{LF, MAX_DATA_CHARS};
-use super::encoding::{encode, encode_value, EncodeOverflow, Width};
-use super::status::Status;
+pub use row_scip::emit::{
+    data_block_len, echo_len, scan_reply_len, simple_reply_len, DataBlock, EmitError, Writer,
+    STATUS_LEN, TIMESTAMP_LEN,
+};
+
+use row_scip::emit as slice;
+use row_scip::encoding::{EncodeOverflow, Width};
+use row_scip::Status;
+
+/// Appends at most `len` bytes written by `f` through a [`Writer`]; if `f`
+/// fails, appends nothing.
+pub(crate) fn append<T>(
+    out: &mut Vec<u8>,
+    len: usize,
+    f: impl FnOnce(&mut Writer<'_>) -> Result<T, EmitError>,
+) -> Result<T, EmitError> {
+    let start = out.len();
+    out.resize(start.saturating_add(len), 0);
+    let (result, written) = match out.get_mut(start..) {
+        Some(tail) => {
+            let mut w = Writer::new(tail);
+            let result = f(&mut w);
+            (result, w.len())
+        }
+        None => (
+            Err(EmitError::BufferFull {
+                needed: len,
+                available: 0,
+            }),
+            0,
+        ),
+    };
+    out.truncate(if result.is_ok() {
+        start + written
+    } else {
+        start
+    });
+    result
+}
 
 /// Appends the echo line: `line` (the command as received, without its line
 /// ending) and LF.
 pub fn emit_echo(out: &mut Vec<u8>, line: &[u8]) {
-    out.extend_from_slice(line);
-    out.push(LF);
+    // Sized exactly, so the write cannot fail.
+    let _ = append(out, echo_len(line.len()), |w| slice::emit_echo(w, line));
 }
 
 /// Appends the status line: two characters, checksum, LF.
 pub fn emit_status(out: &mut Vec<u8>, status: Status) {
-    let code = status.code();
-    out.extend_from_slice(&code);
-    out.push(checksum(&code));
-    out.push(LF);
+    let _ = append(out, STATUS_LEN, |w| slice::emit_status(w, status));
 }
 
 /// Appends the empty line that ends every reply.
 pub fn emit_end(out: &mut Vec<u8>) {
-    out.push(LF);
+    let _ = append(out, 1, slice::emit_end);
 }
 
 /// Appends a whole reply with no data lines: echo, status, terminator.
 pub fn emit_simple_reply(out: &mut Vec<u8>, echo: &[u8], status: Status) {
-    emit_echo(out, echo);
-    emit_status(out, status);
-    emit_end(out);
+    let _ = append(out, simple_reply_len(echo.len()), |w| {
+        slice::emit_simple_reply(w, echo, status)
+    });
 }
 
 /// Appends one data line: `payload`, its checksum, LF.
 pub fn emit_data_line(out: &mut Vec<u8>, payload: &[u8]) {
-    out.extend_from_slice(payload);
-    out.push(checksum(payload));
-    out.push(LF);
+    let _ = append(out, payload.len() + 2, |w| {
+        slice::emit_data_line(w, payload)
+    });
 }
 
 /// Appends a `KEY:VALUE;c` line; the checksum leaves out the `;`.
 pub fn emit_key_value(out: &mut Vec<u8>, key: &[u8], value: &[u8]) {
-    let start = out.len();
-    out.extend_from_slice(key);
-    out.push(b':');
-    out.extend_from_slice(value);
-    let sum = checksum(out.get(start..).unwrap_or(&[]));
-    out.push(b';');
-    out.push(sum);
-    out.push(LF);
+    let _ = append(out, key.len() + value.len() + 4, |w| {
+        slice::emit_key_value(w, key, value)
+    });
 }
 
 /// Appends the time stamp line: the low 24 bits of `stamp_ms` in 4
 /// characters, checksum, LF.
 pub fn emit_timestamp(out: &mut Vec<u8>, stamp_ms: u32) {
-    let start = out.len();
-    // Masked to 24 bits, so it always fits in 4 characters.
-    let _ = encode(stamp_ms & Width::Four.max_value(), Width::Four, out);
-    let sum = checksum(out.get(start..).unwrap_or(&[]));
-    out.push(sum);
-    out.push(LF);
+    let _ = append(out, TIMESTAMP_LEN, |w| slice::emit_timestamp(w, stamp_ms));
 }
 
 /// Writes encoded values as data lines of at most 64 characters, each with
@@ -73,41 +95,35 @@ pub fn emit_timestamp(out: &mut Vec<u8>, stamp_ms: u32) {
 #[derive(Debug)]
 pub struct BlockWriter<'o> {
     out: &'o mut Vec<u8>,
-    line_start: usize,
+    block: DataBlock,
 }
 
 impl<'o> BlockWriter<'o> {
     /// Starts a data block at the end of `out`.
     pub fn new(out: &'o mut Vec<u8>) -> Self {
-        let line_start = out.len();
-        BlockWriter { out, line_start }
+        BlockWriter {
+            out,
+            block: DataBlock::new(),
+        }
     }
 
     /// Appends `value` in `width` characters; fails, appending nothing, if it
     /// does not fit.
     pub fn push(&mut self, value: u32, width: Width) -> Result<(), EncodeOverflow> {
-        let encoded = encode_value(value, width)?;
-        for c in encoded.as_bytes() {
-            self.out.push(*c);
-            if self.out.len() - self.line_start == MAX_DATA_CHARS {
-                self.close_line();
-            }
+        let block = &mut self.block;
+        match append(self.out, DataBlock::MAX_PUSH_LEN, |w| {
+            block.push(w, value, width)
+        }) {
+            Err(EmitError::Overflow(e)) => Err(e),
+            // Room for the longest push was made, so the buffer never fills.
+            _ => Ok(()),
         }
-        Ok(())
-    }
-
-    fn close_line(&mut self) {
-        let sum = checksum(self.out.get(self.line_start..).unwrap_or(&[]));
-        self.out.push(sum);
-        self.out.push(LF);
-        self.line_start = self.out.len();
     }
 
     /// Closes the last, partly filled line (if any).
     pub fn finish(mut self) {
-        if self.out.len() > self.line_start {
-            self.close_line();
-        }
+        let block = &mut self.block;
+        let _ = append(self.out, 2, |w| block.finish(w));
     }
 }
 
@@ -152,7 +168,7 @@ pub fn emit_scan<R, I>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scip::codec::{Reply, ScanReply};
+    use row_scip::codec::{Reply, ScanReply, LF};
 
     #[test]
     fn status_lines() {
@@ -166,9 +182,9 @@ mod tests {
 
     #[test]
     fn key_value_line() {
-        let mut out = Vec::new();
+        let mut out = b"x".to_vec();
         emit_key_value(&mut out, b"DMIN", b"20");
-        assert_eq!(out, b"DMIN:20;4\n");
+        assert_eq!(out, b"xDMIN:20;4\n");
     }
 
     #[test]
@@ -195,12 +211,49 @@ mod tests {
     }
 
     #[test]
+    fn same_bytes_as_the_slice_emitter() {
+        let ranges: Vec<u32> = (0..1081).map(|i| 20 + i * 27).collect();
+        let intensities: Vec<u32> = (0..1081).map(|i| i * 3).collect();
+        for with_intensities in [false, true] {
+            let echo: &[u8] = if with_intensities {
+                b"ME0000108000000"
+            } else {
+                b"MD0000108000000"
+            };
+            let mut grown = b"prefix".to_vec();
+            emit_scan(
+                &mut grown,
+                echo,
+                Status::Data,
+                0xABCDE,
+                ranges.iter().copied(),
+                with_intensities.then_some(intensities.iter().copied()),
+            );
+            let mut fixed = vec![0u8; scan_reply_len(echo.len(), 1081, with_intensities)];
+            let mut w = Writer::new(&mut fixed);
+            slice::emit_scan(
+                &mut w,
+                echo,
+                Status::Data,
+                0xABCDE,
+                ranges.iter().copied(),
+                with_intensities.then_some(intensities.iter().copied()),
+            )
+            .unwrap();
+            assert_eq!(w.remaining(), 0);
+            assert_eq!(&grown[..6], b"prefix");
+            assert_eq!(&grown[6..], &fixed[..]);
+        }
+    }
+
+    #[test]
     fn exact_multiple_of_64_has_no_empty_line() {
         let mut out = Vec::new();
         let mut block = BlockWriter::new(&mut out);
         for _ in 0..32 {
             block.push(1234, Width::Two).unwrap();
         }
+        assert_eq!(block.push(4096, Width::Two).unwrap_err().value, 4096);
         block.finish();
         assert_eq!(out.len(), 66);
         assert_eq!(out.last(), Some(&LF));

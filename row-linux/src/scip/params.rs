@@ -1,73 +1,21 @@
 //! The `KEY:VALUE;c` replies of `PP` (parameters), `VV` (version) and `II`
-//! (state), and the UST's `%ST` state code, as typed values; and writing them
-//! back (the emulator's side).
+//! (state) as owned values with text fields, and writing them back (the
+//! emulator's side). The borrowed, allocation-free parsing they build on, and
+//! the UST's `%ST` state code, are in [`row_scip::params`].
 //!
 //! Parsing works on a checked [`Reply`], so it cannot panic; a missing key or
 //! a non-numeric number is a typed [`DecodeError`].
 
-use super::codec::Reply;
-use super::emit::{emit_data_line, emit_key_value};
-use super::error::DecodeError;
-use super::status::Status;
+pub use row_scip::params::{
+    key_values, parse_number, visit_key_values, KeyValue, ParamsView, UstState,
+};
+
+use super::emit::{append, emit_key_value};
 use row_core::BeamGeometry;
-
-/// One `KEY:VALUE` pair of a parameter reply, borrowed from the reply.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct KeyValue<'a> {
-    /// The key, e.g. `DMIN`.
-    pub key: &'a [u8],
-    /// The value, as sent (not trimmed).
-    pub value: &'a [u8],
-}
-
-/// The `KEY:VALUE` pairs of a reply, in order; a line without `:` is a
-/// [`DecodeError::BadKeyValue`].
-pub fn key_values<'a>(
-    reply: &Reply<'a>,
-) -> impl Iterator<Item = Result<KeyValue<'a>, DecodeError>> + 'a {
-    reply.lines().enumerate().map(|(i, line)| {
-        let colon = line
-            .iter()
-            .position(|c| *c == b':')
-            .ok_or(DecodeError::BadKeyValue { line: i + 2 })?;
-        Ok(KeyValue {
-            key: line.get(..colon).unwrap_or(&[]),
-            value: line.get(colon + 1..).unwrap_or(&[]),
-        })
-    })
-}
-
-/// Checks the echo and status of a parameter reply, then collects its pairs
-/// into `fill` by key.
-fn visit<'a>(
-    reply: &Reply<'a>,
-    code: &[u8],
-    mut fill: impl FnMut(&'a [u8], &'a [u8]),
-) -> Result<(), DecodeError> {
-    if !reply.echo().starts_with(code) {
-        return Err(DecodeError::UnexpectedEcho);
-    }
-    if let Status::Error(e) = reply.status() {
-        return Err(DecodeError::Status(e));
-    }
-    for kv in key_values(reply) {
-        let kv = kv?;
-        fill(kv.key, kv.value);
-    }
-    Ok(())
-}
+use row_scip::{DecodeError, Reply};
 
 fn text(v: &[u8]) -> String {
     String::from_utf8_lossy(v).into_owned()
-}
-
-fn number(v: Option<&[u8]>, key: &'static str) -> Result<u32, DecodeError> {
-    let v = v.ok_or(DecodeError::MissingKey(key))?.trim_ascii();
-    if v.is_empty() || v.len() > 9 || !v.iter().all(u8::is_ascii_digit) {
-        return Err(DecodeError::BadNumber(key));
-    }
-    // At most 9 digits: fits in a u32.
-    Ok(v.iter().fold(0u32, |acc, d| acc * 10 + u32::from(d - b'0')))
 }
 
 /// Sensor parameters from `PP`.
@@ -110,38 +58,16 @@ impl SensorParams {
     /// `AMAX`, `AFRT`, `SCAN` present and decimal, with `0 < ARES`, `AMIN <=
     /// AMAX <= 9999`, `DMIN < DMAX` and `SCAN > 0`; `MODL` may be missing.
     pub fn parse(reply: &Reply<'_>) -> Result<Self, DecodeError> {
-        let mut v: [Option<&[u8]>; 8] = [None; 8];
-        const KEYS: [&str; 8] = [
-            "MODL", "DMIN", "DMAX", "ARES", "AMIN", "AMAX", "AFRT", "SCAN",
-        ];
-        visit(reply, b"PP", |key, value| {
-            if let Some(i) = KEYS.iter().position(|k| k.as_bytes() == key) {
-                if let Some(slot) = v.get_mut(i) {
-                    *slot = Some(value);
-                }
-            }
-        })?;
-        let [modl, dmin, dmax, ares, amin, amax, afrt, scan] = v;
-        let p = SensorParams {
-            model: modl.map(text).unwrap_or_default(),
-            dmin_mm: number(dmin, "DMIN")?,
-            dmax_mm: number(dmax, "DMAX")?,
-            ares: number(ares, "ARES")?,
-            amin: number(amin, "AMIN")?,
-            amax: number(amax, "AMAX")?,
-            afrt: number(afrt, "AFRT")?,
-            scan_rpm: number(scan, "SCAN")?,
-        };
-        let ok = p.ares > 0
-            && p.amin <= p.amax
-            && p.amax <= 9999
-            && p.dmin_mm < p.dmax_mm
-            && p.scan_rpm > 0;
-        if ok {
-            Ok(p)
-        } else {
-            Err(DecodeError::BadParameters)
-        }
+        ParamsView::parse(reply).map(|p| SensorParams {
+            model: text(p.model),
+            dmin_mm: p.dmin_mm,
+            dmax_mm: p.dmax_mm,
+            ares: p.ares,
+            amin: p.amin,
+            amax: p.amax,
+            afrt: p.afrt,
+            scan_rpm: p.scan_rpm,
+        })
     }
 
     /// Number of steps from `AMIN` to `AMAX`.
@@ -212,7 +138,7 @@ impl VersionInfo {
     pub fn parse(reply: &Reply<'_>) -> Result<Self, DecodeError> {
         let mut v: [Option<&[u8]>; 5] = [None; 5];
         const KEYS: [&str; 5] = ["VEND", "PROD", "FIRM", "PROT", "SERI"];
-        visit(reply, b"VV", |key, value| {
+        visit_key_values(reply, b"VV", |key, value| {
             if let Some(i) = KEYS.iter().position(|k| k.as_bytes() == key) {
                 if let Some(slot) = v.get_mut(i) {
                     *slot = Some(value);
@@ -271,7 +197,7 @@ impl SensorInfo {
     pub fn parse(reply: &Reply<'_>) -> Result<Self, DecodeError> {
         let mut info = SensorInfo::default();
         let (mut laser, mut status) = (None, None);
-        visit(reply, b"II", |key, value| match key {
+        visit_key_values(reply, b"II", |key, value| match key {
             b"MODL" => info.model = Some(text(value)),
             b"LASR" => laser = Some(text(value)),
             b"SCSP" => info.scan_speed = Some(text(value)),
@@ -308,100 +234,24 @@ impl SensorInfo {
     }
 }
 
-/// The state a UST reports for `%ST`: one data line of three digits (with
-/// its checksum, no `KEY:VALUE`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[non_exhaustive]
-pub enum UstState {
-    /// `000`: standby, laser off.
-    Standby,
-    /// `001`: booting.
-    Booting,
-    /// `002`: time adjustment (between `TM0` and `TM2`).
-    TimeAdjust,
-    /// `003`: single scan: the laser is on (`BM`), scans on request (`GD`/`GE`).
-    SingleScan,
-    /// `004`: multi scan: scans are streamed (`MD`/`ME`).
-    MultiScan,
-    /// `005`: sleep (`%SL`): laser and motor off.
-    Sleep,
-    /// `006`: waking up from sleep.
-    WakingUp,
-    /// `1nn`: going from the state `0nn` (the number) to unstable.
-    BecomingUnstable(u8),
-    /// `900`: an error was detected.
-    Error,
-    /// Any other three characters.
-    Unknown([u8; 3]),
+/// Writing the `%ST` state line at the end of a `Vec<u8>`.
+pub trait UstStateVecExt {
+    /// Appends the `%ST` data line: the code and its checksum.
+    fn emit(&self, out: &mut Vec<u8>);
 }
 
-impl UstState {
-    const NAMED: [(&'static [u8; 3], UstState); 8] = [
-        (b"000", UstState::Standby),
-        (b"001", UstState::Booting),
-        (b"002", UstState::TimeAdjust),
-        (b"003", UstState::SingleScan),
-        (b"004", UstState::MultiScan),
-        (b"005", UstState::Sleep),
-        (b"006", UstState::WakingUp),
-        (b"900", UstState::Error),
-    ];
-
-    /// Interprets three state characters. Never fails: unknown codes are kept.
-    pub fn from_code(code: [u8; 3]) -> UstState {
-        if let Some((_, s)) = Self::NAMED.iter().find(|(c, _)| **c == code) {
-            return *s;
-        }
-        match code {
-            [b'1', a, b] if a.is_ascii_digit() && b.is_ascii_digit() => {
-                UstState::BecomingUnstable((a - b'0') * 10 + (b - b'0'))
-            }
-            _ => UstState::Unknown(code),
-        }
-    }
-
-    /// The three characters of this state. A `BecomingUnstable` number above
-    /// 99 (which [`UstState::from_code`] never makes) keeps its last two
-    /// digits.
-    pub fn code(self) -> [u8; 3] {
-        match self {
-            UstState::BecomingUnstable(n) => [b'1', b'0' + (n / 10) % 10, b'0' + n % 10],
-            UstState::Unknown(c) => c,
-            named => Self::NAMED
-                .iter()
-                .find(|(_, s)| *s == named)
-                .map_or(*b"900", |(c, _)| **c),
-        }
-    }
-
-    /// Parses a `%ST` reply: its first data line must be three characters.
-    pub fn parse(reply: &Reply<'_>) -> Result<Self, DecodeError> {
-        if !reply.echo().starts_with(b"%ST") {
-            return Err(DecodeError::UnexpectedEcho);
-        }
-        if let Status::Error(e) = reply.status() {
-            return Err(DecodeError::Status(e));
-        }
-        let line = reply.lines().next().unwrap_or(&[]);
-        match line {
-            [a, b, c] => Ok(UstState::from_code([*a, *b, *c])),
-            _ => Err(DecodeError::BadLength {
-                expected: 3,
-                got: line.len(),
-            }),
-        }
-    }
-
-    /// Appends the `%ST` data line: the code and its checksum.
-    pub fn emit(&self, out: &mut Vec<u8>) {
-        emit_data_line(out, &self.code());
+impl UstStateVecExt for UstState {
+    fn emit(&self, out: &mut Vec<u8>) {
+        // Sized exactly (three characters, checksum, LF).
+        let _ = append(out, 5, |w| self.emit_line(w));
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scip::emit::{emit_echo, emit_end, emit_status};
+    use crate::scip::emit::{emit_data_line, emit_echo, emit_end, emit_status};
+    use row_scip::Status;
 
     /// The URG-04LX `PP` reply of the SCIP 2.0 specification, byte for byte
     /// (checksums as printed there, except `MODL`, computed here).
