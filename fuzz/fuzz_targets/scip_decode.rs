@@ -1,11 +1,14 @@
 //! Arbitrary bytes into every SCIP 2.0 parser, as the client meets them: each
 //! framed reply inside the bytes, then the bytes as one reply. No panic.
+//! The codec is row-scip; the owned parameter structs of row-linux are
+//! parsed too, since the client uses them.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use row_linux::scip::{
-    codec::parse_time_reply, encoding, reply_len, Command, Reply, ScanReply, SensorInfo, SensorParams, UstState,
-    VersionInfo,
+use row_linux::scip::{SensorInfo, SensorParams, VersionInfo};
+use row_scip::{
+    encoding, params::visit_key_values, parse_time_reply, reply_len, Command, ParamsView, Reply,
+    ScanReply, UstState,
 };
 
 fn try_reply(bytes: &[u8], ranges: &mut [f32; 1081], intensities: &mut [u32; 1081]) {
@@ -13,9 +16,13 @@ fn try_reply(bytes: &[u8], ranges: &mut [f32; 1081], intensities: &mut [u32; 108
     let _ = reply.lines().count();
     let _ = reply.is_stream_ack();
     let _ = parse_time_reply(&reply);
+    if let Ok(p) = ParamsView::parse(&reply) {
+        let _ = (p.steps(), p.scan_period_us(), p.step_angle(p.amax));
+    }
     if let Ok(p) = SensorParams::parse(&reply) {
         let _ = (p.beam_geometry(), p.steps(), p.scan_period_us());
     }
+    let _ = visit_key_values(&reply, b"II", |_, _| {});
     let _ = VersionInfo::parse(&reply);
     let _ = SensorInfo::parse(&reply);
     let _ = UstState::parse(&reply);
