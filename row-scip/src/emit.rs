@@ -6,7 +6,8 @@
 //! `&mut [u8]` that can be reset and reused from reply to reply. The `*_len`
 //! functions give the exact size of a reply, so a buffer can be sized first.
 //!
-//! Nothing here can panic. Every emitter is all-or-nothing: if the bytes do
+//! Nothing here can panic (the `*_len` functions saturate at `usize::MAX`
+//! rather than overflow). Every emitter is all-or-nothing: if the bytes do
 //! not fit, it writes none of them and returns [`EmitError::BufferFull`].
 
 use crate::checksum::checksum;
@@ -153,7 +154,7 @@ impl<'a> Writer<'a> {
 
 /// Length of the echo line of `echo_len` bytes, with its LF.
 pub const fn echo_len(echo_len: usize) -> usize {
-    echo_len + 1
+    echo_len.saturating_add(1)
 }
 
 /// Length of a status line: two characters, checksum, LF.
@@ -165,13 +166,13 @@ pub const TIMESTAMP_LEN: usize = 6;
 /// Length of a whole reply without data lines (echo of `echo_len` bytes,
 /// status, terminator).
 pub const fn simple_reply_len(echo_len: usize) -> usize {
-    echo_len + 1 + STATUS_LEN + 1
+    echo_len.saturating_add(1 + STATUS_LEN + 1)
 }
 
 /// Length of a data block of `chars` encoded characters: lines of 64
 /// characters, the last one shorter, each with checksum and LF.
 pub const fn data_block_len(chars: usize) -> usize {
-    chars + 2 * chars.div_ceil(MAX_DATA_CHARS)
+    chars.saturating_add(2 * chars.div_ceil(MAX_DATA_CHARS))
 }
 
 /// Length of a whole scan reply (see [`emit_scan`]) with an echo of
@@ -179,7 +180,10 @@ pub const fn data_block_len(chars: usize) -> usize {
 /// `intensities`.
 pub const fn scan_reply_len(echo_len: usize, values: usize, intensities: bool) -> usize {
     let per_value = if intensities { 6 } else { 3 };
-    echo_len + 1 + STATUS_LEN + TIMESTAMP_LEN + data_block_len(values * per_value) + 1
+    let data = data_block_len(values.saturating_mul(per_value));
+    echo_len
+        .saturating_add(1 + STATUS_LEN + TIMESTAMP_LEN + 1)
+        .saturating_add(data)
 }
 
 /// Writes the echo line: `line` (the command as received, without its line
@@ -454,6 +458,17 @@ mod tests {
     }
 
     #[test]
+    fn lengths() {
+        assert_eq!(data_block_len(0), 0);
+        assert_eq!(data_block_len(1), 3);
+        assert_eq!(data_block_len(65), 69);
+        // A full UST-10LX scan: 3243 characters on 51 lines.
+        assert_eq!(scan_reply_len(15, 1081, false), 16 + 4 + 6 + 3243 + 102 + 1);
+        assert_eq!(scan_reply_len(usize::MAX, usize::MAX, true), usize::MAX);
+        assert_eq!(simple_reply_len(usize::MAX), usize::MAX);
+    }
+
+    #[test]
     fn a_full_buffer_writes_nothing() {
         let mut buf = [0u8; 7];
         let mut w = Writer::new(&mut buf);
@@ -508,5 +523,48 @@ mod tests {
         assert_eq!(&w2.written()[3..5], b"Dh");
         assert_eq!(w2.len(), 1 + 2 + 2 + 2);
         assert!(block.push(&mut w2, 1 << 18, Width::Three).is_err());
+    }
+
+    mod prop {
+        use super::*;
+        use proptest::prelude::*;
+
+        proptest! {
+            /// Whatever the room left, a scan is written whole (the same bytes
+            /// as with room to spare) or not at all.
+            #[test]
+            fn all_or_nothing_at_any_size(
+                ranges in proptest::collection::vec(any::<u32>(), 0..120),
+                with_intensities in any::<bool>(),
+                room in 0usize..900,
+            ) {
+                let echo = b"ME0000108000000";
+                let emit = |w: &mut Writer<'_>| {
+                    emit_scan(
+                        w,
+                        echo,
+                        Status::Data,
+                        7,
+                        ranges.iter().copied(),
+                        with_intensities.then_some(ranges.iter().map(|r| r / 2)),
+                    )
+                };
+                let mut big = [0u8; 1024];
+                let mut w = Writer::new(&mut big);
+                emit(&mut w).unwrap();
+                let full = w.written().to_vec();
+                prop_assert_eq!(full.len(), scan_reply_len(echo.len(), ranges.len(), with_intensities));
+                let mut small = [0u8; 1024];
+                let mut w = Writer::new(&mut small[..room]);
+                match emit(&mut w) {
+                    Ok(()) => prop_assert_eq!(w.written(), &full[..]),
+                    Err(EmitError::BufferFull { .. }) => {
+                        prop_assert!(room < full.len());
+                        prop_assert!(w.is_empty());
+                    }
+                    Err(e) => prop_assert!(false, "{e}"),
+                }
+            }
+        }
     }
 }
