@@ -5,6 +5,8 @@
 //! mean different things per command (for `MD`/`GD` they name the faulty
 //! parameter; for `BM` `02` is "laser already on"; for `TM` `02`/`03`/`04`
 //! are mode conflicts), so they are kept as a number.
+//!
+//! Interpreting and writing codes are total functions; none of them panics.
 
 /// A reply's status.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -155,26 +157,30 @@ impl StatusError {
 impl core::fmt::Display for StatusError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         let [a, b] = self.code();
-        let code = format!("{}{}", char::from(a), char::from(b));
-        match self {
-            StatusError::Parameter(_) => write!(f, "{code} (parameter error)"),
-            StatusError::Command(c) => write!(f, "{code} (command refused: {c:?})"),
-            StatusError::LaserOff => write!(f, "{code} (laser off)"),
-            StatusError::Stopped(_) => write!(f, "{code} (stopped to check an error)"),
-            StatusError::HardwareFault(_) => write!(f, "{code} (hardware fault)"),
-            StatusError::Resumed => write!(f, "{code} (resumed after laser check)"),
-            StatusError::Abnormal => write!(f, "{code} (sensor abnormal)"),
-            StatusError::Unstable => write!(f, "{code} (measurement unstable)"),
-            StatusError::Unknown(_) => write!(f, "unknown({})", code.escape_debug()),
-        }
+        let (a, b) = (char::from(a), char::from(b));
+        let what = match self {
+            StatusError::Parameter(_) => "parameter error",
+            StatusError::Command(c) => return write!(f, "{a}{b} (command refused: {c:?})"),
+            StatusError::LaserOff => "laser off",
+            StatusError::Stopped(_) => "stopped to check an error",
+            StatusError::HardwareFault(_) => "hardware fault",
+            StatusError::Resumed => "resumed after laser check",
+            StatusError::Abnormal => "sensor abnormal",
+            StatusError::Unstable => "measurement unstable",
+            StatusError::Unknown(_) => {
+                return write!(f, "unknown({}{})", a.escape_debug(), b.escape_debug())
+            }
+        };
+        write!(f, "{a}{b} ({what})")
     }
 }
 
-impl std::error::Error for StatusError {}
+impl core::error::Error for StatusError {}
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::string::ToString;
 
     #[test]
     fn known_codes() {

@@ -1,6 +1,6 @@
 //! Typed errors of the SCIP codec: framing, characters, checksums, content.
 
-use super::status::StatusError;
+use crate::status::StatusError;
 
 /// Why a reply's bytes were rejected. Every variant names what was wrong, so a
 /// bad reply is reported, never guessed at.
@@ -118,7 +118,7 @@ impl core::fmt::Display for DecodeError {
     }
 }
 
-impl std::error::Error for DecodeError {}
+impl core::error::Error for DecodeError {}
 
 impl DecodeError {
     /// True for errors of the bytes on the wire (framing, characters,

@@ -14,16 +14,16 @@
 //!
 //! [`Reply::parse`] checks the framing and every line's checksum once; the
 //! typed views built on it ([`ScanReply`], [`parse_time_reply`] and the
-//! parameter structs of [`super::params`]) check their content once. After
+//! parameter views of [`crate::params`]) check their content once. After
 //! that, **no accessor can panic or fail on any bytes**: every check is done
 //! up front and reported as a [`DecodeError`]. There is no I/O and no
 //! allocation here; decoding writes into buffers the caller owns.
 
-use super::checksum::{checksum, verify};
-use super::command::{Command, StepRange};
-use super::encoding::{self, decode_char, Width};
-use super::error::DecodeError;
-use super::status::Status;
+use crate::checksum::{checksum, verify};
+use crate::command::{Command, StepRange};
+use crate::encoding::{self, decode_char, Width};
+use crate::error::DecodeError;
+use crate::status::Status;
 
 /// Line feed, the only line ending a sensor sends.
 pub const LF: u8 = b'\n';
@@ -325,7 +325,7 @@ impl<'a> ScanReply<'a> {
     }
 
     /// Sensor time stamp of the scan, ms (24 bits, wraps after about 4.66 h;
-    /// see [`super::timestamp::StampUnwrapper`]).
+    /// see [`crate::timestamp::StampUnwrapper`]).
     pub fn timestamp_ms(&self) -> u32 {
         self.timestamp_ms
     }
@@ -461,7 +461,10 @@ impl<'a> ScanReply<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scip::status::StatusError;
+    use crate::emit::{emit_scan, scan_reply_len, Writer};
+    use crate::status::StatusError;
+    use std::vec;
+    use std::vec::Vec;
 
     #[test]
     fn framing() {
@@ -584,7 +587,7 @@ mod tests {
         // GE of steps 0..=1: (1000 mm, 7), (2000 mm, 4095).
         let mut data = Vec::new();
         for v in [1000, 7, 2000, 4095] {
-            encoding::encode(v, Width::Three, &mut data).unwrap();
+            data.extend_from_slice(encoding::encode_value(v, Width::Three).unwrap().as_bytes());
         }
         let mut bytes = b"GE0000000100\n00P\n00000\n".to_vec();
         bytes.extend_from_slice(&data);
@@ -642,14 +645,15 @@ mod tests {
 
     mod prop {
         use super::super::*;
-        use crate::scip::command::Command;
-        use crate::scip::emit::emit_scan;
-        use crate::scip::params::{SensorInfo, SensorParams, UstState, VersionInfo};
+        use super::{emit_scan, scan_reply_len, vec, Vec, Writer};
+        use crate::command::Command;
+        use crate::params::{visit_key_values, ParamsView, UstState};
         use proptest::prelude::*;
 
         fn scan_bytes(ranges: &[u32], intensities: Option<&[u32]>, stamp: u32) -> Vec<u8> {
             let end = u16::try_from(ranges.len() - 1).unwrap();
-            let mut echo = Vec::new();
+            let mut echo = [0u8; 16];
+            let mut w = Writer::new(&mut echo);
             Command::Stream {
                 intensity: intensities.is_some(),
                 range: StepRange {
@@ -660,18 +664,22 @@ mod tests {
                 interval: 0,
                 count: 0,
             }
-            .emit(&mut echo)
+            .emit_line(b"", &mut w)
             .unwrap();
-            echo.pop();
-            let mut out = Vec::new();
+            let echo = w.written().strip_suffix(b"\n").unwrap();
+            let mut out =
+                vec![0u8; scan_reply_len(echo.len(), ranges.len(), intensities.is_some())];
+            let mut w = Writer::new(&mut out);
             emit_scan(
-                &mut out,
-                &echo,
+                &mut w,
+                echo,
                 Status::Data,
                 stamp,
                 ranges.iter().copied(),
                 intensities.map(|i| i.iter().copied()),
-            );
+            )
+            .unwrap();
+            assert_eq!(w.remaining(), 0);
             out
         }
 
@@ -733,7 +741,7 @@ mod tests {
 
         fn every_parser(bytes: &[u8]) {
             let _ = reply_len(bytes);
-            let _ = crate::scip::encoding::decode(bytes);
+            let _ = crate::encoding::decode(bytes);
             let _ = Command::parse(bytes, 1080);
             let mut out = [0.0f32; 1081];
             let mut inten = [0u32; 1081];
@@ -752,9 +760,13 @@ mod tests {
                 let _ = reply.lines().count();
                 let _ = reply.is_stream_ack();
                 let _ = parse_time_reply(&reply);
-                let _ = SensorParams::parse(&reply).map(|p| (p.beam_geometry(), p.steps()));
-                let _ = VersionInfo::parse(&reply);
-                let _ = SensorInfo::parse(&reply);
+                let _ = ParamsView::parse(&reply)
+                    .map(|p| (p.steps(), p.scan_period_us(), p.step_angle(0)));
+                for code in [&b"VV"[..], b"II"] {
+                    let _ = visit_key_values(&reply, code, |k, v| {
+                        assert!(!k.contains(&b'\n') && !v.contains(&b'\n'));
+                    });
+                }
                 let _ = UstState::parse(&reply);
                 if let Ok(scan) = ScanReply::parse(&reply) {
                     let n = scan.len().min(out.len());
