@@ -11,6 +11,8 @@ use crate::time::Instant;
 
 /// Everything a named pipeline needs, with the paper's values as defaults.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct FollowerConfig {
     /// Forward speed commanded, m/s (paper: 0.7 m/s).
     pub speed: f32,

@@ -27,6 +27,8 @@ impl<T: Guidance + ?Sized> Guidance for &T {
 
 /// Parameters of the vector field (the paper's `b = 3.8`, `c = 0.55`, `e = 0.7`).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct VectorFieldConfig {
     /// Scale of the trajectory `b` (the paper's "curve smoothness"), m^(c)/m^(c).
     pub b: f32,
@@ -34,7 +36,8 @@ pub struct VectorFieldConfig {
     pub c: f32,
     /// Width constant `e`, metres.
     pub e: f32,
-    /// Reference offset from the lane centre `d_ref`, metres (0: drive the centre).
+    /// Reference offset from the lane centre `d_ref`, metres, at most 1 m either
+    /// way (0: drive the centre).
     pub d_ref: f32,
 }
 
@@ -50,12 +53,12 @@ impl Default for VectorFieldConfig {
 }
 
 impl VectorFieldConfig {
-    /// Checks that `b`, `c`, `e` are finite and positive and `d_ref` finite.
+    /// Checks that `b`, `c`, `e` are finite and positive and `d_ref` within 1 m.
     pub fn validate(&self) -> Result<(), ConfigError> {
         check(positive(self.b), "b")?;
         check(positive(self.c), "c")?;
         check(positive(self.e), "e")?;
-        check(self.d_ref.is_finite(), "d_ref")?;
+        check((-1.0..=1.0).contains(&self.d_ref), "d_ref")?;
         Ok(())
     }
 }

@@ -31,6 +31,8 @@ impl<T: Controller + ?Sized> Controller for &mut T {
 /// measurement damps the lag without kicking on reference steps. ω is limited
 /// to ±1.5 rad/s, what a TerraSentia-class skid steer turns at walking speed.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct PidConfig {
     /// Proportional gain, (rad/s) per rad.
     pub kp: f32,

@@ -349,3 +349,25 @@ fn inconsistent_values() {
     // The gyro and encoders must report well within the motion timeout.
     assert_invalid(in_table("timeouts", "motion = 0.03"), "timeouts.motion");
 }
+
+#[test]
+fn the_finder_box_follows_the_lane_width_unless_given() {
+    let c = in_table("finder", "lane_width = 1.0").unwrap();
+    assert_eq!(c.follower.finder.nominal_lane_width, 1.0);
+    assert_eq!(c.follower.finder.box_half_width, 1.0);
+    let c = in_table("finder", "lane_width = 1.0\nbox_half_width = 0.8").unwrap();
+    assert_eq!(c.follower.finder.box_half_width, 0.8);
+    let c = with("").unwrap();
+    assert_eq!(c.follower.finder, row_core::RowFinderConfig::default());
+}
+
+#[test]
+fn follower_errors_quote_the_value_as_written() {
+    let msg = assert_invalid(in_table("ekf", "r = [0.05, -0.05, 0.5]"), "ekf.r");
+    assert!(msg.contains("got [0.05, -0.05, 0.5]"), "{msg}");
+    let msg = assert_invalid(in_table("pid", "kp = -1"), "pid.kp");
+    assert!(msg.contains("got -1"), "{msg}");
+    // A default that a given value makes impossible is named as the default.
+    let msg = assert_invalid(in_table("finder", "box_x_min = 2.5"), "finder.box_x_max");
+    assert!(msg.contains("got the default"), "{msg}");
+}

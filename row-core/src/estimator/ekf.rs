@@ -16,6 +16,8 @@ use crate::row_finder::RowMeasurement;
 
 /// Parameters of [`Ekf`].
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct EkfConfig {
     /// Process noise per step of `q_period` seconds: diagonal of `Q`
     /// (m², m², rad²). The paper's `Q = diag(0.001, 0.001, 0.01)`. The paper

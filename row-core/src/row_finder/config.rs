@@ -5,13 +5,23 @@ use crate::config_error::{check, non_negative, positive, ConfigError};
 /// Most histogram bins per side (bounds the finder's memory).
 pub const MAX_BINS: usize = 64;
 
+/// Narrowest nominal row spacing accepted, metres.
+pub const MIN_LANE_WIDTH: f32 = 0.2;
+
+/// Widest nominal row spacing accepted, metres.
+pub const MAX_LANE_WIDTH: f32 = 3.0;
+
 /// Parameters of [`HistogramRowFinder`](super::HistogramRowFinder). Defaults are
 /// the reference paper's where it gives them (box, bin width, nominal lane width)
 /// and our choices, explained, where it does not.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct RowFinderConfig {
-    /// Nominal row spacing, metres (paper: 0.75 m). Used for the initial state
-    /// and the plausibility limits.
+    /// Nominal row spacing, metres (paper: 0.75 m), 0.2 to 3 m. Used for the
+    /// initial state and the plausibility limits. Config files call it
+    /// `lane_width`.
+    #[cfg_attr(feature = "serde", serde(rename = "lane_width"))]
     pub nominal_lane_width: f32,
     /// Near edge of the box ahead of the LiDAR, metres (paper: 0.1 m; points
     /// behind are ignored).
@@ -39,8 +49,8 @@ pub struct RowFinderConfig {
     /// between scans, metres. At 0.7 m/s and 40 Hz the robot moves 17.5 mm a scan.
     pub max_distance_jump: f32,
     /// Largest accepted angle of a fitted line from the rotated x axis (i.e. from
-    /// the heading prior), radians. Rows are straight over the box; a line tilted
-    /// more than this is leaves or clutter.
+    /// the heading prior), radians, above 0 and at most π/2. Rows are straight
+    /// over the box; a line tilted more than this is leaves or clutter.
     pub max_line_tilt: f32,
     /// Residual-gated refits of each line (0 = the plain least-squares fit).
     pub trim_passes: u8,
@@ -94,7 +104,10 @@ impl RowFinderConfig {
     /// Checks that every value is finite and in range; names the first field
     /// that is not.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        check(positive(self.nominal_lane_width), "nominal_lane_width")?;
+        check(
+            (MIN_LANE_WIDTH..=MAX_LANE_WIDTH).contains(&self.nominal_lane_width),
+            "nominal_lane_width",
+        )?;
         check(non_negative(self.box_x_min), "box_x_min")?;
         check(
             self.box_x_max.is_finite() && self.box_x_max > self.box_x_min,
@@ -108,7 +121,10 @@ impl RowFinderConfig {
         check(non_negative(self.min_line_length), "min_line_length")?;
         check(positive(self.max_residual_sd), "max_residual_sd")?;
         check(positive(self.max_distance_jump), "max_distance_jump")?;
-        check(positive(self.max_line_tilt), "max_line_tilt")?;
+        check(
+            positive(self.max_line_tilt) && self.max_line_tilt <= core::f32::consts::FRAC_PI_2,
+            "max_line_tilt",
+        )?;
         check(self.trim_passes <= 8, "trim_passes")?;
         check(positive(self.trim_sigmas), "trim_sigmas")?;
         check(positive(self.trim_floor), "trim_floor")?;

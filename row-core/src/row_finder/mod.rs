@@ -11,7 +11,7 @@ pub mod line_fit;
 mod validation;
 
 pub use any::AnyRowFinder;
-pub use config::{RowFinderConfig, MAX_BINS};
+pub use config::{RowFinderConfig, MAX_BINS, MAX_LANE_WIDTH, MIN_LANE_WIDTH};
 pub use histogram::HistogramRowFinder;
 pub use validation::{SideValidator, SideVerdict};
 

@@ -6,10 +6,7 @@ use std::net::{IpAddr, SocketAddr};
 use std::path::PathBuf;
 use std::time::Duration;
 
-use row_core::{
-    EkfConfig, Follower, FollowerConfig, PidConfig, PipelineName, RowFinderConfig,
-    VectorFieldConfig,
-};
+use row_core::{Follower, FollowerConfig, PipelineName};
 use row_hal::{NavigatorConfig, PpmMapping, PpmSettings, SkidSteerMixer};
 
 use super::error::{ConfigError, ConfigWarning};
@@ -173,27 +170,20 @@ fn seconds(key: &str, v: f32, max_s: f32) -> Result<Duration, ConfigError> {
     seconds_us(key, v, max_s).map(Duration::from_micros)
 }
 
-fn array3(key: &str, v: [f32; 3]) -> Result<[f32; 3], ConfigError> {
-    for x in v {
-        positive(key, x).map_err(|_| {
-            ConfigError::invalid(
-                key,
-                format!("must hold three finite numbers above zero (got {:?})", v),
-            )
-        })?;
-    }
-    Ok(v)
-}
-
-/// Resolves and checks the file's contents.
-pub(crate) fn resolve(raw: RawDriveConfig) -> Result<DriveConfig, ConfigError> {
+/// Resolves and checks the file's contents; `text` is the file, for quoting
+/// values in errors.
+pub(crate) fn resolve(
+    raw: RawDriveConfig,
+    text: &str,
+    box_half_width_given: bool,
+) -> Result<DriveConfig, ConfigError> {
     let requested = match raw.pipeline.as_deref() {
         None => None,
         Some(name) => Some(PipelineName::parse(name).map_err(|e| {
             ConfigError::invalid("pipeline", format!("{e}: got \"{}\"", excerpt(name)))
         })?),
     };
-    let info_interval = seconds("info_interval", raw.info_interval.unwrap_or(1.0), 3600.0)?;
+    let info_interval = seconds("info_interval", raw.info_interval, 3600.0)?;
 
     // LiDAR.
     let l = &raw.lidar;
@@ -294,7 +284,7 @@ pub(crate) fn resolve(raw: RawDriveConfig) -> Result<DriveConfig, ConfigError> {
         _ => wanted,
     };
 
-    let follower = resolve_follower(&raw)?;
+    let follower = resolve_follower(&raw, box_half_width_given).map_err(|e| core_error(text, e))?;
     let navigator = resolve_timeouts(&raw, rate_hz, imu.as_ref(), encoders.as_ref())?;
 
     if follower.speed > max_wheel_speed {
@@ -524,122 +514,40 @@ fn resolve_encoders(
     })
 }
 
-fn resolve_follower(raw: &RawDriveConfig) -> Result<FollowerConfig, ConfigError> {
-    let f = &raw.finder;
-    let lane_width = within("finder.lane_width", f.lane_width.unwrap_or(0.75), 0.2, 3.0)?;
-    let d = RowFinderConfig::for_lane_width(lane_width);
-    let finder = RowFinderConfig {
-        nominal_lane_width: lane_width,
-        box_x_min: non_negative("finder.box_x_min", f.box_x_min.unwrap_or(d.box_x_min))?,
-        box_x_max: positive("finder.box_x_max", f.box_x_max.unwrap_or(d.box_x_max))?,
-        box_half_width: positive(
-            "finder.box_half_width",
-            f.box_half_width.unwrap_or(d.box_half_width),
-        )?,
-        bin_width: positive("finder.bin_width", f.bin_width.unwrap_or(d.bin_width))?,
-        peak_neighbours: f.peak_neighbours.unwrap_or(d.peak_neighbours),
-        min_points: f.min_points.unwrap_or(d.min_points),
-        min_line_length: non_negative(
-            "finder.min_line_length",
-            f.min_line_length.unwrap_or(d.min_line_length),
-        )?,
-        max_residual_sd: positive(
-            "finder.max_residual_sd",
-            f.max_residual_sd.unwrap_or(d.max_residual_sd),
-        )?,
-        max_distance_jump: positive(
-            "finder.max_distance_jump",
-            f.max_distance_jump.unwrap_or(d.max_distance_jump),
-        )?,
-        max_line_tilt: within(
-            "finder.max_line_tilt",
-            f.max_line_tilt.unwrap_or(d.max_line_tilt),
-            1e-3,
-            core::f32::consts::FRAC_PI_2,
-        )?,
-        trim_passes: f.trim_passes.unwrap_or(d.trim_passes),
-        trim_sigmas: positive("finder.trim_sigmas", f.trim_sigmas.unwrap_or(d.trim_sigmas))?,
-        trim_floor: positive("finder.trim_floor", f.trim_floor.unwrap_or(d.trim_floor))?,
-        reacquire_after: f.reacquire_after.unwrap_or(d.reacquire_after),
-    };
-    if finder.box_x_max <= finder.box_x_min {
-        return Err(ConfigError::invalid(
-            "finder.box_x_max",
-            format!(
-                "({}) must be greater than finder.box_x_min ({})",
-                finder.box_x_max, finder.box_x_min
-            ),
-        ));
+/// The follower's settings as written; row-core's own checks decide what is
+/// acceptable. Without `finder.box_half_width` the box follows `lane_width`,
+/// as row-core's `RowFinderConfig::for_lane_width` does.
+fn resolve_follower(
+    raw: &RawDriveConfig,
+    box_half_width_given: bool,
+) -> Result<FollowerConfig, row_core::ConfigError> {
+    let mut finder = raw.finder;
+    if !box_half_width_given {
+        finder.box_half_width = finder.nominal_lane_width;
     }
-    if finder.min_points < 2 {
-        return Err(ConfigError::invalid(
-            "finder.min_points",
-            format!("must be at least 2 (got {})", finder.min_points),
-        ));
-    }
-
-    let e = &raw.ekf;
-    let de = EkfConfig::default();
-    let ekf = EkfConfig {
-        q: array3("ekf.q", e.q.unwrap_or(de.q))?,
-        r: array3("ekf.r", e.r.unwrap_or(de.r))?,
-        q_period: positive("ekf.q_period", e.q_period.unwrap_or(de.q_period))?,
-        initial_variance: array3(
-            "ekf.initial_variance",
-            e.initial_variance.unwrap_or(de.initial_variance),
-        )?,
-    };
-
-    let g = &raw.guidance;
-    let dg = VectorFieldConfig::default();
-    let guidance = VectorFieldConfig {
-        b: positive("guidance.b", g.b.unwrap_or(dg.b))?,
-        c: positive("guidance.c", g.c.unwrap_or(dg.c))?,
-        e: positive("guidance.e", g.e.unwrap_or(dg.e))?,
-        d_ref: within("guidance.d_ref", g.d_ref.unwrap_or(dg.d_ref), -1.0, 1.0)?,
-    };
-
-    let p = &raw.pid;
-    let dp = PidConfig::default();
-    let pid = PidConfig {
-        kp: non_negative("pid.kp", p.kp.unwrap_or(dp.kp))?,
-        ki: non_negative("pid.ki", p.ki.unwrap_or(dp.ki))?,
-        kd: non_negative("pid.kd", p.kd.unwrap_or(dp.kd))?,
-        integral_limit: non_negative(
-            "pid.integral_limit",
-            p.integral_limit.unwrap_or(dp.integral_limit),
-        )?,
-        output_limit: positive(
-            "pid.output_limit",
-            p.output_limit.unwrap_or(dp.output_limit),
-        )?,
-    };
-
-    let defaults = FollowerConfig::default();
     let config = FollowerConfig {
-        speed: within("speed", raw.speed.unwrap_or(defaults.speed), 0.0, 5.0)?,
+        speed: raw.speed,
         finder,
-        ekf,
-        guidance,
-        pid,
-        max_prediction_step: positive(
-            "prediction.max_step",
-            raw.prediction
-                .max_step
-                .unwrap_or(defaults.max_prediction_step),
-        )?,
-        max_motion_gap: positive(
-            "prediction.max_motion_gap",
-            raw.prediction
-                .max_motion_gap
-                .unwrap_or(defaults.max_motion_gap),
-        )?,
+        ekf: raw.ekf,
+        guidance: raw.guidance,
+        pid: raw.pid,
+        max_prediction_step: raw.prediction.max_step,
+        max_motion_gap: raw.prediction.max_motion_gap,
     };
-    // row-core's own checks catch what the ranges above do not (bin count).
-    config.validate().map_err(|e| {
-        ConfigError::invalid(core_key(e.field), "is out of range for the row finder")
-    })?;
+    config.validate()?;
     Ok(config)
+}
+
+/// A row-core check that failed, named by its key in the file, with the value
+/// as written there (or "the default" for a key the file leaves out).
+fn core_error(text: &str, error: row_core::ConfigError) -> ConfigError {
+    let key = core_key(error.field);
+    let written =
+        super::written_value(text, &key).map_or_else(|| "the default".to_string(), |v| excerpt(&v));
+    ConfigError::invalid(
+        key,
+        format!("is out of range or not finite (got {written})"),
+    )
 }
 
 fn resolve_timeouts(

@@ -56,12 +56,34 @@ fn plain_types(message: &str) -> String {
     m
 }
 
+/// The TOML text of the value at dotted `key` (`pid.kp`), if the file has it.
+fn written_value(text: &str, key: &str) -> Option<String> {
+    let root = toml::de::DeTable::parse(text).ok()?;
+    let mut table = root.get_ref();
+    let mut parts = key.split('.').peekable();
+    while let Some(part) = parts.next() {
+        let value = table.iter().find(|(k, _)| k.get_ref() == part)?.1;
+        if parts.peek().is_none() {
+            return text.get(value.span()).map(str::to_string);
+        }
+        table = value.get_ref().as_table()?;
+    }
+    None
+}
+
 /// Parses and checks a drive configuration.
 pub fn parse(text: &str) -> Result<DriveConfig, ConfigError> {
-    let deserializer = toml::Deserializer::parse(text).map_err(|e| ConfigError::Syntax {
+    let root = toml::de::DeTable::parse(text).map_err(|e| ConfigError::Syntax {
         line: e.span().map(|s| line_of(text, s.start)),
         message: shorten_quoted(e.message().trim()),
     })?;
+    let box_half_width_given = root
+        .get_ref()
+        .iter()
+        .find(|(k, _)| k.get_ref() == "finder")
+        .and_then(|(_, finder)| finder.get_ref().as_table())
+        .is_some_and(|t| t.iter().any(|(k, _)| k.get_ref() == "box_half_width"));
+    let deserializer = toml::Deserializer::from(root);
     let raw: schema::RawDriveConfig =
         serde_path_to_error::deserialize(deserializer).map_err(|e| {
             let key = e.path().to_string();
@@ -76,7 +98,7 @@ pub fn parse(text: &str) -> Result<DriveConfig, ConfigError> {
                 message: shorten_quoted(&plain_types(inner.message().trim())),
             }
         })?;
-    drive::resolve(raw)
+    drive::resolve(raw, text, box_half_width_given)
 }
 
 /// Reads and parses a configuration file; errors name the file.

@@ -1,11 +1,14 @@
 //! The TOML schema of `row-follow drive --config FILE`, as written: every
 //! table refuses unknown keys, and every key with a default is optional.
-//! [`super::drive`] resolves it into typed, validated settings.
+//! The follower's tables are row-core's own config structs (their defaults
+//! and their checks); the device tables are resolved and checked by
+//! [`super::drive`], whose types use other units (microseconds, paths).
 
 use std::fmt;
 use std::marker::PhantomData;
 use std::path::PathBuf;
 
+use row_core::{EkfConfig, FollowerConfig, PidConfig, RowFinderConfig, VectorFieldConfig};
 use serde::de::{self, Deserializer, MapAccess, Visitor};
 use serde::Deserialize;
 
@@ -48,9 +51,11 @@ pub struct RawDriveConfig {
     /// `pl` or `pl-ekf` (default `pl-ekf`).
     pub pipeline: Option<String>,
     /// Forward speed, m/s.
-    pub speed: Option<f32>,
+    #[serde(default = "default_speed")]
+    pub speed: f32,
     /// Seconds between info lines.
-    pub info_interval: Option<f32>,
+    #[serde(default = "default_info_interval")]
+    pub info_interval: f32,
     /// The LiDAR.
     pub lidar: RawLidar,
     /// The BNO055, or `"none"`.
@@ -62,18 +67,19 @@ pub struct RawDriveConfig {
     /// Robot geometry.
     #[serde(default)]
     pub geometry: RawGeometry,
-    /// Row finder.
+    /// Row finder; `box_half_width` follows `lane_width` unless given (see
+    /// [`super::parse`]).
     #[serde(default)]
-    pub finder: RawFinder,
+    pub finder: RowFinderConfig,
     /// EKF noise.
     #[serde(default)]
-    pub ekf: RawEkf,
+    pub ekf: EkfConfig,
     /// Guidance vector field.
     #[serde(default)]
-    pub guidance: RawGuidance,
+    pub guidance: VectorFieldConfig,
     /// Heading PID.
     #[serde(default)]
-    pub pid: RawPid,
+    pub pid: PidConfig,
     /// Motion integration between samples.
     #[serde(default)]
     pub prediction: RawPrediction,
@@ -194,70 +200,32 @@ pub struct RawGeometry {
     pub ticks_per_rev: Option<u32>,
 }
 
-/// `[finder]`: row-core's `RowFinderConfig`.
-#[derive(Clone, Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-#[allow(missing_docs)]
-pub struct RawFinder {
-    pub lane_width: Option<f32>,
-    pub box_x_min: Option<f32>,
-    pub box_x_max: Option<f32>,
-    pub box_half_width: Option<f32>,
-    pub bin_width: Option<f32>,
-    pub peak_neighbours: Option<usize>,
-    pub min_points: Option<u32>,
-    pub min_line_length: Option<f32>,
-    pub max_residual_sd: Option<f32>,
-    pub max_distance_jump: Option<f32>,
-    pub max_line_tilt: Option<f32>,
-    pub trim_passes: Option<u8>,
-    pub trim_sigmas: Option<f32>,
-    pub trim_floor: Option<f32>,
-    pub reacquire_after: Option<u8>,
-}
-
-/// `[ekf]`: row-core's `EkfConfig`.
-#[derive(Clone, Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-#[allow(missing_docs)]
-pub struct RawEkf {
-    pub q: Option<[f32; 3]>,
-    pub r: Option<[f32; 3]>,
-    pub q_period: Option<f32>,
-    pub initial_variance: Option<[f32; 3]>,
-}
-
-/// `[guidance]`: row-core's `VectorFieldConfig`.
-#[derive(Clone, Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-#[allow(missing_docs)]
-pub struct RawGuidance {
-    pub b: Option<f32>,
-    pub c: Option<f32>,
-    pub e: Option<f32>,
-    pub d_ref: Option<f32>,
-}
-
-/// `[pid]`: row-core's `PidConfig`.
-#[derive(Clone, Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-#[allow(missing_docs)]
-pub struct RawPid {
-    pub kp: Option<f32>,
-    pub ki: Option<f32>,
-    pub kd: Option<f32>,
-    pub integral_limit: Option<f32>,
-    pub output_limit: Option<f32>,
-}
-
-/// `[prediction]`.
-#[derive(Clone, Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// `[prediction]`: how the follower integrates motion between samples.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct RawPrediction {
     /// Longest single prediction step, s.
-    pub max_step: Option<f32>,
+    pub max_step: f32,
     /// Longest interval integrated, s.
-    pub max_motion_gap: Option<f32>,
+    pub max_motion_gap: f32,
+}
+
+impl Default for RawPrediction {
+    fn default() -> Self {
+        let d = FollowerConfig::default();
+        RawPrediction {
+            max_step: d.max_prediction_step,
+            max_motion_gap: d.max_motion_gap,
+        }
+    }
+}
+
+fn default_speed() -> f32 {
+    FollowerConfig::default().speed
+}
+
+fn default_info_interval() -> f32 {
+    1.0
 }
 
 /// `[timeouts]`, seconds.
