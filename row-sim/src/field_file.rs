@@ -3,9 +3,10 @@
 //! Every key is optional and defaults to the documented value. Reading a file
 //! checks it in four steps, each failure naming the key at fault:
 //! 1. TOML syntax;
-//! 2. the key schema (unknown keys, wrong types, whole numbers in range),
-//!    walked by hand so the message carries the dotted key path
-//!    (`lidar.rate`, `gap[2].side`);
+//! 2. the key schema (unknown keys, wrong types, whole numbers in range):
+//!    [`FieldSpec`]'s own serde derive, which refuses unknown keys, with the
+//!    dotted key path (`lidar.rate`, `gap[2].side`) taken from the
+//!    deserialiser and serde's wording turned into the file's;
 //! 3. the values ([`FieldSpec::validate`]): lengths positive, ranges ordered,
 //!    probabilities in `[0, 1]`, `rows` from 2 to 64, curves no tighter than
 //!    the robot can turn, gaps and curves inside the lane, the LiDAR rate from
@@ -21,8 +22,8 @@
 //! A value quoted in a message is cut to [`QUOTE_LIMIT`] characters with an
 //! ellipsis, so a careless 200 kB string never floods the terminal.
 //!
-//! [`FieldSpec`] itself deserialises with `deny_unknown_fields`, so a spec
-//! built by serde from any other format gets the same key discipline.
+//! Because the schema is the serde derive, a spec read from any other format
+//! gets the same key discipline.
 
 use serde::{Deserialize, Serialize};
 
@@ -260,7 +261,9 @@ pub struct FieldSpec {
     pub lane_width: f32,
     /// Standard deviation of the slow along-lane variation of the row spacing, metres.
     pub lane_width_sd: f32,
-    /// Rows modelled (>= 2); the robot's lane is in the middle.
+    /// Rows modelled ([`MIN_ROWS`] to [`MAX_ROWS`]); the robot's lane is in
+    /// the middle.
+    #[serde(deserialize_with = "rows_from_file")]
     pub rows: u32,
     /// Mean spacing of plants along a row, metres.
     pub plant_spacing: f32,
@@ -364,185 +367,145 @@ impl core::fmt::Display for FieldFileError {
 
 impl std::error::Error for FieldFileError {}
 
-#[derive(Clone, Copy, PartialEq)]
-enum Kind {
-    Number,
-    /// A whole number in `[min, max]`.
-    Integer(i64, i64),
-    Text,
-    Range,
-    Table(&'static [(&'static str, Kind)]),
-    ArrayOfTables(&'static [(&'static str, Kind)]),
+/// Fewest rows a field may model: the lane's own two.
+pub const MIN_ROWS: u32 = 2;
+
+/// Most rows a field may model.
+pub const MAX_ROWS: u32 = 64;
+
+/// The number of rows from any TOML integer: out of [`MIN_ROWS`]..=[`MAX_ROWS`]
+/// is refused here already, so that `-1` or `5000000000` gets the same
+/// sentence as `1` rather than a remark about `u32`.
+fn rows_from_file<'de, D: serde::Deserializer<'de>>(deserializer: D) -> Result<u32, D::Error> {
+    let n = i64::deserialize(deserializer)?;
+    u32::try_from(n)
+        .ok()
+        .filter(|r| (MIN_ROWS..=MAX_ROWS).contains(r))
+        .ok_or_else(|| serde::de::Error::custom(rows_problem(n)))
 }
 
-const GAP_KEYS: &[(&str, Kind)] = &[
-    ("at", Kind::Number),
-    ("length", Kind::Number),
-    ("side", Kind::Text),
-];
-const GAPS_EVERY_KEYS: &[(&str, Kind)] = &[
-    ("section", Kind::Number),
-    ("gap", Kind::Number),
-    ("offset_sd", Kind::Number),
-];
-const CURVE_KEYS: &[(&str, Kind)] = &[
-    ("at", Kind::Number),
-    ("length", Kind::Number),
-    ("radius", Kind::Number),
-];
-const ROBOT_KEYS: &[(&str, Kind)] = &[("speed", Kind::Number)];
-const LIDAR_KEYS: &[(&str, Kind)] = &[
-    ("rate", Kind::Number),
-    ("range_noise", Kind::Number),
-    ("dropout", Kind::Number),
-    ("max_range", Kind::Number),
-];
-const TOP_KEYS: &[(&str, Kind)] = &[
-    ("name", Kind::Text),
-    ("length", Kind::Number),
-    ("lane_width", Kind::Number),
-    ("lane_width_sd", Kind::Number),
-    ("rows", Kind::Integer(2, 64)),
-    ("plant_spacing", Kind::Number),
-    ("plant_spacing_sd", Kind::Number),
-    ("plant_jitter", Kind::Number),
-    ("stalk_diameter", Kind::Range),
-    ("missing_prob", Kind::Number),
-    ("lodging_prob", Kind::Number),
-    ("lodging_shift", Kind::Range),
-    ("leaves_per_plant", Kind::Number),
-    ("leaf_length", Kind::Range),
-    ("weeds_per_m2", Kind::Number),
-    ("fallen_stalks_per_100m", Kind::Number),
-    ("ground_hits_prob", Kind::Number),
-    ("border", Kind::Text),
-    ("gap", Kind::ArrayOfTables(GAP_KEYS)),
-    ("gaps_every", Kind::Table(GAPS_EVERY_KEYS)),
-    ("curve", Kind::ArrayOfTables(CURVE_KEYS)),
-    ("robot", Kind::Table(ROBOT_KEYS)),
-    ("lidar", Kind::Table(LIDAR_KEYS)),
-];
+fn rows_problem(n: impl core::fmt::Display) -> String {
+    format!("must be a whole number from {MIN_ROWS} to {MAX_ROWS}, not {n}")
+}
 
-fn describe(v: &toml::Value) -> &'static str {
-    match v {
-        toml::Value::String(_) => "a string",
-        toml::Value::Integer(_) => "an integer",
-        toml::Value::Float(_) => "a number",
-        toml::Value::Boolean(_) => "a boolean",
-        toml::Value::Datetime(_) => "a date",
-        toml::Value::Array(_) => "an array",
-        toml::Value::Table(_) => "a table",
+/// The dotted key of a serde path (`gap[1].side`), each name cut short.
+fn dotted_key(path: &serde_path_to_error::Path) -> String {
+    use serde_path_to_error::Segment;
+    let mut key = String::new();
+    for segment in path {
+        match segment {
+            Segment::Seq { index } => key.push_str(&format!("[{index}]")),
+            Segment::Map { key: name } | Segment::Enum { variant: name } => {
+                if !key.is_empty() {
+                    key.push('.');
+                }
+                key.push_str(&excerpt(name));
+            }
+            Segment::Unknown => {}
+        }
+    }
+    key
+}
+
+/// The names between backticks in `list` ("`a`, `b` or `c`"), joined by ", ".
+fn backticked(list: &str) -> String {
+    list.split('`')
+        .skip(1)
+        .step_by(2)
+        .map(excerpt)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// What serde calls a TOML value, in the file's words.
+fn plain_found(found: &str) -> String {
+    let kind = found.split([' ', '`']).next().unwrap_or_default();
+    match kind {
+        "string" => "a string".into(),
+        "integer" => "an integer".into(),
+        "floating" => "a number".into(),
+        "boolean" => "a boolean".into(),
+        "sequence" => "an array".into(),
+        "map" => "a table".into(),
+        _ => shorten_quoted(found),
     }
 }
 
-fn is_number(v: &toml::Value) -> bool {
-    matches!(v, toml::Value::Integer(_) | toml::Value::Float(_))
+/// What serde expected, in the file's words.
+fn plain_expected(expected: &str) -> String {
+    match expected {
+        "f32" | "f64" => "a number".into(),
+        "i64" | "u32" => "an integer".into(),
+        "a string" => "a string".into(),
+        "an array of length 2" => "a range of two numbers `[min, max]`".into(),
+        "a sequence" => "an array of tables".into(),
+        e if e.starts_with("struct ") => "a table".into(),
+        e if e.starts_with("enum ") => "a string".into(),
+        e => shorten_quoted(e),
+    }
 }
 
-fn check_table(
-    table: &toml::Table,
-    schema: &[(&'static str, Kind)],
-    prefix: &str,
-) -> Result<(), FieldFileError> {
-    for (key, value) in table {
-        let path = if prefix.is_empty() {
-            excerpt(key)
-        } else {
-            format!("{prefix}.{}", excerpt(key))
-        };
-        let Some((_, kind)) = schema.iter().find(|(k, _)| k == key) else {
-            let known: Vec<&str> = schema.iter().map(|(k, _)| *k).collect();
-            return Err(FieldFileError::new(
-                path,
-                format!("is not a known key (known here: {})", known.join(", ")),
-            ));
-        };
-        let wrong = |expected: &str| {
-            FieldFileError::new(
-                path.clone(),
-                format!("must be {expected}, not {}", describe(value)),
-            )
-        };
-        match *kind {
-            Kind::Number if !is_number(value) => return Err(wrong("a number")),
-            Kind::Integer(min, max) => match value.as_integer() {
-                None => return Err(wrong("an integer")),
-                Some(i) if !(min..=max).contains(&i) => {
-                    return Err(FieldFileError::new(
-                        path,
-                        format!("must be a whole number from {min} to {max}, not {i}"),
-                    ))
-                }
-                Some(_) => {}
-            },
-            Kind::Text if !matches!(value, toml::Value::String(_)) => {
-                return Err(wrong("a string"))
-            }
-            Kind::Range => {
-                let ok = value
-                    .as_array()
-                    .is_some_and(|a| a.len() == 2 && a.iter().all(is_number));
-                if !ok {
-                    return Err(wrong("a range of two numbers `[min, max]`"));
-                }
-            }
-            Kind::Table(sub) => match value.as_table() {
-                Some(t) => check_table(t, sub, &path)?,
-                None => return Err(wrong("a table")),
-            },
-            Kind::ArrayOfTables(sub) => {
-                let Some(items) = value.as_array() else {
-                    return Err(wrong("an array of tables"));
-                };
-                for (i, item) in items.iter().enumerate() {
-                    let p = format!("{path}[{i}]");
-                    match item.as_table() {
-                        Some(t) => check_table(t, sub, &p)?,
-                        None => {
-                            return Err(FieldFileError::new(
-                                p,
-                                format!("must be a table, not {}", describe(item)),
-                            ))
-                        }
-                    }
-                }
-            }
-            _ => {}
-        }
-        // Enumerated strings.
-        if let Some(s) = value.as_str() {
-            let allowed: &[&str] = match key.as_str() {
-                "side" => &["both", "left", "right"],
-                "border" => &["none", "left", "right"],
-                _ => &[],
-            };
-            if !allowed.is_empty() && !allowed.contains(&s) {
-                return Err(FieldFileError::new(
-                    path,
-                    format!(
-                        "must be one of {}, not \"{}\"",
-                        allowed.join(", "),
-                        excerpt(s)
-                    ),
-                ));
-            }
+/// serde's message for a value that does not fit, as the end of a sentence
+/// that starts with the key: `unknown field …` lists the keys known there,
+/// `invalid type …` says what to write instead.
+fn plain_problem(message: &str) -> String {
+    let message = message.trim();
+    if let Some(rest) = message.strip_prefix("unknown field ") {
+        let known = rest
+            .split_once(", expected ")
+            .map(|(_, list)| backticked(list))
+            .unwrap_or_default();
+        return format!("is not a known key (known here: {known})");
+    }
+    if let Some(rest) = message.strip_prefix("unknown variant ") {
+        if let Some((found, list)) = rest.split_once(", expected ") {
+            let found = found.trim_matches('`');
+            return format!(
+                "must be one of {}, not \"{}\"",
+                backticked(list),
+                excerpt(found)
+            );
         }
     }
-    Ok(())
+    if let Some(rest) = message.strip_prefix("invalid type: ") {
+        if let Some((found, expected)) = rest.rsplit_once(", expected ") {
+            return format!(
+                "must be {}, not {}",
+                plain_expected(expected),
+                plain_found(found)
+            );
+        }
+    }
+    if message == "wanted string or table" {
+        // The TOML deserialiser's own words for a non-string enum value.
+        return "must be a string".into();
+    }
+    if let Some(rest) = message.strip_prefix("invalid length ") {
+        if let Some((n, expected)) = rest.split_once(", expected ") {
+            return format!(
+                "must be {}, not an array of {}",
+                plain_expected(expected),
+                excerpt(n)
+            );
+        }
+    }
+    shorten_quoted(message)
 }
 
 impl FieldSpec {
-    /// Parses and validates a field file's text.
+    /// Parses and validates a field file's text: one TOML parse, one serde
+    /// pass that names the key at fault, then [`FieldSpec::validate`].
     pub fn from_toml_str(text: &str) -> Result<FieldSpec, FieldFileError> {
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+        let deserializer = toml::Deserializer::parse(text).map_err(|e| {
             FieldFileError::new(
                 "",
-                format!("is not valid TOML: {}", shorten_quoted(e.message())),
+                format!("is not valid TOML: {}", shorten_quoted(e.message().trim())),
             )
         })?;
-        check_table(&table, TOP_KEYS, "")?;
-        let spec: FieldSpec = toml::from_str(text)
-            .map_err(|e: toml::de::Error| FieldFileError::new("", shorten_quoted(e.message())))?;
+        let spec: FieldSpec = serde_path_to_error::deserialize(deserializer).map_err(|e| {
+            let key = dotted_key(e.path());
+            FieldFileError::new(key, plain_problem(e.into_inner().message()))
+        })?;
         spec.validate()?;
         Ok(spec)
     }
@@ -640,17 +603,8 @@ impl FieldSpec {
                 "must be at most a quarter of lane_width",
             ));
         }
-        if self.rows < 2 {
-            return Err(FieldFileError::new(
-                "rows",
-                format!(
-                    "must be at least 2 (the lane's own rows), not {}",
-                    self.rows
-                ),
-            ));
-        }
-        if self.rows > 64 {
-            return Err(FieldFileError::new("rows", "must be at most 64"));
+        if !(MIN_ROWS..=MAX_ROWS).contains(&self.rows) {
+            return Err(FieldFileError::new("rows", rows_problem(self.rows)));
         }
         positive("plant_spacing", self.plant_spacing)?;
         if self.plant_spacing < 0.01 {
@@ -1039,6 +993,23 @@ max_range = 10.0
         assert_eq!(err("stalk_diameter = 0.02").key, "stalk_diameter");
         assert_eq!(err("stalk_diameter = [0.02]").key, "stalk_diameter");
         assert_eq!(err("border = 3").key, "border");
+        assert_eq!(err("border = 3").problem, "must be a string");
+        assert_eq!(
+            err("[[gap]]\nside = \"middle\"").problem,
+            "must be one of both, left, right, not \"middle\""
+        );
+        assert_eq!(
+            err("stalk_diameter = [0.02]").problem,
+            "must be a range of two numbers `[min, max]`, not an array of 1"
+        );
+        assert_eq!(
+            err("rows = 4.5").problem,
+            "must be an integer, not a number"
+        );
+        assert_eq!(
+            err("[robot]\nx = 1").to_string(),
+            "key `robot.x` is not a known key (known here: speed)"
+        );
         assert_eq!(err("border = \"top\"").key, "border");
         assert_eq!(err("lidar = 3").key, "lidar");
         assert_eq!(err("[[gap]]\nside = \"middle\"").key, "gap[0].side");
