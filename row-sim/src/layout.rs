@@ -327,6 +327,59 @@ impl Layout {
     }
 }
 
+/// World points to lane coordinates (distance along the lane, lateral offset
+/// from the centreline, metres), robust to poor hints on curves: where the
+/// projection from the hint does not converge, it restarts from the nearest
+/// centreline sample of a 1 m grid. For pictures of a run (a straightened
+/// top-down view).
+pub struct Straightener<'a> {
+    layout: &'a Layout,
+    /// Centreline samples every metre: (s, x, y).
+    coarse: Vec<(f32, f32, f32)>,
+}
+
+impl<'a> Straightener<'a> {
+    /// A straightener for `layout`.
+    pub fn new(layout: &'a Layout) -> Self {
+        let n = (layout.length + 8.0).ceil() as usize;
+        let coarse = (0..=n)
+            .map(|k| {
+                let s = k as f32 - 3.0;
+                let c = layout.centre(s);
+                (s, c.x, c.y)
+            })
+            .collect();
+        Straightener { layout, coarse }
+    }
+
+    /// `(s, d)` of the world point `(x, y)` (metres); `hint` is a nearby `s`,
+    /// updated to the result when it is finite.
+    pub fn at(&self, x: f32, y: f32, hint: &mut f32) -> (f32, f32) {
+        let converged = |s: f32, d: f32| {
+            let c = self.layout.centre(s);
+            let along = (x - c.x) * c.theta.cos() + (y - c.y) * c.theta.sin();
+            along.abs() < 0.02 && d.abs() < 3.0
+        };
+        let (mut s, mut d) = self.layout.project(x, y, *hint);
+        if !converged(s, d) {
+            let nearest = self
+                .coarse
+                .iter()
+                .min_by(|a, b| {
+                    let da = (a.1 - x).powi(2) + (a.2 - y).powi(2);
+                    let db = (b.1 - x).powi(2) + (b.2 - y).powi(2);
+                    da.total_cmp(&db)
+                })
+                .map_or(*hint, |c| c.0);
+            (s, d) = self.layout.project(x, y, nearest);
+        }
+        if s.is_finite() && d.is_finite() {
+            *hint = s;
+        }
+        (s, d)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -383,5 +436,31 @@ mod tests {
         let l = Layout::new(&spec, &mut ChaCha8Rng::seed_from_u64(1));
         let idx: Vec<i32> = l.rows().iter().map(|r| r.index).collect();
         assert_eq!(idx, [-1, 1]);
+    }
+
+    #[test]
+    fn straightening_a_curve_recovers_distance_and_offset_even_from_a_bad_hint() {
+        let spec = FieldSpec {
+            length: 60.0,
+            curves: vec![Curve {
+                at: 20.0,
+                length: 20.0,
+                radius: 8.0,
+            }],
+            ..Default::default()
+        };
+        let layout = Layout::new(&spec, &mut ChaCha8Rng::seed_from_u64(3));
+        let st = Straightener::new(&layout);
+        for (s, d) in [(5.0, 0.3), (30.0, -0.38), (35.0, 0.2), (55.0, -0.1)] {
+            let (x, y) = layout.point(s, d);
+            // A hint 25 m away: the projection from it alone does not converge.
+            let mut hint = if s > 30.0 { 0.0 } else { 55.0 };
+            let (s2, d2) = st.at(x, y, &mut hint);
+            assert!(
+                (s2 - s).abs() < 0.02 && (d2 - d).abs() < 0.02,
+                "{s} {d}: {s2} {d2}"
+            );
+            assert_eq!(hint, s2);
+        }
     }
 }
