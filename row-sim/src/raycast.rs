@@ -1,3 +1,6 @@
+// Longer than most files here: about 750 lines of code (the grid, its DDA walk
+// and the analytic hits share private invariants and are read together) and
+// 280 of tests next to them.
 //! Analytic ray casting against circles and segments through a uniform grid.
 //!
 //! Objects are binned into square cells (a compact CSR layout: one offset

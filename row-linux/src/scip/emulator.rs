@@ -1,3 +1,6 @@
+// Longer than most files here: about 920 lines of code, most of it the
+// server's one loop over sessions, commands and the replies it sends (one
+// concept, read together), and 140 lines of tests.
 //! A virtual UST-10LX: a SCIP 2.0 server over TCP that answers like the
 //! sensor, so that this crate's client and other Hokuyo client libraries can
 //! run against a simulation.

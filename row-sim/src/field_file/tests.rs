@@ -1,0 +1,287 @@
+//! Field files: defaults, every class of mistake, quoting and the budget.
+
+use super::wording::excerpt;
+use super::*;
+
+fn err(text: &str) -> FieldFileError {
+    FieldSpec::from_toml_str(text).unwrap_err()
+}
+
+#[test]
+fn empty_file_is_the_defaults() {
+    assert_eq!(FieldSpec::from_toml_str("").unwrap(), FieldSpec::default());
+}
+
+#[test]
+fn the_design_example_parses() {
+    let text = r#"
+name = "my-field"
+length = 220.0
+lane_width = 0.76
+lane_width_sd = 0.03
+rows = 4
+plant_spacing = 0.10
+plant_spacing_sd = 0.03
+plant_jitter = 0.02
+stalk_diameter = [0.018, 0.030]
+missing_prob = 0.0
+lodging_prob = 0.0
+lodging_shift = [0.05, 0.20]
+leaves_per_plant = 0.5
+leaf_length = [0.10, 0.45]
+weeds_per_m2 = 0.0
+fallen_stalks_per_100m = 0.0
+ground_hits_prob = 0.0
+border = "none"
+
+[[gap]]
+at = 40.0
+length = 1.0
+side = "both"
+
+[gaps_every]
+section = 5.0
+gap = 0.5
+
+[[curve]]
+at = 150.0
+length = 25.0
+radius = 8.0
+
+[robot]
+speed = 0.7
+
+[lidar]
+rate = 40.0
+range_noise = 0.013
+dropout = 0.01
+max_range = 10.0
+"#;
+    let s = FieldSpec::from_toml_str(text).unwrap();
+    assert_eq!(s.gaps.len(), 1);
+    assert_eq!(s.curves[0].radius, 8.0);
+    assert_eq!(s.gaps_every, Some(GapsEvery::default()));
+    // Integers are accepted where numbers are expected.
+    let s = FieldSpec::from_toml_str("length = 100\n[lidar]\nrate = 10").unwrap();
+    assert_eq!((s.length, s.lidar.rate), (100.0, 10.0));
+}
+
+#[test]
+fn unknown_keys_are_named() {
+    let e = err("lenght = 3.0");
+    assert_eq!(e.key, "lenght");
+    assert!(e.to_string().contains("`lenght`"), "{e}");
+    assert_eq!(err("[lidar]\nrte = 3.0").key, "lidar.rte");
+    assert_eq!(err("[[gap]]\nat = 3.0\nwidth = 1.0").key, "gap[0].width");
+    assert_eq!(err("[sensor]\nx = 1").key, "sensor");
+}
+
+#[test]
+fn wrong_types_are_named() {
+    let e = err("length = \"long\"");
+    assert_eq!(e.key, "length");
+    assert!(e.to_string().contains("must be a number"), "{e}");
+    assert_eq!(err("rows = 4.5").key, "rows");
+    assert_eq!(err("stalk_diameter = 0.02").key, "stalk_diameter");
+    assert_eq!(err("stalk_diameter = [0.02]").key, "stalk_diameter");
+    assert_eq!(err("border = 3").key, "border");
+    assert_eq!(err("border = 3").problem, "must be a string");
+    assert_eq!(
+        err("[[gap]]\nside = \"middle\"").problem,
+        "must be one of both, left, right, not \"middle\""
+    );
+    assert_eq!(
+        err("stalk_diameter = [0.02]").problem,
+        "must be a range of two numbers `[min, max]`, not an array of 1"
+    );
+    assert_eq!(
+        err("rows = 4.5").problem,
+        "must be an integer, not a number"
+    );
+    assert_eq!(
+        err("[robot]\nx = 1").to_string(),
+        "key `robot.x` is not a known key (known here: speed)"
+    );
+    assert_eq!(err("border = \"top\"").key, "border");
+    assert_eq!(err("lidar = 3").key, "lidar");
+    assert_eq!(err("[[gap]]\nside = \"middle\"").key, "gap[0].side");
+    assert_eq!(err("gap = 5").key, "gap");
+}
+
+#[test]
+fn bad_values_are_named() {
+    let cases = [
+        ("length = -5.0", "length"),
+        ("length = 0", "length"),
+        ("lane_width = 0.0", "lane_width"),
+        ("plant_spacing = -0.1", "plant_spacing"),
+        ("plant_spacing_sd = -0.1", "plant_spacing_sd"),
+        ("stalk_diameter = [0.03, 0.02]", "stalk_diameter"),
+        ("leaf_length = [-0.1, 0.2]", "leaf_length"),
+        ("lodging_shift = [0.3, 0.1]", "lodging_shift"),
+        ("missing_prob = 1.5", "missing_prob"),
+        ("lodging_prob = -0.1", "lodging_prob"),
+        ("ground_hits_prob = 2", "ground_hits_prob"),
+        ("rows = 1", "rows"),
+        ("weeds_per_m2 = -1", "weeds_per_m2"),
+        ("[[curve]]\nat = 10\nlength = 5\nradius = 0.5", "curve[0].radius"),
+        ("[[curve]]\nat = 10\nlength = 5\nradius = -0.9", "curve[0].radius"),
+        ("[[curve]]\nat = 10\nlength = 5\nradius = 0", "curve[0].radius"),
+        ("length = 50\n[[curve]]\nat = 48\nlength = 5\nradius = 20", "curve[0].at"),
+        ("[[curve]]\nat = 10\nlength = -5\nradius = 20", "curve[0].length"),
+        (
+            "[[curve]]\nat = 10\nlength = 5\nradius = 20\n[[curve]]\nat = 12\nlength = 5\nradius = 20",
+            "curve[1].at",
+        ),
+        ("length = 50\n[[gap]]\nat = 49.5\nlength = 1", "gap[0].at"),
+        ("[[gap]]\nat = 10\nlength = 0", "gap[0].length"),
+        ("[[gap]]\nat = -1\nlength = 1", "gap[0].at"),
+        ("[gaps_every]\nsection = 0\ngap = 0.5", "gaps_every.section"),
+        ("[gaps_every]\nsection = 5\ngap = -0.5", "gaps_every.gap"),
+        (
+            "[gaps_every]\nsection = 5\ngap = 0.5\noffset_sd = -0.1",
+            "gaps_every.offset_sd",
+        ),
+        ("[robot]\nspeed = 0", "robot.speed"),
+        ("[lidar]\nrate = 0", "lidar.rate"),
+        ("[lidar]\nrate = -40", "lidar.rate"),
+        ("[lidar]\nrate = 1e-30", "lidar.rate"),
+        ("[lidar]\nrate = 0.5", "lidar.rate"),
+        ("[lidar]\nrate = 150", "lidar.rate"),
+        ("[robot]\nspeed = 1e-30", "robot.speed"),
+        ("[robot]\nspeed = 2", "robot.speed"),
+        ("rows = -1", "rows"),
+        ("rows = 65", "rows"),
+        ("rows = 5000000000", "rows"),
+        ("[lidar]\ndropout = 1.1", "lidar.dropout"),
+        ("[lidar]\nmax_range = 0", "lidar.max_range"),
+        ("[lidar]\nrange_noise = -0.01", "lidar.range_noise"),
+        ("name = \"\"", "name"),
+    ];
+    for (text, key) in cases {
+        let e = err(text);
+        assert_eq!(e.key, key, "{text}: {e}");
+        assert!(e.to_string().contains(&format!("`{key}`")), "{e}");
+    }
+}
+
+#[test]
+fn syntax_errors_are_sentences() {
+    let e = err("length = ");
+    assert_eq!(e.key, "");
+    assert!(e.to_string().starts_with("is not valid TOML"), "{e}");
+}
+
+#[test]
+fn rates_and_speeds_at_the_limits_are_accepted() {
+    for text in [
+        "[lidar]\nrate = 1",
+        "[lidar]\nrate = 100",
+        "[robot]\nspeed = 0.1",
+        "[robot]\nspeed = 1.2",
+    ] {
+        assert!(FieldSpec::from_toml_str(text).is_ok(), "{text}");
+    }
+    let e = err("[lidar]\nrate = 1e-30");
+    assert_eq!(
+        e.to_string(),
+        "key `lidar.rate` must lie between 1 and 100 Hz, not 1e-30"
+    );
+    assert_eq!(
+        err("rows = -1").to_string(),
+        "key `rows` must be a whole number from 2 to 64, not -1"
+    );
+}
+
+#[test]
+fn long_values_are_quoted_short() {
+    let long = "x".repeat(200_000);
+    for text in [
+        format!("border = \"{long}\""),
+        format!("{long} = 1"),
+        format!("[lidar]\n{long} = 1"),
+        format!("name = \"{long}"),
+        format!("length = {long}"),
+    ] {
+        let m = err(&text).to_string();
+        assert!(m.len() < 400, "{} characters: {}", m.len(), &m[..400]);
+    }
+    let e = err(&format!("border = \"{long}\""));
+    assert!(
+        e.to_string().contains(&format!("\"{}…\"", "x".repeat(40))),
+        "{e}"
+    );
+    assert_eq!(excerpt("short"), "short");
+    assert_eq!(excerpt(&"é".repeat(41)), format!("{}…", "é".repeat(40)));
+    assert_eq!(
+        shorten_quoted(&format!("unknown `{long}`, expected \"ab\"")),
+        format!("unknown `{}…`, expected \"ab\"", "x".repeat(40))
+    );
+    assert_eq!(shorten_quoted("no quotes"), "no quotes");
+    assert_eq!(shorten_quoted("open `abc"), "open `abc");
+}
+
+#[test]
+fn the_object_estimate_matches_a_generated_field() {
+    let spec = FieldSpec {
+        length: 60.0,
+        leaves_per_plant: 2.0,
+        weeds_per_m2: 3.0,
+        fallen_stalks_per_100m: 20.0,
+        ..FieldSpec::default()
+    };
+    let e = spec.object_estimate();
+    let f = crate::Field::generate(&spec, 1);
+    let near = |est: f64, n: usize, tol: f64| {
+        let n = n as f64;
+        assert!(
+            (est - n).abs() <= tol * n.max(10.0),
+            "estimate {est}, made {n}"
+        );
+    };
+    near(e.plants, f.stalks.len(), 0.05);
+    near(e.leaves, f.leaves.len(), 0.05);
+    near(e.weeds, f.weed_stems.len() + f.weed_blades.len(), 0.3);
+    near(e.fallen, f.fallen.len(), 0.5);
+    assert!(e.total() < 2.0 * FieldSpec::default().object_estimate().total());
+}
+
+#[test]
+fn fields_over_the_budget_are_refused_naming_the_keys() {
+    let text = "length = 1000\nrows = 64\nplant_spacing = 0.01\nleaves_per_plant = 20";
+    let started = std::time::Instant::now();
+    let e = err(text);
+    assert!(
+        started.elapsed().as_secs_f64() < 1.0,
+        "it must not generate"
+    );
+    let m = e.to_string();
+    for key in [
+        "length",
+        "rows",
+        "plant_spacing",
+        "leaves_per_plant",
+        "20 M",
+    ] {
+        assert!(m.contains(key), "{key} missing from: {m}");
+    }
+    assert!(m.starts_with("is too big to simulate: about 135 M objects (6.4 M plants from length = 1000, rows = 64 and plant_spacing = 0.01; 129 M leaves"), "{m}");
+    // Weeds alone can be too many too, and only their keys are named.
+    let m = err("length = 100000\nlane_width = 3\nweeds_per_m2 = 200").to_string();
+    assert!(m.contains("weeds_per_m2 = 200"), "{m}");
+    assert!(!m.contains("leaves_per_plant"), "{m}");
+    // Every built-in scenario is far inside it.
+    for spec in crate::paper_suite() {
+        assert!(spec.object_estimate().total() < 0.01 * MAX_FIELD_OBJECTS);
+    }
+    // Just inside it is accepted.
+    let ok = FieldSpec {
+        length: 4000.0,
+        rows: 40,
+        plant_spacing: 0.01,
+        leaves_per_plant: 0.0,
+        ..FieldSpec::default()
+    };
+    assert!(ok.object_estimate().total() < MAX_FIELD_OBJECTS);
+    assert_eq!(ok.validate(), Ok(()));
+}

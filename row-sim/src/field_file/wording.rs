@@ -1,0 +1,165 @@
+//! Error wording: values quoted short, numbers written plainly, and serde's
+//! messages about a field file turned into the file's own words.
+
+use super::QUOTE_LIMIT;
+
+/// `text` cut to [`QUOTE_LIMIT`] characters, with an ellipsis if it was longer.
+pub(super) fn excerpt(text: &str) -> String {
+    match text.char_indices().nth(QUOTE_LIMIT) {
+        Some((end, _)) => format!("{}…", text.get(..end).unwrap_or_default()),
+        None => text.to_string(),
+    }
+}
+
+/// `message` with every span between backticks or double quotes longer than
+/// [`QUOTE_LIMIT`] cut short: for messages of the TOML parser, which quote
+/// what they refuse.
+pub(super) fn shorten_quoted(message: &str) -> String {
+    let mut out = String::with_capacity(message.len().min(4 * QUOTE_LIMIT));
+    let mut rest = message;
+    while let Some(open) = rest.find(['`', '"']) {
+        let (before, tail) = rest.split_at(open);
+        out.push_str(before);
+        let quote = if tail.starts_with('`') { '`' } else { '"' };
+        let inner = tail.get(1..).unwrap_or_default();
+        match inner.find(quote) {
+            Some(close) => {
+                out.push(quote);
+                out.push_str(&excerpt(inner.get(..close).unwrap_or_default()));
+                out.push(quote);
+                rest = inner.get(close + 1..).unwrap_or_default();
+            }
+            None => {
+                out.push(quote);
+                out.push_str(&excerpt(inner));
+                rest = "";
+            }
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
+/// A number for a message: plain when short, else in scientific notation
+/// (`1e-30`, not thirty zeros).
+pub(super) fn num(v: f32) -> String {
+    let plain = format!("{v}");
+    if plain.len() <= 12 {
+        plain
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// Millions, for the budget message.
+pub(super) fn millions(n: f64) -> String {
+    if n >= 10.0e6 {
+        format!("{:.0} M", n / 1e6)
+    } else {
+        format!("{:.1} M", n / 1e6)
+    }
+}
+
+/// The dotted key of a serde path (`gap[1].side`), each name cut short.
+pub(super) fn dotted_key(path: &serde_path_to_error::Path) -> String {
+    use serde_path_to_error::Segment;
+    let mut key = String::new();
+    for segment in path {
+        match segment {
+            Segment::Seq { index } => key.push_str(&format!("[{index}]")),
+            Segment::Map { key: name } | Segment::Enum { variant: name } => {
+                if !key.is_empty() {
+                    key.push('.');
+                }
+                key.push_str(&excerpt(name));
+            }
+            Segment::Unknown => {}
+        }
+    }
+    key
+}
+
+/// The names between backticks in `list` ("`a`, `b` or `c`"), joined by ", ".
+pub(super) fn backticked(list: &str) -> String {
+    list.split('`')
+        .skip(1)
+        .step_by(2)
+        .map(excerpt)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// What serde calls a TOML value, in the file's words.
+pub(super) fn plain_found(found: &str) -> String {
+    let kind = found.split([' ', '`']).next().unwrap_or_default();
+    match kind {
+        "string" => "a string".into(),
+        "integer" => "an integer".into(),
+        "floating" => "a number".into(),
+        "boolean" => "a boolean".into(),
+        "sequence" => "an array".into(),
+        "map" => "a table".into(),
+        _ => shorten_quoted(found),
+    }
+}
+
+/// What serde expected, in the file's words.
+pub(super) fn plain_expected(expected: &str) -> String {
+    match expected {
+        "f32" | "f64" => "a number".into(),
+        "i64" | "u32" => "an integer".into(),
+        "a string" => "a string".into(),
+        "an array of length 2" => "a range of two numbers `[min, max]`".into(),
+        "a sequence" => "an array of tables".into(),
+        e if e.starts_with("struct ") => "a table".into(),
+        e if e.starts_with("enum ") => "a string".into(),
+        e => shorten_quoted(e),
+    }
+}
+
+/// serde's message for a value that does not fit, as the end of a sentence
+/// that starts with the key: `unknown field …` lists the keys known there,
+/// `invalid type …` says what to write instead.
+pub(super) fn plain_problem(message: &str) -> String {
+    let message = message.trim();
+    if let Some(rest) = message.strip_prefix("unknown field ") {
+        let known = rest
+            .split_once(", expected ")
+            .map(|(_, list)| backticked(list))
+            .unwrap_or_default();
+        return format!("is not a known key (known here: {known})");
+    }
+    if let Some(rest) = message.strip_prefix("unknown variant ") {
+        if let Some((found, list)) = rest.split_once(", expected ") {
+            let found = found.trim_matches('`');
+            return format!(
+                "must be one of {}, not \"{}\"",
+                backticked(list),
+                excerpt(found)
+            );
+        }
+    }
+    if let Some(rest) = message.strip_prefix("invalid type: ") {
+        if let Some((found, expected)) = rest.rsplit_once(", expected ") {
+            return format!(
+                "must be {}, not {}",
+                plain_expected(expected),
+                plain_found(found)
+            );
+        }
+    }
+    if message == "wanted string or table" {
+        // The TOML deserialiser's own words for a non-string enum value.
+        return "must be a string".into();
+    }
+    if let Some(rest) = message.strip_prefix("invalid length ") {
+        if let Some((n, expected)) = rest.split_once(", expected ") {
+            return format!(
+                "must be {}, not an array of {}",
+                plain_expected(expected),
+                excerpt(n)
+            );
+        }
+    }
+    shorten_quoted(message)
+}
