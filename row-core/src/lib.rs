@@ -13,7 +13,7 @@
 //!                                    DriveCommand ◄── Controller ◄── Guidance
 //! ```
 //!
-//! Frames and signs (see `DESIGN.md` §3): robot frame x forward, y left, angles
+//! Frames and signs (docs/frames.md): robot frame x forward, y left, angles
 //! counter-clockwise positive, radians. `d_left`/`d_right` are perpendicular
 //! distances in metres from the LiDAR centre to the row lines; `heading` is the
 //! angle from the row direction to the robot's x axis, positive when the nose

@@ -1,8 +1,8 @@
 //! # row-sim
 //!
 //! A closed-loop simulator of a compact robot following a corn row, faithful
-//! enough that the reference paper's field findings reproduce in it (DESIGN
-//! §6). A field file ([`FieldSpec`]) and a seed generate a [`Field`]: rows of
+//! enough that the reference paper's field findings reproduce in it (see
+//! docs/architecture.md). A field file ([`FieldSpec`]) and a seed generate a [`Field`]: rows of
 //! stalks with leaves, gaps, curves, weeds, lodged and fallen stalks. The
 //! simulated UST-10LX ([`SimLidar`]), gyro ([`SimGyro`]), wheel odometry
 //! ([`SimOdometry`]) and PWM motors ([`Robot`]) implement the row-hal traits,

@@ -153,7 +153,8 @@ pub struct TracePoint {
     pub yaw_rate_command: f32,
 }
 
-/// The result of one run (CONTRACT field names; extra fields added).
+/// The result of one run (field names of the results JSON in docs/cli.md;
+/// extra fields added).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct RunResult {
     /// Scenario (field) name.

@@ -1,4 +1,4 @@
-//! Scoring as DESIGN §6 defines it: what counts as an intervention, which
+//! Scoring (the results in docs/cli.md): what counts as an intervention, which
 //! cause it is given, and the per-run accuracy figures.
 //!
 //! An intervention is triggered by the robot's footprint touching a stalk or a
@@ -225,7 +225,7 @@ pub fn cause(layout: &Layout, s: f32, since_start: f32, error: Option<EstimateEr
     }
 }
 
-/// Interventions by cause (CONTRACT JSON names).
+/// Interventions by cause (names as in the results JSON, docs/cli.md).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 pub struct Interventions {
     /// Within 1 m of a start or reset.
@@ -262,7 +262,8 @@ impl Interventions {
     }
 }
 
-/// Root-mean-square errors of the estimate (CONTRACT JSON names).
+/// Root-mean-square errors of the estimate (names as in the results JSON,
+/// docs/cli.md).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct Rmse {
     /// Left distance, metres.

@@ -1,4 +1,4 @@
-//! Recording and replay as MCAP with ROS 2 messages (issue 6).
+//! Recording and replay as MCAP with ROS 2 messages (see docs/architecture.md).
 //!
 //! - [`Recorder`] writes a run: `/scan` (`sensor_msgs/msg/LaserScan`), `/imu`
 //!   (`sensor_msgs/msg/Imu`), `/odom` (`nav_msgs/msg/Odometry`), `/cmd_vel`

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# MCAP interop with the Python `mcap` and `mcap-ros2-support` packages (issue 6):
+# MCAP interop with the Python `mcap` and `mcap-ros2-support` packages:
 #  1. a bag written by the Python package (LaserScan, Imu, Odometry) replays
 #     with `row-follow replay` to the right estimates;
 #  2. every message of a rowfollow recording decodes with the Python package
