@@ -367,6 +367,12 @@ fn follower_errors_quote_the_value_as_written() {
     assert!(msg.contains("got [0.05, -0.05, 0.5]"), "{msg}");
     let msg = assert_invalid(in_table("pid", "kp = -1"), "pid.kp");
     assert!(msg.contains("got -1"), "{msg}");
+    // An array over several lines, with a comment, is quoted on one line.
+    let msg = assert_invalid(
+        in_table("ekf", "q = [\n  0.001, # left\n  -0.001,\n  0.01,\n]"),
+        "ekf.q",
+    );
+    assert!(msg.contains("got [0.001, -0.001, 0.01]"), "{msg}");
     // A default that a given value makes impossible is named as the default.
     let msg = assert_invalid(in_table("finder", "box_x_min = 2.5"), "finder.box_x_max");
     assert!(msg.contains("got the default"), "{msg}");

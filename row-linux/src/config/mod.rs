@@ -56,7 +56,8 @@ fn plain_types(message: &str) -> String {
     m
 }
 
-/// The TOML text of the value at dotted `key` (`pid.kp`), if the file has it.
+/// The value at dotted `key` (`pid.kp`) as the file writes it, on one line
+/// (numbers as written, arrays of them bracketed), if the file has it.
 fn written_value(text: &str, key: &str) -> Option<String> {
     let root = toml::de::DeTable::parse(text).ok()?;
     let mut table = root.get_ref();
@@ -64,11 +65,25 @@ fn written_value(text: &str, key: &str) -> Option<String> {
     while let Some(part) = parts.next() {
         let value = table.iter().find(|(k, _)| k.get_ref() == part)?.1;
         if parts.peek().is_none() {
-            return text.get(value.span()).map(str::to_string);
+            return Some(one_line(value.get_ref()));
         }
         table = value.get_ref().as_table()?;
     }
     None
+}
+
+fn one_line(value: &toml::de::DeValue<'_>) -> String {
+    use toml::de::DeValue;
+    match value {
+        DeValue::Integer(i) => i.as_str().to_string(),
+        DeValue::Float(f) => f.as_str().to_string(),
+        DeValue::Boolean(b) => b.to_string(),
+        DeValue::Array(items) => {
+            let items: Vec<String> = items.iter().map(|v| one_line(v.get_ref())).collect();
+            format!("[{}]", items.join(", "))
+        }
+        other => other.type_str().to_string(),
+    }
 }
 
 /// Parses and checks a drive configuration.
