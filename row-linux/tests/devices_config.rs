@@ -377,3 +377,16 @@ fn follower_errors_quote_the_value_as_written() {
     let msg = assert_invalid(in_table("finder", "box_x_min = 2.5"), "finder.box_x_max");
     assert!(msg.contains("got the default"), "{msg}");
 }
+
+#[test]
+fn row_core_configs_deserialize_with_defaults_and_refuse_unknown_keys() {
+    let f: FollowerConfig = toml::from_str("speed = 0.5\n[pid]\nkp = 3.0\n").unwrap();
+    assert_eq!(f.speed, 0.5);
+    assert_eq!(f.pid.kp, 3.0);
+    assert_eq!(f.pid.ki, row_core::PidConfig::default().ki);
+    assert_eq!(f.finder, row_core::RowFinderConfig::default());
+    let f: FollowerConfig = toml::from_str("[finder]\nlane_width = 0.9\n").unwrap();
+    assert_eq!(f.finder.nominal_lane_width, 0.9);
+    let e = toml::from_str::<FollowerConfig>("[ekf]\nqq = [1.0, 1.0, 1.0]\n").unwrap_err();
+    assert!(e.to_string().contains("unknown field `qq`"), "{e}");
+}
