@@ -349,3 +349,44 @@ fn inconsistent_values() {
     // The gyro and encoders must report well within the motion timeout.
     assert_invalid(in_table("timeouts", "motion = 0.03"), "timeouts.motion");
 }
+
+#[test]
+fn the_finder_box_follows_the_lane_width_unless_given() {
+    let c = in_table("finder", "lane_width = 1.0").unwrap();
+    assert_eq!(c.follower.finder.nominal_lane_width, 1.0);
+    assert_eq!(c.follower.finder.box_half_width, 1.0);
+    let c = in_table("finder", "lane_width = 1.0\nbox_half_width = 0.8").unwrap();
+    assert_eq!(c.follower.finder.box_half_width, 0.8);
+    let c = with("").unwrap();
+    assert_eq!(c.follower.finder, row_core::RowFinderConfig::default());
+}
+
+#[test]
+fn follower_errors_quote_the_value_as_written() {
+    let msg = assert_invalid(in_table("ekf", "r = [0.05, -0.05, 0.5]"), "ekf.r");
+    assert!(msg.contains("got [0.05, -0.05, 0.5]"), "{msg}");
+    let msg = assert_invalid(in_table("pid", "kp = -1"), "pid.kp");
+    assert!(msg.contains("got -1"), "{msg}");
+    // An array over several lines, with a comment, is quoted on one line.
+    let msg = assert_invalid(
+        in_table("ekf", "q = [\n  0.001, # left\n  -0.001,\n  0.01,\n]"),
+        "ekf.q",
+    );
+    assert!(msg.contains("got [0.001, -0.001, 0.01]"), "{msg}");
+    // A default that a given value makes impossible is named as the default.
+    let msg = assert_invalid(in_table("finder", "box_x_min = 2.5"), "finder.box_x_max");
+    assert!(msg.contains("got the default"), "{msg}");
+}
+
+#[test]
+fn row_core_configs_deserialize_with_defaults_and_refuse_unknown_keys() {
+    let f: FollowerConfig = toml::from_str("speed = 0.5\n[pid]\nkp = 3.0\n").unwrap();
+    assert_eq!(f.speed, 0.5);
+    assert_eq!(f.pid.kp, 3.0);
+    assert_eq!(f.pid.ki, row_core::PidConfig::default().ki);
+    assert_eq!(f.finder, row_core::RowFinderConfig::default());
+    let f: FollowerConfig = toml::from_str("[finder]\nlane_width = 0.9\n").unwrap();
+    assert_eq!(f.finder.nominal_lane_width, 0.9);
+    let e = toml::from_str::<FollowerConfig>("[ekf]\nqq = [1.0, 1.0, 1.0]\n").unwrap_err();
+    assert!(e.to_string().contains("unknown field `qq`"), "{e}");
+}
