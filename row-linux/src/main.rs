@@ -32,8 +32,12 @@ enum Command {
     Trial(cli::trial::TrialArgs),
     /// A virtual UST-10LX on the network serving simulated scans.
     Emulate(cli::emulate::EmulateArgs),
-    /// Drive the real robot.
+    /// Drive the real robot (`--motors off`: observe with outputs at neutral).
     Drive(cli::drive::DriveArgs),
+    /// Open every configured device and say what to fix.
+    Check(cli::check::CheckArgs),
+    /// Write the neutral pulse to both motor outputs and exit.
+    Neutral(cli::neutral::NeutralArgs),
     /// Runs a pipeline on a recording (rowfollow or ROS 2 MCAP).
     Replay(cli::replay::ReplayArgs),
 }
@@ -54,6 +58,8 @@ fn main() -> ExitCode {
         Command::Trial(a) => cli::trial::run(&a),
         Command::Emulate(a) => cli::emulate::run(&a),
         Command::Drive(a) => cli::drive::run(&a),
+        Command::Check(a) => cli::check::run(&a),
+        Command::Neutral(a) => cli::neutral::run(&a),
         Command::Replay(a) => cli::replay::run(&a),
     };
     match result {

@@ -9,17 +9,24 @@
 //! - SIGINT/SIGTERM end the loop with neutral written;
 //! - a panic unwinds through the PWM outputs, whose `Drop` writes neutral.
 //!   (A `kill -9` cannot be caught: the VESC's own 1 s input timeout is then
-//!   the last line of defence.)
+//!   the last line of defence; the systemd unit in `deploy/` runs
+//!   `row-follow neutral` after any exit.)
+//!
+//! `--motors off` (observe mode) runs everything the same way — devices,
+//! pipeline, navigator, recording, live view — but the drive between the
+//! navigator and the outputs writes neutral whatever it is asked
+//! ([`GatedDrive`]); the info line and the live view show the command the
+//! robot would have been given.
 
 use std::cell::RefCell;
 use std::io::{Seek, Write};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::rc::Rc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use row_core::{DriveCommand, Instant, UST10LX_BEAMS};
-use row_hal::{Drive, Gyro, Lidar, Navigator, PwmDrive, Tick, WheelOdometry};
+use row_core::{DriveCommand, Instant, Scan, UST10LX_BEAMS};
+use row_hal::{Drive, ErrorType, Gyro, Lidar, Navigator, PwmDrive, Tick, WheelOdometry};
 
 use crate::config::{self, DriveConfig};
 use crate::devices::{
@@ -31,6 +38,7 @@ use crate::record::tap::{
 use crate::record::{RecordCompression, Recorder, RecorderOptions, RunInfo};
 use crate::scip::ClientConfig;
 
+use super::live::{LiveFrame, LiveView};
 use super::output::{note, Out};
 use super::{stop_signal, CliError};
 
@@ -44,6 +52,112 @@ pub struct DriveArgs {
     /// messages, lz4 chunks: the cheapest to write on a Pi).
     #[arg(long, value_name = "FILE.mcap")]
     pub record: Option<PathBuf>,
+    /// `off`: observe mode. Everything runs, but both motor outputs stay at
+    /// neutral; the info line shows what would be commanded.
+    #[arg(long, value_enum, default_value_t = Motors::On)]
+    pub motors: Motors,
+    /// Serve a read-only live view (Foxglove WebSocket protocol) on ADDR,
+    /// e.g. 0.0.0.0:8765. No authentication: the robot's own network only.
+    #[arg(long, value_name = "ADDR")]
+    pub live: Option<std::net::SocketAddr>,
+}
+
+/// Whether the drive command reaches the motors.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Motors {
+    /// The motors get the navigator's command.
+    On,
+    /// Observe mode: both outputs held at neutral.
+    Off,
+}
+
+/// What `drive` does besides driving.
+#[derive(Clone, Debug)]
+pub struct DriveOptions {
+    /// Record to this MCAP file.
+    pub record: Option<PathBuf>,
+    /// Motors on, or observe mode.
+    pub motors: Motors,
+    /// Serve the live view here.
+    pub live: Option<std::net::SocketAddr>,
+}
+
+/// A drive whose commands reach the motors only with [`Motors::On`]; with
+/// [`Motors::Off`] every command, whatever it is, is written as neutral,
+/// and the last one asked for is kept ([`would_command`](Self::would_command)).
+/// The setting is fixed at construction.
+#[derive(Debug)]
+pub struct GatedDrive<D> {
+    inner: D,
+    motors: Motors,
+    would: DriveCommand,
+}
+
+impl<D> GatedDrive<D> {
+    /// Wraps `inner`.
+    pub fn new(inner: D, motors: Motors) -> Self {
+        GatedDrive {
+            inner,
+            motors,
+            would: DriveCommand::STOP,
+        }
+    }
+
+    /// Whether commands reach the motors.
+    pub fn motors(&self) -> Motors {
+        self.motors
+    }
+
+    /// The last command asked for (`STOP` after neutral).
+    pub fn would_command(&self) -> DriveCommand {
+        self.would
+    }
+
+    /// The wrapped drive.
+    pub fn into_inner(self) -> D {
+        self.inner
+    }
+}
+
+impl<D: Drive> ErrorType for GatedDrive<D> {
+    type Error = D::Error;
+}
+
+impl<D: Drive> Drive for GatedDrive<D> {
+    fn drive(&mut self, command: DriveCommand) -> Result<(), Self::Error> {
+        self.would = command;
+        match self.motors {
+            Motors::On => self.inner.drive(command),
+            Motors::Off => self.inner.neutral(),
+        }
+    }
+
+    fn neutral(&mut self) -> Result<(), Self::Error> {
+        self.would = DriveCommand::STOP;
+        self.inner.neutral()
+    }
+}
+
+/// A LiDAR whose newest scan is copied for the live view.
+struct ScanTap<L> {
+    inner: L,
+    last: Option<Rc<RefCell<Box<Scan<UST10LX_BEAMS>>>>>,
+}
+
+impl<L: ErrorType> ErrorType for ScanTap<L> {
+    type Error = L::Error;
+}
+
+impl<L: Lidar<UST10LX_BEAMS>> Lidar<UST10LX_BEAMS> for ScanTap<L> {
+    fn poll_scan(&mut self, scan: &mut Scan<UST10LX_BEAMS>) -> Result<bool, Self::Error> {
+        let fresh = self.inner.poll_scan(scan)?;
+        if fresh {
+            if let Some(last) = &self.last {
+                (**last.borrow_mut()).clone_from(scan);
+            }
+        }
+        Ok(fresh)
+    }
 }
 
 /// Runs `drive` until SIGINT or SIGTERM.
@@ -53,7 +167,12 @@ pub fn run(args: &DriveArgs) -> Result<(), CliError> {
         note(format_args!("warning: {w}"));
     }
     let stop = stop_signal::install()?;
-    drive(&cfg, &stop, args.record.as_deref())
+    let options = DriveOptions {
+        record: args.record.clone(),
+        motors: args.motors,
+        live: args.live,
+    };
+    drive(&cfg, &stop, &options)
 }
 
 /// Odometry that wants to know the wheel command (hall sensors on one line
@@ -82,7 +201,7 @@ struct Stats {
     last: Option<Tick>,
 }
 
-fn info_line(now: Instant, stats: &Stats, seconds: f32) -> String {
+fn info_line(now: Instant, stats: &Stats, seconds: f32, motors: Motors) -> String {
     let rate = stats.scans as f32 / seconds.max(1e-3);
     let Some(t) = stats.last else {
         return format!(
@@ -109,15 +228,23 @@ fn info_line(now: Instant, stats: &Stats, seconds: f32) -> String {
             )
         })
         .unwrap_or_else(|| "no new scan".into());
+    let verb = match motors {
+        Motors::On => "",
+        Motors::Off => "would command ",
+    };
+    let tail = match motors {
+        Motors::On => "",
+        Motors::Off => " | motors off",
+    };
     format!(
-        "{rate:.1} scans/s | {estimate} | v {:.2} m/s ω {:+.2} rad/s | {state}",
+        "{rate:.1} scans/s | {estimate} | {verb}v {:.2} m/s ω {:+.2} rad/s | {state}{tail}",
         t.command.speed, t.command.yaw_rate
     )
 }
 
-/// The drive loop on the devices `cfg` names, until `stop` is set; records to
-/// `record` if given.
-pub fn drive(cfg: &DriveConfig, stop: &AtomicBool, record: Option<&Path>) -> Result<(), CliError> {
+/// The drive loop on the devices `cfg` names, until `stop` is set, with the
+/// recording, observe mode and live view of `options`.
+pub fn drive(cfg: &DriveConfig, stop: &AtomicBool, options: &DriveOptions) -> Result<(), CliError> {
     let clock = MonotonicClock;
     let open_pwm = |c: &crate::devices::SysfsPwmConfig| {
         SysfsPwm::open(c)
@@ -126,13 +253,21 @@ pub fn drive(cfg: &DriveConfig, stop: &AtomicBool, record: Option<&Path>) -> Res
     // Motors first, at neutral.
     let left = open_pwm(&cfg.motors.left)?;
     let right = open_pwm(&cfg.motors.right)?;
-    let drive = PwmDrive::new(
-        left,
-        right,
-        cfg.mixer,
-        cfg.motors.left_ppm,
-        cfg.motors.right_ppm,
+    let drive = GatedDrive::new(
+        PwmDrive::new(
+            left,
+            right,
+            cfg.mixer,
+            cfg.motors.left_ppm,
+            cfg.motors.right_ppm,
+        ),
+        options.motors,
     );
+    if options.motors == Motors::Off {
+        note(
+            "motors off: both outputs stay at neutral, the info line shows what would be commanded",
+        );
+    }
 
     let gyro = match &cfg.imu {
         Some(imu) => {
@@ -157,21 +292,45 @@ pub fn drive(cfg: &DriveConfig, stop: &AtomicBool, record: Option<&Path>) -> Res
     let follower = cfg
         .build_follower()
         .map_err(|e| CliError::BadInput(e.to_string()))?;
-    let Some(path) = record else {
+    let mut live = match options.live {
+        Some(addr) => {
+            let view = LiveView::start(addr, cfg.follower.finder)
+                .map_err(|e| CliError::Runtime(e.to_string()))?;
+            note(format_args!(
+                "live view on ws://{} (Foxglove WebSocket; no authentication: robot network only)",
+                view.local_addr()
+            ));
+            let last = Rc::new(RefCell::new(Box::new(Scan::empty(
+                row_core::BeamGeometry::UST10LX,
+            ))));
+            Some((view, last))
+        }
+        None => None,
+    };
+    let lidar = ScanTap {
+        inner: lidar,
+        last: live.as_ref().map(|(_, last)| Rc::clone(last)),
+    };
+    let Some(path) = options.record.as_deref() else {
         let mut nav = Navigator::new(follower, lidar, gyro, encoders, drive, cfg.navigator);
-        return run_loop(&mut nav, cfg, stop, |_, _| {});
+        let result = run_loop(&mut nav, cfg, stop, live.as_mut(), |_, _| {});
+        report_live(live.as_ref(), cfg);
+        return result;
     };
     let info = RunInfo {
         pipeline: cfg.pipeline.as_str().to_string(),
         lane_width: cfg.follower.finder.nominal_lane_width,
         speed: cfg.follower.speed,
-        source: "drive".into(),
+        source: match options.motors {
+            Motors::On => "drive".into(),
+            Motors::Off => "drive --motors off".into(),
+        },
     };
-    let options = RecorderOptions {
+    let record_options = RecorderOptions {
         compression: RecordCompression::Lz4,
         ..RecorderOptions::default()
     };
-    let recorder = Recorder::create(path, options, &info)
+    let recorder = Recorder::create(path, record_options, &info)
         .map_err(|e| CliError::Runtime(format!("cannot record to {}: {e}", path.display())))?;
     let shared: SharedRecorder<_> = Rc::new(RefCell::new(recorder));
     let mut nav = Navigator::new(
@@ -182,10 +341,11 @@ pub fn drive(cfg: &DriveConfig, stop: &AtomicBool, record: Option<&Path>) -> Res
         drive,
         cfg.navigator,
     );
-    let result = run_loop(&mut nav, cfg, stop, |now, tick| {
+    let result = run_loop(&mut nav, cfg, stop, live.as_mut(), |now, tick| {
         record_tick(&shared, now, tick)
     });
     drop(nav);
+    report_live(live.as_ref(), cfg);
     let recorder = Rc::try_unwrap(shared)
         .map_err(|_| CliError::Runtime("the recorder is still in use".into()))?
         .into_inner();
@@ -199,12 +359,24 @@ pub fn drive(cfg: &DriveConfig, stop: &AtomicBool, record: Option<&Path>) -> Res
     result
 }
 
+/// The live view's share of the loop, at exit.
+fn report_live(live: Option<&(LiveView, SharedScan)>, cfg: &DriveConfig) {
+    if let Some((view, _)) = live {
+        let period = Duration::from_secs_f32(1.0 / cfg.lidar.rate_hz.max(1.0));
+        note(view.cost().summary(period));
+    }
+}
+
+/// The newest scan, shared between the [`ScanTap`] and the loop.
+type SharedScan = Rc<RefCell<Box<Scan<UST10LX_BEAMS>>>>;
+
 /// Polls the navigator every millisecond until `stop`, with the info line and
 /// stop/resume messages; `after` sees every tick. Ends with neutral.
 fn run_loop<L, G, O, D>(
-    nav: &mut Navigator<L, G, O, D>,
+    nav: &mut Navigator<L, G, O, GatedDrive<D>>,
     cfg: &DriveConfig,
     stop: &AtomicBool,
+    mut live: Option<&mut (LiveView, SharedScan)>,
     mut after: impl FnMut(Instant, &Tick),
 ) -> Result<(), CliError>
 where
@@ -213,12 +385,18 @@ where
     O: WheelOdometry + TakesCommand,
     D: Drive,
 {
+    let motors = nav.drive_mut().motors();
     let clock = MonotonicClock;
     nav.start(clock.now())
         .map_err(|e| CliError::Runtime(format!("cannot command neutral: {e:?}")))?;
     note(format_args!(
-        "driving with {} (LiDAR {}), stop with Ctrl-C",
-        cfg.pipeline, cfg.lidar.address
+        "{} with {} (LiDAR {}), stop with Ctrl-C",
+        match motors {
+            Motors::On => "driving",
+            Motors::Off => "observing",
+        },
+        cfg.pipeline,
+        cfg.lidar.address
     ));
     // The info line is for a person watching: if stdout goes away (or fails)
     // the robot drives on and the lines are dropped.
@@ -235,12 +413,23 @@ where
         let tick = nav.poll(now);
         nav.odometry_mut().set_command(tick.command);
         after(now, &tick);
+        if let Some((view, last)) = live.as_deref_mut() {
+            let scan = last.borrow();
+            view.publish(&LiveFrame {
+                scan: tick.step.is_some().then_some(&**scan),
+                step: tick.step.as_ref(),
+                command: tick.command,
+                stopped: tick.stopped,
+                motors_on: motors == Motors::On,
+            });
+        }
         if tick.step.is_some() {
             stats.scans += 1;
         }
         if tick.stopped != last_stop {
             match tick.stopped {
                 Some(reason) => note(format_args!("neutral: {reason}")),
+                None if motors == Motors::Off => note("fresh valid data, would drive (motors off)"),
                 None => note("fresh valid data, driving"),
             }
             last_stop = tick.stopped;
@@ -252,7 +441,7 @@ where
             last.stopped = tick.stopped;
         }
         if now >= next_info {
-            let _ = info.line(info_line(now, &stats, interval_us as f32 * 1e-6));
+            let _ = info.line(info_line(now, &stats, interval_us as f32 * 1e-6, motors));
             stats.scans = 0;
             next_info = now.plus_micros(interval_us);
         }

@@ -4,8 +4,10 @@ use std::path::PathBuf;
 
 use row_core::PipelineName;
 use row_sim::field_file::{MAX_LIDAR_RATE_HZ, MAX_SPEED_MPS, MIN_LIDAR_RATE_HZ, MIN_SPEED_MPS};
-use row_sim::{format_table, run, run_with, summarize, Field, RunOptions};
+use row_sim::{format_table, run, run_with, summarize, Field, RunHooks, RunOptions};
 
+use super::live::LiveSim;
+use super::output::note;
 use super::sim_record::SimRecorder;
 use crate::record::{Recorder, RecorderOptions, RunInfo};
 
@@ -40,6 +42,10 @@ pub struct SimArgs {
     /// commands, estimates, ground truth, transforms.
     #[arg(long, value_name = "FILE.mcap")]
     pub record: Option<PathBuf>,
+    /// Serve a read-only live view (Foxglove WebSocket protocol) on ADDR,
+    /// e.g. 127.0.0.1:8765; the simulation then runs at real time.
+    #[arg(long, value_name = "ADDR")]
+    pub live: Option<std::net::SocketAddr>,
 }
 
 /// Parses a pipeline name for clap.
@@ -88,9 +94,27 @@ pub fn run_sim(args: &SimArgs) -> Result<(), CliError> {
         record_trace: args.svg.is_some(),
     };
     let bad = |e: row_sim::SimError| CliError::BadInput(format!("field {}: {e}", args.field));
-    let result = match &args.record {
-        None => run(&spec, &options).map_err(bad)?,
-        Some(path) => {
+    let mut live = match args.live {
+        Some(addr) => {
+            let finder = row_core::RowFinderConfig::for_lane_width(spec.lane_width);
+            let sim = LiveSim::start(addr, finder).map_err(|e| CliError::Runtime(e.to_string()))?;
+            note(format_args!(
+                "live view on ws://{} (Foxglove WebSocket; no authentication), running at real time",
+                sim.local_addr()
+            ));
+            Some(sim)
+        }
+        None => None,
+    };
+    let result = match (&args.record, live.as_mut()) {
+        (None, None) => run(&spec, &options).map_err(bad)?,
+        (None, Some(live)) => {
+            spec.validate()
+                .map_err(|e| bad(row_sim::SimError::Field(e)))?;
+            let field = Field::generate(&spec, options.seed);
+            run_with(&field, &options, live).map_err(bad)?
+        }
+        (Some(path), live) => {
             spec.validate()
                 .map_err(|e| bad(row_sim::SimError::Field(e)))?;
             let info = RunInfo {
@@ -105,7 +129,11 @@ pub fn run_sim(args: &SimArgs) -> Result<(), CliError> {
                 })?;
             let mut hooks = SimRecorder::new(recorder);
             let field = Field::generate(&spec, options.seed);
-            let result = run_with(&field, &options, &mut hooks).map_err(bad)?;
+            let result = match live {
+                Some(live) => run_with(&field, &options, &mut Tee(&mut hooks, live)),
+                None => run_with(&field, &options, &mut hooks),
+            }
+            .map_err(bad)?;
             hooks.finish().map_err(|e| {
                 CliError::Runtime(format!(
                     "cannot finish the recording {}: {e}",
@@ -115,6 +143,13 @@ pub fn run_sim(args: &SimArgs) -> Result<(), CliError> {
             result
         }
     };
+    if let Some(live) = &live {
+        let rate = options.rate_hz.unwrap_or(spec.lidar.rate);
+        note(
+            live.cost()
+                .summary(std::time::Duration::from_secs_f32(1.0 / rate.max(1.0))),
+        );
+    }
     let mut out = results_json::human_output(args.json.as_deref());
     out.text(&format_table(&summarize(std::slice::from_ref(&result))))?;
     for e in &result.events {
@@ -131,4 +166,38 @@ pub fn run_sim(args: &SimArgs) -> Result<(), CliError> {
         super::svg::write_run(path, &spec, &options, &result)?;
     }
     Ok(())
+}
+
+/// Two sets of run hooks, called in turn.
+struct Tee<'a, A: RunHooks, B: RunHooks>(&'a mut A, &'a mut B);
+
+impl<A: RunHooks, B: RunHooks> RunHooks for Tee<'_, A, B> {
+    fn on_scan(
+        &mut self,
+        stamp: row_core::Instant,
+        scan: &row_core::Scan<{ row_core::UST10LX_BEAMS }>,
+    ) {
+        self.0.on_scan(stamp, scan);
+        self.1.on_scan(stamp, scan);
+    }
+    fn on_yaw_rate(&mut self, stamp: row_core::Instant, rad_s: f32) {
+        self.0.on_yaw_rate(stamp, rad_s);
+        self.1.on_yaw_rate(stamp, rad_s);
+    }
+    fn on_speed(&mut self, stamp: row_core::Instant, m_s: f32) {
+        self.0.on_speed(stamp, m_s);
+        self.1.on_speed(stamp, m_s);
+    }
+    fn on_tick(&mut self, stamp: row_core::Instant, tick: &row_hal::Tick) {
+        self.0.on_tick(stamp, tick);
+        self.1.on_tick(stamp, tick);
+    }
+    fn on_truth(&mut self, stamp: row_core::Instant, truth: &row_sim::TruthSample) {
+        self.0.on_truth(stamp, truth);
+        self.1.on_truth(stamp, truth);
+    }
+    fn on_intervention(&mut self, event: &row_sim::InterventionEvent) {
+        self.0.on_intervention(event);
+        self.1.on_intervention(event);
+    }
 }
