@@ -145,6 +145,8 @@ struct StateMsg {
 /// The live view server and its channels.
 pub struct LiveView {
     server: Option<WebSocketServerHandle>,
+    /// The server holds its context weakly: it lives here.
+    _context: Arc<Context>,
     addr: SocketAddr,
     scan: Channel<LaserScan>,
     rows: Channel<SceneUpdate>,
@@ -275,6 +277,7 @@ impl LiveView {
         let local = SocketAddr::new(addr.ip(), server.port());
         Ok(LiveView {
             server: Some(server),
+            _context: ctx,
             addr: local,
             scan,
             rows,

@@ -117,7 +117,9 @@ impl FoxgloveClient {
                 return true;
             }
             let left = deadline.saturating_duration_since(Instant::now());
-            self.wait_json(left.min(Duration::from_millis(200)), |v| v["op"] == "advertise");
+            self.wait_json(left.min(Duration::from_millis(200)), |v| {
+                v["op"] == "advertise"
+            });
         }
         topics.iter().all(|t| self.channels.contains_key(*t))
     }
