@@ -87,7 +87,7 @@ pub struct LiveFrame<'a> {
 /// Time spent publishing, for the report at exit.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PublishCost {
-    /// Frames published.
+    /// Publishes that sent something (a scan, or a change of state).
     pub frames: u64,
     /// Total time in [`LiveView::publish`].
     pub total: Duration,
@@ -317,7 +317,13 @@ impl LiveView {
     /// a scan was processed; the command with every scan and on change; the
     /// state on change and with every scan. Nothing is encoded for a topic no
     /// client subscribes to.
+    /// Only publishes that send something are counted in [`cost`](Self::cost).
     pub fn publish(&mut self, frame: &LiveFrame<'_>) {
+        let state = (frame.stopped, frame.motors_on);
+        let changed = self.last_state != Some(state);
+        if frame.scan.is_none() && frame.step.is_none() && !changed {
+            return;
+        }
         let started = StdInstant::now();
         let stamp = Timestamp::now();
         if let Some(scan) = frame.scan {
@@ -327,8 +333,6 @@ impl LiveView {
             self.publish_rows(step, stamp);
             self.publish_estimate(step);
         }
-        let state = (frame.stopped, frame.motors_on);
-        let changed = self.last_state != Some(state);
         if frame.step.is_some() || changed {
             self.publish_command(frame);
             self.publish_state(frame);
