@@ -483,7 +483,7 @@ fn lidar_unreachable(cfg: &DriveConfig, e: &ClientError) -> CheckLine {
         "lidar",
         format!("no UST-10LX at {addr}: {e}"),
         format!(
-            "check the sensor's power (green LED) and Ethernet cable; give the Pi's Ethernet an address in the sensor's subnet (e.g. 192.168.0.15/24 for the factory 192.168.0.10) and try `ping {}`; lidar.address and lidar.port must be the sensor's",
+            "check the sensor's power (green LED) and Ethernet cable; give the Pi's Ethernet an address in the sensor's subnet (e.g. 192.168.0.2/24 for the factory 192.168.0.10) and try `ping {}`; lidar.address and lidar.port must be the sensor's",
             addr.ip()
         ),
     )
