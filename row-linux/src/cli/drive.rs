@@ -451,3 +451,79 @@ where
     note("stopped, motors neutral");
     result.map_err(|e| CliError::Runtime(format!("could not command neutral at exit: {e:?}")))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use embedded_hal::pwm::{ErrorType as PwmErrorType, SetDutyCycle};
+    use row_hal::{PpmMapping, PpmSettings, SkidSteerMixer};
+
+    /// A PWM channel that keeps every duty written (one step per µs).
+    #[derive(Clone, Default)]
+    struct Logged(Rc<RefCell<Vec<u16>>>);
+
+    impl PwmErrorType for Logged {
+        type Error = core::convert::Infallible;
+    }
+
+    impl SetDutyCycle for Logged {
+        fn max_duty_cycle(&self) -> u16 {
+            20_000
+        }
+        fn set_duty_cycle(&mut self, duty: u16) -> Result<(), Self::Error> {
+            self.0.borrow_mut().push(duty);
+            Ok(())
+        }
+    }
+
+    fn gated(motors: Motors) -> (GatedDrive<PwmDrive<Logged, Logged>>, Logged, Logged) {
+        let (l, r) = (Logged::default(), Logged::default());
+        let ppm = PpmMapping::new(PpmSettings::default()).unwrap();
+        let drive = PwmDrive::new(l.clone(), r.clone(), SkidSteerMixer::default(), ppm, ppm);
+        (GatedDrive::new(drive, motors), l, r)
+    }
+
+    const COMMANDS: [DriveCommand; 4] = [
+        DriveCommand {
+            speed: 0.7,
+            yaw_rate: 0.0,
+        },
+        DriveCommand {
+            speed: 1.2,
+            yaw_rate: 3.0,
+        },
+        DriveCommand {
+            speed: -1.0,
+            yaw_rate: -2.0,
+        },
+        DriveCommand {
+            speed: f32::NAN,
+            yaw_rate: f32::INFINITY,
+        },
+    ];
+
+    #[test]
+    fn motors_off_writes_neutral_whatever_it_is_asked_and_keeps_the_command() {
+        let (mut d, l, r) = gated(Motors::Off);
+        for c in COMMANDS {
+            d.drive(c).unwrap();
+            assert_eq!(d.would_command().speed.to_bits(), c.speed.to_bits());
+        }
+        d.neutral().unwrap();
+        assert_eq!(d.would_command(), DriveCommand::STOP);
+        for side in [l, r] {
+            let written = side.0.borrow();
+            assert_eq!(written.len(), COMMANDS.len() + 1);
+            assert!(written.iter().all(|d| *d == 1_500), "{written:?}");
+        }
+    }
+
+    #[test]
+    fn motors_on_passes_the_command_through() {
+        let (mut d, l, _) = gated(Motors::On);
+        d.drive(COMMANDS[0]).unwrap();
+        assert_eq!(d.would_command(), COMMANDS[0]);
+        // 0.7 m/s of 1.2 m/s full scale: 1.5 ms + 0.29 ms.
+        assert_eq!(l.0.borrow().as_slice(), [1_792]);
+    }
+}
