@@ -4,6 +4,7 @@
 //! hold anything but neutral (or the 0 a fresh channel has before it is
 //! opened). With `--live` the live view serves the run and its cost is
 //! reported at exit. Loopback only; every wait is bounded.
+#![cfg(feature = "live")]
 
 use std::io::Read;
 use std::process::{Command, Stdio};

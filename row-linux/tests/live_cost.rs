@@ -4,6 +4,7 @@
 //! printed as a share of the 25 ms scan period. A measurement, not a timed
 //! assertion: the checks are on what the client received. Run with
 //! `--nocapture` (release build for numbers that mean something) to see it.
+#![cfg(feature = "live")]
 
 use std::time::{Duration, Instant};
 

@@ -2,6 +2,7 @@
 //! sees the five topics advertised, subscribes, decodes a LaserScan of 1081
 //! ranges and a row estimate, and is refused when it tries to publish.
 //! Loopback only; every wait is bounded.
+#![cfg(feature = "live")]
 
 use std::io::{BufRead, BufReader};
 use std::net::SocketAddr;

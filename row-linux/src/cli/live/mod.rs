@@ -1,0 +1,203 @@
+//! `--live ADDR`: a read-only live view over the Foxglove WebSocket protocol,
+//! served by the Foxglove SDK, for the Foxglove app (or any client of the
+//! protocol) on the robot's own network.
+//!
+//! Topics, all in the LiDAR frame (`lidar`: x forward, y left, metres):
+//! - [`SCAN_TOPIC`] `foxglove.LaserScan`: every scan, ranges in metres (beams
+//!   outside the sensor's range are NaN);
+//! - [`ROWS_TOPIC`] `foxglove.SceneUpdate`: the box the row finder looks in,
+//!   the two fitted row lines of the scan (green accepted, red refused) and
+//!   the estimate's rows (blue);
+//! - [`ESTIMATE_TOPIC`] JSON: the estimate (`d_left`, `d_right` m, `heading`
+//!   rad, `cte` m) and which sides the scan measured;
+//! - [`COMMAND_TOPIC`] JSON: the commanded `speed` (m/s) and `yaw_rate`
+//!   (rad/s), and whether the motors receive it (`motors` `"on"`/`"off"`);
+//! - [`STATE_TOPIC`] JSON: `state` (`"driving"`/`"stopped"`) and `reason`.
+//!
+//! Read-only: the server advertises no capability, so a client cannot
+//! publish (its `advertise` is answered with an error), call services or set
+//! parameters. It binds only the address given. There is no authentication
+//! and no encryption: serve it on the robot's own network only.
+
+//!
+//! The server is the `live` cargo feature (on by default; it brings the SDK
+//! and its tokio runtime). Built without it, `--live` is refused with a
+//! sentence saying so.
+
+use std::net::SocketAddr;
+use std::time::{Duration, Instant as StdInstant};
+
+use row_core::{DriveCommand, RowFinderConfig, Scan, Step, UST10LX_BEAMS};
+use row_hal::StopReason;
+
+#[cfg(not(feature = "live"))]
+mod disabled;
+#[cfg(feature = "live")]
+mod server;
+
+#[cfg(not(feature = "live"))]
+pub use disabled::LiveView;
+#[cfg(feature = "live")]
+pub use server::LiveView;
+
+/// The scans, `foxglove.LaserScan`.
+pub const SCAN_TOPIC: &str = "/scan";
+/// The box, the fitted rows and the estimated rows, `foxglove.SceneUpdate`.
+pub const ROWS_TOPIC: &str = "/rows";
+/// The row estimate, JSON.
+pub const ESTIMATE_TOPIC: &str = "/row_estimate";
+/// The command `(v, ω)`, JSON.
+pub const COMMAND_TOPIC: &str = "/cmd";
+/// Driving or stopped, and why, JSON.
+pub const STATE_TOPIC: &str = "/state";
+/// The frame every message is in.
+pub const FRAME: &str = "lidar";
+
+/// The live view could not start.
+#[derive(Debug)]
+pub struct LiveError {
+    pub(super) addr: SocketAddr,
+    pub(super) message: String,
+}
+
+impl std::fmt::Display for LiveError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "cannot serve the live view on {}: {}",
+            self.addr, self.message
+        )
+    }
+}
+
+impl std::error::Error for LiveError {}
+
+/// What one loop iteration has to show.
+#[derive(Clone, Copy, Debug)]
+pub struct LiveFrame<'a> {
+    /// The scan just processed, if any.
+    pub scan: Option<&'a Scan<UST10LX_BEAMS>>,
+    /// The follower's step on it, if any.
+    pub step: Option<&'a Step>,
+    /// The command of this poll (what the motors get, or would get with the
+    /// motors off).
+    pub command: DriveCommand,
+    /// `None` while driving.
+    pub stopped: Option<StopReason>,
+    /// Whether the command reaches the motors.
+    pub motors_on: bool,
+}
+
+/// Time spent publishing, for the report at exit.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PublishCost {
+    /// Publishes that sent something (a scan, or a change of state).
+    pub frames: u64,
+    /// Total time in [`LiveView::publish`].
+    pub total: Duration,
+    /// Longest single publish.
+    pub max: Duration,
+}
+
+impl PublishCost {
+    /// Mean time per publish (zero before the first).
+    pub fn mean(&self) -> Duration {
+        if self.frames == 0 {
+            Duration::ZERO
+        } else {
+            self.total / u32::try_from(self.frames).unwrap_or(u32::MAX)
+        }
+    }
+
+    /// One line: mean and longest publish, and the mean as a share of
+    /// `period` (the loop's budget per scan).
+    pub fn summary(&self, period: Duration) -> String {
+        let share = self.mean().as_secs_f64() / period.as_secs_f64().max(1e-9) * 100.0;
+        format!(
+            "live view: {} frames published, {:.1} µs each on average ({share:.2} % of the {} ms scan period), longest {:.1} µs",
+            self.frames,
+            self.mean().as_secs_f64() * 1e6,
+            period.as_millis(),
+            self.max.as_secs_f64() * 1e6,
+        )
+    }
+}
+
+/// The live view as simulator run hooks: each scan is held back until its
+/// simulated time has come on the wall clock (the run goes at real time),
+/// then shown with the step the navigator made of it.
+pub struct LiveSim {
+    view: LiveView,
+    /// Wall time and simulated time of the first scan.
+    origin: Option<(StdInstant, row_core::Instant)>,
+    scan: Box<Scan<UST10LX_BEAMS>>,
+}
+
+impl LiveSim {
+    /// Serves on `addr`; see [`LiveView::start`].
+    pub fn start(addr: SocketAddr, finder: RowFinderConfig) -> Result<Self, LiveError> {
+        Ok(LiveSim {
+            view: LiveView::start(addr, finder)?,
+            origin: None,
+            scan: Box::new(Scan::empty(row_core::BeamGeometry::UST10LX)),
+        })
+    }
+
+    /// The address served.
+    pub fn local_addr(&self) -> SocketAddr {
+        self.view.local_addr()
+    }
+
+    /// Time spent publishing.
+    pub fn cost(&self) -> PublishCost {
+        self.view.cost()
+    }
+
+    fn pace(&mut self, stamp: row_core::Instant) {
+        let (wall, sim) = *self.origin.get_or_insert((StdInstant::now(), stamp));
+        let due = wall + Duration::from_micros(stamp.micros_since(sim).unwrap_or(0));
+        let now = StdInstant::now();
+        if due > now {
+            std::thread::sleep(due - now);
+        }
+    }
+}
+
+impl row_sim::RunHooks for LiveSim {
+    fn on_scan(&mut self, stamp: row_core::Instant, scan: &Scan<UST10LX_BEAMS>) {
+        self.pace(stamp);
+        (*self.scan).clone_from(scan);
+    }
+
+    fn on_tick(&mut self, _stamp: row_core::Instant, tick: &row_hal::Tick) {
+        self.view.publish(&LiveFrame {
+            scan: tick.step.is_some().then_some(&*self.scan),
+            step: tick.step.as_ref(),
+            command: tick.command,
+            stopped: tick.stopped,
+            motors_on: true,
+        });
+    }
+
+    fn on_intervention(&mut self, _event: &row_sim::InterventionEvent) {
+        // The run restarts the pipeline; the clock goes on.
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_cost_summary_gives_the_share_of_the_period() {
+        let cost = PublishCost {
+            frames: 4,
+            total: Duration::from_micros(1000),
+            max: Duration::from_micros(400),
+        };
+        assert_eq!(cost.mean(), Duration::from_micros(250));
+        let s = cost.summary(Duration::from_millis(25));
+        assert!(s.contains("1.00 %"), "{s}");
+        assert!(s.contains("longest 400.0"), "{s}");
+    }
+}
