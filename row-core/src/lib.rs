@@ -47,6 +47,7 @@ pub mod angle;
 pub mod beam_table;
 pub mod config_error;
 pub mod estimator;
+pub mod field;
 pub mod follower;
 pub mod guidance;
 pub mod pid;
@@ -60,6 +61,10 @@ pub use beam_table::BeamTable;
 pub use config_error::ConfigError;
 pub use estimator::{
     AnyEstimator, Ekf, EkfConfig, Estimator, EstimatorError, Passthrough, RowEstimate, RowState,
+};
+pub use field::{
+    FieldConfig, FieldEvent, FieldFollower, FieldState, FieldStep, RowEndConfig, TurnPattern,
+    TurnSide, TurnStep,
 };
 pub use follower::{
     DriveCommand, Follower, FollowerConfig, FollowerSettings, InputError, Report, Step,

@@ -1,0 +1,717 @@
+//! The field layer: a whole field driven unattended, lane after lane.
+//!
+//! [`FieldFollower`] wraps a [`Follower`] and sits above it. Inside a row the
+//! follower drives exactly as alone; the field layer only watches the scan
+//! ahead for the end of the rows ([`row_end`]). At the end it either stops
+//! (no turn left: the last lane, or no pattern) or drives a headland turn on
+//! gyro and wheel odometry alone:
+//!
+//! ```text
+//! in row ─► out ─► first turn ─► across ─► second turn ─► enter ─► in row
+//!    │                                                        (follower reset)
+//!    └─► done (end of rows, nothing left to drive)
+//! ```
+//!
+//! The turn is planned in a frame fixed at the end of the rows: x along the
+//! rows the robot just left (metres past the last plant), y to the left of
+//! the lane centre. The robot drives out until its rear is clear of the
+//! plants, turns a quarter circle of radius at most half the lateral move
+//! (a point turn when the headland is too shallow), drives across, turns the
+//! second quarter and drives back into the rows on the target lane's
+//! centreline until the follower sees both of its rows; the follower, reset
+//! for the new lane, takes over from there.
+//!
+//! Time is passed in; nothing allocates or panics.
+
+pub mod pattern;
+pub mod row_end;
+
+use crate::angle::wrap;
+use crate::beam_table::BeamTable;
+use crate::config_error::{check, non_negative, positive, ConfigError};
+use crate::estimator::Estimator;
+use crate::follower::{DriveCommand, Follower, InputError, Step};
+use crate::guidance::Guidance;
+use crate::pid::Controller;
+use crate::row_finder::RowFinder;
+use crate::scan::Scan;
+use crate::time::Instant;
+
+pub use pattern::{PatternError, TurnPattern, TurnSide, TurnStep, MAX_TURNS};
+pub use row_end::{count_ahead, AheadCount, RowEndConfig, RowEndDetector};
+
+use core::f32::consts::{FRAC_PI_2, PI};
+
+/// How to drive the field.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FieldConfig {
+    /// Row spacing, metres.
+    pub lane_width: f32,
+    /// Depth of the headland past the row ends, metres.
+    pub headland: f32,
+    /// Lanes to drive in all, the first included (0: as many as the pattern
+    /// has turns plus one; a serpentine needs a count). 1 stops at the first
+    /// row end.
+    pub lanes: u16,
+    /// Turns to make.
+    pub pattern: TurnPattern,
+    /// End-of-row detection.
+    pub row_end: RowEndConfig,
+    /// Forward speed in the headland, m/s.
+    pub turn_speed: f32,
+    /// Largest arc radius of a turn, metres.
+    pub max_turn_radius: f32,
+    /// Largest yaw rate commanded in the headland, rad/s.
+    pub max_yaw_rate: f32,
+    /// Robot length, metres.
+    pub robot_length: f32,
+    /// Robot width, metres.
+    pub robot_width: f32,
+    /// Distance from the body centre forward to the LiDAR, metres.
+    pub lidar_ahead: f32,
+    /// Distance the rear keeps from the row ends before turning, and the
+    /// body from the headland's outer edge, metres.
+    pub clearance: f32,
+    /// Travel in a lane before its end may be detected, metres.
+    pub min_row_travel: f32,
+    /// Consecutive scans with both rows valid that hand the entry over to
+    /// the follower.
+    pub entry_scans: u32,
+    /// The follower takes over at the latest once the LiDAR is this far into
+    /// the new lane, metres.
+    pub entry_depth: f32,
+    /// Longest time a headland phase may take before the layer gives up and
+    /// stops, seconds.
+    pub phase_timeout: f32,
+}
+
+impl Default for FieldConfig {
+    fn default() -> Self {
+        FieldConfig {
+            lane_width: 0.76,
+            headland: 3.0,
+            lanes: 1,
+            pattern: TurnPattern::default(),
+            row_end: RowEndConfig::default(),
+            turn_speed: 0.4,
+            max_turn_radius: 0.6,
+            max_yaw_rate: 1.5,
+            robot_length: 0.54,
+            robot_width: 0.32,
+            lidar_ahead: 0.27,
+            clearance: 0.15,
+            min_row_travel: 2.0,
+            entry_scans: 3,
+            entry_depth: 0.8,
+            phase_timeout: 30.0,
+        }
+    }
+}
+
+impl FieldConfig {
+    /// Checks every field; names the first bad one.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check(positive(self.lane_width), "lane_width")?;
+        check(positive(self.headland), "headland")?;
+        self.row_end.validate()?;
+        check(
+            positive(self.turn_speed) && self.turn_speed <= 2.0,
+            "turn_speed",
+        )?;
+        check(non_negative(self.max_turn_radius), "max_turn_radius")?;
+        check(
+            positive(self.max_yaw_rate) && self.max_yaw_rate <= 5.0,
+            "max_yaw_rate",
+        )?;
+        check(positive(self.robot_length), "robot_length")?;
+        check(positive(self.robot_width), "robot_width")?;
+        check(non_negative(self.lidar_ahead), "lidar_ahead")?;
+        check(non_negative(self.clearance), "clearance")?;
+        check(non_negative(self.min_row_travel), "min_row_travel")?;
+        check(non_negative(self.entry_depth), "entry_depth")?;
+        check(positive(self.phase_timeout), "phase_timeout")
+    }
+}
+
+/// Where the field layer is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FieldState {
+    /// Following a row (the follower drives).
+    InRow,
+    /// Past the row end, driving out into the headland (in the last lane:
+    /// on to the end of its rows).
+    Out,
+    /// The first quarter turn.
+    FirstTurn,
+    /// Driving across the headland toward the target lane.
+    Across,
+    /// The second quarter turn.
+    SecondTurn,
+    /// Driving into the target lane until the follower has its rows.
+    Enter,
+    /// Stopped at the end of the rows: nothing left to drive.
+    Done,
+    /// Stopped: a headland phase took too long.
+    Failed,
+}
+
+impl FieldState {
+    /// Short name for logs.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FieldState::InRow => "in_row",
+            FieldState::Out => "out",
+            FieldState::FirstTurn => "first_turn",
+            FieldState::Across => "across",
+            FieldState::SecondTurn => "second_turn",
+            FieldState::Enter => "enter",
+            FieldState::Done => "end_of_row",
+            FieldState::Failed => "turn_failed",
+        }
+    }
+
+    /// True in the headland (between leaving a row and handing a new one to
+    /// the follower).
+    pub fn in_headland(self) -> bool {
+        matches!(
+            self,
+            FieldState::Out
+                | FieldState::FirstTurn
+                | FieldState::Across
+                | FieldState::SecondTurn
+                | FieldState::Enter
+        )
+    }
+}
+
+/// Something that happened at this input.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FieldEvent {
+    /// The rows of the current lane ended; a turn begins.
+    RowEnd,
+    /// The rows of the last lane ended: on to their end, then stop.
+    LastRowEnd,
+    /// At the end of the last lane's rows: stopped.
+    EndOfField,
+    /// The follower took over a new lane.
+    LaneEntered,
+    /// A headland phase timed out: stopped.
+    TurnFailed,
+}
+
+/// The result of one scan.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FieldStep {
+    /// The command to send to the motors.
+    pub command: DriveCommand,
+    /// The state after this scan.
+    pub state: FieldState,
+    /// The follower's step, when it processed this scan.
+    pub step: Option<Step>,
+    /// What happened, if anything.
+    pub event: Option<FieldEvent>,
+}
+
+/// Pose of the body centre in the turn frame: metres and radians.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TurnPose {
+    /// Along the rows left behind, metres past their end.
+    pub x: f32,
+    /// To the left of the lane left behind, metres.
+    pub y: f32,
+    /// Yaw from the direction of the rows left behind, radians.
+    pub yaw: f32,
+}
+
+/// The plan of one headland turn, in the turn frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TurnPlan {
+    /// `+1` left, `-1` right.
+    pub sign: f32,
+    /// Centreline of the target lane, metres (signed like y).
+    pub target_y: f32,
+    /// Arc radius, metres (0: point turns).
+    pub radius: f32,
+    /// Body-centre x where the first arc starts, metres.
+    pub turn_x: f32,
+}
+
+impl TurnPlan {
+    /// The turn `step` for `config`: the arc radius is half the lateral move
+    /// at most, `max_turn_radius` at most, and small enough that the body
+    /// stays `clearance` inside the headland (otherwise point turns).
+    pub fn new(step: TurnStep, config: &FieldConfig) -> TurnPlan {
+        let sign = step.side.sign();
+        let offset = f32::from(step.lanes) * config.lane_width;
+        let turn_x = config.clearance + 0.5 * config.robot_length;
+        // Farthest reach of the body during the turn: the arc apex plus the
+        // half diagonal of the footprint.
+        let half_diag = 0.5
+            * libm::sqrtf(
+                config.robot_length * config.robot_length + config.robot_width * config.robot_width,
+            );
+        let room = config.headland - config.clearance - half_diag - turn_x;
+        let mut radius = (0.5 * offset).min(config.max_turn_radius).min(room);
+        if !(radius > 0.05) {
+            radius = 0.0;
+        }
+        TurnPlan {
+            sign,
+            target_y: sign * offset,
+            radius,
+            turn_x,
+        }
+    }
+}
+
+fn clamp(v: f32, limit: f32) -> f32 {
+    if v.is_finite() {
+        v.clamp(-limit, limit)
+    } else {
+        0.0
+    }
+}
+
+/// The field layer around a follower (see the module docs).
+#[derive(Clone, Debug)]
+pub struct FieldFollower<
+    const N: usize = { crate::scan::UST10LX_BEAMS },
+    F = crate::row_finder::AnyRowFinder<N>,
+    E = crate::estimator::AnyEstimator,
+    G = crate::guidance::VectorFieldGuidance,
+    C = crate::pid::Pid,
+> {
+    follower: Follower<N, F, E, G, C>,
+    config: FieldConfig,
+    detector: RowEndDetector,
+    table: BeamTable<N>,
+    state: FieldState,
+    command: DriveCommand,
+    plan: Option<TurnPlan>,
+    pose: TurnPose,
+    held_speed: f32,
+    held_yaw_rate: f32,
+    integrated_to: Option<Instant>,
+    lane_travel: f32,
+    phase_start: Option<Instant>,
+    now: Option<Instant>,
+    both_valid: u32,
+    pending: Option<FieldEvent>,
+    lanes_done: u16,
+    turns_done: u16,
+    lane: i32,
+    direction: i32,
+}
+
+impl<const N: usize, F, E, G, C> FieldFollower<N, F, E, G, C>
+where
+    F: RowFinder<N>,
+    E: Estimator,
+    G: Guidance,
+    C: Controller,
+{
+    /// The field layer around `follower`.
+    pub fn new(
+        follower: Follower<N, F, E, G, C>,
+        config: FieldConfig,
+    ) -> Result<Self, ConfigError> {
+        config.validate()?;
+        Ok(FieldFollower {
+            follower,
+            config,
+            detector: RowEndDetector::new(config.row_end),
+            table: BeamTable::new(crate::scan::BeamGeometry::default()),
+            state: FieldState::InRow,
+            command: DriveCommand::STOP,
+            plan: None,
+            pose: TurnPose::default(),
+            held_speed: 0.0,
+            held_yaw_rate: 0.0,
+            integrated_to: None,
+            lane_travel: 0.0,
+            phase_start: None,
+            now: None,
+            both_valid: 0,
+            pending: None,
+            lanes_done: 0,
+            turns_done: 0,
+            lane: 0,
+            direction: 1,
+        })
+    }
+
+    /// Restarts the current lane as at power-on (after an intervention that
+    /// put the robot in a row): the follower is reset and the state is
+    /// [`FieldState::InRow`]. Counters and the lane are kept.
+    pub fn reset(&mut self) {
+        self.follower.reset();
+        self.restart_lane();
+    }
+
+    /// [`reset`](Self::reset), and the robot is now in `lane` (in lanes to
+    /// the left of the first lane) driving in `direction` (`1`: as in the
+    /// first lane, `-1`: opposite). Used when an operator puts the robot at
+    /// the start of the lane it should have entered.
+    pub fn reset_in_lane(&mut self, lane: i32, direction: i32) {
+        self.lane = lane;
+        self.direction = if direction < 0 { -1 } else { 1 };
+        self.reset();
+    }
+
+    fn restart_lane(&mut self) {
+        self.detector.reset();
+        self.state = FieldState::InRow;
+        self.command = DriveCommand::STOP;
+        self.plan = None;
+        self.held_speed = 0.0;
+        self.held_yaw_rate = 0.0;
+        self.integrated_to = None;
+        self.lane_travel = 0.0;
+        self.phase_start = None;
+        self.both_valid = 0;
+        self.pending = None;
+    }
+
+    /// The state.
+    pub fn state(&self) -> FieldState {
+        self.state
+    }
+
+    /// The latest command.
+    pub fn command(&self) -> DriveCommand {
+        self.command
+    }
+
+    /// The wrapped follower.
+    pub fn follower(&self) -> &Follower<N, F, E, G, C> {
+        &self.follower
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &FieldConfig {
+        &self.config
+    }
+
+    /// Lanes whose end has been reached.
+    pub fn lanes_done(&self) -> u16 {
+        self.lanes_done
+    }
+
+    /// Turns completed (the follower took over the new lane).
+    pub fn turns_done(&self) -> u16 {
+        self.turns_done
+    }
+
+    /// The lane the robot is in or heading for, in lanes to the left of the
+    /// first lane (as seen driving the first lane).
+    pub fn lane(&self) -> i32 {
+        self.lane
+    }
+
+    /// `1` when driving as in the first lane, `-1` when opposite.
+    pub fn direction(&self) -> i32 {
+        self.direction
+    }
+
+    /// The pose in the current turn frame (meaningful in the headland).
+    pub fn turn_pose(&self) -> TurnPose {
+        self.pose
+    }
+
+    /// The current turn plan, in the headland.
+    pub fn plan(&self) -> Option<TurnPlan> {
+        self.plan
+    }
+
+    /// The end-of-row detector.
+    pub fn detector(&self) -> &RowEndDetector {
+        &self.detector
+    }
+
+    /// Integrates the held motion up to `now`.
+    fn advance(&mut self, now: Instant) {
+        self.now = Some(now);
+        let Some(from) = self.integrated_to else {
+            self.integrated_to = Some(now);
+            return;
+        };
+        let Some(dt) = now.seconds_since(from) else {
+            return;
+        };
+        self.integrated_to = Some(now);
+        if !(dt > 0.0 && dt <= 1.0) {
+            return;
+        }
+        let v = self.held_speed;
+        let ds = v * dt;
+        let mid = self.pose.yaw + 0.5 * self.held_yaw_rate * dt;
+        self.pose.x += ds * libm::cosf(mid);
+        self.pose.y += ds * libm::sinf(mid);
+        self.pose.yaw = wrap(self.pose.yaw + self.held_yaw_rate * dt);
+        let travel = libm::fabsf(ds);
+        self.lane_travel += travel;
+        self.detector.travelled(travel);
+    }
+
+    /// A wheel-odometry sample: forward speed in m/s at `now`. Returns the
+    /// command to send now.
+    pub fn on_speed(&mut self, now: Instant, speed: f32) -> Result<DriveCommand, InputError> {
+        self.follower.on_speed(now, speed)?;
+        self.advance(now);
+        self.held_speed = speed;
+        self.steer(now);
+        Ok(self.command)
+    }
+
+    /// A gyro sample: yaw rate in rad/s (positive left) at `now`. Returns the
+    /// command to send now.
+    pub fn on_yaw_rate(&mut self, now: Instant, yaw_rate: f32) -> Result<DriveCommand, InputError> {
+        self.follower.on_yaw_rate(now, yaw_rate)?;
+        self.advance(now);
+        self.held_yaw_rate = yaw_rate;
+        self.steer(now);
+        Ok(self.command)
+    }
+
+    /// Processes one scan.
+    pub fn on_scan(&mut self, scan: &Scan<N>) -> Result<FieldStep, InputError> {
+        if *self.table.geometry() != scan.geometry {
+            self.table.rebuild(scan.geometry);
+        }
+        self.advance(scan.stamp);
+        let mut event = None;
+        let mut step = None;
+        match self.state {
+            FieldState::InRow => {
+                let s = self.follower.on_scan(scan)?;
+                self.command = s.command;
+                step = Some(s);
+                let state = s.report.estimate.state;
+                let count = count_ahead(scan, &self.table, &state, &self.config.row_end);
+                let ended = self.detector.on_count(count);
+                if ended && self.lane_travel >= self.config.min_row_travel {
+                    event = Some(self.row_ended(scan.stamp, &state));
+                }
+            }
+            FieldState::Enter => {
+                let s = self.follower.on_scan(scan)?;
+                step = Some(s);
+                let m = &s.report.measurement;
+                if m.valid_left && m.valid_right {
+                    self.both_valid = self.both_valid.saturating_add(1);
+                } else {
+                    self.both_valid = 0;
+                }
+                let lidar_x = self.lidar_x();
+                let close = lidar_x <= self.config.row_end.near;
+                if (close && self.both_valid >= self.config.entry_scans)
+                    || lidar_x <= -self.config.entry_depth
+                {
+                    self.enter_lane();
+                    self.command = s.command;
+                    event = Some(FieldEvent::LaneEntered);
+                } else {
+                    self.steer(scan.stamp);
+                }
+            }
+            _ => self.steer(scan.stamp),
+        }
+        if let Some(p) = self.pending.take() {
+            event = event.or(Some(p));
+        }
+        if let Some(t) = self.timed_out(scan.stamp) {
+            event = Some(t);
+        }
+        Ok(FieldStep {
+            command: self.command,
+            state: self.state,
+            step,
+            event,
+        })
+    }
+
+    /// LiDAR position along the rows of the turn frame, counted into the
+    /// target lane (positive: still in the headland), metres.
+    fn lidar_x(&self) -> f32 {
+        self.pose.x + self.config.lidar_ahead * libm::cosf(self.pose.yaw)
+    }
+
+    fn row_ended(&mut self, now: Instant, state: &crate::estimator::RowState) -> FieldEvent {
+        self.lanes_done = self.lanes_done.saturating_add(1);
+        let done = usize::from(self.lanes_done - 1);
+        let lanes = usize::from(self.config.lanes);
+        let turn = self.config.pattern.turn_after(done, lanes);
+        // The last plant left the box ahead `open_for` metres ago, when it
+        // was `near` ahead of the LiDAR.
+        let open = self.detector.open_for().unwrap_or(0.0);
+        let lidar_x = open - self.config.row_end.near;
+        let h = if state.heading.is_finite() {
+            state.heading
+        } else {
+            0.0
+        };
+        let lidar_y = if state.cte().is_finite() {
+            state.cte()
+        } else {
+            0.0
+        };
+        let a = self.config.lidar_ahead;
+        self.pose = TurnPose {
+            x: lidar_x - a * libm::cosf(h),
+            y: lidar_y - a * libm::sinf(h),
+            yaw: h,
+        };
+        self.plan = turn.map(|t| TurnPlan::new(t, &self.config));
+        if let Some(t) = turn {
+            self.lane += self.direction * t.signed_lanes();
+        }
+        self.enter_phase(FieldState::Out, now);
+        self.steer(now);
+        if turn.is_some() {
+            FieldEvent::RowEnd
+        } else {
+            FieldEvent::LastRowEnd
+        }
+    }
+
+    fn enter_phase(&mut self, state: FieldState, now: Instant) {
+        self.state = state;
+        self.phase_start = Some(now);
+        if state == FieldState::Enter {
+            self.follower.reset();
+            self.both_valid = 0;
+        }
+    }
+
+    fn enter_lane(&mut self) {
+        self.turns_done = self.turns_done.saturating_add(1);
+        self.direction = -self.direction;
+        self.detector.reset();
+        self.state = FieldState::InRow;
+        self.plan = None;
+        self.lane_travel = 0.0;
+        self.phase_start = None;
+    }
+
+    fn timed_out(&mut self, now: Instant) -> Option<FieldEvent> {
+        if !self.state.in_headland() {
+            return None;
+        }
+        let start = self.phase_start?;
+        let t = now.seconds_since(start)?;
+        if t > self.config.phase_timeout {
+            self.state = FieldState::Failed;
+            self.command = DriveCommand::STOP;
+            return Some(FieldEvent::TurnFailed);
+        }
+        None
+    }
+
+    /// Track the line through `(px, py)` with direction `theta` at `speed`.
+    fn track(&self, px: f32, py: f32, theta: f32, speed: f32) -> DriveCommand {
+        let (s, c) = (libm::sinf(theta), libm::cosf(theta));
+        let e = -(self.pose.x - px) * s + (self.pose.y - py) * c;
+        let he = wrap(self.pose.yaw - theta);
+        // Aim at most 45° at the line.
+        let aim = clamp(-1.5 * e, 0.8);
+        let w = 2.5 * wrap(aim - he);
+        DriveCommand {
+            speed,
+            yaw_rate: clamp(w, self.config.max_yaw_rate),
+        }
+    }
+
+    /// Arc (or point turn) of the plan.
+    fn arc(&self, plan: &TurnPlan) -> DriveCommand {
+        let limit = self.config.max_yaw_rate;
+        if plan.radius > 0.0 {
+            let mut v = self.config.turn_speed;
+            let mut w = v / plan.radius;
+            if w > limit {
+                v *= limit / w;
+                w = limit;
+            }
+            DriveCommand {
+                speed: v,
+                yaw_rate: plan.sign * w,
+            }
+        } else {
+            DriveCommand {
+                speed: 0.0,
+                yaw_rate: plan.sign * 0.7 * limit,
+            }
+        }
+    }
+
+    /// Headland steering: updates the phase and the command from the pose.
+    fn steer(&mut self, now: Instant) {
+        if self.state == FieldState::Out && self.plan.is_none() {
+            // The last lane: on to the row end, then stop.
+            if self.lidar_x() >= 0.0 {
+                self.state = FieldState::Done;
+                self.command = DriveCommand::STOP;
+                self.pending = Some(FieldEvent::EndOfField);
+            } else {
+                self.command = self.track(0.0, 0.0, 0.0, self.config.turn_speed);
+            }
+            return;
+        }
+        let Some(plan) = self.plan else {
+            return;
+        };
+        let v = self.config.turn_speed;
+        let sign = plan.sign;
+        // Heading turned so far, toward the turn side, radians (0 … π).
+        let turned = {
+            let y = sign * self.pose.yaw;
+            // Past π the wrap flips the sign: keep it near π.
+            if y < -FRAC_PI_2 {
+                y + 2.0 * PI
+            } else {
+                y
+            }
+        };
+        loop {
+            match self.state {
+                FieldState::Out => {
+                    if self.pose.x >= plan.turn_x {
+                        self.enter_phase(FieldState::FirstTurn, now);
+                        continue;
+                    }
+                    self.command = self.track(0.0, 0.0, 0.0, v);
+                }
+                FieldState::FirstTurn => {
+                    if turned >= FRAC_PI_2 - 0.02 {
+                        self.enter_phase(FieldState::Across, now);
+                        continue;
+                    }
+                    self.command = self.arc(&plan);
+                }
+                FieldState::Across => {
+                    let remaining = sign * (plan.target_y - self.pose.y);
+                    if remaining <= plan.radius {
+                        self.enter_phase(FieldState::SecondTurn, now);
+                        continue;
+                    }
+                    let x = plan.turn_x + plan.radius;
+                    self.command = self.track(x, 0.0, sign * FRAC_PI_2, v);
+                }
+                FieldState::SecondTurn => {
+                    if turned >= PI - 0.05 {
+                        self.enter_phase(FieldState::Enter, now);
+                        continue;
+                    }
+                    self.command = self.arc(&plan);
+                }
+                FieldState::Enter => {
+                    self.command = self.track(0.0, plan.target_y, PI, v);
+                }
+                _ => {}
+            }
+            break;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

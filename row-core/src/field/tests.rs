@@ -1,0 +1,362 @@
+use super::*;
+use crate::estimator::RowState;
+use crate::follower::FollowerConfig;
+use crate::pipeline::PipelineName;
+use crate::scan::{BeamGeometry, UST10LX_BEAMS};
+use proptest::prelude::*;
+use std::vec::Vec;
+
+const N: usize = UST10LX_BEAMS;
+const STALK: f32 = 0.02;
+
+/// A scan of stalks (world circles of radius `STALK`) from a LiDAR at
+/// `(x, y)` with yaw `yaw`.
+fn scan_of(plants: &[(f32, f32)], x: f32, y: f32, yaw: f32, stamp: Instant) -> Scan<N> {
+    let g = BeamGeometry::UST10LX;
+    let mut ranges = [f32::NAN; N];
+    let near: Vec<(f32, f32)> = plants
+        .iter()
+        .map(|&(px, py)| {
+            let (dx, dy) = (px - x, py - y);
+            (
+                dx * yaw.cos() + dy * yaw.sin(),
+                -dx * yaw.sin() + dy * yaw.cos(),
+            )
+        })
+        .filter(|&(lx, ly)| lx * lx + ly * ly < 100.0)
+        .collect();
+    for (i, r) in ranges.iter_mut().enumerate() {
+        let a = g.angle(i);
+        let (c, s) = (a.cos(), a.sin());
+        let mut best = f32::INFINITY;
+        for &(px, py) in &near {
+            let t = px * c + py * s;
+            if t <= 0.0 {
+                continue;
+            }
+            let d2 = px * px + py * py - t * t;
+            if d2 < STALK * STALK {
+                let hit = t - (STALK * STALK - d2).sqrt();
+                if hit > g.range_min && hit < best {
+                    best = hit;
+                }
+            }
+        }
+        if best.is_finite() {
+            *r = best;
+        }
+    }
+    Scan::new(ranges, stamp, g)
+}
+
+/// Rows at `ys`, plants every `spacing` from `x0` to `x1` except inside
+/// `gap` (start, end).
+fn rows(ys: &[f32], x0: f32, x1: f32, spacing: f32, gap: Option<(f32, f32)>) -> Vec<(f32, f32)> {
+    let mut out = Vec::new();
+    for &y in ys {
+        let mut x = x0;
+        while x <= x1 {
+            if !gap.is_some_and(|(a, b)| x >= a && x < b) {
+                out.push((x, y));
+            }
+            x += spacing;
+        }
+    }
+    out
+}
+
+fn counts(plants: &[(f32, f32)]) -> AheadCount {
+    let scan = scan_of(plants, 0.0, 0.0, 0.0, Instant::ZERO);
+    let table = BeamTable::new(scan.geometry);
+    count_ahead(
+        &scan,
+        &table,
+        &RowState::centred(0.76),
+        &RowEndConfig::default(),
+    )
+}
+
+#[test]
+fn rows_continuing_fill_the_box_ahead() {
+    let c = counts(&rows(&[-0.38, 0.38, 1.14, -1.14], -1.0, 20.0, 0.18, None));
+    assert!(c.left >= 10 && c.right >= 10, "{c:?}");
+}
+
+#[test]
+fn rows_ending_leave_the_box_ahead_open() {
+    let c = counts(&rows(&[-0.38, 0.38, 1.14, -1.14], -1.0, 0.9, 0.18, None));
+    assert_eq!(c, AheadCount { left: 0, right: 0 });
+    // A stray plant in the headland is not a row.
+    let mut p = rows(&[-0.38, 0.38], -1.0, 0.9, 0.18, None);
+    p.push((2.5, 0.35));
+    let c = counts(&p);
+    assert!(c.left <= 1 && c.right == 0, "{c:?}");
+}
+
+#[test]
+fn a_two_metre_gap_is_not_a_row_end() {
+    // The gap starting right at the box, and the robot in its middle.
+    for (a, b) in [(0.9, 2.9), (-1.0, 1.0), (0.0, 2.0)] {
+        let c = counts(&rows(&[-0.38, 0.38], -2.0, 20.0, 0.18, Some((a, b))));
+        assert!(c.left >= 4 && c.right >= 4, "gap {a}..{b}: {c:?}");
+    }
+}
+
+#[test]
+fn the_detector_needs_open_ground_over_travel() {
+    let mut d = RowEndDetector::new(RowEndConfig::default());
+    let open = AheadCount { left: 0, right: 1 };
+    let rows = AheadCount { left: 6, right: 0 };
+    assert!(!d.on_count(open));
+    d.travelled(0.3);
+    assert!(!d.on_count(open));
+    // A row on one side only keeps it closed and restarts the count.
+    assert!(!d.on_count(rows));
+    d.travelled(0.6);
+    assert!(!d.on_count(open));
+    d.travelled(0.49);
+    assert!(!d.on_count(open));
+    d.travelled(0.02);
+    assert!(d.on_count(open));
+    d.travelled(f32::NAN);
+    assert!(d.ended());
+}
+
+#[test]
+fn turn_plans_respect_the_lane_offset_and_the_headland() {
+    let c = FieldConfig::default();
+    let one = TurnPlan::new(
+        TurnStep {
+            lanes: 1,
+            side: TurnSide::Left,
+        },
+        &c,
+    );
+    assert!((one.radius - 0.38).abs() < 1e-6);
+    assert!((one.target_y - 0.76).abs() < 1e-6);
+    assert!((one.turn_x - (0.15 + 0.27)).abs() < 1e-6);
+    let three = TurnPlan::new(
+        TurnStep {
+            lanes: 3,
+            side: TurnSide::Right,
+        },
+        &c,
+    );
+    assert_eq!(three.radius, 0.6);
+    assert!((three.target_y + 2.28).abs() < 1e-6);
+    // Apex of the arc plus the body's reach stays inside the headland.
+    let reach = three.turn_x + three.radius + 0.5 * (0.54f32.hypot(0.32));
+    assert!(reach <= c.headland - c.clearance);
+    let shallow = FieldConfig { headland: 0.8, ..c };
+    let p = TurnPlan::new(
+        TurnStep {
+            lanes: 1,
+            side: TurnSide::Left,
+        },
+        &shallow,
+    );
+    assert_eq!(p.radius, 0.0, "too shallow for an arc: point turns");
+}
+
+fn field_follower(config: FieldConfig) -> FieldFollower<N> {
+    let follower =
+        Follower::<N>::for_pipeline(PipelineName::PlEkf, &FollowerConfig::for_lane_width(0.76))
+            .unwrap();
+    FieldFollower::new(follower, config).unwrap()
+}
+
+/// Unicycle ground truth driven by the commands, ideal sensors: a two-lane
+/// field (rows at y = −0.38, 0.38, 1.14, 1.90), 8 m long, headlands beyond.
+struct Outcome {
+    events: Vec<(f32, FieldEvent)>,
+    max_x: f32,
+    min_clearance: f32,
+    final_pose: (f32, f32, f32),
+    state: FieldState,
+    lane: i32,
+    turns: u16,
+}
+
+fn drive(config: FieldConfig, plants: &[(f32, f32)], seconds: f32) -> Outcome {
+    let mut ff = field_follower(config);
+    let (mut x, mut y, mut yaw) = (1.0f32 - 0.27, 0.0f32, 0.0f32);
+    let mut cmd = DriveCommand::STOP;
+    let mut events = Vec::new();
+    let mut max_x = f32::MIN;
+    let mut min_clearance = f32::MAX;
+    let steps = (seconds / 0.005) as u64;
+    for k in 1..=steps {
+        let t = Instant::from_micros(k * 5_000);
+        // Actuation is immediate.
+        let dt = 0.005;
+        x += cmd.speed * dt * yaw.cos();
+        y += cmd.speed * dt * yaw.sin();
+        yaw = crate::angle::wrap(yaw + cmd.yaw_rate * dt);
+        if k % 2 == 0 {
+            cmd = ff.on_yaw_rate(t, cmd.yaw_rate).unwrap();
+            cmd = ff.on_speed(t, cmd.speed).unwrap();
+        }
+        if k % 5 == 0 {
+            let (lx, ly) = (x + 0.27 * yaw.cos(), y + 0.27 * yaw.sin());
+            let step = ff.on_scan(&scan_of(plants, lx, ly, yaw, t)).unwrap();
+            cmd = step.command;
+            if let Some(e) = step.event {
+                events.push((x, e));
+            }
+        }
+        max_x = max_x.max(x);
+        // Distance from the body box to the nearest plant.
+        for &(px, py) in plants {
+            let (dx, dy) = (px - x, py - y);
+            let (u, v) = (
+                dx * yaw.cos() + dy * yaw.sin(),
+                -dx * yaw.sin() + dy * yaw.cos(),
+            );
+            let ou = (u.abs() - 0.27).max(0.0);
+            let ov = (v.abs() - 0.16).max(0.0);
+            min_clearance = min_clearance.min(ou.hypot(ov) - STALK);
+        }
+        assert!(cmd.speed.is_finite() && cmd.yaw_rate.is_finite());
+        if k % 5 == 0 && matches!(ff.state(), FieldState::Done | FieldState::Failed) {
+            break;
+        }
+    }
+    Outcome {
+        events,
+        max_x,
+        min_clearance,
+        final_pose: (x, y, yaw),
+        state: ff.state(),
+        lane: ff.lane(),
+        turns: ff.turns_done(),
+    }
+}
+
+#[test]
+fn one_lane_stops_at_the_row_end() {
+    let plants = rows(&[-1.14, -0.38, 0.38, 1.14], 0.0, 8.0, 0.2, None);
+    let o = drive(FieldConfig::default(), &plants, 30.0);
+    assert_eq!(o.state, FieldState::Done, "{:?}", o.events);
+    assert_eq!(
+        o.events.iter().map(|e| e.1).collect::<Vec<_>>(),
+        [FieldEvent::LastRowEnd, FieldEvent::EndOfField]
+    );
+    // Stopped at the end: the LiDAR within a bin of the last plant.
+    let lidar_x = o.final_pose.0 + 0.27;
+    assert!((lidar_x - 8.0).abs() < 0.3, "lidar stopped at {lidar_x}");
+}
+
+#[test]
+fn a_gap_is_driven_through() {
+    let plants = rows(
+        &[-1.14, -0.38, 0.38, 1.14],
+        0.0,
+        12.0,
+        0.2,
+        Some((4.0, 6.0)),
+    );
+    let o = drive(FieldConfig::default(), &plants, 40.0);
+    assert_eq!(o.state, FieldState::Done);
+    let lidar_x = o.final_pose.0 + 0.27;
+    assert!(
+        lidar_x > 11.4,
+        "stopped at {lidar_x}: the gap was taken for the end"
+    );
+}
+
+#[test]
+fn a_left_turn_enters_the_next_lane() {
+    let plants = rows(&[-0.38, 0.38, 1.14, 1.90], 0.0, 8.0, 0.2, None);
+    let config = FieldConfig {
+        lanes: 2,
+        ..FieldConfig::default()
+    };
+    let o = drive(config, &plants, 60.0);
+    assert_eq!(o.turns, 1, "{:?}", o.events);
+    assert_eq!(o.lane, 1);
+    assert_eq!(o.state, FieldState::Done, "{:?}", o.events);
+    let (x, y, yaw) = o.final_pose;
+    // Back at the start of lane 1, heading the other way.
+    assert!((y - 0.76).abs() < 0.12, "y {y}");
+    assert!(crate::angle::wrap(yaw - PI).abs() < 0.15, "yaw {yaw}");
+    assert!(x + 0.27 * yaw.cos() < 0.3, "x {x}");
+    assert!(o.max_x < 8.0 + 3.0 - 0.15, "left the headland: {}", o.max_x);
+    assert!(
+        o.min_clearance > 0.0,
+        "touched a plant: {}",
+        o.min_clearance
+    );
+}
+
+#[test]
+fn a_two_lane_right_skip_goes_to_the_right() {
+    let plants = rows(&[-1.90, -1.14, -0.38, 0.38], 0.0, 8.0, 0.2, None);
+    let config = FieldConfig {
+        lanes: 0,
+        pattern: TurnPattern::parse(["2R"]).unwrap(),
+        ..FieldConfig::default()
+    };
+    let o = drive(config, &plants, 60.0);
+    assert_eq!(o.turns, 1, "{:?}", o.events);
+    assert_eq!(o.lane, -2);
+    let (_, y, _) = o.final_pose;
+    assert!((y + 1.52).abs() < 0.12, "y {y}");
+    assert!(o.max_x < 8.0 + 3.0 - 0.15);
+    assert!(
+        o.min_clearance > 0.0,
+        "touched a plant: {}",
+        o.min_clearance
+    );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// Any scans and motion, in any state: no panic, bounded commands.
+    #[test]
+    fn never_panics_and_commands_stay_bounded(
+        ranges in proptest::collection::vec(prop_oneof![
+            Just(f32::NAN), Just(f32::INFINITY), Just(-1.0f32), 0.0f32..12.0
+        ], 16),
+        motion in proptest::collection::vec((-3.0f32..3.0, -4.0f32..4.0, 0u64..80_000), 1..60),
+        lanes in 0u16..4,
+    ) {
+        let config = FieldConfig { lanes, ..FieldConfig::default() };
+        let mut ff = field_follower(config);
+        let mut t = 0u64;
+        for (i, (v, w, dt)) in motion.iter().enumerate() {
+            t += dt;
+            let now = Instant::from_micros(t);
+            for c in [ff.on_speed(now, *v), ff.on_yaw_rate(now, *w)].into_iter().flatten() {
+                prop_assert!(c.speed.is_finite() && c.speed.abs() <= 0.7 + 1e-6);
+                prop_assert!(c.yaw_rate.is_finite() && c.yaw_rate.abs() <= 1.5 + 1e-6);
+            }
+            let mut raw = [f32::NAN; N];
+            for (k, r) in raw.iter_mut().enumerate() {
+                *r = ranges[(k * 7 + i) % ranges.len()];
+            }
+            if let Ok(s) = ff.on_scan(&Scan::new(raw, now, BeamGeometry::UST10LX)) {
+                prop_assert!(s.command.speed.is_finite() && s.command.speed.abs() <= 0.7 + 1e-6);
+                prop_assert!(s.command.yaw_rate.is_finite() && s.command.yaw_rate.abs() <= 1.5 + 1e-6);
+            }
+        }
+    }
+
+    /// The headland steering from any pose: bounded commands, no panic.
+    #[test]
+    fn headland_steering_is_bounded(
+        x in -5.0f32..5.0, y in -5.0f32..5.0, yaw in -4.0f32..4.0,
+        lanes in 1u8..5, left in any::<bool>(), phase in 0usize..5,
+    ) {
+        let mut ff = field_follower(FieldConfig { lanes: 3, ..FieldConfig::default() });
+        let side = if left { TurnSide::Left } else { TurnSide::Right };
+        ff.plan = Some(TurnPlan::new(TurnStep { lanes, side }, &ff.config));
+        ff.pose = TurnPose { x, y, yaw };
+        ff.state = [FieldState::Out, FieldState::FirstTurn, FieldState::Across,
+            FieldState::SecondTurn, FieldState::Enter][phase];
+        ff.steer(Instant::from_micros(1));
+        let c = ff.command();
+        prop_assert!(c.speed.is_finite() && c.speed >= 0.0 && c.speed <= 0.4 + 1e-6);
+        prop_assert!(c.yaw_rate.is_finite() && c.yaw_rate.abs() <= 1.5 + 1e-6);
+    }
+}
