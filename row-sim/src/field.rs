@@ -110,6 +110,86 @@ fn poisson(rng: &mut impl Rng, mean: f32) -> u32 {
     }
 }
 
+/// How far inside the field a row may start or stop, metres.
+pub const RAGGED_END_M: f32 = 0.5;
+/// Extra chance a plant is missing within 1.5 m of a row end.
+const END_MISSING_PROB: f32 = 0.25;
+/// Stray plants in the headland stand at least this far past the row ends,
+/// metres (volunteers, not the rows' continuation).
+pub const STRAY_MIN_M: f32 = 1.6;
+
+/// Weeds and a few stray plants in both headlands, across the whole field.
+fn headland_clutter(
+    spec: &FieldSpec,
+    layout: &Layout,
+    rng: &mut impl Rng,
+    stalks: &mut Vec<Stalk>,
+    weed_stems: &mut Vec<Circle>,
+    weed_blades: &mut Vec<Segment>,
+) {
+    let lw = spec.lane_width;
+    let lanes = spec.lanes.max(1) as f32;
+    let (lat0, lat1) = (-lw, lanes * lw);
+    let depth = spec.headland;
+    let density = spec.weeds_per_m2.max(0.3);
+    for end in [false, true] {
+        let (s0, s1) = if end {
+            (spec.length + 0.2, spec.length + depth)
+        } else {
+            (-depth, -0.2)
+        };
+        if s1 <= s0 {
+            continue;
+        }
+        for _ in 0..poisson(rng, density * (s1 - s0) * (lat1 - lat0)) {
+            let s = rng.random_range(s0..s1);
+            let d = rng.random_range(lat0..lat1);
+            let (x, y) = layout.point(s, d);
+            if rng.random::<f32>() < 0.6 {
+                weed_stems.push(Circle {
+                    x,
+                    y,
+                    r: 0.5 * rng.random_range(0.005..0.03f32),
+                });
+            } else {
+                let a = rng.random_range(0.0..std::f32::consts::TAU);
+                let l = rng.random_range(0.05..0.25f32);
+                let (hx, hy) = (0.5 * l * a.cos(), 0.5 * l * a.sin());
+                weed_blades.push(Segment {
+                    ax: x - hx,
+                    ay: y - hy,
+                    bx: x + hx,
+                    by: y + hy,
+                });
+            }
+        }
+        // Stray plants, far enough out that a turn passes inside them.
+        let (a, b) = if end {
+            (spec.length + STRAY_MIN_M, spec.length + depth - 0.2)
+        } else {
+            (-depth + 0.2, -STRAY_MIN_M)
+        };
+        if b > a {
+            for _ in 0..poisson(rng, 0.15 * lanes) {
+                let s = rng.random_range(a..b);
+                let d = rng.random_range(lat0..lat1);
+                let (x, y) = layout.point(s, d);
+                let c = Circle {
+                    x,
+                    y,
+                    r: 0.5 * uniform(rng, spec.stalk_diameter),
+                };
+                stalks.push(Stalk {
+                    base: c,
+                    scan: c,
+                    row: 0,
+                    lodged: false,
+                });
+            }
+        }
+    }
+}
+
 impl Field {
     /// Generates the field of `spec` for `seed`.
     pub fn generate(spec: &FieldSpec, seed: u64) -> Field {
@@ -120,8 +200,18 @@ impl Field {
         let jitter = Normal::new(0.0f32, spec.plant_jitter.max(0.0)).ok();
         let mut stalks = Vec::new();
         let mut leaves = Vec::new();
-        let (s_begin, s_end) = (-1.0f32, spec.length + 3.0);
+        let multi = spec.lanes > 1;
         for row in layout.rows() {
+            let (s_begin, s_end) = if multi {
+                // Ragged row ends: each row starts and stops up to half a
+                // metre inside the field.
+                (
+                    rng.random_range(0.0..RAGGED_END_M),
+                    spec.length - rng.random_range(0.0..RAGGED_END_M),
+                )
+            } else {
+                (-1.0f32, spec.length + 3.0)
+            };
             let mut s = s_begin + rng.random_range(0.0..spec.plant_spacing);
             while s < s_end {
                 let here = s;
@@ -131,6 +221,11 @@ impl Field {
                     continue;
                 }
                 if spec.missing_prob > 0.0 && rng.random::<f32>() < spec.missing_prob {
+                    continue;
+                }
+                // Plants go missing more often near the headlands.
+                let near_end = here - s_begin < 1.5 || s_end - here < 1.5;
+                if multi && near_end && rng.random::<f32>() < END_MISSING_PROB {
                     continue;
                 }
                 let offset =
@@ -187,10 +282,16 @@ impl Field {
         // Weeds and grass inside the lane: stems (circles) and blades (segments).
         let mut weed_stems = Vec::new();
         let mut weed_blades = Vec::new();
-        let area = spec.length * lw;
+        let lanes = spec.lanes.max(1);
+        let area = spec.length * lw * lanes as f32;
         for _ in 0..poisson(&mut rng, spec.weeds_per_m2 * area) {
             let s = rng.random_range(0.0..spec.length);
-            let (left, right) = layout.lane_rows(s);
+            let (left, right) = if multi {
+                let lane = rng.random_range(0..lanes) as i32;
+                layout.lane_rows_of(lane, s)
+            } else {
+                layout.lane_rows(s)
+            };
             let margin = 0.04;
             if left - right <= 2.0 * margin {
                 continue;
@@ -221,7 +322,12 @@ impl Field {
         for _ in 0..poisson(&mut rng, spec.fallen_stalks_per_100m * spec.length / 100.0) {
             let s = rng.random_range(0.0..spec.length);
             let left_side = rng.random::<bool>();
-            let (left, right) = layout.lane_rows(s);
+            let (left, right) = if multi {
+                let lane = rng.random_range(0..lanes) as i32;
+                layout.lane_rows_of(lane, s)
+            } else {
+                layout.lane_rows(s)
+            };
             let (row_off, inward) = if left_side {
                 (left, -1.0)
             } else {
@@ -246,6 +352,16 @@ impl Field {
                 bx: x + len * dir.cos(),
                 by: y + len * dir.sin(),
             });
+        }
+        if multi {
+            headland_clutter(
+                spec,
+                &layout,
+                &mut rng,
+                &mut stalks,
+                &mut weed_stems,
+                &mut weed_blades,
+            );
         }
         let mut field = Field {
             spec: spec.clone(),

@@ -288,6 +288,12 @@ pub struct FieldSpec {
     pub ground_hits_prob: f32,
     /// Side without neighbour rows.
     pub border: Border,
+    /// Lanes side by side, driven one after the other (1: the single lane).
+    pub lanes: u32,
+    /// Depth of the headland past the row ends, metres (with `lanes` > 1).
+    pub headland: f32,
+    /// Turn pattern (`["2L", "1R"]`); empty: serpentine.
+    pub pattern: Vec<String>,
     /// Planned gaps (`[[gap]]`).
     #[serde(rename = "gap")]
     pub gaps: Vec<Gap>,
@@ -328,6 +334,9 @@ impl Default for FieldSpec {
             curves: Vec::new(),
             robot: RobotSpec::default(),
             lidar: LidarSpec::default(),
+            lanes: 1,
+            headland: 3.0,
+            pattern: Vec::new(),
         }
     }
 }
@@ -373,6 +382,8 @@ enum Kind {
     Range,
     Table(&'static [(&'static str, Kind)]),
     ArrayOfTables(&'static [(&'static str, Kind)]),
+    /// An array of strings.
+    TextArray,
 }
 
 const GAP_KEYS: &[(&str, Kind)] = &[
@@ -421,6 +432,9 @@ const TOP_KEYS: &[(&str, Kind)] = &[
     ("curve", Kind::ArrayOfTables(CURVE_KEYS)),
     ("robot", Kind::Table(ROBOT_KEYS)),
     ("lidar", Kind::Table(LIDAR_KEYS)),
+    ("lanes", Kind::Integer(1, 200)),
+    ("headland", Kind::Number),
+    ("pattern", Kind::TextArray),
 ];
 
 fn describe(v: &toml::Value) -> &'static str {
@@ -484,6 +498,14 @@ fn check_table(
                     .is_some_and(|a| a.len() == 2 && a.iter().all(is_number));
                 if !ok {
                     return Err(wrong("a range of two numbers `[min, max]`"));
+                }
+            }
+            Kind::TextArray => {
+                let ok = value
+                    .as_array()
+                    .is_some_and(|a| a.iter().all(|v| v.is_str()));
+                if !ok {
+                    return Err(wrong("an array of strings"));
                 }
             }
             Kind::Table(sub) => match value.as_table() {
@@ -554,6 +576,71 @@ impl FieldSpec {
         FieldSpec::from_toml_str(&text)
     }
 
+    /// `lanes`, `headland` and `pattern` fit together: every lane the
+    /// pattern visits lies in the field (lanes are counted to the left of the
+    /// first, as seen driving it).
+    fn validate_lanes(&self) -> Result<(), FieldFileError> {
+        if !(1..=200).contains(&self.lanes) {
+            return Err(FieldFileError::new(
+                "lanes",
+                format!("must be a whole number from 1 to 200, not {}", self.lanes),
+            ));
+        }
+        if !(self.headland.is_finite() && (1.0..=50.0).contains(&self.headland)) {
+            return Err(FieldFileError::new(
+                "headland",
+                format!("must lie between 1 m and 50 m, not {}", num(self.headland)),
+            ));
+        }
+        if self.lanes > 1 {
+            // Every row of the field must fit inside each curve.
+            let reach = (self.lanes as f32 - 1.0 + 0.5 * self.rows as f32) * self.lane_width + 0.5;
+            if let Some(i) = self
+                .curves
+                .iter()
+                .position(|c| c.radius.is_nan() || c.radius.abs() <= reach)
+            {
+                return Err(FieldFileError::new(
+                    format!("curve[{i}].radius"),
+                    format!(
+                        "must exceed {} m in magnitude for a field of {} lanes",
+                        num(reach),
+                        self.lanes
+                    ),
+                ));
+            }
+        }
+        let steps = self.turn_pattern()?;
+        let (mut lane, mut dir) = (0i64, 1i64);
+        for (i, step) in steps.steps().iter().enumerate() {
+            lane += dir * i64::from(step.signed_lanes());
+            dir = -dir;
+            if lane < 0 || lane >= i64::from(self.lanes) {
+                return Err(FieldFileError::new(
+                    format!("pattern[{i}]"),
+                    format!(
+                        "leads out of the field (to lane {lane} of lanes 0 to {})",
+                        self.lanes - 1
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The turn pattern (a serpentine, first turn to the left, when empty).
+    pub fn turn_pattern(&self) -> Result<row_core::TurnPattern, FieldFileError> {
+        let mut p = row_core::TurnPattern::default();
+        for (i, text) in self.pattern.iter().enumerate() {
+            let step = row_core::TurnStep::parse(text).map_err(|e| {
+                FieldFileError::new(format!("pattern[{i}]"), format!("is not a turn: {e}"))
+            })?;
+            p.push(step)
+                .map_err(|e| FieldFileError::new("pattern", e.to_string()))?;
+        }
+        Ok(p)
+    }
+
     /// Lane width at its narrowest plausible point is positive and rows fit.
     /// Checks every value; names the first bad key.
     pub fn validate(&self) -> Result<(), FieldFileError> {
@@ -620,6 +707,7 @@ impl FieldSpec {
             return Err(FieldFileError::new("name", "must not be empty"));
         }
         positive("length", self.length)?;
+        self.validate_lanes()?;
         if self.length > 100_000.0 {
             return Err(FieldFileError::new("length", "must be at most 100 km"));
         }

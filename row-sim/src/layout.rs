@@ -108,6 +108,8 @@ pub struct RowLine {
 pub struct Layout {
     /// Lane length, metres.
     pub length: f32,
+    /// Lanes side by side (lane `k` lies `k` lanes left of the first).
+    pub lanes: u32,
     /// Nominal row spacing, metres.
     pub lane_width: f32,
     section_period: f32,
@@ -119,7 +121,13 @@ pub struct Layout {
 impl Layout {
     /// The layout of `spec`, its random parts drawn from `rng`.
     pub fn new(spec: &FieldSpec, rng: &mut impl Rng) -> Layout {
-        let (s0, s1) = (-LEAD_IN, spec.length + LEAD_OUT);
+        let (s0, s1) = if spec.lanes > 1 {
+            // The headlands at both ends, and room around them.
+            let lead = spec.headland + 2.0;
+            (-lead.max(LEAD_IN), spec.length + lead.max(LEAD_OUT))
+        } else {
+            (-LEAD_IN, spec.length + LEAD_OUT)
+        };
         let n = ((s1 - s0) / TABLE_STEP).ceil() as usize + 1;
         let mut table = Vec::with_capacity(n);
         let (mut x, mut y, mut theta) = (0.0f32, 0.0f32, 0.0f32);
@@ -148,7 +156,8 @@ impl Layout {
             theta += dtheta;
         }
         let lw = spec.lane_width;
-        let left_rows = spec.rows - spec.rows / 2;
+        // The other lanes of a field lie to the left of the first.
+        let left_rows = spec.rows - spec.rows / 2 + spec.lanes.max(1) - 1;
         let right_rows = spec.rows / 2;
         let mut rows = Vec::new();
         // Each lane row wanders with sd lane_width_sd/√2, so the width varies with
@@ -216,6 +225,7 @@ impl Layout {
         gaps.sort_by(|a, b| a.start.total_cmp(&b.start));
         Layout {
             length: spec.length,
+            lanes: spec.lanes.max(1),
             lane_width: lw,
             section_period: period.map_or(0.0, |(p, _)| p),
             table,
@@ -292,17 +302,50 @@ impl Layout {
         (left, right)
     }
 
+    /// The row with index `index`, if modelled.
+    pub fn row(&self, index: i32) -> Option<&RowLine> {
+        self.rows.iter().find(|r| r.index == index)
+    }
+
+    /// Indices of the right and left rows of lane `lane` (0: the first
+    /// lane, whose rows are −1 and +1; lanes to its right are negative).
+    pub fn lane_row_indices(lane: i32) -> (i32, i32) {
+        match lane {
+            0 => (-1, 1),
+            k if k > 0 => (k, k + 1),
+            k => (k - 1, k),
+        }
+    }
+
+    /// Offsets of the left and right rows of lane `lane` at `s`, metres
+    /// (left of the first lane's centreline positive).
+    pub fn lane_rows_of(&self, lane: i32, s: f32) -> (f32, f32) {
+        let (ri, li) = Self::lane_row_indices(lane);
+        let lw = self.lane_width;
+        let centre = lane as f32 * lw;
+        let left = self
+            .row(li)
+            .map_or(centre + 0.5 * lw, |r| self.row_offset(r, s));
+        let right = self
+            .row(ri)
+            .map_or(centre - 0.5 * lw, |r| self.row_offset(r, s));
+        (left, right)
+    }
+
     /// The gap zones, ordered by start.
     pub fn gaps(&self) -> &[GapZone] {
         &self.gaps
     }
 
-    /// True if `row` has no plants at `s`.
+    /// True if `row` has no plants at `s`. In a field of several lanes a
+    /// planned gap on both sides runs across every row.
     pub fn in_gap(&self, row: &RowLine, s: f32) -> bool {
+        let every_row = self.lanes > 1;
         self.gaps.iter().any(|g| {
             s >= g.start
                 && s < g.end
                 && (g.all_rows
+                    || (every_row && g.side == Side::Both)
                     || matches!(
                         (g.side, row.index),
                         (Side::Both, 1 | -1) | (Side::Left, 1) | (Side::Right, -1)

@@ -19,6 +19,7 @@
 
 pub mod field;
 pub mod field_file;
+pub mod field_run;
 pub mod geometry;
 pub mod imu;
 pub mod layout;
@@ -36,6 +37,7 @@ pub use field::{Field, FieldGeometry, Stalk};
 pub use field_file::{
     Border, Curve, FieldFileError, FieldSpec, Gap, GapsEvery, LidarSpec, RobotSpec, Side,
 };
+pub use field_run::{run_field, run_field_with};
 pub use imu::SimGyro;
 pub use lidar::{SensorPose, SimLidar};
 pub use odometry::SimOdometry;
@@ -43,10 +45,10 @@ pub use raycast::Scene;
 pub use robot::{MotorChannel, Robot, RobotParams};
 pub use row_core::PipelineName;
 pub use run::{
-    run, run_on, run_with, run_with_lidar, InterventionEvent, LidarLink, NoHooks, RunHooks,
-    RunOptions, RunResult, SimError, TracePoint, TruthSample,
+    run, run_on, run_with, run_with_lidar, InterventionEvent, LidarLink, NoHooks, Overshoot,
+    RunHooks, RunOptions, RunResult, SimError, TracePoint, TruthSample, TurnCounts,
 };
 pub use scoring::{Cause, Interventions, Rmse, Trigger};
-pub use suite::{paper_suite, scenario, SCENARIOS};
+pub use suite::{field_suite, paper_suite, scenario, SCENARIOS};
 pub use summary::{format_table, summarize, SummaryRow};
 pub use trial::{jobs, run_trial, Job, Progress};

@@ -186,11 +186,51 @@ pub struct RunResult {
     pub wall_seconds: f64,
     /// Scans processed.
     pub scans: u64,
+    /// Lanes whose row end the robot reached on its own (equals
+    /// `end_of_lane` in a single-lane run).
+    pub lanes_completed: u32,
+    /// Headland turns.
+    pub turns: TurnCounts,
+    /// Time each turn took, from the row end to the follower taking the new
+    /// lane, seconds.
+    pub turn_seconds: Vec<f64>,
+    /// How far the LiDAR was past the last plant of a lane when the field
+    /// layer found its end (in the last lane: where it stopped), metres;
+    /// negative before it.
+    pub end_of_row_overshoot_m: Overshoot,
+    /// Row ends declared more than a metre before the last plant.
+    pub row_ends_early: u32,
     /// Every intervention, in order.
     pub events: Vec<InterventionEvent>,
     /// Per-scan time series, when asked for.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub trace: Option<Vec<TracePoint>>,
+}
+
+/// Headland turns of a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct TurnCounts {
+    /// Turns that ended with the follower in the right lane.
+    pub done: u32,
+    /// Turns that needed the operator (cause `turn`).
+    pub failed: u32,
+}
+
+/// End-of-row overshoot per lane end, and the largest.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Overshoot {
+    /// Per lane end, in order, metres.
+    pub lanes: Vec<f32>,
+    /// The largest, metres (`None` without a lane end).
+    pub max: Option<f32>,
+}
+
+impl Overshoot {
+    /// Adds one lane end.
+    pub fn add(&mut self, metres: f32) {
+        self.lanes.push(metres);
+        self.max = Some(self.max.map_or(metres, |m| m.max(metres)));
+    }
 }
 
 /// The true state of the LiDAR at a scan (see [`RunHooks::on_truth`]).
@@ -351,7 +391,7 @@ impl<L: Lidar<UST10LX_BEAMS>> LidarSide<Tapped<L>> for Linked<'_, L> {
 
 /// Robot parameters for a field: rough ground (the fields whose pitching
 /// brings the ground into view) also knocks the heading about more.
-fn robot_params(spec: &FieldSpec, rng: &mut impl Rng) -> RobotParams {
+pub(crate) fn robot_params(spec: &FieldSpec, rng: &mut impl Rng) -> RobotParams {
     let base = RobotParams::default();
     RobotParams {
         effective_track: base.effective_track * rng.random_range(0.92..1.08f32),
@@ -380,6 +420,9 @@ pub fn run_with(
     options: &RunOptions,
     hooks: &mut dyn RunHooks,
 ) -> Result<RunResult, SimError> {
+    if field.spec.lanes > 1 {
+        return crate::field_run::run_field_with(field, options, hooks);
+    }
     let wall = std::time::Instant::now();
     let setup = Setup::new(field, options)?;
     let spec = &field.spec;
@@ -417,14 +460,14 @@ pub fn run_with_lidar<L: Lidar<UST10LX_BEAMS>>(
 }
 
 /// What a run needs besides its LiDAR: checked options and the pipeline.
-struct Setup {
-    rate: f32,
-    speed: f32,
-    follower: Follower<UST10LX_BEAMS>,
+pub(crate) struct Setup {
+    pub(crate) rate: f32,
+    pub(crate) speed: f32,
+    pub(crate) follower: Follower<UST10LX_BEAMS>,
 }
 
 impl Setup {
-    fn new(field: &Field, options: &RunOptions) -> Result<Setup, SimError> {
+    pub(crate) fn new(field: &Field, options: &RunOptions) -> Result<Setup, SimError> {
         let spec = &field.spec;
         let rate = options.rate_hz.unwrap_or(spec.lidar.rate);
         if !(rate.is_finite() && rate > 0.0 && rate <= 200.0) {
@@ -643,6 +686,11 @@ fn closed_loop<L: Lidar<UST10LX_BEAMS>>(
         sim_seconds: t_us as f64 * 1e-6,
         wall_seconds: wall.elapsed().as_secs_f64(),
         scans,
+        lanes_completed: end_of_lane,
+        turns: TurnCounts::default(),
+        turn_seconds: Vec::new(),
+        end_of_row_overshoot_m: Overshoot::default(),
+        row_ends_early: 0,
         events,
         trace,
     })

@@ -71,6 +71,9 @@ pub enum Cause {
     Perception,
     /// Anything else.
     Control,
+    /// In a headland turn: a plant touched, the headland left, the wrong
+    /// lane entered or the turn given up.
+    Turn,
 }
 
 /// The truth about the robot's place in the lane, at the LiDAR.
@@ -236,6 +239,8 @@ pub struct Interventions {
     pub gap: u32,
     /// The estimate was wrong.
     pub perception: u32,
+    /// In a headland turn (0 in single-lane runs).
+    pub turn: u32,
     /// All of them.
     pub total: u32,
 }
@@ -248,6 +253,7 @@ impl Interventions {
             Cause::Control => self.control += 1,
             Cause::Gap => self.gap += 1,
             Cause::Perception => self.perception += 1,
+            Cause::Turn => self.turn += 1,
         }
         self.total += 1;
     }
@@ -258,6 +264,7 @@ impl Interventions {
         self.control += other.control;
         self.gap += other.gap;
         self.perception += other.perception;
+        self.turn += other.turn;
         self.total += other.total;
     }
 }

@@ -218,6 +218,102 @@ pub fn es2() -> FieldSpec {
     }
 }
 
+/// `field-serpentine`: ten 100 m lanes of 0.76 m rows with 3 m headlands,
+/// driven as a serpentine (every lane in turn).
+pub fn field_serpentine() -> FieldSpec {
+    FieldSpec {
+        name: "field-serpentine".into(),
+        length: 100.0,
+        lanes: 10,
+        headland: 3.0,
+        weeds_per_m2: 0.3,
+        ..research_lane("field-serpentine")
+    }
+}
+
+/// `field-skips`: a Field Robot Event pattern that skips lanes both ways.
+pub fn field_skips() -> FieldSpec {
+    FieldSpec {
+        name: "field-skips".into(),
+        length: 40.0,
+        lanes: 8,
+        pattern: ["2L", "1R", "3L", "2R", "1L", "3R"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
+        ..field_serpentine()
+    }
+}
+
+/// `field-narrow`: 0.6 m rows, six 60 m lanes.
+pub fn field_narrow() -> FieldSpec {
+    FieldSpec {
+        name: "field-narrow".into(),
+        length: 60.0,
+        lanes: 6,
+        lane_width: 0.6,
+        lane_width_sd: 0.02,
+        ..field_serpentine()
+    }
+}
+
+/// `field-gaps`: 1–2 m gaps across the field a few metres from both row
+/// ends, which must not be taken for the end.
+pub fn field_gaps() -> FieldSpec {
+    let mut spec = FieldSpec {
+        name: "field-gaps".into(),
+        length: 60.0,
+        lanes: 6,
+        ..field_serpentine()
+    };
+    for (at, length) in [(3.0, 1.5), (15.0, 1.0), (40.0, 2.0), (55.5, 1.8)] {
+        spec.gaps.push(Gap {
+            at,
+            length,
+            side: Side::Both,
+        });
+    }
+    spec
+}
+
+/// `field-curved`: six 60 m lanes through a gentle curve (30 m radius).
+pub fn field_curved() -> FieldSpec {
+    FieldSpec {
+        name: "field-curved".into(),
+        length: 60.0,
+        lanes: 6,
+        curves: vec![Curve {
+            at: 20.0,
+            length: 15.0,
+            radius: 30.0,
+        }],
+        ..field_serpentine()
+    }
+}
+
+/// Single-lane scenarios as two-lane fields, so that the field layer is on
+/// along their gaps and alleys: none of them may end a row early.
+pub fn with_field_layer(mut spec: FieldSpec) -> FieldSpec {
+    spec.name = format!("{}-field", spec.name);
+    spec.lanes = 2;
+    spec
+}
+
+/// The field suite: whole fields with headland turns, and lane B, ES 1 and
+/// ES 2 with the field layer on.
+pub fn field_suite() -> Vec<FieldSpec> {
+    vec![
+        field_serpentine(),
+        field_skips(),
+        field_narrow(),
+        field_gaps(),
+        field_curved(),
+        with_field_layer(lane_b()),
+        with_field_layer(es1()),
+        with_field_layer(es2()),
+    ]
+}
+
 /// The scenario of that name at its own rate.
 pub fn scenario(name: &str) -> Option<FieldSpec> {
     Some(match name {

@@ -541,10 +541,8 @@ where
         let done = usize::from(self.lanes_done - 1);
         let lanes = usize::from(self.config.lanes);
         let turn = self.config.pattern.turn_after(done, lanes);
-        // The last plant left the box ahead `open_for` metres ago, when it
-        // was `near` ahead of the LiDAR.
-        let open = self.detector.open_for().unwrap_or(0.0);
-        let lidar_x = open - self.config.row_end.near;
+        // The turn frame starts at the end of the rows.
+        let lidar_x = -self.detector.end_ahead().unwrap_or(0.0);
         let h = if state.heading.is_finite() {
             state.heading
         } else {

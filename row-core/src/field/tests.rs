@@ -85,12 +85,28 @@ fn rows_continuing_fill_the_box_ahead() {
 #[test]
 fn rows_ending_leave_the_box_ahead_open() {
     let c = counts(&rows(&[-0.38, 0.38, 1.14, -1.14], -1.0, 0.9, 0.18, None));
-    assert_eq!(c, AheadCount { left: 0, right: 0 });
+    assert_eq!((c.left, c.right, c.blocked), (0, 0, 0));
+    assert!(c.is_open(&RowEndConfig::default()));
     // A stray plant in the headland is not a row.
     let mut p = rows(&[-0.38, 0.38], -1.0, 0.9, 0.18, None);
     p.push((2.5, 0.35));
     let c = counts(&p);
     assert!(c.left <= 1 && c.right == 0, "{c:?}");
+}
+
+#[test]
+fn a_weed_in_front_of_the_lidar_hides_the_box() {
+    let mut p = rows(&[-0.38, 0.38], -1.0, 20.0, 0.18, None);
+    p.push((0.08, 0.0));
+    let scan = scan_of(&p, 0.0, 0.0, 0.0, Instant::ZERO);
+    let table = BeamTable::new(scan.geometry);
+    let config = RowEndConfig {
+        sector: 0.2,
+        ..RowEndConfig::default()
+    };
+    let c = count_ahead(&scan, &table, &RowState::centred(0.76), &config);
+    assert!(c.blocked * 2 > c.sector_beams, "{c:?}");
+    assert!(!c.is_open(&config));
 }
 
 #[test]
@@ -105,8 +121,25 @@ fn a_two_metre_gap_is_not_a_row_end() {
 #[test]
 fn the_detector_needs_open_ground_over_travel() {
     let mut d = RowEndDetector::new(RowEndConfig::default());
-    let open = AheadCount { left: 0, right: 1 };
-    let rows = AheadCount { left: 6, right: 0 };
+    let open = AheadCount {
+        left: 0,
+        right: 1,
+        sector_beams: 100,
+        blocked: 3,
+        reach: 1.25,
+    };
+    let rows = AheadCount {
+        left: 6,
+        right: 0,
+        ..open
+    };
+    // Something right in front of the LiDAR hides the box: not open.
+    let hidden = AheadCount {
+        blocked: 60,
+        ..open
+    };
+    assert!(!d.on_count(hidden));
+    assert_eq!(d.open_for(), None);
     assert!(!d.on_count(open));
     d.travelled(0.3);
     assert!(!d.on_count(open));
@@ -118,6 +151,8 @@ fn the_detector_needs_open_ground_over_travel() {
     assert!(!d.on_count(open));
     d.travelled(0.02);
     assert!(d.on_count(open));
+    // The rows ended where the first open scan saw them end.
+    assert!((d.end_ahead().unwrap() - (1.25 - 0.51)).abs() < 1e-5);
     d.travelled(f32::NAN);
     assert!(d.ended());
 }

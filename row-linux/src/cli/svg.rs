@@ -377,6 +377,7 @@ fn cause_name(c: Cause) -> &'static str {
         Cause::Gap => "gap",
         Cause::Perception => "perception",
         Cause::Control => "control",
+        Cause::Turn => "turn",
     }
 }
 
@@ -386,6 +387,7 @@ fn cause_colour(c: Cause) -> &'static str {
         Cause::Gap => "#d32f2f",
         Cause::Perception => "#7b1fa2",
         Cause::Control => "#00897b",
+        Cause::Turn => "#f57c00",
     }
 }
 

@@ -1,0 +1,601 @@
+//! A whole field: several lanes side by side with headlands, driven by
+//! row-core's field layer ([`FieldFollower`]) around the named pipeline.
+//!
+//! The field layer turns scans and motion samples into commands in every
+//! state (rows, headland turn, entry), so this loop reads the simulated
+//! devices and sends the command to the drive itself, in the same order as
+//! the navigator does (motion first, then the scan). The simulated devices
+//! never go silent, so the navigator's staleness rules would not act here;
+//! its row-loss rule would stop every headland turn.
+//!
+//! Scoring, lane by lane (lane `k` lies `k` lanes to the left of the first,
+//! driven in the first lane's direction when `k`'s turn count is even):
+//! - in a row: the single-lane triggers against the current lane's rows and
+//!   the single-lane causes; the operator carries the robot on in the lane;
+//! - in the headland (from the row end until the follower takes the new
+//!   lane): a plant touched, the body leaving the headland, the turn given
+//!   up, or the wrong lane entered is an intervention with cause `turn`; the
+//!   operator puts the robot at the start of the lane it should have entered;
+//! - at each row end the field layer declares: the LiDAR's overshoot past
+//!   the last plant of the lane (negative: before it); a row end more than a
+//!   metre before the last plant counts in `row_ends_early`;
+//! - the run ends when the field layer stops at the end of the last lane.
+
+use row_core::field::FieldEvent;
+use row_core::{
+    DriveCommand, FieldConfig, FieldFollower, FieldState, Instant, Scan, UST10LX_BEAMS,
+};
+use row_hal::{Drive, Gyro, Lidar, WheelOdometry};
+
+use rand_distr::{Distribution, Normal};
+
+use crate::field::{stream, Field};
+use crate::imu::{SimGyro, GYRO_PERIOD_US};
+use crate::layout::Layout;
+use crate::lidar::{period_us, SensorPose, SimLidar};
+use crate::odometry::{SimOdometry, ODOMETRY_PERIOD_US};
+use crate::robot::{Robot, LENGTH, WIDTH};
+use crate::run::{
+    robot_params, InterventionEvent, NoHooks, Overshoot, RunHooks, RunOptions, RunResult, Setup,
+    SimError, TruthSample, TurnCounts, PHYSICS_STEP_US,
+};
+use crate::scoring::{
+    self, Accuracy, Cause, EstimateError, Interventions, Trigger, Truth, MAX_HEADING_DEG,
+    RESET_ADVANCE_M, RESET_SEARCH_STEP_M, STALL_SECONDS,
+};
+
+/// A turn counts as done once the robot has driven this far into the new
+/// lane without an intervention, metres.
+pub const ENTRY_M: f32 = 1.0;
+
+/// Row ends declared more than this before the last plant count as early,
+/// metres.
+pub const EARLY_ROW_END_M: f32 = 1.0;
+
+/// Runs `field` (of any lane count) with the field layer.
+pub fn run_field(field: &Field, options: &RunOptions) -> Result<RunResult, SimError> {
+    run_field_with(field, options, &mut NoHooks)
+}
+
+/// Where a lane's plants begin and end, along the centreline, metres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct LaneSpan {
+    first: f32,
+    last: f32,
+}
+
+fn lane_spans(field: &Field) -> Vec<LaneSpan> {
+    let lanes = field.spec.lanes.max(1) as i32;
+    let layout = &field.layout;
+    // Along-lane position of every stalk, by row.
+    let mut by_row: std::collections::BTreeMap<i32, (f32, f32)> = Default::default();
+    let mut hint = 0.0f32;
+    for st in &field.stalks {
+        if st.row == 0 {
+            continue;
+        }
+        let (s, _) = layout.project(st.base.x, st.base.y, hint);
+        hint = s;
+        let e = by_row.entry(st.row).or_insert((f32::MAX, f32::MIN));
+        e.0 = e.0.min(s);
+        e.1 = e.1.max(s);
+    }
+    (0..lanes)
+        .map(|lane| {
+            let (ri, li) = Layout::lane_row_indices(lane);
+            let r = by_row.get(&ri).copied().unwrap_or((0.0, field.spec.length));
+            let l = by_row.get(&li).copied().unwrap_or((0.0, field.spec.length));
+            LaneSpan {
+                first: r.0.min(l.0),
+                last: r.1.max(l.1),
+            }
+        })
+        .collect()
+}
+
+/// The lane being driven and its direction (`1`: as the first lane).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Lane {
+    index: i32,
+    dir: i32,
+}
+
+impl Lane {
+    /// Truth relative to this lane, for a LiDAR at `pose`.
+    fn truth(&self, layout: &Layout, pose: SensorPose, hint: f32) -> (Truth, f32) {
+        let (s, lateral) = layout.project(pose.x, pose.y, hint);
+        let (left, right) = layout.lane_rows_of(self.index, s);
+        let theta = layout.centre(s).theta;
+        let t = if self.dir >= 0 {
+            Truth {
+                s,
+                d_left: left - lateral,
+                d_right: lateral - right,
+                heading: scoring::wrap(pose.yaw - theta),
+            }
+        } else {
+            Truth {
+                s,
+                d_left: lateral - right,
+                d_right: left - lateral,
+                heading: scoring::wrap(pose.yaw - theta - std::f32::consts::PI),
+            }
+        };
+        (t, lateral)
+    }
+
+    /// Progress along the lane in the direction of travel, metres.
+    fn progress(&self, s: f32, length: f32) -> f32 {
+        if self.dir >= 0 {
+            s
+        } else {
+            length - s
+        }
+    }
+
+    /// Along-lane position at `progress`.
+    fn s_at(&self, progress: f32, length: f32) -> f32 {
+        if self.dir >= 0 {
+            progress
+        } else {
+            length - progress
+        }
+    }
+}
+
+/// The robot centred in `lane`, aligned with its direction of travel, its
+/// LiDAR at `progress`.
+fn place_in(layout: &Layout, lane: Lane, progress: f32) -> (f32, f32, f32, f32) {
+    let s = lane.s_at(progress, layout.length);
+    let (left, right) = layout.lane_rows_of(lane.index, s);
+    let (lx, ly) = layout.point(s, 0.5 * (left + right));
+    let mut yaw = layout.centre(s).theta;
+    if lane.dir < 0 {
+        yaw = scoring::wrap(yaw + std::f32::consts::PI);
+    }
+    let (x, y) = Robot::centre_for_lidar(lx, ly, yaw);
+    (x, y, yaw, s)
+}
+
+/// The first place from `progress` on, in steps, where the footprint touches
+/// nothing, before `until`.
+fn free_place(
+    field: &Field,
+    lane: Lane,
+    progress: f32,
+    until: f32,
+) -> Option<(f32, f32, f32, f32, f32)> {
+    if !progress.is_finite() || progress >= until {
+        return None;
+    }
+    let steps = ((until - progress) / RESET_SEARCH_STEP_M).ceil() as u32;
+    (0..steps)
+        .map(|k| progress + k as f32 * RESET_SEARCH_STEP_M)
+        .take_while(|&p| p < until)
+        .map(|p| {
+            let (x, y, yaw, s) = place_in(&field.layout, lane, p);
+            (x, y, yaw, s, p)
+        })
+        .find(|&(x, y, yaw, _, _)| {
+            let b = crate::geometry::OrientedBox {
+                cx: x,
+                cy: y,
+                ux: yaw.cos(),
+                uy: yaw.sin(),
+                half_length: 0.5 * LENGTH,
+                half_width: 0.5 * WIDTH,
+            };
+            !field.body_scene().touches(&b)
+        })
+}
+
+/// True if a corner of the body lies outside the field and its headlands.
+fn outside_headland(field: &Field, robot: &Robot, hint: f32) -> bool {
+    let spec = &field.spec;
+    let (c, s) = (robot.yaw.cos(), robot.yaw.sin());
+    let lw = spec.lane_width;
+    let lanes = spec.lanes.max(1) as f32;
+    [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)]
+        .iter()
+        .any(|&(a, b)| {
+            let (u, v) = (a * 0.5 * LENGTH, b * 0.5 * WIDTH);
+            let (x, y) = (robot.x + u * c - v * s, robot.y + u * s + v * c);
+            let (along, lateral) = field.layout.project(x, y, hint);
+            along > spec.length + spec.headland
+                || along < -spec.headland
+                || lateral < -1.5 * lw
+                || lateral > (lanes + 0.5) * lw
+        })
+}
+
+/// [`run_field`], calling `hooks` for scans, motion samples, the truth and
+/// interventions (the navigator's ticks do not exist here).
+pub fn run_field_with(
+    field: &Field,
+    options: &RunOptions,
+    hooks: &mut dyn RunHooks,
+) -> Result<RunResult, SimError> {
+    let wall = std::time::Instant::now();
+    let Setup {
+        rate,
+        speed,
+        follower,
+    } = Setup::new(field, options)?;
+    let spec = &field.spec;
+    let layout = &field.layout;
+    let name = &spec.name;
+    let seed = options.seed;
+    let pattern = spec.turn_pattern().map_err(SimError::Field)?;
+    let config = FieldConfig {
+        lane_width: spec.lane_width,
+        headland: spec.headland,
+        lanes: u16::try_from(spec.lanes).unwrap_or(u16::MAX),
+        pattern,
+        ..FieldConfig::default()
+    };
+    let mut ff = FieldFollower::new(follower, config).map_err(SimError::Config)?;
+    let mut lidar = SimLidar::new(
+        &spec.lidar,
+        rate,
+        spec.ground_hits_prob,
+        stream(seed, name, 3),
+    );
+    let mut physics_rng = stream(seed, name, 2);
+    let params = robot_params(spec, &mut physics_rng);
+    let spans = lane_spans(field);
+    let span = |lane: i32| -> LaneSpan {
+        spans
+            .get(usize::try_from(lane).unwrap_or(usize::MAX))
+            .copied()
+            .unwrap_or(LaneSpan {
+                first: 0.0,
+                last: spec.length,
+            })
+    };
+    let length = spec.length;
+    let mut lane = Lane { index: 0, dir: 1 };
+    let start = layout.centre(0.0);
+    let (cx, cy) = Robot::centre_for_lidar(start.x, start.y, start.theta);
+    let (mut robot, mut drive) = Robot::new(params, cx, cy, start.theta);
+    let bias = Normal::new(0.0f32, 0.003).map_or(0.0, |n| n.sample(&mut physics_rng));
+    let mut gyro = SimGyro::new(bias, 0.01, stream(seed, name, 4));
+    let mut odometry = SimOdometry::default();
+    let scan_period = period_us(rate);
+    let _ = drive.neutral();
+
+    let mut interventions = Interventions::default();
+    let mut events = Vec::new();
+    let mut accuracy = Accuracy::default();
+    let mut scans = 0u64;
+    let mut scan = Scan::<UST10LX_BEAMS>::default();
+    let mut command = DriveCommand::STOP;
+    let mut turns = TurnCounts::default();
+    let mut turn_seconds = Vec::new();
+    let mut overshoot = Overshoot::default();
+    let mut row_ends_early = 0u32;
+    let mut lanes_completed = 0u32;
+    let mut turn_started: Option<u64> = None;
+    // Time the follower took over the lane of a turn not yet confirmed.
+    let mut entering: Option<u64> = None;
+
+    let mut t_us: u64 = 0;
+    let (mut next_gyro, mut next_odo, mut next_scan) = (0u64, 0u64, 0u64);
+    let mut hint_s = 0.0f32;
+    let mut body_hint = -0.5 * LENGTH;
+    let mut segment_progress = 0.0f32;
+    let mut last_progress = 0.0f32;
+    let mut distance = 0.0f64;
+    let mut end_of_lane = 0u32;
+    let mut last_error: Option<EstimateError> = None;
+    let mut progress_mark = (0u64, 0.0f32);
+    let lanes = spec.lanes.max(1) as f32;
+    let limit_us = ((lanes * (4.0 * length / speed + 60.0)) * 1e6) as u64;
+    let dt = PHYSICS_STEP_US as f32 * 1e-6;
+
+    while t_us < limit_us {
+        t_us += PHYSICS_STEP_US;
+        let now = Instant::from_micros(t_us);
+        let (wl, wr) = robot.step(dt, &mut physics_rng);
+        odometry.advance(wl, wr);
+        if t_us >= next_gyro {
+            let sample = gyro.measure(now, robot.yaw_rate());
+            hooks.on_yaw_rate(now, sample.value);
+            next_gyro = t_us + GYRO_PERIOD_US;
+        }
+        if t_us >= next_odo {
+            let sample = odometry.measure(now);
+            hooks.on_speed(now, sample.value);
+            next_odo = t_us + ODOMETRY_PERIOD_US;
+        }
+        let pose = robot.lidar_pose();
+        let (truth, lateral) = lane.truth(layout, pose, hint_s);
+        hint_s = truth.s;
+        let progress = lane.progress(truth.s, length);
+        if t_us >= next_scan {
+            hooks.on_truth(
+                now,
+                &TruthSample {
+                    s: truth.s,
+                    d_left: truth.d_left,
+                    d_right: truth.d_right,
+                    heading: truth.heading,
+                    x: pose.x,
+                    y: pose.y,
+                    yaw: pose.yaw,
+                },
+            );
+            lidar.capture(field.scan_scene(), pose, now);
+            hooks.on_scan(now, lidar.last_scan());
+            next_scan = t_us + scan_period;
+        }
+        // Motion first, then the scan, as the navigator does.
+        if let Ok(Some(s)) = gyro.poll_yaw_rate() {
+            if let Ok(c) = ff.on_yaw_rate(s.stamp, s.value) {
+                command = c;
+            }
+        }
+        if let Ok(Some(s)) = odometry.poll_speed() {
+            if let Ok(c) = ff.on_speed(s.stamp, s.value) {
+                command = c;
+            }
+        }
+        let mut field_event = None;
+        let mut state_before = ff.state();
+        if let Ok(true) = lidar.poll_scan(&mut scan) {
+            state_before = ff.state();
+            if let Ok(step) = ff.on_scan(&scan) {
+                command = step.command;
+                field_event = step.event;
+                if let Some(s) = step.step.filter(|_| state_before == FieldState::InRow) {
+                    scans += 1;
+                    let est = s.report.estimate.state;
+                    accuracy.add(est.d_left, est.d_right, est.heading, &truth);
+                    last_error = Some(EstimateError {
+                        cte: est.cte() - truth.cte(),
+                        heading: scoring::wrap(est.heading - truth.heading),
+                    });
+                }
+            }
+        }
+        if !(command.speed.is_finite() && command.yaw_rate.is_finite()) {
+            command = DriveCommand::STOP;
+        }
+        let _ = drive.drive(command);
+
+        // Autonomous distance along the lanes.
+        if ff.state() == FieldState::InRow || state_before == FieldState::InRow {
+            let d = progress - last_progress;
+            if d > 0.0 && d < 1.0 {
+                distance += f64::from(d);
+            }
+        }
+        last_progress = progress;
+
+        let lane_span = span(lane.index);
+        let last_plant = lane.progress(
+            if lane.dir >= 0 {
+                lane_span.last
+            } else {
+                lane_span.first
+            },
+            length,
+        );
+        let mut turn_trouble: Option<Trigger> = None;
+        match field_event {
+            Some(FieldEvent::RowEnd) => {
+                let over = progress - last_plant;
+                overshoot.add(over);
+                if over < -EARLY_ROW_END_M {
+                    row_ends_early += 1;
+                } else {
+                    lanes_completed += 1;
+                }
+                turn_started = Some(t_us);
+            }
+            Some(FieldEvent::LastRowEnd) if progress - last_plant < -EARLY_ROW_END_M => {
+                row_ends_early += 1;
+            }
+            Some(FieldEvent::LaneEntered) => {
+                let next = Lane {
+                    index: ff.lane(),
+                    dir: -lane.dir,
+                };
+                let seen = (lateral / spec.lane_width).round() as i32;
+                if seen == next.index {
+                    // Done once the robot has driven clear into the lane.
+                    entering = Some(t_us);
+                    lane = next;
+                    let p = lane.progress(truth.s, length);
+                    progress_mark = (t_us, p);
+                    segment_progress = p;
+                    last_progress = p;
+                    continue;
+                } else {
+                    turn_trouble = Some(Trigger::LeftLane);
+                }
+            }
+            Some(FieldEvent::TurnFailed) => turn_trouble = Some(Trigger::Stalled),
+            _ => {}
+        }
+        if ff.state() == FieldState::Done {
+            // Stopped at the end of the last lane.
+            let over = progress - last_plant;
+            overshoot.add(over);
+            if over >= -EARLY_ROW_END_M {
+                lanes_completed += 1;
+            }
+            end_of_lane = 1;
+            break;
+        }
+        let in_headland = ff.state().in_headland() || ff.state() == FieldState::Failed;
+        let (s_body, _) = layout.project(robot.x, robot.y, body_hint);
+        body_hint = s_body;
+        if in_headland || turn_trouble.is_some() {
+            if turn_trouble.is_none() {
+                if field.body_scene().touches(&robot.footprint()) {
+                    turn_trouble = Some(Trigger::Collision);
+                } else if outside_headland(field, &robot, s_body) {
+                    turn_trouble = Some(Trigger::LeftLane);
+                }
+            }
+            if let Some(trigger) = turn_trouble {
+                interventions.add(Cause::Turn);
+                turns.failed += 1;
+                turn_started = None;
+                // The lane it should have entered, from its start.
+                let target = Lane {
+                    index: ff.lane(),
+                    dir: -lane.dir,
+                };
+                let target_span = span(target.index);
+                let first_plant = target.progress(
+                    if target.dir >= 0 {
+                        target_span.first
+                    } else {
+                        target_span.last
+                    },
+                    length,
+                );
+                let place = free_place(field, target, first_plant + 0.3, length - 1.0);
+                let event = InterventionEvent {
+                    time_s: t_us as f64 * 1e-6,
+                    s: truth.s,
+                    x: robot.x,
+                    y: robot.y,
+                    trigger,
+                    cause: Cause::Turn,
+                    estimate_error: None,
+                    resumed_s: place.map(|p| p.3),
+                };
+                hooks.on_intervention(&event);
+                events.push(event);
+                let Some((x, y, yaw, s, p)) = place else {
+                    break;
+                };
+                lane = target;
+                robot.place(x, y, yaw);
+                ff.reset_in_lane(target.index, target.dir);
+                hint_s = s;
+                body_hint = s;
+                last_progress = p;
+                segment_progress = p;
+                progress_mark = (t_us, p);
+                last_error = None;
+                lidar.clear();
+                gyro.clear();
+                odometry.clear();
+                let _ = drive.neutral();
+                command = DriveCommand::STOP;
+            }
+            continue;
+        }
+        // In a row: the single-lane triggers, against this lane.
+        let (left, right) = layout.lane_rows_of(lane.index, s_body);
+        let (_, body_lateral) = layout.project(robot.x, robot.y, s_body);
+        let body_heading = {
+            let theta = layout.centre(s_body).theta;
+            let theta = if lane.dir >= 0 {
+                theta
+            } else {
+                theta + std::f32::consts::PI
+            };
+            scoring::wrap(robot.yaw - theta)
+        };
+        let mut trig = if field.body_scene().touches(&robot.footprint()) {
+            Some(Trigger::Collision)
+        } else if body_lateral > left || body_lateral < right {
+            Some(Trigger::LeftLane)
+        } else if body_heading.abs() > MAX_HEADING_DEG.to_radians() {
+            Some(Trigger::Heading)
+        } else {
+            None
+        };
+        if progress > progress_mark.1 + 0.1 {
+            progress_mark = (t_us, progress);
+        } else if trig.is_none() && (t_us - progress_mark.0) as f32 * 1e-6 > STALL_SECONDS {
+            trig = Some(Trigger::Stalled);
+        }
+        if progress > last_plant + spec.headland {
+            // Drove out of the field without finding the row end.
+            trig = trig.or(Some(Trigger::LeftLane));
+        }
+        if let Some(t_entered) = entering {
+            if trig.is_none() && progress - segment_progress >= ENTRY_M {
+                entering = None;
+                turns.done += 1;
+                if let Some(t0) = turn_started.take() {
+                    turn_seconds.push((t_entered - t0) as f64 * 1e-6);
+                }
+            }
+        }
+        if let Some(trigger) = trig {
+            let cause = if entering.take().is_some() {
+                // Touching the rows on the way in belongs to the turn.
+                turns.failed += 1;
+                turn_started = None;
+                Cause::Turn
+            } else {
+                scoring::cause(layout, truth.s, progress - segment_progress, last_error)
+            };
+            interventions.add(cause);
+            let place = free_place(
+                field,
+                lane,
+                progress.max(segment_progress) + RESET_ADVANCE_M,
+                last_plant - 1.0,
+            );
+            let event = InterventionEvent {
+                time_s: t_us as f64 * 1e-6,
+                s: truth.s,
+                x: robot.x,
+                y: robot.y,
+                trigger,
+                cause,
+                estimate_error: last_error,
+                resumed_s: place.map(|p| p.3),
+            };
+            hooks.on_intervention(&event);
+            events.push(event);
+            let Some((x, y, yaw, s, p)) = place else {
+                break;
+            };
+            robot.place(x, y, yaw);
+            ff.reset_in_lane(lane.index, lane.dir);
+            hint_s = s;
+            body_hint = s;
+            last_progress = p;
+            segment_progress = p;
+            progress_mark = (t_us, p);
+            last_error = None;
+            lidar.clear();
+            gyro.clear();
+            odometry.clear();
+            let _ = drive.neutral();
+            command = DriveCommand::STOP;
+        }
+    }
+    let total = interventions.total;
+    Ok(RunResult {
+        scenario: spec.name.clone(),
+        pipeline: options.pipeline.as_str().to_string(),
+        seed,
+        rate_hz: rate,
+        speed_mps: speed,
+        distance_m: distance,
+        interventions,
+        end_of_lane,
+        distance_per_intervention_m: (total > 0).then(|| distance / f64::from(total)),
+        rmse: accuracy.rmse(),
+        lane_width_within_5cm: accuracy.lane_width_within(),
+        sim_seconds: t_us as f64 * 1e-6,
+        wall_seconds: wall.elapsed().as_secs_f64(),
+        scans,
+        lanes_completed,
+        turns,
+        turn_seconds,
+        end_of_row_overshoot_m: overshoot,
+        row_ends_early,
+        events,
+        trace: None,
+    })
+}
