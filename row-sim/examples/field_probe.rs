@@ -37,6 +37,7 @@ fn main() {
                         r.sim_seconds,
                         t.elapsed().as_secs_f64()
                     );
+                    println!("    overshoots {:?}", r.end_of_row_overshoot_m.lanes);
                     for e in &r.events {
                         println!(
                             "    {:?} {:?} at s {:.2} t {:.1}",

@@ -49,8 +49,10 @@ use crate::scoring::{
 pub const ENTRY_M: f32 = 1.0;
 
 /// Row ends declared more than this before the last plant count as early,
-/// metres.
-pub const EARLY_ROW_END_M: f32 = 1.0;
+/// metres: beyond the ragged end (rows stop up to 0.5 m apart, plants are
+/// missing more often over the last 1.5 m, so the last plant may stand alone
+/// a metre past its row's end).
+pub const EARLY_ROW_END_M: f32 = 1.5;
 
 /// Runs `field` (of any lane count) with the field layer.
 pub fn run_field(field: &Field, options: &RunOptions) -> Result<RunResult, SimError> {
@@ -501,8 +503,14 @@ pub fn run_field_with(
             };
             scoring::wrap(robot.yaw - theta)
         };
+        // Past the last plant there are no rows to leave.
+        let within_rows = lane.progress(s_body, length) <= last_plant;
         let mut trig = if field.body_scene().touches(&robot.footprint()) {
             Some(Trigger::Collision)
+        } else if outside_headland(field, &robot, s_body) {
+            Some(Trigger::LeftLane)
+        } else if !within_rows {
+            None
         } else if body_lateral > left || body_lateral < right {
             Some(Trigger::LeftLane)
         } else if body_heading.abs() > MAX_HEADING_DEG.to_radians() {
@@ -514,10 +522,6 @@ pub fn run_field_with(
             progress_mark = (t_us, progress);
         } else if trig.is_none() && (t_us - progress_mark.0) as f32 * 1e-6 > STALL_SECONDS {
             trig = Some(Trigger::Stalled);
-        }
-        if progress > last_plant + spec.headland {
-            // Drove out of the field without finding the row end.
-            trig = trig.or(Some(Trigger::LeftLane));
         }
         if let Some(t_entered) = entering {
             if trig.is_none() && progress - segment_progress >= ENTRY_M {

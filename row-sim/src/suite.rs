@@ -231,13 +231,14 @@ pub fn field_serpentine() -> FieldSpec {
     }
 }
 
-/// `field-skips`: a Field Robot Event pattern that skips lanes both ways.
+/// `field-skips`: eight 40 m lanes in a Field Robot Event pattern that
+/// skips two and three lanes, turning both ways (lanes 0, 2, 3, 6, 4, 5, 7).
 pub fn field_skips() -> FieldSpec {
     FieldSpec {
         name: "field-skips".into(),
         length: 40.0,
         lanes: 8,
-        pattern: ["2L", "1R", "3L", "2R", "1L", "3R"]
+        pattern: ["2L", "1R", "3L", "2L", "1L", "2R"]
             .iter()
             .map(|s| s.to_string())
             .collect(),

@@ -6,14 +6,15 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 use row_core::PipelineName;
 use row_sim::trial::{run_plan, Plan, PlanError, MAX_RUNS};
-use row_sim::{format_table, paper_suite, summarize, FieldSpec, RunResult};
+use row_sim::{field_suite, format_table, paper_suite, summarize, FieldSpec, RunResult};
 
 use super::{field_arg, results_json, CliError};
 
 /// Arguments of `trial`.
 #[derive(clap::Args, Debug)]
 pub struct TrialArgs {
-    /// A built-in suite: `paper` (the default when no --field is given).
+    /// A built-in suite: `paper` (the default when no --field is given) or
+    /// `field` (whole fields with headland turns).
     #[arg(long, value_name = "NAME")]
     pub suite: Option<String>,
     /// A field file or built-in scenario to add (repeatable).
@@ -43,9 +44,10 @@ pub fn run(args: &TrialArgs) -> Result<(), CliError> {
     let mut specs: Vec<FieldSpec> = Vec::new();
     match args.suite.as_deref() {
         Some("paper") => specs.extend(paper_suite()),
+        Some("field") => specs.extend(field_suite()),
         Some(other) => {
             return Err(CliError::BadInput(format!(
-                "unknown suite {other:?} (known: paper)"
+                "unknown suite {other:?} (known: paper, field)"
             )));
         }
         None if args.field.is_empty() => specs.extend(paper_suite()),
