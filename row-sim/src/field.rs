@@ -41,6 +41,7 @@ pub struct Stalk {
     /// Where it crosses the scan plane (moved into the lane if lodged).
     pub scan: Circle,
     /// Row index (±1: the lane's own rows; see [`crate::layout::RowLine`]).
+    /// 0 for a stray plant in a headland.
     pub row: i32,
     /// Leans into the lane at scan height.
     pub lodged: bool,

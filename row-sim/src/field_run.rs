@@ -560,11 +560,33 @@ pub fn run_field_with(
             };
             hooks.on_intervention(&event);
             events.push(event);
+            let place = match place {
+                Some(p) => Some(p),
+                None => {
+                    // Nothing clear before the lane's end: the operator
+                    // carries the robot to the start of the next lane.
+                    turn_started = None;
+                    match ff.skip_lane() {
+                        Some((index, dir)) => {
+                            lane = Lane { index, dir };
+                            let sp = span(index);
+                            let first =
+                                lane.progress(if dir >= 0 { sp.first } else { sp.last }, length);
+                            free_place(field, lane, first + 0.3, length - 1.0)
+                        }
+                        None => None,
+                    }
+                }
+            };
             let Some((x, y, yaw, s, p)) = place else {
                 break;
             };
             robot.place(x, y, yaw);
-            ff.reset_in_lane(lane.index, lane.dir);
+            if ff.state() != FieldState::InRow || ff.lane() != lane.index {
+                ff.reset_in_lane(lane.index, lane.dir);
+            } else {
+                ff.reset();
+            }
             hint_s = s;
             body_hint = s;
             last_progress = p;

@@ -358,6 +358,34 @@ where
         self.reset();
     }
 
+    /// Counts the current lane as done without driving its end (an operator
+    /// carried the robot past it) and moves on to the next lane of the
+    /// pattern: returns that lane and its direction (see
+    /// [`reset_in_lane`](Self::reset_in_lane)), the follower reset, or
+    /// `None` when the current lane was the last (the state is then
+    /// [`FieldState::Done`]).
+    pub fn skip_lane(&mut self) -> Option<(i32, i32)> {
+        self.lanes_done = self.lanes_done.saturating_add(1);
+        let done = usize::from(self.lanes_done - 1);
+        match self
+            .config
+            .pattern
+            .turn_after(done, usize::from(self.config.lanes))
+        {
+            Some(turn) => {
+                let lane = self.lane + self.direction * turn.signed_lanes();
+                self.reset_in_lane(lane, -self.direction);
+                Some((self.lane, self.direction))
+            }
+            None => {
+                self.follower.reset();
+                self.restart_lane();
+                self.state = FieldState::Done;
+                None
+            }
+        }
+    }
+
     fn restart_lane(&mut self) {
         self.detector.reset();
         self.state = FieldState::InRow;

@@ -395,3 +395,20 @@ proptest! {
         prop_assert!(c.yaw_rate.is_finite() && c.yaw_rate.abs() <= 1.5 + 1e-6);
     }
 }
+
+#[test]
+fn skipping_a_lane_follows_the_pattern() {
+    let config = FieldConfig {
+        lanes: 0,
+        pattern: TurnPattern::parse(["2L", "1R"]).unwrap(),
+        ..FieldConfig::default()
+    };
+    let mut ff = field_follower(config);
+    assert_eq!(ff.skip_lane(), Some((2, -1)));
+    assert_eq!(ff.state(), FieldState::InRow);
+    // Driving the other way, a right turn goes further left in the field.
+    assert_eq!(ff.skip_lane(), Some((3, 1)));
+    assert_eq!(ff.skip_lane(), None);
+    assert_eq!(ff.state(), FieldState::Done);
+    assert_eq!(ff.lanes_done(), 3);
+}
