@@ -14,11 +14,21 @@ impl FieldSpec {
         let row_length = f64::from(self.length) + 4.0;
         let spacing = f64::from(self.plant_spacing).max(0.01);
         let kept = (1.0 - f64::from(self.missing_prob)).clamp(0.0, 1.0);
-        let plants = f64::from(self.rows) * (row_length / spacing).ceil() * kept;
+        // A field of several lanes has one more row per extra lane, and
+        // weeds in every lane and both headlands.
+        let extra_lanes = f64::from(self.lanes.max(1) - 1);
+        let rows = f64::from(self.rows) + extra_lanes;
+        let plants = rows * (row_length / spacing).ceil() * kept;
         let leaves = plants * f64::from(self.leaves_per_plant).max(0.0);
+        let headlands = if self.lanes > 1 {
+            2.0 * f64::from(self.headland).max(0.0)
+        } else {
+            0.0
+        };
         let weeds = f64::from(self.weeds_per_m2).max(0.0)
-            * f64::from(self.length)
-            * f64::from(self.lane_width);
+            * (f64::from(self.length) + headlands)
+            * f64::from(self.lane_width)
+            * (1.0 + extra_lanes);
         let fallen =
             f64::from(self.fallen_stalks_per_100m).max(0.0) * f64::from(self.length) / 100.0;
         ObjectEstimate {
@@ -42,12 +52,22 @@ impl FieldSpec {
         if total <= MAX_FIELD_OBJECTS {
             return Ok(());
         }
-        let plant_keys = format!(
-            "length = {}, rows = {} and plant_spacing = {}",
-            num(self.length),
-            self.rows,
-            num(self.plant_spacing)
-        );
+        let plant_keys = if self.lanes > 1 {
+            format!(
+                "length = {}, rows = {}, lanes = {} and plant_spacing = {}",
+                num(self.length),
+                self.rows,
+                self.lanes,
+                num(self.plant_spacing)
+            )
+        } else {
+            format!(
+                "length = {}, rows = {} and plant_spacing = {}",
+                num(self.length),
+                self.rows,
+                num(self.plant_spacing)
+            )
+        };
         let mut parts = vec![
             (
                 e.plants,
