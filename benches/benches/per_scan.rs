@@ -1,4 +1,4 @@
-//! Per-stage and whole-scan cost of the `pl` and `pl-ekf` pipelines.
+//! Per-stage and whole-scan cost of the `pl`, `pl-ekf` and `robust` pipelines.
 //!
 //! `cargo bench -p rowfollow-benches` — criterion reports the median per call.
 
@@ -8,8 +8,9 @@ use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use row_core::row_finder::line_fit::LineFit;
 use row_core::{
     BeamGeometry, Controller, Ekf, EkfConfig, Estimator, Follower, FollowerConfig, Guidance,
-    HistogramRowFinder, Instant, Pid, PidConfig, PipelineName, RowFinder, RowFinderConfig,
-    RowState, Scan, SideValidator, VectorFieldConfig, VectorFieldGuidance, UST10LX_BEAMS,
+    HistogramRowFinder, Instant, LaneFilter, LaneFilterConfig, ParallelFinderConfig,
+    ParallelRowFinder, Pid, PidConfig, PipelineName, RowFinder, RowFinderConfig, RowState, Scan,
+    SideValidator, VectorFieldConfig, VectorFieldGuidance, UST10LX_BEAMS,
 };
 use rowfollow_examples::{simulated_scans, SceneKind};
 
@@ -87,6 +88,46 @@ fn stages(c: &mut Criterion) {
     });
 }
 
+/// The `robust` stages: the parallel-rows finder from a settled prior, and
+/// the lane filter's prediction and per-side update.
+fn robust_stages(c: &mut Criterion) {
+    let config = ParallelFinderConfig::for_lane_width(0.76);
+    let mut filter = LaneFilter::new(
+        LaneFilterConfig::for_lane_width(0.76),
+        RowState::centred(0.76),
+    )
+    .unwrap();
+    for (name, scan) in scans() {
+        let mut finder: ParallelRowFinder<UST10LX_BEAMS> = ParallelRowFinder::new(config).unwrap();
+        let mut prior = RowState::centred(0.76);
+        for _ in 0..20 {
+            let m = finder.find_with_prior(&scan, &prior);
+            prior = RowState {
+                d_left: m.d_left,
+                d_right: m.d_right,
+                heading: m.heading,
+            };
+        }
+        c.bench_function(
+            &format!("{name}/parallel finder (robust measurement)"),
+            |b| b.iter(|| finder.find_with_prior(black_box(&scan), black_box(&prior))),
+        );
+    }
+    c.bench_function("lane filter predict", |b| {
+        b.iter(|| filter.predict(black_box(0.7), black_box(0.01), black_box(0.01)))
+    });
+    let mut finder: ParallelRowFinder<UST10LX_BEAMS> = ParallelRowFinder::new(config).unwrap();
+    let m = finder.find_with_prior(&scans()[0].1, &RowState::centred(0.76));
+    filter.predict(0.7, 0.0, 0.025).unwrap();
+    c.bench_function("lane filter update", |b| {
+        b.iter_batched(
+            || filter.clone(),
+            |mut f| f.update(black_box(&m)),
+            BatchSize::SmallInput,
+        )
+    });
+}
+
 fn whole_scan(c: &mut Criterion) {
     for &pipeline in PipelineName::ALL {
         for (name, scan) in scans() {
@@ -108,5 +149,5 @@ fn whole_scan(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, stages, whole_scan);
+criterion_group!(benches, stages, robust_stages, whole_scan);
 criterion_main!(benches);

@@ -100,6 +100,9 @@ pub struct FollowerSettings {
     pub max_prediction_step: f32,
     /// Longest interval over which held motion inputs are integrated, seconds.
     pub max_motion_gap: f32,
+    /// Largest yaw rate a curvature feed-forward may bring the command to,
+    /// rad/s (the controller's own output limit).
+    pub max_yaw_rate: f32,
 }
 
 impl FollowerConfig {
@@ -110,6 +113,7 @@ impl FollowerConfig {
             initial: RowState::centred(self.finder.nominal_lane_width),
             max_prediction_step: self.max_prediction_step,
             max_motion_gap: self.max_motion_gap,
+            max_yaw_rate: self.pid.output_limit,
         }
     }
 }
@@ -176,6 +180,7 @@ pub struct Follower<
     initial: RowState,
     max_step: f32,
     max_gap: f32,
+    max_yaw_rate: f32,
     held_speed: f32,
     held_yaw_rate: f32,
     predicted_to: Option<Instant>,
@@ -214,6 +219,11 @@ where
                 s.max_motion_gap
             } else {
                 1.0
+            },
+            max_yaw_rate: if positive(s.max_yaw_rate) {
+                s.max_yaw_rate
+            } else {
+                1.5
             },
             held_speed: 0.0,
             held_yaw_rate: 0.0,
@@ -305,10 +315,24 @@ where
         let yaw_rate = self
             .controller
             .update(reference_heading, estimate.state.heading, dt);
-        let command = DriveCommand {
-            speed: self.speed,
-            yaw_rate: if yaw_rate.is_finite() { yaw_rate } else { 0.0 },
+        let yaw_rate = if yaw_rate.is_finite() { yaw_rate } else { 0.0 };
+        // An estimator that is unsure slows the robot (never faster than
+        // commanded), and one that knows the rows' curvature has the turn they
+        // need fed forward. Both hooks default to no change at all.
+        let factor = self.estimator.speed_factor();
+        let speed = if factor < 1.0 && factor > 0.0 {
+            self.speed * factor
+        } else {
+            self.speed
         };
+        let curvature = self.estimator.curvature();
+        let feed_forward = speed * curvature;
+        let yaw_rate = if curvature != 0.0 && feed_forward.is_finite() {
+            (yaw_rate + feed_forward).clamp(-self.max_yaw_rate, self.max_yaw_rate)
+        } else {
+            yaw_rate
+        };
+        let command = DriveCommand { speed, yaw_rate };
         Ok(Step {
             command,
             report: Report {

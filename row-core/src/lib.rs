@@ -24,7 +24,8 @@
 //!
 //! Every stage sits behind a trait ([`RowFinder`], [`Estimator`], [`Guidance`],
 //! [`Controller`]) so that improved stages can be compared with the paper's. The
-//! named pipelines of [`PipelineName`] (`pl`, `pl-ekf`) stay faithful to the paper.
+//! named pipelines of [`PipelineName`] `pl` and `pl-ekf` stay faithful to the paper;
+//! `robust` is ours (a parallel-rows finder and a lane filter).
 #![no_std]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
@@ -59,7 +60,8 @@ pub mod time;
 pub use beam_table::BeamTable;
 pub use config_error::ConfigError;
 pub use estimator::{
-    AnyEstimator, Ekf, EkfConfig, Estimator, EstimatorError, Passthrough, RowEstimate, RowState,
+    AnyEstimator, Ekf, EkfConfig, Estimator, EstimatorError, LaneFilter, LaneFilterConfig,
+    Passthrough, RowEstimate, RowState,
 };
 pub use follower::{
     DriveCommand, Follower, FollowerConfig, FollowerSettings, InputError, Report, Step,
@@ -68,8 +70,8 @@ pub use guidance::{Guidance, VectorFieldConfig, VectorFieldGuidance};
 pub use pid::{Controller, Pid, PidConfig};
 pub use pipeline::{PipelineEntry, PipelineName, UnknownPipeline};
 pub use row_finder::{
-    AnyRowFinder, HistogramRowFinder, RowFinder, RowFinderConfig, RowMeasurement, SideFit,
-    SideValidator, SideVerdict,
+    AnyRowFinder, HistogramRowFinder, ParallelFinderConfig, ParallelRowFinder, RowFinder,
+    RowFinderConfig, RowMeasurement, SideFit, SideValidator, SideVerdict,
 };
 pub use scan::{BeamGeometry, Scan, ScanError, UST10LX_BEAMS};
 pub use sensor_stamp::SensorStamp;

@@ -9,11 +9,13 @@
 //! command that takes a pipeline picks it up from here.
 
 use crate::config_error::ConfigError;
-use crate::estimator::{AnyEstimator, Ekf, Passthrough, RowState};
+use crate::estimator::{AnyEstimator, Ekf, LaneFilter, LaneFilterConfig, Passthrough, RowState};
 use crate::follower::{Follower, FollowerConfig};
 use crate::guidance::VectorFieldGuidance;
 use crate::pid::Pid;
-use crate::row_finder::{AnyRowFinder, HistogramRowFinder};
+use crate::row_finder::{
+    AnyRowFinder, HistogramRowFinder, ParallelFinderConfig, ParallelRowFinder,
+};
 
 /// A pipeline by name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -23,6 +25,9 @@ pub enum PipelineName {
     Pl,
     /// `pl-ekf`: the paper's full system.
     PlEkf,
+    /// `robust`: the parallel-rows finder and the lane filter, guidance and
+    /// PID with curvature feed-forward.
+    Robust,
 }
 
 /// What the registry knows of a pipeline.
@@ -58,7 +63,8 @@ impl core::fmt::Display for UnknownPipeline {
 
 impl PipelineName {
     /// Every registered pipeline, in the order tables list them.
-    pub const ALL: &'static [PipelineName] = &[PipelineName::Pl, PipelineName::PlEkf];
+    pub const ALL: &'static [PipelineName] =
+        &[PipelineName::Pl, PipelineName::PlEkf, PipelineName::Robust];
 
     /// The registry entry.
     pub const fn entry(self) -> PipelineEntry {
@@ -72,6 +78,12 @@ impl PipelineName {
             PipelineName::PlEkf => PipelineEntry {
                 name: "pl-ekf",
                 description: "the reference paper's full system: row finder, EKF with gyro and wheel odometry, guidance, PID",
+                needs_motion_sensors: true,
+                fallback: PipelineName::Pl,
+            },
+            PipelineName::Robust => PipelineEntry {
+                name: "robust",
+                description: "both rows fitted as parallel curves around the prediction, a lane filter (offset, heading, width, curvature) updated per measured side behind a gate, guidance, PID with curvature feed-forward",
                 needs_motion_sensors: true,
                 fallback: PipelineName::Pl,
             },
@@ -118,7 +130,149 @@ impl PipelineName {
                 histogram()?,
                 AnyEstimator::Ekf(Ekf::new(config.ekf, initial)?),
             ),
+            PipelineName::Robust => {
+                let (finder, filter) = robust_configs(config);
+                (
+                    AnyRowFinder::Parallel(ParallelRowFinder::new(finder)?),
+                    AnyEstimator::Lane(LaneFilter::new(filter, initial)?),
+                )
+            }
         })
+    }
+}
+
+/// The `robust` pipeline's stage configurations for a follower configuration:
+/// its lane width and box come from `config.finder`.
+pub fn robust_configs(config: &FollowerConfig) -> (ParallelFinderConfig, LaneFilterConfig) {
+    let lane_width = config.finder.nominal_lane_width;
+    let mut finder = ParallelFinderConfig::for_lane_width(lane_width);
+    finder.box_half_width = config.finder.box_half_width;
+    let filter = LaneFilterConfig::for_lane_width(lane_width);
+    #[cfg(feature = "ablation")]
+    let (finder, filter) = ablation::apply(finder, filter);
+    (finder, filter)
+}
+
+/// Switches for measuring what each part of `robust` contributes: a
+/// process-wide mask read when a `robust` follower is built. Only with the
+/// `ablation` feature; never in a deployed build.
+#[cfg(feature = "ablation")]
+pub mod ablation {
+    use super::{LaneFilterConfig, ParallelFinderConfig};
+    use core::sync::atomic::{AtomicU32, Ordering};
+
+    static OFF: AtomicU32 = AtomicU32::new(0);
+
+    /// The components that can be switched off, by name, with their bit.
+    pub const COMPONENTS: &[(&str, u32)] = &[
+        ("prior-search", 1),
+        ("robust-weights", 2),
+        ("curvature-fit", 4),
+        ("range-weighting", 8),
+        ("gate", 16),
+        ("width-state", 32),
+        ("curvature-state", 64),
+        ("feed-forward", 128),
+        ("fresh-only", 256),
+        ("slow-down", 512),
+        ("alley-cut", 1024),
+    ];
+
+    /// Numeric parameters that can be overridden, by name.
+    pub const PARAMETERS: &[&str] = &[
+        "offset_prior",
+        "slope_prior",
+        "curvature_prior",
+        "r_heading",
+        "r_distance",
+        "gate",
+        "tukey_scale",
+        "q_e",
+        "q_phi",
+        "q_w",
+        "q_k",
+        "box_x_max",
+        "search_gate",
+        "full_length",
+        "min_line_length",
+        "iterations",
+        "shift_agreement",
+    ];
+
+    const UNSET: u32 = 0x7fc0_0001;
+    #[allow(clippy::declare_interior_mutable_const)]
+    const CELL: AtomicU32 = AtomicU32::new(UNSET);
+    static VALUES: [AtomicU32; 17] = [CELL; 17];
+
+    /// Overrides parameter `name` (one of [`PARAMETERS`]) with `value`;
+    /// false for an unknown name.
+    pub fn set_parameter(name: &str, value: f32) -> bool {
+        match PARAMETERS.iter().position(|p| *p == name) {
+            Some(i) => {
+                if let Some(cell) = VALUES.get(i) {
+                    cell.store(value.to_bits(), Ordering::Relaxed);
+                }
+                true
+            }
+            None => false,
+        }
+    }
+
+    fn get(i: usize) -> Option<f32> {
+        let bits = VALUES.get(i)?.load(Ordering::Relaxed);
+        (bits != UNSET).then(|| f32::from_bits(bits))
+    }
+
+    /// Sets the mask of switched-off components (bits of [`COMPONENTS`]).
+    pub fn set_off(mask: u32) {
+        OFF.store(mask, Ordering::Relaxed);
+    }
+
+    /// `finder` and `filter` with the masked components switched off (the
+    /// slow-down bit switches it on instead: it is off by default).
+    pub fn apply(
+        mut finder: ParallelFinderConfig,
+        mut filter: LaneFilterConfig,
+    ) -> (ParallelFinderConfig, LaneFilterConfig) {
+        let off = OFF.load(Ordering::Relaxed);
+        let has = |bit: u32| off & bit != 0;
+        finder.use_prior &= !has(1);
+        finder.robust &= !has(2);
+        finder.fit_curvature &= !has(4);
+        finder.range_weighting &= !has(8);
+        filter.use_gate &= !has(16);
+        filter.track_width &= !has(32);
+        filter.track_curvature &= !has(64);
+        filter.feed_forward &= !has(128);
+        filter.fresh_only &= !has(256);
+        filter.slow_down ^= has(512);
+        finder.alley_cut &= !has(1024);
+        let set = |i: usize, target: &mut f32| {
+            if let Some(v) = get(i) {
+                *target = v;
+            }
+        };
+        set(0, &mut finder.offset_prior);
+        set(1, &mut finder.slope_prior);
+        set(2, &mut finder.curvature_prior);
+        set(3, &mut filter.r_heading);
+        set(4, &mut filter.r_distance);
+        set(5, &mut filter.gate);
+        set(6, &mut finder.tukey_scale);
+        for k in 0..4 {
+            if let Some(q) = filter.q.get_mut(k) {
+                set(7 + k, q);
+            }
+        }
+        set(11, &mut finder.box_x_max);
+        set(12, &mut finder.gate);
+        set(13, &mut filter.full_length);
+        set(14, &mut finder.min_line_length);
+        set(16, &mut filter.shift_agreement);
+        if let Some(v) = get(15) {
+            finder.iterations = v as u8;
+        }
+        (finder, filter)
     }
 }
 

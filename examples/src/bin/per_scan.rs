@@ -1,7 +1,8 @@
-//! `per-scan N`: runs N scans of the full `pl-ekf` pipeline (row finder, EKF
-//! predict and update, guidance, PID) on fixed simulated scans (straight,
-//! cluttered, gap; seed 0) and prints the time per scan and its
-//! share of the 25 ms period of a 40 Hz LiDAR.
+//! `per-scan N [PIPELINE]`: runs N scans of a full pipeline (`pl-ekf` unless
+//! named: row finder, estimator predict and update, guidance, PID) on fixed
+//! simulated scans (straight, cluttered, gap; seed 0) and prints the time per
+//! scan and its share of the 25 ms period of a 40 Hz LiDAR, and the sizes of
+//! the follower and of the `robust` pipeline's stages.
 //!
 //! Instructions per scan, by the difference of two runs:
 //! ```sh
@@ -9,13 +10,15 @@
 //! valgrind --tool=callgrind --callgrind-out-file=/dev/null target/release/per-scan 1000
 //! valgrind --tool=callgrind --callgrind-out-file=/dev/null target/release/per-scan 2000
 //! ```
+//! (append `robust` to both runs for that pipeline)
 //! (the difference of the two `Collected` totals / 1000).
 
 use std::hint::black_box;
 use std::time::Instant as WallClock;
 
 use row_core::{
-    BeamGeometry, Follower, FollowerConfig, Instant, PipelineName, Scan, UST10LX_BEAMS,
+    BeamGeometry, Ekf, Follower, FollowerConfig, HistogramRowFinder, Instant, LaneFilter,
+    ParallelRowFinder, PipelineName, Scan, UST10LX_BEAMS,
 };
 use rowfollow_examples::{simulated_scans, SceneKind};
 
@@ -28,13 +31,21 @@ fn main() {
             std::process::exit(2);
         }
     };
+    let pipeline = match std::env::args().nth(2).map(|a| PipelineName::parse(&a)) {
+        None => PipelineName::PlEkf,
+        Some(Ok(p)) => p,
+        Some(Err(e)) => {
+            eprintln!("per-scan: {e}");
+            std::process::exit(2);
+        }
+    };
     // 200 scans of each kind: straight, cluttered, into a gap.
     let scans: Vec<_> = SceneKind::ALL
         .iter()
         .flat_map(|k| simulated_scans(*k, 200))
         .collect();
     let mut follower: Follower =
-        match Follower::for_pipeline(PipelineName::PlEkf, &FollowerConfig::for_lane_width(0.76)) {
+        match Follower::for_pipeline(pipeline, &FollowerConfig::for_lane_width(0.76)) {
             Ok(f) => f,
             Err(e) => {
                 eprintln!("per-scan: {e}");
@@ -58,12 +69,19 @@ fn main() {
     black_box(sum);
     let ns = elapsed.as_nanos() as f64 / n.max(1) as f64;
     println!(
-        "{n} scans of pl-ekf: {ns:.0} ns/scan, {:.3} % of the 25 ms period at 40 Hz",
+        "{n} scans of {pipeline}: {ns:.0} ns/scan, {:.3} % of the 25 ms period at 40 Hz",
         ns / 25e6 * 100.0
     );
     println!(
-        "size_of Follower (pl-ekf, 1081 beams): {} bytes; size_of Scan: {} bytes",
+        "size_of Follower (any pipeline, 1081 beams): {} bytes; size_of Scan: {} bytes",
         std::mem::size_of::<Follower>(),
         std::mem::size_of::<Scan<UST10LX_BEAMS>>()
+    );
+    println!(
+        "robust stages: ParallelRowFinder {} bytes, LaneFilter {} bytes (pl-ekf: HistogramRowFinder {} bytes, Ekf {} bytes)",
+        std::mem::size_of::<ParallelRowFinder<UST10LX_BEAMS>>(),
+        std::mem::size_of::<LaneFilter>(),
+        std::mem::size_of::<HistogramRowFinder<UST10LX_BEAMS>>(),
+        std::mem::size_of::<Ekf>()
     );
 }

@@ -1,6 +1,6 @@
 //! Run-time choice between the estimators (for the named pipelines).
 
-use super::{Ekf, Estimator, EstimatorError, Passthrough, RowEstimate, RowState};
+use super::{Ekf, Estimator, EstimatorError, LaneFilter, Passthrough, RowEstimate, RowState};
 use crate::row_finder::RowMeasurement;
 
 /// One of the built-in estimators, chosen at run time.
@@ -11,6 +11,8 @@ pub enum AnyEstimator {
     Passthrough(Passthrough),
     /// The paper's EKF (`pl-ekf`).
     Ekf(Ekf),
+    /// The lane filter (`robust`).
+    Lane(LaneFilter),
 }
 
 impl Estimator for AnyEstimator {
@@ -18,24 +20,42 @@ impl Estimator for AnyEstimator {
         match self {
             AnyEstimator::Passthrough(e) => e.predict(speed, yaw_rate, dt),
             AnyEstimator::Ekf(e) => e.predict(speed, yaw_rate, dt),
+            AnyEstimator::Lane(e) => e.predict(speed, yaw_rate, dt),
         }
     }
     fn update(&mut self, m: &RowMeasurement) -> Result<(), EstimatorError> {
         match self {
             AnyEstimator::Passthrough(e) => e.update(m),
             AnyEstimator::Ekf(e) => e.update(m),
+            AnyEstimator::Lane(e) => e.update(m),
         }
     }
     fn estimate(&self) -> RowEstimate {
         match self {
             AnyEstimator::Passthrough(e) => e.estimate(),
             AnyEstimator::Ekf(e) => e.estimate(),
+            AnyEstimator::Lane(e) => e.estimate(),
         }
     }
     fn reset(&mut self, initial: RowState) {
         match self {
             AnyEstimator::Passthrough(e) => e.reset(initial),
             AnyEstimator::Ekf(e) => e.reset(initial),
+            AnyEstimator::Lane(e) => e.reset(initial),
+        }
+    }
+    fn curvature(&self) -> f32 {
+        match self {
+            AnyEstimator::Passthrough(e) => e.curvature(),
+            AnyEstimator::Ekf(e) => e.curvature(),
+            AnyEstimator::Lane(e) => e.curvature(),
+        }
+    }
+    fn speed_factor(&self) -> f32 {
+        match self {
+            AnyEstimator::Passthrough(e) => e.speed_factor(),
+            AnyEstimator::Ekf(e) => e.speed_factor(),
+            AnyEstimator::Lane(e) => e.speed_factor(),
         }
     }
 }

@@ -1,11 +1,14 @@
-//! State estimators: the paper's EKF and the no-filter baseline.
+//! State estimators: the paper's EKF, the no-filter baseline and the lane
+//! filter of the `robust` pipeline.
 
 mod any;
 mod ekf;
+mod lane_filter;
 mod passthrough;
 
 pub use any::AnyEstimator;
 pub use ekf::{Ekf, EkfConfig};
+pub use lane_filter::{LaneFilter, LaneFilterConfig};
 pub use passthrough::Passthrough;
 
 use crate::row_finder::RowMeasurement;
@@ -97,6 +100,20 @@ pub trait Estimator {
 
     /// Restarts from `initial` with the estimator's initial uncertainty.
     fn reset(&mut self, initial: RowState);
+
+    /// Curvature of the rows for the controller to feed forward, 1/m, positive
+    /// when they bend left (the follower adds `v · κ` to its yaw rate). An
+    /// estimator that does not track it keeps the default, 0, and the command
+    /// is left exactly as the controller gave it.
+    fn curvature(&self) -> f32 {
+        0.0
+    }
+
+    /// Fraction of the commanded speed to drive at, in `(0, 1]`: below 1 while
+    /// the estimator is unsure of the lane. The default, 1, keeps the speed.
+    fn speed_factor(&self) -> f32 {
+        1.0
+    }
 }
 
 impl<T: Estimator + ?Sized> Estimator for &mut T {
@@ -111,5 +128,11 @@ impl<T: Estimator + ?Sized> Estimator for &mut T {
     }
     fn reset(&mut self, initial: RowState) {
         T::reset(self, initial)
+    }
+    fn curvature(&self) -> f32 {
+        T::curvature(self)
+    }
+    fn speed_factor(&self) -> f32 {
+        T::speed_factor(self)
     }
 }

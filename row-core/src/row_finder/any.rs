@@ -1,6 +1,6 @@
 //! Run-time choice between the row finders of the named pipelines.
 
-use super::{HistogramRowFinder, RowFinder, RowMeasurement};
+use super::{HistogramRowFinder, ParallelRowFinder, RowFinder, RowMeasurement};
 use crate::estimator::RowState;
 use crate::scan::Scan;
 
@@ -9,27 +9,35 @@ use crate::scan::Scan;
 /// gets a variant here and an arm in each method.
 #[derive(Clone, Debug)]
 #[non_exhaustive]
+// Both variants are per-beam sized (the difference is fixed, a few kB); a
+// boxed variant would need the heap this crate does without.
+#[allow(clippy::large_enum_variant)]
 pub enum AnyRowFinder<const N: usize> {
     /// The reference paper's histogram finder (`pl`, `pl-ekf`).
     Histogram(HistogramRowFinder<N>),
+    /// The parallel-rows robust finder (`robust`).
+    Parallel(ParallelRowFinder<N>),
 }
 
 impl<const N: usize> RowFinder<N> for AnyRowFinder<N> {
     fn find(&mut self, scan: &Scan<N>, heading_prior: f32) -> RowMeasurement {
         match self {
             AnyRowFinder::Histogram(f) => f.find(scan, heading_prior),
+            AnyRowFinder::Parallel(f) => f.find(scan, heading_prior),
         }
     }
 
     fn find_with_prior(&mut self, scan: &Scan<N>, prior: &RowState) -> RowMeasurement {
         match self {
             AnyRowFinder::Histogram(f) => f.find_with_prior(scan, prior),
+            AnyRowFinder::Parallel(f) => f.find_with_prior(scan, prior),
         }
     }
 
     fn reset(&mut self) {
         match self {
             AnyRowFinder::Histogram(f) => f.reset(),
+            AnyRowFinder::Parallel(f) => f.reset(),
         }
     }
 }

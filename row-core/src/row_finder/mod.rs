@@ -8,11 +8,13 @@ mod any;
 mod config;
 mod histogram;
 pub mod line_fit;
+mod parallel;
 mod validation;
 
 pub use any::AnyRowFinder;
 pub use config::{RowFinderConfig, MAX_BINS};
 pub use histogram::HistogramRowFinder;
+pub use parallel::{ParallelFinderConfig, ParallelRowFinder};
 pub use validation::{SideValidator, SideVerdict};
 
 use crate::estimator::RowState;

@@ -1,0 +1,535 @@
+//! A lane filter: an extended Kalman filter whose state is the lane's
+//! geometry, `[e, φ, w, κ]` — the cross-track error `e = 0.5 (d_right -
+//! d_left)` (m), the heading relative to the rows `φ` (rad), the lane width
+//! `w` (m) and the rows' curvature `κ` (1/m, positive when they bend left).
+//!
+//! Prediction (wheel speed `v`, gyro yaw rate `ω`): `e += v sin φ dt`,
+//! `φ += (ω - v κ) dt`; `w` and `κ` are random walks. Each side is an update
+//! of its own — `d_left = w/2 - e`, `d_right = w/2 + e` — and the heading a
+//! third, each made only when the finder measured it in this scan (held values
+//! are never fed back as if fresh), each behind a χ² gate on its innovation.
+//! One row alone keeps the lane: it gives `e` through the lane width the other
+//! row left in the state. A component gated out `reacquire_after` times in a
+//! row is taken anyway, so a wrong state cannot lock the measurements out.
+//!
+//! The filter also gives the follower the curvature to feed forward
+//! (`ω = v κ`) and a speed factor below 1 when its lateral uncertainty grows
+//! (crossing a long gap on odometry and gyro alone).
+
+use nalgebra::{Matrix4, Vector4};
+
+use super::{Estimator, EstimatorError, RowEstimate, RowState};
+use crate::angle::wrap;
+use crate::config_error::{check, non_negative, positive, ConfigError};
+use crate::row_finder::RowMeasurement;
+
+/// Parameters of [`LaneFilter`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LaneFilterConfig {
+    /// Nominal lane width, metres (start and reset value, and the centre of
+    /// the allowed range `[0.5, 1.5] ×` this).
+    pub nominal_lane_width: f32,
+    /// Process noise per `q_period`: diagonal for `[e, φ, w, κ]`
+    /// (m², rad², m², 1/m²).
+    pub q: [f32; 4],
+    /// Step length `q` refers to, seconds.
+    pub q_period: f32,
+    /// Variance of a side's distance, m².
+    pub r_distance: f32,
+    /// Variance of the heading from a line spanning `full_length` or more, rad².
+    pub r_heading: f32,
+    /// Extent along the rows at which a fitted heading is trusted fully,
+    /// metres; shorter lines get `r_heading · (full_length / length)²`.
+    pub full_length: f32,
+    /// Initial covariance diagonal `[e, φ, w, κ]` (m², rad², m², 1/m²).
+    pub initial_variance: [f32; 4],
+    /// χ² gate of one scalar innovation (dimensionless; 9 = 3σ).
+    pub gate: f32,
+    /// Consecutive gated-out measurements of a component after which the next
+    /// one is taken anyway.
+    pub reacquire_after: u16,
+    /// Largest curvature magnitude, 1/m.
+    pub max_curvature: f32,
+    /// Lateral standard deviation below which the full speed is kept, metres.
+    pub slow_from: f32,
+    /// Lateral standard deviation at which the speed reaches `min_speed_factor`, metres.
+    pub slow_at: f32,
+    /// Lowest speed factor (0–1).
+    pub min_speed_factor: f32,
+    /// Largest disagreement of the two sides' innovations (their sum, which a
+    /// pure sideways shift leaves at 0), metres, for a shift seen by both rows
+    /// to be taken past the gate.
+    pub shift_agreement: f32,
+    /// Gate the innovations (off: every measured component is taken).
+    pub use_gate: bool,
+    /// Track the lane width (off: held at the nominal value).
+    pub track_width: bool,
+    /// Track the curvature (off: rows are taken as straight).
+    pub track_curvature: bool,
+    /// Offer the curvature for feed-forward (off: the follower gets 0).
+    pub feed_forward: bool,
+    /// Slow down with the lateral uncertainty (off: speed factor 1).
+    pub slow_down: bool,
+    /// Update only with what this scan measured (off: the held values of
+    /// invalid sides are taken as if fresh, as the paper's filter does).
+    pub fresh_only: bool,
+}
+
+impl LaneFilterConfig {
+    /// Defaults for rows planted `lane_width` metres apart.
+    pub fn for_lane_width(lane_width: f32) -> Self {
+        LaneFilterConfig {
+            nominal_lane_width: lane_width,
+            q: [2e-6, 1e-5, 1e-7, 2e-6],
+            q_period: 0.025,
+            r_distance: 1e-3,
+            r_heading: 0.01,
+            full_length: 1.2,
+            initial_variance: [0.01, 0.01, 0.0025, 0.0025],
+            gate: 12.0,
+            reacquire_after: 20,
+            max_curvature: 0.4,
+            slow_from: 0.05,
+            slow_at: 0.15,
+            min_speed_factor: 0.5,
+            shift_agreement: 0.05,
+            use_gate: true,
+            track_width: true,
+            track_curvature: true,
+            feed_forward: true,
+            slow_down: false,
+            fresh_only: true,
+        }
+    }
+
+    /// Checks every value; names the first bad field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check(positive(self.nominal_lane_width), "nominal_lane_width")?;
+        check(self.q.iter().all(|v| non_negative(*v)), "q")?;
+        check(positive(self.q_period), "q_period")?;
+        check(positive(self.r_distance), "r_distance")?;
+        check(positive(self.r_heading), "r_heading")?;
+        check(positive(self.full_length), "full_length")?;
+        check(
+            self.initial_variance.iter().all(|v| positive(*v)),
+            "initial_variance",
+        )?;
+        check(positive(self.gate), "gate")?;
+        check(positive(self.shift_agreement), "shift_agreement")?;
+        check(non_negative(self.max_curvature), "max_curvature")?;
+        check(positive(self.slow_from), "slow_from")?;
+        check(
+            self.slow_at.is_finite() && self.slow_at > self.slow_from,
+            "slow_at",
+        )?;
+        check(
+            self.min_speed_factor.is_finite()
+                && self.min_speed_factor > 0.0
+                && self.min_speed_factor <= 1.0,
+            "min_speed_factor",
+        )?;
+        Ok(())
+    }
+}
+
+impl Default for LaneFilterConfig {
+    fn default() -> Self {
+        Self::for_lane_width(0.75)
+    }
+}
+
+/// The lane filter (see the module docs).
+#[derive(Clone, Debug)]
+pub struct LaneFilter {
+    config: LaneFilterConfig,
+    x: Vector4<f32>,
+    p: Matrix4<f32>,
+    /// Consecutive gated-out measurements: left, right, heading.
+    rejected: [u16; 3],
+}
+
+fn healthy(p: &Matrix4<f32>) -> bool {
+    p.iter().all(|v| v.is_finite()) && p.cholesky().is_some()
+}
+
+impl LaneFilter {
+    /// A filter at `initial` with the configured initial uncertainty.
+    pub fn new(config: LaneFilterConfig, initial: RowState) -> Result<Self, ConfigError> {
+        config.validate()?;
+        let mut f = LaneFilter {
+            config,
+            x: Vector4::zeros(),
+            p: Matrix4::identity(),
+            rejected: [0; 3],
+        };
+        f.reset(initial);
+        Ok(f)
+    }
+
+    /// The configuration in use.
+    pub fn config(&self) -> &LaneFilterConfig {
+        &self.config
+    }
+
+    /// The full state `[e (m), φ (rad), w (m), κ (1/m)]`.
+    pub fn lane_state(&self) -> [f32; 4] {
+        [self.x.x, self.x.y, self.x.z, self.x.w]
+    }
+
+    /// The 4×4 covariance of [`lane_state`](Self::lane_state), row-major.
+    pub fn lane_covariance(&self) -> [[f32; 4]; 4] {
+        let mut out = [[0.0; 4]; 4];
+        // nalgebra stores column-major: element k is at row k % 4, column k / 4.
+        for (k, v) in self.p.iter().enumerate() {
+            if let Some(cell) = out.get_mut(k % 4).and_then(|row| row.get_mut(k / 4)) {
+                *cell = *v;
+            }
+        }
+        out
+    }
+
+    fn clamp_state(&self, x: &mut Vector4<f32>) {
+        let c = &self.config;
+        x.y = wrap(x.y);
+        let w = c.nominal_lane_width;
+        x.z = x.z.clamp(0.5 * w, 1.5 * w);
+        x.w = x.w.clamp(-c.max_curvature, c.max_curvature);
+        if !c.track_curvature {
+            x.w = 0.0;
+        }
+        if !c.track_width {
+            x.z = w;
+        }
+    }
+
+    /// One scalar update `z = h·x + offset` with variance `r`; `slot` indexes
+    /// the rejection counters. Returns whether it was applied.
+    fn scalar_update(
+        &mut self,
+        h: Vector4<f32>,
+        innovation: f32,
+        r: f32,
+        slot: usize,
+    ) -> Result<bool, EstimatorError> {
+        let mut ph = self.p * h;
+        let mut s = h.dot(&ph) + r;
+        if !(s.is_finite() && s > 0.0) {
+            return Err(EstimatorError::SingularInnovation);
+        }
+        let count = self.rejected.get(slot).copied().unwrap_or(0);
+        let outside = innovation * innovation > self.config.gate * s;
+        if self.config.use_gate && outside {
+            if count < self.config.reacquire_after {
+                if let Some(c) = self.rejected.get_mut(slot) {
+                    *c = c.saturating_add(1);
+                }
+                return Ok(false);
+            }
+            // Gated out for too long: the state, not the measurement, is
+            // wrong. Open the measured direction's variance by the innovation
+            // so that the measurement is taken nearly in full.
+            if slot == 2 {
+                self.p.m22 += innovation * innovation;
+            } else {
+                self.p.m11 += innovation * innovation;
+            }
+            ph = self.p * h;
+            s = h.dot(&ph) + r;
+        }
+        let k = ph / s;
+        let mut x = self.x + k * innovation;
+        self.clamp_state(&mut x);
+        let i_kh = Matrix4::identity() - k * h.transpose();
+        let p = i_kh * self.p * i_kh.transpose() + k * k.transpose() * r;
+        let p = 0.5 * (p + p.transpose());
+        if !(x.iter().all(|v| v.is_finite()) && healthy(&p)) {
+            return Err(EstimatorError::CovarianceBroken);
+        }
+        self.x = x;
+        self.p = p;
+        if let Some(c) = self.rejected.get_mut(slot) {
+            *c = 0;
+        }
+        Ok(true)
+    }
+
+    /// Variance of a heading measured from lines `length` metres long, rad².
+    fn heading_variance(&self, length: f32) -> f32 {
+        let c = &self.config;
+        let l = if length.is_finite() {
+            length.clamp(0.1 * c.full_length, c.full_length)
+        } else {
+            0.1 * c.full_length
+        };
+        let ratio = c.full_length / l;
+        c.r_heading * ratio * ratio
+    }
+}
+
+impl Estimator for LaneFilter {
+    fn predict(&mut self, speed: f32, yaw_rate: f32, dt: f32) -> Result<(), EstimatorError> {
+        if !(speed.is_finite() && yaw_rate.is_finite() && dt.is_finite() && dt >= 0.0) {
+            return Err(EstimatorError::NonFiniteInput);
+        }
+        if dt == 0.0 {
+            return Ok(());
+        }
+        let c = &self.config;
+        let phi = self.x.y;
+        let (s, co) = (libm::sinf(phi), libm::cosf(phi));
+        let mut x = self.x;
+        x.x += speed * s * dt;
+        x.y = phi + (yaw_rate - speed * self.x.w) * dt;
+        self.clamp_state(&mut x);
+        let mut f = Matrix4::identity();
+        f.m12 = speed * co * dt;
+        if c.track_curvature {
+            f.m24 = -speed * dt;
+        }
+        let scale = dt / c.q_period;
+        let q = Matrix4::from_diagonal(&Vector4::from(c.q)) * scale;
+        let p = f * self.p * f.transpose() + q;
+        let p = 0.5 * (p + p.transpose());
+        if !(x.iter().all(|v| v.is_finite()) && healthy(&p)) {
+            return Err(EstimatorError::CovarianceBroken);
+        }
+        self.x = x;
+        self.p = p;
+        Ok(())
+    }
+
+    fn update(&mut self, m: &RowMeasurement) -> Result<(), EstimatorError> {
+        if !(m.d_left.is_finite() && m.d_right.is_finite() && m.heading.is_finite()) {
+            return Err(EstimatorError::NonFiniteInput);
+        }
+        let fresh = self.config.fresh_only;
+        let (use_l, use_r, use_h) = if fresh {
+            (m.valid_left, m.valid_right, m.valid_heading)
+        } else {
+            (true, true, true)
+        };
+        let before = (self.x, self.p, self.rejected);
+        let width_gain = if self.config.track_width { 0.5 } else { 0.0 };
+        let mut run = || -> Result<(), EstimatorError> {
+            if use_h {
+                let length = match (m.valid_left, m.valid_right) {
+                    (true, true) => m.left.length.max(m.right.length),
+                    (true, false) => m.left.length,
+                    (false, true) => m.right.length,
+                    (false, false) => 0.0,
+                };
+                let r = self.heading_variance(length);
+                let nu = wrap(m.heading - self.x.y);
+                self.scalar_update(Vector4::new(0.0, 1.0, 0.0, 0.0), nu, r, 2)?;
+            }
+            // Both rows moved together (a plot planted to one side, or the
+            // robot pushed sideways): the lane kept its width, so the shift is
+            // believed whatever the gate says.
+            let agree = use_l && use_r && {
+                let nl = m.d_left - (0.5 * self.x.z - self.x.x);
+                let nr = m.d_right - (0.5 * self.x.z + self.x.x);
+                libm::fabsf(nl + nr) < self.config.shift_agreement
+            };
+            if agree {
+                let nl = m.d_left - (0.5 * self.x.z - self.x.x);
+                let nr = m.d_right - (0.5 * self.x.z + self.x.x);
+                let shift = 0.5 * (nr - nl);
+                let s = self.p.m11 + 0.5 * self.config.r_distance;
+                if shift * shift > self.config.gate * s {
+                    self.p.m11 += shift * shift;
+                }
+            }
+            if use_l {
+                let h = Vector4::new(-1.0, 0.0, width_gain, 0.0);
+                let nu = m.d_left - (0.5 * self.x.z - self.x.x);
+                self.scalar_update(h, nu, self.config.r_distance, 0)?;
+            }
+            if use_r {
+                let h = Vector4::new(1.0, 0.0, width_gain, 0.0);
+                let nu = m.d_right - (0.5 * self.x.z + self.x.x);
+                self.scalar_update(h, nu, self.config.r_distance, 1)?;
+            }
+            Ok(())
+        };
+        let result = run();
+        if result.is_err() {
+            (self.x, self.p, self.rejected) = before;
+        }
+        result
+    }
+
+    fn estimate(&self) -> RowEstimate {
+        let half = 0.5 * self.x.z;
+        let e = self.x.x;
+        // d_left = w/2 - e, d_right = w/2 + e, heading = φ: J P Jᵀ.
+        let j = nalgebra::Matrix3x4::new(
+            -1.0, 0.0, 0.5, 0.0, //
+            1.0, 0.0, 0.5, 0.0, //
+            0.0, 1.0, 0.0, 0.0,
+        );
+        let c = j * self.p * j.transpose();
+        RowEstimate {
+            state: RowState {
+                d_left: half - e,
+                d_right: half + e,
+                heading: self.x.y,
+            },
+            covariance: [
+                [c.m11, c.m12, c.m13],
+                [c.m21, c.m22, c.m23],
+                [c.m31, c.m32, c.m33],
+            ],
+        }
+    }
+
+    fn reset(&mut self, initial: RowState) {
+        let c = &self.config;
+        let ok = initial.is_finite();
+        let (e, phi, w) = if ok {
+            (initial.cte(), initial.heading, initial.lane_width())
+        } else {
+            (0.0, 0.0, c.nominal_lane_width)
+        };
+        let mut x = Vector4::new(e, phi, w, 0.0);
+        self.clamp_state(&mut x);
+        self.x = x;
+        self.p = Matrix4::from_diagonal(&Vector4::from(c.initial_variance));
+        self.rejected = [0; 3];
+    }
+
+    fn curvature(&self) -> f32 {
+        if self.config.feed_forward && self.config.track_curvature {
+            self.x.w
+        } else {
+            0.0
+        }
+    }
+
+    fn speed_factor(&self) -> f32 {
+        let c = &self.config;
+        if !c.slow_down {
+            return 1.0;
+        }
+        let sd = libm::sqrtf(self.p.m11.max(0.0));
+        if !(sd > c.slow_from) {
+            return 1.0;
+        }
+        let t = ((sd - c.slow_from) / (c.slow_at - c.slow_from)).clamp(0.0, 1.0);
+        1.0 - t * (1.0 - c.min_speed_factor)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::row_finder::SideFit;
+
+    fn measured(d_left: f32, d_right: f32, heading: f32, vl: bool, vr: bool) -> RowMeasurement {
+        let side = SideFit {
+            length: 1.5,
+            ..SideFit::NONE
+        };
+        RowMeasurement {
+            d_left,
+            d_right,
+            heading,
+            valid_left: vl,
+            valid_right: vr,
+            valid_heading: vl || vr,
+            left: side,
+            right: side,
+        }
+    }
+
+    fn filter() -> LaneFilter {
+        LaneFilter::new(LaneFilterConfig::default(), RowState::centred(0.75)).unwrap()
+    }
+
+    #[test]
+    fn prediction_moves_the_lane_by_hand() {
+        let mut f = filter();
+        f.reset(RowState {
+            d_left: 0.375,
+            d_right: 0.375,
+            heading: 0.1,
+        });
+        f.predict(0.7, 0.2, 0.025).unwrap();
+        let [e, phi, w, k] = f.lane_state();
+        // e = 0.7 · sin 0.1 · 0.025 = 0.0017471; φ = 0.1 + 0.2 · 0.025 = 0.105.
+        assert!((e - 0.001_747_1).abs() < 1e-6, "{e}");
+        assert!((phi - 0.105).abs() < 1e-6);
+        assert!((w - 0.75).abs() < 1e-6 && k == 0.0);
+        // P_eφ = v cos φ dt · P_φφ = 0.0174126 · 0.01.
+        let p = f.lane_covariance();
+        assert!((p[0][1] - 0.017_412_6 * 0.01).abs() < 1e-6, "{p:?}");
+    }
+
+    #[test]
+    fn one_row_keeps_the_lane_through_the_width() {
+        let mut f = filter();
+        for _ in 0..200 {
+            f.predict(0.7, 0.0, 0.025).unwrap();
+            f.update(&measured(0.30, 0.40, 0.0, true, true)).unwrap();
+        }
+        assert!((f.lane_state()[2] - 0.70).abs() < 0.01);
+        // The right row disappears; the robot is at 0.25 from the left row.
+        for _ in 0..200 {
+            f.predict(0.7, 0.0, 0.025).unwrap();
+            f.update(&measured(0.25, 0.40, 0.0, true, false)).unwrap();
+        }
+        let est = f.estimate().state;
+        assert!((est.d_left - 0.25).abs() < 0.01, "{est:?}");
+        assert!((est.d_right - 0.45).abs() < 0.02, "{est:?}");
+    }
+
+    #[test]
+    fn held_values_of_invalid_sides_are_ignored() {
+        let mut f = filter();
+        let before = f.estimate();
+        f.update(&measured(0.1, 0.9, 0.3, false, false)).unwrap();
+        assert_eq!(f.estimate(), before);
+    }
+
+    #[test]
+    fn an_outlier_is_gated_then_reacquired() {
+        let mut f = filter();
+        for _ in 0..100 {
+            f.predict(0.7, 0.0, 0.025).unwrap();
+            f.update(&measured(0.375, 0.375, 0.0, true, true)).unwrap();
+        }
+        let before = f.estimate().state;
+        f.update(&measured(0.10, 0.375, 0.0, true, false)).unwrap();
+        assert!((f.estimate().state.d_left - before.d_left).abs() < 1e-6);
+        for _ in 0..30 {
+            f.update(&measured(0.10, 0.375, 0.0, true, false)).unwrap();
+        }
+        assert!(f.estimate().state.d_left < 0.3);
+    }
+
+    #[test]
+    fn curvature_is_learned_from_the_heading_drift() {
+        let mut f = filter();
+        // Rows bending left at κ = 0.1 /m, robot turning with them: the gyro
+        // says ω = v κ while the heading to the rows stays 0.
+        for _ in 0..800 {
+            f.predict(0.7, 0.07, 0.025).unwrap();
+            f.update(&measured(0.375, 0.375, 0.0, true, true)).unwrap();
+        }
+        assert!((f.curvature() - 0.1).abs() < 0.01, "{}", f.curvature());
+    }
+
+    #[test]
+    fn non_finite_inputs_are_refused() {
+        let mut f = filter();
+        let before = f.estimate();
+        assert_eq!(
+            f.predict(f32::NAN, 0.0, 0.025),
+            Err(EstimatorError::NonFiniteInput)
+        );
+        assert_eq!(
+            f.update(&measured(f32::INFINITY, 0.3, 0.0, true, true)),
+            Err(EstimatorError::NonFiniteInput)
+        );
+        assert_eq!(f.estimate(), before);
+    }
+}

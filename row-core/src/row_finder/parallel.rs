@@ -1,0 +1,709 @@
+//! A row finder that fits both rows at once, as two parallel curves sharing
+//! one heading and one curvature, robustly and only where the prediction says
+//! the rows are.
+//!
+//! Per scan:
+//! 1. every valid beam ahead is rotated into the path frame by the predicted
+//!    heading and kept if it lies in the box;
+//! 2. a point joins the left or right row if it lies within a search gate of
+//!    that row's predicted curve `y = ±d + q₀ x²` (the gate widens while no
+//!    row is seen, so a lost row is searched for farther out);
+//! 3. the model `y = a_L + m x + q x²` (left) and `y = -a_R + m x + q x²`
+//!    (right) is fitted by iteratively reweighted least squares with Tukey's
+//!    biweight, its scale shrinking from the gate to `tukey_scale`, starting
+//!    from the prediction and pulled weakly toward it (a ridge on each
+//!    parameter) so that the fit is defined even when one row is missing;
+//! 4. each side is accepted on its own inliers: enough points, long enough
+//!    along the rows, tight enough.
+//!
+//! A leaf is a short segment tilted across a row: sharing its heading with the
+//! other row and with the rest of its own row, it is outvoted and then given
+//! no weight by the biweight, and points are weighted by their range so that
+//! the many beams a leaf close to the LiDAR returns do not outnumber the rows.
+//!
+//! Memory is fixed: a beam table and the kept points of one scan (`9 · N`
+//! bytes besides the table), no allocation.
+
+use nalgebra::{Matrix4, Vector4};
+
+use super::{RowFinder, RowMeasurement, SideFit, SideVerdict};
+use crate::angle::wrap;
+use crate::beam_table::BeamTable;
+use crate::config_error::{check, non_negative, positive, ConfigError};
+use crate::estimator::RowState;
+use crate::scan::{BeamGeometry, Scan};
+
+const LEFT: u8 = 0;
+const RIGHT: u8 = 1;
+
+/// Parameters of [`ParallelRowFinder`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParallelFinderConfig {
+    /// Nominal row spacing, metres: the search starts from a lane this wide.
+    pub nominal_lane_width: f32,
+    /// Near edge of the box ahead of the LiDAR, metres.
+    pub box_x_min: f32,
+    /// Far edge of the box, metres.
+    pub box_x_max: f32,
+    /// Largest lateral distance of a kept point, metres.
+    pub box_half_width: f32,
+    /// Half-width of the search gate around each predicted row, metres.
+    pub gate: f32,
+    /// Widening of the gate per scan with no accepted row, metres.
+    pub gate_growth: f32,
+    /// Widest gate, metres.
+    pub max_gate: f32,
+    /// Final scale of Tukey's biweight, metres: residuals beyond it get no
+    /// weight (a stalk's radius plus its placement scatter and range noise).
+    pub tukey_scale: f32,
+    /// Reweighting iterations (at least 1).
+    pub iterations: u8,
+    /// Ridge pulling each row's offset toward its prediction, as the weight
+    /// of one point: `(σ_point / σ_offset)²` with σ_point ≈ 2 cm the scatter of
+    /// a point about its row and σ_offset the prior's uncertainty
+    /// (dimensionless; 0.05 ≈ 9 cm).
+    pub offset_prior: f32,
+    /// Ridge pulling the slope toward the predicted heading, `(σ_point /
+    /// σ_slope)²` (dimensionless; 2 ≈ 0.014 rad: the predicted heading, carried
+    /// by the gyro, is better than one scan's lines).
+    pub slope_prior: f32,
+    /// Ridge pulling the curvature term toward the last one found,
+    /// `(σ_point / σ_q)²` with σ_q in 1/m (dimensionless; 20 ≈ 0.0045 /m per
+    /// scan, so the term follows a curve over a few dozen scans).
+    pub curvature_prior: f32,
+    /// Fewest inlier points for a side to be accepted.
+    pub min_points: u32,
+    /// Shortest accepted extent of a side's inliers along the rows, metres.
+    pub min_line_length: f32,
+    /// Largest accepted RMS residual of a side's inliers, metres.
+    pub max_residual_sd: f32,
+    /// Largest curvature term `q` (`y'' / 2`), 1/m: a curve tighter than a
+    /// radius of `1 / (2 q)` is clamped.
+    pub max_curvature_term: f32,
+    /// Search around the predicted rows (off: around a centred lane of the
+    /// nominal width, like a fixed box split).
+    pub use_prior: bool,
+    /// Reweight robustly (off: one plain least-squares fit of the gated points).
+    pub robust: bool,
+    /// Fit the curvature term (off: straight parallel lines).
+    pub fit_curvature: bool,
+    /// Weight each point by its range (off: every beam counts the same).
+    pub range_weighting: bool,
+    /// Shortest stretch along the rows with no point on either row that is
+    /// taken as an alley between plots, metres: the points before it belong to
+    /// a plot the robot is leaving, and only those after it are fitted, so
+    /// that a plot planted to one side is followed before it is reached.
+    pub alley_min: f32,
+    /// Least extent of points beyond an alley for the cut to be made, metres.
+    pub alley_far_min: f32,
+    /// Cut at alleys (off: every gated point is fitted).
+    pub alley_cut: bool,
+}
+
+/// Bins of the along-row occupancy used to find alleys.
+const X_BINS: usize = 32;
+
+impl ParallelFinderConfig {
+    /// Defaults for rows planted `lane_width` metres apart.
+    pub fn for_lane_width(lane_width: f32) -> Self {
+        ParallelFinderConfig {
+            nominal_lane_width: lane_width,
+            box_x_min: 0.1,
+            box_x_max: 2.2,
+            box_half_width: lane_width,
+            gate: 0.15,
+            gate_growth: 0.005,
+            max_gate: 0.3,
+            tukey_scale: 0.05,
+            iterations: 4,
+            offset_prior: 0.05,
+            slope_prior: 2.0,
+            curvature_prior: 20.0,
+            min_points: 8,
+            min_line_length: 0.4,
+            max_residual_sd: 0.05,
+            max_curvature_term: 0.1,
+            use_prior: true,
+            robust: true,
+            fit_curvature: true,
+            range_weighting: true,
+            alley_min: 0.3,
+            alley_far_min: 0.5,
+            alley_cut: true,
+        }
+    }
+
+    /// Checks every value; names the first bad field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check(positive(self.nominal_lane_width), "nominal_lane_width")?;
+        check(non_negative(self.box_x_min), "box_x_min")?;
+        check(
+            self.box_x_max.is_finite() && self.box_x_max > self.box_x_min,
+            "box_x_max",
+        )?;
+        check(positive(self.box_half_width), "box_half_width")?;
+        check(positive(self.gate), "gate")?;
+        check(non_negative(self.gate_growth), "gate_growth")?;
+        check(
+            self.max_gate.is_finite() && self.max_gate >= self.gate,
+            "max_gate",
+        )?;
+        check(positive(self.tukey_scale), "tukey_scale")?;
+        check(self.iterations >= 1 && self.iterations <= 16, "iterations")?;
+        check(positive(self.offset_prior), "offset_prior")?;
+        check(positive(self.slope_prior), "slope_prior")?;
+        check(positive(self.curvature_prior), "curvature_prior")?;
+        check(self.min_points >= 2, "min_points")?;
+        check(non_negative(self.min_line_length), "min_line_length")?;
+        check(positive(self.max_residual_sd), "max_residual_sd")?;
+        check(non_negative(self.max_curvature_term), "max_curvature_term")?;
+        check(positive(self.alley_min), "alley_min")?;
+        check(non_negative(self.alley_far_min), "alley_far_min")?;
+        Ok(())
+    }
+}
+
+impl Default for ParallelFinderConfig {
+    fn default() -> Self {
+        Self::for_lane_width(0.75)
+    }
+}
+
+/// The parallel-rows finder for scans of `N` beams (see the module docs).
+#[derive(Clone, Debug)]
+pub struct ParallelRowFinder<const N: usize> {
+    config: ParallelFinderConfig,
+    table: BeamTable<N>,
+    xs: [f32; N],
+    ys: [f32; N],
+    sides: [u8; N],
+    kept: usize,
+    /// Curvature term of the last accepted fit, 1/m.
+    curvature: f32,
+    /// Scans since a side was last accepted.
+    misses: u32,
+}
+
+/// Per-side statistics of a fit.
+#[derive(Clone, Copy, Debug)]
+struct SideStats {
+    points: u32,
+    x_min: f32,
+    x_max: f32,
+    sum_w: f32,
+    sum_wr2: f32,
+}
+
+impl SideStats {
+    const EMPTY: SideStats = SideStats {
+        points: 0,
+        x_min: f32::INFINITY,
+        x_max: f32::NEG_INFINITY,
+        sum_w: 0.0,
+        sum_wr2: 0.0,
+    };
+
+    fn length(&self) -> f32 {
+        if self.points >= 2 {
+            self.x_max - self.x_min
+        } else {
+            0.0
+        }
+    }
+
+    fn residual_sd(&self) -> f32 {
+        if self.sum_w > 0.0 {
+            libm::sqrtf(self.sum_wr2 / self.sum_w)
+        } else {
+            f32::NAN
+        }
+    }
+}
+
+/// Tukey's biweight for residual `r` at scale `c`.
+#[inline]
+fn biweight(r: f32, c: f32) -> f32 {
+    let u = r / c;
+    let u2 = u * u;
+    if u2 < 1.0 {
+        let t = 1.0 - u2;
+        t * t
+    } else {
+        0.0
+    }
+}
+
+impl<const N: usize> ParallelRowFinder<N> {
+    /// A finder with `config`, for scans of the default UST-10LX geometry (the
+    /// table is rebuilt if a scan brings another geometry).
+    pub fn new(config: ParallelFinderConfig) -> Result<Self, ConfigError> {
+        config.validate()?;
+        Ok(ParallelRowFinder {
+            config,
+            table: BeamTable::new(BeamGeometry::default()),
+            xs: [0.0; N],
+            ys: [0.0; N],
+            sides: [0; N],
+            kept: 0,
+            curvature: 0.0,
+            misses: 0,
+        })
+    }
+
+    /// The configuration in use.
+    pub fn config(&self) -> &ParallelFinderConfig {
+        &self.config
+    }
+
+    /// The search gate this scan, metres.
+    fn gate(&self) -> f32 {
+        let c = &self.config;
+        (c.gate + c.gate_growth * self.misses as f32).min(c.max_gate)
+    }
+
+    /// Projects the beams into the path frame (rotated by `heading`, radians)
+    /// and keeps those within the gate of the predicted rows at `d_left`,
+    /// `d_right` (metres). Returns the number kept.
+    fn gather(&mut self, scan: &Scan<N>, heading: f32, d_left: f32, d_right: f32) -> usize {
+        let c = self.config;
+        let gate = self.gate();
+        let q0 = self.curvature;
+        let (sin_p, cos_p) = (libm::sinf(heading), libm::cosf(heading));
+        let reach = libm::atan2f(c.box_half_width, c.box_x_min.max(0.01)) + libm::fabsf(heading);
+        let (first, last) = self.table.forward_window(reach.min(core::f32::consts::PI));
+        let ranges = scan.raw().get(first..last).unwrap_or(&[]);
+        let cos = self.table.cos().get(first..last).unwrap_or(&[]);
+        let sin = self.table.sin().get(first..last).unwrap_or(&[]);
+        let (r_min, r_max) = (scan.geometry.range_min.max(0.0), scan.geometry.range_max);
+        let mut kept = 0usize;
+        for ((&r, &cb), &sb) in ranges.iter().zip(cos).zip(sin) {
+            if !(r > r_min && r <= r_max) {
+                continue;
+            }
+            let (xr, yr) = (r * cb, r * sb);
+            let x = xr * cos_p - yr * sin_p;
+            let y = xr * sin_p + yr * cos_p;
+            if !(x > c.box_x_min && x < c.box_x_max && libm::fabsf(y) < c.box_half_width) {
+                continue;
+            }
+            let bend = q0 * x * x;
+            let rl = libm::fabsf(y - (d_left + bend));
+            let rr = libm::fabsf(y - (bend - d_right));
+            let side = if rl <= rr && rl < gate {
+                LEFT
+            } else if rr < rl && rr < gate {
+                RIGHT
+            } else {
+                continue;
+            };
+            if let (Some(px), Some(py), Some(ps)) = (
+                self.xs.get_mut(kept),
+                self.ys.get_mut(kept),
+                self.sides.get_mut(kept),
+            ) {
+                *px = x;
+                *py = y;
+                *ps = side;
+                kept += 1;
+            }
+        }
+        self.kept = kept;
+        kept
+    }
+
+    /// Drops the points before the last alley (a stretch of at least
+    /// `alley_min` with no point on either row) that has at least
+    /// `alley_far_min` of points beyond it. Returns the cut, metres ahead.
+    fn cut_at_alley(&mut self) -> Option<f32> {
+        let c = self.config;
+        if !c.alley_cut {
+            return None;
+        }
+        let n = self.kept.min(N);
+        let span = c.box_x_max - c.box_x_min;
+        let bin = span / X_BINS as f32;
+        if !(bin > 0.0) {
+            return None;
+        }
+        let mut occupied = [false; X_BINS];
+        for &x in self.xs.get(..n).unwrap_or(&[]) {
+            let k = ((x - c.box_x_min) / bin) as usize;
+            if let Some(o) = occupied.get_mut(k.min(X_BINS - 1)) {
+                *o = true;
+            }
+        }
+        let last = occupied.iter().rposition(|o| *o)?;
+        let first = occupied.iter().position(|o| *o)?;
+        let far_end = c.box_x_min + (last as f32 + 1.0) * bin;
+        let mut cut = None;
+        let mut run = 0usize;
+        for (k, &o) in occupied.iter().enumerate().take(last + 1).skip(first) {
+            if o {
+                let start = c.box_x_min + k as f32 * bin;
+                if run as f32 * bin >= c.alley_min && far_end - start >= c.alley_far_min {
+                    cut = Some(start);
+                }
+                run = 0;
+            } else {
+                run += 1;
+            }
+        }
+        let cut = cut?;
+        let mut kept = 0;
+        for i in 0..n {
+            let (Some(&x), Some(&y), Some(&s)) =
+                (self.xs.get(i), self.ys.get(i), self.sides.get(i))
+            else {
+                break;
+            };
+            if x >= cut {
+                if let (Some(px), Some(py), Some(ps)) = (
+                    self.xs.get_mut(kept),
+                    self.ys.get_mut(kept),
+                    self.sides.get_mut(kept),
+                ) {
+                    *px = x;
+                    *py = y;
+                    *ps = s;
+                }
+                kept += 1;
+            }
+        }
+        self.kept = kept;
+        Some(cut)
+    }
+
+    /// The robust fit from the prior `p0 = [a_L, a_R, m, q]`; returns the
+    /// parameters and the per-side statistics of the final weights.
+    fn fit(&self, p0: Vector4<f32>) -> (Vector4<f32>, [SideStats; 2]) {
+        let c = &self.config;
+        let gate = self.gate();
+        let ridge = Vector4::new(
+            c.offset_prior,
+            c.offset_prior,
+            c.slope_prior,
+            if c.fit_curvature {
+                c.curvature_prior
+            } else {
+                1e6
+            },
+        );
+        let n = self.kept.min(N);
+        let xs = self.xs.get(..n).unwrap_or(&[]);
+        let ys = self.ys.get(..n).unwrap_or(&[]);
+        let sides = self.sides.get(..n).unwrap_or(&[]);
+        let iterations = if c.robust { c.iterations } else { 1 };
+        let mut p = p0;
+        for it in 0..iterations {
+            // The scale shrinks from the gate to the final one: the first
+            // passes see the rows as the gate caught them, the last only the
+            // points on the fitted curves.
+            let scale = if c.robust {
+                let t = (it as f32 + 1.0) / iterations as f32;
+                gate + (c.tukey_scale - gate) * t
+            } else {
+                f32::INFINITY
+            };
+            let mut a = Matrix4::from_diagonal(&ridge);
+            let mut b = ridge.component_mul(&p0);
+            for ((&x, &y), &s) in xs.iter().zip(ys).zip(sides) {
+                let row = usize::from(s != LEFT);
+                let x2 = x * x;
+                let pred = if row == 0 { p.x } else { -p.y } + p.z * x + p.w * x2;
+                let r = y - pred;
+                let mut w = if c.robust { biweight(r, scale) } else { 1.0 };
+                if c.range_weighting {
+                    w *= x;
+                }
+                if w <= 0.0 {
+                    continue;
+                }
+                let phi = if row == 0 {
+                    Vector4::new(1.0, 0.0, x, x2)
+                } else {
+                    Vector4::new(0.0, -1.0, x, x2)
+                };
+                a += phi * phi.transpose() * w;
+                b += phi * (w * y);
+            }
+            match a.cholesky() {
+                Some(ch) => {
+                    let next = ch.solve(&b);
+                    if next.iter().all(|v| v.is_finite()) {
+                        p = next;
+                    } else {
+                        break;
+                    }
+                }
+                None => break,
+            }
+        }
+        p.w = p.w.clamp(-c.max_curvature_term, c.max_curvature_term);
+        // Statistics with the final scale.
+        let scale = if c.robust { c.tukey_scale } else { gate };
+        let mut stats = [SideStats::EMPTY; 2];
+        for ((&x, &y), &s) in xs.iter().zip(ys).zip(sides) {
+            let row = usize::from(s != LEFT);
+            let pred = if row == 0 { p.x } else { -p.y } + p.z * x + p.w * x * x;
+            let r = y - pred;
+            if libm::fabsf(r) >= scale {
+                continue;
+            }
+            if let Some(st) = stats.get_mut(row) {
+                st.points += 1;
+                st.sum_w += 1.0;
+                st.sum_wr2 += r * r;
+                if x < st.x_min {
+                    st.x_min = x;
+                }
+                if x > st.x_max {
+                    st.x_max = x;
+                }
+            }
+        }
+        (p, stats)
+    }
+
+    fn judge(&self, st: &SideStats, offset: f32) -> SideVerdict {
+        let c = &self.config;
+        if st.points < c.min_points {
+            SideVerdict::TooFewPoints
+        } else if !(st.length() >= c.min_line_length) {
+            SideVerdict::TooShort
+        } else if !(st.residual_sd() <= c.max_residual_sd) {
+            SideVerdict::TooSpread
+        } else if !(offset > 0.0 && offset < c.box_half_width) {
+            SideVerdict::OutOfRange
+        } else {
+            SideVerdict::Valid
+        }
+    }
+}
+
+impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
+    fn find(&mut self, scan: &Scan<N>, heading_prior: f32) -> RowMeasurement {
+        let half = 0.5 * self.config.nominal_lane_width;
+        let prior = RowState {
+            d_left: half,
+            d_right: half,
+            heading: heading_prior,
+        };
+        self.find_with_prior(scan, &prior)
+    }
+
+    fn find_with_prior(&mut self, scan: &Scan<N>, prior: &RowState) -> RowMeasurement {
+        let c = self.config;
+        let half = 0.5 * c.nominal_lane_width;
+        let plausible = |d: f32| d.is_finite() && d > 0.0 && d < c.box_half_width;
+        let heading = if prior.heading.is_finite() {
+            wrap(prior.heading)
+        } else {
+            0.0
+        };
+        let (d_left, d_right) =
+            if c.use_prior && plausible(prior.d_left) && plausible(prior.d_right) {
+                (prior.d_left, prior.d_right)
+            } else {
+                (half, half)
+            };
+        let geometry_ok = scan.geometry.validate().is_ok();
+        if geometry_ok && *self.table.geometry() != scan.geometry {
+            self.table.rebuild(scan.geometry);
+        }
+        let curvature = if c.fit_curvature { self.curvature } else { 0.0 };
+        self.curvature = curvature;
+        let gathered = geometry_ok && self.gather(scan, heading, d_left, d_right) > 0;
+        if gathered {
+            let _ = self.cut_at_alley();
+        }
+        let (p, stats) = if gathered && self.kept > 0 {
+            self.fit(Vector4::new(d_left, d_right, 0.0, curvature))
+        } else {
+            self.kept = 0;
+            (
+                Vector4::new(d_left, d_right, 0.0, curvature),
+                [SideStats::EMPTY; 2],
+            )
+        };
+        let norm = libm::sqrtf(1.0 + p.z * p.z);
+        let fitted_heading = wrap(heading - libm::atanf(p.z));
+        let side = |st: &SideStats, offset: f32, verdict: SideVerdict| SideFit {
+            points: st.points,
+            length: st.length(),
+            residual_sd: st.residual_sd(),
+            distance: if offset.is_finite() {
+                offset / norm
+            } else {
+                f32::NAN
+            },
+            heading: fitted_heading,
+            verdict,
+        };
+        let [sl, sr] = stats;
+        let vl = self.judge(&sl, p.x);
+        let vr = self.judge(&sr, p.y);
+        let left = side(&sl, p.x, vl);
+        let right = side(&sr, p.y, vr);
+        let valid_left = vl == SideVerdict::Valid;
+        let valid_right = vr == SideVerdict::Valid;
+        let any = valid_left || valid_right;
+        if any {
+            self.misses = 0;
+            if c.fit_curvature && p.w.is_finite() {
+                self.curvature = p.w;
+            }
+        } else {
+            self.misses = self.misses.saturating_add(1);
+        }
+        let pick = |valid: bool, fit: &SideFit, held: f32| {
+            if valid && fit.distance.is_finite() {
+                fit.distance
+            } else {
+                held
+            }
+        };
+        RowMeasurement {
+            d_left: pick(valid_left, &left, d_left),
+            d_right: pick(valid_right, &right, d_right),
+            heading: if any && fitted_heading.is_finite() {
+                fitted_heading
+            } else {
+                heading
+            },
+            valid_left,
+            valid_right,
+            valid_heading: any,
+            left,
+            right,
+        }
+    }
+
+    fn reset(&mut self) {
+        self.curvature = 0.0;
+        self.misses = 0;
+        self.kept = 0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A scan of two straight walls of points at `y = d_left` and `y = -d_right`
+    /// in the row frame, seen by a robot at heading `phi`.
+    fn walls(d_left: f32, d_right: f32, phi: f32) -> Scan<1081> {
+        let g = BeamGeometry::UST10LX;
+        let mut scan: Scan<1081> = Scan::empty(g);
+        for (i, r) in scan.raw_mut().iter_mut().enumerate() {
+            let a = g.angle(i) + phi;
+            let (s, c) = (libm::sinf(a), libm::cosf(a));
+            for wall in [d_left, -d_right] {
+                if s * wall > 0.0 {
+                    let t = wall / s;
+                    if t * c > 0.15 && t * c < 2.0 {
+                        *r = t;
+                    }
+                }
+            }
+        }
+        scan
+    }
+
+    #[test]
+    fn straight_rows_are_found_with_heading() {
+        let mut f: ParallelRowFinder<1081> =
+            ParallelRowFinder::new(ParallelFinderConfig::default()).unwrap();
+        let scan = walls(0.33, 0.42, 0.08);
+        let mut prior = RowState {
+            d_left: 0.375,
+            d_right: 0.375,
+            heading: 0.0,
+        };
+        // One scan moves the heading most of the way from the prior (the
+        // slope ridge holds the rest back); fed back, it converges.
+        let first = f.find_with_prior(&scan, &prior);
+        assert!(first.heading > 0.05 && first.heading < 0.08, "{first:?}");
+        for _ in 0..5 {
+            let m = f.find_with_prior(&scan, &prior);
+            prior = RowState {
+                d_left: m.d_left,
+                d_right: m.d_right,
+                heading: m.heading,
+            };
+        }
+        let m = f.find_with_prior(&scan, &prior);
+        assert!(m.valid_left && m.valid_right, "{m:?}");
+        assert!((m.heading - 0.08).abs() < 0.01, "{m:?}");
+        assert!((m.d_left - 0.33).abs() < 0.01, "{m:?}");
+        assert!((m.d_right - 0.42).abs() < 0.01, "{m:?}");
+    }
+
+    #[test]
+    fn a_tilted_leaf_does_not_turn_the_heading() {
+        let mut f: ParallelRowFinder<1081> =
+            ParallelRowFinder::new(ParallelFinderConfig::default()).unwrap();
+        let mut scan = walls(0.375, 0.375, 0.0);
+        // A leaf from (0.3, 0.36) to (0.8, 0.15): dense, close, tilted 23°.
+        let g = BeamGeometry::UST10LX;
+        for i in 0..1081 {
+            let a = g.angle(i);
+            let (s, c) = (libm::sinf(a), libm::cosf(a));
+            // Intersect the beam with the segment.
+            let (x0, y0, x1, y1) = (0.3f32, 0.36f32, 0.8f32, 0.15f32);
+            let (dx, dy) = (x1 - x0, y1 - y0);
+            let den = c * dy - s * dx;
+            if den.abs() < 1e-6 {
+                continue;
+            }
+            let t = (x0 * dy - y0 * dx) / den;
+            let u = (x0 * s - y0 * c) / den;
+            if t > 0.0 && (0.0..=1.0).contains(&u) && t < scan.raw()[i].min(100.0) {
+                scan.raw_mut()[i] = t;
+            }
+        }
+        let m = f.find_with_prior(&scan, &RowState::centred(0.75));
+        assert!(m.valid_right, "{m:?}");
+        assert!(m.heading.abs() < 0.02, "{m:?}");
+        assert!((m.d_right - 0.375).abs() < 0.02, "{m:?}");
+    }
+
+    #[test]
+    fn one_row_alone_is_measured_and_the_other_is_held() {
+        let mut f: ParallelRowFinder<1081> =
+            ParallelRowFinder::new(ParallelFinderConfig::default()).unwrap();
+        let scan = walls(0.35, 50.0, 0.0);
+        let prior = RowState {
+            d_left: 0.36,
+            d_right: 0.39,
+            heading: 0.0,
+        };
+        let m = f.find_with_prior(&scan, &prior);
+        assert!(m.valid_left && !m.valid_right, "{m:?}");
+        assert!((m.d_left - 0.35).abs() < 0.01);
+        assert_eq!(m.d_right, 0.39);
+        assert!(m.heading.abs() < 0.01);
+    }
+
+    #[test]
+    fn an_empty_scan_is_invalid_and_finite() {
+        let mut f: ParallelRowFinder<1081> =
+            ParallelRowFinder::new(ParallelFinderConfig::default()).unwrap();
+        let scan: Scan<1081> = Scan::empty(BeamGeometry::UST10LX);
+        let m = f.find(&scan, 0.1);
+        assert!(!m.valid_left && !m.valid_right && !m.valid_heading);
+        assert!(m.d_left.is_finite() && m.d_right.is_finite() && m.heading.is_finite());
+        assert!((m.heading - 0.1).abs() < 1e-6);
+    }
+
+    #[test]
+    fn bad_config_is_named() {
+        let c = ParallelFinderConfig {
+            max_gate: 0.01,
+            ..Default::default()
+        };
+        assert_eq!(
+            ParallelRowFinder::<16>::new(c).err(),
+            Some(ConfigError { field: "max_gate" })
+        );
+    }
+}
