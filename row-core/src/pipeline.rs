@@ -197,12 +197,15 @@ pub mod ablation {
         "min_line_length",
         "iterations",
         "shift_agreement",
+        "reacquire_after",
+        "max_gate",
+        "alley_far_min",
     ];
 
     const UNSET: u32 = 0x7fc0_0001;
     #[allow(clippy::declare_interior_mutable_const)]
     const CELL: AtomicU32 = AtomicU32::new(UNSET);
-    static VALUES: [AtomicU32; 17] = [CELL; 17];
+    static VALUES: [AtomicU32; 20] = [CELL; 20];
 
     /// Overrides parameter `name` (one of [`PARAMETERS`]) with `value`;
     /// false for an unknown name.
@@ -269,6 +272,11 @@ pub mod ablation {
         set(13, &mut filter.full_length);
         set(14, &mut finder.min_line_length);
         set(16, &mut filter.shift_agreement);
+        if let Some(v) = get(17) {
+            filter.reacquire_after = v as u16;
+        }
+        set(18, &mut finder.max_gate);
+        set(19, &mut finder.alley_far_min);
         if let Some(v) = get(15) {
             finder.iterations = v as u8;
         }

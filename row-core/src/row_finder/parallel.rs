@@ -182,6 +182,8 @@ pub struct ParallelRowFinder<const N: usize> {
     curvature: f32,
     /// Scans since a side was last accepted.
     misses: u32,
+    /// The search gate of the points gathered, metres.
+    used_gate: f32,
 }
 
 /// Per-side statistics of a fit.
@@ -247,6 +249,7 @@ impl<const N: usize> ParallelRowFinder<N> {
             kept: 0,
             curvature: 0.0,
             misses: 0,
+            used_gate: config.gate,
         })
     }
 
@@ -264,9 +267,16 @@ impl<const N: usize> ParallelRowFinder<N> {
     /// Projects the beams into the path frame (rotated by `heading`, radians)
     /// and keeps those within the gate of the predicted rows at `d_left`,
     /// `d_right` (metres). Returns the number kept.
-    fn gather(&mut self, scan: &Scan<N>, heading: f32, d_left: f32, d_right: f32) -> usize {
+    fn gather(
+        &mut self,
+        scan: &Scan<N>,
+        heading: f32,
+        d_left: f32,
+        d_right: f32,
+        gate: f32,
+    ) -> usize {
         let c = self.config;
-        let gate = self.gate();
+        self.used_gate = gate;
         let q0 = self.curvature;
         let (sin_p, cos_p) = (libm::sinf(heading), libm::cosf(heading));
         let reach = libm::atan2f(c.box_half_width, c.box_x_min.max(0.01)) + libm::fabsf(heading);
@@ -311,10 +321,10 @@ impl<const N: usize> ParallelRowFinder<N> {
         kept
     }
 
-    /// Drops the points before the last alley (a stretch of at least
+    /// The start of the points beyond the last alley (a stretch of at least
     /// `alley_min` with no point on either row) that has at least
-    /// `alley_far_min` of points beyond it. Returns the cut, metres ahead.
-    fn cut_at_alley(&mut self) -> Option<f32> {
+    /// `alley_far_min` of points beyond it, metres ahead.
+    fn find_alley(&self) -> Option<f32> {
         let c = self.config;
         if !c.alley_cut {
             return None;
@@ -348,7 +358,12 @@ impl<const N: usize> ParallelRowFinder<N> {
                 run += 1;
             }
         }
-        let cut = cut?;
+        cut
+    }
+
+    /// Keeps only the gathered points at or beyond `cut` metres ahead.
+    fn drop_before(&mut self, cut: f32) {
+        let n = self.kept.min(N);
         let mut kept = 0;
         for i in 0..n {
             let (Some(&x), Some(&y), Some(&s)) =
@@ -370,14 +385,13 @@ impl<const N: usize> ParallelRowFinder<N> {
             }
         }
         self.kept = kept;
-        Some(cut)
     }
 
     /// The robust fit from the prior `p0 = [a_L, a_R, m, q]`; returns the
     /// parameters and the per-side statistics of the final weights.
     fn fit(&self, p0: Vector4<f32>) -> (Vector4<f32>, [SideStats; 2]) {
         let c = &self.config;
-        let gate = self.gate();
+        let gate = self.used_gate;
         let ridge = Vector4::new(
             c.offset_prior,
             c.offset_prior,
@@ -512,9 +526,17 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
         }
         let curvature = if c.fit_curvature { self.curvature } else { 0.0 };
         self.curvature = curvature;
-        let gathered = geometry_ok && self.gather(scan, heading, d_left, d_right) > 0;
+        let gate = self.gate();
+        let gathered = geometry_ok && self.gather(scan, heading, d_left, d_right, gate) > 0;
         if gathered {
-            let _ = self.cut_at_alley();
+            if let Some(cut) = self.find_alley() {
+                // A new plot ahead: its rows may sit well to the side of this
+                // one's, so they are searched for with the widest gate.
+                if c.max_gate > gate {
+                    self.gather(scan, heading, d_left, d_right, c.max_gate);
+                }
+                self.drop_before(cut);
+            }
         }
         let (p, stats) = if gathered && self.kept > 0 {
             self.fit(Vector4::new(d_left, d_right, 0.0, curvature))
