@@ -43,7 +43,9 @@ pub struct LaneFilterConfig {
     pub full_length: f32,
     /// Initial covariance diagonal `[e, φ, w, κ]` (m², rad², m², 1/m²).
     pub initial_variance: [f32; 4],
-    /// χ² gate of one scalar innovation (dimensionless; 9 = 3σ).
+    /// χ² gate of one scalar innovation (dimensionless; 9 = 3σ, 30 ≈ 5.5σ:
+    /// the finder already searched around the prediction, so the gate only
+    /// has to stop what is plainly not the row).
     pub gate: f32,
     /// Consecutive gated-out measurements of a component after which the next
     /// one is taken anyway.
@@ -86,8 +88,8 @@ impl LaneFilterConfig {
             r_heading: 0.01,
             full_length: 1.2,
             initial_variance: [0.01, 0.01, 0.0025, 0.0025],
-            gate: 12.0,
-            reacquire_after: 20,
+            gate: 30.0,
+            reacquire_after: 6,
             max_curvature: 0.4,
             slow_from: 0.05,
             slow_at: 0.15,
@@ -228,10 +230,16 @@ impl LaneFilter {
             // Gated out for too long: the state, not the measurement, is
             // wrong. Open the measured direction's variance by the innovation
             // so that the measurement is taken nearly in full.
+            let nu2 = innovation * innovation;
             if slot == 2 {
-                self.p.m22 += innovation * innovation;
+                self.p.m22 += nu2;
             } else {
-                self.p.m11 += innovation * innovation;
+                // A row found again away from the lane: the offset or the
+                // width (or both) is wrong, so both are opened.
+                self.p.m11 += nu2;
+                if self.config.track_width {
+                    self.p.m33 += nu2;
+                }
             }
             ph = self.p * h;
             s = h.dot(&ph) + r;

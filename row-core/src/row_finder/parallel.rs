@@ -102,6 +102,10 @@ pub struct ParallelFinderConfig {
 
 /// Bins of the along-row occupancy used to find alleys.
 const X_BINS: usize = 32;
+/// Width of a bin of the residual histogram that starts the fit, metres.
+const MODE_BIN: f32 = 0.02;
+/// Most bins of that histogram (a gate of up to 0.32 m each way).
+const MODE_BINS: usize = 32;
 
 impl ParallelFinderConfig {
     /// Defaults for rows planted `lane_width` metres apart.
@@ -180,10 +184,12 @@ pub struct ParallelRowFinder<const N: usize> {
     kept: usize,
     /// Curvature term of the last accepted fit, 1/m.
     curvature: f32,
-    /// Scans since a side was last accepted.
-    misses: u32,
+    /// Scans since each side (left, right) was last accepted.
+    misses: [u32; 2],
     /// The search gate of the points gathered, metres.
     used_gate: f32,
+    /// The search gate of each side (left, right), metres.
+    side_gates: [f32; 2],
 }
 
 /// Per-side statistics of a fit.
@@ -248,8 +254,9 @@ impl<const N: usize> ParallelRowFinder<N> {
             sides: [0; N],
             kept: 0,
             curvature: 0.0,
-            misses: 0,
+            misses: [0; 2],
             used_gate: config.gate,
+            side_gates: [config.gate; 2],
         })
     }
 
@@ -259,9 +266,10 @@ impl<const N: usize> ParallelRowFinder<N> {
     }
 
     /// The search gate this scan, metres.
-    fn gate(&self) -> f32 {
+    fn gate(&self, side: usize) -> f32 {
         let c = &self.config;
-        (c.gate + c.gate_growth * self.misses as f32).min(c.max_gate)
+        let misses = self.misses.get(side).copied().unwrap_or(0);
+        (c.gate + c.gate_growth * misses as f32).min(c.max_gate)
     }
 
     /// Projects the beams into the path frame (rotated by `heading`, radians)
@@ -273,10 +281,12 @@ impl<const N: usize> ParallelRowFinder<N> {
         heading: f32,
         d_left: f32,
         d_right: f32,
-        gate: f32,
+        gates: (f32, f32),
     ) -> usize {
         let c = self.config;
-        self.used_gate = gate;
+        let (gate_left, gate_right) = gates;
+        self.used_gate = gate_left.max(gate_right);
+        self.side_gates = [gate_left, gate_right];
         let q0 = self.curvature;
         let (sin_p, cos_p) = (libm::sinf(heading), libm::cosf(heading));
         let reach = libm::atan2f(c.box_half_width, c.box_x_min.max(0.01)) + libm::fabsf(heading);
@@ -299,9 +309,9 @@ impl<const N: usize> ParallelRowFinder<N> {
             let bend = q0 * x * x;
             let rl = libm::fabsf(y - (d_left + bend));
             let rr = libm::fabsf(y - (bend - d_right));
-            let side = if rl <= rr && rl < gate {
+            let side = if rl <= rr && rl < gate_left {
                 LEFT
-            } else if rr < rl && rr < gate {
+            } else if rr < rl && rr < gate_right {
                 RIGHT
             } else {
                 continue;
@@ -408,6 +418,57 @@ impl<const N: usize> ParallelRowFinder<N> {
         let sides = self.sides.get(..n).unwrap_or(&[]);
         let iterations = if c.robust { c.iterations } else { 1 };
         let mut p = p0;
+        if c.robust {
+            // Start a row's offset at the mode of its points' residuals
+            // from the prediction (a histogram of 2 cm bins over the gate), so
+            // that a row found well away from where it was predicted is
+            // fitted where it is, not pulled from the prediction.
+            let bins = ((2.0 * gate / MODE_BIN) as usize).clamp(1, MODE_BINS);
+            let mut hist = [[0.0f32; MODE_BINS]; 2];
+            for ((&x, &y), &s) in xs.iter().zip(ys).zip(sides) {
+                let left = s == LEFT;
+                let offset = if left { p0.x } else { -p0.y };
+                let r = y - (offset + p0.w * x * x);
+                let k = ((r + gate) / MODE_BIN) as usize;
+                if let Some(h) = hist.get_mut(usize::from(!left)).and_then(|h| h.get_mut(k)) {
+                    *h += if c.range_weighting { x } else { 1.0 };
+                }
+            }
+            for (side, h) in hist.iter().enumerate() {
+                // Only a side searched for beyond the usual gate (missing for
+                // a while, or past an alley) is restarted from its mode.
+                let wide = self
+                    .side_gates
+                    .get(side)
+                    .is_some_and(|g| *g > c.gate * 1.01);
+                if !wide {
+                    continue;
+                }
+                let h = h.get(..bins).unwrap_or(&[]);
+                let mut best = (0usize, 0.0f32);
+                for (k, &v) in h.iter().enumerate() {
+                    // Three bins together, so that a row straddling two
+                    // bins is not split.
+                    let sum = v
+                        + k.checked_sub(1)
+                            .and_then(|j| h.get(j))
+                            .copied()
+                            .unwrap_or(0.0)
+                        + h.get(k + 1).copied().unwrap_or(0.0);
+                    if sum > best.1 {
+                        best = (k, sum);
+                    }
+                }
+                if best.1 > 0.0 {
+                    let shift = (best.0 as f32 + 0.5) * MODE_BIN - gate;
+                    if side == 0 {
+                        p.x += shift;
+                    } else {
+                        p.y -= shift;
+                    }
+                }
+            }
+        }
         for it in 0..iterations {
             // The scale shrinks from the gate to the final one: the first
             // passes see the rows as the gate caught them, the last only the
@@ -418,13 +479,17 @@ impl<const N: usize> ParallelRowFinder<N> {
             } else {
                 f32::INFINITY
             };
-            let mut a = Matrix4::from_diagonal(&ridge);
-            let mut b = ridge.component_mul(&p0);
+            // Weighted moments per row: Σw, Σwx, Σwx², Σwx³, Σwx⁴, Σwy,
+            // Σwxy, Σwx²y. The normal equations of the four parameters are
+            // assembled from them (the regressors are [1, 0, x, x²] on the
+            // left and [0, -1, x, x²] on the right).
+            let mut m = [[0.0f32; 8]; 2];
+            let (al, ar, slope, bend) = (p.x, p.y, p.z, p.w);
             for ((&x, &y), &s) in xs.iter().zip(ys).zip(sides) {
-                let row = usize::from(s != LEFT);
+                let left = s == LEFT;
                 let x2 = x * x;
-                let pred = if row == 0 { p.x } else { -p.y } + p.z * x + p.w * x2;
-                let r = y - pred;
+                let offset = if left { al } else { -ar };
+                let r = y - (offset + slope * x + bend * x2);
                 let mut w = if c.robust { biweight(r, scale) } else { 1.0 };
                 if c.range_weighting {
                     w *= x;
@@ -432,14 +497,39 @@ impl<const N: usize> ParallelRowFinder<N> {
                 if w <= 0.0 {
                     continue;
                 }
-                let phi = if row == 0 {
-                    Vector4::new(1.0, 0.0, x, x2)
-                } else {
-                    Vector4::new(0.0, -1.0, x, x2)
+                let Some(acc) = m.get_mut(usize::from(!left)) else {
+                    continue;
                 };
-                a += phi * phi.transpose() * w;
-                b += phi * (w * y);
+                let (wx, wx2, wy) = (w * x, w * x2, w * y);
+                acc[0] += w;
+                acc[1] += wx;
+                acc[2] += wx2;
+                acc[3] += wx2 * x;
+                acc[4] += wx2 * x2;
+                acc[5] += wy;
+                acc[6] += wy * x;
+                acc[7] += wy * x2;
             }
+            let [l, r] = m;
+            let a = Matrix4::new(
+                l[0],
+                0.0,
+                l[1],
+                l[2], //
+                0.0,
+                r[0],
+                -r[1],
+                -r[2], //
+                l[1],
+                -r[1],
+                l[2] + r[2],
+                l[3] + r[3], //
+                l[2],
+                -r[2],
+                l[3] + r[3],
+                l[4] + r[4],
+            ) + Matrix4::from_diagonal(&ridge);
+            let b = Vector4::new(l[5], -r[5], l[6] + r[6], l[7] + r[7]) + ridge.component_mul(&p0);
             match a.cholesky() {
                 Some(ch) => {
                     let next = ch.solve(&b);
@@ -526,14 +616,16 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
         }
         let curvature = if c.fit_curvature { self.curvature } else { 0.0 };
         self.curvature = curvature;
-        let gate = self.gate();
-        let gathered = geometry_ok && self.gather(scan, heading, d_left, d_right, gate) > 0;
+        // Each row is searched for within its own gate, wider the longer the
+        // row has been missing (a width gone wrong must not hide it for ever).
+        let gates = (self.gate(0), self.gate(1));
+        let gathered = geometry_ok && self.gather(scan, heading, d_left, d_right, gates) > 0;
         if gathered {
             if let Some(cut) = self.find_alley() {
                 // A new plot ahead: its rows may sit well to the side of this
                 // one's, so they are searched for with the widest gate.
-                if c.max_gate > gate {
-                    self.gather(scan, heading, d_left, d_right, c.max_gate);
+                if c.max_gate > gates.0.min(gates.1) {
+                    self.gather(scan, heading, d_left, d_right, (c.max_gate, c.max_gate));
                 }
                 self.drop_before(cut);
             }
@@ -569,13 +661,11 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
         let valid_left = vl == SideVerdict::Valid;
         let valid_right = vr == SideVerdict::Valid;
         let any = valid_left || valid_right;
-        if any {
-            self.misses = 0;
-            if c.fit_curvature && p.w.is_finite() {
-                self.curvature = p.w;
-            }
-        } else {
-            self.misses = self.misses.saturating_add(1);
+        for (m, valid) in self.misses.iter_mut().zip([valid_left, valid_right]) {
+            *m = if valid { 0 } else { m.saturating_add(1) };
+        }
+        if any && c.fit_curvature && p.w.is_finite() {
+            self.curvature = p.w;
         }
         let pick = |valid: bool, fit: &SideFit, held: f32| {
             if valid && fit.distance.is_finite() {
@@ -602,7 +692,7 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
 
     fn reset(&mut self) {
         self.curvature = 0.0;
-        self.misses = 0;
+        self.misses = [0; 2];
         self.kept = 0;
     }
 }
