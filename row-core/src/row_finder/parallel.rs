@@ -418,7 +418,8 @@ impl<const N: usize> ParallelRowFinder<N> {
         let sides = self.sides.get(..n).unwrap_or(&[]);
         let iterations = if c.robust { c.iterations } else { 1 };
         let mut p = p0;
-        if c.robust {
+        let any_wide = self.side_gates.iter().any(|g| *g > c.gate * 1.01);
+        if c.robust && any_wide {
             // Start a row's offset at the mode of its points' residuals
             // from the prediction (a histogram of 2 cm bins over the gate), so
             // that a row found well away from where it was predicted is
