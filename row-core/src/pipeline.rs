@@ -337,6 +337,21 @@ mod tests {
     }
 
     #[test]
+    fn every_pipeline_builds_for_every_plausible_lane_width() {
+        for &p in PipelineName::ALL {
+            for w in [0.3f32, 0.5, 0.75, 0.76, 0.8, 1.0, 1.5, 2.0] {
+                let cfg = FollowerConfig::for_lane_width(w);
+                assert!(
+                    Follower::<1081>::for_pipeline(p, &cfg).is_ok(),
+                    "{p} at {w} m"
+                );
+            }
+        }
+        assert_eq!(PipelineName::parse("robust"), Ok(PipelineName::Robust));
+        assert!(PipelineName::Robust.needs_motion_sensors());
+    }
+
+    #[test]
     fn bad_config_is_refused() {
         let cfg = FollowerConfig {
             speed: f32::NAN,
