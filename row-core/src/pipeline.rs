@@ -232,7 +232,8 @@ pub mod ablation {
     }
 
     /// `finder` and `filter` with the masked components switched off (the
-    /// slow-down bit switches it on instead: it is off by default).
+    /// curvature-fit and slow-down bits switch those on instead: they are off
+    /// by default).
     pub fn apply(
         mut finder: ParallelFinderConfig,
         mut filter: LaneFilterConfig,
@@ -241,7 +242,7 @@ pub mod ablation {
         let has = |bit: u32| off & bit != 0;
         finder.use_prior &= !has(1);
         finder.robust &= !has(2);
-        finder.fit_curvature &= !has(4);
+        finder.fit_curvature ^= has(4);
         finder.range_weighting &= !has(8);
         filter.use_gate &= !has(16);
         filter.track_width &= !has(32);

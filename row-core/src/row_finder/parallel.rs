@@ -85,7 +85,10 @@ pub struct ParallelFinderConfig {
     pub use_prior: bool,
     /// Reweight robustly (off: one plain least-squares fit of the gated points).
     pub robust: bool,
-    /// Fit the curvature term (off: straight parallel lines).
+    /// Fit the curvature term (off: straight parallel lines). Off by default:
+    /// over a 2 m box the term is poorly defined by one scan and trades off
+    /// against the heading; the lane filter learns the curvature from the
+    /// heading and the gyro instead (measured better on the tuning seeds).
     pub fit_curvature: bool,
     /// Weight each point by its range (off: every beam counts the same).
     pub range_weighting: bool,
@@ -129,7 +132,7 @@ impl ParallelFinderConfig {
             max_curvature_term: 0.1,
             use_prior: true,
             robust: true,
-            fit_curvature: true,
+            fit_curvature: false,
             range_weighting: true,
             alley_min: 0.3,
             alley_far_min: 0.5,
