@@ -1,3 +1,6 @@
+// Longer than most files: the finder is one algorithm (gather, alley cut,
+// robust fit, acceptance) whose passes share state; split, each part would
+// need most of the others to read.
 //! A row finder that fits both rows at once, as two parallel curves sharing
 //! one heading and one curvature, robustly and only where the prediction says
 //! the rows are.
