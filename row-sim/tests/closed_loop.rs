@@ -107,7 +107,7 @@ fn trials_keep_job_order() {
     let results = run_trial(&js, 2, |_| {
         seen.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     });
-    assert_eq!(seen.into_inner(), 6);
+    assert_eq!(seen.into_inner(), 3 * PipelineName::ALL.len());
     let order: Vec<(String, u64)> = results
         .iter()
         .map(|r| {
@@ -115,9 +115,9 @@ fn trials_keep_job_order() {
             (r.pipeline.clone(), r.seed)
         })
         .collect();
-    let expected: Vec<(String, u64)> = ["pl", "pl-ekf"]
+    let expected: Vec<(String, u64)> = PipelineName::ALL
         .iter()
-        .flat_map(|p| (0..3).map(move |s| (p.to_string(), s)))
+        .flat_map(|p| (0..3).map(move |s| (p.as_str().to_string(), s)))
         .collect();
     assert_eq!(order, expected);
 }
