@@ -42,23 +42,11 @@ pub struct SensorParams {
 impl SensorParams {
     /// A UST-10LX as a real one reports itself.
     pub fn ust10lx() -> Self {
-        SensorParams {
-            model: "UST-10LX".to_owned(),
-            dmin_mm: 20,
-            dmax_mm: 30_000,
-            ares: 1440,
-            amin: 0,
-            amax: 1080,
-            afrt: 540,
-            scan_rpm: 2400,
-        }
+        Self::from_view(&ParamsView::UST10LX)
     }
 
-    /// Parses and checks a `PP` reply: all of `DMIN`, `DMAX`, `ARES`, `AMIN`,
-    /// `AMAX`, `AFRT`, `SCAN` present and decimal, with `0 < ARES`, `AMIN <=
-    /// AMAX <= 9999`, `DMIN < DMAX` and `SCAN > 0`; `MODL` may be missing.
-    pub fn parse(reply: &Reply<'_>) -> Result<Self, DecodeError> {
-        ParamsView::parse(reply).map(|p| SensorParams {
+    fn from_view(p: &ParamsView<'_>) -> Self {
+        SensorParams {
             model: text(p.model),
             dmin_mm: p.dmin_mm,
             dmax_mm: p.dmax_mm,
@@ -67,22 +55,40 @@ impl SensorParams {
             amax: p.amax,
             afrt: p.afrt,
             scan_rpm: p.scan_rpm,
-        })
+        }
+    }
+
+    /// The same numbers as row-scip's borrowed view, whose geometry this
+    /// delegates to.
+    fn view(&self) -> ParamsView<'_> {
+        ParamsView {
+            model: self.model.as_bytes(),
+            dmin_mm: self.dmin_mm,
+            dmax_mm: self.dmax_mm,
+            ares: self.ares,
+            amin: self.amin,
+            amax: self.amax,
+            afrt: self.afrt,
+            scan_rpm: self.scan_rpm,
+        }
+    }
+
+    /// Parses and checks a `PP` reply: all of `DMIN`, `DMAX`, `ARES`, `AMIN`,
+    /// `AMAX`, `AFRT`, `SCAN` present and decimal, with `0 < ARES`, `AMIN <=
+    /// AMAX <= 9999`, `DMIN < DMAX` and `SCAN > 0`; `MODL` may be missing.
+    pub fn parse(reply: &Reply<'_>) -> Result<Self, DecodeError> {
+        ParamsView::parse(reply).map(|p| Self::from_view(&p))
     }
 
     /// Number of steps from `AMIN` to `AMAX`.
     pub fn steps(&self) -> usize {
-        // Checked AMIN <= AMAX <= 9999 in parse; saturates otherwise.
-        usize::try_from(self.amax.saturating_sub(self.amin))
-            .unwrap_or(0)
-            .saturating_add(1)
+        self.view().steps()
     }
 
-    /// Angle of step `i`, radians, counter-clockwise positive:
-    /// `(i - AFRT) · 2π / ARES`.
+    /// Angle of step `step`, radians, counter-clockwise positive:
+    /// `(step - AFRT) · 2π / ARES`.
     pub fn step_angle(&self, step: u32) -> f32 {
-        let d = f64::from(step) - f64::from(self.afrt);
-        (d * core::f64::consts::TAU / f64::from(self.ares.max(1))) as f32
+        self.view().step_angle(step)
     }
 
     /// Beam geometry of a scan of steps `AMIN..=AMAX`: beam 0 is step `AMIN`,
@@ -90,7 +96,7 @@ impl SensorParams {
     pub fn beam_geometry(&self) -> BeamGeometry {
         BeamGeometry {
             angle_min: self.step_angle(self.amin),
-            angle_increment: (core::f64::consts::TAU / f64::from(self.ares.max(1))) as f32,
+            angle_increment: self.view().step_increment(),
             range_min: self.dmin_mm as f32 * 1e-3,
             range_max: self.dmax_mm as f32 * 1e-3,
         }
@@ -98,7 +104,7 @@ impl SensorParams {
 
     /// Time of one scan, µs (60 s / SCAN rpm).
     pub fn scan_period_us(&self) -> u64 {
-        60_000_000 / u64::from(self.scan_rpm.max(1))
+        self.view().scan_period_us()
     }
 
     /// Appends the `PP` data lines.
