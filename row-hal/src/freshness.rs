@@ -141,15 +141,15 @@ impl ScanFreshness {
     }
 }
 
-/// FNV-1a over the bit patterns of the ranges: equal arrays, equal hashes;
-/// a 64-bit collision between two different noisy scans is not a concern.
+/// FNV-1a style over the ranges' bit patterns, a whole 32-bit word per step
+/// (a quarter of the work of a byte-wise hash, on every scan): equal arrays,
+/// equal hashes; a 64-bit collision between two different noisy scans is not
+/// a concern.
 fn ranges_hash(ranges: &[f32]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for r in ranges {
-        for b in r.to_bits().to_le_bytes() {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-        }
+        h ^= u64::from(r.to_bits());
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
     }
     h
 }

@@ -7,10 +7,9 @@ use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use row_linux::devices::sysfs_pwm::create_fake_pwm_chip;
-use row_linux::record::ros_msgs::{RosMessage, StringMsg};
 
 mod drive_support;
-use drive_support::{both, config, start_emulator, wait_for, Driver, NEUTRAL_NS};
+use drive_support::{both, config, recorded_states, start_emulator, wait_for, Driver, NEUTRAL_NS};
 
 #[test]
 fn outputs_go_neutral_when_the_sensor_stops_and_drive_again_when_it_returns() {
@@ -82,13 +81,7 @@ fn outputs_go_neutral_when_the_sensor_stops_and_drive_again_when_it_returns() {
     emu.stop();
 
     // The recording says when and why the robot held neutral.
-    let bytes = std::fs::read(&recording).unwrap();
-    let states: Vec<String> = mcap::MessageStream::new(&bytes)
-        .unwrap()
-        .map(|m| m.unwrap())
-        .filter(|m| m.channel.topic == "/rowfollow/state")
-        .map(|m| StringMsg::decode(&m.data).unwrap().data)
-        .collect();
+    let states = recorded_states(&recording);
     assert_eq!(
         states.first().map(String::as_str),
         Some("neutral: no scan yet")

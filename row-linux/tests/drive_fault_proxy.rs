@@ -18,10 +18,11 @@ use std::thread::JoinHandle;
 use std::time::Duration;
 
 use row_linux::devices::sysfs_pwm::create_fake_pwm_chip;
-use row_linux::record::ros_msgs::{RosMessage, StringMsg};
 
 mod drive_support;
-use drive_support::{both, config, moving, neutral, start_emulator, wait_for, Driver};
+use drive_support::{
+    both, config, moving, neutral, recorded_states, start_emulator, wait_for, Driver,
+};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(u8)]
@@ -304,13 +305,7 @@ fn frozen_stalled_dropped_or_garbled_scans_stop_the_motors_and_fresh_ones_resume
     emu.stop();
 
     // The recording names the frozen sensor as the reason for neutral.
-    let bytes = std::fs::read(&recording).unwrap();
-    let states: Vec<String> = mcap::MessageStream::new(&bytes)
-        .unwrap()
-        .map(|m| m.unwrap())
-        .filter(|m| m.channel.topic == "/rowfollow/state")
-        .map(|m| StringMsg::decode(&m.data).unwrap().data)
-        .collect();
+    let states = recorded_states(&recording);
     assert!(
         states
             .iter()

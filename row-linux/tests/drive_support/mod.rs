@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 
+use row_linux::record::ros_msgs::{RosMessage, StringMsg};
 use row_linux::scip::{emulator, EmulatorConfig, EmulatorHandle};
 use row_linux::sim_scans::{Carrier, FieldScanSource};
 
@@ -143,4 +144,16 @@ pub fn neutral(l: u64, r: u64) -> bool {
 /// Both outputs written and commanding motion.
 pub fn moving(l: u64, r: u64) -> bool {
     l > 0 && r > 0 && l != NEUTRAL_NS && r != NEUTRAL_NS
+}
+
+/// The navigator states a `drive --record` file holds on `/rowfollow/state`,
+/// in order.
+pub fn recorded_states(recording: &Path) -> Vec<String> {
+    let bytes = std::fs::read(recording).unwrap();
+    mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(|m| m.unwrap())
+        .filter(|m| m.channel.topic == "/rowfollow/state")
+        .map(|m| StringMsg::decode(&m.data).unwrap().data)
+        .collect()
 }
