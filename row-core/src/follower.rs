@@ -5,7 +5,7 @@ use crate::config_error::{check, positive, ConfigError};
 use crate::estimator::{EkfConfig, Estimator, EstimatorError, RowEstimate, RowState};
 use crate::guidance::{Guidance, VectorFieldConfig};
 use crate::pid::{Controller, PidConfig};
-use crate::row_finder::{RowFinder, RowFinderConfig, RowMeasurement};
+use crate::row_finder::{Corridor, RowFinder, RowFinderConfig, RowMeasurement};
 use crate::scan::Scan;
 use crate::time::Instant;
 
@@ -162,6 +162,21 @@ pub struct Step {
     pub report: Report,
 }
 
+/// `state` with its row distances shortened by the obstacles' reach into the
+/// lane (metres): the distances to what the body must pass, not to the rows.
+fn narrowed(state: RowState, corridor: Corridor) -> RowState {
+    let d_left = state.d_left - corridor.left_inset;
+    let d_right = state.d_right - corridor.right_inset;
+    if !(d_left.is_finite() && d_right.is_finite()) {
+        return state;
+    }
+    RowState {
+        d_left,
+        d_right,
+        heading: state.heading,
+    }
+}
+
 /// The row follower, generic over its four stages and the beam count `N`.
 ///
 /// Motion samples (wheel speed, gyro) are held between arrivals and integrated
@@ -310,10 +325,23 @@ where
         self.last_scan = Some(scan.stamp);
         self.advance(scan.stamp);
         let prior = self.estimator.estimate().state;
+        let curvature = self.estimator.curvature();
+        if curvature != 0.0 {
+            self.finder.predict_curvature(curvature);
+        }
         let measurement = self.finder.find_with_prior(scan, &prior);
+        if self.finder.new_section() {
+            self.estimator.begin_section();
+        }
         let estimator_error = self.estimator.update(&measurement).err();
         let estimate = self.estimator.estimate();
-        let reference_heading = self.guidance.reference_heading(&estimate.state);
+        // Obstacles inside the lane narrow it: the guidance then steers for
+        // the middle of the free stretch instead of the middle of the rows.
+        let guided = match self.finder.corridor() {
+            Some(corridor) => narrowed(estimate.state, corridor),
+            None => estimate.state,
+        };
+        let reference_heading = self.guidance.reference_heading(&guided);
         let yaw_rate = self
             .controller
             .update(reference_heading, estimate.state.heading, dt);

@@ -69,6 +69,9 @@ pub struct VectorFieldGuidance {
     config: VectorFieldConfig,
     /// `c · b^c · e^c`, computed once.
     denominator: f32,
+    /// Linear term added inside the arctangent, rad per metre of error (0
+    /// for the paper's field).
+    lateral_gain: f32,
 }
 
 impl VectorFieldGuidance {
@@ -81,7 +84,19 @@ impl VectorFieldGuidance {
         Ok(VectorFieldGuidance {
             config,
             denominator,
+            lateral_gain: 0.0,
         })
+    }
+
+    /// This guidance with a linear term `k · |e_d|` (rad/m, finite and not
+    /// negative) added to the field inside the arctangent. The paper's field
+    /// grows as `|e_d|^1.55` and so barely steers at a few centimetres; a
+    /// lane only a little wider than the body, or an obstacle to pass, needs
+    /// those centimetres corrected within a metre or two.
+    pub fn with_lateral_gain(mut self, k: f32) -> Result<Self, ConfigError> {
+        check(k.is_finite() && k >= 0.0, "lateral_gain")?;
+        self.lateral_gain = k;
+        Ok(self)
     }
 
     /// Reference heading for a lateral error `e_d = d_ref - cte` (metres).
@@ -89,8 +104,13 @@ impl VectorFieldGuidance {
         if !e_d.is_finite() {
             return 0.0;
         }
-        let magnitude =
-            libm::atanf(libm::powf(libm::fabsf(e_d), self.config.c + 1.0) / self.denominator);
+        let field = libm::powf(libm::fabsf(e_d), self.config.c + 1.0) / self.denominator;
+        // The zero gain leaves the paper's expression exactly as it was.
+        let magnitude = if self.lateral_gain > 0.0 {
+            libm::atanf(field + self.lateral_gain * libm::fabsf(e_d))
+        } else {
+            libm::atanf(field)
+        };
         if e_d < 0.0 {
             -magnitude
         } else {

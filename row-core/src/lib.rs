@@ -75,8 +75,9 @@ pub use guidance::{Guidance, VectorFieldConfig, VectorFieldGuidance};
 pub use pid::{Controller, Pid, PidConfig};
 pub use pipeline::{PipelineEntry, PipelineName, UnknownPipeline};
 pub use row_finder::{
-    AnyRowFinder, HistogramRowFinder, ParallelFinderConfig, ParallelRowFinder, RowFinder,
-    RowFinderConfig, RowMeasurement, SideFit, SideValidator, SideVerdict,
+    AnyRowFinder, ClearanceConfig, Corridor, HistogramRowFinder, ParallelFinderConfig,
+    ParallelRowFinder, RowFinder, RowFinderConfig, RowMeasurement, SideFit, SideValidator,
+    SideVerdict,
 };
 pub use scan::{BeamGeometry, Scan, ScanError, UST10LX_BEAMS};
 pub use sensor_stamp::SensorStamp;

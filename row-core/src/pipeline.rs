@@ -141,6 +141,23 @@ impl PipelineName {
     }
 }
 
+/// The linear term `robust` adds to the vector field, rad per metre of
+/// lateral error: 5 cm off the middle of the free stretch asks for about
+/// 2.3° more heading than the paper's field alone (which asks for 0.6°), so
+/// a narrow plot or an obstacle is lined up within a metre or two.
+pub const ROBUST_LATERAL_GAIN: f32 = 0.8;
+
+fn robust_lateral_gain() -> f32 {
+    #[cfg(feature = "ablation")]
+    {
+        ablation::lateral_gain(ROBUST_LATERAL_GAIN)
+    }
+    #[cfg(not(feature = "ablation"))]
+    {
+        ROBUST_LATERAL_GAIN
+    }
+}
+
 /// The `robust` pipeline's stage configurations for a follower configuration:
 /// its lane width and box come from `config.finder`.
 pub fn robust_configs(config: &FollowerConfig) -> (ParallelFinderConfig, LaneFilterConfig) {
@@ -176,6 +193,10 @@ pub mod ablation {
         ("fresh-only", 256),
         ("slow-down", 512),
         ("alley-cut", 1024),
+        ("clearance", 2048),
+        ("lateral-gain", 4096),
+        ("curvature-prior", 8192),
+        ("new-section", 16384),
     ];
 
     /// Numeric parameters that can be overridden, by name.
@@ -200,12 +221,20 @@ pub mod ablation {
         "reacquire_after",
         "max_gate",
         "alley_far_min",
+        "lateral_gain",
+        "clearance_hold",
+        "clearance_margin",
+        "clearance_look_ahead",
+        "section_scans",
+        "clearance_min_width",
+        "section_min_gap",
+        "max_curvature",
     ];
 
     const UNSET: u32 = 0x7fc0_0001;
     #[allow(clippy::declare_interior_mutable_const)]
     const CELL: AtomicU32 = AtomicU32::new(UNSET);
-    static VALUES: [AtomicU32; 20] = [CELL; 20];
+    static VALUES: [AtomicU32; 28] = [CELL; 28];
 
     /// Overrides parameter `name` (one of [`PARAMETERS`]) with `value`;
     /// false for an unknown name.
@@ -224,6 +253,14 @@ pub mod ablation {
     fn get(i: usize) -> Option<f32> {
         let bits = VALUES.get(i)?.load(Ordering::Relaxed);
         (bits != UNSET).then(|| f32::from_bits(bits))
+    }
+
+    /// `default` unless overridden, 0 with the lateral-gain bit set.
+    pub fn lateral_gain(default: f32) -> f32 {
+        if OFF.load(Ordering::Relaxed) & 4096 != 0 {
+            return 0.0;
+        }
+        get(20).unwrap_or(default)
     }
 
     /// Sets the mask of switched-off components (bits of [`COMPONENTS`]).
@@ -251,6 +288,11 @@ pub mod ablation {
         filter.fresh_only &= !has(256);
         filter.slow_down ^= has(512);
         finder.alley_cut &= !has(1024);
+        finder.clearance.enabled &= !has(2048);
+        finder.use_curvature_prior &= !has(8192);
+        if has(16384) {
+            filter.section_scans = 0;
+        }
         let set = |i: usize, target: &mut f32| {
             if let Some(v) = get(i) {
                 *target = v;
@@ -278,6 +320,15 @@ pub mod ablation {
         }
         set(18, &mut finder.max_gate);
         set(19, &mut finder.alley_far_min);
+        set(21, &mut finder.clearance.hold);
+        set(22, &mut finder.clearance.row_margin);
+        set(23, &mut finder.clearance.look_ahead);
+        if let Some(v) = get(24) {
+            filter.section_scans = v as u16;
+        }
+        set(25, &mut finder.clearance.min_width);
+        set(26, &mut finder.section_min_gap);
+        set(27, &mut filter.max_curvature);
         if let Some(v) = get(15) {
             finder.iterations = v as u8;
         }
@@ -303,10 +354,15 @@ impl<const N: usize> Follower<N> {
     pub fn for_pipeline(name: PipelineName, config: &FollowerConfig) -> Result<Self, ConfigError> {
         config.validate()?;
         let (finder, estimator) = name.stages(config)?;
+        let guidance = VectorFieldGuidance::new(config.guidance)?;
+        let guidance = match name {
+            PipelineName::Robust => guidance.with_lateral_gain(robust_lateral_gain())?,
+            _ => guidance,
+        };
         Ok(Follower::from_parts(
             finder,
             estimator,
-            VectorFieldGuidance::new(config.guidance)?,
+            guidance,
             Pid::new(config.pid)?,
             config.settings(),
         ))

@@ -58,4 +58,11 @@ impl Estimator for AnyEstimator {
             AnyEstimator::Lane(e) => e.speed_factor(),
         }
     }
+    fn begin_section(&mut self) {
+        match self {
+            AnyEstimator::Passthrough(e) => e.begin_section(),
+            AnyEstimator::Ekf(e) => e.begin_section(),
+            AnyEstimator::Lane(e) => e.begin_section(),
+        }
+    }
 }

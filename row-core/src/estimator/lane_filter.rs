@@ -75,6 +75,10 @@ pub struct LaneFilterConfig {
     /// Update only with what this scan measured (off: the held values of
     /// invalid sides are taken as if fresh, as the paper's filter does).
     pub fresh_only: bool,
+    /// Scans after a new section starts ahead during which a row measured
+    /// outside the gate is believed at once (0: sections are not told
+    /// apart): the new section's rows owe nothing to the last one's.
+    pub section_scans: u16,
 }
 
 impl LaneFilterConfig {
@@ -95,6 +99,7 @@ impl LaneFilterConfig {
             slow_at: 0.15,
             min_speed_factor: 0.5,
             shift_agreement: 0.05,
+            section_scans: 40,
             use_gate: true,
             track_width: true,
             track_curvature: true,
@@ -148,6 +153,8 @@ pub struct LaneFilter {
     p: Matrix4<f32>,
     /// Consecutive gated-out measurements: left, right, heading.
     rejected: [u16; 3],
+    /// Updates left in which a row outside the gate is taken at once.
+    section_left: u16,
 }
 
 fn healthy(p: &Matrix4<f32>) -> bool {
@@ -163,6 +170,7 @@ impl LaneFilter {
             x: Vector4::zeros(),
             p: Matrix4::identity(),
             rejected: [0; 3],
+            section_left: 0,
         };
         f.reset(initial);
         Ok(f)
@@ -220,8 +228,14 @@ impl LaneFilter {
         }
         let count = self.rejected.get(slot).copied().unwrap_or(0);
         let outside = innovation * innovation > self.config.gate * s;
+        // Just past an alley a row is not gated against the last section.
+        let patience = if self.section_left > 0 && slot != 2 {
+            0
+        } else {
+            self.config.reacquire_after
+        };
         if self.config.use_gate && outside {
-            if count < self.config.reacquire_after {
+            if count < patience {
                 if let Some(c) = self.rejected.get_mut(slot) {
                     *c = c.saturating_add(1);
                 }
@@ -363,6 +377,7 @@ impl Estimator for LaneFilter {
         if result.is_err() {
             (self.x, self.p, self.rejected) = before;
         }
+        self.section_left = self.section_left.saturating_sub(1);
         result
     }
 
@@ -403,6 +418,7 @@ impl Estimator for LaneFilter {
         self.x = x;
         self.p = Matrix4::from_diagonal(&Vector4::from(c.initial_variance));
         self.rejected = [0; 3];
+        self.section_left = 0;
     }
 
     fn curvature(&self) -> f32 {
@@ -411,6 +427,10 @@ impl Estimator for LaneFilter {
         } else {
             0.0
         }
+    }
+
+    fn begin_section(&mut self) {
+        self.section_left = self.config.section_scans;
     }
 
     fn speed_factor(&self) -> f32 {

@@ -114,6 +114,12 @@ pub trait Estimator {
     fn speed_factor(&self) -> f32 {
         1.0
     }
+
+    /// The rows ahead start a new section (past an alley across the rows):
+    /// where they lie owes nothing to the section behind, so an estimator
+    /// that carries the lane's offset and width lets the next measurements
+    /// set them. The default does nothing.
+    fn begin_section(&mut self) {}
 }
 
 impl<T: Estimator + ?Sized> Estimator for &mut T {
@@ -134,5 +140,8 @@ impl<T: Estimator + ?Sized> Estimator for &mut T {
     }
     fn speed_factor(&self) -> f32 {
         T::speed_factor(self)
+    }
+    fn begin_section(&mut self) {
+        T::begin_section(self)
     }
 }

@@ -1,6 +1,6 @@
 //! Run-time choice between the row finders of the named pipelines.
 
-use super::{HistogramRowFinder, ParallelRowFinder, RowFinder, RowMeasurement};
+use super::{Corridor, HistogramRowFinder, ParallelRowFinder, RowFinder, RowMeasurement};
 use crate::estimator::RowState;
 use crate::scan::Scan;
 
@@ -38,6 +38,27 @@ impl<const N: usize> RowFinder<N> for AnyRowFinder<N> {
         match self {
             AnyRowFinder::Histogram(f) => f.reset(),
             AnyRowFinder::Parallel(f) => f.reset(),
+        }
+    }
+
+    fn corridor(&self) -> Option<Corridor> {
+        match self {
+            AnyRowFinder::Histogram(f) => f.corridor(),
+            AnyRowFinder::Parallel(f) => f.corridor(),
+        }
+    }
+
+    fn new_section(&self) -> bool {
+        match self {
+            AnyRowFinder::Histogram(f) => f.new_section(),
+            AnyRowFinder::Parallel(f) => f.new_section(),
+        }
+    }
+
+    fn predict_curvature(&mut self, curvature: f32) {
+        match self {
+            AnyRowFinder::Histogram(f) => f.predict_curvature(curvature),
+            AnyRowFinder::Parallel(f) => f.predict_curvature(curvature),
         }
     }
 }

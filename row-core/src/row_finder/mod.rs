@@ -5,6 +5,7 @@
 //! peak bins, validation. Other finders implement [`RowFinder`] too.
 
 mod any;
+mod clearance;
 mod config;
 mod histogram;
 pub mod line_fit;
@@ -12,6 +13,7 @@ mod parallel;
 mod validation;
 
 pub use any::AnyRowFinder;
+pub use clearance::{ClearanceConfig, ClearanceTracker, Corridor};
 pub use config::{RowFinderConfig, MAX_BINS, MAX_LANE_WIDTH, MIN_LANE_WIDTH};
 pub use histogram::HistogramRowFinder;
 pub use parallel::{ParallelFinderConfig, ParallelRowFinder};
@@ -105,6 +107,26 @@ pub trait RowFinder<const N: usize> {
 
     /// Forgets everything learned from earlier scans (after an intervention).
     fn reset(&mut self);
+
+    /// The free stretch of the lane after the last scan, when obstacles
+    /// inside the lane narrow it (lane frame, metres). A finder that does not
+    /// look for obstacles keeps the default, `None`, and the guidance steers
+    /// on the rows alone.
+    fn corridor(&self) -> Option<Corridor> {
+        None
+    }
+
+    /// The rows' predicted curvature for the next scan, 1/m (positive when
+    /// they bend left), from an estimator that tracks it. A finder that fits
+    /// straight lines ignores it (the default).
+    fn predict_curvature(&mut self, _curvature: f32) {}
+
+    /// The last scan was the first to see a new section of the rows ahead,
+    /// past an alley across them. A finder that does not look for alleys
+    /// keeps the default, `false`.
+    fn new_section(&self) -> bool {
+        false
+    }
 }
 
 impl<const N: usize, T: RowFinder<N> + ?Sized> RowFinder<N> for &mut T {
@@ -116,5 +138,14 @@ impl<const N: usize, T: RowFinder<N> + ?Sized> RowFinder<N> for &mut T {
     }
     fn reset(&mut self) {
         T::reset(self)
+    }
+    fn corridor(&self) -> Option<Corridor> {
+        T::corridor(self)
+    }
+    fn predict_curvature(&mut self, curvature: f32) {
+        T::predict_curvature(self, curvature)
+    }
+    fn new_section(&self) -> bool {
+        T::new_section(self)
     }
 }

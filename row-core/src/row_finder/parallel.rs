@@ -29,6 +29,7 @@
 
 use nalgebra::{Matrix4, Vector4};
 
+use super::clearance::{ClearanceConfig, ClearanceTracker, Corridor};
 use super::{RowFinder, RowMeasurement, SideFit, SideVerdict};
 use crate::angle::wrap;
 use crate::beam_table::BeamTable;
@@ -104,6 +105,15 @@ pub struct ParallelFinderConfig {
     pub alley_far_min: f32,
     /// Cut at alleys (off: every gated point is fitted).
     pub alley_cut: bool,
+    /// Shortest alley that starts a new section for the estimator, metres.
+    pub section_min_gap: f32,
+    /// Scans without any alley cut before another new section is believed.
+    pub section_quiet: u16,
+    /// Search and fit along the estimator's curvature when it gives one
+    /// (off: along the last fit's curvature term, or straight).
+    pub use_curvature_prior: bool,
+    /// Obstacles inside the lane, for the corridor the guidance steers in.
+    pub clearance: ClearanceConfig,
 }
 
 /// Bins of the along-row occupancy used to find alleys.
@@ -140,6 +150,10 @@ impl ParallelFinderConfig {
             alley_min: 0.3,
             alley_far_min: 0.5,
             alley_cut: true,
+            section_min_gap: 0.4,
+            section_quiet: 40,
+            use_curvature_prior: true,
+            clearance: ClearanceConfig::default(),
         }
     }
 
@@ -169,6 +183,8 @@ impl ParallelFinderConfig {
         check(non_negative(self.max_curvature_term), "max_curvature_term")?;
         check(positive(self.alley_min), "alley_min")?;
         check(non_negative(self.alley_far_min), "alley_far_min")?;
+        check(positive(self.section_min_gap), "section_min_gap")?;
+        self.clearance.validate()?;
         Ok(())
     }
 }
@@ -196,6 +212,14 @@ pub struct ParallelRowFinder<const N: usize> {
     used_gate: f32,
     /// The search gate of each side (left, right), metres.
     side_gates: [f32; 2],
+    /// Obstacles inside the lane.
+    clearance: ClearanceTracker,
+    /// The estimator's curvature for the next scan, 1/m, if it gave one.
+    curvature_prior: Option<f32>,
+    /// Scans since the last alley cut (saturating).
+    since_cut: u16,
+    /// The last scan saw a new section ahead.
+    section: bool,
 }
 
 /// Per-side statistics of a fit.
@@ -263,6 +287,10 @@ impl<const N: usize> ParallelRowFinder<N> {
             misses: [0; 2],
             used_gate: config.gate,
             side_gates: [config.gate; 2],
+            clearance: ClearanceTracker::new(config.clearance)?,
+            curvature_prior: None,
+            since_cut: u16::MAX,
+            section: false,
         })
     }
 
@@ -288,6 +316,7 @@ impl<const N: usize> ParallelRowFinder<N> {
         d_left: f32,
         d_right: f32,
         gates: (f32, f32),
+        offer_clearance: bool,
     ) -> usize {
         let c = self.config;
         let (gate_left, gate_right) = gates;
@@ -311,6 +340,9 @@ impl<const N: usize> ParallelRowFinder<N> {
             let y = xr * sin_p + yr * cos_p;
             if !(x > c.box_x_min && x < c.box_x_max && libm::fabsf(y) < c.box_half_width) {
                 continue;
+            }
+            if offer_clearance {
+                self.clearance.offer(x, y);
             }
             let bend = q0 * x * x;
             let rl = libm::fabsf(y - (d_left + bend));
@@ -340,7 +372,7 @@ impl<const N: usize> ParallelRowFinder<N> {
     /// The start of the points beyond the last alley (a stretch of at least
     /// `alley_min` with no point on either row) that has at least
     /// `alley_far_min` of points beyond it, metres ahead.
-    fn find_alley(&self) -> Option<f32> {
+    fn find_alley(&self) -> Option<(f32, f32)> {
         let c = self.config;
         if !c.alley_cut {
             return None;
@@ -366,8 +398,9 @@ impl<const N: usize> ParallelRowFinder<N> {
         for (k, &o) in occupied.iter().enumerate().take(last + 1).skip(first) {
             if o {
                 let start = c.box_x_min + k as f32 * bin;
-                if run as f32 * bin >= c.alley_min && far_end - start >= c.alley_far_min {
-                    cut = Some(start);
+                let gap = run as f32 * bin;
+                if gap >= c.alley_min && far_end - start >= c.alley_far_min {
+                    cut = Some((start, gap));
                 }
                 run = 0;
             } else {
@@ -621,18 +654,40 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
         if geometry_ok && *self.table.geometry() != scan.geometry {
             self.table.rebuild(scan.geometry);
         }
-        let curvature = if c.fit_curvature { self.curvature } else { 0.0 };
+        // The bend the rows are searched along: the estimator's curvature
+        // when it tracks one (y = ±d + κ x² / 2 in the rows' frame), else the
+        // last fit's term, or none.
+        let predicted = self
+            .curvature_prior
+            .take()
+            .filter(|k| c.use_curvature_prior && k.is_finite())
+            .map(|k| (0.5 * k).clamp(-c.max_curvature_term, c.max_curvature_term));
+        let curvature = match predicted {
+            Some(q) => q,
+            None if c.fit_curvature => self.curvature,
+            None => 0.0,
+        };
         self.curvature = curvature;
         // Each row is searched for within its own gate, wider the longer the
         // row has been missing (a width gone wrong must not hide it for ever).
         let gates = (self.gate(0), self.gate(1));
-        let gathered = geometry_ok && self.gather(scan, heading, d_left, d_right, gates) > 0;
+        self.clearance.begin(d_left, d_right);
+        let gathered = geometry_ok && self.gather(scan, heading, d_left, d_right, gates, true) > 0;
+        self.clearance.finish(scan.stamp);
+        self.section = false;
+        self.since_cut = self.since_cut.saturating_add(1);
         if gathered {
-            if let Some(cut) = self.find_alley() {
+            if let Some((cut, gap)) = self.find_alley() {
+                // A new section: a wide alley, not one seen a moment ago
+                // (the far end of a row flickers in and out of view).
+                self.section = gap >= c.section_min_gap && self.since_cut > c.section_quiet;
+                self.since_cut = 0;
+
                 // A new plot ahead: its rows may sit well to the side of this
                 // one's, so they are searched for with the widest gate.
                 if c.max_gate > gates.0.min(gates.1) {
-                    self.gather(scan, heading, d_left, d_right, (c.max_gate, c.max_gate));
+                    let widest = (c.max_gate, c.max_gate);
+                    self.gather(scan, heading, d_left, d_right, widest, false);
                 }
                 self.drop_before(cut);
             }
@@ -701,6 +756,22 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
         self.curvature = 0.0;
         self.misses = [0; 2];
         self.kept = 0;
+        self.clearance.reset();
+        self.curvature_prior = None;
+        self.since_cut = u16::MAX;
+        self.section = false;
+    }
+
+    fn new_section(&self) -> bool {
+        self.section
+    }
+
+    fn corridor(&self) -> Option<Corridor> {
+        self.clearance.corridor()
+    }
+
+    fn predict_curvature(&mut self, curvature: f32) {
+        self.curvature_prior = Some(curvature);
     }
 }
 

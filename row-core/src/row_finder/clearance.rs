@@ -1,0 +1,280 @@
+//! Free space in the lane: returns that lie inside the lane, off both rows —
+//! a fallen stalk reaching in from a row, a plant out of line — bound the
+//! stretch of lane the body can pass through. The tracker keeps, in the lane's
+//! own frame, the innermost such return on each side in the stretch just
+//! ahead, and remembers it for a while after it has left the LiDAR's view
+//! (the LiDAR sits at the front of the body, so an obstacle is passed by the
+//! rear half of the body after it is last seen).
+//!
+//! Obstacles are kept as their reach in from the row (metres), which does not
+//! change as the robot moves across the lane. A return at lateral `y` (robot
+//! frame, left positive) of a robot `d_left` from the left row reaches
+//! `d_left - y` in from it.
+
+use crate::config_error::{check, positive, ConfigError};
+use crate::time::Instant;
+
+/// Parameters of the [`ClearanceTracker`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClearanceConfig {
+    /// Track obstacles at all (off: the corridor is always the lane).
+    pub enabled: bool,
+    /// Farthest return ahead of the LiDAR that bounds the corridor, metres.
+    pub look_ahead: f32,
+    /// A return counts as inside the lane when it lies this far inside the
+    /// predicted row, metres (stalk scatter, row wander and range noise stay
+    /// outside it).
+    pub row_margin: f32,
+    /// How long an obstacle bounds the corridor after it was last seen,
+    /// seconds (about the time the body takes to pass it).
+    pub hold: f32,
+    /// Narrowest corridor worth steering into, metres: a narrower one is
+    /// taken for clutter the body pushes aside (leaves, grass) and ignored.
+    pub min_width: f32,
+}
+
+impl Default for ClearanceConfig {
+    fn default() -> Self {
+        ClearanceConfig {
+            enabled: true,
+            look_ahead: 1.2,
+            row_margin: 0.08,
+            hold: 0.8,
+            min_width: 0.40,
+        }
+    }
+}
+
+impl ClearanceConfig {
+    /// Checks every value; names the first bad field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check(positive(self.look_ahead), "clearance.look_ahead")?;
+        check(positive(self.row_margin), "clearance.row_margin")?;
+        check(self.hold.is_finite() && self.hold >= 0.0, "clearance.hold")?;
+        check(positive(self.min_width), "clearance.min_width")?;
+        Ok(())
+    }
+}
+
+/// How far obstacles reach into the lane from each row, metres (0: nothing
+/// inside the lane on that side). The body should stay between them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Corridor {
+    /// Reach of the innermost obstacle from the left row, metres.
+    pub left_inset: f32,
+    /// Reach of the innermost obstacle from the right row, metres.
+    pub right_inset: f32,
+    /// Free width between them, metres.
+    pub width: f32,
+}
+
+/// One side's bound: the two deepest reaches into the lane of this scan (the
+/// second is used: a single return may be noise), and the bound held from
+/// earlier scans with the time it was seen.
+#[derive(Clone, Copy, Debug)]
+struct SideBound {
+    deepest: [f32; 2],
+    held: Option<(f32, Instant)>,
+}
+
+impl SideBound {
+    const OPEN: SideBound = SideBound {
+        deepest: [0.0; 2],
+        held: None,
+    };
+
+    fn offer(&mut self, reach: f32) {
+        let [a, b] = &mut self.deepest;
+        if reach > *a {
+            *b = *a;
+            *a = reach;
+        } else if reach > *b {
+            *b = reach;
+        }
+    }
+
+    /// Closes a scan at `now`; the reach that bounds the corridor (metres,
+    /// 0 when none) after `hold` seconds of memory.
+    fn finish(&mut self, now: Instant, hold: f32) -> f32 {
+        let seen = self.deepest[1];
+        self.deepest = [0.0; 2];
+        let held = self.held.filter(|&(_, at)| {
+            now.seconds_since(at)
+                .is_some_and(|age| (0.0..=hold).contains(&age))
+        });
+        self.held = match held {
+            Some((h, at)) if h >= seen => Some((h, at)),
+            _ if seen > 0.0 => Some((seen, now)),
+            _ => None,
+        };
+        self.held.map_or(0.0, |(reach, _)| reach)
+    }
+}
+
+/// Tracks the obstacles inside the lane, scan by scan (see the module docs).
+/// Fixed size, no allocation.
+#[derive(Clone, Debug)]
+pub struct ClearanceTracker {
+    config: ClearanceConfig,
+    /// Predicted distances to the rows of the scan being gathered, metres.
+    d_left: f32,
+    d_right: f32,
+    sides: [SideBound; 2],
+    corridor: Option<Corridor>,
+}
+
+impl ClearanceTracker {
+    /// A tracker with nothing seen yet.
+    pub fn new(config: ClearanceConfig) -> Result<Self, ConfigError> {
+        config.validate()?;
+        Ok(ClearanceTracker {
+            config,
+            d_left: 0.0,
+            d_right: 0.0,
+            sides: [SideBound::OPEN; 2],
+            corridor: None,
+        })
+    }
+
+    /// Starts a scan seen by a robot `d_left` and `d_right` metres from the
+    /// predicted rows.
+    pub fn begin(&mut self, d_left: f32, d_right: f32) {
+        self.d_left = d_left;
+        self.d_right = d_right;
+    }
+
+    /// Offers a return `x` metres ahead of the LiDAR and `y` metres to its
+    /// left, in the rows' frame.
+    #[inline]
+    pub fn offer(&mut self, x: f32, y: f32) {
+        if !self.config.enabled || !(x > 0.0 && x < self.config.look_ahead) {
+            return;
+        }
+        let m = self.config.row_margin;
+        let (from_left, from_right) = (self.d_left - y, self.d_right + y);
+        // Each return belongs to the nearer row's half of the lane.
+        let side = if from_left <= from_right { 0 } else { 1 };
+        let inward = from_left.min(from_right);
+        if inward > m {
+            if let Some(s) = self.sides.get_mut(side) {
+                s.offer(inward);
+            }
+        }
+    }
+
+    /// Ends the scan taken at `now`.
+    pub fn finish(&mut self, now: Instant) {
+        let hold = self.config.hold;
+        let [l, r] = &mut self.sides;
+        let left_inset = l.finish(now, hold);
+        let right_inset = r.finish(now, hold);
+        self.corridor = if left_inset <= 0.0 && right_inset <= 0.0 {
+            None
+        } else {
+            Some(Corridor {
+                left_inset,
+                right_inset,
+                width: self.d_left + self.d_right - left_inset - right_inset,
+            })
+        };
+    }
+
+    /// The corridor after the last scan: `None` when nothing narrows the
+    /// lane, or when what does leaves less than `min_width` (clutter).
+    pub fn corridor(&self) -> Option<Corridor> {
+        self.corridor
+            .filter(|c| c.width.is_finite() && c.width >= self.config.min_width)
+    }
+
+    /// Forgets every obstacle.
+    pub fn reset(&mut self) {
+        self.sides = [SideBound::OPEN; 2];
+        self.corridor = None;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tracker() -> ClearanceTracker {
+        ClearanceTracker::new(ClearanceConfig::default()).unwrap()
+    }
+
+    #[test]
+    fn an_open_lane_has_no_corridor() {
+        let mut t = tracker();
+        t.begin(0.38, 0.38);
+        for i in 0..20 {
+            let x = 0.05 * i as f32;
+            t.offer(x, 0.38);
+            t.offer(x, -0.37);
+        }
+        t.finish(Instant::from_millis(0));
+        assert_eq!(t.corridor(), None);
+    }
+
+    #[test]
+    fn a_stalk_reaching_in_from_the_left_narrows_the_corridor() {
+        let mut t = tracker();
+        // Robot 5 cm left of centre: u = 0.05.
+        t.begin(0.33, 0.43);
+        for i in 0..10 {
+            // A stalk from the left row reaching to 0.15 m left of centre.
+            let u = 0.38 - 0.023 * i as f32;
+            t.offer(0.3 + 0.05 * i as f32, u - 0.05);
+        }
+        t.finish(Instant::from_millis(0));
+        let c = t.corridor().unwrap();
+        // The second innermost return reaches 0.023·8 m in from the row.
+        assert!((c.left_inset - 0.023 * 8.0).abs() < 1e-5, "{c:?}");
+        assert_eq!(c.right_inset, 0.0);
+        assert!((c.width - (0.76 - 0.023 * 8.0)).abs() < 1e-5, "{c:?}");
+    }
+
+    #[test]
+    fn an_obstacle_is_held_then_forgotten() {
+        let mut t = tracker();
+        t.begin(0.38, 0.38);
+        t.offer(0.5, 0.1);
+        t.offer(0.6, 0.12);
+        t.finish(Instant::from_millis(0));
+        let seen = t.corridor().unwrap().left_inset;
+        assert!((seen - 0.26).abs() < 1e-5, "{seen}");
+        // The robot has moved 5 cm right: the obstacle still reaches as far
+        // in from the row.
+        t.begin(0.43, 0.33);
+        t.finish(Instant::from_millis(500));
+        assert_eq!(t.corridor().unwrap().left_inset, seen);
+        t.begin(0.38, 0.38);
+        t.finish(Instant::from_millis(900));
+        assert_eq!(t.corridor(), None);
+    }
+
+    #[test]
+    fn a_single_return_or_a_corridor_too_narrow_is_ignored() {
+        let mut t = tracker();
+        t.begin(0.38, 0.38);
+        t.offer(0.5, 0.1);
+        t.finish(Instant::from_millis(0));
+        assert_eq!(t.corridor(), None);
+        t.begin(0.38, 0.38);
+        for y in [0.05, 0.06, -0.1, -0.11] {
+            t.offer(0.5, y);
+        }
+        t.finish(Instant::from_millis(25));
+        assert_eq!(t.corridor(), None);
+    }
+
+    #[test]
+    fn returns_behind_or_far_ahead_do_not_count() {
+        let mut t = tracker();
+        t.begin(0.38, 0.38);
+        for x in [-0.1, 1.3, 2.0] {
+            t.offer(x, 0.1);
+            t.offer(x, 0.11);
+        }
+        t.finish(Instant::from_millis(0));
+        assert_eq!(t.corridor(), None);
+    }
+}
