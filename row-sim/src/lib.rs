@@ -23,6 +23,7 @@ pub mod field_run;
 pub mod geometry;
 pub mod imu;
 pub mod layout;
+pub mod leaf_scans;
 pub mod lidar;
 pub mod odometry;
 pub mod raycast;
