@@ -232,8 +232,12 @@ proptest! {
         d_left in 0.3f32..0.45, d_right in 0.3f32..0.45, phi in -0.1f32..0.1,
     ) {
         let scan = walls(d_left, d_right, phi);
-        let mut finder: ParallelRowFinder<1081> =
-            ParallelRowFinder::new(ParallelFinderConfig::for_lane_width(0.75)).unwrap();
+        // Walls of points have no stalk radius to add.
+        let config = ParallelFinderConfig {
+            stalk_radius: 0.0,
+            ..ParallelFinderConfig::for_lane_width(0.75)
+        };
+        let mut finder: ParallelRowFinder<1081> = ParallelRowFinder::new(config).unwrap();
         let mut f = LaneFilter::new(LaneFilterConfig::default(), RowState::centred(0.75)).unwrap();
         for _ in 0..200 {
             f.predict(0.0, 0.0, 0.025).unwrap();

@@ -23,8 +23,17 @@
 //! other row and with the rest of its own row, it is outvoted and then given
 //! no weight by the biweight, and points are weighted by their range so that
 //! the many beams a leaf close to the LiDAR returns do not outnumber the rows.
+//! Neighbouring beams whose returns lie close together are one object; an
+//! object wider than a stalk (a leaf) counts about as much as one stalk in
+//! the fit, and only stalk-sized objects count toward accepting a side, so
+//! the tips of two leaves cannot make a row. A side hidden by a leaf beyond
+//! its first stalks is still accepted when it is short but the other side is
+//! accepted (the heading comes from both). When the rows lie well off the
+//! predicted heading, they are searched for once more along the heading just
+//! fitted. Distances are to the planting lines: the fit runs through the
+//! stalks' near faces, and one mean stalk radius is added.
 //!
-//! Memory is fixed: a beam table and the kept points of one scan (`9 · N`
+//! Memory is fixed: a beam table and the kept points of one scan (`13 · N`
 //! bytes besides the table), no allocation.
 
 use nalgebra::{Matrix4, Vector4};
@@ -78,6 +87,9 @@ pub struct ParallelFinderConfig {
     pub min_points: u32,
     /// Shortest accepted extent of a side's inliers along the rows, metres.
     pub min_line_length: f32,
+    /// Shortest accepted extent of a side whose other side is accepted,
+    /// metres.
+    pub min_paired_length: f32,
     /// Largest accepted RMS residual of a side's inliers, metres.
     pub max_residual_sd: f32,
     /// Largest curvature term `q` (`y'' / 2`), 1/m: a curve tighter than a
@@ -104,6 +116,29 @@ pub struct ParallelFinderConfig {
     pub alley_far_min: f32,
     /// Cut at alleys (off: every gated point is fitted).
     pub alley_cut: bool,
+    /// Largest extent of one object that counts fully, metres: beams in a
+    /// row whose returns lie within `object_link` of each other are one
+    /// object, and the points of an object wider than this (a leaf, not a
+    /// stalk) are weighted by `object_size / extent`, so that a leaf counts
+    /// about as much as one stalk however many beams it returns.
+    pub object_size: f32,
+    /// Extent beyond which an object is no leaf (a wall of plants, a
+    /// continuous row) and counts fully again, metres.
+    pub object_max: f32,
+    /// Largest distance between the returns of neighbouring beams on one
+    /// object, metres.
+    pub object_link: f32,
+    /// Weight points by the extent of their object (off: every point of a
+    /// leaf counts like a point of a stalk).
+    pub object_weighting: bool,
+    /// Difference between the fitted and the predicted heading above which
+    /// the rows are searched for again along the fitted heading, radians
+    /// (infinite: never).
+    pub refine_heading: f32,
+    /// Mean stalk radius at scan height, metres: the rows are fitted through
+    /// the stalks' near faces, and the distances are given to the planting
+    /// lines, this much farther (0: to the faces).
+    pub stalk_radius: f32,
 }
 
 /// Bins of the along-row occupancy used to find alleys.
@@ -131,6 +166,7 @@ impl ParallelFinderConfig {
             curvature_prior: 20.0,
             min_points: 8,
             min_line_length: 0.4,
+            min_paired_length: 0.2,
             max_residual_sd: 0.05,
             max_curvature_term: 0.1,
             use_prior: true,
@@ -140,6 +176,12 @@ impl ParallelFinderConfig {
             alley_min: 0.3,
             alley_far_min: 0.5,
             alley_cut: true,
+            object_size: 0.06,
+            object_max: 0.6,
+            object_link: 0.06,
+            object_weighting: true,
+            refine_heading: 0.5f32.to_radians(),
+            stalk_radius: 0.012,
         }
     }
 
@@ -165,10 +207,22 @@ impl ParallelFinderConfig {
         check(positive(self.curvature_prior), "curvature_prior")?;
         check(self.min_points >= 2, "min_points")?;
         check(non_negative(self.min_line_length), "min_line_length")?;
+        check(non_negative(self.min_paired_length), "min_paired_length")?;
         check(positive(self.max_residual_sd), "max_residual_sd")?;
         check(non_negative(self.max_curvature_term), "max_curvature_term")?;
         check(positive(self.alley_min), "alley_min")?;
         check(non_negative(self.alley_far_min), "alley_far_min")?;
+        check(positive(self.object_size), "object_size")?;
+        check(positive(self.object_link), "object_link")?;
+        check(positive(self.refine_heading), "refine_heading")?;
+        check(
+            self.object_max.is_finite() && self.object_max >= self.object_size,
+            "object_max",
+        )?;
+        check(
+            non_negative(self.stalk_radius) && self.stalk_radius < 0.5 * self.box_half_width,
+            "stalk_radius",
+        )?;
         Ok(())
     }
 }
@@ -186,6 +240,8 @@ pub struct ParallelRowFinder<const N: usize> {
     table: BeamTable<N>,
     xs: [f32; N],
     ys: [f32; N],
+    /// Weight of each kept point from the extent of its object (0–1).
+    ws: [f32; N],
     sides: [u8; N],
     kept: usize,
     /// Curvature term of the last accepted fit, 1/m.
@@ -234,6 +290,45 @@ impl SideStats {
     }
 }
 
+/// One object along the beams: returns of neighbouring beams close together.
+#[derive(Clone, Copy)]
+struct Object {
+    /// First return, robot frame, metres.
+    first: (f32, f32),
+    /// Last return so far, robot frame, metres.
+    last: (f32, f32),
+    /// Index of its first kept point.
+    start: usize,
+}
+
+impl Object {
+    fn at(point: (f32, f32), start: usize) -> Self {
+        Object {
+            first: point,
+            last: point,
+            start,
+        }
+    }
+}
+
+/// Distance between two points, metres.
+#[inline]
+fn distance(a: (f32, f32), b: (f32, f32)) -> f32 {
+    libm::hypotf(a.0 - b.0, a.1 - b.1)
+}
+
+/// Weights the kept points `start..end` of one object `extent` metres across,
+/// by `object_size / extent` if it is wider than a stalk and no wider than a
+/// leaf can be.
+fn weigh_object(ws: &mut [f32], start: usize, end: usize, extent: f32, c: &ParallelFinderConfig) {
+    if extent > c.object_size && extent <= c.object_max {
+        let w = c.object_size / extent;
+        for pw in ws.get_mut(start..end).unwrap_or(&mut []) {
+            *pw = w;
+        }
+    }
+}
+
 /// Tukey's biweight for residual `r` at scale `c`.
 #[inline]
 fn biweight(r: f32, c: f32) -> f32 {
@@ -257,6 +352,7 @@ impl<const N: usize> ParallelRowFinder<N> {
             table: BeamTable::new(BeamGeometry::default()),
             xs: [0.0; N],
             ys: [0.0; N],
+            ws: [1.0; N],
             sides: [0; N],
             kept: 0,
             curvature: 0.0,
@@ -302,11 +398,26 @@ impl<const N: usize> ParallelRowFinder<N> {
         let sin = self.table.sin().get(first..last).unwrap_or(&[]);
         let (r_min, r_max) = (scan.geometry.range_min.max(0.0), scan.geometry.range_max);
         let mut kept = 0usize;
+        // The object being followed along the beams.
+        let mut object: Option<Object> = None;
         for ((&r, &cb), &sb) in ranges.iter().zip(cos).zip(sin) {
             if !(r > r_min && r <= r_max) {
                 continue;
             }
             let (xr, yr) = (r * cb, r * sb);
+            if c.object_weighting {
+                let here = (xr, yr);
+                object = match object {
+                    Some(o) if distance(o.last, here) <= c.object_link => {
+                        Some(Object { last: here, ..o })
+                    }
+                    Some(o) => {
+                        weigh_object(&mut self.ws, o.start, kept, distance(o.first, o.last), &c);
+                        Some(Object::at(here, kept))
+                    }
+                    None => Some(Object::at(here, kept)),
+                };
+            }
             let x = xr * cos_p - yr * sin_p;
             let y = xr * sin_p + yr * cos_p;
             if !(x > c.box_x_min && x < c.box_x_max && libm::fabsf(y) < c.box_half_width) {
@@ -322,16 +433,21 @@ impl<const N: usize> ParallelRowFinder<N> {
             } else {
                 continue;
             };
-            if let (Some(px), Some(py), Some(ps)) = (
+            if let (Some(px), Some(py), Some(pw), Some(ps)) = (
                 self.xs.get_mut(kept),
                 self.ys.get_mut(kept),
+                self.ws.get_mut(kept),
                 self.sides.get_mut(kept),
             ) {
                 *px = x;
                 *py = y;
+                *pw = 1.0;
                 *ps = side;
                 kept += 1;
             }
+        }
+        if let Some(o) = object {
+            weigh_object(&mut self.ws, o.start, kept, distance(o.first, o.last), &c);
         }
         self.kept = kept;
         kept
@@ -382,25 +498,66 @@ impl<const N: usize> ParallelRowFinder<N> {
         let n = self.kept.min(N);
         let mut kept = 0;
         for i in 0..n {
-            let (Some(&x), Some(&y), Some(&s)) =
-                (self.xs.get(i), self.ys.get(i), self.sides.get(i))
-            else {
+            let (Some(&x), Some(&y), Some(&w), Some(&s)) = (
+                self.xs.get(i),
+                self.ys.get(i),
+                self.ws.get(i),
+                self.sides.get(i),
+            ) else {
                 break;
             };
             if x >= cut {
-                if let (Some(px), Some(py), Some(ps)) = (
+                if let (Some(px), Some(py), Some(pw), Some(ps)) = (
                     self.xs.get_mut(kept),
                     self.ys.get_mut(kept),
+                    self.ws.get_mut(kept),
                     self.sides.get_mut(kept),
                 ) {
                     *px = x;
                     *py = y;
+                    *pw = w;
                     *ps = s;
                 }
                 kept += 1;
             }
         }
         self.kept = kept;
+    }
+
+    /// Gathers the points around the rows predicted at `heading` (radians)
+    /// with near faces at `faces` (left, right; metres), cuts at an alley,
+    /// and fits; returns the parameters and the per-side statistics.
+    fn search(
+        &mut self,
+        scan: &Scan<N>,
+        geometry_ok: bool,
+        heading: f32,
+        faces: (f32, f32),
+        gates: (f32, f32),
+    ) -> (Vector4<f32>, [SideStats; 2]) {
+        let c = self.config;
+        let (d_left, d_right) = faces;
+        let curvature = self.curvature;
+        let gathered = geometry_ok && self.gather(scan, heading, d_left, d_right, gates) > 0;
+        if gathered {
+            if let Some(cut) = self.find_alley() {
+                // A new plot ahead: its rows may sit well to the side of this
+                // one's, so they are searched for with the widest gate.
+                if c.max_gate > gates.0.min(gates.1) {
+                    self.gather(scan, heading, d_left, d_right, (c.max_gate, c.max_gate));
+                }
+                self.drop_before(cut);
+            }
+        }
+        if gathered && self.kept > 0 {
+            self.fit(Vector4::new(d_left, d_right, 0.0, curvature))
+        } else {
+            self.kept = 0;
+            (
+                Vector4::new(d_left, d_right, 0.0, curvature),
+                [SideStats::EMPTY; 2],
+            )
+        }
     }
 
     /// The robust fit from the prior `p0 = [a_L, a_R, m, q]`; returns the
@@ -422,6 +579,7 @@ impl<const N: usize> ParallelRowFinder<N> {
         let xs = self.xs.get(..n).unwrap_or(&[]);
         let ys = self.ys.get(..n).unwrap_or(&[]);
         let sides = self.sides.get(..n).unwrap_or(&[]);
+        let ws = self.ws.get(..n).unwrap_or(&[]);
         let iterations = if c.robust { c.iterations } else { 1 };
         let mut p = p0;
         let any_wide = self.side_gates.iter().any(|g| *g > c.gate * 1.01);
@@ -432,13 +590,13 @@ impl<const N: usize> ParallelRowFinder<N> {
             // fitted where it is, not pulled from the prediction.
             let bins = ((2.0 * gate / MODE_BIN) as usize).clamp(1, MODE_BINS);
             let mut hist = [[0.0f32; MODE_BINS]; 2];
-            for ((&x, &y), &s) in xs.iter().zip(ys).zip(sides) {
+            for (((&x, &y), &s), &ow) in xs.iter().zip(ys).zip(sides).zip(ws) {
                 let left = s == LEFT;
                 let offset = if left { p0.x } else { -p0.y };
                 let r = y - (offset + p0.w * x * x);
                 let k = ((r + gate) / MODE_BIN) as usize;
                 if let Some(h) = hist.get_mut(usize::from(!left)).and_then(|h| h.get_mut(k)) {
-                    *h += if c.range_weighting { x } else { 1.0 };
+                    *h += ow * if c.range_weighting { x } else { 1.0 };
                 }
             }
             for (side, h) in hist.iter().enumerate() {
@@ -492,12 +650,12 @@ impl<const N: usize> ParallelRowFinder<N> {
             // left and [0, -1, x, x²] on the right).
             let mut m = [[0.0f32; 8]; 2];
             let (al, ar, slope, bend) = (p.x, p.y, p.z, p.w);
-            for ((&x, &y), &s) in xs.iter().zip(ys).zip(sides) {
+            for (((&x, &y), &s), &ow) in xs.iter().zip(ys).zip(sides).zip(ws) {
                 let left = s == LEFT;
                 let x2 = x * x;
                 let offset = if left { al } else { -ar };
                 let r = y - (offset + slope * x + bend * x2);
-                let mut w = if c.robust { biweight(r, scale) } else { 1.0 };
+                let mut w = ow * if c.robust { biweight(r, scale) } else { 1.0 };
                 if c.range_weighting {
                     w *= x;
                 }
@@ -553,11 +711,13 @@ impl<const N: usize> ParallelRowFinder<N> {
         // Statistics with the final scale.
         let scale = if c.robust { c.tukey_scale } else { gate };
         let mut stats = [SideStats::EMPTY; 2];
-        for ((&x, &y), &s) in xs.iter().zip(ys).zip(sides) {
+        for (((&x, &y), &s), &ow) in xs.iter().zip(ys).zip(sides).zip(ws) {
             let row = usize::from(s != LEFT);
             let pred = if row == 0 { p.x } else { -p.y } + p.z * x + p.w * x * x;
             let r = y - pred;
-            if libm::fabsf(r) >= scale {
+            // Only points of stalk-sized objects count for acceptance: the
+            // tips of two leaves must not make a row.
+            if libm::fabsf(r) >= scale || ow < 0.5 {
                 continue;
             }
             if let Some(st) = stats.get_mut(row) {
@@ -626,26 +786,28 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
         // Each row is searched for within its own gate, wider the longer the
         // row has been missing (a width gone wrong must not hide it for ever).
         let gates = (self.gate(0), self.gate(1));
-        let gathered = geometry_ok && self.gather(scan, heading, d_left, d_right, gates) > 0;
-        if gathered {
-            if let Some(cut) = self.find_alley() {
-                // A new plot ahead: its rows may sit well to the side of this
-                // one's, so they are searched for with the widest gate.
-                if c.max_gate > gates.0.min(gates.1) {
-                    self.gather(scan, heading, d_left, d_right, (c.max_gate, c.max_gate));
-                }
-                self.drop_before(cut);
+        // The rows' near faces, where the points are.
+        let held = (d_left, d_right);
+        let (d_left, d_right) = (d_left - c.stalk_radius, d_right - c.stalk_radius);
+        let (mut p, mut stats) = self.search(scan, geometry_ok, heading, (d_left, d_right), gates);
+        let accepted = |st: &[SideStats; 2], p: &Vector4<f32>, f: &Self| {
+            usize::from(f.judge(&st[0], p.x) == SideVerdict::Valid)
+                + usize::from(f.judge(&st[1], p.y) == SideVerdict::Valid)
+        };
+        let first = accepted(&stats, &p, self);
+        let mut heading = heading;
+        if first > 0 && libm::fabsf(libm::atanf(p.z)) > c.refine_heading {
+            // The rows lie well off the predicted heading (after a start or a
+            // reset, say): search again along the rows just found, so that
+            // the far points the first gate missed are fitted too.
+            let norm = libm::sqrtf(1.0 + p.z * p.z);
+            let again = wrap(heading - libm::atanf(p.z));
+            let offsets = (p.x / norm, p.y / norm);
+            let (p2, stats2) = self.search(scan, geometry_ok, again, offsets, gates);
+            if accepted(&stats2, &p2, self) >= first {
+                (p, stats, heading) = (p2, stats2, again);
             }
         }
-        let (p, stats) = if gathered && self.kept > 0 {
-            self.fit(Vector4::new(d_left, d_right, 0.0, curvature))
-        } else {
-            self.kept = 0;
-            (
-                Vector4::new(d_left, d_right, 0.0, curvature),
-                [SideStats::EMPTY; 2],
-            )
-        };
         let norm = libm::sqrtf(1.0 + p.z * p.z);
         let fitted_heading = wrap(heading - libm::atanf(p.z));
         let side = |st: &SideStats, offset: f32, verdict: SideVerdict| SideFit {
@@ -653,7 +815,7 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
             length: st.length(),
             residual_sd: st.residual_sd(),
             distance: if offset.is_finite() {
-                offset / norm
+                offset / norm + c.stalk_radius
             } else {
                 f32::NAN
             },
@@ -661,8 +823,20 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
             verdict,
         };
         let [sl, sr] = stats;
-        let vl = self.judge(&sl, p.x);
-        let vr = self.judge(&sr, p.y);
+        let (mut vl, mut vr) = (self.judge(&sl, p.x), self.judge(&sr, p.y));
+        // A short side beside an accepted one (a leaf hides the rest of its
+        // row): the heading comes from both, so its offset is still defined.
+        let paired = |v: SideVerdict, st: &SideStats, other: SideVerdict| {
+            if v == SideVerdict::TooShort
+                && other == SideVerdict::Valid
+                && st.length() >= c.min_paired_length
+            {
+                SideVerdict::Valid
+            } else {
+                v
+            }
+        };
+        (vl, vr) = (paired(vl, &sl, vr), paired(vr, &sr, vl));
         let left = side(&sl, p.x, vl);
         let right = side(&sr, p.y, vr);
         let valid_left = vl == SideVerdict::Valid;
@@ -682,8 +856,8 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
             }
         };
         RowMeasurement {
-            d_left: pick(valid_left, &left, d_left),
-            d_right: pick(valid_right, &right, d_right),
+            d_left: pick(valid_left, &left, held.0),
+            d_right: pick(valid_right, &right, held.1),
             heading: if any && fitted_heading.is_finite() {
                 fitted_heading
             } else {
@@ -708,6 +882,15 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
 mod tests {
     use super::*;
 
+    /// The finder for walls of points, which have no stalk radius.
+    fn wall_finder() -> ParallelRowFinder<1081> {
+        ParallelRowFinder::new(ParallelFinderConfig {
+            stalk_radius: 0.0,
+            ..Default::default()
+        })
+        .unwrap()
+    }
+
     /// A scan of two straight walls of points at `y = d_left` and `y = -d_right`
     /// in the row frame, seen by a robot at heading `phi`.
     fn walls(d_left: f32, d_right: f32, phi: f32) -> Scan<1081> {
@@ -730,8 +913,7 @@ mod tests {
 
     #[test]
     fn straight_rows_are_found_with_heading() {
-        let mut f: ParallelRowFinder<1081> =
-            ParallelRowFinder::new(ParallelFinderConfig::default()).unwrap();
+        let mut f = wall_finder();
         let scan = walls(0.33, 0.42, 0.08);
         let mut prior = RowState {
             d_left: 0.375,
@@ -759,8 +941,7 @@ mod tests {
 
     #[test]
     fn a_tilted_leaf_does_not_turn_the_heading() {
-        let mut f: ParallelRowFinder<1081> =
-            ParallelRowFinder::new(ParallelFinderConfig::default()).unwrap();
+        let mut f = wall_finder();
         let mut scan = walls(0.375, 0.375, 0.0);
         // A leaf from (0.3, 0.36) to (0.8, 0.15): dense, close, tilted 23°.
         let g = BeamGeometry::UST10LX;
@@ -788,8 +969,7 @@ mod tests {
 
     #[test]
     fn one_row_alone_is_measured_and_the_other_is_held() {
-        let mut f: ParallelRowFinder<1081> =
-            ParallelRowFinder::new(ParallelFinderConfig::default()).unwrap();
+        let mut f = wall_finder();
         let scan = walls(0.35, 50.0, 0.0);
         let prior = RowState {
             d_left: 0.36,
@@ -805,8 +985,7 @@ mod tests {
 
     #[test]
     fn an_empty_scan_is_invalid_and_finite() {
-        let mut f: ParallelRowFinder<1081> =
-            ParallelRowFinder::new(ParallelFinderConfig::default()).unwrap();
+        let mut f = wall_finder();
         let scan: Scan<1081> = Scan::empty(BeamGeometry::UST10LX);
         let m = f.find(&scan, 0.1);
         assert!(!m.valid_left && !m.valid_right && !m.valid_heading);
