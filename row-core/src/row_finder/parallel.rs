@@ -582,12 +582,13 @@ impl<const N: usize> ParallelRowFinder<N> {
         let ws = self.ws.get(..n).unwrap_or(&[]);
         let iterations = if c.robust { c.iterations } else { 1 };
         let mut p = p0;
-        let any_wide = self.side_gates.iter().any(|g| *g > c.gate * 1.01);
-        if c.robust && any_wide {
+        if c.robust {
             // Start a row's offset at the mode of its points' residuals
-            // from the prediction (a histogram of 2 cm bins over the gate), so
-            // that a row found well away from where it was predicted is
-            // fitted where it is, not pulled from the prediction.
+            // from the prediction (a histogram of 2 cm bins over the gate,
+            // leaves counting as single objects), so that a row found well
+            // away from where it was predicted (after a start, past an alley,
+            // missing for a while) is fitted where it is, not pulled from the
+            // prediction.
             let bins = ((2.0 * gate / MODE_BIN) as usize).clamp(1, MODE_BINS);
             let mut hist = [[0.0f32; MODE_BINS]; 2];
             for (((&x, &y), &s), &ow) in xs.iter().zip(ys).zip(sides).zip(ws) {
@@ -600,15 +601,6 @@ impl<const N: usize> ParallelRowFinder<N> {
                 }
             }
             for (side, h) in hist.iter().enumerate() {
-                // Only a side searched for beyond the usual gate (missing for
-                // a while, or past an alley) is restarted from its mode.
-                let wide = self
-                    .side_gates
-                    .get(side)
-                    .is_some_and(|g| *g > c.gate * 1.01);
-                if !wide {
-                    continue;
-                }
                 let h = h.get(..bins).unwrap_or(&[]);
                 let mut best = (0usize, 0.0f32);
                 for (k, &v) in h.iter().enumerate() {
