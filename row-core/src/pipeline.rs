@@ -229,12 +229,13 @@ pub mod ablation {
         "clearance_min_width",
         "section_min_gap",
         "max_curvature",
+        "refine_heading_deg",
     ];
 
     const UNSET: u32 = 0x7fc0_0001;
     #[allow(clippy::declare_interior_mutable_const)]
     const CELL: AtomicU32 = AtomicU32::new(UNSET);
-    static VALUES: [AtomicU32; 28] = [CELL; 28];
+    static VALUES: [AtomicU32; 29] = [CELL; 29];
 
     /// Overrides parameter `name` (one of [`PARAMETERS`]) with `value`;
     /// false for an unknown name.
@@ -329,6 +330,9 @@ pub mod ablation {
         set(25, &mut finder.clearance.min_width);
         set(26, &mut finder.section_min_gap);
         set(27, &mut filter.max_curvature);
+        if let Some(v) = get(28) {
+            finder.refine_heading = v.to_radians();
+        }
         if let Some(v) = get(15) {
             finder.iterations = v as u8;
         }

@@ -151,6 +151,8 @@ pub struct TracePoint {
     pub valid_right: bool,
     /// Yaw rate commanded, rad/s.
     pub yaw_rate_command: f32,
+    /// Heading the guidance asked for, radians.
+    pub reference_heading: f32,
 }
 
 /// The result of one run (field names of the results JSON in docs/cli.md;
@@ -619,6 +621,7 @@ fn closed_loop<L: Lidar<UST10LX_BEAMS>>(
                     valid_left: m.valid_left,
                     valid_right: m.valid_right,
                     yaw_rate_command: step.command.yaw_rate,
+                    reference_heading: step.report.reference_heading,
                 });
             }
         }

@@ -31,6 +31,10 @@ pub struct ClearanceConfig {
     /// Narrowest corridor worth steering into, metres: a narrower one is
     /// taken for clutter the body pushes aside (leaves, grass) and ignored.
     pub min_width: f32,
+    /// Least spread along the rows of the returns inside the lane for them
+    /// to bound the corridor, metres (a weed or a leaning stalk is a few
+    /// returns close together).
+    pub min_extent: f32,
 }
 
 impl Default for ClearanceConfig {
@@ -41,6 +45,7 @@ impl Default for ClearanceConfig {
             row_margin: 0.08,
             hold: 0.8,
             min_width: 0.40,
+            min_extent: 0.1,
         }
     }
 }
@@ -52,6 +57,10 @@ impl ClearanceConfig {
         check(positive(self.row_margin), "clearance.row_margin")?;
         check(self.hold.is_finite() && self.hold >= 0.0, "clearance.hold")?;
         check(positive(self.min_width), "clearance.min_width")?;
+        check(
+            self.min_extent.is_finite() && self.min_extent >= 0.0,
+            "clearance.min_extent",
+        )?;
         Ok(())
     }
 }
@@ -69,21 +78,35 @@ pub struct Corridor {
 }
 
 /// One side's bound: the two deepest reaches into the lane of this scan (the
-/// second is used: a single return may be noise), and the bound held from
-/// earlier scans with the time it was seen.
+/// second is used: a single return may be noise) and how far along the rows
+/// the intruding returns spread; and the bound held from earlier scans with
+/// its spread and the time it was seen.
 #[derive(Clone, Copy, Debug)]
 struct SideBound {
     deepest: [f32; 2],
-    held: Option<(f32, Instant)>,
+    x_min: f32,
+    x_max: f32,
+    held: Option<Held>,
+}
+
+/// A bound kept in memory.
+#[derive(Clone, Copy, Debug)]
+struct Held {
+    /// Reach into the lane, metres.
+    reach: f32,
+    /// When it was seen.
+    at: Instant,
 }
 
 impl SideBound {
     const OPEN: SideBound = SideBound {
         deepest: [0.0; 2],
+        x_min: f32::INFINITY,
+        x_max: f32::NEG_INFINITY,
         held: None,
     };
 
-    fn offer(&mut self, reach: f32) {
+    fn offer(&mut self, x: f32, reach: f32) {
         let [a, b] = &mut self.deepest;
         if reach > *a {
             *b = *a;
@@ -91,23 +114,34 @@ impl SideBound {
         } else if reach > *b {
             *b = reach;
         }
+        self.x_min = self.x_min.min(x);
+        self.x_max = self.x_max.max(x);
     }
 
-    /// Closes a scan at `now`; the reach that bounds the corridor (metres,
-    /// 0 when none) after `hold` seconds of memory.
-    fn finish(&mut self, now: Instant, hold: f32) -> f32 {
-        let seen = self.deepest[1];
-        self.deepest = [0.0; 2];
-        let held = self.held.filter(|&(_, at)| {
-            now.seconds_since(at)
+    /// Closes a scan at `now`: what intruded in it counts if it spread at
+    /// least `min_extent` metres along the rows (a fallen stalk, not a weed
+    /// or a leaning stalk's few returns); the held bound, after `hold`
+    /// seconds of memory.
+    fn finish(&mut self, now: Instant, hold: f32, min_extent: f32) -> Option<Held> {
+        let extent = self.x_max - self.x_min;
+        let seen = (self.deepest[1] > 0.0 && extent >= min_extent).then_some(Held {
+            reach: self.deepest[1],
+            at: now,
+        });
+        *self = SideBound {
+            held: self.held,
+            ..SideBound::OPEN
+        };
+        let held = self.held.filter(|h| {
+            now.seconds_since(h.at)
                 .is_some_and(|age| (0.0..=hold).contains(&age))
         });
-        self.held = match held {
-            Some((h, at)) if h >= seen => Some((h, at)),
-            _ if seen > 0.0 => Some((seen, now)),
-            _ => None,
+        self.held = match (held, seen) {
+            (Some(h), Some(s)) if h.reach >= s.reach => Some(h),
+            (_, Some(s)) => Some(s),
+            (h, None) => h,
         };
-        self.held.map_or(0.0, |(reach, _)| reach)
+        self.held
     }
 }
 
@@ -147,7 +181,7 @@ impl ClearanceTracker {
     /// left, in the rows' frame.
     #[inline]
     pub fn offer(&mut self, x: f32, y: f32) {
-        if !self.config.enabled || !(x > 0.0 && x < self.config.look_ahead) {
+        if !(self.config.enabled && x > 0.0 && x < self.config.look_ahead) {
             return;
         }
         let m = self.config.row_margin;
@@ -157,25 +191,30 @@ impl ClearanceTracker {
         let inward = from_left.min(from_right);
         if inward > m {
             if let Some(s) = self.sides.get_mut(side) {
-                s.offer(inward);
+                s.offer(x, inward);
             }
         }
     }
 
     /// Ends the scan taken at `now`.
     pub fn finish(&mut self, now: Instant) {
-        let hold = self.config.hold;
+        let c = self.config;
         let [l, r] = &mut self.sides;
-        let left_inset = l.finish(now, hold);
-        let right_inset = r.finish(now, hold);
-        self.corridor = if left_inset <= 0.0 && right_inset <= 0.0 {
-            None
-        } else {
-            Some(Corridor {
+        let left = l.finish(now, c.hold, c.min_extent);
+        let right = r.finish(now, c.hold, c.min_extent);
+        let lane = self.d_left + self.d_right;
+        let corridor = |left: Option<Held>, right: Option<Held>| {
+            let left_inset = left.map_or(0.0, |h| h.reach);
+            let right_inset = right.map_or(0.0, |h| h.reach);
+            Corridor {
                 left_inset,
                 right_inset,
-                width: self.d_left + self.d_right - left_inset - right_inset,
-            })
+                width: lane - left_inset - right_inset,
+            }
+        };
+        self.corridor = match (left, right) {
+            (None, None) => None,
+            _ => Some(corridor(left, right)),
         };
     }
 
@@ -252,17 +291,28 @@ mod tests {
     }
 
     #[test]
-    fn a_single_return_or_a_corridor_too_narrow_is_ignored() {
+    fn a_single_return_a_weed_or_a_corridor_too_narrow_is_ignored() {
         let mut t = tracker();
         t.begin(0.38, 0.38);
         t.offer(0.5, 0.1);
         t.finish(Instant::from_millis(0));
         assert_eq!(t.corridor(), None);
+        // A weed: several returns, but within 5 cm along the rows.
         t.begin(0.38, 0.38);
-        for y in [0.05, 0.06, -0.1, -0.11] {
-            t.offer(0.5, y);
+        for (x, y) in [(0.50, 0.10), (0.52, 0.09), (0.55, 0.11)] {
+            t.offer(x, y);
         }
         t.finish(Instant::from_millis(25));
+        assert_eq!(t.corridor(), None);
+        // Long obstacles on both sides, reaching 0.33 m and 0.28 m into a
+        // 0.76 m lane, leave 0.15 m: too narrow for the body, so clutter.
+        t.reset();
+        t.begin(0.38, 0.38);
+        for x in [0.3, 0.5, 0.7] {
+            t.offer(x, 0.05);
+            t.offer(x, -0.1);
+        }
+        t.finish(Instant::from_millis(50));
         assert_eq!(t.corridor(), None);
     }
 

@@ -36,7 +36,7 @@
 //! Memory is fixed: a beam table and the kept points of one scan (`13 · N`
 //! bytes besides the table), no allocation.
 
-use nalgebra::{Matrix4, Vector4};
+use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
 
 use super::clearance::{ClearanceConfig, ClearanceTracker, Corridor};
 use super::{RowFinder, RowMeasurement, SideFit, SideVerdict};
@@ -151,6 +151,10 @@ pub struct ParallelFinderConfig {
     pub stalk_radius: f32,
 }
 
+/// Scans after a reset during which the rows are searched for a second time
+/// when the first fit's heading is far from the prediction.
+const REFINE_SCANS: u16 = 10;
+
 /// Bins of the along-row occupancy used to find alleys.
 const X_BINS: usize = 32;
 /// Width of a bin of the residual histogram that starts the fit, metres.
@@ -194,7 +198,7 @@ impl ParallelFinderConfig {
             object_max: 0.6,
             object_link: 0.06,
             object_weighting: true,
-            refine_heading: 0.5f32.to_radians(),
+            refine_heading: 1.0f32.to_radians(),
             stalk_radius: 0.012,
         }
     }
@@ -264,6 +268,8 @@ pub struct ParallelRowFinder<const N: usize> {
     curvature: f32,
     /// Scans since each side (left, right) was last accepted.
     misses: [u32; 2],
+    /// Scans since the last reset (saturating).
+    scans: u16,
     /// The search gate of the points gathered, metres.
     used_gate: f32,
     /// The search gate of each side (left, right), metres.
@@ -338,7 +344,14 @@ impl Object {
 /// Distance between two points, metres.
 #[inline]
 fn distance(a: (f32, f32), b: (f32, f32)) -> f32 {
-    libm::hypotf(a.0 - b.0, a.1 - b.1)
+    libm::sqrtf(squared_distance(a, b))
+}
+
+/// Squared distance between two points, m² (no root in the per-beam loop).
+#[inline]
+fn squared_distance(a: (f32, f32), b: (f32, f32)) -> f32 {
+    let (dx, dy) = (a.0 - b.0, a.1 - b.1);
+    dx * dx + dy * dy
 }
 
 /// Weights the kept points `start..end` of one object `extent` metres across,
@@ -350,19 +363,6 @@ fn weigh_object(ws: &mut [f32], start: usize, end: usize, extent: f32, c: &Paral
         for pw in ws.get_mut(start..end).unwrap_or(&mut []) {
             *pw = w;
         }
-    }
-}
-
-/// Tukey's biweight for residual `r` at scale `c`.
-#[inline]
-fn biweight(r: f32, c: f32) -> f32 {
-    let u = r / c;
-    let u2 = u * u;
-    if u2 < 1.0 {
-        let t = 1.0 - u2;
-        t * t
-    } else {
-        0.0
     }
 }
 
@@ -381,6 +381,7 @@ impl<const N: usize> ParallelRowFinder<N> {
             kept: 0,
             curvature: 0.0,
             misses: [0; 2],
+            scans: 0,
             used_gate: config.gate,
             side_gates: [config.gate; 2],
             clearance: ClearanceTracker::new(config.clearance)?,
@@ -429,6 +430,7 @@ impl<const N: usize> ParallelRowFinder<N> {
         let mut kept = 0usize;
         // The object being followed along the beams.
         let mut object: Option<Object> = None;
+        let link2 = c.object_link * c.object_link;
         for ((&r, &cb), &sb) in ranges.iter().zip(cos).zip(sin) {
             if !(r > r_min && r <= r_max) {
                 continue;
@@ -437,7 +439,7 @@ impl<const N: usize> ParallelRowFinder<N> {
             if c.object_weighting {
                 let here = (xr, yr);
                 object = match object {
-                    Some(o) if distance(o.last, here) <= c.object_link => {
+                    Some(o) if squared_distance(o.last, here) <= link2 => {
                         Some(Object { last: here, ..o })
                     }
                     Some(o) => {
@@ -604,6 +606,151 @@ impl<const N: usize> ParallelRowFinder<N> {
 
     /// The robust fit from the prior `p0 = [a_L, a_R, m, q]`; returns the
     /// parameters and the per-side statistics of the final weights.
+    /// Weight of a kept point `x` metres ahead, of object weight `ow`, with
+    /// residual `r`: Tukey's biweight at scale `1 / inv_scale` (metres).
+    #[inline]
+    fn point_weight(&self, x: f32, r: f32, ow: f32, inv_scale: f32) -> f32 {
+        let c = &self.config;
+        let mut w = ow;
+        if c.robust {
+            let u = r * inv_scale;
+            let u2 = u * u;
+            if u2 >= 1.0 {
+                return 0.0;
+            }
+            let t = 1.0 - u2;
+            w *= t * t;
+        }
+        if c.range_weighting {
+            w *= x;
+        }
+        w
+    }
+
+    /// One reweighted pass with the curvature term fitted: the normal
+    /// equations of `[a_L, a_R, m, q]` from eight weighted moments per row
+    /// (Σw, Σwx, Σwx², Σwx³, Σwx⁴, Σwy, Σwxy, Σwx²y; the regressors are
+    /// `[1, 0, x, x²]` on the left and `[0, -1, x, x²]` on the right).
+    fn curved_pass(
+        &self,
+        p: Vector4<f32>,
+        p0: Vector4<f32>,
+        ridge: &Vector4<f32>,
+        scale: f32,
+    ) -> Option<Vector4<f32>> {
+        let n = self.kept.min(N);
+        let xs = self.xs.get(..n).unwrap_or(&[]);
+        let ys = self.ys.get(..n).unwrap_or(&[]);
+        let sides = self.sides.get(..n).unwrap_or(&[]);
+        let ws = self.ws.get(..n).unwrap_or(&[]);
+        let inv_scale = 1.0 / scale;
+        let mut m = [[0.0f32; 8]; 2];
+        let (al, ar, slope, bend) = (p.x, p.y, p.z, p.w);
+        for (((&x, &y), &s), &ow) in xs.iter().zip(ys).zip(sides).zip(ws) {
+            let left = s == LEFT;
+            let x2 = x * x;
+            let offset = if left { al } else { -ar };
+            let r = y - (offset + slope * x + bend * x2);
+            let w = self.point_weight(x, r, ow, inv_scale);
+            if w <= 0.0 {
+                continue;
+            }
+            let Some(acc) = m.get_mut(usize::from(!left)) else {
+                continue;
+            };
+            let (wx, wx2, wy) = (w * x, w * x2, w * y);
+            acc[0] += w;
+            acc[1] += wx;
+            acc[2] += wx2;
+            acc[3] += wx2 * x;
+            acc[4] += wx2 * x2;
+            acc[5] += wy;
+            acc[6] += wy * x;
+            acc[7] += wy * x2;
+        }
+        let [l, r] = m;
+        let a = Matrix4::new(
+            l[0],
+            0.0,
+            l[1],
+            l[2], //
+            0.0,
+            r[0],
+            -r[1],
+            -r[2], //
+            l[1],
+            -r[1],
+            l[2] + r[2],
+            l[3] + r[3], //
+            l[2],
+            -r[2],
+            l[3] + r[3],
+            l[4] + r[4],
+        ) + Matrix4::from_diagonal(ridge);
+        let b = Vector4::new(l[5], -r[5], l[6] + r[6], l[7] + r[7]) + ridge.component_mul(&p0);
+        let next = a.cholesky()?.solve(&b);
+        next.iter().all(|v| v.is_finite()).then_some(next)
+    }
+
+    /// One reweighted pass with the curvature term held at `p.w` (the rows'
+    /// predicted bend): the normal equations of `[a_L, a_R, m]` from five
+    /// weighted moments per row of `y' = y - q x²` (Σw, Σwx, Σwx², Σwy',
+    /// Σwxy').
+    fn straight_pass(
+        &self,
+        p: Vector4<f32>,
+        p0: Vector4<f32>,
+        ridge: &Vector4<f32>,
+        scale: f32,
+    ) -> Option<Vector4<f32>> {
+        let n = self.kept.min(N);
+        let xs = self.xs.get(..n).unwrap_or(&[]);
+        let ys = self.ys.get(..n).unwrap_or(&[]);
+        let sides = self.sides.get(..n).unwrap_or(&[]);
+        let ws = self.ws.get(..n).unwrap_or(&[]);
+        let inv_scale = 1.0 / scale;
+        let mut m = [[0.0f32; 5]; 2];
+        let (al, ar, slope, bend) = (p.x, p.y, p.z, p.w);
+        for (((&x, &y), &s), &ow) in xs.iter().zip(ys).zip(sides).zip(ws) {
+            let left = s == LEFT;
+            let offset = if left { al } else { -ar };
+            let yb = y - bend * x * x;
+            let r = yb - (offset + slope * x);
+            let w = self.point_weight(x, r, ow, inv_scale);
+            if w <= 0.0 {
+                continue;
+            }
+            let Some(acc) = m.get_mut(usize::from(!left)) else {
+                continue;
+            };
+            let (wx, wy) = (w * x, w * yb);
+            acc[0] += w;
+            acc[1] += wx;
+            acc[2] += wx * x;
+            acc[3] += wy;
+            acc[4] += wy * x;
+        }
+        let [l, r] = m;
+        let d = Vector3::new(ridge.x, ridge.y, ridge.z);
+        let a = Matrix3::new(
+            l[0],
+            0.0,
+            l[1], //
+            0.0,
+            r[0],
+            -r[1], //
+            l[1],
+            -r[1],
+            l[2] + r[2],
+        ) + Matrix3::from_diagonal(&d);
+        let b = Vector3::new(l[3], -r[3], l[4] + r[4])
+            + d.component_mul(&Vector3::new(p0.x, p0.y, p0.z));
+        let next = a.cholesky()?.solve(&b);
+        next.iter()
+            .all(|v| v.is_finite())
+            .then(|| Vector4::new(next.x, next.y, next.z, p.w))
+    }
+
     fn fit(&self, p0: Vector4<f32>) -> (Vector4<f32>, [SideStats; 2]) {
         let c = &self.config;
         let gate = self.used_gate;
@@ -678,66 +825,13 @@ impl<const N: usize> ParallelRowFinder<N> {
             } else {
                 f32::INFINITY
             };
-            // Weighted moments per row: Σw, Σwx, Σwx², Σwx³, Σwx⁴, Σwy,
-            // Σwxy, Σwx²y. The normal equations of the four parameters are
-            // assembled from them (the regressors are [1, 0, x, x²] on the
-            // left and [0, -1, x, x²] on the right).
-            let mut m = [[0.0f32; 8]; 2];
-            let (al, ar, slope, bend) = (p.x, p.y, p.z, p.w);
-            for (((&x, &y), &s), &ow) in xs.iter().zip(ys).zip(sides).zip(ws) {
-                let left = s == LEFT;
-                let x2 = x * x;
-                let offset = if left { al } else { -ar };
-                let r = y - (offset + slope * x + bend * x2);
-                let mut w = ow * if c.robust { biweight(r, scale) } else { 1.0 };
-                if c.range_weighting {
-                    w *= x;
-                }
-                if w <= 0.0 {
-                    continue;
-                }
-                let Some(acc) = m.get_mut(usize::from(!left)) else {
-                    continue;
-                };
-                let (wx, wx2, wy) = (w * x, w * x2, w * y);
-                acc[0] += w;
-                acc[1] += wx;
-                acc[2] += wx2;
-                acc[3] += wx2 * x;
-                acc[4] += wx2 * x2;
-                acc[5] += wy;
-                acc[6] += wy * x;
-                acc[7] += wy * x2;
-            }
-            let [l, r] = m;
-            let a = Matrix4::new(
-                l[0],
-                0.0,
-                l[1],
-                l[2], //
-                0.0,
-                r[0],
-                -r[1],
-                -r[2], //
-                l[1],
-                -r[1],
-                l[2] + r[2],
-                l[3] + r[3], //
-                l[2],
-                -r[2],
-                l[3] + r[3],
-                l[4] + r[4],
-            ) + Matrix4::from_diagonal(&ridge);
-            let b = Vector4::new(l[5], -r[5], l[6] + r[6], l[7] + r[7]) + ridge.component_mul(&p0);
-            match a.cholesky() {
-                Some(ch) => {
-                    let next = ch.solve(&b);
-                    if next.iter().all(|v| v.is_finite()) {
-                        p = next;
-                    } else {
-                        break;
-                    }
-                }
+            let next = if c.fit_curvature {
+                self.curved_pass(p, p0, &ridge, scale)
+            } else {
+                self.straight_pass(p, p0, &ridge, scale)
+            };
+            match next {
+                Some(next) => p = next,
                 None => break,
             }
         }
@@ -847,10 +941,15 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
         };
         let first = accepted(&stats, &p, self);
         let mut heading = heading;
-        if first > 0 && libm::fabsf(libm::atanf(p.z)) > c.refine_heading {
-            // The rows lie well off the predicted heading (after a start or a
-            // reset, say): search again along the rows just found, so that
-            // the far points the first gate missed are fitted too.
+        // While tracking with both rows the prediction is good enough; a
+        // second search pays only while the rows are being found (a start,
+        // a reset, a new section, one row missing).
+        let finding = first < 2 || self.section || self.scans < REFINE_SCANS;
+        self.scans = self.scans.saturating_add(1);
+        if first > 0 && finding && libm::fabsf(libm::atanf(p.z)) > c.refine_heading {
+            // The rows lie well off the predicted heading: search again along
+            // the rows just found, so that the far points the first gate
+            // missed are fitted too.
             let norm = libm::sqrtf(1.0 + p.z * p.z);
             let again = wrap(heading - libm::atanf(p.z));
             let offsets = (p.x / norm, p.y / norm);
@@ -925,6 +1024,7 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
     fn reset(&mut self) {
         self.curvature = 0.0;
         self.misses = [0; 2];
+        self.scans = 0;
         self.kept = 0;
         self.clearance.reset();
         self.curvature_prior = None;
