@@ -52,6 +52,7 @@ pub mod field;
 pub mod follower;
 pub mod guidance;
 pub mod pid;
+pub mod pilot;
 pub mod pipeline;
 pub mod row_finder;
 pub mod scan;
@@ -73,6 +74,7 @@ pub use follower::{
 };
 pub use guidance::{Guidance, VectorFieldConfig, VectorFieldGuidance};
 pub use pid::{Controller, Pid, PidConfig};
+pub use pilot::{Pilot, PilotState, PilotStep};
 pub use pipeline::{PipelineEntry, PipelineName, UnknownPipeline};
 pub use row_finder::{
     AnyRowFinder, HistogramRowFinder, ParallelFinderConfig, ParallelRowFinder, RowFinder,

@@ -1,7 +1,8 @@
 //! # row-hal
 //!
 //! Device traits for a row-following robot, in the style of embedded-hal, and
-//! the [`Navigator`] that runs a [`row_core::Follower`] on any devices that
+//! the [`Navigator`] that runs a [`row_core::Follower`] (or any
+//! [`row_core::Pilot`], such as the field layer) on any devices that
 //! implement them and owns the safety rules.
 //!
 //! - [`Lidar`]: fills a [`row_core::Scan`] when one is ready (non-blocking).
@@ -58,8 +59,8 @@ pub use gyro::Gyro;
 pub use lidar::Lidar;
 pub use mixer::{SkidSteerMixer, WheelSpeeds};
 pub use navigator::{
-    Navigator, NavigatorConfig, NavigatorError, StopReason, Tick, MAX_SAMPLES_PER_POLL,
-    MOVING_SPEED,
+    Navigator, NavigatorConfig, NavigatorError, StopReason, Tick, DEFAULT_HEADLAND_TIMEOUT_US,
+    MAX_SAMPLES_PER_POLL, MOVING_SPEED,
 };
 pub use odometry::WheelOdometry;
 pub use ppm::{PpmError, PpmMapping, PpmSettings};

@@ -1,21 +1,31 @@
-//! The Navigator: runs the Follower on devices and owns the safety rules.
+//! The Navigator: runs a pilot (a [`Follower`], or the field layer around
+//! one) on devices and owns the safety rules.
 //!
-//! Rules, checked on every [`Navigator::poll`]:
+//! Rules, checked on every [`Navigator::poll`], in every state of the pilot
+//! (in a row, mid-turn in the headland, entering a lane):
 //! - no scan yet, or the newest *new* scan older than `scan_timeout` → neutral.
 //!   A scan is new only if the sensor's own time stamp moved on and its ranges
 //!   are not frozen (see [`crate::freshness`]); a repeated scan is neither
 //!   given to the follower nor counts as fresh, so a frozen LiDAR stops the
 //!   robot like a silent one;
 //! - a gyro or encoder that is present but silent for `motion_timeout` → neutral;
-//! - no scan with a valid row for `row_loss_timeout` → neutral;
+//! - while the pilot follows rows: no scan with a valid row for
+//!   `row_loss_timeout` → neutral. Off the rows (a headland turn) that rule
+//!   is waived and the turn's own bounds hold instead: the headland left
+//!   within `headland_timeout`, or neutral until [`Navigator::reset`]; a
+//!   pilot that gives a turn up itself ([`PilotState::TurnFailed`]) →
+//!   neutral;
+//! - the pilot at the end of the rows ([`PilotState::EndOfRow`]) → neutral;
 //! - any device error → neutral, reported in the [`Tick`];
 //! - a non-finite command → neutral.
 //!
-//! Motion is commanded only from the newest scan's step while every rule
-//! holds, so after a stop the robot moves again only once fresh, valid data
-//! have arrived.
+//! Motion is commanded only from the pilot's newest command (its newest
+//! scan's step, or in the headland its newest motion sample) while every
+//! rule holds, so after a stop the robot moves again only once fresh, valid
+//! data have arrived.
 
-use row_core::{DriveCommand, Follower, Instant, Scan, Step};
+use row_core::field::FieldEvent;
+use row_core::{DriveCommand, Follower, Instant, Pilot, PilotState, Scan, Step};
 
 use crate::drive::Drive;
 use crate::error::{Error, ErrorKind};
@@ -31,6 +41,10 @@ pub const MAX_SAMPLES_PER_POLL: usize = 32;
 /// Below this forward speed (m/s, by odometry or command) the robot counts as
 /// standing for the frozen-ranges check.
 pub const MOVING_SPEED: f32 = 0.05;
+
+/// Default headland bound, microseconds: a turn at walking pace takes 10 to
+/// 20 s; a minute leaves room for a slow one and still stops a lost one.
+pub const DEFAULT_HEADLAND_TIMEOUT_US: u64 = 60_000_000;
 
 /// Timeouts and freshness rules of the safety checks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -49,6 +63,10 @@ pub struct NavigatorConfig {
     /// is expected to drive through (the paper's longest was 2 m ≈ 2.9 s at
     /// 0.7 m/s).
     pub row_loss_timeout_us: u64,
+    /// Longest stay in the headland, from leaving the rows to following the
+    /// next lane's, microseconds: past it the turn counts as lost → stop
+    /// until reset.
+    pub headland_timeout_us: u64,
 }
 
 impl NavigatorConfig {
@@ -72,6 +90,7 @@ impl NavigatorConfig {
             scan_timeout_us,
             motion_timeout_us: 100_000,
             row_loss_timeout_us: 4_000_000,
+            headland_timeout_us: DEFAULT_HEADLAND_TIMEOUT_US,
         }
     }
 }
@@ -103,6 +122,12 @@ pub enum StopReason {
     InvalidCommand,
     /// A device reported an error this tick.
     DeviceError(ErrorKind),
+    /// The pilot is at the end of the rows: nothing left to drive.
+    EndOfRow,
+    /// The pilot gave a headland turn up.
+    TurnFailed,
+    /// The robot stayed in the headland longer than the headland timeout.
+    TurnTimeout,
 }
 
 impl core::fmt::Display for StopReason {
@@ -124,6 +149,9 @@ impl core::fmt::Display for StopReason {
             StopReason::RowsLost => f.write_str("rows lost"),
             StopReason::InvalidCommand => f.write_str("invalid command"),
             StopReason::DeviceError(k) => write!(f, "{k}"),
+            StopReason::EndOfRow => f.write_str("end of row"),
+            StopReason::TurnFailed => f.write_str("the headland turn failed"),
+            StopReason::TurnTimeout => f.write_str("the headland turn took too long"),
         }
     }
 }
@@ -164,11 +192,19 @@ pub struct Tick {
     pub step: Option<Step>,
     /// The first device error of this poll, if any.
     pub error: Option<NavigatorError>,
+    /// True if the pilot processed a new scan this poll (in the headland the
+    /// follower may not have: then `step` is `None`).
+    pub scanned: bool,
+    /// What the pilot is doing after this poll.
+    pub state: PilotState,
+    /// What the field layer noticed at this poll's scan, if anything.
+    pub event: Option<FieldEvent>,
 }
 
-/// Runs a [`Follower`] on a LiDAR, a gyro, wheel odometry and a drive.
-pub struct Navigator<L, G, O, D, const N: usize = { row_core::UST10LX_BEAMS }> {
-    follower: Follower<N>,
+/// Runs a [`Pilot`] (by default a [`Follower`]) on a LiDAR, a gyro, wheel
+/// odometry and a drive.
+pub struct Navigator<L, G, O, D, const N: usize = { row_core::UST10LX_BEAMS }, P = Follower<N>> {
+    pilot: P,
     lidar: L,
     gyro: G,
     odometry: O,
@@ -186,6 +222,10 @@ pub struct Navigator<L, G, O, D, const N: usize = { row_core::UST10LX_BEAMS }> {
     last_odometry: Option<Instant>,
     last_rows: Option<Instant>,
     started: Option<Instant>,
+    /// When the pilot left the rows, while it is in the headland.
+    headland_since: Option<Instant>,
+    /// The headland timeout passed; cleared by a reset.
+    turn_timed_out: bool,
 }
 
 fn older_than(now: Instant, then: Option<Instant>, timeout_us: u64) -> bool {
@@ -196,17 +236,19 @@ fn older_than(now: Instant, then: Option<Instant>, timeout_us: u64) -> bool {
     }
 }
 
-impl<L, G, O, D, const N: usize> Navigator<L, G, O, D, N>
+impl<L, G, O, D, const N: usize, P> Navigator<L, G, O, D, N, P>
 where
     L: Lidar<N>,
     G: Gyro,
     O: WheelOdometry,
     D: Drive,
+    P: Pilot<N>,
 {
-    /// A navigator. Nothing is commanded until [`start`](Self::start) or the
-    /// first [`poll`](Self::poll), which both begin with neutral.
+    /// A navigator running `pilot` (a [`Follower`], or a field layer). Nothing
+    /// is commanded until [`start`](Self::start) or the first
+    /// [`poll`](Self::poll), which both begin with neutral.
     pub fn new(
-        follower: Follower<N>,
+        pilot: P,
         lidar: L,
         gyro: G,
         odometry: O,
@@ -214,7 +256,7 @@ where
         config: NavigatorConfig,
     ) -> Self {
         Navigator {
-            follower,
+            pilot,
             lidar,
             gyro,
             odometry,
@@ -230,6 +272,8 @@ where
             last_odometry: None,
             last_rows: None,
             started: None,
+            headland_since: None,
+            turn_timed_out: false,
         }
     }
 
@@ -247,11 +291,13 @@ where
             .map_err(|e| NavigatorError::Drive(e.kind()))
     }
 
-    /// Restarts the follower and forgets all data, as after an intervention; the
+    /// Restarts the pilot and forgets all data, as after an intervention; the
     /// robot stays in neutral until fresh data arrive. The sensor's clock is
     /// not forgotten: a frozen LiDAR stays frozen across a reset.
     pub fn reset(&mut self, now: Instant) -> Result<(), NavigatorError> {
-        self.follower.reset();
+        self.pilot.reset();
+        self.headland_since = None;
+        self.turn_timed_out = false;
         self.rejected = None;
         self.last_scan = None;
         self.last_gyro = None;
@@ -274,8 +320,11 @@ where
         for _ in 0..MAX_SAMPLES_PER_POLL {
             match self.gyro.poll_yaw_rate() {
                 Ok(Some(s)) => {
-                    if self.follower.on_yaw_rate(s.stamp, s.value).is_ok() {
+                    if let Ok(command) = self.pilot.on_yaw_rate(s.stamp, s.value) {
                         self.last_gyro = Some(s.stamp);
+                        if let Some(c) = command {
+                            self.command = c;
+                        }
                     }
                 }
                 Ok(None) => break,
@@ -288,9 +337,12 @@ where
         for _ in 0..MAX_SAMPLES_PER_POLL {
             match self.odometry.poll_speed() {
                 Ok(Some(s)) => {
-                    if self.follower.on_speed(s.stamp, s.value).is_ok() {
+                    if let Ok(command) = self.pilot.on_speed(s.stamp, s.value) {
                         self.last_odometry = Some(s.stamp);
                         self.speed = s.value;
+                        if let Some(c) = command {
+                            self.command = c;
+                        }
                     }
                 }
                 Ok(None) => break,
@@ -301,6 +353,8 @@ where
             }
         }
         let mut step = None;
+        let mut scanned = false;
+        let mut event = None;
         let moving = if self.odometry.is_present() {
             self.speed.abs() > MOVING_SPEED
         } else {
@@ -311,14 +365,18 @@ where
                 Err(why) => self.rejected = Some(why),
                 Ok(()) => {
                     self.rejected = None;
-                    if let Ok(s) = self.follower.on_scan(&self.scan) {
+                    if let Ok(p) = self.pilot.on_scan(&self.scan) {
                         self.last_scan = Some(self.scan.stamp);
-                        let m = &s.report.measurement;
-                        if m.valid_left || m.valid_right {
-                            self.last_rows = Some(self.scan.stamp);
+                        if let Some(s) = &p.step {
+                            let m = &s.report.measurement;
+                            if m.valid_left || m.valid_right {
+                                self.last_rows = Some(self.scan.stamp);
+                            }
                         }
-                        self.command = s.command;
-                        step = Some(s);
+                        self.command = p.command;
+                        step = p.step;
+                        event = p.event;
+                        scanned = true;
                     }
                 }
             },
@@ -329,6 +387,20 @@ where
         }
 
         let c = self.config;
+        let state = self.pilot.state();
+        if state.needs_rows() {
+            self.headland_since = None;
+        } else {
+            // Off the rows none can be lost: the row clock starts again when
+            // the pilot follows rows again.
+            self.last_rows = Some(now);
+            if state.in_headland() {
+                let since = *self.headland_since.get_or_insert(now);
+                if older_than(now, Some(since), c.headland_timeout_us) {
+                    self.turn_timed_out = true;
+                }
+            }
+        }
         let rows_since = self.last_rows.or(self.started);
         let stopped = if let Some(e) = error {
             Some(StopReason::DeviceError(e.kind()))
@@ -345,6 +417,12 @@ where
             && older_than(now, self.last_odometry, c.motion_timeout_us)
         {
             Some(StopReason::StaleOdometry)
+        } else if state == PilotState::EndOfRow {
+            Some(StopReason::EndOfRow)
+        } else if state == PilotState::TurnFailed {
+            Some(StopReason::TurnFailed)
+        } else if self.turn_timed_out {
+            Some(StopReason::TurnTimeout)
         } else if older_than(now, rows_since, c.row_loss_timeout_us) {
             Some(StopReason::RowsLost)
         } else if !(self.command.speed.is_finite() && self.command.yaw_rate.is_finite()) {
@@ -378,12 +456,22 @@ where
             stopped,
             step,
             error,
+            scanned,
+            state,
+            event,
         }
     }
 
-    /// The follower.
-    pub fn follower(&self) -> &Follower<N> {
-        &self.follower
+    /// The pilot.
+    pub fn pilot(&self) -> &P {
+        &self.pilot
+    }
+
+    /// The pilot, to change (an operator putting the robot into another
+    /// lane, say). Call [`reset`](Self::reset) afterwards if the robot was
+    /// moved.
+    pub fn pilot_mut(&mut self) -> &mut P {
+        &mut self.pilot
     }
 
     /// The LiDAR.
@@ -409,6 +497,13 @@ where
     /// The devices back.
     pub fn release(self) -> (L, G, O, D) {
         (self.lidar, self.gyro, self.odometry, self.drive)
+    }
+}
+
+impl<L, G, O, D, const N: usize> Navigator<L, G, O, D, N, Follower<N>> {
+    /// The follower.
+    pub fn follower(&self) -> &Follower<N> {
+        &self.pilot
     }
 }
 

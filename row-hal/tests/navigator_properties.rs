@@ -220,6 +220,7 @@ fn config() -> impl Strategy<Value = NavigatorConfig> {
                     scan_timeout_us,
                     motion_timeout_us,
                     row_loss_timeout_us,
+                    headland_timeout_us: row_hal::DEFAULT_HEADLAND_TIMEOUT_US,
                 }
             }
         ),

@@ -601,7 +601,12 @@ fn resolve_timeouts(
         Some(s) => seconds_us("timeouts.row_loss", s, 60.0)?,
         None => scaled.row_loss_timeout_us,
     };
+    let headland_timeout_us = match t.headland {
+        Some(s) => seconds_us("timeouts.headland", s, 600.0)?,
+        None => scaled.headland_timeout_us,
+    };
     Ok(NavigatorConfig {
+        headland_timeout_us,
         scan_timeout_us,
         scan_period_us: scaled.scan_period_us,
         identical_scans_limit: scaled.identical_scans_limit,

@@ -238,4 +238,6 @@ pub struct RawTimeouts {
     pub motion: Option<f32>,
     /// No valid row this long → stop.
     pub row_loss: Option<f32>,
+    /// In the headland (a field turn) this long → stop until restarted.
+    pub headland: Option<f32>,
 }

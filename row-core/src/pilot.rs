@@ -1,0 +1,230 @@
+//! The seam between a driver and the loop that runs it on devices.
+//!
+//! A [`Pilot`] takes scans, wheel-speed samples and yaw-rate samples, each
+//! with its time stamp, and gives drive commands. It also says what it is
+//! doing ([`PilotState`]), so that the loop around it can apply the rules
+//! that fit: a row-loss rule only while rows are followed, a time bound on a
+//! headland turn, a stop at the end of the field.
+//!
+//! [`Follower`] is a pilot that always follows a row; the field layer's
+//! [`FieldFollower`] is one that also turns in the headland.
+
+use crate::estimator::Estimator;
+use crate::field::{FieldEvent, FieldFollower, FieldState, TurnStep};
+use crate::follower::{DriveCommand, Follower, InputError, Step};
+use crate::guidance::Guidance;
+use crate::pid::Controller;
+use crate::row_finder::RowFinder;
+use crate::scan::Scan;
+use crate::time::Instant;
+
+/// What a pilot is doing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PilotState {
+    /// Following the rows of a lane: the `lane`-th of `lanes` (both counted
+    /// from 1; 0 when not counted, as for a follower alone).
+    InRow {
+        /// The lane being driven, counted from 1 (0: not counted).
+        lane: u16,
+        /// Lanes to drive in all (0: not known).
+        lanes: u16,
+    },
+    /// In the headland, off the rows: driving out past the row end, turning,
+    /// or driving into the next lane.
+    Headland {
+        /// The turn being made (`None`: the last lane, on to its row end).
+        turn: Option<TurnStep>,
+        /// The field layer's phase.
+        phase: FieldState,
+    },
+    /// Stopped at the end of the rows: nothing left to drive.
+    EndOfRow,
+    /// Stopped: a headland turn took longer than its own bound.
+    TurnFailed,
+}
+
+impl PilotState {
+    /// True while rows are followed: only then can rows be lost.
+    pub fn needs_rows(self) -> bool {
+        matches!(self, PilotState::InRow { .. })
+    }
+
+    /// True in the headland.
+    pub fn in_headland(self) -> bool {
+        matches!(self, PilotState::Headland { .. })
+    }
+}
+
+impl core::fmt::Display for PilotState {
+    /// `in row`, `in row 3/10`, `turning 2L (across)`, `to the row end`,
+    /// `end of row`, `turn failed`.
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            PilotState::InRow { lane: 0, .. } => f.write_str("in row"),
+            PilotState::InRow { lane, lanes: 0 } => write!(f, "in row {lane}"),
+            PilotState::InRow { lane, lanes } => write!(f, "in row {lane}/{lanes}"),
+            PilotState::Headland {
+                turn: Some(t),
+                phase,
+            } => {
+                let side = match t.side {
+                    crate::field::TurnSide::Left => 'L',
+                    crate::field::TurnSide::Right => 'R',
+                };
+                write!(f, "turning {}{side} ({})", t.lanes, phase.as_str())
+            }
+            PilotState::Headland { turn: None, .. } => f.write_str("to the row end"),
+            PilotState::EndOfRow => f.write_str("end of row"),
+            PilotState::TurnFailed => f.write_str("turn failed"),
+        }
+    }
+}
+
+/// What a pilot made of one scan.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PilotStep {
+    /// The command to send to the motors.
+    pub command: DriveCommand,
+    /// The row follower's step, when it processed this scan.
+    pub step: Option<Step>,
+    /// Something the field layer noticed at this scan.
+    pub event: Option<FieldEvent>,
+}
+
+/// Scans and motion samples in, drive commands out (see the module docs).
+///
+/// Every method takes its time stamp with the input (microseconds of
+/// [`Instant`]); none reads a clock, allocates or panics.
+pub trait Pilot<const N: usize> {
+    /// A wheel-odometry sample: forward speed in m/s at `now`. `Some` is a
+    /// new command to send now (a pilot steering on odometry), `None` keeps
+    /// the last one.
+    fn on_speed(&mut self, now: Instant, speed: f32) -> Result<Option<DriveCommand>, InputError>;
+
+    /// A gyro sample: yaw rate in rad/s (positive left) at `now`. `Some` is a
+    /// new command to send now, `None` keeps the last one.
+    fn on_yaw_rate(
+        &mut self,
+        now: Instant,
+        yaw_rate: f32,
+    ) -> Result<Option<DriveCommand>, InputError>;
+
+    /// One scan. A scan not newer than the previous one is refused.
+    fn on_scan(&mut self, scan: &Scan<N>) -> Result<PilotStep, InputError>;
+
+    /// Restarts as after an intervention: the robot is in a row again.
+    fn reset(&mut self);
+
+    /// What the pilot is doing now.
+    fn state(&self) -> PilotState;
+}
+
+impl<const N: usize, F, E, G, C> Pilot<N> for Follower<N, F, E, G, C>
+where
+    F: RowFinder<N>,
+    E: Estimator,
+    G: Guidance,
+    C: Controller,
+{
+    fn on_speed(&mut self, now: Instant, speed: f32) -> Result<Option<DriveCommand>, InputError> {
+        Follower::on_speed(self, now, speed).map(|()| None)
+    }
+
+    fn on_yaw_rate(
+        &mut self,
+        now: Instant,
+        yaw_rate: f32,
+    ) -> Result<Option<DriveCommand>, InputError> {
+        Follower::on_yaw_rate(self, now, yaw_rate).map(|()| None)
+    }
+
+    fn on_scan(&mut self, scan: &Scan<N>) -> Result<PilotStep, InputError> {
+        Follower::on_scan(self, scan).map(|s| PilotStep {
+            command: s.command,
+            step: Some(s),
+            event: None,
+        })
+    }
+
+    fn reset(&mut self) {
+        Follower::reset(self);
+    }
+
+    fn state(&self) -> PilotState {
+        PilotState::InRow { lane: 0, lanes: 0 }
+    }
+}
+
+impl<const N: usize, F, E, G, C> Pilot<N> for FieldFollower<N, F, E, G, C>
+where
+    F: RowFinder<N>,
+    E: Estimator,
+    G: Guidance,
+    C: Controller,
+{
+    fn on_speed(&mut self, now: Instant, speed: f32) -> Result<Option<DriveCommand>, InputError> {
+        FieldFollower::on_speed(self, now, speed).map(Some)
+    }
+
+    fn on_yaw_rate(
+        &mut self,
+        now: Instant,
+        yaw_rate: f32,
+    ) -> Result<Option<DriveCommand>, InputError> {
+        FieldFollower::on_yaw_rate(self, now, yaw_rate).map(Some)
+    }
+
+    fn on_scan(&mut self, scan: &Scan<N>) -> Result<PilotStep, InputError> {
+        FieldFollower::on_scan(self, scan).map(|s| PilotStep {
+            command: s.command,
+            step: s.step,
+            event: s.event,
+        })
+    }
+
+    fn reset(&mut self) {
+        FieldFollower::reset(self);
+    }
+
+    fn state(&self) -> PilotState {
+        let lanes = self.planned_lanes();
+        match self.state() {
+            FieldState::InRow => PilotState::InRow {
+                lane: self.lanes_done().saturating_add(1),
+                lanes,
+            },
+            FieldState::Done => PilotState::EndOfRow,
+            FieldState::Failed => PilotState::TurnFailed,
+            phase => {
+                // The lane just left is counted as done: its turn follows it.
+                let done = usize::from(self.lanes_done().saturating_sub(1));
+                let all = usize::from(self.config().lanes);
+                let turn = self
+                    .plan()
+                    .and_then(|_| self.config().pattern.turn_after(done, all));
+                PilotState::Headland { turn, phase }
+            }
+        }
+    }
+}
+
+impl<const N: usize, F, E, G, C> FieldFollower<N, F, E, G, C>
+where
+    F: RowFinder<N>,
+    E: Estimator,
+    G: Guidance,
+    C: Controller,
+{
+    /// Lanes the field layer will drive in all, the first included.
+    pub fn planned_lanes(&self) -> u16 {
+        let c = self.config();
+        if c.lanes > 0 {
+            c.lanes
+        } else if c.pattern.is_serpentine() {
+            // A serpentine without a count never turns.
+            1
+        } else {
+            u16::try_from(c.pattern.steps().len().saturating_add(1)).unwrap_or(u16::MAX)
+        }
+    }
+}
