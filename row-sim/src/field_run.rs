@@ -1,12 +1,9 @@
 //! A whole field: several lanes side by side with headlands, driven by
-//! row-core's field layer ([`FieldFollower`]) around the named pipeline.
-//!
-//! The field layer turns scans and motion samples into commands in every
-//! state (rows, headland turn, entry), so this loop reads the simulated
-//! devices and sends the command to the drive itself, in the same order as
-//! the navigator does (motion first, then the scan). The simulated devices
-//! never go silent, so the navigator's staleness rules would not act here;
-//! its row-loss rule would stop every headland turn.
+//! row-core's field layer ([`FieldFollower`]) around the named pipeline,
+//! run by row-hal's Navigator on the simulated devices exactly as a single
+//! lane is (and as on the robot): its safety rules hold in every field
+//! state, the row-loss rule only while rows are followed, the headland
+//! bound while turning.
 //!
 //! Scoring, lane by lane (lane `k` lies `k` lanes to the left of the first,
 //! driven in the first lane's direction when `k`'s turn count is even):
@@ -22,10 +19,8 @@
 //! - the run ends when the field layer stops at the end of the last lane.
 
 use row_core::field::FieldEvent;
-use row_core::{
-    DriveCommand, FieldConfig, FieldFollower, FieldState, Instant, Scan, UST10LX_BEAMS,
-};
-use row_hal::{Drive, Gyro, Lidar, WheelOdometry};
+use row_core::{DriveCommand, FieldConfig, FieldFollower, FieldState, Instant, UST10LX_BEAMS};
+use row_hal::{Navigator, NavigatorConfig, StopReason};
 
 use rand_distr::{Distribution, Normal};
 
@@ -210,8 +205,22 @@ fn outside_headland(field: &Field, robot: &Robot, hint: f32) -> bool {
         })
 }
 
-/// [`run_field`], calling `hooks` for scans, motion samples, the truth and
-/// interventions (the navigator's ticks do not exist here).
+/// The navigator of a field run on the simulated devices.
+type FieldNavigator =
+    Navigator<SimLidar, SimGyro, SimOdometry, crate::robot::SimDrive, UST10LX_BEAMS, FieldFollower>;
+
+/// After the operator put the robot down: the devices forget what they had
+/// not delivered and the navigator restarts (the field layer keeps the lane
+/// it was given), in neutral until fresh data arrive.
+fn restart(nav: &mut FieldNavigator, now: Instant) {
+    nav.lidar_mut().clear();
+    nav.gyro_mut().clear();
+    nav.odometry_mut().clear();
+    let _ = nav.reset(now);
+}
+
+/// [`run_field`], calling `hooks` for scans, motion samples, navigator
+/// ticks, the truth and interventions.
 pub fn run_field_with(
     field: &Field,
     options: &RunOptions,
@@ -235,8 +244,8 @@ pub fn run_field_with(
         pattern,
         ..FieldConfig::default()
     };
-    let mut ff = FieldFollower::new(follower, config).map_err(SimError::Config)?;
-    let mut lidar = SimLidar::new(
+    let ff = FieldFollower::new(follower, config).map_err(SimError::Config)?;
+    let lidar = SimLidar::new(
         &spec.lidar,
         rate,
         spec.ground_hits_prob,
@@ -258,19 +267,24 @@ pub fn run_field_with(
     let mut lane = Lane { index: 0, dir: 1 };
     let start = layout.centre(0.0);
     let (cx, cy) = Robot::centre_for_lidar(start.x, start.y, start.theta);
-    let (mut robot, mut drive) = Robot::new(params, cx, cy, start.theta);
+    let (mut robot, drive) = Robot::new(params, cx, cy, start.theta);
     let bias = Normal::new(0.0f32, 0.003).map_or(0.0, |n| n.sample(&mut physics_rng));
-    let mut gyro = SimGyro::new(bias, 0.01, stream(seed, name, 4));
-    let mut odometry = SimOdometry::default();
+    let gyro = SimGyro::new(bias, 0.01, stream(seed, name, 4));
+    let mut nav = Navigator::new(
+        ff,
+        lidar,
+        gyro,
+        SimOdometry::default(),
+        drive,
+        NavigatorConfig::for_scan_rate(rate),
+    );
     let scan_period = period_us(rate);
-    let _ = drive.neutral();
+    let mut last_command: Option<DriveCommand> = None;
 
     let mut interventions = Interventions::default();
     let mut events = Vec::new();
     let mut accuracy = Accuracy::default();
     let mut scans = 0u64;
-    let mut scan = Scan::<UST10LX_BEAMS>::default();
-    let mut command = DriveCommand::STOP;
     let mut turns = TurnCounts::default();
     let mut turn_seconds = Vec::new();
     let mut overshoot = Overshoot::default();
@@ -298,14 +312,14 @@ pub fn run_field_with(
         t_us += PHYSICS_STEP_US;
         let now = Instant::from_micros(t_us);
         let (wl, wr) = robot.step(dt, &mut physics_rng);
-        odometry.advance(wl, wr);
+        nav.odometry_mut().advance(wl, wr);
         if t_us >= next_gyro {
-            let sample = gyro.measure(now, robot.yaw_rate());
+            let sample = nav.gyro_mut().measure(now, robot.yaw_rate());
             hooks.on_yaw_rate(now, sample.value);
             next_gyro = t_us + GYRO_PERIOD_US;
         }
         if t_us >= next_odo {
-            let sample = odometry.measure(now);
+            let sample = nav.odometry_mut().measure(now);
             hooks.on_speed(now, sample.value);
             next_odo = t_us + ODOMETRY_PERIOD_US;
         }
@@ -326,43 +340,30 @@ pub fn run_field_with(
                     yaw: pose.yaw,
                 },
             );
-            lidar.capture(field.scan_scene(), pose, now);
-            hooks.on_scan(now, lidar.last_scan());
+            nav.lidar_mut().capture(field.scan_scene(), pose, now);
+            hooks.on_scan(now, nav.lidar_mut().last_scan());
             next_scan = t_us + scan_period;
         }
-        // Motion first, then the scan, as the navigator does.
-        if let Ok(Some(s)) = gyro.poll_yaw_rate() {
-            if let Ok(c) = ff.on_yaw_rate(s.stamp, s.value) {
-                command = c;
-            }
+        // Motion samples cannot take the field layer into or out of a row
+        // (only scans do), so the state before the poll is the state the
+        // scan found.
+        let state_before = nav.pilot().state();
+        let tick = nav.poll(now);
+        if tick.scanned || last_command != Some(tick.command) {
+            hooks.on_tick(now, &tick);
+            last_command = Some(tick.command);
         }
-        if let Ok(Some(s)) = odometry.poll_speed() {
-            if let Ok(c) = ff.on_speed(s.stamp, s.value) {
-                command = c;
-            }
+        let field_event = tick.event;
+        if let Some(s) = tick.step.filter(|_| state_before == FieldState::InRow) {
+            scans += 1;
+            let est = s.report.estimate.state;
+            accuracy.add(est.d_left, est.d_right, est.heading, &truth);
+            last_error = Some(EstimateError {
+                cte: est.cte() - truth.cte(),
+                heading: scoring::wrap(est.heading - truth.heading),
+            });
         }
-        let mut field_event = None;
-        let mut state_before = ff.state();
-        if let Ok(true) = lidar.poll_scan(&mut scan) {
-            state_before = ff.state();
-            if let Ok(step) = ff.on_scan(&scan) {
-                command = step.command;
-                field_event = step.event;
-                if let Some(s) = step.step.filter(|_| state_before == FieldState::InRow) {
-                    scans += 1;
-                    let est = s.report.estimate.state;
-                    accuracy.add(est.d_left, est.d_right, est.heading, &truth);
-                    last_error = Some(EstimateError {
-                        cte: est.cte() - truth.cte(),
-                        heading: scoring::wrap(est.heading - truth.heading),
-                    });
-                }
-            }
-        }
-        if !(command.speed.is_finite() && command.yaw_rate.is_finite()) {
-            command = DriveCommand::STOP;
-        }
-        let _ = drive.drive(command);
+        let ff = nav.pilot();
 
         // Autonomous distance along the lanes.
         if ff.state() == FieldState::InRow || state_before == FieldState::InRow {
@@ -418,6 +419,10 @@ pub fn run_field_with(
             }
             Some(FieldEvent::TurnFailed) => turn_trouble = Some(Trigger::Stalled),
             _ => {}
+        }
+        if tick.stopped == Some(StopReason::TurnTimeout) {
+            // The navigator's headland bound: the turn is lost.
+            turn_trouble = turn_trouble.or(Some(Trigger::Stalled));
         }
         if ff.state() == FieldState::Done {
             // Stopped at the end of the last lane.
@@ -476,18 +481,14 @@ pub fn run_field_with(
                 };
                 lane = target;
                 robot.place(x, y, yaw);
-                ff.reset_in_lane(target.index, target.dir);
+                nav.pilot_mut().reset_in_lane(target.index, target.dir);
                 hint_s = s;
                 body_hint = s;
                 last_progress = p;
                 segment_progress = p;
                 progress_mark = (t_us, p);
                 last_error = None;
-                lidar.clear();
-                gyro.clear();
-                odometry.clear();
-                let _ = drive.neutral();
-                command = DriveCommand::STOP;
+                restart(&mut nav, now);
             }
             continue;
         }
@@ -566,7 +567,7 @@ pub fn run_field_with(
                     // Nothing clear before the lane's end: the operator
                     // carries the robot to the start of the next lane.
                     turn_started = None;
-                    match ff.skip_lane() {
+                    match nav.pilot_mut().skip_lane() {
                         Some((index, dir)) => {
                             lane = Lane { index, dir };
                             let sp = span(index);
@@ -582,10 +583,9 @@ pub fn run_field_with(
                 break;
             };
             robot.place(x, y, yaw);
+            let ff = nav.pilot_mut();
             if ff.state() != FieldState::InRow || ff.lane() != lane.index {
                 ff.reset_in_lane(lane.index, lane.dir);
-            } else {
-                ff.reset();
             }
             hint_s = s;
             body_hint = s;
@@ -593,11 +593,7 @@ pub fn run_field_with(
             segment_progress = p;
             progress_mark = (t_us, p);
             last_error = None;
-            lidar.clear();
-            gyro.clear();
-            odometry.clear();
-            let _ = drive.neutral();
-            command = DriveCommand::STOP;
+            restart(&mut nav, now);
         }
     }
     let total = interventions.total;
