@@ -25,7 +25,7 @@ use std::rc::Rc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use row_core::{DriveCommand, Instant, Scan, UST10LX_BEAMS};
+use row_core::{DriveCommand, Instant, Pilot, Scan, UST10LX_BEAMS};
 use row_hal::{Drive, ErrorType, Gyro, Lidar, Navigator, PwmDrive, Tick, WheelOdometry};
 
 use crate::config::{self, DriveConfig};
@@ -236,8 +236,14 @@ fn info_line(now: Instant, stats: &Stats, seconds: f32, motors: Motors) -> Strin
         Motors::On => "",
         Motors::Off => " | motors off",
     };
+    // Whole-field mode adds where in the field the robot is.
+    let field = t
+        .state
+        .of_field()
+        .map(|f| format!(" | {f}"))
+        .unwrap_or_default();
     format!(
-        "{rate:.1} scans/s | {estimate} | {verb}v {:.2} m/s ω {:+.2} rad/s | {state}{tail}",
+        "{rate:.1} scans/s | {estimate} | {verb}v {:.2} m/s ω {:+.2} rad/s | {state}{tail}{field}",
         t.command.speed, t.command.yaw_rate
     )
 }
@@ -292,7 +298,10 @@ pub fn drive(cfg: &DriveConfig, stop: &AtomicBool, options: &DriveOptions) -> Re
     let follower = cfg
         .build_follower()
         .map_err(|e| CliError::BadInput(e.to_string()))?;
-    let mut live = match options.live {
+    let field = cfg
+        .build_field_follower()
+        .map_err(|e| CliError::BadInput(e.to_string()))?;
+    let live = match options.live {
         Some(addr) => {
             let view = LiveView::start(addr, cfg.follower.finder)
                 .map_err(|e| CliError::Runtime(e.to_string()))?;
@@ -311,8 +320,57 @@ pub fn drive(cfg: &DriveConfig, stop: &AtomicBool, options: &DriveOptions) -> Re
         inner: lidar,
         last: live.as_ref().map(|(_, last)| Rc::clone(last)),
     };
+    let devices = Devices {
+        lidar,
+        gyro,
+        encoders,
+        drive,
+    };
+    match field {
+        Some(field) => {
+            note(format_args!(
+                "field mode: {} lane(s), the field layer turns in the headland",
+                field.planned_lanes()
+            ));
+            drive_with(field, devices, cfg, stop, options, live)
+        }
+        None => drive_with(follower, devices, cfg, stop, options, live),
+    }
+}
+
+/// The opened devices, for [`drive_with`].
+struct Devices<L, G, O, D> {
+    lidar: L,
+    gyro: G,
+    encoders: O,
+    drive: GatedDrive<D>,
+}
+
+/// The drive loop with `pilot` (the follower, or the field layer around it)
+/// on `devices`, recording if asked.
+fn drive_with<P, L, G, O, D>(
+    pilot: P,
+    devices: Devices<L, G, O, D>,
+    cfg: &DriveConfig,
+    stop: &AtomicBool,
+    options: &DriveOptions,
+    mut live: Option<(LiveView, SharedScan)>,
+) -> Result<(), CliError>
+where
+    P: Pilot<UST10LX_BEAMS>,
+    L: Lidar<UST10LX_BEAMS>,
+    G: Gyro,
+    O: WheelOdometry + TakesCommand,
+    D: Drive,
+{
+    let Devices {
+        lidar,
+        gyro,
+        encoders,
+        drive,
+    } = devices;
     let Some(path) = options.record.as_deref() else {
-        let mut nav = Navigator::new(follower, lidar, gyro, encoders, drive, cfg.navigator);
+        let mut nav = Navigator::new(pilot, lidar, gyro, encoders, drive, cfg.navigator);
         let result = run_loop(&mut nav, cfg, stop, live.as_mut(), |_, _| {});
         report_live(live.as_ref(), cfg);
         return result;
@@ -334,7 +392,7 @@ pub fn drive(cfg: &DriveConfig, stop: &AtomicBool, options: &DriveOptions) -> Re
         .map_err(|e| CliError::Runtime(format!("cannot record to {}: {e}", path.display())))?;
     let shared: SharedRecorder<_> = Rc::new(RefCell::new(recorder));
     let mut nav = Navigator::new(
-        follower,
+        pilot,
         RecordingLidar::new(lidar, Rc::clone(&shared)),
         RecordingGyro::new(gyro, Rc::clone(&shared)),
         RecordingOdometry::new(encoders, Rc::clone(&shared)),
@@ -372,8 +430,8 @@ type SharedScan = Rc<RefCell<Box<Scan<UST10LX_BEAMS>>>>;
 
 /// Polls the navigator every millisecond until `stop`, with the info line and
 /// stop/resume messages; `after` sees every tick. Ends with neutral.
-fn run_loop<L, G, O, D>(
-    nav: &mut Navigator<L, G, O, GatedDrive<D>>,
+fn run_loop<L, G, O, D, P>(
+    nav: &mut Navigator<L, G, O, GatedDrive<D>, UST10LX_BEAMS, P>,
     cfg: &DriveConfig,
     stop: &AtomicBool,
     mut live: Option<&mut (LiveView, SharedScan)>,
@@ -384,6 +442,7 @@ where
     G: Gyro,
     O: WheelOdometry + TakesCommand,
     D: Drive,
+    P: Pilot<UST10LX_BEAMS>,
 {
     let motors = nav.drive_mut().motors();
     let clock = MonotonicClock;
@@ -423,7 +482,7 @@ where
                 motors_on: motors == Motors::On,
             });
         }
-        if tick.step.is_some() {
+        if tick.scanned {
             stats.scans += 1;
         }
         if tick.stopped != last_stop {
@@ -439,6 +498,7 @@ where
         } else if let Some(last) = stats.last.as_mut() {
             last.command = tick.command;
             last.stopped = tick.stopped;
+            last.state = tick.state;
         }
         if now >= next_info {
             let _ = info.line(info_line(now, &stats, interval_us as f32 * 1e-6, motors));

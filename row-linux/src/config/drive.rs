@@ -6,11 +6,12 @@ use std::net::{IpAddr, SocketAddr};
 use std::path::PathBuf;
 use std::time::Duration;
 
-use row_core::{Follower, FollowerConfig, PipelineName};
+use row_core::field::{RowEndConfig, TurnSide};
+use row_core::{FieldConfig, FieldFollower, Follower, FollowerConfig, PipelineName, TurnPattern};
 use row_hal::{NavigatorConfig, PpmMapping, PpmSettings, SkidSteerMixer};
 
 use super::error::{ConfigError, ConfigWarning};
-use super::schema::{Device, RawDriveConfig, RawEncoders, RawImu, RawMotors};
+use super::schema::{Device, RawDriveConfig, RawEncoders, RawField, RawImu, RawMotors};
 use crate::devices::bno055_gyro::{BiasConfig, Bno055Config};
 use crate::devices::hall_encoders::{HallEncoderConfig, TickConfig, TickEdge};
 use crate::devices::sysfs_pwm::{SysfsPwmConfig, SYSFS_PWM_ROOT};
@@ -65,6 +66,8 @@ pub struct DriveConfig {
     pub follower: FollowerConfig,
     /// The navigator's safety timeouts.
     pub navigator: NavigatorConfig,
+    /// Whole-field mode (`[field]`), or `None` to follow one lane.
+    pub field: Option<FieldConfig>,
     /// What the caller should tell the user.
     pub warnings: Vec<ConfigWarning>,
 }
@@ -74,6 +77,29 @@ impl DriveConfig {
     pub fn build_follower(&self) -> Result<Follower, ConfigError> {
         Follower::for_pipeline(self.pipeline, &self.follower)
             .map_err(|e| ConfigError::invalid(core_key(e.field), "is out of range"))
+    }
+
+    /// The field layer around the configured pipeline, when `[field]` is
+    /// given.
+    pub fn build_field_follower(&self) -> Result<Option<FieldFollower>, ConfigError> {
+        let Some(field) = self.field else {
+            return Ok(None);
+        };
+        let follower = self.build_follower()?;
+        FieldFollower::new(follower, field)
+            .map(Some)
+            .map_err(|e| ConfigError::invalid(field_key(e.field), "is out of range"))
+    }
+}
+
+/// The file's key for a row-core field-layer config field name.
+fn field_key(field: &str) -> String {
+    match field {
+        "lane_width" => "finder.lane_width".into(),
+        "near" | "far" | "band" | "bin" | "max_bins" | "open_travel" | "sector" | "max_blocked" => {
+            format!("field.row_end.{field}")
+        }
+        _ => format!("field.{field}"),
     }
 }
 
@@ -287,6 +313,14 @@ pub(crate) fn resolve(
     let follower = resolve_follower(&raw, box_half_width_given).map_err(|e| core_error(text, e))?;
     let navigator = resolve_timeouts(&raw, rate_hz, imu.as_ref(), encoders.as_ref())?;
 
+    let field = match &raw.field {
+        None => None,
+        Some(f) => Some(resolve_field(f, &follower)?),
+    };
+    if let (Some(_), Some(missing)) = (field, missing) {
+        warnings.push(ConfigWarning::FieldWithoutMotion { missing });
+    }
+
     if follower.speed > max_wheel_speed {
         return Err(ConfigError::invalid(
             "speed",
@@ -307,8 +341,91 @@ pub(crate) fn resolve(
         mixer,
         follower,
         navigator,
+        field,
         warnings,
     })
+}
+
+/// `[field]` over row-core's defaults, checked by row-core.
+fn resolve_field(f: &RawField, follower: &FollowerConfig) -> Result<FieldConfig, ConfigError> {
+    let d = FieldConfig::default();
+    let steps = f.pattern.as_deref().unwrap_or(&[]);
+    let mut pattern = TurnPattern::default();
+    for (i, text) in steps.iter().enumerate() {
+        let step = row_core::TurnStep::parse(text).map_err(|e| {
+            ConfigError::invalid(
+                format!("field.pattern[{i}]"),
+                format!(
+                    "is not a turn such as \"1L\" or \"2R\": {e} (got \"{}\")",
+                    excerpt(text)
+                ),
+            )
+        })?;
+        pattern
+            .push(step)
+            .map_err(|e| ConfigError::invalid("field.pattern", e.to_string()))?;
+    }
+    pattern.serpentine_first = match f.first_turn.as_deref().unwrap_or("left") {
+        "left" => TurnSide::Left,
+        "right" => TurnSide::Right,
+        other => {
+            return Err(ConfigError::invalid(
+                "field.first_turn",
+                format!("must be \"left\" or \"right\" (got \"{}\")", excerpt(other)),
+            ))
+        }
+    };
+    let lanes = f
+        .lanes
+        .unwrap_or(if pattern.is_serpentine() { d.lanes } else { 0 });
+    if pattern.is_serpentine() && lanes == 0 {
+        return Err(ConfigError::invalid(
+            "field.lanes",
+            "must be at least 1 for a serpentine (no field.pattern)",
+        ));
+    }
+    let r = f.row_end.clone().unwrap_or_default();
+    let rd = RowEndConfig::default();
+    #[allow(clippy::needless_update)]
+    let row_end = RowEndConfig {
+        near: r.near.unwrap_or(rd.near),
+        far: r.far.unwrap_or(rd.far),
+        band: r.band.unwrap_or(rd.band),
+        bin: r.bin.unwrap_or(rd.bin),
+        max_bins: r.max_bins.unwrap_or(rd.max_bins),
+        open_travel: r.open_travel.unwrap_or(rd.open_travel),
+        sector: r.sector.unwrap_or(rd.sector),
+        max_blocked: r.max_blocked.unwrap_or(rd.max_blocked),
+        ..rd
+    };
+    // Fields the file has no key for keep row-core's defaults.
+    #[allow(clippy::needless_update)]
+    let config = FieldConfig {
+        lane_width: follower.finder.nominal_lane_width,
+        headland: f.headland.unwrap_or(d.headland),
+        lanes,
+        pattern,
+        row_end,
+        turn_speed: f.turn_speed.unwrap_or(d.turn_speed),
+        max_turn_radius: f.max_turn_radius.unwrap_or(d.max_turn_radius),
+        max_yaw_rate: f.max_yaw_rate.unwrap_or(d.max_yaw_rate),
+        robot_length: f.robot_length.unwrap_or(d.robot_length),
+        robot_width: f.robot_width.unwrap_or(d.robot_width),
+        lidar_ahead: f.lidar_ahead.unwrap_or(d.lidar_ahead),
+        clearance: f.clearance.unwrap_or(d.clearance),
+        min_row_travel: f.min_row_travel.unwrap_or(d.min_row_travel),
+        entry_scans: f.entry_scans.unwrap_or(d.entry_scans),
+        entry_depth: f.entry_depth.unwrap_or(d.entry_depth),
+        phase_timeout: f.phase_timeout.unwrap_or(d.phase_timeout),
+        ..d
+    };
+    config.validate().map_err(|e| {
+        ConfigError::invalid(
+            field_key(e.field),
+            "is out of range or not finite".to_string(),
+        )
+    })?;
+    Ok(config)
 }
 
 fn resolve_motors(m: &RawMotors) -> Result<MotorsConfig, ConfigError> {

@@ -139,6 +139,14 @@ pub enum ConfigWarning {
         /// The missing device's key (`imu`, `encoders` or `imu and encoders`).
         missing: &'static str,
     },
+    /// `[field]` is given but a motion sensor is `none`: the field layer
+    /// measures the lane's length and steers its turns on wheel odometry and
+    /// the gyro, so without them it never finds a row end and only follows
+    /// the first lane.
+    FieldWithoutMotion {
+        /// The missing device's key (`imu`, `encoders` or `imu and encoders`).
+        missing: &'static str,
+    },
 }
 
 impl fmt::Display for ConfigWarning {
@@ -151,6 +159,10 @@ impl fmt::Display for ConfigWarning {
             } => write!(
                 f,
                 "{missing} set to \"none\": the {wanted} pipeline needs a gyro and wheel odometry, running {fallback} instead"
+            ),
+            ConfigWarning::FieldWithoutMotion { missing } => write!(
+                f,
+                "{missing} set to \"none\": [field] needs a gyro and wheel odometry to find the row ends and turn, so only the first lane is followed"
             ),
         }
     }

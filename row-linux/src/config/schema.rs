@@ -86,6 +86,70 @@ pub struct RawDriveConfig {
     /// Safety timeouts.
     #[serde(default)]
     pub timeouts: RawTimeouts,
+    /// Whole-field mode: without this table `drive` follows one lane.
+    pub field: Option<RawField>,
+}
+
+/// `[field]`: drive a whole field, lane after lane. Every key is optional;
+/// the defaults are row-core's `FieldConfig` defaults.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawField {
+    /// Lanes to drive in all, the first included (0: one per pattern step
+    /// plus one).
+    pub lanes: Option<u16>,
+    /// Turns after each lane (`"1L"`, `"2R"`); absent or empty: a serpentine.
+    pub pattern: Option<Vec<String>>,
+    /// Side of a serpentine's first turn: `left` or `right`.
+    pub first_turn: Option<String>,
+    /// Depth of the headland past the row ends, m.
+    pub headland: Option<f32>,
+    /// Forward speed in the headland, m/s.
+    pub turn_speed: Option<f32>,
+    /// Largest arc radius of a turn, m.
+    pub max_turn_radius: Option<f32>,
+    /// Largest yaw rate in the headland, rad/s.
+    pub max_yaw_rate: Option<f32>,
+    /// Robot length, m.
+    pub robot_length: Option<f32>,
+    /// Robot width, m.
+    pub robot_width: Option<f32>,
+    /// Body centre to LiDAR, forward, m.
+    pub lidar_ahead: Option<f32>,
+    /// Room kept from the row ends and the headland's edge, m.
+    pub clearance: Option<f32>,
+    /// Travel in a lane before its end may be found, m.
+    pub min_row_travel: Option<f32>,
+    /// Scans with both rows valid that hand a new lane to the follower.
+    pub entry_scans: Option<u32>,
+    /// The follower takes over at the latest this far into a lane, m.
+    pub entry_depth: Option<f32>,
+    /// Longest headland phase, s.
+    pub phase_timeout: Option<f32>,
+    /// End-of-row detection.
+    pub row_end: Option<RawRowEnd>,
+}
+
+/// `[field.row_end]`: where the end of the rows is looked for.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRowEnd {
+    /// Start of the box ahead of the LiDAR, m.
+    pub near: Option<f32>,
+    /// End of the box ahead of the LiDAR, m.
+    pub far: Option<f32>,
+    /// Half width of each band around its row line, m.
+    pub band: Option<f32>,
+    /// Bin length along the row, m.
+    pub bin: Option<f32>,
+    /// Planted bins a band may hold and still count as empty.
+    pub max_bins: Option<u32>,
+    /// Travel with open ground ahead before the rows count as ended, m.
+    pub open_travel: Option<f32>,
+    /// Half angle of the sector that must see past `near`, rad.
+    pub sector: Option<f32>,
+    /// Largest fraction of that sector blocked short of `near`.
+    pub max_blocked: Option<f32>,
 }
 
 /// `[lidar]`.

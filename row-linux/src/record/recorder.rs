@@ -20,7 +20,7 @@ use std::path::Path;
 
 use mcap::records::MessageHeader;
 use mcap::{Compression, WriteOptions, Writer};
-use row_core::{DriveCommand, Instant, Report, RowState, Scan};
+use row_core::{DriveCommand, Instant, PilotState, Report, RowState, Scan};
 use row_hal::{Sample, StopReason};
 
 use super::error::RecordError;
@@ -147,7 +147,7 @@ pub struct Recorder<W: Write + Seek = BufWriter<File>> {
     pose: DeadReckoning,
     first_error: Option<RecordError>,
     /// The state last written to `/rowfollow/state`.
-    last_state: Option<Option<StopReason>>,
+    last_state: Option<(Option<StopReason>, Option<PilotState>)>,
 }
 
 impl Recorder<BufWriter<File>> {
@@ -441,14 +441,29 @@ impl<W: Write + Seek> Recorder<W> {
     /// The navigator's state (`None`: driving; else why it holds neutral),
     /// written to `/rowfollow/state` only when it changes.
     pub fn state(&mut self, now: Instant, stopped: Option<StopReason>) -> Result<(), RecordError> {
-        if self.last_state == Some(stopped) {
+        self.field_state(now, stopped, None)
+    }
+
+    /// [`state`](Self::state) with the field layer's state after it, as
+    /// `driving | in row 3/10` or `neutral: end of row | end of row`
+    /// (`field` `None`: one lane, as `state`).
+    pub fn field_state(
+        &mut self,
+        now: Instant,
+        stopped: Option<StopReason>,
+        field: Option<PilotState>,
+    ) -> Result<(), RecordError> {
+        if self.last_state == Some((stopped, field)) {
             return Ok(());
         }
-        self.last_state = Some(stopped);
-        let data = match stopped {
+        self.last_state = Some((stopped, field));
+        let mut data = match stopped {
             None => "driving".to_owned(),
             Some(why) => format!("neutral: {why}"),
         };
+        if let Some(f) = field {
+            data.push_str(&format!(" | {f}"));
+        }
         self.write(self.channels.state, now, &StringMsg { data })
     }
 

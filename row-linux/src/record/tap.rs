@@ -117,7 +117,7 @@ impl<O: WheelOdometry, W: Write + Seek> WheelOdometry for RecordingOdometry<O, W
 /// report for a new scan (with its transforms) and the command sent.
 pub fn record_tick<W: Write + Seek>(recorder: &SharedRecorder<W>, now: Instant, tick: &Tick) {
     let mut r = recorder.borrow_mut();
-    let _ = r.state(now, tick.stopped);
+    let _ = r.field_state(now, tick.stopped, tick.state.of_field());
     if let Some(step) = &tick.step {
         let _ = r.estimate(now, &step.report);
         let _ = r.cmd(now, tick.command);
