@@ -53,6 +53,16 @@ impl PilotState {
     pub fn in_headland(self) -> bool {
         matches!(self, PilotState::Headland { .. })
     }
+
+    /// This state if it is a field layer's, `None` for a follower alone
+    /// (whose only state is an uncounted `in row`): what a display or a
+    /// recording shows of whole-field mode.
+    pub fn of_field(self) -> Option<PilotState> {
+        match self {
+            PilotState::InRow { lane: 0, .. } => None,
+            s => Some(s),
+        }
+    }
 }
 
 impl core::fmt::Display for PilotState {
