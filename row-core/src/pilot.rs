@@ -238,3 +238,94 @@ where
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::field::{FieldConfig, TurnPattern};
+    use crate::follower::FollowerConfig;
+    use crate::pipeline::PipelineName;
+    use std::string::ToString;
+
+    fn follower() -> Follower {
+        Follower::for_pipeline(PipelineName::PlEkf, &FollowerConfig::default()).unwrap()
+    }
+
+    #[test]
+    fn states_print_for_the_info_line() {
+        let turn = TurnStep::parse("2L").unwrap();
+        for (state, text) in [
+            (PilotState::InRow { lane: 0, lanes: 0 }, "in row"),
+            (PilotState::InRow { lane: 3, lanes: 10 }, "in row 3/10"),
+            (PilotState::InRow { lane: 3, lanes: 0 }, "in row 3"),
+            (
+                PilotState::Headland {
+                    turn: Some(turn),
+                    phase: FieldState::Across,
+                },
+                "turning 2L (across)",
+            ),
+            (
+                PilotState::Headland {
+                    turn: None,
+                    phase: FieldState::Out,
+                },
+                "to the row end",
+            ),
+            (PilotState::EndOfRow, "end of row"),
+            (PilotState::TurnFailed, "turn failed"),
+        ] {
+            assert_eq!(state.to_string(), text);
+        }
+        assert!(PilotState::InRow { lane: 1, lanes: 2 }.needs_rows());
+        assert!(!PilotState::EndOfRow.needs_rows());
+        assert_eq!(PilotState::InRow { lane: 0, lanes: 0 }.of_field(), None);
+        assert_eq!(PilotState::EndOfRow.of_field(), Some(PilotState::EndOfRow));
+    }
+
+    #[test]
+    fn a_follower_always_follows_rows_and_keeps_its_command_on_motion() {
+        let mut f = follower();
+        assert_eq!(
+            Pilot::<1081>::state(&f),
+            PilotState::InRow { lane: 0, lanes: 0 }
+        );
+        let t = Instant::from_millis(5);
+        assert_eq!(Pilot::on_speed(&mut f, t, 0.7), Ok(None));
+        assert_eq!(Pilot::on_yaw_rate(&mut f, t, 0.1), Ok(None));
+        assert_eq!(
+            Pilot::on_speed(&mut f, t, f32::NAN),
+            Err(InputError::NonFinite)
+        );
+    }
+
+    #[test]
+    fn a_field_layer_counts_its_lanes() {
+        let layer = |lanes, steps: &[&str]| {
+            let config = FieldConfig {
+                lanes,
+                pattern: TurnPattern::parse(steps.iter().copied()).unwrap(),
+                ..FieldConfig::default()
+            };
+            FieldFollower::new(follower(), config).unwrap()
+        };
+        assert_eq!(layer(10, &[]).planned_lanes(), 10);
+        assert_eq!(layer(0, &["1L", "2R"]).planned_lanes(), 3);
+        assert_eq!(layer(0, &[]).planned_lanes(), 1);
+        let l = layer(4, &[]);
+        assert_eq!(
+            Pilot::<1081>::state(&l),
+            PilotState::InRow { lane: 1, lanes: 4 }
+        );
+        // A lane skipped by the operator: the next one is counted.
+        let mut l = layer(0, &["1L", "2R"]);
+        assert!(l.skip_lane().is_some());
+        assert_eq!(
+            Pilot::<1081>::state(&l),
+            PilotState::InRow { lane: 2, lanes: 3 }
+        );
+        assert!(l.skip_lane().is_some());
+        assert!(l.skip_lane().is_none());
+        assert_eq!(Pilot::<1081>::state(&l), PilotState::EndOfRow);
+    }
+}
