@@ -1,5 +1,7 @@
-//! Arbitrary ranges and odometry sequences through every named pipeline: no
-//! panic, finite outputs, finite covariance, bounded yaw rate.
+//! Arbitrary ranges and odometry sequences through every named pipeline,
+//! alone and inside the field layer (three lanes, a turn pattern, row ends
+//! allowed after half a metre): no panic, finite outputs, finite covariance,
+//! bounded speed and yaw rate in every field state.
 //!
 //! Input: 4 bytes of lane width (f32 LE), then frames, each a tag byte and a
 //! 2-byte time step (µs, LE) followed by:
@@ -13,7 +15,10 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use row_core::{BeamGeometry, Follower, FollowerConfig, Instant, PipelineName, Scan, UST10LX_BEAMS};
+use row_core::{
+    BeamGeometry, DriveCommand, FieldConfig, FieldFollower, Follower, FollowerConfig, Instant,
+    Pilot, PipelineName, Scan, TurnPattern, UST10LX_BEAMS,
+};
 
 fn f32_at(b: &[u8]) -> f32 {
     f32::from_le_bytes([b[0], b[1], b[2], b[3]])
@@ -29,8 +34,34 @@ fuzz_target!(|data: &[u8]| {
     } else {
         FollowerConfig::default()
     };
+    let field = FieldConfig {
+        lane_width: config.finder.nominal_lane_width,
+        lanes: 3,
+        pattern: TurnPattern::parse(["1L", "2R"]).expect("valid pattern"),
+        min_row_travel: 0.5,
+        ..FieldConfig::default()
+    };
+    let max_speed = config.speed.max(field.turn_speed);
+    let max_yaw_rate = config.pid.output_limit.max(field.max_yaw_rate);
+    let bounded = |c: DriveCommand| {
+        assert!(c.speed.is_finite() && c.speed.abs() <= max_speed, "speed {c:?}");
+        assert!(c.yaw_rate.is_finite() && c.yaw_rate.abs() <= max_yaw_rate, "yaw rate {c:?}");
+    };
     for &name in PipelineName::ALL {
-        let mut follower: Follower = Follower::for_pipeline(name, &config).expect("valid config");
+        let follower: Follower = Follower::for_pipeline(name, &config).expect("valid config");
+        let layer = FieldFollower::new(follower.clone(), field).expect("valid field config");
+        run(follower, data, &config, &bounded);
+        run(layer, data, &config, &bounded);
+    }
+});
+
+fn run<P: Pilot<UST10LX_BEAMS>>(
+    mut follower: P,
+    data: &[u8],
+    config: &FollowerConfig,
+    bounded: &dyn Fn(DriveCommand),
+) {
+    {
         let mut now = Instant::ZERO;
         let mut scan: Scan = Scan::empty(BeamGeometry::UST10LX);
         let mut rest = &data[4..];
@@ -60,7 +91,9 @@ fuzz_target!(|data: &[u8]| {
                         };
                     }
                     scan.stamp = now;
-                    if let Ok(step) = follower.on_scan(&scan) {
+                    if let Ok(p) = follower.on_scan(&scan) {
+                        bounded(p.command);
+                        let Some(step) = p.step else { continue };
                         let w = step.command.yaw_rate;
                         assert!(w.is_finite() && w.abs() <= config.pid.output_limit, "yaw rate {w}");
                         let est = step.report.estimate;
@@ -71,12 +104,18 @@ fuzz_target!(|data: &[u8]| {
                     }
                 }
                 2 => {
-                    let _ = follower.on_speed(now, f32_at(body));
+                    if let Ok(Some(c)) = follower.on_speed(now, f32_at(body)) {
+                        bounded(c);
+                    }
                 }
                 _ => {
-                    let _ = follower.on_yaw_rate(now, f32_at(body));
+                    if let Ok(Some(c)) = follower.on_yaw_rate(now, f32_at(body)) {
+                        bounded(c);
+                    }
                 }
             }
         }
+        // The state is always one of the documented ones and prints.
+        let _ = format!("{}", follower.state());
     }
-});
+}
