@@ -12,6 +12,11 @@
 //!   the last line of defence; the systemd unit in `deploy/` runs
 //!   `row-follow neutral` after any exit.)
 //!
+//! With a `[field]` table in the configuration the navigator runs the field
+//! layer around the pipeline instead of the pipeline alone: lane after lane
+//! with headland turns, the same safety rules in every field state, a stop
+//! at the end of the field. The info line then ends with the field state.
+//!
 //! `--motors off` (observe mode) runs everything the same way — devices,
 //! pipeline, navigator, recording, live view — but the drive between the
 //! navigator and the outputs writes neutral whatever it is asked
@@ -475,7 +480,7 @@ where
         if let Some((view, last)) = live.as_deref_mut() {
             let scan = last.borrow();
             view.publish(&LiveFrame {
-                scan: tick.step.is_some().then_some(&**scan),
+                scan: tick.scanned.then_some(&**scan),
                 step: tick.step.as_ref(),
                 command: tick.command,
                 stopped: tick.stopped,
