@@ -23,6 +23,8 @@ pub const MAX_BINS: usize = 64;
 
 /// Where to look and how much must be missing.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct RowEndConfig {
     /// Start of the box ahead of the LiDAR, metres.
     pub near: f32,

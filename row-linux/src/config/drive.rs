@@ -6,7 +6,7 @@ use std::net::{IpAddr, SocketAddr};
 use std::path::PathBuf;
 use std::time::Duration;
 
-use row_core::field::{RowEndConfig, TurnSide};
+use row_core::field::TurnSide;
 use row_core::{FieldConfig, FieldFollower, Follower, FollowerConfig, PipelineName, TurnPattern};
 use row_hal::{NavigatorConfig, PpmMapping, PpmSettings, SkidSteerMixer};
 
@@ -92,13 +92,11 @@ impl DriveConfig {
     }
 }
 
-/// The file's key for a row-core field-layer config field name.
+/// The file's key for a row-core field-layer config field name (the
+/// end-of-row settings are checked on their own first, in `resolve_field`).
 fn field_key(field: &str) -> String {
     match field {
         "lane_width" => "finder.lane_width".into(),
-        "near" | "far" | "band" | "bin" | "max_bins" | "open_travel" | "sector" | "max_blocked" => {
-            format!("field.row_end.{field}")
-        }
         _ => format!("field.{field}"),
     }
 }
@@ -384,20 +382,13 @@ fn resolve_field(f: &RawField, follower: &FollowerConfig) -> Result<FieldConfig,
             "must be at least 1 for a serpentine (no field.pattern)",
         ));
     }
-    let r = f.row_end.clone().unwrap_or_default();
-    let rd = RowEndConfig::default();
-    #[allow(clippy::needless_update)]
-    let row_end = RowEndConfig {
-        near: r.near.unwrap_or(rd.near),
-        far: r.far.unwrap_or(rd.far),
-        band: r.band.unwrap_or(rd.band),
-        bin: r.bin.unwrap_or(rd.bin),
-        max_bins: r.max_bins.unwrap_or(rd.max_bins),
-        open_travel: r.open_travel.unwrap_or(rd.open_travel),
-        sector: r.sector.unwrap_or(rd.sector),
-        max_blocked: r.max_blocked.unwrap_or(rd.max_blocked),
-        ..rd
-    };
+    let row_end = f.row_end.unwrap_or_default();
+    row_end.validate().map_err(|e| {
+        ConfigError::invalid(
+            format!("field.row_end.{}", e.field),
+            "is out of range or not finite",
+        )
+    })?;
     // Fields the file has no key for keep row-core's defaults.
     #[allow(clippy::needless_update)]
     let config = FieldConfig {

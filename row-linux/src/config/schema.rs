@@ -8,7 +8,9 @@ use std::fmt;
 use std::marker::PhantomData;
 use std::path::PathBuf;
 
-use row_core::{EkfConfig, FollowerConfig, PidConfig, RowFinderConfig, VectorFieldConfig};
+use row_core::{
+    EkfConfig, FollowerConfig, PidConfig, RowEndConfig, RowFinderConfig, VectorFieldConfig,
+};
 use serde::de::{self, Deserializer, MapAccess, Visitor};
 use serde::Deserialize;
 
@@ -126,30 +128,9 @@ pub struct RawField {
     pub entry_depth: Option<f32>,
     /// Longest headland phase, s.
     pub phase_timeout: Option<f32>,
-    /// End-of-row detection.
-    pub row_end: Option<RawRowEnd>,
-}
-
-/// `[field.row_end]`: where the end of the rows is looked for.
-#[derive(Clone, Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RawRowEnd {
-    /// Start of the box ahead of the LiDAR, m.
-    pub near: Option<f32>,
-    /// End of the box ahead of the LiDAR, m.
-    pub far: Option<f32>,
-    /// Half width of each band around its row line, m.
-    pub band: Option<f32>,
-    /// Bin length along the row, m.
-    pub bin: Option<f32>,
-    /// Planted bins a band may hold and still count as empty.
-    pub max_bins: Option<u32>,
-    /// Travel with open ground ahead before the rows count as ended, m.
-    pub open_travel: Option<f32>,
-    /// Half angle of the sector that must see past `near`, rad.
-    pub sector: Option<f32>,
-    /// Largest fraction of that sector blocked short of `near`.
-    pub max_blocked: Option<f32>,
+    /// End-of-row detection: row-core's own struct, its defaults and its
+    /// keys.
+    pub row_end: Option<RowEndConfig>,
 }
 
 /// `[lidar]`.
