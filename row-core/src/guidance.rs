@@ -154,6 +154,22 @@ mod tests {
         assert_eq!(g.heading_for_error(f32::NAN), 0.0);
     }
 
+    /// With k = 0.8 rad/m at e_d = 0.05: 0.05^1.55 / 0.941993 = 0.010217,
+    /// + 0.04 → atan(0.050217) = 0.050175 rad, against 0.010217 rad without.
+    #[test]
+    fn the_lateral_gain_adds_a_linear_term() {
+        let g = paper().with_lateral_gain(0.8).unwrap();
+        assert!((g.heading_for_error(0.05) - 0.050_175).abs() < 2e-5);
+        assert!((g.heading_for_error(-0.05) + 0.050_175).abs() < 2e-5);
+        assert!((paper().heading_for_error(0.05) - 0.010_217).abs() < 2e-5);
+        assert_eq!(
+            paper().with_lateral_gain(0.0).unwrap().heading_for_error(0.3),
+            paper().heading_for_error(0.3)
+        );
+        assert!(paper().with_lateral_gain(-1.0).is_err());
+        assert!(paper().with_lateral_gain(f32::NAN).is_err());
+    }
+
     #[test]
     fn robot_left_of_centre_is_steered_right() {
         // d_left small → robot left of centre → cte > 0 → e_d < 0 → turn right.
