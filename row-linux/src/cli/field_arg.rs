@@ -3,7 +3,7 @@
 use std::io::Read;
 use std::path::Path;
 
-use row_sim::{scenario, FieldSpec, SCENARIOS};
+use row_sim::{field_suite, scenario, FieldSpec, SCENARIOS};
 
 use super::CliError;
 use crate::excerpt::excerpt;
@@ -15,6 +15,9 @@ pub const MAX_FIELD_FILE_BYTES: u64 = 1 << 20;
 /// The field a `--field` argument names: a built-in scenario first, else a file.
 pub fn resolve(arg: &str) -> Result<FieldSpec, CliError> {
     if let Some(spec) = scenario(arg) {
+        return Ok(spec);
+    }
+    if let Some(spec) = field_suite().into_iter().find(|s| s.name == arg) {
         return Ok(spec);
     }
     let path = Path::new(arg);

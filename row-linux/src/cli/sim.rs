@@ -106,15 +106,29 @@ pub fn run_sim(args: &SimArgs) -> Result<(), CliError> {
         }
         None => None,
     };
-    let result = match (&args.record, live.as_mut()) {
-        (None, None) => run(&spec, &options).map_err(bad)?,
-        (None, Some(live)) => {
+    // A picture of a field of several lanes follows the LiDAR's path
+    // through the run's hooks (such runs keep no per-scan trace).
+    let mut field_path =
+        (args.svg.is_some() && spec.lanes > 1).then(super::svg::PathRecorder::default);
+    let result = match (&args.record, live.as_mut(), field_path.as_mut()) {
+        (None, None, None) => run(&spec, &options).map_err(bad)?,
+        (None, None, Some(path)) => {
             spec.validate()
                 .map_err(|e| bad(row_sim::SimError::Field(e)))?;
             let field = Field::generate(&spec, options.seed);
-            run_with(&field, &options, live).map_err(bad)?
+            run_with(&field, &options, path).map_err(bad)?
         }
-        (Some(path), live) => {
+        (None, Some(live), path) => {
+            spec.validate()
+                .map_err(|e| bad(row_sim::SimError::Field(e)))?;
+            let field = Field::generate(&spec, options.seed);
+            match path {
+                Some(path) => run_with(&field, &options, &mut Tee(live, path)),
+                None => run_with(&field, &options, live),
+            }
+            .map_err(bad)?
+        }
+        (Some(path), live, field_path) => {
             spec.validate()
                 .map_err(|e| bad(row_sim::SimError::Field(e)))?;
             let info = RunInfo {
@@ -129,9 +143,13 @@ pub fn run_sim(args: &SimArgs) -> Result<(), CliError> {
                 })?;
             let mut hooks = SimRecorder::new(recorder);
             let field = Field::generate(&spec, options.seed);
-            let result = match live {
-                Some(live) => run_with(&field, &options, &mut Tee(&mut hooks, live)),
-                None => run_with(&field, &options, &mut hooks),
+            let result = match (live, field_path) {
+                (Some(live), Some(fp)) => {
+                    run_with(&field, &options, &mut Tee(&mut Tee(&mut hooks, live), fp))
+                }
+                (Some(live), None) => run_with(&field, &options, &mut Tee(&mut hooks, live)),
+                (None, Some(fp)) => run_with(&field, &options, &mut Tee(&mut hooks, fp)),
+                (None, None) => run_with(&field, &options, &mut hooks),
             }
             .map_err(bad)?;
             hooks.finish().map_err(|e| {
@@ -163,7 +181,12 @@ pub fn run_sim(args: &SimArgs) -> Result<(), CliError> {
         results_json::write(path, std::slice::from_ref(&result))?;
     }
     if let Some(path) = &args.svg {
-        super::svg::write_run(path, &spec, &options, &result)?;
+        match &field_path {
+            Some(fp) => {
+                super::svg::write_field(path, &spec, &options, &result, &fp.samples)?;
+            }
+            None => super::svg::write_run(path, &spec, &options, &result)?,
+        }
     }
     Ok(())
 }

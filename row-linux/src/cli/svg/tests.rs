@@ -135,3 +135,75 @@ fn ticks_and_ranges_are_round() {
 fn text_is_escaped() {
     assert_eq!(escape("a<b & \"c\""), "a&lt;b &amp; &quot;c&quot;");
 }
+
+#[test]
+fn a_field_of_several_lanes_is_drawn_whole() {
+    let spec = FieldSpec {
+        name: "small-field".into(),
+        length: 12.0,
+        lanes: 3,
+        ..row_sim::suite::field_serpentine()
+    };
+    let options = RunOptions {
+        pipeline: row_core::PipelineName::PlEkf,
+        seed: 4,
+        rate_hz: None,
+        speed_mps: None,
+        record_trace: true,
+    };
+    let field = Field::generate(&spec, options.seed);
+    let mut path = PathRecorder::default();
+    let result = row_sim::run_with(&field, &options, &mut path).unwrap();
+    assert!(path.samples.len() as u64 >= result.scans);
+    let svg = field_page::render_field(&spec, &options, &result, &path.samples);
+    assert!(svg.starts_with("<?xml") && svg.trim_end().ends_with("</svg>"));
+    assert!(svg.contains("id=\"overview\"") && svg.contains("id=\"scale\""));
+    // Every row of the three lanes (four rows) and their outer neighbours.
+    let rows = svg.matches("class=\"rowl\" data-row=").count();
+    assert!((4..=8).contains(&rows), "{rows} rows");
+    for k in 0..3 {
+        assert!(svg.contains(&format!(">lane {k}</text>")), "lane {k}");
+    }
+    // Two turns: each leaves the rows and comes back (legend marks aside),
+    // unless the operator had to step in.
+    let starts = svg.matches("class=\"tstart\"").count() - 1;
+    let turns = result.turns.done + result.turns.failed;
+    assert!(turns >= 1, "{:?}", result.turns);
+    assert!(starts >= 2, "{starts} turn starts drawn");
+    // Every intervention is marked with its cause and listed.
+    assert!(svg.matches("<g class=\"event\"").count() >= result.events.len());
+    for (k, e) in result.events.iter().enumerate() {
+        assert!(
+            svg.contains(&format!("{}: lane ", k + 1)),
+            "intervention {k} {e:?} not listed"
+        );
+    }
+    // A close-up of a turn at true scale.
+    assert!(svg.contains("id=\"turn-1\""), "no close-up");
+}
+
+#[test]
+fn turns_are_found_where_the_path_leaves_the_rows() {
+    let mk = |t: f64, s: f64, d: f64, restart: bool| field_page::test_point(t, s, d, restart);
+    // In lane 0 to 10 m, out into the far headland, back into lane 1; then
+    // an intervention in the near headland.
+    let mut pts = Vec::new();
+    for k in 0..=110 {
+        pts.push(mk(k as f64 * 0.1, f64::from(k) * 0.1, 0.0, false));
+    }
+    pts.push(mk(11.2, 10.4, 0.4, false));
+    for k in 0..=20 {
+        pts.push(mk(
+            12.0 + k as f64 * 0.1,
+            10.0 - f64::from(k) * 0.1,
+            0.76,
+            false,
+        ));
+    }
+    pts.push(mk(20.0, -0.5, 0.76, false));
+    pts.push(mk(21.0, 0.5, 1.52, true));
+    let turns = field_page::test_turns(&pts, 10.0);
+    assert_eq!(turns.len(), 2, "{turns:?}");
+    assert!(turns[0].0 && turns[0].1, "far, ended: {turns:?}");
+    assert!(!turns[1].0 && !turns[1].1, "near, not ended: {turns:?}");
+}
