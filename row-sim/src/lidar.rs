@@ -131,10 +131,11 @@ impl SimLidar {
                 None
             };
         let max = self.max_range;
-        for i in 0..UST10LX_BEAMS {
-            let (cb, sb) = (self.cos[i], self.sin[i]);
-            self.dx[i] = cb * cy - sb * sy;
-            self.dy[i] = cb * sy + sb * cy;
+        // Zipped rather than indexed: no bounds checks, so the loop vectorises.
+        let units = self.cos.iter().zip(&self.sin);
+        for ((dx, dy), (&cb, &sb)) in self.dx.iter_mut().zip(self.dy.iter_mut()).zip(units) {
+            *dx = cb * cy - sb * sy;
+            *dy = cb * sy + sb * cy;
         }
         let fan = Fan {
             ox: pose.x,
@@ -147,9 +148,8 @@ impl SimLidar {
         };
         scene.cast_fan(&fan, max, &mut self.hits);
         let ranges = self.scan.raw_mut();
-        for (i, r) in ranges.iter_mut().enumerate() {
-            let (cb, sb) = (self.cos[i], self.sin[i]);
-            let t = self.hits[i];
+        let beams = self.hits.iter().zip(self.cos.iter().zip(&self.sin));
+        for (r, (&t, (&cb, &sb))) in ranges.iter_mut().zip(beams) {
             let mut hit = (t <= max).then_some(t);
             if let Some((r0, k)) = ground {
                 let denom = cb - k * sb;

@@ -95,6 +95,13 @@ fn test_beams(
     }
 }
 
+/// True if each of the beams `i0..=i1` already hit something nearer than
+/// `beyond` metres, so that nothing at `beyond` or farther can change them.
+#[inline(always)]
+fn hidden(out: &[f32], i0: usize, i1: usize, beyond: f32) -> bool {
+    out[i0..=i1].iter().all(|&o| o < beyond)
+}
+
 /// A fan of beams from one origin, as a scanning LiDAR casts them: beam `i`
 /// points along the unit vector `(dx[i], dy[i])`, which must be the direction
 /// `yaw + angle_min + i · increment` to within 1e-5 rad.
@@ -139,10 +146,13 @@ impl Fan<'_> {
             let b = ((hi - self.angle_min) / self.increment).min(last);
             if a <= b {
                 // Truncation is floor for non-negative values (no libm call).
-                let (ka, kb) = (a as usize, b as usize);
+                // Both lie in `[0, n - 1]` here (finite: `a <= b` is false for
+                // NaN; a sweep has at most 2^24 beams), so the 32-bit
+                // conversion, cheaper than one to `usize`, is exact.
+                let (ka, kb) = (a as i32, b as i32);
                 let i0 = if (ka as f32) < a { ka + 1 } else { ka };
                 if i0 <= kb {
-                    f(i0, kb);
+                    f(i0 as usize, kb as usize);
                 }
             }
         };
@@ -268,7 +278,11 @@ impl SweepIndex {
     }
 
     /// Calls `f` with the objects (by `start`/`items`) of every cell whose
-    /// reference points may lie within `radius` of `(x, y)`.
+    /// reference points may lie within `radius` of `(x, y)`, nearer cells
+    /// first: rows of cells from the one holding `(x, y)` outwards, and in
+    /// each row the cells from its column outwards. (The order does not
+    /// change a sweep's result, a minimum per beam; visiting near objects
+    /// first lets a sweep skip the far ones they hide.)
     fn around<'a, T>(
         &self,
         start: &'a [u32],
@@ -280,11 +294,30 @@ impl SweepIndex {
     ) {
         let (i0, j0) = self.coords(x - radius, y - radius);
         let (i1, j1) = self.coords(x + radius, y + radius);
-        for j in j0..=j1 {
-            // The cells of one row are contiguous, and so are their items.
-            let a = start[j * self.nx + i0] as usize;
-            let b = start[j * self.nx + i1 + 1] as usize;
+        let (ic, jc) = self.coords(x, y);
+        let (ic, jc) = (ic.clamp(i0, i1), jc.clamp(j0, j1));
+        let mut row = |j: usize| {
+            // Cells `ic..=i1`, then `ic - 1` down to `i0`.
+            let base = j * self.nx;
+            let a = start[base + ic] as usize;
+            let b = start[base + i1 + 1] as usize;
             f(&items[a..b]);
+            for i in (i0..ic).rev() {
+                let a = start[base + i] as usize;
+                let b = start[base + i + 1] as usize;
+                if a < b {
+                    f(&items[a..b]);
+                }
+            }
+        };
+        row(jc);
+        for k in 1..=(j1 - j0) {
+            if jc + k <= j1 {
+                row(jc + k);
+            }
+            if jc >= j0 + k {
+                row(jc - k);
+            }
         }
     }
 }
@@ -586,7 +619,11 @@ impl Scene {
         if n == 0 {
             return;
         }
-        if !(fan.increment > 0.0 && fan.increment.is_finite() && max_range.is_finite()) {
+        if !(fan.increment > 0.0
+            && fan.increment.is_finite()
+            && max_range.is_finite()
+            && n <= 1 << 24)
+        {
             // Not a fan the intervals can be mapped onto: beam by beam.
             for (i, o) in out.iter_mut().enumerate() {
                 *o = self
@@ -647,7 +684,8 @@ impl Scene {
                     if view.blind(rx, ry, r_wide) {
                         continue;
                     }
-                    let sin = r_wide / d2.sqrt();
+                    let d = d2.sqrt();
+                    let sin = r_wide / d;
                     // asin(x) <= 1.0472 x for x <= 0.5.
                     let half = if sin <= 0.5 {
                         1.048 * sin
@@ -655,7 +693,15 @@ impl Scene {
                         1.0001 * sin.min(1.0).asin()
                     } + ANGLE_MARGIN;
                     let a = atan2_approx(ry, rx);
-                    fan.beams(a - half, a + half, n, |i0, i1| test_circle(c, i0, i1, out));
+                    // No beam meets the circle nearer than this (rounding of
+                    // the hit formula included, many times over): beams
+                    // that already hit something nearer cannot change.
+                    let hidden_beyond = d - r_wide - 1e-3;
+                    fan.beams(a - half, a + half, n, |i0, i1| {
+                        if !hidden(out, i0, i1, hidden_beyond) {
+                            test_circle(c, i0, i1, out);
+                        }
+                    });
                 }
             },
         );
@@ -707,8 +753,12 @@ impl Scene {
                     } else {
                         (a, a + span)
                     };
+                    // No point of the segment is nearer than `d_min`.
+                    let hidden_beyond = d_min - SEGMENT_SLACK - 1e-3;
                     fan.beams(lo - margin, hi + margin, n, |i0, i1| {
-                        test_segment(s, i0, i1, out)
+                        if !hidden(out, i0, i1, hidden_beyond) {
+                            test_segment(s, i0, i1, out);
+                        }
                     });
                 }
             },
