@@ -6,7 +6,10 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 use row_core::PipelineName;
 use row_sim::trial::{run_plan, Plan, PlanError, MAX_RUNS};
-use row_sim::{field_suite, format_table, paper_suite, summarize, FieldSpec, RunResult};
+use row_sim::{
+    field_suite, format_table, paper_suite, run_with, summarize, Field, FieldSpec, RunOptions,
+    RunResult,
+};
 
 use super::{field_arg, results_json, CliError};
 
@@ -37,6 +40,11 @@ pub struct TrialArgs {
     /// Write every run's results as JSON (`-` for stdout).
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+    /// Draw the first seed's run of every field of several lanes and every
+    /// pipeline as SVG into DIR (`FIELD-PIPELINE-seedN.svg`), the run
+    /// simulated again with its path kept.
+    #[arg(long, value_name = "DIR")]
+    pub svg: Option<PathBuf>,
 }
 
 /// Runs `trial`.
@@ -118,6 +126,38 @@ pub fn run(args: &TrialArgs) -> Result<(), CliError> {
     out.flush()?;
     if let Some(path) = &args.json {
         results_json::write(path, &results)?;
+    }
+    if let Some(dir) = &args.svg {
+        draw_fields(dir, &specs, &args.pipelines, args.seed_start)?;
+    }
+    Ok(())
+}
+
+/// `--svg DIR`: the first seed's run of every multi-lane field and pipeline,
+/// simulated again (runs are deterministic) with a path recorder, drawn.
+fn draw_fields(
+    dir: &std::path::Path,
+    specs: &[FieldSpec],
+    pipelines: &[PipelineName],
+    seed: u64,
+) -> Result<(), CliError> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| CliError::Runtime(format!("cannot create {}: {e}", dir.display())))?;
+    for spec in specs.iter().filter(|s| s.lanes > 1) {
+        for &pipeline in pipelines {
+            // The trial's options for this job.
+            let options = RunOptions::new(pipeline, seed);
+            let field = Field::generate(spec, seed);
+            let mut path = super::svg::PathRecorder::default();
+            let result = run_with(&field, &options, &mut path)
+                .map_err(|e| CliError::BadInput(format!("field {}: {e}", spec.name)))?;
+            let file = dir.join(format!(
+                "{}-{}-seed{seed}.svg",
+                spec.name,
+                pipeline.as_str()
+            ));
+            super::svg::write_field(&file, spec, &options, &result, &path.samples)?;
+        }
     }
     Ok(())
 }

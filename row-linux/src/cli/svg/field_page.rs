@@ -818,9 +818,9 @@ fn pick_close_ups(turns: &[Turn]) -> Vec<(usize, String)> {
         .iter()
         .position(|t| !t.events.is_empty() || t.end.is_none());
     let clean = |far: Option<bool>| {
-        turns
-            .iter()
-            .position(|t| t.events.is_empty() && t.end.is_some() && far.map_or(true, |f| t.far == f))
+        turns.iter().position(|t| {
+            t.events.is_empty() && t.end.is_some() && far.map_or(true, |f| t.far == f)
+        })
     };
     match failed {
         Some(f) => {
