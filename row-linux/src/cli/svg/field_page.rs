@@ -800,7 +800,7 @@ fn draw_field_events(
         placed.push((x - 2.0, x + 2.0 + w, ly));
         let _ = write!(
             doc.body,
-            "<text x=\"{:.1}\" y=\"{ly:.1}\" class=\"evl\" fill=\"{}\" stroke=\"#fff\" stroke-width=\"2.5\" paint-order=\"stroke\">{}</text></g>",
+            "<text x=\"{:.1}\" y=\"{ly:.1}\" class=\"evl\" style=\"fill:{}\" stroke=\"#fff\" stroke-width=\"2.5\" paint-order=\"stroke\">{}</text></g>",
             x - 3.0,
             cause_colour(e.cause),
             escape(&label)

@@ -1,0 +1,63 @@
+#!/usr/bin/env python3
+"""The README's whole-field table from `row-follow trial --json` results.
+
+    row-follow trial --suite field --pipelines pl-ekf,robust --seeds 20 \\
+        --seed-start 100 --json field.json
+    python3 scripts/field-table.py field.json
+
+Per field and pipeline: fields driven to the end without any intervention,
+the share of headland turns done without help, the mean time of a done turn
+(from the row end to the follower taking the new lane), the row-end
+overshoot (LiDAR past the lane's last plant when the end was declared; mean
+and largest over every lane end), row ends declared early, and the
+interventions by cause. Standard library only; reads `-` as stdin.
+"""
+
+import json
+import sys
+
+
+def main() -> int:
+    if len(sys.argv) != 2:
+        print(__doc__.strip(), file=sys.stderr)
+        return 2
+    src = sys.stdin if sys.argv[1] == "-" else open(sys.argv[1], encoding="utf-8")
+    with src:
+        doc = json.load(src)
+    results = doc["results"] if isinstance(doc, dict) else doc
+    groups = {}
+    for r in results:
+        groups.setdefault((r["scenario"], r["pipeline"]), []).append(r)
+    seeds = sorted({r["seed"] for r in results})
+    if seeds:
+        print(f"Seeds {seeds[0]}\u2013{seeds[-1]} ({len(seeds)} per field and pipeline).")
+        print()
+    print(
+        "| field | pipeline | fields without intervention | turns done | s per turn "
+        "| overshoot mean / max (m) | early ends | interventions (turn / gap / perc / ctrl / bad) |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    for (scenario, pipeline), runs in groups.items():
+        clean = sum(
+            1 for r in runs if r["interventions"]["total"] == 0 and r["end_of_lane"] == 1
+        )
+        done = sum(r["turns"]["done"] for r in runs)
+        failed = sum(r["turns"]["failed"] for r in runs)
+        secs = [t for r in runs for t in r["turn_seconds"]]
+        over = [m for r in runs for m in r["end_of_row_overshoot_m"]["lanes"]]
+        early = sum(r["row_ends_early"] for r in runs)
+        iv = {k: sum(r["interventions"][k] for r in runs) for k in
+              ("turn", "gap", "perception", "control", "bad_start")}
+        turns = f"{100.0 * done / (done + failed):.0f} % ({done}/{done + failed})" if done + failed else "\u2013"
+        per_turn = f"{sum(secs) / len(secs):.1f}" if secs else "\u2013"
+        overshoot = f"{sum(over) / len(over):.2f} / {max(over):.2f}" if over else "\u2013"
+        print(
+            f"| {scenario} | `{pipeline}` | {clean}/{len(runs)} | {turns} | {per_turn} "
+            f"| {overshoot} | {early} | {iv['turn']} / {iv['gap']} / {iv['perception']} "
+            f"/ {iv['control']} / {iv['bad_start']} |"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
