@@ -9,8 +9,8 @@ Per field and pipeline: fields driven to the end without any intervention,
 the share of headland turns done without help, the mean time of a done turn
 (from the row end to the follower taking the new lane), the row-end
 overshoot (LiDAR past the lane's last plant when the end was declared; mean
-and largest over every lane end), row ends declared early, and the
-interventions by cause. Standard library only; reads `-` as stdin.
+and largest over every lane end) and the interventions by cause; then the
+row ends declared early, over all runs. Standard library only; reads `-` as stdin.
 """
 
 import json
@@ -33,10 +33,11 @@ def main() -> int:
         print(f"Seeds {seeds[0]}\u2013{seeds[-1]} ({len(seeds)} per field and pipeline).")
         print()
     print(
-        "| field | pipeline | fields without intervention | turns done | s per turn "
-        "| overshoot mean / max (m) | early ends | interventions (turn / gap / perc / ctrl / bad) |"
+        "| field | pipeline | fields clean | turns done | s/turn | overshoot (m) "
+        "| interventions: turn / gap / perception / control / bad start |"
     )
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|")
+    early_total = 0
     for (scenario, pipeline), runs in groups.items():
         clean = sum(
             1 for r in runs if r["interventions"]["total"] == 0 and r["end_of_lane"] == 1
@@ -50,13 +51,23 @@ def main() -> int:
               ("turn", "gap", "perception", "control", "bad_start")}
         turns = f"{100.0 * done / (done + failed):.0f} % ({done}/{done + failed})" if done + failed else "\u2013"
         per_turn = f"{sum(secs) / len(secs):.1f}" if secs else "\u2013"
-        overshoot = f"{sum(over) / len(over):.2f} / {max(over):.2f}" if over else "\u2013"
+        overshoot = (
+            f"{minus(sum(over) / len(over))} / {minus(max(over))}" if over else "\u2013"
+        )
         print(
             f"| {scenario} | `{pipeline}` | {clean}/{len(runs)} | {turns} | {per_turn} "
-            f"| {overshoot} | {early} | {iv['turn']} / {iv['gap']} / {iv['perception']} "
+            f"| {overshoot} | {iv['turn']} / {iv['gap']} / {iv['perception']} "
             f"/ {iv['control']} / {iv['bad_start']} |"
         )
+        early_total += early
+    print()
+    print(f"Row ends declared early (inside the rows): {early_total}.")
     return 0
+
+
+def minus(x: float) -> str:
+    """`x` to two decimals with a typographic minus sign."""
+    return f"{x:.2f}".replace("-", "\u2212")
 
 
 if __name__ == "__main__":
