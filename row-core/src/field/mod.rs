@@ -38,7 +38,9 @@ use crate::scan::Scan;
 use crate::time::Instant;
 
 pub use pattern::{PatternError, TurnPattern, TurnSide, TurnStep, MAX_TURNS};
-pub use row_end::{count_ahead, AheadCount, RowEndConfig, RowEndDetector};
+pub use row_end::{
+    count_ahead, count_ahead_from, AheadCount, BandCount, RowEndConfig, RowEndDetector,
+};
 
 use core::f32::consts::{FRAC_PI_2, PI};
 
@@ -515,7 +517,9 @@ where
                 self.command = s.command;
                 step = Some(s);
                 let state = s.report.estimate.state;
-                let count = count_ahead(scan, &self.table, &state, &self.config.row_end);
+                let known = self.detector.known_ahead();
+                let count =
+                    count_ahead_from(scan, &self.table, &state, &self.config.row_end, known);
                 let ended = self.detector.on_count(count);
                 if ended && self.lane_travel >= self.config.min_row_travel {
                     event = Some(self.row_ended(scan.stamp, &state));

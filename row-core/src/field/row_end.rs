@@ -1,20 +1,39 @@
-//! Telling the end of the rows from a gap in them.
+//! Telling the end of the rows from a gap in them, and from the weeds and
+//! stray plants of the headland.
 //!
 //! The scan is looked at in a box ahead of the robot, rotated into the row
 //! direction by the current heading estimate: two wide bands along the
 //! lane's left and right rows (each on its own side of the robot), from
-//! `near` to `far` metres ahead. Each band is cut into
-//! bins along the row; a bin holding at least one return counts as planted.
-//! The ground ahead is *open* when both bands hold at most `max_bins`
-//! planted bins (a stray plant or a weed), and the box was in view: most
-//! beams toward it reach past `near` (a weed or a leaf right in front of the
-//! LiDAR hides everything behind it, which is not open ground). A gap a couple of metres long
-//! leaves the rows continuing further ahead inside the box, so it is not
-//! open; the end of the field is. The rows have ended once the ground ahead
-//! has stayed open for `open_travel` metres of odometry.
+//! `near` to `far` metres ahead. Each band is cut into bins along the row; a
+//! bin holding at least one return counts as planted.
+//!
+//! A row fills bin after bin (plants stand a few per bin) along one line; a
+//! weed or a stray plant fills one bin here and there, anywhere across the
+//! band. So a band *holds a row* when at least `min_run` consecutive bins
+//! are planted and in line (the mean returns of neighbouring bins within
+//! `row_step` sideways), however many scattered planted bins it has besides,
+//! and it must hold it in `confirm_scans` scans running (weeds drop in and
+//! out of line from scan to scan, a row does not). The ground ahead is *open* when
+//! neither band holds a row. A scan whose box is hidden (most beams toward
+//! it stopped short of `near` by a weed or a leaf right in front of the
+//! LiDAR) tells nothing either way, and the travel until the next scan does
+//! not count as open. A gap a couple of metres long leaves the
+//! rows continuing further ahead inside the box, so it is not open; the end
+//! of the field is.
+//!
+//! Where each row ends is kept in odometry coordinates (metres travelled in
+//! the lane): while a band holds a row, the far edge of its farthest run (and
+//! of planted bins following it closely, in line) is where that row is known
+//! to go on to; the scans after carry it on over planted bins that follow
+//! its known end closely and in line (the last plants of a row, too few for
+//! a run of their own). Once the ground ahead is open, the rows end at the farther of
+//! the two, and the detector counts them as ended when the ground has stayed
+//! open for `open_travel` metres and the LiDAR has come within `lead` metres
+//! of that end. Late or early by a few scans, the end stays where the rows
+//! were seen to stop, and the turn is planned from there.
 
 use crate::beam_table::BeamTable;
-use crate::config_error::{check, positive, ConfigError};
+use crate::config_error::{check, non_negative, positive, ConfigError};
 use crate::estimator::RowState;
 use crate::scan::Scan;
 
@@ -34,11 +53,21 @@ pub struct RowEndConfig {
     pub band: f32,
     /// Length of a bin along the row, metres.
     pub bin: f32,
-    /// Planted bins a band may hold and still count as empty.
-    pub max_bins: u32,
-    /// Odometry travel with the ground ahead open before the rows count as
-    /// ended, metres.
+    /// Consecutive planted bins in line that make a row (fewer are weeds
+    /// or stray plants), at least 1.
+    pub min_run: u32,
+    /// Largest sideways step between the mean returns of neighbouring bins
+    /// of one row, metres (weeds scatter across the band, a row is a line).
+    pub row_step: f32,
+    /// Scans running (that saw the box) a band must hold its row in for it
+    /// to count, at least 1.
+    pub confirm_scans: u32,
+    /// Odometry travel with the ground ahead open (and seen) before the rows
+    /// count as ended, metres.
     pub open_travel: f32,
+    /// The rows count as ended once the LiDAR is this close to where they
+    /// were seen to stop, metres (negative: past it).
+    pub lead: f32,
     /// Half angle of the sector ahead whose beams must see past `near` for
     /// the box to count as seen at all, radians.
     pub sector: f32,
@@ -55,8 +84,11 @@ impl Default for RowEndConfig {
             far: 4.5,
             band: 0.35,
             bin: 0.25,
-            max_bins: 2,
-            open_travel: 0.5,
+            min_run: 3,
+            row_step: 0.12,
+            confirm_scans: 3,
+            open_travel: 1.0,
+            lead: 0.5,
             sector: 0.25,
             max_blocked: 0.25,
         }
@@ -73,13 +105,20 @@ impl RowEndConfig {
             positive(self.bin) && (self.far - self.near) / self.bin <= MAX_BINS as f32,
             "bin",
         )?;
+        check(
+            self.min_run >= 1 && self.min_run as usize <= self.bins(),
+            "min_run",
+        )?;
+        check(positive(self.row_step), "row_step")?;
+        check(self.confirm_scans >= 1, "confirm_scans")?;
         check(positive(self.open_travel), "open_travel")?;
+        check(self.lead.is_finite() && self.lead.abs() <= self.far, "lead")?;
         check(
             positive(self.sector) && self.sector < core::f32::consts::FRAC_PI_2,
             "sector",
         )?;
         check(
-            self.max_blocked.is_finite() && (0.0..=1.0).contains(&self.max_blocked),
+            non_negative(self.max_blocked) && self.max_blocked <= 1.0,
             "max_blocked",
         )
     }
@@ -94,30 +133,119 @@ impl RowEndConfig {
     }
 }
 
-/// Planted bins ahead on each side, from one scan.
+/// What one band holds.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BandCount {
+    /// Planted bins.
+    pub planted: u32,
+    /// Longest run of consecutive planted bins in line (each within
+    /// `row_step` sideways of the one before).
+    pub longest_run: u32,
+    /// Distance ahead of the LiDAR to the far edge of the farthest run of at
+    /// least `min_run` planted bins, carried on over planted bins at most one
+    /// empty bin apart, metres (`None`: the band holds no row).
+    pub row_to: Option<f32>,
+    /// Distance ahead of the LiDAR to which the row known to end at
+    /// `known` (see [`count_ahead_from`]) is carried on by planted bins at
+    /// most one empty bin apart, in line, metres (`None`: not carried on).
+    pub carried_to: Option<f32>,
+}
+
+impl BandCount {
+    /// The band of `bins`: per bin, the mean sideways position of its
+    /// returns, metres (`None`: empty).
+    pub(crate) fn of(bins: &[Option<f32>], config: &RowEndConfig) -> BandCount {
+        let min_run = config.min_run.max(1) as usize;
+        let (mut run, mut longest, mut planted) = (0usize, 0usize, 0u32);
+        let mut prev: Option<f32> = None;
+        // Index one past the last bin of the row being carried on, and that
+        // bin's sideways position.
+        let mut row_end: Option<(usize, f32)> = None;
+        for (k, &bin) in bins.iter().enumerate() {
+            let Some(y) = bin else {
+                run = 0;
+                prev = None;
+                continue;
+            };
+            planted += 1;
+            // A row is a line: its bins sit side by side, weeds anywhere.
+            let in_line = |p: f32| libm::fabsf(y - p) <= config.row_step;
+            run = if prev.is_some_and(in_line) {
+                run + 1
+            } else {
+                1
+            };
+            longest = longest.max(run);
+            // Right after the row's last bin, or one empty bin after it.
+            let follows = row_end.is_some_and(|(e, p)| k <= e + 1 && in_line(p));
+            if run >= min_run || follows {
+                row_end = Some((k + 1, y));
+            }
+            prev = Some(y);
+        }
+        BandCount {
+            planted,
+            longest_run: longest as u32,
+            row_to: row_end.map(|(k, _)| config.near + config.bin * k as f32),
+            carried_to: None,
+        }
+    }
+
+    /// Carries a row known to end `known` metres ahead of the LiDAR on over
+    /// the planted `bins` that follow it closely and in line.
+    pub(crate) fn carry(&mut self, bins: &[Option<f32>], known: f32, config: &RowEndConfig) {
+        if !known.is_finite() {
+            return;
+        }
+        let mut end = known;
+        let mut last: Option<f32> = None;
+        for (k, &bin) in bins.iter().enumerate() {
+            let start = config.near + config.bin * k as f32;
+            if start > end + config.bin {
+                break;
+            }
+            let Some(y) = bin else { continue };
+            let in_line = last.map_or(true, |p| libm::fabsf(y - p) <= config.row_step);
+            let stop = start + config.bin;
+            if in_line && stop > end {
+                end = stop;
+                last = Some(y);
+            }
+        }
+        if end > known {
+            self.carried_to = Some(end);
+        }
+    }
+
+    /// True if the band holds a row (a run of at least `min_run` bins).
+    pub fn holds_row(&self) -> bool {
+        self.row_to.is_some()
+    }
+}
+
+/// The bands ahead, from one scan.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct AheadCount {
-    /// Planted bins along the left row.
-    pub left: u32,
-    /// Planted bins along the right row.
-    pub right: u32,
+    /// Along the left row.
+    pub left: BandCount,
+    /// Along the right row.
+    pub right: BandCount,
     /// Beams in the sector ahead.
     pub sector_beams: u32,
     /// Of those, beams stopped short of the box.
     pub blocked: u32,
-    /// Distance ahead of the LiDAR to the far edge of the planted bins that
-    /// run on from `near` without a break, on the side where they run
-    /// furthest (`near` when the first bins are empty), metres: where the
-    /// rows end, once they do.
-    pub reach: f32,
 }
 
 impl AheadCount {
     /// True if the box ahead was seen (not hidden behind something right in
-    /// front of the LiDAR) and holds at most `max_bins` planted bins a side.
+    /// front of the LiDAR).
+    pub fn is_seen(&self, config: &RowEndConfig) -> bool {
+        (self.blocked as f32) <= config.max_blocked * self.sector_beams as f32
+    }
+
+    /// True if the box ahead was seen and neither band holds a row.
     pub fn is_open(&self, config: &RowEndConfig) -> bool {
-        let seen = (self.blocked as f32) <= config.max_blocked * self.sector_beams as f32;
-        seen && self.left <= config.max_bins && self.right <= config.max_bins
+        self.is_seen(config) && !self.left.holds_row() && !self.right.holds_row()
     }
 }
 
@@ -129,9 +257,23 @@ pub fn count_ahead<const N: usize>(
     state: &RowState,
     config: &RowEndConfig,
 ) -> AheadCount {
+    count_ahead_from(scan, table, state, config, [None; 2])
+}
+
+/// [`count_ahead`], and each band's row (left, right) known to end that far
+/// ahead of the LiDAR, metres, carried on over the planted bins that follow
+/// it closely (see [`RowEndDetector::known_ahead`]).
+pub fn count_ahead_from<const N: usize>(
+    scan: &Scan<N>,
+    table: &BeamTable<N>,
+    state: &RowState,
+    config: &RowEndConfig,
+    known: [Option<f32>; 2],
+) -> AheadCount {
     let bins = config.bins();
-    let mut left = [false; MAX_BINS];
-    let mut right = [false; MAX_BINS];
+    // Per bin: sum of the returns' sideways positions, and their count.
+    let mut left = [(0.0f32, 0u16); MAX_BINS];
+    let mut right = [(0.0f32, 0u16); MAX_BINS];
     let (sh, ch) = (libm::sinf(state.heading), libm::cosf(state.heading));
     let (sh, ch) = if sh.is_finite() && ch.is_finite() {
         (sh, ch)
@@ -175,35 +317,57 @@ pub fn count_ahead<const N: usize>(
         }
         // Wide bands: a heading error of a few degrees moves the far end of
         // a row by a quarter metre.
-        if across >= 0.0 && libm::fabsf(across - d_left) <= config.band {
-            if let Some(b) = left.get_mut(k) {
-                *b = true;
-            }
+        let side = if across >= 0.0 && libm::fabsf(across - d_left) <= config.band {
+            left.get_mut(k)
         } else if across < 0.0 && libm::fabsf(across + d_right) <= config.band {
-            if let Some(b) = right.get_mut(k) {
-                *b = true;
-            }
+            right.get_mut(k)
+        } else {
+            None
+        };
+        if let Some((sum, n)) = side {
+            *sum += across;
+            *n = n.saturating_add(1);
         }
     }
-    let run = |side: &[bool; MAX_BINS]| side.iter().take(bins).take_while(|b| **b).count();
-    let reach = config.near + config.bin * run(&left).max(run(&right)) as f32;
+    let band = |side: &[(f32, u16); MAX_BINS], known: Option<f32>| {
+        let mut means = [None; MAX_BINS];
+        for (m, (sum, n)) in means.iter_mut().zip(side.iter()) {
+            if *n > 0 {
+                *m = Some(*sum / f32::from(*n));
+            }
+        }
+        let bins = means.get(..bins).unwrap_or(&means);
+        let mut b = BandCount::of(bins, config);
+        if let Some(k) = known {
+            b.carry(bins, k, config);
+        }
+        b
+    };
+    let [known_left, known_right] = known;
     AheadCount {
-        reach,
-        left: left.iter().filter(|b| **b).count() as u32,
-        right: right.iter().filter(|b| **b).count() as u32,
+        left: band(&left, known_left),
+        right: band(&right, known_right),
         sector_beams,
         blocked,
     }
 }
 
-/// Follows the open ground ahead over odometry travel.
+/// Follows the rows ahead over odometry travel.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RowEndDetector {
     config: RowEndConfig,
+    /// Odometry travel since the reset, metres.
+    travel: f32,
     /// Travel since the ground ahead opened, metres (`None`: not open).
     open_for: Option<f32>,
-    /// Where the rows ended then, ahead of the LiDAR, metres.
-    end_ahead: f32,
+    /// Where each row (left, right) was last seen to go on to, in travel
+    /// coordinates at the LiDAR, metres.
+    row_to: [Option<f32>; 2],
+    /// Per band: scans running (that saw the box) holding a row, and the
+    /// nearest far edge of the row among them, in travel coordinates, metres.
+    streak: [(u32, f32); 2],
+    /// The latest scan's box was hidden.
+    hidden: bool,
     last: AheadCount,
 }
 
@@ -212,16 +376,18 @@ impl RowEndDetector {
     pub fn new(config: RowEndConfig) -> Self {
         RowEndDetector {
             config,
+            travel: 0.0,
             open_for: None,
-            end_ahead: 0.0,
+            row_to: [None; 2],
+            streak: [(0, 0.0); 2],
+            hidden: false,
             last: AheadCount::default(),
         }
     }
 
     /// Forgets everything.
     pub fn reset(&mut self) {
-        self.open_for = None;
-        self.last = AheadCount::default();
+        *self = RowEndDetector::new(self.config);
     }
 
     /// The settings.
@@ -231,31 +397,77 @@ impl RowEndDetector {
 
     /// Odometry travel, metres, since the last sample.
     pub fn travelled(&mut self, metres: f32) {
+        if !(metres.is_finite() && metres > 0.0) {
+            return;
+        }
+        self.travel += metres;
+        if self.hidden {
+            return;
+        }
         if let Some(d) = self.open_for.as_mut() {
-            if metres.is_finite() && metres > 0.0 {
-                *d += metres;
-            }
+            *d += metres;
         }
     }
 
     /// One scan's count. Returns true once the rows have ended.
     pub fn on_count(&mut self, count: AheadCount) -> bool {
         self.last = count;
-        let open = count.is_open(&self.config);
-        if open {
-            if self.open_for.is_none() {
-                self.open_for = Some(0.0);
-                self.end_ahead = count.reach;
+        self.hidden = !count.is_seen(&self.config);
+        if self.hidden {
+            // Hidden behind something right in front: nothing learnt either
+            // way, and the travel until the next scan does not count as open.
+            return self.ended();
+        }
+        let mut row_seen = false;
+        let bands = [count.left, count.right];
+        let need = self.config.confirm_scans.max(1);
+        for ((slot, streak), band) in self.row_to.iter_mut().zip(&mut self.streak).zip(bands) {
+            if let (Some(known), Some(to)) = (slot.as_mut(), band.carried_to) {
+                // The known row goes on, plant by plant: its last plants
+                // are too few for a run but follow it closely.
+                *known = known.max(self.travel + to);
             }
-        } else {
+            let Some(to) = band.row_to.map(|to| self.travel + to) else {
+                *streak = (0, 0.0);
+                continue;
+            };
+            // The nearest far edge of the streak: the row goes on at least
+            // that far in every scan of it.
+            let (n, nearest) = *streak;
+            *streak = (
+                n.saturating_add(1),
+                if n == 0 { to } else { nearest.min(to) },
+            );
+            if streak.0 >= need {
+                // Held in scans running: a row, not weeds flickering in and
+                // out of line. A row seen to go on to here does; a later
+                // scan seeing less of it does not shorten it.
+                let to = streak.1;
+                *slot = Some(slot.map_or(to, |s| s.max(to)));
+                row_seen = true;
+            }
+        }
+        if row_seen {
             self.open_for = None;
+        } else if self.open_for.is_none() {
+            self.open_for = Some(0.0);
         }
         self.ended()
     }
 
-    /// True once the ground ahead has been open for `open_travel`.
+    /// True once the ground ahead has been open for `open_travel` and the
+    /// LiDAR is within `lead` of the end of the rows.
     pub fn ended(&self) -> bool {
-        self.open_for.is_some_and(|d| d >= self.config.open_travel)
+        let open = self.open_for.is_some_and(|d| d >= self.config.open_travel);
+        open && self.end_ahead().is_some_and(|e| e <= self.config.lead)
+    }
+
+    /// Where each row (left, right) is known to end, ahead of the LiDAR,
+    /// metres (negative: behind it; `None`: no row seen since the reset):
+    /// pass it to [`count_ahead_from`] to carry the rows on.
+    pub fn known_ahead(&self) -> [Option<f32>; 2] {
+        let [l, r] = self.row_to;
+        [l.map(|e| e - self.travel), r.map(|e| e - self.travel)]
     }
 
     /// Travel since the ground ahead opened, metres.
@@ -264,9 +476,17 @@ impl RowEndDetector {
     }
 
     /// Distance from the LiDAR to the end of the rows, metres (negative:
-    /// behind it), while the ground ahead is open.
+    /// behind it), while the ground ahead is open: where the farther of the
+    /// two rows was last seen to go on to (at the LiDAR when no row was seen
+    /// since the reset).
     pub fn end_ahead(&self) -> Option<f32> {
-        self.open_for.map(|d| self.end_ahead - d)
+        self.open_for?;
+        let end = match self.row_to {
+            [Some(a), Some(b)] => a.max(b),
+            [Some(a), None] | [None, Some(a)] => a,
+            [None, None] => return Some(0.0),
+        };
+        Some(end - self.travel)
     }
 
     /// The latest count.

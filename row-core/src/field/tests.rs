@@ -79,19 +79,50 @@ fn counts(plants: &[(f32, f32)]) -> AheadCount {
 #[test]
 fn rows_continuing_fill_the_box_ahead() {
     let c = counts(&rows(&[-0.38, 0.38, 1.14, -1.14], -1.0, 20.0, 0.18, None));
-    assert!(c.left >= 10 && c.right >= 10, "{c:?}");
+    assert!(c.left.planted >= 10 && c.right.planted >= 10, "{c:?}");
+    assert!(c.left.holds_row() && c.right.holds_row(), "{c:?}");
+    assert!(!c.is_open(&RowEndConfig::default()));
 }
 
 #[test]
 fn rows_ending_leave_the_box_ahead_open() {
     let c = counts(&rows(&[-0.38, 0.38, 1.14, -1.14], -1.0, 0.9, 0.18, None));
-    assert_eq!((c.left, c.right, c.blocked), (0, 0, 0));
+    assert_eq!((c.left.planted, c.right.planted, c.blocked), (0, 0, 0));
     assert!(c.is_open(&RowEndConfig::default()));
     // A stray plant in the headland is not a row.
     let mut p = rows(&[-0.38, 0.38], -1.0, 0.9, 0.18, None);
     p.push((2.5, 0.35));
     let c = counts(&p);
-    assert!(c.left <= 1 && c.right == 0, "{c:?}");
+    assert!(c.left.planted <= 1 && c.right.planted == 0, "{c:?}");
+    assert!(c.is_open(&RowEndConfig::default()));
+}
+
+#[test]
+fn headland_weeds_are_not_rows() {
+    // Rows ending 0.5 m into the box, then weeds scattered in both bands
+    // (more planted bins than a row's stub) and a stray plant.
+    let mut p = rows(&[-0.38, 0.38, 1.14, -1.14], -1.0, 1.4, 0.1, None);
+    for (x, y) in [
+        (2.1, 0.3),
+        (2.6, 0.5),
+        (3.3, 0.2),
+        (3.9, 0.45),
+        (2.3, -0.4),
+        (3.0, -0.25),
+        (3.6, -0.6),
+        (4.2, -0.35),
+    ] {
+        p.push((x, y));
+    }
+    let c = counts(&p);
+    let config = RowEndConfig::default();
+    assert!(c.left.planted >= 4 && c.right.planted >= 4, "{c:?}");
+    assert!(c.is_open(&config), "{c:?}");
+    // Weeds in a row's stub that follow it closely do not make it longer
+    // than they are; far ones do not count at all.
+    let c = counts(&rows(&[-0.38, 0.38], -1.0, 2.0, 0.1, None));
+    let to = c.left.row_to.unwrap();
+    assert!((to - 2.0).abs() <= 0.26, "{c:?}");
 }
 
 #[test]
@@ -114,47 +145,186 @@ fn a_two_metre_gap_is_not_a_row_end() {
     // The gap starting right at the box, and the robot in its middle.
     for (a, b) in [(0.9, 2.9), (-1.0, 1.0), (0.0, 2.0)] {
         let c = counts(&rows(&[-0.38, 0.38], -2.0, 20.0, 0.18, Some((a, b))));
-        assert!(c.left >= 4 && c.right >= 4, "gap {a}..{b}: {c:?}");
+        assert!(
+            c.left.holds_row() && c.right.holds_row(),
+            "gap {a}..{b}: {c:?}"
+        );
+    }
+}
+
+fn band(planted: &[usize]) -> BandCount {
+    let bins: Vec<(usize, f32)> = planted.iter().map(|&k| (k, 0.4)).collect();
+    band_at(&bins)
+}
+
+/// 14 bins planted at `(bin, sideways position)`.
+fn bins_of(planted: &[(usize, f32)]) -> [Option<f32>; 14] {
+    let mut bins = [None; 14];
+    for &(k, y) in planted {
+        bins[k] = Some(y);
+    }
+    bins
+}
+
+/// A band of 14 bins planted at `(bin, sideways position)`.
+fn band_at(planted: &[(usize, f32)]) -> BandCount {
+    BandCount::of(&bins_of(planted), &RowEndConfig::default())
+}
+
+#[test]
+fn a_row_is_a_run_of_planted_bins() {
+    // Isolated weeds, however many: no row.
+    let b = band(&[0, 2, 4, 7, 9, 12]);
+    assert_eq!((b.planted, b.longest_run, b.row_to), (6, 1, None));
+    let b = band(&[3, 4, 8, 9]);
+    assert_eq!(b.row_to, None);
+    // Three in a row are; the row goes on over single empty bins.
+    let b = band(&[0, 1, 2, 4, 6, 7, 11]);
+    assert_eq!(b.longest_run, 3);
+    assert!(
+        (b.row_to.unwrap() - (1.0 + 0.25 * 8.0)).abs() < 1e-6,
+        "{b:?}"
+    );
+    // The farthest run counts.
+    let b = band(&[0, 1, 2, 9, 10, 11]);
+    assert!(
+        (b.row_to.unwrap() - (1.0 + 0.25 * 12.0)).abs() < 1e-6,
+        "{b:?}"
+    );
+    // Weeds side by side along the row but scattered across the band are
+    // no row; a slanted row (a heading error) still is.
+    let b = band_at(&[(4, 0.1), (5, 0.5), (6, 0.25), (7, 0.65)]);
+    assert_eq!((b.longest_run, b.row_to), (1, None));
+    let b = band_at(&[(4, 0.30), (5, 0.34), (6, 0.38), (7, 0.42)]);
+    assert_eq!(b.longest_run, 4);
+    // A weed right after a row, off its line, does not carry it on.
+    let b = band_at(&[(0, 0.4), (1, 0.4), (2, 0.41), (4, 0.1)]);
+    assert!((b.row_to.unwrap() - 1.75).abs() < 1e-6, "{b:?}");
+}
+
+fn seen(left: &[usize], right: &[usize]) -> AheadCount {
+    AheadCount {
+        left: band(left),
+        right: band(right),
+        sector_beams: 100,
+        blocked: 3,
     }
 }
 
 #[test]
-fn the_detector_needs_open_ground_over_travel() {
-    let mut d = RowEndDetector::new(RowEndConfig::default());
-    let open = AheadCount {
-        left: 0,
-        right: 1,
-        sector_beams: 100,
-        blocked: 3,
-        reach: 1.25,
+fn the_detector_ends_the_rows_where_they_were_seen_to_stop() {
+    let config = RowEndConfig {
+        open_travel: 0.5,
+        lead: 0.5,
+        ..RowEndConfig::default()
     };
-    let rows = AheadCount {
-        left: 6,
-        right: 0,
-        ..open
-    };
-    // Something right in front of the LiDAR hides the box: not open.
+    let mut d = RowEndDetector::new(config);
+    let open = seen(&[5], &[]);
+    // Rows on both sides, the right one going on to 1 + 0.25 * 6 = 2.5 m,
+    // in three scans running.
+    let both = seen(&[0, 1, 2, 3], &[0, 1, 2, 3, 4, 5]);
+    for _ in 0..3 {
+        assert!(!d.on_count(both));
+    }
+    assert_eq!(d.open_for(), None);
+    d.travelled(0.2);
+    // Something right in front of the LiDAR hides the box: nothing learnt.
     let hidden = AheadCount {
         blocked: 60,
         ..open
     };
     assert!(!d.on_count(hidden));
     assert_eq!(d.open_for(), None);
-    assert!(!d.on_count(open));
-    d.travelled(0.3);
-    assert!(!d.on_count(open));
-    // A row on one side only keeps it closed and restarts the count.
-    assert!(!d.on_count(rows));
     d.travelled(0.6);
     assert!(!d.on_count(open));
-    d.travelled(0.49);
+    // 2.5 m from where it was seen, 0.8 m travelled since.
+    assert!((d.end_ahead().unwrap() - 1.7).abs() < 1e-5);
+    d.travelled(0.5);
+    // Open long enough, but the end is still 1.2 m ahead.
     assert!(!d.on_count(open));
+    // A row flickering into two scans is not a row.
+    let right = seen(&[], &[0, 1, 2]);
+    let longer = seen(&[], &[0, 1, 2, 3, 4]);
+    assert!(!d.on_count(longer));
+    assert!(!d.on_count(right));
+    assert!(d.open_for().is_some());
+    assert!(!d.on_count(open));
+    assert!(!d.on_count(longer));
+    assert!(!d.on_count(right));
+    assert!(d.open_for().is_some());
+    assert!((d.end_ahead().unwrap() - 1.2).abs() < 1e-5);
+    // Held in the next scan too, it is: the count restarts, and that row
+    // went on to at least 1.75 m ahead, at travel 1.3 + 1.75 = 3.05.
+    assert!(!d.on_count(longer));
+    assert_eq!(d.open_for(), None);
+    d.travelled(0.3);
+    assert!(!d.on_count(open));
+    d.travelled(0.3);
+    // Travel behind a hidden box does not count as open.
+    assert!(!d.on_count(hidden));
+    d.travelled(0.4);
+    assert!(!d.on_count(open));
+    assert!((d.open_for().unwrap() - 0.3).abs() < 1e-5);
+    d.travelled(0.19);
+    assert!(!d.on_count(open));
+    assert!((d.end_ahead().unwrap() - (3.05 - 2.49)).abs() < 1e-5);
     d.travelled(0.02);
+    // Open long enough, the end 0.54 m ahead: not yet.
+    assert!(!d.on_count(open));
+    d.travelled(0.08);
     assert!(d.on_count(open));
-    // The rows ended where the first open scan saw them end.
-    assert!((d.end_ahead().unwrap() - (1.25 - 0.51)).abs() < 1e-5);
+    assert!((d.end_ahead().unwrap() - (3.05 - 2.59)).abs() < 1e-5);
     d.travelled(f32::NAN);
     assert!(d.ended());
+    d.reset();
+    assert!(!d.ended());
+    assert_eq!(d.end_ahead(), None);
+}
+
+#[test]
+fn the_last_plants_carry_a_known_row_on() {
+    let config = RowEndConfig::default();
+    // A row known to end 1.5 m ahead; its last plants, too few for a run,
+    // follow it closely up to 2.0 m, a weed stands off at 3 m.
+    let mut b = band_at(&[(2, 0.40), (3, 0.42), (8, 0.4)]);
+    b.carry(&bins_of(&[(2, 0.40), (3, 0.42), (8, 0.4)]), 1.5, &config);
+    assert!((b.carried_to.unwrap() - 2.0).abs() < 1e-6, "{b:?}");
+    // One empty bin is bridged, two are not; a bin out of line is not.
+    let p = [(1, 0.4), (3, 0.4), (6, 0.4)];
+    let mut b = band_at(&p);
+    b.carry(&bins_of(&p), 1.25, &config);
+    assert!((b.carried_to.unwrap() - 2.0).abs() < 1e-6, "{b:?}");
+    let p = [(1, 0.4), (2, 0.1)];
+    let mut b = band_at(&p);
+    b.carry(&bins_of(&p), 1.25, &config);
+    assert!((b.carried_to.unwrap() - 1.5).abs() < 1e-6, "{b:?}");
+    let mut b = band_at(&[]);
+    b.carry(&bins_of(&[]), 1.25, &config);
+    assert_eq!(b.carried_to, None);
+
+    // In the detector: a row seen to 2.5 m, then its last plants.
+    let mut d = RowEndDetector::new(config);
+    let row = seen(&[0, 1, 2, 3, 4, 5], &[0, 1, 2, 3, 4, 5]);
+    for _ in 0..3 {
+        d.on_count(row);
+    }
+    assert_eq!(d.known_ahead(), [Some(2.5), Some(2.5)]);
+    d.travelled(1.0);
+    let mut tail = seen(&[], &[]);
+    tail.right.carried_to = Some(2.0);
+    d.on_count(tail);
+    let [l, r] = d.known_ahead();
+    assert!((l.unwrap() - 1.5).abs() < 1e-5 && (r.unwrap() - 2.0).abs() < 1e-5);
+    assert!((d.end_ahead().unwrap() - 2.0).abs() < 1e-5);
+}
+
+#[test]
+fn without_any_row_seen_the_end_is_at_the_lidar() {
+    let mut d = RowEndDetector::new(RowEndConfig::default());
+    assert!(!d.on_count(seen(&[], &[])));
+    d.travelled(1.1);
+    assert!(d.on_count(seen(&[], &[])));
+    assert_eq!(d.end_ahead(), Some(0.0));
 }
 
 #[test]
