@@ -19,7 +19,9 @@
 //! (a point turn when the headland is too shallow), drives across, turns the
 //! second quarter and drives back into the rows on the target lane's
 //! centreline until the follower sees both of its rows; the follower, reset
-//! for the new lane, takes over from there.
+//! for the new lane, takes over from there. On the way in, the follower's
+//! fits of the target lane's two rows pull the pose toward where those rows
+//! are, so the robot lines up with the lane it sees before it enters.
 //!
 //! Time is passed in; nothing allocates or panics.
 
@@ -239,13 +241,15 @@ pub struct TurnPlan {
 }
 
 impl TurnPlan {
-    /// The turn `step` for `config`: the arc radius is half the lateral move
-    /// at most, `max_turn_radius` at most, and small enough that the body
-    /// stays `clearance` inside the headland (otherwise point turns).
+    /// The turn `step` for `config`: the first arc starts with the rear
+    /// `clearance` plus [`END_MARGIN`] past the row end; the arc radius is
+    /// half the lateral move at most, `max_turn_radius` at most, and small
+    /// enough that the body stays `clearance` inside the headland (otherwise
+    /// point turns).
     pub fn new(step: TurnStep, config: &FieldConfig) -> TurnPlan {
         let sign = step.side.sign();
         let offset = f32::from(step.lanes) * config.lane_width;
-        let turn_x = config.clearance + 0.5 * config.robot_length;
+        let turn_x = config.clearance + 0.5 * config.robot_length + END_MARGIN;
         // Farthest reach of the body during the turn: the arc apex plus the
         // half diagonal of the footprint.
         let half_diag = 0.5
@@ -265,6 +269,21 @@ impl TurnPlan {
         }
     }
 }
+
+/// The rows' end is known to a bin or so (the last plants of a row stand
+/// apart): the rear keeps this much more than `clearance` from it before the
+/// first arc, metres.
+pub const END_MARGIN: f32 = 0.2;
+
+/// Share of the difference between the pose and a measurement of the target
+/// lane's rows taken per scan while entering.
+const LINE_UP_GAIN: f32 = 0.25;
+/// Largest difference (metres sideways, radians of yaw) between the pose and
+/// a measurement of the target lane taken as a measurement of it.
+const LINE_UP_MAX_ERROR: f32 = 0.3;
+/// The target lane's rows are measured once the LiDAR is this close to
+/// their ends, metres.
+const LINE_UP_FROM: f32 = 1.5;
 
 fn clamp(v: f32, limit: f32) -> f32 {
     if v.is_finite() {
@@ -534,6 +553,7 @@ where
                 } else {
                     self.both_valid = 0;
                 }
+                self.line_up(m);
                 let lidar_x = self.lidar_x();
                 let close = lidar_x <= self.config.row_end.near;
                 if (close && self.both_valid >= self.config.entry_scans)
@@ -566,6 +586,42 @@ where
     /// target lane (positive: still in the headland), metres.
     fn lidar_x(&self) -> f32 {
         self.pose.x + self.config.lidar_ahead * libm::cosf(self.pose.yaw)
+    }
+
+    /// On the way into the target lane: a measurement of both of its rows
+    /// pulls the pose (its sideways position and yaw in the turn frame) a
+    /// step toward where the rows put it, so that the robot lines up with the
+    /// lane it sees rather than the one dead reckoning expects. Fits that do
+    /// not look like the target lane (too wide, too narrow, too far off the
+    /// expected pose, or seen from too far out) are ignored.
+    fn line_up(&mut self, m: &crate::row_finder::RowMeasurement) {
+        let Some(plan) = self.plan else {
+            return;
+        };
+        if !(m.valid_left && m.valid_right && m.valid_heading) {
+            return;
+        }
+        let width = m.d_left + m.d_right;
+        let w = self.config.lane_width;
+        let (cte, heading) = (m.cte(), m.heading);
+        if !(libm::fabsf(width - w) <= 0.25 * w
+            && libm::fabsf(cte) <= 0.4 * w
+            && libm::fabsf(heading) <= LINE_UP_MAX_ERROR
+            && self.lidar_x() <= LINE_UP_FROM)
+        {
+            return;
+        }
+        // Driving into the lane (yaw π), the robot's left is −y.
+        let yaw = wrap(PI + heading);
+        let lidar_y = plan.target_y - cte;
+        let y = lidar_y - self.config.lidar_ahead * libm::sinf(yaw);
+        let dy = y - self.pose.y;
+        let dyaw = wrap(yaw - self.pose.yaw);
+        if libm::fabsf(dy) > LINE_UP_MAX_ERROR || libm::fabsf(dyaw) > LINE_UP_MAX_ERROR {
+            return;
+        }
+        self.pose.y += LINE_UP_GAIN * dy;
+        self.pose.yaw = wrap(self.pose.yaw + LINE_UP_GAIN * dyaw);
     }
 
     fn row_ended(&mut self, now: Instant, state: &crate::estimator::RowState) -> FieldEvent {

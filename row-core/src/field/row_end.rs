@@ -477,14 +477,15 @@ impl RowEndDetector {
 
     /// Distance from the LiDAR to the end of the rows, metres (negative:
     /// behind it), while the ground ahead is open: where the farther of the
-    /// two rows was last seen to go on to (at the LiDAR when no row was seen
-    /// since the reset).
+    /// two rows was last seen to go on to. `None` as well when no row was
+    /// seen since the reset: rows never seen cannot end (after a reset in a
+    /// gap, or behind a leaf, the lane goes on).
     pub fn end_ahead(&self) -> Option<f32> {
         self.open_for?;
         let end = match self.row_to {
             [Some(a), Some(b)] => a.max(b),
             [Some(a), None] | [None, Some(a)] => a,
-            [None, None] => return Some(0.0),
+            [None, None] => return None,
         };
         Some(end - self.travel)
     }

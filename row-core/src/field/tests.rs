@@ -319,12 +319,13 @@ fn the_last_plants_carry_a_known_row_on() {
 }
 
 #[test]
-fn without_any_row_seen_the_end_is_at_the_lidar() {
+fn rows_never_seen_never_end() {
     let mut d = RowEndDetector::new(RowEndConfig::default());
     assert!(!d.on_count(seen(&[], &[])));
-    d.travelled(1.1);
-    assert!(d.on_count(seen(&[], &[])));
-    assert_eq!(d.end_ahead(), Some(0.0));
+    d.travelled(5.0);
+    assert!(!d.on_count(seen(&[], &[])));
+    assert_eq!(d.end_ahead(), None);
+    assert_eq!(d.open_for(), Some(5.0));
 }
 
 #[test]
@@ -339,7 +340,7 @@ fn turn_plans_respect_the_lane_offset_and_the_headland() {
     );
     assert!((one.radius - 0.38).abs() < 1e-6);
     assert!((one.target_y - 0.76).abs() < 1e-6);
-    assert!((one.turn_x - (0.15 + 0.27)).abs() < 1e-6);
+    assert!((one.turn_x - (0.15 + 0.27 + END_MARGIN)).abs() < 1e-6);
     let three = TurnPlan::new(
         TurnStep {
             lanes: 3,
