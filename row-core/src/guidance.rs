@@ -163,7 +163,10 @@ mod tests {
         assert!((g.heading_for_error(-0.05) + 0.050_175).abs() < 2e-5);
         assert!((paper().heading_for_error(0.05) - 0.010_217).abs() < 2e-5);
         assert_eq!(
-            paper().with_lateral_gain(0.0).unwrap().heading_for_error(0.3),
+            paper()
+                .with_lateral_gain(0.0)
+                .unwrap()
+                .heading_for_error(0.3),
             paper().heading_for_error(0.3)
         );
         assert!(paper().with_lateral_gain(-1.0).is_err());
