@@ -13,7 +13,7 @@
 //! The asserted set is seed 7001, which was never used while tuning the
 //! robust finder (tuning used seeds 1–3; 7001 was run once, after it). The
 //! aim is 90 % with leaves and 97 % clean; the floors asserted are what the
-//! finder reaches on this set (89.0 % and 98.5 %), rounded down, so that the
+//! finder reaches on this set (89.0 % and 98.0 %), rounded down, so that the
 //! test catches a regression. The rates printed
 //! (`cargo test -p row-linux --test estimate_leaves -- --nocapture`) are the
 //! same on every run and machine. Other seeds:
