@@ -42,8 +42,8 @@ pub const MAX_SAMPLES_PER_POLL: usize = 32;
 /// standing for the frozen-ranges check.
 pub const MOVING_SPEED: f32 = 0.05;
 
-/// Default headland bound, microseconds: a turn at walking pace takes 10 to
-/// 20 s; a minute leaves room for a slow one and still stops a lost one.
+/// Default headland bound, microseconds: a simulated turn at 0.7 m/s takes
+/// 6–12 s; a minute leaves room for a slow one and still stops a lost one.
 pub const DEFAULT_HEADLAND_TIMEOUT_US: u64 = 60_000_000;
 
 /// Timeouts and freshness rules of the safety checks.

@@ -1,5 +1,8 @@
-//! Prints, for each intervention of a run, the trace just before it:
-//! `events SCENARIO PIPELINE SEED...`.
+//! Prints, for each intervention of a run, the trace just before it (true
+//! and estimated cross-track error, heading, lane width, how many of the
+//! last 40 scans had both rows): `events SCENARIO PIPELINE SEED...`, with
+//! `--features ablation` for robust's `OFF=` / `SET=` switches as in
+//! `robust_eval`.
 use row_sim::{run, PipelineName, RunOptions};
 
 fn main() {

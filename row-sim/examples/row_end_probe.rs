@@ -1,4 +1,6 @@
-//! What the end-of-row detector sees near the row ends of one field run:
+//! What the end-of-row count sees near the row ends of one field run (the
+//! count alone: without the detector's memory of where each row was seen to
+//! go on, so rows carried over their last plants show here as ended):
 //! every scan within a few metres of either end of the lanes is counted with
 //! the true row state (so the estimate's errors are left out) and printed.
 //! `cargo run --release -p row-sim --example row_end_probe -- FIELD SEED [PIPELINE]`

@@ -7,8 +7,8 @@
 //! Everything runs on the calling thread, so the figure is per core. On a
 //! loaded machine the wall-clock figure drops; the CPU-time figure (this
 //! thread's time on a CPU, from `/proc/thread-self/schedstat`, where the
-//! kernel provides it) is less sensitive to other processes. Issue 3 asks for
-//! at least 500× real time per core.
+//! kernel provides it) is less sensitive to other processes. The aim is at
+//! least 500× real time per core.
 
 use rand::SeedableRng;
 use row_core::Instant;

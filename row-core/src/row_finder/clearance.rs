@@ -25,8 +25,10 @@ pub struct ClearanceConfig {
     /// predicted row, metres (stalk scatter, row wander and range noise stay
     /// outside it).
     pub row_margin: f32,
-    /// How long an obstacle bounds the corridor after it was last seen,
-    /// seconds (about the time the body takes to pass it).
+    /// How long the deepest reach bounds the corridor after it was first
+    /// seen, seconds (about the time the body takes to pass an obstacle): a
+    /// deeper one replaces it at once, a shallower one once it has expired.
+    /// Seeing it again does not restart the time.
     pub hold: f32,
     /// Narrowest corridor worth steering into, metres: a narrower one is
     /// taken for clutter the body pushes aside (leaves, grass) and ignored.

@@ -14,7 +14,7 @@
 //! 3. the model `y = a_L + m x + q x²` (left) and `y = -a_R + m x + q x²`
 //!    (right) is fitted by iteratively reweighted least squares with Tukey's
 //!    biweight, its scale shrinking from the gate to `tukey_scale`, starting
-//!    from the prediction and pulled weakly toward it (a ridge on each
+//!    from each side's residual mode and pulled weakly toward the prediction (a ridge on each
 //!    parameter) so that the fit is defined even when one row is missing;
 //! 4. each side is accepted on its own inliers: enough points, long enough
 //!    along the rows, tight enough.
@@ -264,7 +264,8 @@ pub struct ParallelRowFinder<const N: usize> {
     ws: [f32; N],
     sides: [u8; N],
     kept: usize,
-    /// Curvature term of the last accepted fit, 1/m.
+    /// Curvature term the rows are searched along in this scan (the
+    /// estimator's prior, or the last accepted fit), 1/m.
     curvature: f32,
     /// Scans since each side (left, right) was last accepted.
     misses: [u32; 2],
@@ -604,8 +605,6 @@ impl<const N: usize> ParallelRowFinder<N> {
         }
     }
 
-    /// The robust fit from the prior `p0 = [a_L, a_R, m, q]`; returns the
-    /// parameters and the per-side statistics of the final weights.
     /// Weight of a kept point `x` metres ahead, of object weight `ow`, with
     /// residual `r`: Tukey's biweight at scale `1 / inv_scale` (metres).
     #[inline]
@@ -751,6 +750,8 @@ impl<const N: usize> ParallelRowFinder<N> {
             .then(|| Vector4::new(next.x, next.y, next.z, p.w))
     }
 
+    /// The robust fit from the prior `p0 = [a_L, a_R, m, q]`; returns the
+    /// parameters and the per-side statistics of the final weights.
     fn fit(&self, p0: Vector4<f32>) -> (Vector4<f32>, [SideStats; 2]) {
         let c = &self.config;
         let gate = self.used_gate;
