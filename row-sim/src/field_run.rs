@@ -20,9 +20,9 @@
 
 use row_core::field::FieldEvent;
 use row_core::{DriveCommand, FieldConfig, FieldFollower, FieldState, Instant, UST10LX_BEAMS};
-use row_hal::{Navigator, NavigatorConfig, StopReason};
+use row_hal::{Navigator, StopReason};
 
-use rand_distr::{Distribution, Normal};
+
 
 use crate::field::{stream, Field};
 use crate::imu::{SimGyro, GYRO_PERIOD_US};
@@ -31,7 +31,7 @@ use crate::lidar::{period_us, SensorPose, SimLidar};
 use crate::odometry::{SimOdometry, ODOMETRY_PERIOD_US};
 use crate::robot::{Robot, LENGTH, WIDTH};
 use crate::run::{
-    robot_params, InterventionEvent, NoHooks, Overshoot, RunHooks, RunOptions, RunResult, Setup,
+    InterventionEvent, Rig, NoHooks, Overshoot, RunHooks, RunOptions, RunResult, Setup,
     SimError, TruthSample, TurnCounts, PHYSICS_STEP_US,
 };
 use crate::scoring::{
@@ -251,8 +251,6 @@ pub fn run_field_with(
         spec.ground_hits_prob,
         stream(seed, name, 3),
     );
-    let mut physics_rng = stream(seed, name, 2);
-    let params = robot_params(spec, &mut physics_rng);
     let spans = lane_spans(field);
     let span = |lane: i32| -> LaneSpan {
         spans
@@ -265,19 +263,11 @@ pub fn run_field_with(
     };
     let length = spec.length;
     let mut lane = Lane { index: 0, dir: 1 };
-    let start = layout.centre(0.0);
-    let (cx, cy) = Robot::centre_for_lidar(start.x, start.y, start.theta);
-    let (mut robot, drive) = Robot::new(params, cx, cy, start.theta);
-    let bias = Normal::new(0.0f32, 0.003).map_or(0.0, |n| n.sample(&mut physics_rng));
-    let gyro = SimGyro::new(bias, 0.01, stream(seed, name, 4));
-    let mut nav = Navigator::new(
-        ff,
-        lidar,
-        gyro,
-        SimOdometry::default(),
-        drive,
-        NavigatorConfig::for_scan_rate(rate),
-    );
+    let Rig {
+        mut robot,
+        mut nav,
+        mut physics_rng,
+    } = Rig::at_start(field, seed, rate, ff, lidar);
     let scan_period = period_us(rate);
     let mut last_command: Option<DriveCommand> = None;
 

@@ -33,7 +33,8 @@ use crate::field_file::{FieldFileError, FieldSpec};
 use crate::imu::{SimGyro, GYRO_PERIOD_US};
 use crate::lidar::{period_us, SensorPose, SimLidar};
 use crate::odometry::{SimOdometry, ODOMETRY_PERIOD_US};
-use crate::robot::{Robot, RobotParams};
+use crate::robot::{Robot, RobotParams, SimDrive};
+use rand_chacha::ChaCha8Rng;
 use crate::scoring::{
     self, Accuracy, Cause, EstimateError, Interventions, Rmse, Trigger, Truth, STALL_SECONDS,
 };
@@ -462,6 +463,43 @@ pub fn run_with_lidar<L: Lidar<UST10LX_BEAMS>>(
     closed_loop(field, options, setup, wall, hooks, lidar, &mut Linked(link))
 }
 
+/// The simulated robot put down at the start of the first lane, the
+/// Navigator that drives it with `pilot` on the simulated gyro, odometry and
+/// motors, and the random stream of its physics (drawn in this order: robot
+/// parameters, gyro bias, then each physics step).
+pub(crate) struct Rig<L, P> {
+    pub(crate) robot: Robot,
+    pub(crate) nav: Navigator<L, SimGyro, SimOdometry, SimDrive, UST10LX_BEAMS, P>,
+    pub(crate) physics_rng: ChaCha8Rng,
+}
+
+impl<L: Lidar<UST10LX_BEAMS>, P: row_core::Pilot<UST10LX_BEAMS>> Rig<L, P> {
+    pub(crate) fn at_start(field: &Field, seed: u64, rate: f32, pilot: P, lidar: L) -> Self {
+        let spec = &field.spec;
+        let name = &spec.name;
+        let mut physics_rng = stream(seed, name, 2);
+        let params = robot_params(spec, &mut physics_rng);
+        let start = field.layout.centre(0.0);
+        let (cx, cy) = Robot::centre_for_lidar(start.x, start.y, start.theta);
+        let (robot, drive) = Robot::new(params, cx, cy, start.theta);
+        let bias = Normal::new(0.0f32, 0.003).map_or(0.0, |n| n.sample(&mut physics_rng));
+        let gyro = SimGyro::new(bias, 0.01, stream(seed, name, 4));
+        let nav = Navigator::new(
+            pilot,
+            lidar,
+            gyro,
+            SimOdometry::default(),
+            drive,
+            NavigatorConfig::for_scan_rate(rate),
+        );
+        Rig {
+            robot,
+            nav,
+            physics_rng,
+        }
+    }
+}
+
 /// What a run needs besides its LiDAR: checked options and the pipeline.
 pub(crate) struct Setup {
     pub(crate) rate: f32,
@@ -512,24 +550,12 @@ fn closed_loop<L: Lidar<UST10LX_BEAMS>>(
         speed,
         follower,
     } = setup;
-    let name = &spec.name;
-    let seed = options.seed;
-    let mut physics_rng = stream(seed, name, 2);
-    let params = robot_params(spec, &mut physics_rng);
     let layout = &field.layout;
-    let start = layout.centre(0.0);
-    let (cx, cy) = Robot::centre_for_lidar(start.x, start.y, start.theta);
-    let (mut robot, drive) = Robot::new(params, cx, cy, start.theta);
-    let bias = Normal::new(0.0f32, 0.003).map_or(0.0, |n| n.sample(&mut physics_rng));
-    let gyro = SimGyro::new(bias, 0.01, stream(seed, name, 4));
-    let mut nav = Navigator::new(
-        follower,
-        lidar,
-        gyro,
-        SimOdometry::default(),
-        drive,
-        NavigatorConfig::for_scan_rate(rate),
-    );
+    let Rig {
+        mut robot,
+        mut nav,
+        mut physics_rng,
+    } = Rig::at_start(field, options.seed, rate, follower, lidar);
     let scan_period = period_us(rate);
     let mut last_command: Option<DriveCommand> = None;
 
@@ -678,7 +704,7 @@ fn closed_loop<L: Lidar<UST10LX_BEAMS>>(
     Ok(RunResult {
         scenario: spec.name.clone(),
         pipeline: options.pipeline.as_str().to_string(),
-        seed,
+        seed: options.seed,
         rate_hz: rate,
         speed_mps: speed,
         distance_m: distance,
