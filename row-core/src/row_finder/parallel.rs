@@ -605,6 +605,18 @@ impl<const N: usize> ParallelRowFinder<N> {
         }
     }
 
+    /// The kept points: `x`, `y` (metres, rows' frame), side and object
+    /// weight.
+    fn kept_points(&self) -> (&[f32], &[f32], &[u8], &[f32]) {
+        let n = self.kept.min(N);
+        (
+            self.xs.get(..n).unwrap_or(&[]),
+            self.ys.get(..n).unwrap_or(&[]),
+            self.sides.get(..n).unwrap_or(&[]),
+            self.ws.get(..n).unwrap_or(&[]),
+        )
+    }
+
     /// Weight of a kept point `x` metres ahead, of object weight `ow`, with
     /// residual `r`: Tukey's biweight at scale `1 / inv_scale` (metres).
     #[inline]
@@ -637,11 +649,7 @@ impl<const N: usize> ParallelRowFinder<N> {
         ridge: &Vector4<f32>,
         scale: f32,
     ) -> Option<Vector4<f32>> {
-        let n = self.kept.min(N);
-        let xs = self.xs.get(..n).unwrap_or(&[]);
-        let ys = self.ys.get(..n).unwrap_or(&[]);
-        let sides = self.sides.get(..n).unwrap_or(&[]);
-        let ws = self.ws.get(..n).unwrap_or(&[]);
+        let (xs, ys, sides, ws) = self.kept_points();
         let inv_scale = 1.0 / scale;
         let mut m = [[0.0f32; 8]; 2];
         let (al, ar, slope, bend) = (p.x, p.y, p.z, p.w);
@@ -702,11 +710,7 @@ impl<const N: usize> ParallelRowFinder<N> {
         ridge: &Vector4<f32>,
         scale: f32,
     ) -> Option<Vector4<f32>> {
-        let n = self.kept.min(N);
-        let xs = self.xs.get(..n).unwrap_or(&[]);
-        let ys = self.ys.get(..n).unwrap_or(&[]);
-        let sides = self.sides.get(..n).unwrap_or(&[]);
-        let ws = self.ws.get(..n).unwrap_or(&[]);
+        let (xs, ys, sides, ws) = self.kept_points();
         let inv_scale = 1.0 / scale;
         let mut m = [[0.0f32; 5]; 2];
         let (al, ar, slope, bend) = (p.x, p.y, p.z, p.w);
@@ -765,11 +769,7 @@ impl<const N: usize> ParallelRowFinder<N> {
                 1e6
             },
         );
-        let n = self.kept.min(N);
-        let xs = self.xs.get(..n).unwrap_or(&[]);
-        let ys = self.ys.get(..n).unwrap_or(&[]);
-        let sides = self.sides.get(..n).unwrap_or(&[]);
-        let ws = self.ws.get(..n).unwrap_or(&[]);
+        let (xs, ys, sides, ws) = self.kept_points();
         let iterations = if c.robust { c.iterations } else { 1 };
         let mut p = p0;
         if c.robust {
