@@ -5,33 +5,16 @@
 //! `robust_eval`.
 use row_sim::{run, PipelineName, RunOptions};
 
+#[cfg(feature = "ablation")]
+#[path = "support/ablation_env.rs"]
+mod ablation_env;
+
 fn main() {
     let a: Vec<String> = std::env::args().collect();
     let spec = row_sim::scenario(&a[1]).unwrap();
     let p = PipelineName::parse(&a[2]).unwrap();
     #[cfg(feature = "ablation")]
-    {
-        if let Ok(set) = std::env::var("SET") {
-            for kv in set.split(',').filter(|n| !n.is_empty()) {
-                let (k, v) = kv.split_once('=').unwrap();
-                assert!(row_core::pipeline::ablation::set_parameter(
-                    k,
-                    v.parse().unwrap()
-                ));
-            }
-        }
-        if let Ok(off) = std::env::var("OFF") {
-            let mut mask = 0;
-            for name in off.split(',').filter(|n| !n.is_empty()) {
-                mask |= row_core::pipeline::ablation::COMPONENTS
-                    .iter()
-                    .find(|(n, _)| *n == name)
-                    .unwrap()
-                    .1;
-            }
-            row_core::pipeline::ablation::set_off(mask);
-        }
-    }
+    ablation_env::apply();
     for seed in a[3..].iter().map(|s| s.parse::<u64>().unwrap()) {
         let r = run(
             &spec,

@@ -1,4 +1,7 @@
 //! Suite table for a seed range: `robust_eval FIRST COUNT PIPELINES [SCENARIO[@RATE]...]`.
+#[path = "support/ablation_env.rs"]
+mod ablation_env;
+
 use row_sim::{format_table, paper_suite, run_trial, summarize, Job, PipelineName, RunOptions};
 
 fn main() {
@@ -12,27 +15,7 @@ fn main() {
         .map(|p| PipelineName::parse(p).expect("pipeline"))
         .collect();
     let only: Vec<String> = args.collect();
-    if let Ok(set) = std::env::var("SET") {
-        for kv in set.split(',').filter(|n| !n.is_empty()) {
-            let (k, v) = kv.split_once('=').expect("k=v");
-            assert!(
-                row_core::pipeline::ablation::set_parameter(k, v.parse().expect("number")),
-                "{k}"
-            );
-        }
-    }
-    if let Ok(off) = std::env::var("OFF") {
-        let mut mask = 0;
-        for name in off.split(',').filter(|n| !n.is_empty()) {
-            let bit = row_core::pipeline::ablation::COMPONENTS
-                .iter()
-                .find(|(n, _)| *n == name)
-                .expect("component")
-                .1;
-            mask |= bit;
-        }
-        row_core::pipeline::ablation::set_off(mask);
-    }
+    ablation_env::apply();
     let mut jobs = Vec::new();
     for spec in paper_suite() {
         let tag = format!("{}@{}", spec.name, spec.lidar.rate);

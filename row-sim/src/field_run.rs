@@ -22,8 +22,6 @@ use row_core::field::FieldEvent;
 use row_core::{DriveCommand, FieldConfig, FieldFollower, FieldState, Instant, UST10LX_BEAMS};
 use row_hal::{Navigator, StopReason};
 
-
-
 use crate::field::{stream, Field};
 use crate::imu::{SimGyro, GYRO_PERIOD_US};
 use crate::layout::Layout;
@@ -31,8 +29,8 @@ use crate::lidar::{period_us, SensorPose, SimLidar};
 use crate::odometry::{SimOdometry, ODOMETRY_PERIOD_US};
 use crate::robot::{Robot, LENGTH, WIDTH};
 use crate::run::{
-    InterventionEvent, Rig, NoHooks, Overshoot, RunHooks, RunOptions, RunResult, Setup,
-    SimError, TruthSample, TurnCounts, PHYSICS_STEP_US,
+    InterventionEvent, NoHooks, Overshoot, Rig, RunHooks, RunOptions, RunResult, Setup, SimError,
+    TruthSample, TurnCounts, PHYSICS_STEP_US,
 };
 use crate::scoring::{
     self, Accuracy, Cause, EstimateError, Interventions, Trigger, Truth, MAX_HEADING_DEG,

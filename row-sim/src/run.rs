@@ -34,10 +34,10 @@ use crate::imu::{SimGyro, GYRO_PERIOD_US};
 use crate::lidar::{period_us, SensorPose, SimLidar};
 use crate::odometry::{SimOdometry, ODOMETRY_PERIOD_US};
 use crate::robot::{Robot, RobotParams, SimDrive};
-use rand_chacha::ChaCha8Rng;
 use crate::scoring::{
     self, Accuracy, Cause, EstimateError, Interventions, Rmse, Trigger, Truth, STALL_SECONDS,
 };
+use rand_chacha::ChaCha8Rng;
 
 /// Physics step, microseconds.
 pub const PHYSICS_STEP_US: u64 = 5_000;
