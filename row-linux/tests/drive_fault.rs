@@ -3,13 +3,15 @@
 //! 200 ms of the sensor going away, and it drives again when the sensor is
 //! back. Loopback only; every wait is bounded.
 
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::Duration;
 
 use row_linux::devices::sysfs_pwm::create_fake_pwm_chip;
 
 mod drive_support;
-use drive_support::{both, config, recorded_states, start_emulator, wait_for, Driver, NEUTRAL_NS};
+use drive_support::{
+    both, config, recorded_states, spawn_drive, start_emulator, wait_for, NEUTRAL_NS,
+};
 
 #[test]
 fn outputs_go_neutral_when_the_sensor_stops_and_drive_again_when_it_returns() {
@@ -21,19 +23,7 @@ fn outputs_go_neutral_when_the_sensor_stops_and_drive_again_when_it_returns() {
     let addr = emu.local_addr();
     let cfg = config(dir.path(), addr.port(), &root);
     let recording = dir.path().join("drive.mcap");
-    let child = Command::new(env!("CARGO_BIN_EXE_row-follow"))
-        .args([
-            "drive",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--record",
-            recording.to_str().unwrap(),
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut driver = Driver(child);
+    let mut driver = spawn_drive(&cfg, &recording, false);
 
     // Neutral first (safe start), then driving once scans flow.
     let first = wait_for(&root, Duration::from_secs(5), |l, r| l > 0 && r > 0);

@@ -11,7 +11,6 @@
 
 use std::io::{Read, Write};
 use std::net::{Shutdown, SocketAddr, TcpListener, TcpStream};
-use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
@@ -21,7 +20,7 @@ use row_linux::devices::sysfs_pwm::create_fake_pwm_chip;
 
 mod drive_support;
 use drive_support::{
-    both, config, moving, neutral, recorded_states, start_emulator, wait_for, Driver,
+    both, config, moving, neutral, recorded_states, spawn_drive, start_emulator, wait_for,
 };
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -243,19 +242,7 @@ fn frozen_stalled_dropped_or_garbled_scans_stop_the_motors_and_fresh_ones_resume
     let proxy = Proxy::start(emu.local_addr());
     let cfg = config(dir.path(), proxy.addr.port(), &root);
     let recording = dir.path().join("proxy.mcap");
-    let child = Command::new(env!("CARGO_BIN_EXE_row-follow"))
-        .args([
-            "drive",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--record",
-            recording.to_str().unwrap(),
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut driver = Driver(child);
+    let mut driver = spawn_drive(&cfg, &recording, false);
 
     let started = wait_for(&root, Duration::from_secs(10), moving);
     assert!(started.is_some(), "never drove: {:?}", both(&root));

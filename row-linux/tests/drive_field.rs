@@ -5,7 +5,6 @@
 //! recording. Loopback only; every wait is bounded.
 
 use std::io::Read;
-use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use row_core::field::{TurnSide, TurnStep};
@@ -14,7 +13,7 @@ use row_linux::config::{self, ConfigError, ConfigWarning};
 use row_linux::devices::sysfs_pwm::create_fake_pwm_chip;
 
 mod drive_support;
-use drive_support::{both, config, recorded_states, start_emulator, wait_for, Driver};
+use drive_support::{both, config, recorded_states, spawn_drive, start_emulator, wait_for};
 
 const DEVICES: &str = r#"
 [lidar]
@@ -170,19 +169,7 @@ fn drive_with_a_pattern_reports_the_field_state() {
     text.push_str("\n[field]\nlanes = 3\npattern = [\"1L\", \"1R\"]\n");
     std::fs::write(&cfg, text).unwrap();
     let recording = dir.path().join("field.mcap");
-    let child = Command::new(env!("CARGO_BIN_EXE_row-follow"))
-        .args([
-            "drive",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--record",
-            recording.to_str().unwrap(),
-        ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut driver = Driver(child);
+    let mut driver = spawn_drive(&cfg, &recording, true);
     let driving = wait_for(&root, Duration::from_secs(10), drive_support::moving);
     assert!(driving.is_some(), "never drove: {:?}", both(&root));
     // A few info lines (every 0.5 s).

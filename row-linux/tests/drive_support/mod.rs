@@ -5,7 +5,7 @@
 
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command};
+use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use row_linux::record::ros_msgs::{RosMessage, StringMsg};
@@ -77,6 +77,22 @@ pub fn wait_for(root: &Path, limit: Duration, pred: impl Fn(u64, u64) -> bool) -
 }
 
 pub struct Driver(pub Child);
+
+/// Starts `row-follow drive --config CONFIG --record RECORDING`, its output
+/// piped (to be read) or discarded.
+pub fn spawn_drive(config: &Path, recording: &Path, piped: bool) -> Driver {
+    let out = || if piped { Stdio::piped() } else { Stdio::null() };
+    let child = Command::new(env!("CARGO_BIN_EXE_row-follow"))
+        .args(["drive", "--config"])
+        .arg(config)
+        .arg("--record")
+        .arg(recording)
+        .stdout(out())
+        .stderr(out())
+        .spawn()
+        .unwrap();
+    Driver(child)
+}
 
 impl Drop for Driver {
     fn drop(&mut self) {
