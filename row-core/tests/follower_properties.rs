@@ -10,34 +10,8 @@ mod support;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRng, TestRunner};
 use row_core::{BeamGeometry, Follower, FollowerConfig, Instant, PipelineName, Scan, Step};
+use support::hostile::{event, Event};
 use support::{Lane, World};
-
-fn any_f32() -> impl Strategy<Value = f32> {
-    prop_oneof![
-        4 => 0.0f32..5.0,
-        1 => any::<f32>(),
-        1 => Just(f32::NAN),
-        1 => Just(f32::INFINITY),
-        1 => Just(f32::NEG_INFINITY),
-        1 => -1e30f32..1e30,
-    ]
-}
-
-#[derive(Clone, Debug)]
-enum Event {
-    Scan { ranges: Vec<f32>, dt_us: u64 },
-    Speed { v: f32, dt_us: u64 },
-    YawRate { w: f32, dt_us: u64 },
-}
-
-fn event() -> impl Strategy<Value = Event> {
-    prop_oneof![
-        (proptest::collection::vec(any_f32(), 1081), 0u64..200_000)
-            .prop_map(|(ranges, dt_us)| Event::Scan { ranges, dt_us }),
-        (any_f32(), 0u64..50_000).prop_map(|(v, dt_us)| Event::Speed { v, dt_us }),
-        (any_f32(), 0u64..50_000).prop_map(|(w, dt_us)| Event::YawRate { w, dt_us }),
-    ]
-}
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]

@@ -3,23 +3,15 @@
 //! filter's covariance stays symmetric positive definite, and consistent rows
 //! are converged to.
 
+mod support;
+
 use proptest::prelude::*;
 use row_core::{
     BeamGeometry, Estimator, Follower, FollowerConfig, Instant, LaneFilter, LaneFilterConfig,
     ParallelFinderConfig, ParallelRowFinder, PipelineName, RowFinder, RowMeasurement, RowState,
     Scan, SideFit,
 };
-
-fn any_f32() -> impl Strategy<Value = f32> {
-    prop_oneof![
-        4 => 0.0f32..5.0,
-        1 => any::<f32>(),
-        1 => Just(f32::NAN),
-        1 => Just(f32::INFINITY),
-        1 => Just(f32::NEG_INFINITY),
-        1 => -1e30f32..1e30,
-    ]
-}
+use support::hostile::{any_f32, event, Event};
 
 fn measured(z: (f32, f32, f32), valid: (bool, bool), length: f32) -> RowMeasurement {
     let side = SideFit {
@@ -98,22 +90,6 @@ fn input() -> impl Strategy<Value = Input> {
             0.0f32..3.0
         )
             .prop_map(|(z, valid, length)| Input::Update { z, valid, length }),
-    ]
-}
-
-#[derive(Clone, Debug)]
-enum Event {
-    Scan { ranges: Vec<f32>, dt_us: u64 },
-    Speed { v: f32, dt_us: u64 },
-    YawRate { w: f32, dt_us: u64 },
-}
-
-fn event() -> impl Strategy<Value = Event> {
-    prop_oneof![
-        (proptest::collection::vec(any_f32(), 1081), 0u64..200_000)
-            .prop_map(|(ranges, dt_us)| Event::Scan { ranges, dt_us }),
-        (any_f32(), 0u64..50_000).prop_map(|(v, dt_us)| Event::Speed { v, dt_us }),
-        (any_f32(), 0u64..50_000).prop_map(|(w, dt_us)| Event::YawRate { w, dt_us }),
     ]
 }
 

@@ -117,3 +117,42 @@ impl World {
         scan
     }
 }
+
+/// Hostile inputs for the follower properties: any `f32` with the
+/// non-finite and huge values weighted up, and random scan / motion events.
+pub mod hostile {
+    use proptest::prelude::*;
+
+    /// Mostly plausible ranges (0–5 m), often NaN, ±∞, huge or any bits.
+    pub fn any_f32() -> impl Strategy<Value = f32> {
+        prop_oneof![
+            4 => 0.0f32..5.0,
+            1 => any::<f32>(),
+            1 => Just(f32::NAN),
+            1 => Just(f32::INFINITY),
+            1 => Just(f32::NEG_INFINITY),
+            1 => -1e30f32..1e30,
+        ]
+    }
+
+    /// One input to a follower, with the time since the last one.
+    #[derive(Clone, Debug)]
+    pub enum Event {
+        /// A scan of 1081 ranges, metres.
+        Scan { ranges: Vec<f32>, dt_us: u64 },
+        /// A wheel speed, m/s.
+        Speed { v: f32, dt_us: u64 },
+        /// A yaw rate, rad/s.
+        YawRate { w: f32, dt_us: u64 },
+    }
+
+    /// Any [`Event`].
+    pub fn event() -> impl Strategy<Value = Event> {
+        prop_oneof![
+            (proptest::collection::vec(any_f32(), 1081), 0u64..200_000)
+                .prop_map(|(ranges, dt_us)| Event::Scan { ranges, dt_us }),
+            (any_f32(), 0u64..50_000).prop_map(|(v, dt_us)| Event::Speed { v, dt_us }),
+            (any_f32(), 0u64..50_000).prop_map(|(w, dt_us)| Event::YawRate { w, dt_us }),
+        ]
+    }
+}
