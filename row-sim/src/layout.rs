@@ -8,6 +8,12 @@ use rand_distr::{Distribution, StandardNormal};
 
 use crate::field_file::{Border, FieldSpec, Side};
 
+/// Spacing of neighbouring rows within a plot of a field planted plot by
+/// plot, as a share of the nominal spacing: the reference paper measured
+/// lanes of 0.548–1.072 m in fields planted at 0.75 m.
+const PLOT_SPACING: core::ops::RangeInclusive<f32> = 0.73..=1.43;
+/// Draws of a plot's row offset before it is clamped into [`PLOT_SPACING`].
+const PLOT_SPACING_DRAWS: usize = 16;
 /// Distance before the lane start that the layout covers, metres.
 pub const LEAD_IN: f32 = 3.0;
 /// Distance past the lane end that the layout covers, metres.
@@ -175,23 +181,45 @@ impl Layout {
             }
         }
         let period = spec.gaps_every.map(|e| (e.section + e.gap, e.offset_sd));
+        let mut right_neighbour: Option<Vec<f32>> = None;
         for index in indices {
             let magnitude = index.unsigned_abs() as f32 - 0.5;
             let nominal = index.signum() as f32 * magnitude * lw;
             let wander = SmoothNoise::new(rng, s0, s1, 6.0);
-            let section_offsets = match period {
+            let section_offsets: Vec<f32> = match period {
                 Some((p, sd)) if sd > 0.0 => {
                     let n = (s1 / p).ceil() as usize + 2;
+                    let draw = |rng: &mut _| {
+                        let v: f32 = StandardNormal.sample(rng);
+                        // Clamped at 2 sd: a planter is never that far off.
+                        sd * v.clamp(-2.0, 2.0)
+                    };
                     (0..n)
-                        .map(|_| {
-                            let v: f32 = StandardNormal.sample(rng);
-                            // Clamped at 2 sd: a planter is never that far off.
-                            sd * v.clamp(-2.0, 2.0)
+                        .map(|k| {
+                            let mut offset = draw(rng);
+                            // Rows are planted no closer or farther apart than
+                            // lanes are measured to be in research fields: a
+                            // plot's row is drawn again until it is.
+                            if let Some(prev) = right_neighbour.as_ref().and_then(|r| r.get(k)) {
+                                for _ in 0..PLOT_SPACING_DRAWS {
+                                    let spacing = (lw + offset - prev) / lw;
+                                    if PLOT_SPACING.contains(&spacing) {
+                                        break;
+                                    }
+                                    offset = draw(rng);
+                                }
+                                offset = offset.clamp(
+                                    prev + (PLOT_SPACING.start() - 1.0) * lw,
+                                    prev + (PLOT_SPACING.end() - 1.0) * lw,
+                                );
+                            }
+                            offset
                         })
                         .collect()
                 }
                 _ => Vec::new(),
             };
+            right_neighbour = Some(section_offsets.clone());
             rows.push(RowLine {
                 index,
                 nominal,
@@ -452,6 +480,44 @@ mod tests {
         let (x, y) = l.point(14.0, 0.3);
         let (s, d) = l.project(x, y, 13.0);
         assert!((s - 14.0).abs() < 0.01 && (d - 0.3).abs() < 0.01, "{s} {d}");
+    }
+
+    #[test]
+    fn plots_planted_one_at_a_time_keep_their_rows_a_lane_apart() {
+        // Shifts as large as validation allows: unconstrained, neighbouring
+        // rows would often come closer than the robot is wide.
+        let spec = FieldSpec {
+            rows: 6,
+            lane_width_sd: 0.0,
+            gaps_every: Some(crate::field_file::GapsEvery {
+                section: 5.0,
+                gap: 0.5,
+                offset_sd: 0.19,
+            }),
+            ..Default::default()
+        };
+        let lw = spec.lane_width;
+        let (mut narrowest, mut widest) = (f32::INFINITY, 0.0f32);
+        let mut shifts = 0;
+        for seed in 0..20 {
+            let l = Layout::new(&spec, &mut ChaCha8Rng::seed_from_u64(seed));
+            for k in 0..20 {
+                let s = 5.5 * k as f32 + 2.0;
+                let offsets: Vec<f32> = l.rows().iter().map(|r| l.row_offset(r, s)).collect();
+                for pair in offsets.windows(2) {
+                    let spacing = pair[1] - pair[0];
+                    narrowest = narrowest.min(spacing);
+                    widest = widest.max(spacing);
+                    if (spacing - lw).abs() > 0.1 {
+                        shifts += 1;
+                    }
+                }
+            }
+        }
+        assert!(narrowest >= 0.73 * lw - 1e-4, "{narrowest}");
+        assert!(widest <= 1.43 * lw + 1e-4, "{widest}");
+        // The plots still shift: many spacings are off by more than 10 cm.
+        assert!(shifts > 300, "{shifts}");
     }
 
     #[test]

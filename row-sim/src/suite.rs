@@ -185,9 +185,10 @@ pub fn production() -> FieldSpec {
 /// `es1`: third-party research field (ES 1), 140 m lanes of 5 m plots with
 /// 0.5 m alleys across every row. Every 5.5 m the rows end and begin again,
 /// and each plot was planted on its own, so its rows sit a few centimetres
-/// (sd 8 cm, at most 16 cm) to the side of the last plot's: after each alley
-/// the lane jumps sideways and may narrow, while the row finder's lines mix
-/// stalks of both plots. The gaps dominate its interventions.
+/// (sd 9 cm, at most 18 cm) to the side of the last plot's: after each alley
+/// the lane jumps sideways and may narrow (never below 0.55 m), while the row
+/// finder's lines mix stalks of both plots. The gaps dominate its
+/// interventions.
 pub fn es1() -> FieldSpec {
     FieldSpec {
         name: "es1".into(),
