@@ -14,6 +14,10 @@
 use crate::config_error::{check, positive, ConfigError};
 use crate::time::Instant;
 
+/// A return reaching at most this much less far in than the held bound is
+/// taken for the same obstacle seen again, metres.
+const RESIGHT: f32 = 0.05;
+
 /// Parameters of the [`ClearanceTracker`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClearanceConfig {
@@ -25,10 +29,10 @@ pub struct ClearanceConfig {
     /// predicted row, metres (stalk scatter, row wander and range noise stay
     /// outside it).
     pub row_margin: f32,
-    /// How long the deepest reach bounds the corridor after it was first
+    /// How long the deepest reach bounds the corridor after it was last
     /// seen, seconds (about the time the body takes to pass an obstacle): a
     /// deeper one replaces it at once, a shallower one once it has expired.
-    /// Seeing it again does not restart the time.
+    /// Seeing it again (a reach up to 5 cm shallower) restarts the time.
     pub hold: f32,
     /// Narrowest corridor worth steering into, metres: a narrower one is
     /// taken for clutter the body pushes aside (leaves, grass) and ignored.
@@ -139,6 +143,10 @@ impl SideBound {
                 .is_some_and(|age| (0.0..=hold).contains(&age))
         });
         self.held = match (held, seen) {
+            // The same obstacle seen again: held from now on.
+            (Some(h), Some(s)) if h.reach >= s.reach && h.reach - s.reach <= RESIGHT => {
+                Some(Held { at: now, ..h })
+            }
             (Some(h), Some(s)) if h.reach >= s.reach => Some(h),
             (_, Some(s)) => Some(s),
             (h, None) => h,
@@ -290,6 +298,41 @@ mod tests {
         t.begin(0.38, 0.38);
         t.finish(Instant::from_millis(900));
         assert_eq!(t.corridor(), None);
+    }
+
+    #[test]
+    fn an_obstacle_in_view_is_held_from_when_it_was_last_seen() {
+        let mut t = tracker();
+        // In view for 1.5 s, reaching 0.26 m, then a little less.
+        for k in 0..=60 {
+            let reach = if k < 30 { 0.26 } else { 0.23 };
+            t.begin(0.38, 0.38);
+            t.offer(0.5, 0.38 - reach);
+            t.offer(0.7, 0.38 - reach);
+            t.finish(Instant::from_millis(25 * k));
+        }
+        // Out of view: still held 0.7 s after it was last seen at 1.5 s.
+        t.begin(0.38, 0.38);
+        t.finish(Instant::from_millis(2200));
+        let held = t.corridor().unwrap().left_inset;
+        assert!((held - 0.26).abs() < 1e-5, "{held}");
+        t.begin(0.38, 0.38);
+        t.finish(Instant::from_millis(2400));
+        assert_eq!(t.corridor(), None);
+        // A much shallower return is another obstacle: it does not keep a
+        // deep bound alive.
+        t.begin(0.38, 0.38);
+        t.offer(0.5, 0.12);
+        t.offer(0.7, 0.12);
+        t.finish(Instant::from_millis(3000));
+        for k in 1..=40 {
+            t.begin(0.38, 0.38);
+            t.offer(0.5, 0.26);
+            t.offer(0.7, 0.26);
+            t.finish(Instant::from_millis(3000 + 25 * k));
+        }
+        let inset = t.corridor().unwrap().left_inset;
+        assert!((inset - 0.12).abs() < 1e-5, "{inset}");
     }
 
     #[test]
