@@ -479,9 +479,10 @@ impl<L: Lidar<UST10LX_BEAMS>, P: row_core::Pilot<UST10LX_BEAMS>> Rig<L, P> {
         let name = &spec.name;
         let mut physics_rng = stream(seed, name, 2);
         let params = robot_params(spec, &mut physics_rng);
-        let start = field.layout.centre(0.0);
-        let (cx, cy) = Robot::centre_for_lidar(start.x, start.y, start.theta);
-        let (robot, drive) = Robot::new(params, cx, cy, start.theta);
+        // Put down as after an intervention: centred between the rows there
+        // (not on the nominal centreline: a plot's rows may sit to one side).
+        let start = scoring::centred_at(&field.layout, 0.0);
+        let (robot, drive) = Robot::new(params, start.x, start.y, start.yaw);
         let bias = Normal::new(0.0f32, 0.003).map_or(0.0, |n| n.sample(&mut physics_rng));
         let gyro = SimGyro::new(bias, 0.01, stream(seed, name, 4));
         let nav = Navigator::new(
