@@ -1,8 +1,9 @@
 //! Free space in the lane: returns that lie inside the lane, off both rows —
 //! a fallen stalk reaching in from a row, a plant out of line — bound the
 //! stretch of lane the body can pass through. The tracker keeps, in the lane's
-//! own frame, the innermost such return on each side in the stretch just
-//! ahead, and remembers it for a while after it has left the LiDAR's view
+//! own frame, how far such returns reach in on each side in the stretch just
+//! ahead — the deepest reach at which they still spread along the rows, so
+//! that a lone return does not count — and remembers it for a while after it has left the LiDAR's view
 //! (the LiDAR sits at the front of the body, so an obstacle is passed by the
 //! rear half of the body after it is last seen).
 //!
@@ -83,15 +84,22 @@ pub struct Corridor {
     pub width: f32,
 }
 
-/// One side's bound: the two deepest reaches into the lane of this scan (the
-/// second is used: a single return may be noise) and how far along the rows
-/// the intruding returns spread; and the bound held from earlier scans with
-/// its spread and the time it was seen.
+/// Depths into the lane at which a side's spread along the rows is
+/// tracked: bin `k` holds the returns reaching at least `margin + k ·
+/// REACH_STEP` metres in.
+const REACH_BINS: usize = 24;
+/// Step between the tracked depths, metres.
+const REACH_STEP: f32 = 0.02;
+
+/// One side's bound: for each depth, how far along the rows the returns
+/// reaching at least that far in spread in this scan (the deepest depth
+/// whose returns spread enough bounds the corridor: a lone deep return —
+/// the ground seen across the lane, a leaf tip — does not); and the bound
+/// held from earlier scans with the time it was seen.
 #[derive(Clone, Copy, Debug)]
 struct SideBound {
-    deepest: [f32; 2],
-    x_min: f32,
-    x_max: f32,
+    x_min: [f32; REACH_BINS],
+    x_max: [f32; REACH_BINS],
     held: Option<Held>,
 }
 
@@ -106,32 +114,33 @@ struct Held {
 
 impl SideBound {
     const OPEN: SideBound = SideBound {
-        deepest: [0.0; 2],
-        x_min: f32::INFINITY,
-        x_max: f32::NEG_INFINITY,
+        x_min: [f32::INFINITY; REACH_BINS],
+        x_max: [f32::NEG_INFINITY; REACH_BINS],
         held: None,
     };
 
-    fn offer(&mut self, x: f32, reach: f32) {
-        let [a, b] = &mut self.deepest;
-        if reach > *a {
-            *b = *a;
-            *a = reach;
-        } else if reach > *b {
-            *b = reach;
+    /// A return `x` metres ahead reaching `depth` metres past the margin.
+    fn offer(&mut self, x: f32, depth: f32) {
+        let bins = ((depth / REACH_STEP) as usize + 1).min(REACH_BINS);
+        let lows = self.x_min.iter_mut().take(bins);
+        for (lo, hi) in lows.zip(self.x_max.iter_mut()) {
+            *lo = lo.min(x);
+            *hi = hi.max(x);
         }
-        self.x_min = self.x_min.min(x);
-        self.x_max = self.x_max.max(x);
     }
 
     /// Closes a scan at `now`: what intruded in it counts if it spread at
     /// least `min_extent` metres along the rows (a fallen stalk, not a weed
     /// or a leaning stalk's few returns); the held bound, after `hold`
     /// seconds of memory.
-    fn finish(&mut self, now: Instant, hold: f32, min_extent: f32) -> Option<Held> {
-        let extent = self.x_max - self.x_min;
-        let seen = (self.deepest[1] > 0.0 && extent >= min_extent).then_some(Held {
-            reach: self.deepest[1],
+    fn finish(&mut self, now: Instant, hold: f32, min_extent: f32, margin: f32) -> Option<Held> {
+        let deepest = self
+            .x_min
+            .iter()
+            .zip(&self.x_max)
+            .rposition(|(lo, hi)| hi - lo >= min_extent);
+        let seen = deepest.map(|k| Held {
+            reach: margin + k as f32 * REACH_STEP,
             at: now,
         });
         *self = SideBound {
@@ -201,7 +210,7 @@ impl ClearanceTracker {
         let inward = from_left.min(from_right);
         if inward > m {
             if let Some(s) = self.sides.get_mut(side) {
-                s.offer(x, inward);
+                s.offer(x, inward - m);
             }
         }
     }
@@ -210,8 +219,8 @@ impl ClearanceTracker {
     pub fn finish(&mut self, now: Instant) {
         let c = self.config;
         let [l, r] = &mut self.sides;
-        let left = l.finish(now, c.hold, c.min_extent);
-        let right = r.finish(now, c.hold, c.min_extent);
+        let left = l.finish(now, c.hold, c.min_extent, c.row_margin);
+        let right = r.finish(now, c.hold, c.min_extent, c.row_margin);
         let lane = self.d_left + self.d_right;
         let corridor = |left: Option<Held>, right: Option<Held>| {
             let left_inset = left.map_or(0.0, |h| h.reach);
@@ -275,10 +284,11 @@ mod tests {
         }
         t.finish(Instant::from_millis(0));
         let c = t.corridor().unwrap();
-        // The second innermost return reaches 0.023·8 m in from the row.
-        assert!((c.left_inset - 0.023 * 8.0).abs() < 1e-5, "{c:?}");
+        // The returns reaching 0.16 m in or more (i = 7..9) spread 0.1 m
+        // along the rows; the deeper ones (i = 8, 9) only 0.05 m.
+        assert!((c.left_inset - 0.16).abs() < 1e-5, "{c:?}");
         assert_eq!(c.right_inset, 0.0);
-        assert!((c.width - (0.76 - 0.023 * 8.0)).abs() < 1e-5, "{c:?}");
+        assert!((c.width - (0.76 - 0.16)).abs() < 1e-5, "{c:?}");
     }
 
     #[test]
@@ -359,6 +369,24 @@ mod tests {
         }
         t.finish(Instant::from_millis(50));
         assert_eq!(t.corridor(), None);
+    }
+
+    #[test]
+    fn a_lone_deep_return_does_not_deepen_the_bound() {
+        let mut t = tracker();
+        t.begin(0.38, 0.38);
+        // A fallen stalk along the left row, 0.12 m in, over half a metre…
+        for i in 0..10 {
+            t.offer(0.3 + 0.05 * i as f32, 0.26);
+        }
+        // …and the ground seen across the lane at one distance.
+        for y in [0.0, 0.02, 0.05] {
+            t.offer(0.9, y);
+        }
+        t.finish(Instant::from_millis(0));
+        let c = t.corridor().unwrap();
+        assert!((c.left_inset - 0.12).abs() < 1e-5, "{c:?}");
+        assert_eq!(c.right_inset, 0.0);
     }
 
     #[test]
