@@ -5,9 +5,11 @@
 //! peak bins, validation. Other finders implement [`RowFinder`] too.
 
 mod any;
+mod biweight;
 mod clearance;
 mod config;
 mod histogram;
+mod kept_points;
 pub mod line_fit;
 mod parallel;
 mod validation;

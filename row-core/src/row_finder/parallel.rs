@@ -33,21 +33,20 @@
 //! fitted. Distances are to the planting lines: the fit runs through the
 //! stalks' near faces, and one mean stalk radius is added.
 //!
-//! Memory is fixed: a beam table and the kept points of one scan (`13 · N`
+//! Memory is fixed: a beam table and the kept points of one scan (`12 · N`
 //! bytes besides the table), no allocation.
 
 use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
 
+use super::biweight::{curve_moments, line_moments, Weighting};
 use super::clearance::{ClearanceConfig, ClearanceTracker, Corridor};
+use super::kept_points::{KeptPoints, Mark};
 use super::{RowFinder, RowMeasurement, SideFit, SideVerdict};
 use crate::angle::wrap;
 use crate::beam_table::BeamTable;
 use crate::config_error::{check, non_negative, positive, ConfigError};
 use crate::estimator::RowState;
 use crate::scan::{BeamGeometry, Scan};
-
-const LEFT: u8 = 0;
-const RIGHT: u8 = 1;
 
 /// Parameters of [`ParallelRowFinder`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -258,12 +257,8 @@ impl Default for ParallelFinderConfig {
 pub struct ParallelRowFinder<const N: usize> {
     config: ParallelFinderConfig,
     table: BeamTable<N>,
-    xs: [f32; N],
-    ys: [f32; N],
-    /// Weight of each kept point from the extent of its object (0–1).
-    ws: [f32; N],
-    sides: [u8; N],
-    kept: usize,
+    /// The points kept in this scan, by row.
+    points: KeptPoints<N>,
     /// Curvature term the rows are searched along in this scan (the
     /// estimator's prior, or the last accepted fit), 1/m.
     curvature: f32,
@@ -328,16 +323,16 @@ struct Object {
     first: (f32, f32),
     /// Last return so far, robot frame, metres.
     last: (f32, f32),
-    /// Index of its first kept point.
-    start: usize,
+    /// Where the rows' kept points stood when it began.
+    since: Mark,
 }
 
 impl Object {
-    fn at(point: (f32, f32), start: usize) -> Self {
+    fn at(point: (f32, f32), since: Mark) -> Self {
         Object {
             first: point,
             last: point,
-            start,
+            since,
         }
     }
 }
@@ -355,15 +350,17 @@ fn squared_distance(a: (f32, f32), b: (f32, f32)) -> f32 {
     dx * dx + dy * dy
 }
 
-/// Weights the kept points `start..end` of one object `extent` metres across,
-/// by `object_size / extent` if it is wider than a stalk and no wider than a
-/// leaf can be.
-fn weigh_object(ws: &mut [f32], start: usize, end: usize, extent: f32, c: &ParallelFinderConfig) {
+/// Weighs the points kept since `since`, of one object `extent` metres
+/// across, by `object_size / extent` if it is wider than a stalk and no wider
+/// than a leaf can be.
+fn weigh_object<const N: usize>(
+    points: &mut KeptPoints<N>,
+    since: Mark,
+    extent: f32,
+    c: &ParallelFinderConfig,
+) {
     if extent > c.object_size && extent <= c.object_max {
-        let w = c.object_size / extent;
-        for pw in ws.get_mut(start..end).unwrap_or(&mut []) {
-            *pw = w;
-        }
+        points.weigh_since(since, c.object_size / extent);
     }
 }
 
@@ -375,11 +372,7 @@ impl<const N: usize> ParallelRowFinder<N> {
         Ok(ParallelRowFinder {
             config,
             table: BeamTable::new(BeamGeometry::default()),
-            xs: [0.0; N],
-            ys: [0.0; N],
-            ws: [1.0; N],
-            sides: [0; N],
-            kept: 0,
+            points: KeptPoints::new(),
             curvature: 0.0,
             misses: [0; 2],
             scans: 0,
@@ -428,7 +421,7 @@ impl<const N: usize> ParallelRowFinder<N> {
         let cos = self.table.cos().get(first..last).unwrap_or(&[]);
         let sin = self.table.sin().get(first..last).unwrap_or(&[]);
         let (r_min, r_max) = (scan.geometry.range_min.max(0.0), scan.geometry.range_max);
-        let mut kept = 0usize;
+        self.points.clear();
         // The object being followed along the beams.
         let mut object: Option<Object> = None;
         let link2 = c.object_link * c.object_link;
@@ -444,10 +437,10 @@ impl<const N: usize> ParallelRowFinder<N> {
                         Some(Object { last: here, ..o })
                     }
                     Some(o) => {
-                        weigh_object(&mut self.ws, o.start, kept, distance(o.first, o.last), &c);
-                        Some(Object::at(here, kept))
+                        weigh_object(&mut self.points, o.since, distance(o.first, o.last), &c);
+                        Some(Object::at(here, self.points.mark()))
                     }
-                    None => Some(Object::at(here, kept)),
+                    None => Some(Object::at(here, self.points.mark())),
                 };
             }
             let x = xr * cos_p - yr * sin_p;
@@ -458,34 +451,21 @@ impl<const N: usize> ParallelRowFinder<N> {
             if offer_clearance {
                 self.clearance.offer(x, y);
             }
-            let bend = q0 * x * x;
-            let rl = libm::fabsf(y - (d_left + bend));
-            let rr = libm::fabsf(y - (bend - d_right));
-            let side = if rl <= rr && rl < gate_left {
-                LEFT
+            // Stored without the bend the rows are searched along: the fit
+            // is of straight lines in that frame.
+            let yb = y - q0 * x * x;
+            let rl = libm::fabsf(yb - d_left);
+            let rr = libm::fabsf(yb + d_right);
+            if rl <= rr && rl < gate_left {
+                self.points.push(true, x, yb);
             } else if rr < rl && rr < gate_right {
-                RIGHT
-            } else {
-                continue;
-            };
-            if let (Some(px), Some(py), Some(pw), Some(ps)) = (
-                self.xs.get_mut(kept),
-                self.ys.get_mut(kept),
-                self.ws.get_mut(kept),
-                self.sides.get_mut(kept),
-            ) {
-                *px = x;
-                *py = y;
-                *pw = 1.0;
-                *ps = side;
-                kept += 1;
+                self.points.push(false, x, yb);
             }
         }
         if let Some(o) = object {
-            weigh_object(&mut self.ws, o.start, kept, distance(o.first, o.last), &c);
+            weigh_object(&mut self.points, o.since, distance(o.first, o.last), &c);
         }
-        self.kept = kept;
-        kept
+        self.points.len()
     }
 
     /// The start of the points beyond the last alley (a stretch of at least
@@ -496,17 +476,19 @@ impl<const N: usize> ParallelRowFinder<N> {
         if !c.alley_cut {
             return None;
         }
-        let n = self.kept.min(N);
         let span = c.box_x_max - c.box_x_min;
         let bin = span / X_BINS as f32;
         if !(bin > 0.0) {
             return None;
         }
+        let per_bin = 1.0 / bin;
         let mut occupied = [false; X_BINS];
-        for &x in self.xs.get(..n).unwrap_or(&[]) {
-            let k = ((x - c.box_x_min) / bin) as usize;
-            if let Some(o) = occupied.get_mut(k.min(X_BINS - 1)) {
-                *o = true;
+        for left in [true, false] {
+            for &x in self.points.row(left).xs {
+                let k = ((x - c.box_x_min) * per_bin) as usize;
+                if let Some(o) = occupied.get_mut(k.min(X_BINS - 1)) {
+                    *o = true;
+                }
             }
         }
         let last = occupied.iter().rposition(|o| *o)?;
@@ -527,37 +509,6 @@ impl<const N: usize> ParallelRowFinder<N> {
             }
         }
         cut
-    }
-
-    /// Keeps only the gathered points at or beyond `cut` metres ahead.
-    fn drop_before(&mut self, cut: f32) {
-        let n = self.kept.min(N);
-        let mut kept = 0;
-        for i in 0..n {
-            let (Some(&x), Some(&y), Some(&w), Some(&s)) = (
-                self.xs.get(i),
-                self.ys.get(i),
-                self.ws.get(i),
-                self.sides.get(i),
-            ) else {
-                break;
-            };
-            if x >= cut {
-                if let (Some(px), Some(py), Some(pw), Some(ps)) = (
-                    self.xs.get_mut(kept),
-                    self.ys.get_mut(kept),
-                    self.ws.get_mut(kept),
-                    self.sides.get_mut(kept),
-                ) {
-                    *px = x;
-                    *py = y;
-                    *pw = w;
-                    *ps = s;
-                }
-                kept += 1;
-            }
-        }
-        self.kept = kept;
     }
 
     /// Gathers the points around the rows predicted at `heading` (radians)
@@ -591,13 +542,13 @@ impl<const N: usize> ParallelRowFinder<N> {
                     let widest = (c.max_gate, c.max_gate);
                     self.gather(scan, heading, d_left, d_right, widest, false);
                 }
-                self.drop_before(cut);
+                self.points.drop_before(cut);
             }
         }
-        if gathered && self.kept > 0 {
+        if gathered && self.points.len() > 0 {
             self.fit(Vector4::new(d_left, d_right, 0.0, curvature))
         } else {
-            self.kept = 0;
+            self.points.clear();
             (
                 Vector4::new(d_left, d_right, 0.0, curvature),
                 [SideStats::EMPTY; 2],
@@ -605,43 +556,23 @@ impl<const N: usize> ParallelRowFinder<N> {
         }
     }
 
-    /// The kept points: `x`, `y` (metres, rows' frame), side and object
-    /// weight.
-    fn kept_points(&self) -> (&[f32], &[f32], &[u8], &[f32]) {
-        let n = self.kept.min(N);
-        (
-            self.xs.get(..n).unwrap_or(&[]),
-            self.ys.get(..n).unwrap_or(&[]),
-            self.sides.get(..n).unwrap_or(&[]),
-            self.ws.get(..n).unwrap_or(&[]),
-        )
-    }
-
-    /// Weight of a kept point `x` metres ahead, of object weight `ow`, with
-    /// residual `r`: Tukey's biweight at scale `1 / inv_scale` (metres).
-    #[inline]
-    fn point_weight(&self, x: f32, r: f32, ow: f32, inv_scale: f32) -> f32 {
-        let c = &self.config;
-        let mut w = ow;
-        if c.robust {
-            let u = r * inv_scale;
-            let u2 = u * u;
-            if u2 >= 1.0 {
-                return 0.0;
-            }
-            let t = 1.0 - u2;
-            w *= t * t;
+    /// How a pass at `scale` metres weighs the points.
+    fn weighting(&self, scale: f32) -> Weighting {
+        Weighting {
+            inv_scale2: if scale.is_finite() && scale > 0.0 {
+                1.0 / (scale * scale)
+            } else {
+                0.0
+            },
+            range: self.config.range_weighting,
         }
-        if c.range_weighting {
-            w *= x;
-        }
-        w
     }
 
     /// One reweighted pass with the curvature term fitted: the normal
     /// equations of `[a_L, a_R, m, q]` from eight weighted moments per row
-    /// (Σw, Σwx, Σwx², Σwx³, Σwx⁴, Σwy, Σwxy, Σwx²y; the regressors are
-    /// `[1, 0, x, x²]` on the left and `[0, -1, x, x²]` on the right).
+    /// (the regressors are `[1, 0, x, x²]` on the left and `[0, -1, x, x²]`
+    /// on the right; `q` here is the change from the bend the points were
+    /// gathered along).
     fn curved_pass(
         &self,
         p: Vector4<f32>,
@@ -649,33 +580,9 @@ impl<const N: usize> ParallelRowFinder<N> {
         ridge: &Vector4<f32>,
         scale: f32,
     ) -> Option<Vector4<f32>> {
-        let (xs, ys, sides, ws) = self.kept_points();
-        let inv_scale = 1.0 / scale;
-        let mut m = [[0.0f32; 8]; 2];
-        let (al, ar, slope, bend) = (p.x, p.y, p.z, p.w);
-        for (((&x, &y), &s), &ow) in xs.iter().zip(ys).zip(sides).zip(ws) {
-            let left = s == LEFT;
-            let x2 = x * x;
-            let offset = if left { al } else { -ar };
-            let r = y - (offset + slope * x + bend * x2);
-            let w = self.point_weight(x, r, ow, inv_scale);
-            if w <= 0.0 {
-                continue;
-            }
-            let Some(acc) = m.get_mut(usize::from(!left)) else {
-                continue;
-            };
-            let (wx, wx2, wy) = (w * x, w * x2, w * y);
-            acc[0] += w;
-            acc[1] += wx;
-            acc[2] += wx2;
-            acc[3] += wx2 * x;
-            acc[4] += wx2 * x2;
-            acc[5] += wy;
-            acc[6] += wy * x;
-            acc[7] += wy * x2;
-        }
-        let [l, r] = m;
+        let w = self.weighting(scale);
+        let l = curve_moments(self.points.row(true), p.x, p.z, p.w, w);
+        let r = curve_moments(self.points.row(false), -p.y, p.z, p.w, w);
         let a = Matrix4::new(
             l[0],
             0.0,
@@ -699,10 +606,9 @@ impl<const N: usize> ParallelRowFinder<N> {
         next.iter().all(|v| v.is_finite()).then_some(next)
     }
 
-    /// One reweighted pass with the curvature term held at `p.w` (the rows'
-    /// predicted bend): the normal equations of `[a_L, a_R, m]` from five
-    /// weighted moments per row of `y' = y - q x²` (Σw, Σwx, Σwx², Σwy',
-    /// Σwxy').
+    /// One reweighted pass with the curvature term held (the points are
+    /// already straightened by it): the normal equations of `[a_L, a_R, m]`
+    /// from five weighted moments per row.
     fn straight_pass(
         &self,
         p: Vector4<f32>,
@@ -710,30 +616,9 @@ impl<const N: usize> ParallelRowFinder<N> {
         ridge: &Vector4<f32>,
         scale: f32,
     ) -> Option<Vector4<f32>> {
-        let (xs, ys, sides, ws) = self.kept_points();
-        let inv_scale = 1.0 / scale;
-        let mut m = [[0.0f32; 5]; 2];
-        let (al, ar, slope, bend) = (p.x, p.y, p.z, p.w);
-        for (((&x, &y), &s), &ow) in xs.iter().zip(ys).zip(sides).zip(ws) {
-            let left = s == LEFT;
-            let offset = if left { al } else { -ar };
-            let yb = y - bend * x * x;
-            let r = yb - (offset + slope * x);
-            let w = self.point_weight(x, r, ow, inv_scale);
-            if w <= 0.0 {
-                continue;
-            }
-            let Some(acc) = m.get_mut(usize::from(!left)) else {
-                continue;
-            };
-            let (wx, wy) = (w * x, w * yb);
-            acc[0] += w;
-            acc[1] += wx;
-            acc[2] += wx * x;
-            acc[3] += wy;
-            acc[4] += wy * x;
-        }
-        let [l, r] = m;
+        let w = self.weighting(scale);
+        let l = line_moments(self.points.row(true), p.x, p.z, w);
+        let r = line_moments(self.points.row(false), -p.y, p.z, w);
         let d = Vector3::new(ridge.x, ridge.y, ridge.z);
         let a = Matrix3::new(
             l[0],
@@ -754,6 +639,51 @@ impl<const N: usize> ParallelRowFinder<N> {
             .then(|| Vector4::new(next.x, next.y, next.z, p.w))
     }
 
+    /// The offset of each row (left, right) moved to the mode of its points'
+    /// residuals from `p0` (a histogram of `MODE_BIN` bins over the gate,
+    /// three bins together, leaves counting as single objects).
+    fn residual_modes(&self, p0: Vector4<f32>, gate: f32) -> Vector4<f32> {
+        let c = &self.config;
+        let bins = ((2.0 * gate / MODE_BIN) as usize).clamp(1, MODE_BINS);
+        let per_bin = 1.0 / MODE_BIN;
+        let mut p = p0;
+        for left in [true, false] {
+            let mut hist = [0.0f32; MODE_BINS];
+            let offset = if left { p0.x } else { -p0.y };
+            let row = self.points.row(left);
+            for ((&x, &y), &ow) in row.xs.iter().zip(row.ys).zip(row.ws) {
+                let k = ((y - offset + gate) * per_bin) as usize;
+                if let Some(h) = hist.get_mut(k) {
+                    *h += if c.range_weighting { ow * x } else { ow };
+                }
+            }
+            let h = hist.get(..bins).unwrap_or(&[]);
+            let mut best = (0usize, 0.0f32);
+            for (k, &v) in h.iter().enumerate() {
+                // Three bins together, so that a row straddling two bins is
+                // not split.
+                let sum = v
+                    + k.checked_sub(1)
+                        .and_then(|j| h.get(j))
+                        .copied()
+                        .unwrap_or(0.0)
+                    + h.get(k + 1).copied().unwrap_or(0.0);
+                if sum > best.1 {
+                    best = (k, sum);
+                }
+            }
+            if best.1 > 0.0 {
+                let shift = (best.0 as f32 + 0.5) * MODE_BIN - gate;
+                if left {
+                    p.x += shift;
+                } else {
+                    p.y -= shift;
+                }
+            }
+        }
+        p
+    }
+
     /// The robust fit from the prior `p0 = [a_L, a_R, m, q]`; returns the
     /// parameters and the per-side statistics of the final weights.
     fn fit(&self, p0: Vector4<f32>) -> (Vector4<f32>, [SideStats; 2]) {
@@ -769,52 +699,18 @@ impl<const N: usize> ParallelRowFinder<N> {
                 1e6
             },
         );
-        let (xs, ys, sides, ws) = self.kept_points();
+        // The points were stored straightened by the prior's bend: the fit's
+        // curvature term is the change from it.
+        let bend = p0.w;
+        let p0 = Vector4::new(p0.x, p0.y, p0.z, 0.0);
         let iterations = if c.robust { c.iterations } else { 1 };
         let mut p = p0;
         if c.robust {
-            // Start a row's offset at the mode of its points' residuals
-            // from the prediction (a histogram of 2 cm bins over the gate,
-            // leaves counting as single objects), so that a row found well
-            // away from where it was predicted (after a start, past an alley,
-            // missing for a while) is fitted where it is, not pulled from the
-            // prediction.
-            let bins = ((2.0 * gate / MODE_BIN) as usize).clamp(1, MODE_BINS);
-            let mut hist = [[0.0f32; MODE_BINS]; 2];
-            for (((&x, &y), &s), &ow) in xs.iter().zip(ys).zip(sides).zip(ws) {
-                let left = s == LEFT;
-                let offset = if left { p0.x } else { -p0.y };
-                let r = y - (offset + p0.w * x * x);
-                let k = ((r + gate) / MODE_BIN) as usize;
-                if let Some(h) = hist.get_mut(usize::from(!left)).and_then(|h| h.get_mut(k)) {
-                    *h += ow * if c.range_weighting { x } else { 1.0 };
-                }
-            }
-            for (side, h) in hist.iter().enumerate() {
-                let h = h.get(..bins).unwrap_or(&[]);
-                let mut best = (0usize, 0.0f32);
-                for (k, &v) in h.iter().enumerate() {
-                    // Three bins together, so that a row straddling two
-                    // bins is not split.
-                    let sum = v
-                        + k.checked_sub(1)
-                            .and_then(|j| h.get(j))
-                            .copied()
-                            .unwrap_or(0.0)
-                        + h.get(k + 1).copied().unwrap_or(0.0);
-                    if sum > best.1 {
-                        best = (k, sum);
-                    }
-                }
-                if best.1 > 0.0 {
-                    let shift = (best.0 as f32 + 0.5) * MODE_BIN - gate;
-                    if side == 0 {
-                        p.x += shift;
-                    } else {
-                        p.y -= shift;
-                    }
-                }
-            }
+            // Start each row's offset where its points are, so that a row
+            // found well away from where it was predicted (after a start,
+            // past an alley, missing for a while) is fitted where it is, not
+            // pulled from the prediction.
+            p = self.residual_modes(p0, gate);
         }
         for it in 0..iterations {
             // The scale shrinks from the gate to the final one: the first
@@ -836,20 +732,19 @@ impl<const N: usize> ParallelRowFinder<N> {
                 None => break,
             }
         }
-        p.w = p.w.clamp(-c.max_curvature_term, c.max_curvature_term);
         // Statistics with the final scale.
         let scale = if c.robust { c.tukey_scale } else { gate };
         let mut stats = [SideStats::EMPTY; 2];
-        for (((&x, &y), &s), &ow) in xs.iter().zip(ys).zip(sides).zip(ws) {
-            let row = usize::from(s != LEFT);
-            let pred = if row == 0 { p.x } else { -p.y } + p.z * x + p.w * x * x;
-            let r = y - pred;
-            // Only points of stalk-sized objects count for acceptance: the
-            // tips of two leaves must not make a row.
-            if libm::fabsf(r) >= scale || ow < 0.5 {
-                continue;
-            }
-            if let Some(st) = stats.get_mut(row) {
+        for (st, left) in stats.iter_mut().zip([true, false]) {
+            let offset = if left { p.x } else { -p.y };
+            let row = self.points.row(left);
+            for ((&x, &y), &ow) in row.xs.iter().zip(row.ys).zip(row.ws) {
+                let r = y - (offset + p.z * x + p.w * x * x);
+                // Only points of stalk-sized objects count for acceptance:
+                // the tips of two leaves must not make a row.
+                if libm::fabsf(r) >= scale || ow < 0.5 {
+                    continue;
+                }
                 st.points += 1;
                 st.sum_w += 1.0;
                 st.sum_wr2 += r * r;
@@ -861,6 +756,7 @@ impl<const N: usize> ParallelRowFinder<N> {
                 }
             }
         }
+        p.w = (p.w + bend).clamp(-c.max_curvature_term, c.max_curvature_term);
         (p, stats)
     }
 
@@ -1026,7 +922,7 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
         self.curvature = 0.0;
         self.misses = [0; 2];
         self.scans = 0;
-        self.kept = 0;
+        self.points.clear();
         self.clearance.reset();
         self.curvature_prior = None;
         self.since_cut = u16::MAX;
