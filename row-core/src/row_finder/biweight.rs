@@ -179,4 +179,64 @@ mod tests {
         assert!((m[0] - 0.5625).abs() < 1e-5, "{m:?}");
         assert!((m[7] - 0.5625 * 0.45).abs() < 1e-5, "{m:?}");
     }
+
+    /// Every length, including the points left over after whole lanes,
+    /// sums to what one plain loop gives.
+    #[test]
+    fn lanes_and_leftovers_sum_like_one_loop() {
+        let xs: [f32; 11] = core::array::from_fn(|i| 0.2 + 0.17 * i as f32);
+        let ys: [f32; 11] = core::array::from_fn(|i| 0.3 + 0.01 * ((i * 7) % 5) as f32);
+        let ws: [f32; 11] = core::array::from_fn(|i| if i % 3 == 0 { 0.4 } else { 1.0 });
+        let w = Weighting {
+            inv_scale2: 1.0 / (0.05 * 0.05),
+            range: true,
+        };
+        for n in 0..=11 {
+            let row = Row {
+                xs: &xs[..n],
+                ys: &ys[..n],
+                ws: &ws[..n],
+            };
+            let mut want = [0.0f32; 8];
+            for i in 0..n {
+                let x = xs[i];
+                let r = ys[i] - (0.31 + 0.002 * x + 0.001 * x * x);
+                let t = (1.0 - r * r * w.inv_scale2).max(0.0);
+                let pw = ws[i] * x * t * t;
+                let terms = [
+                    pw,
+                    pw * x,
+                    pw * x * x,
+                    pw * x * x * x,
+                    pw * x * x * x * x,
+                    pw * ys[i],
+                    pw * ys[i] * x,
+                    pw * ys[i] * x * x,
+                ];
+                for (a, t) in want.iter_mut().zip(terms) {
+                    *a += t;
+                }
+            }
+            let got = curve_moments(row, 0.31, 0.002, 0.001, w);
+            for (a, b) in got.iter().zip(want) {
+                assert!(
+                    (a - b).abs() < 1e-4 * (1.0 + b.abs()),
+                    "{n}: {got:?} {want:?}"
+                );
+            }
+            let line = line_moments(row, 0.31, 0.002, w);
+            // With no bend the line's moments are the curve's first three
+            // and its sums of y.
+            let flat = curve_moments(row, 0.31, 0.002, 0.0, w);
+            for (a, b) in line
+                .iter()
+                .zip([flat[0], flat[1], flat[2], flat[5], flat[6]])
+            {
+                assert!(
+                    (a - b).abs() < 1e-5 * (1.0 + b.abs()),
+                    "{n}: {line:?} {flat:?}"
+                );
+            }
+        }
+    }
 }
