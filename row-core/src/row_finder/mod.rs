@@ -12,13 +12,15 @@ mod histogram;
 mod kept_points;
 pub mod line_fit;
 mod parallel;
+mod parallel_config;
 mod validation;
 
 pub use any::AnyRowFinder;
 pub use clearance::{ClearanceConfig, ClearanceTracker, Corridor};
 pub use config::{RowFinderConfig, MAX_BINS, MAX_LANE_WIDTH, MIN_LANE_WIDTH};
 pub use histogram::HistogramRowFinder;
-pub use parallel::{ParallelFinderConfig, ParallelRowFinder};
+pub use parallel::ParallelRowFinder;
+pub use parallel_config::ParallelFinderConfig;
 pub use validation::{SideValidator, SideVerdict};
 
 use crate::estimator::RowState;
