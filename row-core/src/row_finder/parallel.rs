@@ -1,6 +1,6 @@
 // Longer than most files: the finder is one algorithm (gather, alley cut,
-// robust fit, acceptance) whose passes share state; split, each part would
-// need most of the others to read.
+// robust fit, acceptance) whose passes share state; its parameters, the
+// storage of its points and the sums of its passes have files of their own.
 //! A row finder that fits both rows at once, as two parallel curves sharing
 //! one heading and one curvature, robustly and only where the prediction says
 //! the rows are.
@@ -33,123 +33,21 @@
 //! fitted. Distances are to the planting lines: the fit runs through the
 //! stalks' near faces, and one mean stalk radius is added.
 //!
-//! Memory is fixed: a beam table and the kept points of one scan (`13 · N`
+//! Memory is fixed: a beam table and the kept points of one scan (`12 · N`
 //! bytes besides the table), no allocation.
 
 use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
 
-use super::clearance::{ClearanceConfig, ClearanceTracker, Corridor};
+use super::biweight::{curve_moments, line_moments, Weighting};
+use super::clearance::{ClearanceTracker, Corridor};
+use super::kept_points::{KeptPoints, Mark};
+use super::parallel_config::ParallelFinderConfig;
 use super::{RowFinder, RowMeasurement, SideFit, SideVerdict};
 use crate::angle::wrap;
 use crate::beam_table::BeamTable;
-use crate::config_error::{check, non_negative, positive, ConfigError};
+use crate::config_error::ConfigError;
 use crate::estimator::RowState;
 use crate::scan::{BeamGeometry, Scan};
-
-const LEFT: u8 = 0;
-const RIGHT: u8 = 1;
-
-/// Parameters of [`ParallelRowFinder`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ParallelFinderConfig {
-    /// Nominal row spacing, metres: the search starts from a lane this wide.
-    pub nominal_lane_width: f32,
-    /// Near edge of the box ahead of the LiDAR, metres.
-    pub box_x_min: f32,
-    /// Far edge of the box, metres.
-    pub box_x_max: f32,
-    /// Largest lateral distance of a kept point, metres.
-    pub box_half_width: f32,
-    /// Half-width of the search gate around each predicted row, metres.
-    pub gate: f32,
-    /// Widening of the gate per scan with no accepted row, metres.
-    pub gate_growth: f32,
-    /// Widest gate, metres.
-    pub max_gate: f32,
-    /// Final scale of Tukey's biweight, metres: residuals beyond it get no
-    /// weight (a stalk's radius plus its placement scatter and range noise).
-    pub tukey_scale: f32,
-    /// Reweighting iterations (at least 1).
-    pub iterations: u8,
-    /// Ridge pulling each row's offset toward its prediction, as the weight
-    /// of one point: `(σ_point / σ_offset)²` with σ_point ≈ 2 cm the scatter of
-    /// a point about its row and σ_offset the prior's uncertainty
-    /// (dimensionless; 0.05 ≈ 9 cm).
-    pub offset_prior: f32,
-    /// Ridge pulling the slope toward the predicted heading, `(σ_point /
-    /// σ_slope)²` (dimensionless; 2 ≈ 0.014 rad: the predicted heading, carried
-    /// by the gyro, is better than one scan's lines).
-    pub slope_prior: f32,
-    /// Ridge pulling the curvature term toward the last one found,
-    /// `(σ_point / σ_q)²` with σ_q in 1/m (dimensionless; 20 ≈ 0.0045 /m per
-    /// scan, so the term follows a curve over a few dozen scans).
-    pub curvature_prior: f32,
-    /// Fewest inlier points for a side to be accepted.
-    pub min_points: u32,
-    /// Shortest accepted extent of a side's inliers along the rows, metres.
-    pub min_line_length: f32,
-    /// Shortest accepted extent of a side whose other side is accepted,
-    /// metres.
-    pub min_paired_length: f32,
-    /// Largest accepted RMS residual of a side's inliers, metres.
-    pub max_residual_sd: f32,
-    /// Largest curvature term `q` (`y'' / 2`), 1/m: a curve tighter than a
-    /// radius of `1 / (2 q)` is clamped.
-    pub max_curvature_term: f32,
-    /// Search around the predicted rows (off: around a centred lane of the
-    /// nominal width, like a fixed box split).
-    pub use_prior: bool,
-    /// Reweight robustly (off: one plain least-squares fit of the gated points).
-    pub robust: bool,
-    /// Fit the curvature term (off: straight parallel lines). Off by default:
-    /// over a 2 m box the term is poorly defined by one scan and trades off
-    /// against the heading; the lane filter learns the curvature from the
-    /// heading and the gyro instead (measured better on the tuning seeds).
-    pub fit_curvature: bool,
-    /// Weight each point by its range (off: every beam counts the same).
-    pub range_weighting: bool,
-    /// Shortest stretch along the rows with no point on either row that is
-    /// taken as an alley between plots, metres: the points before it belong to
-    /// a plot the robot is leaving, and only those after it are fitted, so
-    /// that a plot planted to one side is followed before it is reached.
-    pub alley_min: f32,
-    /// Least extent of points beyond an alley for the cut to be made, metres.
-    pub alley_far_min: f32,
-    /// Cut at alleys (off: every gated point is fitted).
-    pub alley_cut: bool,
-    /// Shortest alley that starts a new section for the estimator, metres.
-    pub section_min_gap: f32,
-    /// Scans without any alley cut before another new section is believed.
-    pub section_quiet: u16,
-    /// Search and fit along the estimator's curvature when it gives one
-    /// (off: along the last fit's curvature term, or straight).
-    pub use_curvature_prior: bool,
-    /// Obstacles inside the lane, for the corridor the guidance steers in.
-    pub clearance: ClearanceConfig,
-    /// Largest extent of one object that counts fully, metres: beams in a
-    /// row whose returns lie within `object_link` of each other are one
-    /// object, and the points of an object wider than this (a leaf, not a
-    /// stalk) are weighted by `object_size / extent`, so that a leaf counts
-    /// about as much as one stalk however many beams it returns.
-    pub object_size: f32,
-    /// Extent beyond which an object is no leaf (a wall of plants, a
-    /// continuous row) and counts fully again, metres.
-    pub object_max: f32,
-    /// Largest distance between the returns of neighbouring beams on one
-    /// object, metres.
-    pub object_link: f32,
-    /// Weight points by the extent of their object (off: every point of a
-    /// leaf counts like a point of a stalk).
-    pub object_weighting: bool,
-    /// Difference between the fitted and the predicted heading above which
-    /// the rows are searched for again along the fitted heading, radians
-    /// (infinite: never).
-    pub refine_heading: f32,
-    /// Mean stalk radius at scan height, metres: the rows are fitted through
-    /// the stalks' near faces, and the distances are given to the planting
-    /// lines, this much farther (0: to the faces).
-    pub stalk_radius: f32,
-}
 
 /// Scans after a reset during which the rows are searched for a second time
 /// when the first fit's heading is far from the prediction.
@@ -162,108 +60,13 @@ const MODE_BIN: f32 = 0.02;
 /// Most bins of that histogram (a gate of up to 0.32 m each way).
 const MODE_BINS: usize = 32;
 
-impl ParallelFinderConfig {
-    /// Defaults for rows planted `lane_width` metres apart.
-    pub fn for_lane_width(lane_width: f32) -> Self {
-        ParallelFinderConfig {
-            nominal_lane_width: lane_width,
-            box_x_min: 0.1,
-            box_x_max: 2.2,
-            box_half_width: lane_width,
-            gate: 0.15,
-            gate_growth: 0.005,
-            max_gate: 0.3,
-            tukey_scale: 0.05,
-            iterations: 4,
-            offset_prior: 0.05,
-            slope_prior: 2.0,
-            curvature_prior: 20.0,
-            min_points: 8,
-            min_line_length: 0.4,
-            min_paired_length: 0.2,
-            max_residual_sd: 0.05,
-            max_curvature_term: 0.1,
-            use_prior: true,
-            robust: true,
-            fit_curvature: false,
-            range_weighting: true,
-            alley_min: 0.3,
-            alley_far_min: 0.5,
-            alley_cut: true,
-            section_min_gap: 0.4,
-            section_quiet: 40,
-            use_curvature_prior: true,
-            clearance: ClearanceConfig::default(),
-            object_size: 0.06,
-            object_max: 0.6,
-            object_link: 0.06,
-            object_weighting: true,
-            refine_heading: 1.0f32.to_radians(),
-            stalk_radius: 0.012,
-        }
-    }
-
-    /// Checks every value; names the first bad field.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        check(positive(self.nominal_lane_width), "nominal_lane_width")?;
-        check(non_negative(self.box_x_min), "box_x_min")?;
-        check(
-            self.box_x_max.is_finite() && self.box_x_max > self.box_x_min,
-            "box_x_max",
-        )?;
-        check(positive(self.box_half_width), "box_half_width")?;
-        check(positive(self.gate), "gate")?;
-        check(non_negative(self.gate_growth), "gate_growth")?;
-        check(
-            self.max_gate.is_finite() && self.max_gate >= self.gate,
-            "max_gate",
-        )?;
-        check(positive(self.tukey_scale), "tukey_scale")?;
-        check(self.iterations >= 1 && self.iterations <= 16, "iterations")?;
-        check(positive(self.offset_prior), "offset_prior")?;
-        check(positive(self.slope_prior), "slope_prior")?;
-        check(positive(self.curvature_prior), "curvature_prior")?;
-        check(self.min_points >= 2, "min_points")?;
-        check(non_negative(self.min_line_length), "min_line_length")?;
-        check(non_negative(self.min_paired_length), "min_paired_length")?;
-        check(positive(self.max_residual_sd), "max_residual_sd")?;
-        check(non_negative(self.max_curvature_term), "max_curvature_term")?;
-        check(positive(self.alley_min), "alley_min")?;
-        check(non_negative(self.alley_far_min), "alley_far_min")?;
-        check(positive(self.section_min_gap), "section_min_gap")?;
-        self.clearance.validate()?;
-        check(positive(self.object_size), "object_size")?;
-        check(positive(self.object_link), "object_link")?;
-        check(positive(self.refine_heading), "refine_heading")?;
-        check(
-            self.object_max.is_finite() && self.object_max >= self.object_size,
-            "object_max",
-        )?;
-        check(
-            non_negative(self.stalk_radius) && self.stalk_radius < 0.5 * self.box_half_width,
-            "stalk_radius",
-        )?;
-        Ok(())
-    }
-}
-
-impl Default for ParallelFinderConfig {
-    fn default() -> Self {
-        Self::for_lane_width(0.75)
-    }
-}
-
 /// The parallel-rows finder for scans of `N` beams (see the module docs).
 #[derive(Clone, Debug)]
 pub struct ParallelRowFinder<const N: usize> {
     config: ParallelFinderConfig,
     table: BeamTable<N>,
-    xs: [f32; N],
-    ys: [f32; N],
-    /// Weight of each kept point from the extent of its object (0–1).
-    ws: [f32; N],
-    sides: [u8; N],
-    kept: usize,
+    /// The points kept in this scan, by row.
+    points: KeptPoints<N>,
     /// Curvature term the rows are searched along in this scan (the
     /// estimator's prior, or the last accepted fit), 1/m.
     curvature: f32,
@@ -328,16 +131,16 @@ struct Object {
     first: (f32, f32),
     /// Last return so far, robot frame, metres.
     last: (f32, f32),
-    /// Index of its first kept point.
-    start: usize,
+    /// Where the rows' kept points stood when it began.
+    since: Mark,
 }
 
 impl Object {
-    fn at(point: (f32, f32), start: usize) -> Self {
+    fn at(point: (f32, f32), since: Mark) -> Self {
         Object {
             first: point,
             last: point,
-            start,
+            since,
         }
     }
 }
@@ -355,15 +158,17 @@ fn squared_distance(a: (f32, f32), b: (f32, f32)) -> f32 {
     dx * dx + dy * dy
 }
 
-/// Weights the kept points `start..end` of one object `extent` metres across,
-/// by `object_size / extent` if it is wider than a stalk and no wider than a
-/// leaf can be.
-fn weigh_object(ws: &mut [f32], start: usize, end: usize, extent: f32, c: &ParallelFinderConfig) {
+/// Weighs the points kept since `since`, of one object `extent` metres
+/// across, by `object_size / extent` if it is wider than a stalk and no wider
+/// than a leaf can be.
+fn weigh_object<const N: usize>(
+    points: &mut KeptPoints<N>,
+    since: Mark,
+    extent: f32,
+    c: &ParallelFinderConfig,
+) {
     if extent > c.object_size && extent <= c.object_max {
-        let w = c.object_size / extent;
-        for pw in ws.get_mut(start..end).unwrap_or(&mut []) {
-            *pw = w;
-        }
+        points.weigh_since(since, c.object_size / extent);
     }
 }
 
@@ -375,11 +180,7 @@ impl<const N: usize> ParallelRowFinder<N> {
         Ok(ParallelRowFinder {
             config,
             table: BeamTable::new(BeamGeometry::default()),
-            xs: [0.0; N],
-            ys: [0.0; N],
-            ws: [1.0; N],
-            sides: [0; N],
-            kept: 0,
+            points: KeptPoints::new(),
             curvature: 0.0,
             misses: [0; 2],
             scans: 0,
@@ -428,7 +229,7 @@ impl<const N: usize> ParallelRowFinder<N> {
         let cos = self.table.cos().get(first..last).unwrap_or(&[]);
         let sin = self.table.sin().get(first..last).unwrap_or(&[]);
         let (r_min, r_max) = (scan.geometry.range_min.max(0.0), scan.geometry.range_max);
-        let mut kept = 0usize;
+        self.points.clear();
         // The object being followed along the beams.
         let mut object: Option<Object> = None;
         let link2 = c.object_link * c.object_link;
@@ -444,10 +245,10 @@ impl<const N: usize> ParallelRowFinder<N> {
                         Some(Object { last: here, ..o })
                     }
                     Some(o) => {
-                        weigh_object(&mut self.ws, o.start, kept, distance(o.first, o.last), &c);
-                        Some(Object::at(here, kept))
+                        weigh_object(&mut self.points, o.since, distance(o.first, o.last), &c);
+                        Some(Object::at(here, self.points.mark()))
                     }
-                    None => Some(Object::at(here, kept)),
+                    None => Some(Object::at(here, self.points.mark())),
                 };
             }
             let x = xr * cos_p - yr * sin_p;
@@ -458,34 +259,21 @@ impl<const N: usize> ParallelRowFinder<N> {
             if offer_clearance {
                 self.clearance.offer(x, y);
             }
-            let bend = q0 * x * x;
-            let rl = libm::fabsf(y - (d_left + bend));
-            let rr = libm::fabsf(y - (bend - d_right));
-            let side = if rl <= rr && rl < gate_left {
-                LEFT
+            // Stored without the bend the rows are searched along: the fit
+            // is of straight lines in that frame.
+            let yb = y - q0 * x * x;
+            let rl = libm::fabsf(yb - d_left);
+            let rr = libm::fabsf(yb + d_right);
+            if rl <= rr && rl < gate_left {
+                self.points.push(true, x, yb);
             } else if rr < rl && rr < gate_right {
-                RIGHT
-            } else {
-                continue;
-            };
-            if let (Some(px), Some(py), Some(pw), Some(ps)) = (
-                self.xs.get_mut(kept),
-                self.ys.get_mut(kept),
-                self.ws.get_mut(kept),
-                self.sides.get_mut(kept),
-            ) {
-                *px = x;
-                *py = y;
-                *pw = 1.0;
-                *ps = side;
-                kept += 1;
+                self.points.push(false, x, yb);
             }
         }
         if let Some(o) = object {
-            weigh_object(&mut self.ws, o.start, kept, distance(o.first, o.last), &c);
+            weigh_object(&mut self.points, o.since, distance(o.first, o.last), &c);
         }
-        self.kept = kept;
-        kept
+        self.points.len()
     }
 
     /// The start of the points beyond the last alley (a stretch of at least
@@ -496,17 +284,19 @@ impl<const N: usize> ParallelRowFinder<N> {
         if !c.alley_cut {
             return None;
         }
-        let n = self.kept.min(N);
         let span = c.box_x_max - c.box_x_min;
         let bin = span / X_BINS as f32;
         if !(bin > 0.0) {
             return None;
         }
+        let per_bin = 1.0 / bin;
         let mut occupied = [false; X_BINS];
-        for &x in self.xs.get(..n).unwrap_or(&[]) {
-            let k = ((x - c.box_x_min) / bin) as usize;
-            if let Some(o) = occupied.get_mut(k.min(X_BINS - 1)) {
-                *o = true;
+        for left in [true, false] {
+            for &x in self.points.row(left).xs {
+                let k = ((x - c.box_x_min) * per_bin) as usize;
+                if let Some(o) = occupied.get_mut(k.min(X_BINS - 1)) {
+                    *o = true;
+                }
             }
         }
         let last = occupied.iter().rposition(|o| *o)?;
@@ -527,37 +317,6 @@ impl<const N: usize> ParallelRowFinder<N> {
             }
         }
         cut
-    }
-
-    /// Keeps only the gathered points at or beyond `cut` metres ahead.
-    fn drop_before(&mut self, cut: f32) {
-        let n = self.kept.min(N);
-        let mut kept = 0;
-        for i in 0..n {
-            let (Some(&x), Some(&y), Some(&w), Some(&s)) = (
-                self.xs.get(i),
-                self.ys.get(i),
-                self.ws.get(i),
-                self.sides.get(i),
-            ) else {
-                break;
-            };
-            if x >= cut {
-                if let (Some(px), Some(py), Some(pw), Some(ps)) = (
-                    self.xs.get_mut(kept),
-                    self.ys.get_mut(kept),
-                    self.ws.get_mut(kept),
-                    self.sides.get_mut(kept),
-                ) {
-                    *px = x;
-                    *py = y;
-                    *pw = w;
-                    *ps = s;
-                }
-                kept += 1;
-            }
-        }
-        self.kept = kept;
     }
 
     /// Gathers the points around the rows predicted at `heading` (radians)
@@ -591,13 +350,13 @@ impl<const N: usize> ParallelRowFinder<N> {
                     let widest = (c.max_gate, c.max_gate);
                     self.gather(scan, heading, d_left, d_right, widest, false);
                 }
-                self.drop_before(cut);
+                self.points.drop_before(cut);
             }
         }
-        if gathered && self.kept > 0 {
+        if gathered && self.points.len() > 0 {
             self.fit(Vector4::new(d_left, d_right, 0.0, curvature))
         } else {
-            self.kept = 0;
+            self.points.clear();
             (
                 Vector4::new(d_left, d_right, 0.0, curvature),
                 [SideStats::EMPTY; 2],
@@ -605,43 +364,23 @@ impl<const N: usize> ParallelRowFinder<N> {
         }
     }
 
-    /// The kept points: `x`, `y` (metres, rows' frame), side and object
-    /// weight.
-    fn kept_points(&self) -> (&[f32], &[f32], &[u8], &[f32]) {
-        let n = self.kept.min(N);
-        (
-            self.xs.get(..n).unwrap_or(&[]),
-            self.ys.get(..n).unwrap_or(&[]),
-            self.sides.get(..n).unwrap_or(&[]),
-            self.ws.get(..n).unwrap_or(&[]),
-        )
-    }
-
-    /// Weight of a kept point `x` metres ahead, of object weight `ow`, with
-    /// residual `r`: Tukey's biweight at scale `1 / inv_scale` (metres).
-    #[inline]
-    fn point_weight(&self, x: f32, r: f32, ow: f32, inv_scale: f32) -> f32 {
-        let c = &self.config;
-        let mut w = ow;
-        if c.robust {
-            let u = r * inv_scale;
-            let u2 = u * u;
-            if u2 >= 1.0 {
-                return 0.0;
-            }
-            let t = 1.0 - u2;
-            w *= t * t;
+    /// How a pass at `scale` metres weighs the points.
+    fn weighting(&self, scale: f32) -> Weighting {
+        Weighting {
+            inv_scale2: if scale.is_finite() && scale > 0.0 {
+                1.0 / (scale * scale)
+            } else {
+                0.0
+            },
+            range: self.config.range_weighting,
         }
-        if c.range_weighting {
-            w *= x;
-        }
-        w
     }
 
     /// One reweighted pass with the curvature term fitted: the normal
     /// equations of `[a_L, a_R, m, q]` from eight weighted moments per row
-    /// (Σw, Σwx, Σwx², Σwx³, Σwx⁴, Σwy, Σwxy, Σwx²y; the regressors are
-    /// `[1, 0, x, x²]` on the left and `[0, -1, x, x²]` on the right).
+    /// (the regressors are `[1, 0, x, x²]` on the left and `[0, -1, x, x²]`
+    /// on the right; `q` here is the change from the bend the points were
+    /// gathered along).
     fn curved_pass(
         &self,
         p: Vector4<f32>,
@@ -649,33 +388,9 @@ impl<const N: usize> ParallelRowFinder<N> {
         ridge: &Vector4<f32>,
         scale: f32,
     ) -> Option<Vector4<f32>> {
-        let (xs, ys, sides, ws) = self.kept_points();
-        let inv_scale = 1.0 / scale;
-        let mut m = [[0.0f32; 8]; 2];
-        let (al, ar, slope, bend) = (p.x, p.y, p.z, p.w);
-        for (((&x, &y), &s), &ow) in xs.iter().zip(ys).zip(sides).zip(ws) {
-            let left = s == LEFT;
-            let x2 = x * x;
-            let offset = if left { al } else { -ar };
-            let r = y - (offset + slope * x + bend * x2);
-            let w = self.point_weight(x, r, ow, inv_scale);
-            if w <= 0.0 {
-                continue;
-            }
-            let Some(acc) = m.get_mut(usize::from(!left)) else {
-                continue;
-            };
-            let (wx, wx2, wy) = (w * x, w * x2, w * y);
-            acc[0] += w;
-            acc[1] += wx;
-            acc[2] += wx2;
-            acc[3] += wx2 * x;
-            acc[4] += wx2 * x2;
-            acc[5] += wy;
-            acc[6] += wy * x;
-            acc[7] += wy * x2;
-        }
-        let [l, r] = m;
+        let w = self.weighting(scale);
+        let l = curve_moments(self.points.row(true), p.x, p.z, p.w, w);
+        let r = curve_moments(self.points.row(false), -p.y, p.z, p.w, w);
         let a = Matrix4::new(
             l[0],
             0.0,
@@ -699,10 +414,9 @@ impl<const N: usize> ParallelRowFinder<N> {
         next.iter().all(|v| v.is_finite()).then_some(next)
     }
 
-    /// One reweighted pass with the curvature term held at `p.w` (the rows'
-    /// predicted bend): the normal equations of `[a_L, a_R, m]` from five
-    /// weighted moments per row of `y' = y - q x²` (Σw, Σwx, Σwx², Σwy',
-    /// Σwxy').
+    /// One reweighted pass with the curvature term held (the points are
+    /// already straightened by it): the normal equations of `[a_L, a_R, m]`
+    /// from five weighted moments per row.
     fn straight_pass(
         &self,
         p: Vector4<f32>,
@@ -710,30 +424,9 @@ impl<const N: usize> ParallelRowFinder<N> {
         ridge: &Vector4<f32>,
         scale: f32,
     ) -> Option<Vector4<f32>> {
-        let (xs, ys, sides, ws) = self.kept_points();
-        let inv_scale = 1.0 / scale;
-        let mut m = [[0.0f32; 5]; 2];
-        let (al, ar, slope, bend) = (p.x, p.y, p.z, p.w);
-        for (((&x, &y), &s), &ow) in xs.iter().zip(ys).zip(sides).zip(ws) {
-            let left = s == LEFT;
-            let offset = if left { al } else { -ar };
-            let yb = y - bend * x * x;
-            let r = yb - (offset + slope * x);
-            let w = self.point_weight(x, r, ow, inv_scale);
-            if w <= 0.0 {
-                continue;
-            }
-            let Some(acc) = m.get_mut(usize::from(!left)) else {
-                continue;
-            };
-            let (wx, wy) = (w * x, w * yb);
-            acc[0] += w;
-            acc[1] += wx;
-            acc[2] += wx * x;
-            acc[3] += wy;
-            acc[4] += wy * x;
-        }
-        let [l, r] = m;
+        let w = self.weighting(scale);
+        let l = line_moments(self.points.row(true), p.x, p.z, w);
+        let r = line_moments(self.points.row(false), -p.y, p.z, w);
         let d = Vector3::new(ridge.x, ridge.y, ridge.z);
         let a = Matrix3::new(
             l[0],
@@ -754,6 +447,51 @@ impl<const N: usize> ParallelRowFinder<N> {
             .then(|| Vector4::new(next.x, next.y, next.z, p.w))
     }
 
+    /// The offset of each row (left, right) moved to the mode of its points'
+    /// residuals from `p0` (a histogram of `MODE_BIN` bins over the gate,
+    /// three bins together, leaves counting as single objects).
+    fn residual_modes(&self, p0: Vector4<f32>, gate: f32) -> Vector4<f32> {
+        let c = &self.config;
+        let bins = ((2.0 * gate / MODE_BIN) as usize).clamp(1, MODE_BINS);
+        let per_bin = 1.0 / MODE_BIN;
+        let mut p = p0;
+        for left in [true, false] {
+            let mut hist = [0.0f32; MODE_BINS];
+            let offset = if left { p0.x } else { -p0.y };
+            let row = self.points.row(left);
+            for ((&x, &y), &ow) in row.xs.iter().zip(row.ys).zip(row.ws) {
+                let k = ((y - offset + gate) * per_bin) as usize;
+                if let Some(h) = hist.get_mut(k) {
+                    *h += if c.range_weighting { ow * x } else { ow };
+                }
+            }
+            let h = hist.get(..bins).unwrap_or(&[]);
+            let mut best = (0usize, 0.0f32);
+            for (k, &v) in h.iter().enumerate() {
+                // Three bins together, so that a row straddling two bins is
+                // not split.
+                let sum = v
+                    + k.checked_sub(1)
+                        .and_then(|j| h.get(j))
+                        .copied()
+                        .unwrap_or(0.0)
+                    + h.get(k + 1).copied().unwrap_or(0.0);
+                if sum > best.1 {
+                    best = (k, sum);
+                }
+            }
+            if best.1 > 0.0 {
+                let shift = (best.0 as f32 + 0.5) * MODE_BIN - gate;
+                if left {
+                    p.x += shift;
+                } else {
+                    p.y -= shift;
+                }
+            }
+        }
+        p
+    }
+
     /// The robust fit from the prior `p0 = [a_L, a_R, m, q]`; returns the
     /// parameters and the per-side statistics of the final weights.
     fn fit(&self, p0: Vector4<f32>) -> (Vector4<f32>, [SideStats; 2]) {
@@ -769,52 +507,18 @@ impl<const N: usize> ParallelRowFinder<N> {
                 1e6
             },
         );
-        let (xs, ys, sides, ws) = self.kept_points();
+        // The points were stored straightened by the prior's bend: the fit's
+        // curvature term is the change from it.
+        let bend = p0.w;
+        let p0 = Vector4::new(p0.x, p0.y, p0.z, 0.0);
         let iterations = if c.robust { c.iterations } else { 1 };
         let mut p = p0;
         if c.robust {
-            // Start a row's offset at the mode of its points' residuals
-            // from the prediction (a histogram of 2 cm bins over the gate,
-            // leaves counting as single objects), so that a row found well
-            // away from where it was predicted (after a start, past an alley,
-            // missing for a while) is fitted where it is, not pulled from the
-            // prediction.
-            let bins = ((2.0 * gate / MODE_BIN) as usize).clamp(1, MODE_BINS);
-            let mut hist = [[0.0f32; MODE_BINS]; 2];
-            for (((&x, &y), &s), &ow) in xs.iter().zip(ys).zip(sides).zip(ws) {
-                let left = s == LEFT;
-                let offset = if left { p0.x } else { -p0.y };
-                let r = y - (offset + p0.w * x * x);
-                let k = ((r + gate) / MODE_BIN) as usize;
-                if let Some(h) = hist.get_mut(usize::from(!left)).and_then(|h| h.get_mut(k)) {
-                    *h += ow * if c.range_weighting { x } else { 1.0 };
-                }
-            }
-            for (side, h) in hist.iter().enumerate() {
-                let h = h.get(..bins).unwrap_or(&[]);
-                let mut best = (0usize, 0.0f32);
-                for (k, &v) in h.iter().enumerate() {
-                    // Three bins together, so that a row straddling two
-                    // bins is not split.
-                    let sum = v
-                        + k.checked_sub(1)
-                            .and_then(|j| h.get(j))
-                            .copied()
-                            .unwrap_or(0.0)
-                        + h.get(k + 1).copied().unwrap_or(0.0);
-                    if sum > best.1 {
-                        best = (k, sum);
-                    }
-                }
-                if best.1 > 0.0 {
-                    let shift = (best.0 as f32 + 0.5) * MODE_BIN - gate;
-                    if side == 0 {
-                        p.x += shift;
-                    } else {
-                        p.y -= shift;
-                    }
-                }
-            }
+            // Start each row's offset where its points are, so that a row
+            // found well away from where it was predicted (after a start,
+            // past an alley, missing for a while) is fitted where it is, not
+            // pulled from the prediction.
+            p = self.residual_modes(p0, gate);
         }
         for it in 0..iterations {
             // The scale shrinks from the gate to the final one: the first
@@ -836,20 +540,19 @@ impl<const N: usize> ParallelRowFinder<N> {
                 None => break,
             }
         }
-        p.w = p.w.clamp(-c.max_curvature_term, c.max_curvature_term);
         // Statistics with the final scale.
         let scale = if c.robust { c.tukey_scale } else { gate };
         let mut stats = [SideStats::EMPTY; 2];
-        for (((&x, &y), &s), &ow) in xs.iter().zip(ys).zip(sides).zip(ws) {
-            let row = usize::from(s != LEFT);
-            let pred = if row == 0 { p.x } else { -p.y } + p.z * x + p.w * x * x;
-            let r = y - pred;
-            // Only points of stalk-sized objects count for acceptance: the
-            // tips of two leaves must not make a row.
-            if libm::fabsf(r) >= scale || ow < 0.5 {
-                continue;
-            }
-            if let Some(st) = stats.get_mut(row) {
+        for (st, left) in stats.iter_mut().zip([true, false]) {
+            let offset = if left { p.x } else { -p.y };
+            let row = self.points.row(left);
+            for ((&x, &y), &ow) in row.xs.iter().zip(row.ys).zip(row.ws) {
+                let r = y - (offset + p.z * x + p.w * x * x);
+                // Only points of stalk-sized objects count for acceptance:
+                // the tips of two leaves must not make a row.
+                if libm::fabsf(r) >= scale || ow < 0.5 {
+                    continue;
+                }
                 st.points += 1;
                 st.sum_w += 1.0;
                 st.sum_wr2 += r * r;
@@ -861,6 +564,7 @@ impl<const N: usize> ParallelRowFinder<N> {
                 }
             }
         }
+        p.w = (p.w + bend).clamp(-c.max_curvature_term, c.max_curvature_term);
         (p, stats)
     }
 
@@ -1026,7 +730,7 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
         self.curvature = 0.0;
         self.misses = [0; 2];
         self.scans = 0;
-        self.kept = 0;
+        self.points.clear();
         self.clearance.reset();
         self.curvature_prior = None;
         self.since_cut = u16::MAX;
