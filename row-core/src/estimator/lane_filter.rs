@@ -220,6 +220,7 @@ impl LaneFilter {
         innovation: f32,
         r: f32,
         slot: usize,
+        other_row_fits: bool,
     ) -> Result<bool, EstimatorError> {
         let mut ph = self.p * h;
         let mut s = h.dot(&ph) + r;
@@ -247,6 +248,14 @@ impl LaneFilter {
             let nu2 = innovation * innovation;
             if slot == 2 {
                 self.p.m22 += nu2;
+            } else if other_row_fits && self.config.track_width {
+                // The other row, measured in this scan, is where it was
+                // predicted: only this row moved (a plot planted on its own,
+                // a row found again past a gap). The variance is opened along
+                // the state direction that moves this row alone.
+                let side = if slot == 0 { -0.5 } else { 0.5 };
+                let u = Vector4::new(side, 0.0, 1.0, 0.0);
+                self.p += u * u.transpose() * nu2;
             } else {
                 // A row found again away from the lane: the offset or the
                 // width (or both) is wrong, so both are opened.
@@ -342,8 +351,18 @@ impl Estimator for LaneFilter {
                 };
                 let r = self.heading_variance(length);
                 let nu = wrap(m.heading - self.x.y);
-                self.scalar_update(Vector4::new(0.0, 1.0, 0.0, 0.0), nu, r, 2)?;
+                self.scalar_update(Vector4::new(0.0, 1.0, 0.0, 0.0), nu, r, 2, false)?;
             }
+            // Whether each row, if measured, lies inside its gate as predicted.
+            let fits = |filter: &Self, h: Vector4<f32>, nu: f32| {
+                let s = h.dot(&(filter.p * h)) + filter.config.r_distance;
+                nu * nu <= filter.config.gate * s
+            };
+            let (h_left, h_right) = (
+                Vector4::new(-1.0, 0.0, width_gain, 0.0),
+                Vector4::new(1.0, 0.0, width_gain, 0.0),
+            );
+            let right_fits = use_r && fits(self, h_right, m.d_right - (0.5 * self.x.z + self.x.x));
             // Both rows moved together (a plot planted to one side, or the
             // robot pushed sideways): the lane kept its width, so the shift is
             // believed whatever the gate says.
@@ -361,15 +380,15 @@ impl Estimator for LaneFilter {
                     self.p.m11 += shift * shift;
                 }
             }
+            let mut left_fits = false;
             if use_l {
-                let h = Vector4::new(-1.0, 0.0, width_gain, 0.0);
                 let nu = m.d_left - (0.5 * self.x.z - self.x.x);
-                self.scalar_update(h, nu, self.config.r_distance, 0)?;
+                left_fits = fits(self, h_left, nu);
+                self.scalar_update(h_left, nu, self.config.r_distance, 0, right_fits)?;
             }
             if use_r {
-                let h = Vector4::new(1.0, 0.0, width_gain, 0.0);
                 let nu = m.d_right - (0.5 * self.x.z + self.x.x);
-                self.scalar_update(h, nu, self.config.r_distance, 1)?;
+                self.scalar_update(h_right, nu, self.config.r_distance, 1, left_fits)?;
             }
             Ok(())
         };
@@ -532,6 +551,31 @@ mod tests {
             f.update(&measured(0.10, 0.375, 0.0, true, false)).unwrap();
         }
         assert!(f.estimate().state.d_left < 0.3);
+    }
+
+    #[test]
+    fn a_row_found_away_beside_a_row_in_place_moves_alone() {
+        let mut f = filter();
+        for _ in 0..100 {
+            f.predict(0.7, 0.0, 0.025).unwrap();
+            f.update(&measured(0.30, 0.30, 0.0, true, true)).unwrap();
+        }
+        // The right row of a new plot sits 0.3 m farther; the left row is
+        // where it was. Once the gate gives up, the right row jumps and the
+        // left one stays.
+        let mut jumped = 0;
+        for k in 0..10 {
+            f.predict(0.7, 0.0, 0.025).unwrap();
+            f.update(&measured(0.30, 0.60, 0.0, true, true)).unwrap();
+            let est = f.estimate().state;
+            // Every scan, including the one in which the right row jumps.
+            assert!((est.d_left - 0.30).abs() < 0.01, "scan {k}: {est:?}");
+            if est.d_right > 0.5 {
+                jumped += 1;
+            }
+        }
+        assert!(jumped >= 3, "{:?}", f.estimate());
+        assert!((f.estimate().state.d_right - 0.60).abs() < 0.02);
     }
 
     #[test]
