@@ -136,32 +136,35 @@ impl Fan<'_> {
 
     /// Beams whose directions lie in `[lo, hi]` (radians relative to `yaw`,
     /// `lo <= hi`, within 2π of `[-π, π]`), as at most two index ranges.
-    #[inline]
+    #[inline(always)]
     fn beams(&self, lo: f32, hi: f32, n: usize, mut f: impl FnMut(usize, usize)) {
         use core::f32::consts::{PI, TAU};
         let last = n as f32 - 1.0;
-        let mut one = |lo: f32, hi: f32| {
-            // Beam positions, clamped to the fan (NaN-safe: empty).
-            let a = ((lo - self.angle_min) / self.increment).max(0.0);
-            let b = ((hi - self.angle_min) / self.increment).min(last);
-            if a <= b {
-                // Truncation is floor for non-negative values (no libm call).
-                // Both lie in `[0, n - 1]` here (finite: `a <= b` is false for
-                // NaN; a sweep has at most 2^24 beams), so the 32-bit
-                // conversion, cheaper than one to `usize`, is exact.
-                let (ka, kb) = (a as i32, b as i32);
-                let i0 = if (ka as f32) < a { ka + 1 } else { ka };
-                if i0 <= kb {
-                    f(i0 as usize, kb as usize);
-                }
-            }
-        };
-        one(lo, hi);
+        self.range(lo, hi, last, &mut f);
         if lo < -PI {
-            one(lo + TAU, hi + TAU);
+            self.range(lo + TAU, hi + TAU, last, &mut f);
         }
         if hi > PI {
-            one(lo - TAU, hi - TAU);
+            self.range(lo - TAU, hi - TAU, last, &mut f);
+        }
+    }
+
+    /// The beams `0..=last` whose directions lie in `[lo, hi]`, if any.
+    #[inline(always)]
+    fn range(&self, lo: f32, hi: f32, last: f32, f: &mut impl FnMut(usize, usize)) {
+        // Beam positions, clamped to the fan (NaN-safe: empty).
+        let a = ((lo - self.angle_min) / self.increment).max(0.0);
+        let b = ((hi - self.angle_min) / self.increment).min(last);
+        if a <= b {
+            // Truncation is floor for non-negative values (no libm call).
+            // Both lie in `[0, n - 1]` here (finite: `a <= b` is false for
+            // NaN; a sweep has at most 2^24 beams), so the 32-bit
+            // conversion, cheaper than one to `usize`, is exact.
+            let (ka, kb) = (a as i32, b as i32);
+            let i0 = if (ka as f32) < a { ka + 1 } else { ka };
+            if i0 <= kb {
+                f(i0 as usize, kb as usize);
+            }
         }
     }
 }
@@ -172,9 +175,11 @@ struct View {
     /// `cos yaw`, `sin yaw`.
     cos: f32,
     sin: f32,
-    /// The blind wedge, if it is convex: the unit vector along its axis and
-    /// the sine and cosine of its half-angle (narrowed by [`ANGLE_MARGIN`]).
-    blind: Option<(f32, f32, f32, f32)>,
+    /// The blind wedge, if it is convex (narrowed by [`ANGLE_MARGIN`]), as
+    /// the inward unit normals of its two sides in the world frame: a point
+    /// `p` (world offset from the sensor) is inside by more than `m` when
+    /// `p · n > m` for both. Zero without a convex wedge: nothing is inside.
+    blind: [f32; 4],
 }
 
 impl View {
@@ -183,15 +188,22 @@ impl View {
         let first = fan.angle_min;
         let last = fan.angle_min + (n as f32 - 1.0) * fan.increment;
         let half = PI - 0.5 * (last - first) - 2.0 * ANGLE_MARGIN;
-        let axis = 0.5 * (first + last) + PI;
-        View {
-            cos: fan.yaw.cos(),
-            sin: fan.yaw.sin(),
-            blind: (half > 0.0 && half < FRAC_PI_2).then(|| {
-                let (s, c) = half.sin_cos();
-                (axis.cos(), axis.sin(), s, c)
-            }),
+        let (cos, sin) = (fan.yaw.cos(), fan.yaw.sin());
+        let mut blind = [0.0; 4];
+        if half > 0.0 && half < FRAC_PI_2 {
+            // The wedge's axis in the world and the unit vector across it.
+            let axis = fan.yaw + 0.5 * (first + last) + PI;
+            let (uy, ux) = axis.sin_cos();
+            let (vx, vy) = (-uy, ux);
+            let (s, c) = half.sin_cos();
+            blind = [
+                s * ux - c * vx,
+                s * uy - c * vy,
+                s * ux + c * vx,
+                s * uy + c * vy,
+            ];
         }
+        View { cos, sin, blind }
     }
 
     /// `(px, py)` (world offsets from the sensor) in the fan's frame.
@@ -203,17 +215,13 @@ impl View {
         )
     }
 
-    /// True if the disc of radius `margin` at `(x, y)` (fan frame) lies
-    /// inside the blind wedge.
+    /// True if the disc of radius `margin` at `(px, py)` (world offsets from
+    /// the sensor) lies inside the blind wedge.
     #[inline]
-    fn blind(&self, x: f32, y: f32, margin: f32) -> bool {
-        self.blind.is_some_and(|(ux, uy, s, c)| {
-            // Along the wedge's axis and across it.
-            let along = x * ux + y * uy;
-            let across = (-x * uy + y * ux).abs();
-            // Distance inside the nearer side line.
-            along * s - across * c > margin + 1e-5
-        })
+    fn blind(&self, px: f32, py: f32, margin: f32) -> bool {
+        let [ax, ay, bx, by] = self.blind;
+        let m = margin + 1e-5;
+        px * ax + py * ay > m && px * bx + py * by > m
     }
 }
 
@@ -679,11 +687,11 @@ impl Scene {
                         test_circle(c, 0, n - 1, out);
                         continue;
                     }
-                    let (rx, ry) = view.rel(px, py);
                     let r_wide = e2.sqrt();
-                    if view.blind(rx, ry, r_wide) {
+                    if view.blind(px, py, r_wide) {
                         continue;
                     }
+                    let (rx, ry) = view.rel(px, py);
                     let d = d2.sqrt();
                     let sin = r_wide / d;
                     // asin(x) <= 1.0472 x for x <= 0.5.
@@ -733,12 +741,15 @@ impl Scene {
                     if d_min > max_range + 1e-3 {
                         continue;
                     }
-                    let (ax, ay) = view.rel(s.ax - ox, s.ay - oy);
-                    let (bx, by) = view.rel(s.bx - ox, s.by - oy);
+                    let (pa, pb) = ((s.ax - ox, s.ay - oy), (s.bx - ox, s.by - oy));
                     // Both ends in the (convex) blind wedge: all of it is.
-                    if view.blind(ax, ay, SEGMENT_SLACK) && view.blind(bx, by, SEGMENT_SLACK) {
+                    if view.blind(pa.0, pa.1, SEGMENT_SLACK)
+                        && view.blind(pb.0, pb.1, SEGMENT_SLACK)
+                    {
                         continue;
                     }
+                    let (ax, ay) = view.rel(pa.0, pa.1);
+                    let (bx, by) = view.rel(pb.0, pb.1);
                     let a = atan2_approx(ay, ax);
                     let span = wrap_angle(atan2_approx(by, bx) - a);
                     // Near the segment's line the interval approaches a half
