@@ -140,12 +140,20 @@ impl Fan<'_> {
     fn beams(&self, lo: f32, hi: f32, n: usize, mut f: impl FnMut(usize, usize)) {
         use core::f32::consts::{PI, TAU};
         let last = n as f32 - 1.0;
-        self.range(lo, hi, last, &mut f);
+        // The interval and its turns either way where they reach the fan,
+        // tried in one place so that `f` is inlined once.
+        let mut turns = [(lo, hi); 3];
+        let mut k = 1;
         if lo < -PI {
-            self.range(lo + TAU, hi + TAU, last, &mut f);
+            turns[1] = (lo + TAU, hi + TAU);
+            k = 2;
         }
         if hi > PI {
-            self.range(lo - TAU, hi - TAU, last, &mut f);
+            turns[k] = (lo - TAU, hi - TAU);
+            k += 1;
+        }
+        for &(lo, hi) in turns.iter().take(k) {
+            self.range(lo, hi, last, &mut f);
         }
     }
 
