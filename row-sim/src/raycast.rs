@@ -41,6 +41,10 @@ const CIRCLE_SLACK: f32 = 1e-5;
 /// many times over.
 const SEGMENT_SLACK: f32 = 1e-4;
 
+/// How far an object's reference point may lie outside its sweep cell by
+/// the rounding of binning, metres (many times over).
+const BIN_SLACK: f32 = 0.01;
+
 /// `atan2(y, x)` within 1.1e-5 rad (Hastings' odd polynomial on [0, 1]).
 #[inline]
 fn atan2_approx(y: f32, x: f32) -> f32 {
@@ -298,7 +302,9 @@ impl SweepIndex {
     /// first: rows of cells from the one holding `(x, y)` outwards, and in
     /// each row the cells from its column outwards. (The order does not
     /// change a sweep's result, a minimum per beam; visiting near objects
-    /// first lets a sweep skip the far ones they hide.)
+    /// first lets a sweep skip the far ones they hide.) The columns
+    /// `skip(j)` (a half-open range) of row `j` are left out.
+    #[allow(clippy::too_many_arguments)]
     fn around<'a, T>(
         &self,
         start: &'a [u32],
@@ -306,6 +312,7 @@ impl SweepIndex {
         x: f32,
         y: f32,
         radius: f32,
+        skip: impl Fn(usize) -> (usize, usize),
         mut f: impl FnMut(&'a [T]),
     ) {
         let (i0, j0) = self.coords(x - radius, y - radius);
@@ -313,16 +320,28 @@ impl SweepIndex {
         let (ic, jc) = self.coords(x, y);
         let (ic, jc) = (ic.clamp(i0, i1), jc.clamp(j0, j1));
         let mut row = |j: usize| {
-            // Cells `ic..=i1`, then `ic - 1` down to `i0`.
+            // Cells `ic..=i1`, then `ic - 1` down to `i0`, but `sa..sb`.
             let base = j * self.nx;
-            let a = start[base + ic] as usize;
-            let b = start[base + i1 + 1] as usize;
-            f(&items[a..b]);
-            for i in (i0..ic).rev() {
-                let a = start[base + i] as usize;
-                let b = start[base + i + 1] as usize;
+            let (sa, sb) = skip(j);
+            let mut cells = |a: usize, b: usize| {
+                // Cells `a..b`, in one slice.
                 if a < b {
-                    f(&items[a..b]);
+                    let a = start[base + a] as usize;
+                    let b = start[base + b] as usize;
+                    if a < b {
+                        f(&items[a..b]);
+                    }
+                }
+            };
+            if sa < sb {
+                cells(ic, sa.clamp(ic, i1 + 1));
+                cells(sb.clamp(ic, i1 + 1), i1 + 1);
+            } else {
+                cells(ic, i1 + 1);
+            }
+            for i in (i0..ic).rev() {
+                if !(sa..sb).contains(&i) {
+                    cells(i, i + 1);
                 }
             }
         };
@@ -334,6 +353,47 @@ impl SweepIndex {
             if jc >= j0 + k {
                 row(jc - k);
             }
+        }
+    }
+
+    /// The columns of row `j` whose cells lie inside the blind wedge of
+    /// `view` (sensor at `(ox, oy)`) by more than `margin` metres beyond the
+    /// cell's edges, as a half-open range (empty if none).
+    #[inline]
+    fn blind_columns(
+        &self,
+        view: &View,
+        ox: f32,
+        oy: f32,
+        margin: f32,
+        j: usize,
+    ) -> (usize, usize) {
+        let cell = 1.0 / self.inv_cell;
+        // The row's extent across, relative to the sensor.
+        let yl = self.y0 + j as f32 * cell - oy;
+        let yh = yl + cell;
+        // Every point of a cell `[xl, xl + cell]` of the row has `p · n > m`
+        // when `xl` lies in `(lo, hi)`.
+        let (mut lo, mut hi) = (f32::NEG_INFINITY, f32::INFINITY);
+        let [ax, ay, bx, by] = view.blind;
+        for (nx, ny) in [(ax, ay), (bx, by)] {
+            let need = margin - (yl * ny).min(yh * ny);
+            if nx > 0.0 {
+                lo = lo.max(need / nx);
+            } else if nx < 0.0 {
+                hi = hi.min(need / nx - cell);
+            } else if need >= 0.0 {
+                return (0, 0);
+            }
+        }
+        // Column indices, rounded inwards by a hundredth of a cell.
+        let a = ((lo + ox - self.x0) * self.inv_cell + 0.01).ceil();
+        let b = ((hi + ox - self.x0) * self.inv_cell - 0.01).floor() + 1.0;
+        if a < b && a < self.nx as f32 && b > 0.0 {
+            // In range and not NaN: the conversions are exact or saturate.
+            (a.max(0.0) as usize, b.min(self.nx as f32) as usize)
+        } else {
+            (0, 0)
         }
     }
 }
@@ -652,6 +712,16 @@ impl Scene {
         let (dxs, dys) = (&fan.dx[..n], &fan.dy[..n]);
         let view = View::new(fan, n);
         let sweep = &self.sweep;
+        // Cells wholly in the blind wedge are skipped: each object there would
+        // be found blind by its own test below. The margins are those tests'
+        // widest (the circles' widened radius at their farthest in range, the
+        // segments' reach and slack), plus the rounding of binning.
+        let far = max_range + sweep.circle_reach + 1e-3;
+        let circle_margin =
+            (sweep.circle_reach * sweep.circle_reach + CIRCLE_SLACK * (1.0 + far * far)).sqrt()
+                + 1e-5
+                + BIN_SLACK;
+        let segment_margin = sweep.segment_reach + SEGMENT_SLACK + 1e-5 + BIN_SLACK;
         let test_circle = |c: &Circle, i0: usize, i1: usize, out: &mut [f32]| {
             // `Circle::ray_hit`, its per-object terms hoisted, without branches.
             let (px, py) = (ox - c.x, oy - c.y);
@@ -681,6 +751,7 @@ impl Scene {
             ox,
             oy,
             max_range + sweep.circle_reach,
+            |j| sweep.blind_columns(&view, ox, oy, circle_margin, j),
             |circles| {
                 for c in circles {
                     let (px, py) = (c.x - ox, c.y - oy);
@@ -743,6 +814,7 @@ impl Scene {
             ox,
             oy,
             max_range + sweep.segment_reach,
+            |j| sweep.blind_columns(&view, ox, oy, segment_margin, j),
             |segments| {
                 for s in segments {
                     let d_min = s.distance_sq(ox, oy).sqrt();
