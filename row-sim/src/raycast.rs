@@ -138,12 +138,12 @@ impl Fan<'_> {
         self.len() == 0
     }
 
-    /// Beams whose directions lie in `[lo, hi]` (radians relative to `yaw`,
-    /// `lo <= hi`, within 2π of `[-π, π]`), as at most two index ranges.
+    /// Beams `0..=last` whose directions lie in `[lo, hi]` (radians relative
+    /// to `yaw`, `lo <= hi`, within 2π of `[-π, π]`), as at most two index
+    /// ranges.
     #[inline(always)]
-    fn beams(&self, lo: f32, hi: f32, n: usize, mut f: impl FnMut(usize, usize)) {
+    fn beams(&self, lo: f32, hi: f32, last: f32, mut f: impl FnMut(usize, usize)) {
         use core::f32::consts::{PI, TAU};
-        let last = n as f32 - 1.0;
         // The interval and its turns either way where they reach the fan,
         // tried in one place so that `f` is inlined once.
         let mut turns = [(lo, hi); 3];
@@ -711,6 +711,8 @@ impl Scene {
         let (ox, oy) = (fan.ox, fan.oy);
         let (dxs, dys) = (&fan.dx[..n], &fan.dy[..n]);
         let view = View::new(fan, n);
+        // The last beam's index.
+        let last = n as f32 - 1.0;
         let sweep = &self.sweep;
         // Cells wholly in the blind wedge are skipped: each object there would
         // be found blind by its own test below. The margins are those tests'
@@ -784,7 +786,7 @@ impl Scene {
                     // the hit formula included, many times over): beams
                     // that already hit something nearer cannot change.
                     let hidden_beyond = d - r_wide - 1e-3;
-                    fan.beams(a - half, a + half, n, |i0, i1| {
+                    fan.beams(a - half, a + half, last, |i0, i1| {
                         if !hidden(out, i0, i1, hidden_beyond) {
                             test_circle(c, i0, i1, out);
                         }
@@ -846,7 +848,7 @@ impl Scene {
                     };
                     // No point of the segment is nearer than `d_min`.
                     let hidden_beyond = d_min - SEGMENT_SLACK - 1e-3;
-                    fan.beams(lo - margin, hi + margin, n, |i0, i1| {
+                    fan.beams(lo - margin, hi + margin, last, |i0, i1| {
                         if !hidden(out, i0, i1, hidden_beyond) {
                             test_segment(s, i0, i1, out);
                         }
