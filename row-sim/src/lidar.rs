@@ -115,6 +115,10 @@ pub struct SimLidar {
     max_range: f32,
     noise: Option<NoiseSampler>,
     dropout: f32,
+    /// `dropout` as a bound on the top 24 bits of a 32-bit draw: the uniform
+    /// `k / 2^24` those bits make is below `dropout` exactly when `k` is
+    /// below this.
+    dropout_below: u32,
     ground_hits_prob: f32,
     angle_min: f32,
     increment: f32,
@@ -149,6 +153,9 @@ impl SimLidar {
                 .flatten()
                 .map(NoiseSampler::new),
             dropout: spec.dropout,
+            // Exact: scaling by a power of two, then an integer of at most
+            // 2^24 + 1 (NaN gives 0: no dropouts, as the comparison would).
+            dropout_below: (spec.dropout * 16_777_216.0).ceil().min(16_777_217.0) as u32,
             ground_hits_prob,
             angle_min: g.angle_min,
             increment: g.angle_increment,
@@ -237,7 +244,7 @@ impl SimLidar {
             }
             *r = match hit {
                 Some(t) => {
-                    if self.dropout > 0.0 && self.rng.random::<f32>() < self.dropout {
+                    if self.dropout > 0.0 && (self.rng.next_u32() >> 8) < self.dropout_below {
                         f32::NAN
                     } else {
                         let noisy =
@@ -368,6 +375,31 @@ mod tests {
             }
             // The tails (the slow path's layers) are sampled too.
             assert!(slow > 300, "{slow}");
+        }
+    }
+
+    #[test]
+    fn dropout_bound_matches_the_uniform_draw() {
+        for dropout in [1e-7f32, 0.001, 0.01, 0.1, 1.0 / 3.0, 0.999_999_9, 1.0, 1.5] {
+            let spec = LidarSpec {
+                dropout,
+                ..Default::default()
+            };
+            let lidar = SimLidar::new(&spec, 40.0, 0.0, ChaCha8Rng::seed_from_u64(1));
+            let below = lidar.dropout_below;
+            let ks = [
+                0,
+                1,
+                below.saturating_sub(1),
+                below,
+                below + 1,
+                (1 << 24) - 1,
+            ];
+            for k in ks.into_iter().filter(|&k| k < 1 << 24) {
+                // How rand makes an f32 uniform from the top 24 bits.
+                let u = k as f32 * (1.0 / 16_777_216.0);
+                assert_eq!(u < dropout, k < below, "dropout {dropout}, k {k}");
+            }
         }
     }
 
