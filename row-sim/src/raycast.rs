@@ -41,6 +41,10 @@ const CIRCLE_SLACK: f32 = 1e-5;
 /// many times over.
 const SEGMENT_SLACK: f32 = 1e-4;
 
+/// How far an object's reference point may lie outside its sweep cell by
+/// the rounding of binning, metres (many times over).
+const BIN_SLACK: f32 = 0.01;
+
 /// `atan2(y, x)` within 1.1e-5 rad (Hastings' odd polynomial on [0, 1]).
 #[inline]
 fn atan2_approx(y: f32, x: f32) -> f32 {
@@ -134,34 +138,45 @@ impl Fan<'_> {
         self.len() == 0
     }
 
-    /// Beams whose directions lie in `[lo, hi]` (radians relative to `yaw`,
-    /// `lo <= hi`, within 2π of `[-π, π]`), as at most two index ranges.
-    #[inline]
-    fn beams(&self, lo: f32, hi: f32, n: usize, mut f: impl FnMut(usize, usize)) {
+    /// Beams `0..=last` whose directions lie in `[lo, hi]` (radians relative
+    /// to `yaw`, `lo <= hi`, within 2π of `[-π, π]`), as at most two index
+    /// ranges.
+    #[inline(always)]
+    fn beams(&self, lo: f32, hi: f32, last: f32, mut f: impl FnMut(usize, usize)) {
         use core::f32::consts::{PI, TAU};
-        let last = n as f32 - 1.0;
-        let mut one = |lo: f32, hi: f32| {
-            // Beam positions, clamped to the fan (NaN-safe: empty).
-            let a = ((lo - self.angle_min) / self.increment).max(0.0);
-            let b = ((hi - self.angle_min) / self.increment).min(last);
-            if a <= b {
-                // Truncation is floor for non-negative values (no libm call).
-                // Both lie in `[0, n - 1]` here (finite: `a <= b` is false for
-                // NaN; a sweep has at most 2^24 beams), so the 32-bit
-                // conversion, cheaper than one to `usize`, is exact.
-                let (ka, kb) = (a as i32, b as i32);
-                let i0 = if (ka as f32) < a { ka + 1 } else { ka };
-                if i0 <= kb {
-                    f(i0 as usize, kb as usize);
-                }
-            }
-        };
-        one(lo, hi);
+        // The interval and its turns either way where they reach the fan,
+        // tried in one place so that `f` is inlined once.
+        let mut turns = [(lo, hi); 3];
+        let mut k = 1;
         if lo < -PI {
-            one(lo + TAU, hi + TAU);
+            turns[1] = (lo + TAU, hi + TAU);
+            k = 2;
         }
         if hi > PI {
-            one(lo - TAU, hi - TAU);
+            turns[k] = (lo - TAU, hi - TAU);
+            k += 1;
+        }
+        for &(lo, hi) in turns.iter().take(k) {
+            self.range(lo, hi, last, &mut f);
+        }
+    }
+
+    /// The beams `0..=last` whose directions lie in `[lo, hi]`, if any.
+    #[inline(always)]
+    fn range(&self, lo: f32, hi: f32, last: f32, f: &mut impl FnMut(usize, usize)) {
+        // Beam positions, clamped to the fan (NaN-safe: empty).
+        let a = ((lo - self.angle_min) / self.increment).max(0.0);
+        let b = ((hi - self.angle_min) / self.increment).min(last);
+        if a <= b {
+            // Truncation is floor for non-negative values (no libm call).
+            // Both lie in `[0, n - 1]` here (finite: `a <= b` is false for
+            // NaN; a sweep has at most 2^24 beams), so the 32-bit
+            // conversion, cheaper than one to `usize`, is exact.
+            let (ka, kb) = (a as i32, b as i32);
+            let i0 = if (ka as f32) < a { ka + 1 } else { ka };
+            if i0 <= kb {
+                f(i0 as usize, kb as usize);
+            }
         }
     }
 }
@@ -172,9 +187,11 @@ struct View {
     /// `cos yaw`, `sin yaw`.
     cos: f32,
     sin: f32,
-    /// The blind wedge, if it is convex: the unit vector along its axis and
-    /// the sine and cosine of its half-angle (narrowed by [`ANGLE_MARGIN`]).
-    blind: Option<(f32, f32, f32, f32)>,
+    /// The blind wedge, if it is convex (narrowed by [`ANGLE_MARGIN`]), as
+    /// the inward unit normals of its two sides in the world frame: a point
+    /// `p` (world offset from the sensor) is inside by more than `m` when
+    /// `p · n > m` for both. Zero without a convex wedge: nothing is inside.
+    blind: [f32; 4],
 }
 
 impl View {
@@ -183,15 +200,22 @@ impl View {
         let first = fan.angle_min;
         let last = fan.angle_min + (n as f32 - 1.0) * fan.increment;
         let half = PI - 0.5 * (last - first) - 2.0 * ANGLE_MARGIN;
-        let axis = 0.5 * (first + last) + PI;
-        View {
-            cos: fan.yaw.cos(),
-            sin: fan.yaw.sin(),
-            blind: (half > 0.0 && half < FRAC_PI_2).then(|| {
-                let (s, c) = half.sin_cos();
-                (axis.cos(), axis.sin(), s, c)
-            }),
+        let (cos, sin) = (fan.yaw.cos(), fan.yaw.sin());
+        let mut blind = [0.0; 4];
+        if half > 0.0 && half < FRAC_PI_2 {
+            // The wedge's axis in the world and the unit vector across it.
+            let axis = fan.yaw + 0.5 * (first + last) + PI;
+            let (uy, ux) = axis.sin_cos();
+            let (vx, vy) = (-uy, ux);
+            let (s, c) = half.sin_cos();
+            blind = [
+                s * ux - c * vx,
+                s * uy - c * vy,
+                s * ux + c * vx,
+                s * uy + c * vy,
+            ];
         }
+        View { cos, sin, blind }
     }
 
     /// `(px, py)` (world offsets from the sensor) in the fan's frame.
@@ -203,17 +227,13 @@ impl View {
         )
     }
 
-    /// True if the disc of radius `margin` at `(x, y)` (fan frame) lies
-    /// inside the blind wedge.
+    /// True if the disc of radius `margin` at `(px, py)` (world offsets from
+    /// the sensor) lies inside the blind wedge.
     #[inline]
-    fn blind(&self, x: f32, y: f32, margin: f32) -> bool {
-        self.blind.is_some_and(|(ux, uy, s, c)| {
-            // Along the wedge's axis and across it.
-            let along = x * ux + y * uy;
-            let across = (-x * uy + y * ux).abs();
-            // Distance inside the nearer side line.
-            along * s - across * c > margin + 1e-5
-        })
+    fn blind(&self, px: f32, py: f32, margin: f32) -> bool {
+        let [ax, ay, bx, by] = self.blind;
+        let m = margin + 1e-5;
+        px * ax + py * ay > m && px * bx + py * by > m
     }
 }
 
@@ -282,7 +302,9 @@ impl SweepIndex {
     /// first: rows of cells from the one holding `(x, y)` outwards, and in
     /// each row the cells from its column outwards. (The order does not
     /// change a sweep's result, a minimum per beam; visiting near objects
-    /// first lets a sweep skip the far ones they hide.)
+    /// first lets a sweep skip the far ones they hide.) The columns
+    /// `skip(j)` (a half-open range) of row `j` are left out.
+    #[allow(clippy::too_many_arguments)]
     fn around<'a, T>(
         &self,
         start: &'a [u32],
@@ -290,6 +312,7 @@ impl SweepIndex {
         x: f32,
         y: f32,
         radius: f32,
+        skip: impl Fn(usize) -> (usize, usize),
         mut f: impl FnMut(&'a [T]),
     ) {
         let (i0, j0) = self.coords(x - radius, y - radius);
@@ -297,16 +320,28 @@ impl SweepIndex {
         let (ic, jc) = self.coords(x, y);
         let (ic, jc) = (ic.clamp(i0, i1), jc.clamp(j0, j1));
         let mut row = |j: usize| {
-            // Cells `ic..=i1`, then `ic - 1` down to `i0`.
+            // Cells `ic..=i1`, then `ic - 1` down to `i0`, but `sa..sb`.
             let base = j * self.nx;
-            let a = start[base + ic] as usize;
-            let b = start[base + i1 + 1] as usize;
-            f(&items[a..b]);
-            for i in (i0..ic).rev() {
-                let a = start[base + i] as usize;
-                let b = start[base + i + 1] as usize;
+            let (sa, sb) = skip(j);
+            let mut cells = |a: usize, b: usize| {
+                // Cells `a..b`, in one slice.
                 if a < b {
-                    f(&items[a..b]);
+                    let a = start[base + a] as usize;
+                    let b = start[base + b] as usize;
+                    if a < b {
+                        f(&items[a..b]);
+                    }
+                }
+            };
+            if sa < sb {
+                cells(ic, sa.clamp(ic, i1 + 1));
+                cells(sb.clamp(ic, i1 + 1), i1 + 1);
+            } else {
+                cells(ic, i1 + 1);
+            }
+            for i in (i0..ic).rev() {
+                if !(sa..sb).contains(&i) {
+                    cells(i, i + 1);
                 }
             }
         };
@@ -318,6 +353,47 @@ impl SweepIndex {
             if jc >= j0 + k {
                 row(jc - k);
             }
+        }
+    }
+
+    /// The columns of row `j` whose cells lie inside the blind wedge of
+    /// `view` (sensor at `(ox, oy)`) by more than `margin` metres beyond the
+    /// cell's edges, as a half-open range (empty if none).
+    #[inline]
+    fn blind_columns(
+        &self,
+        view: &View,
+        ox: f32,
+        oy: f32,
+        margin: f32,
+        j: usize,
+    ) -> (usize, usize) {
+        let cell = 1.0 / self.inv_cell;
+        // The row's extent across, relative to the sensor.
+        let yl = self.y0 + j as f32 * cell - oy;
+        let yh = yl + cell;
+        // Every point of a cell `[xl, xl + cell]` of the row has `p · n > m`
+        // when `xl` lies in `(lo, hi)`.
+        let (mut lo, mut hi) = (f32::NEG_INFINITY, f32::INFINITY);
+        let [ax, ay, bx, by] = view.blind;
+        for (nx, ny) in [(ax, ay), (bx, by)] {
+            let need = margin - (yl * ny).min(yh * ny);
+            if nx > 0.0 {
+                lo = lo.max(need / nx);
+            } else if nx < 0.0 {
+                hi = hi.min(need / nx - cell);
+            } else if need >= 0.0 {
+                return (0, 0);
+            }
+        }
+        // Column indices, rounded inwards by a hundredth of a cell.
+        let a = ((lo + ox - self.x0) * self.inv_cell + 0.01).ceil();
+        let b = ((hi + ox - self.x0) * self.inv_cell - 0.01).floor() + 1.0;
+        if a < b && a < self.nx as f32 && b > 0.0 {
+            // In range and not NaN: the conversions are exact or saturate.
+            (a.max(0.0) as usize, b.min(self.nx as f32) as usize)
+        } else {
+            (0, 0)
         }
     }
 }
@@ -635,7 +711,19 @@ impl Scene {
         let (ox, oy) = (fan.ox, fan.oy);
         let (dxs, dys) = (&fan.dx[..n], &fan.dy[..n]);
         let view = View::new(fan, n);
+        // The last beam's index.
+        let last = n as f32 - 1.0;
         let sweep = &self.sweep;
+        // Cells wholly in the blind wedge are skipped: each object there would
+        // be found blind by its own test below. The margins are those tests'
+        // widest (the circles' widened radius at their farthest in range, the
+        // segments' reach and slack), plus the rounding of binning.
+        let far = max_range + sweep.circle_reach + 1e-3;
+        let circle_margin =
+            (sweep.circle_reach * sweep.circle_reach + CIRCLE_SLACK * (1.0 + far * far)).sqrt()
+                + 1e-5
+                + BIN_SLACK;
+        let segment_margin = sweep.segment_reach + SEGMENT_SLACK + 1e-5 + BIN_SLACK;
         let test_circle = |c: &Circle, i0: usize, i1: usize, out: &mut [f32]| {
             // `Circle::ray_hit`, its per-object terms hoisted, without branches.
             let (px, py) = (ox - c.x, oy - c.y);
@@ -665,6 +753,7 @@ impl Scene {
             ox,
             oy,
             max_range + sweep.circle_reach,
+            |j| sweep.blind_columns(&view, ox, oy, circle_margin, j),
             |circles| {
                 for c in circles {
                     let (px, py) = (c.x - ox, c.y - oy);
@@ -679,11 +768,11 @@ impl Scene {
                         test_circle(c, 0, n - 1, out);
                         continue;
                     }
-                    let (rx, ry) = view.rel(px, py);
                     let r_wide = e2.sqrt();
-                    if view.blind(rx, ry, r_wide) {
+                    if view.blind(px, py, r_wide) {
                         continue;
                     }
+                    let (rx, ry) = view.rel(px, py);
                     let d = d2.sqrt();
                     let sin = r_wide / d;
                     // asin(x) <= 1.0472 x for x <= 0.5.
@@ -697,7 +786,7 @@ impl Scene {
                     // the hit formula included, many times over): beams
                     // that already hit something nearer cannot change.
                     let hidden_beyond = d - r_wide - 1e-3;
-                    fan.beams(a - half, a + half, n, |i0, i1| {
+                    fan.beams(a - half, a + half, last, |i0, i1| {
                         if !hidden(out, i0, i1, hidden_beyond) {
                             test_circle(c, i0, i1, out);
                         }
@@ -727,18 +816,22 @@ impl Scene {
             ox,
             oy,
             max_range + sweep.segment_reach,
+            |j| sweep.blind_columns(&view, ox, oy, segment_margin, j),
             |segments| {
                 for s in segments {
                     let d_min = s.distance_sq(ox, oy).sqrt();
                     if d_min > max_range + 1e-3 {
                         continue;
                     }
-                    let (ax, ay) = view.rel(s.ax - ox, s.ay - oy);
-                    let (bx, by) = view.rel(s.bx - ox, s.by - oy);
+                    let (pa, pb) = ((s.ax - ox, s.ay - oy), (s.bx - ox, s.by - oy));
                     // Both ends in the (convex) blind wedge: all of it is.
-                    if view.blind(ax, ay, SEGMENT_SLACK) && view.blind(bx, by, SEGMENT_SLACK) {
+                    if view.blind(pa.0, pa.1, SEGMENT_SLACK)
+                        && view.blind(pb.0, pb.1, SEGMENT_SLACK)
+                    {
                         continue;
                     }
+                    let (ax, ay) = view.rel(pa.0, pa.1);
+                    let (bx, by) = view.rel(pb.0, pb.1);
                     let a = atan2_approx(ay, ax);
                     let span = wrap_angle(atan2_approx(by, bx) - a);
                     // Near the segment's line the interval approaches a half
@@ -755,7 +848,7 @@ impl Scene {
                     };
                     // No point of the segment is nearer than `d_min`.
                     let hidden_beyond = d_min - SEGMENT_SLACK - 1e-3;
-                    fan.beams(lo - margin, hi + margin, n, |i0, i1| {
+                    fan.beams(lo - margin, hi + margin, last, |i0, i1| {
                         if !hidden(out, i0, i1, hidden_beyond) {
                             test_segment(s, i0, i1, out);
                         }
