@@ -20,80 +20,6 @@ pub fn period_us(rate_hz: f32) -> u64 {
     (1e6 / f64::from(rate_hz)).round() as u64
 }
 
-/// Range noise: `rand_distr`'s `Normal`, with its common case inlined.
-///
-/// `Normal<f32>` samples by the ziggurat method: one 64-bit draw picks a
-/// layer `i` (its low byte) and a uniform `u` in `[-1, 1)` (its top 52 bits);
-/// `x = u·X[i]` is the answer when `|x| < X[i + 1]`, which is nearly always.
-/// [`NoiseSampler::sample`] makes that draw and test itself, with the layer
-/// boundaries `X` read off the distribution when the sampler is made; in the
-/// rare other case it steps the generator back by the draw and lets the
-/// distribution take it from there. Either way the value and the generator's
-/// state afterwards are those of `Normal::sample`, bit for bit.
-#[derive(Clone, Debug)]
-struct NoiseSampler {
-    normal: Normal<f32>,
-    /// The layer boundaries `X[0..=256]`; a boundary not read off is 0,
-    /// which sends its layer to the slow path (still exact).
-    x: [f64; 257],
-}
-
-/// A generator that yields given words, for reading the ziggurat's layers.
-struct Scripted([u64; 2], usize);
-
-impl RngCore for Scripted {
-    fn next_u32(&mut self) -> u32 {
-        self.next_u64() as u32
-    }
-    fn next_u64(&mut self) -> u64 {
-        let w = self.0[self.1 % 2];
-        self.1 += 1;
-        w
-    }
-    fn fill_bytes(&mut self, dst: &mut [u8]) {
-        for b in dst {
-            *b = self.next_u32() as u8;
-        }
-    }
-}
-
-impl NoiseSampler {
-    fn new(normal: Normal<f32>) -> Self {
-        let mut x = [0.0f64; 257];
-        // Layer `i` with `u = 0.5` (the bits of 3.5 in [2, 4), less 3): the
-        // answer is X[i] / 2 exactly, taken at once or, where that falls
-        // outside the layer's core, accepted by the second draw (a uniform
-        // just below 1, under which the density of X[i] / 2 is above the
-        // layer's bound).
-        let half = (3.5f64.to_bits() & ((1 << 52) - 1)) << 12;
-        for (i, xi) in x.iter_mut().enumerate().take(256) {
-            let mut probe = Scripted([half | i as u64, u64::MAX], 0);
-            let z: f64 = rand_distr::StandardNormal.sample(&mut probe);
-            // Only a value taken at the first draw, in the layer, is X[i] / 2.
-            if probe.1 <= 2 && z > 0.0 && z.is_finite() {
-                *xi = 2.0 * z;
-            }
-        }
-        NoiseSampler { normal, x }
-    }
-
-    #[inline]
-    fn sample(&self, rng: &mut ChaCha8Rng) -> f32 {
-        let bits = rng.next_u64();
-        let i = usize::from(bits as u8);
-        // `u` in [-1, 1) from the top 52 bits, as the ziggurat makes it.
-        let u = f64::from_bits((bits >> 12) | (1024u64 << 52)) - 3.0;
-        let x = u * self.x[i];
-        if x.abs() < self.x[i + 1] {
-            self.normal.mean() + self.normal.std_dev() * x as f32
-        } else {
-            // Two 32-bit words back: the distribution redraws the same bits.
-            rng.set_word_pos(rng.get_word_pos().wrapping_sub(2));
-            self.normal.sample(rng)
-        }
-    }
-}
-
 /// A LiDAR pose in the world: position of the optical centre, metres, and the
 /// direction of beam 540, radians.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -113,7 +39,7 @@ pub struct SensorPose {
 pub struct SimLidar {
     rate_hz: f32,
     max_range: f32,
-    noise: Option<NoiseSampler>,
+    noise: Option<Normal<f32>>,
     dropout: f32,
     /// `dropout` as a bound on the top 24 bits of a 32-bit draw: the uniform
     /// `k / 2^24` those bits make is below `dropout` exactly when `k` is
@@ -150,8 +76,7 @@ impl SimLidar {
             max_range: spec.max_range,
             noise: (spec.range_noise > 0.0)
                 .then(|| Normal::new(0.0, spec.range_noise).ok())
-                .flatten()
-                .map(NoiseSampler::new),
+                .flatten(),
             dropout: spec.dropout,
             // Exact: scaling by a power of two, then an integer of at most
             // 2^24 + 1 (NaN gives 0: no dropouts, as the comparison would).
@@ -247,8 +172,7 @@ impl SimLidar {
                     if self.dropout > 0.0 && (self.rng.next_u32() >> 8) < self.dropout_below {
                         f32::NAN
                     } else {
-                        let noisy =
-                            t + self.noise.as_ref().map_or(0.0, |n| n.sample(&mut self.rng));
+                        let noisy = t + self.noise.map_or(0.0, |n| n.sample(&mut self.rng));
                         if noisy >= MIN_RANGE && noisy <= max {
                             noisy
                         } else {
@@ -347,35 +271,6 @@ mod tests {
             Instant::ZERO,
         );
         assert!(lidar.last_scan().range(540).is_none());
-    }
-
-    #[test]
-    fn noise_is_bit_identical_to_the_normal_distribution() {
-        let x = NoiseSampler::new(Normal::new(0.0, 1.0).unwrap()).x;
-        // Every layer read off: decreasing from the tail's start to 0.
-        assert!((3.9..3.92).contains(&x[0]) && (3.65..3.66).contains(&x[1]));
-        assert!(x.windows(2).take(255).all(|w| w[0] > w[1] && w[1] > 0.0));
-        assert_eq!(x[256], 0.0);
-        for sd in [0.01f32, 0.03, 1.0] {
-            let normal = Normal::new(0.0, sd).unwrap();
-            let fast = NoiseSampler::new(normal);
-            let mut a = ChaCha8Rng::seed_from_u64(7);
-            let mut b = a.clone();
-            let mut slow = 0;
-            for k in 0..300_000u32 {
-                // Interleave other draws, as the LiDAR does, so the sampler
-                // starts at every offset in the generator's buffer.
-                if k % 3 == 0 {
-                    assert_eq!(a.random::<f32>().to_bits(), b.random::<f32>().to_bits());
-                }
-                let (p, q) = (fast.sample(&mut a), normal.sample(&mut b));
-                assert_eq!(p.to_bits(), q.to_bits(), "draw {k}");
-                assert_eq!(a.get_word_pos(), b.get_word_pos(), "draw {k}");
-                slow += usize::from(p.abs() > 3.0 * sd);
-            }
-            // The tails (the slow path's layers) are sampled too.
-            assert!(slow > 300, "{slow}");
-        }
     }
 
     #[test]
