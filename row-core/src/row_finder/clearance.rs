@@ -91,8 +91,8 @@ const REACH_BINS: usize = 24;
 /// Step between the tracked depths, metres.
 const REACH_STEP: f32 = 0.02;
 
-/// One side's bound: for each depth, how far along the rows the returns
-/// reaching at least that far in spread in this scan (the deepest depth
+/// One side's bound: for each depth bin, where along the rows the returns
+/// of that depth lie in this scan (the deepest depth
 /// whose returns spread enough bounds the corridor: a lone deep return —
 /// the ground seen across the lane, a leaf tip — does not); and the bound
 /// held from earlier scans with the time it was seen.
@@ -119,14 +119,32 @@ impl SideBound {
         held: None,
     };
 
-    /// A return `x` metres ahead reaching `depth` metres past the margin.
+    /// A return `x` metres ahead reaching `depth` metres past the margin:
+    /// kept in the bin of its own depth (each bin's spread is made
+    /// cumulative, over the deeper bins too, when the scan is closed).
+    #[inline]
     fn offer(&mut self, x: f32, depth: f32) {
-        let bins = ((depth / REACH_STEP) as usize + 1).min(REACH_BINS);
-        let lows = self.x_min.iter_mut().take(bins);
-        for (lo, hi) in lows.zip(self.x_max.iter_mut()) {
+        let k = ((depth / REACH_STEP) as usize).min(REACH_BINS - 1);
+        if let (Some(lo), Some(hi)) = (self.x_min.get_mut(k), self.x_max.get_mut(k)) {
             *lo = lo.min(x);
             *hi = hi.max(x);
         }
+    }
+
+    /// The deepest bin whose returns, with all deeper ones, spread at least
+    /// `min_extent` metres along the rows.
+    fn deepest_spread(&self, min_extent: f32) -> Option<usize> {
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for k in (0..REACH_BINS).rev() {
+            if let (Some(l), Some(h)) = (self.x_min.get(k), self.x_max.get(k)) {
+                lo = lo.min(*l);
+                hi = hi.max(*h);
+            }
+            if hi - lo >= min_extent {
+                return Some(k);
+            }
+        }
+        None
     }
 
     /// Closes a scan at `now`: what intruded in it counts if it spread at
@@ -134,12 +152,7 @@ impl SideBound {
     /// or a leaning stalk's few returns); the held bound, after `hold`
     /// seconds of memory.
     fn finish(&mut self, now: Instant, hold: f32, min_extent: f32, margin: f32) -> Option<Held> {
-        let deepest = self
-            .x_min
-            .iter()
-            .zip(&self.x_max)
-            .rposition(|(lo, hi)| hi - lo >= min_extent);
-        let seen = deepest.map(|k| Held {
+        let seen = self.deepest_spread(min_extent).map(|k| Held {
             reach: margin + k as f32 * REACH_STEP,
             at: now,
         });
