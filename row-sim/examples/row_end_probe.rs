@@ -3,9 +3,13 @@
 //! go on, so rows carried over their last plants show here as ended):
 //! every scan within a few metres of either end of the lanes is counted with
 //! the true row state (so the estimate's errors are left out) and printed.
+//! With `PROBE_DETECTOR=1` it prints instead, scan by scan near the ends,
+//! what a copy of the field layer's own detector makes of them (with the
+//! follower's estimate, as in the field layer): where each row is known to
+//! go on to, ahead of the LiDAR, and whether the rows have ended.
 //! `cargo run --release -p row-sim --example row_end_probe -- FIELD SEED [PIPELINE]`
 
-use row_core::field::{count_ahead, RowEndConfig};
+use row_core::field::{count_ahead, count_ahead_known, FieldEvent, RowEndConfig, RowEndDetector};
 use row_core::{BeamTable, Instant, RowState, Scan, UST10LX_BEAMS};
 use row_sim::{field_suite, run_field_with, InterventionEvent, RunHooks, RunOptions, TruthSample};
 
@@ -16,6 +20,11 @@ struct Probe {
     truth: Option<TruthSample>,
     table: BeamTable<UST10LX_BEAMS>,
     config: RowEndConfig,
+    /// The copy of the detector, while in a row, and the odometry it is fed.
+    detector: Option<RowEndDetector>,
+    in_row: bool,
+    speed: (Instant, f32),
+    scan: Option<Scan<UST10LX_BEAMS>>,
 }
 
 impl RunHooks for Probe {
@@ -30,7 +39,72 @@ impl RunHooks for Probe {
         }
     }
 
+    fn on_speed(&mut self, stamp: Instant, m_s: f32) {
+        let (t0, v) = self.speed;
+        if let (Some(d), Some(dt)) = (self.detector.as_mut(), stamp.seconds_since(t0)) {
+            if self.in_row {
+                d.travelled((v * dt).abs());
+            }
+        }
+        self.speed = (stamp, m_s);
+    }
+
+    fn on_tick(&mut self, _stamp: Instant, tick: &row_hal::Tick) {
+        let Some(d) = self.detector.as_mut() else {
+            return;
+        };
+        if let (Some(step), Some(scan), true) = (tick.step, self.scan.as_ref(), self.in_row) {
+            let state = step.report.estimate.state;
+            let known = d.known_ahead();
+            let offsets = d.known_offsets();
+            let c = count_ahead_known(scan, &self.table, &state, &self.config, known, offsets);
+            let ended = d.on_count(c);
+            if let Some(t) = self.truth {
+                if t.s < self.lo || t.s > self.length - self.lo {
+                    let f = |v: Option<f32>| v.map_or("-".into(), |v| format!("{v:.2}"));
+                    let [l, r] = d.known_ahead();
+                    println!(
+                        "D t {:7.2} s {:7.2} L {} (run {} to {} car {}) R {} (run {} to {} car {}) known {} {} open {} seen {} ended {ended}",
+                        scan.stamp.as_micros() as f64 * 1e-6,
+                        t.s,
+                        c.left.planted,
+                        c.left.longest_run,
+                        f(c.left.row_to),
+                        f(c.left.carried_to),
+                        c.right.planted,
+                        c.right.longest_run,
+                        f(c.right.row_to),
+                        f(c.right.carried_to),
+                        f(l),
+                        f(r),
+                        f(d.open_for()),
+                        c.is_seen(&self.config),
+                    );
+                }
+            }
+        }
+        match tick.event {
+            Some(FieldEvent::RowEnd | FieldEvent::LastRowEnd) => {
+                println!(
+                    "EVENT {:?} at s {:.2}",
+                    tick.event,
+                    self.truth.map_or(0.0, |t| t.s)
+                );
+                self.in_row = false;
+            }
+            Some(FieldEvent::LaneEntered) => {
+                d.reset();
+                self.in_row = true;
+            }
+            _ => {}
+        }
+    }
+
     fn on_scan(&mut self, stamp: Instant, scan: &Scan<UST10LX_BEAMS>) {
+        if self.detector.is_some() {
+            self.scan = Some(scan.clone());
+            return;
+        }
         let Some(t) = self.truth else { return };
         let near_end = t.s < self.lo || t.s > self.length - self.lo;
         if !near_end || t.s < -3.5 || t.s > self.length + 3.5 {
@@ -66,6 +140,10 @@ impl RunHooks for Probe {
     }
 
     fn on_intervention(&mut self, e: &InterventionEvent) {
+        if let Some(d) = self.detector.as_mut() {
+            d.reset();
+            self.in_row = true;
+        }
         println!(
             "INTERVENTION {:?} {:?} at s {:.2} t {:.1}",
             e.cause, e.trigger, e.s, e.time_s
@@ -102,6 +180,12 @@ fn main() {
         truth: None,
         table: BeamTable::new(row_core::BeamGeometry::default()),
         config: RowEndConfig::default(),
+        detector: std::env::var("PROBE_DETECTOR")
+            .is_ok()
+            .then(|| RowEndDetector::new(RowEndConfig::default())),
+        in_row: true,
+        speed: (Instant::ZERO, 0.0),
+        scan: None,
     };
     match run_field_with(&field, &RunOptions::new(pipeline, seed), &mut probe) {
         Ok(r) => println!(

@@ -41,7 +41,8 @@ use crate::time::Instant;
 
 pub use pattern::{PatternError, TurnPattern, TurnSide, TurnStep, MAX_TURNS};
 pub use row_end::{
-    count_ahead, count_ahead_from, AheadCount, BandCount, RowEndConfig, RowEndDetector,
+    count_ahead, count_ahead_from, count_ahead_known, AheadCount, BandCount, RowEndConfig,
+    RowEndDetector,
 };
 
 use core::f32::consts::{FRAC_PI_2, PI};
@@ -285,6 +286,14 @@ const LINE_UP_MAX_ERROR: f32 = 0.3;
 /// their ends, metres.
 const LINE_UP_FROM: f32 = 1.5;
 
+/// Rows found to end more than this before where the previous lane's rows
+/// ended (both counted from the rows' start) end early for that lane: most
+/// likely a gap the detector took for the end, metres.
+pub const SHORT_LANE_MARGIN: f32 = 2.0;
+/// Open ground, metres of odometry, that ends a lane early for its
+/// predecessor's length: the LiDAR then has passed any gap a row may have.
+pub const SHORT_LANE_OPEN: f32 = 2.5;
+
 fn clamp(v: f32, limit: f32) -> f32 {
     if v.is_finite() {
         v.clamp(-limit, limit)
@@ -314,6 +323,12 @@ pub struct FieldFollower<
     held_yaw_rate: f32,
     integrated_to: Option<Instant>,
     lane_travel: f32,
+    /// LiDAR travel along the lane from the line where its rows begin,
+    /// metres (`None`: not known, after a reset in the middle of a lane).
+    lane_pos: Option<f32>,
+    /// Where the previous lane's rows ended, from the line where they began,
+    /// metres (`None`: not known).
+    prior_end: Option<f32>,
     phase_start: Option<Instant>,
     now: Option<Instant>,
     both_valid: u32,
@@ -350,6 +365,8 @@ where
             held_yaw_rate: 0.0,
             integrated_to: None,
             lane_travel: 0.0,
+            lane_pos: Some(0.0),
+            prior_end: None,
             phase_start: None,
             now: None,
             both_valid: 0,
@@ -416,6 +433,8 @@ where
         self.held_yaw_rate = 0.0;
         self.integrated_to = None;
         self.lane_travel = 0.0;
+        // Put down somewhere in a lane: how far along it is not known.
+        self.lane_pos = None;
         self.phase_start = None;
         self.both_valid = 0;
         self.pending = None;
@@ -499,6 +518,9 @@ where
         self.pose.yaw = wrap(self.pose.yaw + self.held_yaw_rate * dt);
         let travel = libm::fabsf(ds);
         self.lane_travel += travel;
+        if let Some(p) = self.lane_pos.as_mut() {
+            *p += travel;
+        }
         self.detector.travelled(travel);
     }
 
@@ -537,10 +559,20 @@ where
                 step = Some(s);
                 let state = s.report.estimate.state;
                 let known = self.detector.known_ahead();
-                let count =
-                    count_ahead_from(scan, &self.table, &state, &self.config.row_end, known);
+                let offsets = self.detector.known_offsets();
+                let count = count_ahead_known(
+                    scan,
+                    &self.table,
+                    &state,
+                    &self.config.row_end,
+                    known,
+                    offsets,
+                );
                 let ended = self.detector.on_count(count);
-                if ended && self.lane_travel >= self.config.min_row_travel {
+                if ended
+                    && self.lane_travel >= self.config.min_row_travel
+                    && self.end_is_plausible()
+                {
                     event = Some(self.row_ended(scan.stamp, &state));
                 }
             }
@@ -624,8 +656,32 @@ where
         self.pose.yaw = wrap(self.pose.yaw + LINE_UP_GAIN * dyaw);
     }
 
+    /// Where the rows of this lane end, from the line where they began,
+    /// metres (`None`: not known).
+    fn end_pos(&self) -> Option<f32> {
+        Some(self.lane_pos? + self.detector.end_ahead()?)
+    }
+
+    /// False while the rows seem to end well before the previous lane's rows
+    /// did (the lanes of a field are about as long as each other) and the
+    /// ground has not been open for [`SHORT_LANE_OPEN`] yet: a gap that
+    /// looks like the end is driven into until it shows the rows beyond it.
+    fn end_is_plausible(&self) -> bool {
+        let (Some(prior), Some(end)) = (self.prior_end, self.end_pos()) else {
+            return true;
+        };
+        end >= prior - SHORT_LANE_MARGIN
+            || self
+                .detector
+                .open_for()
+                .is_some_and(|d| d >= SHORT_LANE_OPEN)
+    }
+
     fn row_ended(&mut self, now: Instant, state: &crate::estimator::RowState) -> FieldEvent {
         self.lanes_done = self.lanes_done.saturating_add(1);
+        if let Some(end) = self.end_pos() {
+            self.prior_end = Some(end);
+        }
         let done = usize::from(self.lanes_done - 1);
         let lanes = usize::from(self.config.lanes);
         let turn = self.config.pattern.turn_after(done, lanes);
@@ -671,6 +727,9 @@ where
 
     fn enter_lane(&mut self) {
         self.turns_done = self.turns_done.saturating_add(1);
+        // The new lane's rows begin about where the old lane's ended, at the
+        // turn frame's x = 0.
+        self.lane_pos = Some(-self.lidar_x());
         self.direction = -self.direction;
         self.detector.reset();
         self.state = FieldState::InRow;

@@ -147,10 +147,16 @@ pub struct BandCount {
     /// least `min_run` planted bins, carried on over planted bins at most one
     /// empty bin apart, metres (`None`: the band holds no row).
     pub row_to: Option<f32>,
+    /// Sideways position of the bin at `row_to`, metres from the band's row
+    /// line (positive: to the left).
+    pub row_offset: Option<f32>,
     /// Distance ahead of the LiDAR to which the row known to end at
     /// `known` (see [`count_ahead_from`]) is carried on by planted bins at
     /// most one empty bin apart, in line, metres (`None`: not carried on).
     pub carried_to: Option<f32>,
+    /// Sideways position of the bin at `carried_to`, metres from the band's
+    /// row line.
+    pub carried_offset: Option<f32>,
 }
 
 impl BandCount {
@@ -189,18 +195,29 @@ impl BandCount {
             planted,
             longest_run: longest as u32,
             row_to: row_end.map(|(k, _)| config.near + config.bin * k as f32),
+            row_offset: row_end.map(|(_, y)| y),
             carried_to: None,
+            carried_offset: None,
         }
     }
 
-    /// Carries a row known to end `known` metres ahead of the LiDAR on over
-    /// the planted `bins` that follow it closely and in line.
-    pub(crate) fn carry(&mut self, bins: &[Option<f32>], known: f32, config: &RowEndConfig) {
+    /// Carries a row known to end `known` metres ahead of the LiDAR, its
+    /// last plant `offset` metres sideways of the band's line (`None`: not
+    /// known), on over the planted `bins` that follow it closely and in line
+    /// (the first of them in line with that last plant: a weed off the row's
+    /// line does not carry it on).
+    pub(crate) fn carry(
+        &mut self,
+        bins: &[Option<f32>],
+        known: f32,
+        offset: Option<f32>,
+        config: &RowEndConfig,
+    ) {
         if !known.is_finite() {
             return;
         }
         let mut end = known;
-        let mut last: Option<f32> = None;
+        let mut last: Option<f32> = offset.filter(|o| o.is_finite());
         for (k, &bin) in bins.iter().enumerate() {
             let start = config.near + config.bin * k as f32;
             if start > end + config.bin {
@@ -216,6 +233,7 @@ impl BandCount {
         }
         if end > known {
             self.carried_to = Some(end);
+            self.carried_offset = last;
         }
     }
 
@@ -272,6 +290,21 @@ pub fn count_ahead_from<const N: usize>(
     config: &RowEndConfig,
     known: [Option<f32>; 2],
 ) -> AheadCount {
+    count_ahead_known(scan, table, state, config, known, [None; 2])
+}
+
+/// [`count_ahead_from`], with the sideways position of each known row's
+/// last plant, metres from its band's row line (see
+/// [`RowEndDetector::known_offsets`]): only planted bins in line with it
+/// carry that row on.
+pub fn count_ahead_known<const N: usize>(
+    scan: &Scan<N>,
+    table: &BeamTable<N>,
+    state: &RowState,
+    config: &RowEndConfig,
+    known: [Option<f32>; 2],
+    offsets: [Option<f32>; 2],
+) -> AheadCount {
     let bins = config.bins();
     // Per bin: sum of the returns' sideways positions, and their count.
     let mut left = [(0.0f32, 0u16); MAX_BINS];
@@ -327,11 +360,17 @@ pub fn count_ahead_from<const N: usize>(
             None
         };
         if let Some((sum, n)) = side {
-            *sum += across;
+            // Kept as the offset from the band's row line, so that a row's
+            // sideways position compares from scan to scan.
+            *sum += if across >= 0.0 {
+                across - d_left
+            } else {
+                across + d_right
+            };
             *n = n.saturating_add(1);
         }
     }
-    let band = |side: &[(f32, u16); MAX_BINS], known: Option<f32>| {
+    let band = |side: &[(f32, u16); MAX_BINS], known: Option<f32>, offset: Option<f32>| {
         let mut means = [None; MAX_BINS];
         for (m, (sum, n)) in means.iter_mut().zip(side.iter()) {
             if *n > 0 {
@@ -341,14 +380,15 @@ pub fn count_ahead_from<const N: usize>(
         let bins = means.get(..bins).unwrap_or(&means);
         let mut b = BandCount::of(bins, config);
         if let Some(k) = known {
-            b.carry(bins, k, config);
+            b.carry(bins, k, offset, config);
         }
         b
     };
     let [known_left, known_right] = known;
+    let [offset_left, offset_right] = offsets;
     AheadCount {
-        left: band(&left, known_left),
-        right: band(&right, known_right),
+        left: band(&left, known_left, offset_left),
+        right: band(&right, known_right, offset_right),
         sector_beams,
         blocked,
     }
@@ -365,9 +405,13 @@ pub struct RowEndDetector {
     /// Where each row (left, right) was last seen to go on to, in travel
     /// coordinates at the LiDAR, metres.
     row_to: [Option<f32>; 2],
+    /// Sideways position of each row's last plant there, metres from its
+    /// band's row line (`None`: not known).
+    row_offset: [Option<f32>; 2],
     /// Per band: scans running (that saw the box) holding a row, and the
-    /// nearest far edge of the row among them, in travel coordinates, metres.
-    streak: [(u32, f32); 2],
+    /// nearest far edge of the row among them, in travel coordinates, metres,
+    /// with the sideways offset of the row there.
+    streak: [(u32, f32, Option<f32>); 2],
     /// The latest scan's box was hidden.
     hidden: bool,
     last: AheadCount,
@@ -381,7 +425,8 @@ impl RowEndDetector {
             travel: 0.0,
             open_for: None,
             row_to: [None; 2],
-            streak: [(0, 0.0); 2],
+            row_offset: [None; 2],
+            streak: [(0, 0.0, None); 2],
             hidden: false,
             last: AheadCount::default(),
         }
@@ -423,29 +468,38 @@ impl RowEndDetector {
         let mut row_seen = false;
         let bands = [count.left, count.right];
         let need = self.config.confirm_scans.max(1);
-        for ((slot, streak), band) in self.row_to.iter_mut().zip(&mut self.streak).zip(bands) {
+        let slots = self.row_to.iter_mut().zip(&mut self.row_offset);
+        for (((slot, offset), streak), band) in slots.zip(&mut self.streak).zip(bands) {
             if let (Some(known), Some(to)) = (slot.as_mut(), band.carried_to) {
                 // The known row goes on, plant by plant: its last plants
                 // are too few for a run but follow it closely.
-                *known = known.max(self.travel + to);
+                let to = self.travel + to;
+                if to > *known {
+                    *known = to;
+                    *offset = band.carried_offset;
+                }
             }
             let Some(to) = band.row_to.map(|to| self.travel + to) else {
-                *streak = (0, 0.0);
+                *streak = (0, 0.0, None);
                 continue;
             };
             // The nearest far edge of the streak: the row goes on at least
             // that far in every scan of it.
-            let (n, nearest) = *streak;
-            *streak = (
-                n.saturating_add(1),
-                if n == 0 { to } else { nearest.min(to) },
-            );
+            let (n, nearest, nearest_offset) = *streak;
+            *streak = if n == 0 || to < nearest {
+                (n.saturating_add(1), to, band.row_offset)
+            } else {
+                (n.saturating_add(1), nearest, nearest_offset)
+            };
             if streak.0 >= need {
                 // Held in scans running: a row, not weeds flickering in and
                 // out of line. A row seen to go on to here does; a later
                 // scan seeing less of it does not shorten it.
                 let to = streak.1;
-                *slot = Some(slot.map_or(to, |s| s.max(to)));
+                if slot.map_or(true, |s| to >= s) {
+                    *slot = Some(to);
+                    *offset = streak.2;
+                }
                 row_seen = true;
             }
         }
@@ -458,10 +512,17 @@ impl RowEndDetector {
     }
 
     /// True once the ground ahead has been open for `open_travel` and the
-    /// LiDAR is within `lead` of the end of the rows.
+    /// LiDAR is within `lead` of the end of the rows, the latest box seen (a
+    /// hidden box may hide the rows going on, just behind what hides it),
+    /// or hidden with the LiDAR already `open_travel` closer than that.
     pub fn ended(&self) -> bool {
         let open = self.open_for.is_some_and(|d| d >= self.config.open_travel);
-        open && self.end_ahead().is_some_and(|e| e <= self.config.lead)
+        let lead = if self.hidden {
+            self.config.lead - self.config.open_travel
+        } else {
+            self.config.lead
+        };
+        open && self.end_ahead().is_some_and(|e| e <= lead)
     }
 
     /// Where each row (left, right) is known to end, ahead of the LiDAR,
@@ -470,6 +531,13 @@ impl RowEndDetector {
     pub fn known_ahead(&self) -> [Option<f32>; 2] {
         let [l, r] = self.row_to;
         [l.map(|e| e - self.travel), r.map(|e| e - self.travel)]
+    }
+
+    /// Sideways position of each row's (left, right) last plant where it is
+    /// known to end, metres from its band's row line (`None`: not known):
+    /// pass it to [`count_ahead_known`] with [`known_ahead`](Self::known_ahead).
+    pub fn known_offsets(&self) -> [Option<f32>; 2] {
+        self.row_offset
     }
 
     /// Travel since the ground ahead opened, metres.

@@ -287,20 +287,37 @@ fn the_last_plants_carry_a_known_row_on() {
     // A row known to end 1.5 m ahead; its last plants, too few for a run,
     // follow it closely up to 2.0 m, a weed stands off at 3 m.
     let mut b = band_at(&[(2, 0.40), (3, 0.42), (8, 0.4)]);
-    b.carry(&bins_of(&[(2, 0.40), (3, 0.42), (8, 0.4)]), 1.5, &config);
+    b.carry(
+        &bins_of(&[(2, 0.40), (3, 0.42), (8, 0.4)]),
+        1.5,
+        None,
+        &config,
+    );
     assert!((b.carried_to.unwrap() - 2.0).abs() < 1e-6, "{b:?}");
     // One empty bin is bridged, two are not; a bin out of line is not.
     let p = [(1, 0.4), (3, 0.4), (6, 0.4)];
     let mut b = band_at(&p);
-    b.carry(&bins_of(&p), 1.25, &config);
+    b.carry(&bins_of(&p), 1.25, None, &config);
     assert!((b.carried_to.unwrap() - 2.0).abs() < 1e-6, "{b:?}");
     let p = [(1, 0.4), (2, 0.1)];
     let mut b = band_at(&p);
-    b.carry(&bins_of(&p), 1.25, &config);
+    b.carry(&bins_of(&p), 1.25, None, &config);
     assert!((b.carried_to.unwrap() - 1.5).abs() < 1e-6, "{b:?}");
     let mut b = band_at(&[]);
-    b.carry(&bins_of(&[]), 1.25, &config);
+    b.carry(&bins_of(&[]), 1.25, None, &config);
     assert_eq!(b.carried_to, None);
+    // The row's last plant known 0.4 m left of the band's line: a weed
+    // right after it but off its line does not carry it on, however many
+    // weeds in line with each other follow; the row's own plants do.
+    let p = [(1, 0.15), (2, 0.2), (3, 0.22)];
+    let mut b = band_at(&p);
+    b.carry(&bins_of(&p), 1.25, Some(0.4), &config);
+    assert_eq!(b.carried_to, None, "{b:?}");
+    let p = [(1, 0.45), (2, 0.2)];
+    let mut b = band_at(&p);
+    b.carry(&bins_of(&p), 1.25, Some(0.4), &config);
+    assert!((b.carried_to.unwrap() - 1.5).abs() < 1e-6, "{b:?}");
+    assert_eq!(b.carried_offset, Some(0.45));
 
     // In the detector: a row seen to 2.5 m, then its last plants.
     let mut d = RowEndDetector::new(config);
@@ -309,12 +326,15 @@ fn the_last_plants_carry_a_known_row_on() {
         d.on_count(row);
     }
     assert_eq!(d.known_ahead(), [Some(2.5), Some(2.5)]);
+    assert_eq!(d.known_offsets(), [Some(0.4), Some(0.4)]);
     d.travelled(1.0);
     let mut tail = seen(&[], &[]);
     tail.right.carried_to = Some(2.0);
+    tail.right.carried_offset = Some(0.43);
     d.on_count(tail);
     let [l, r] = d.known_ahead();
     assert!((l.unwrap() - 1.5).abs() < 1e-5 && (r.unwrap() - 2.0).abs() < 1e-5);
+    assert_eq!(d.known_offsets(), [Some(0.4), Some(0.43)]);
     assert!((d.end_ahead().unwrap() - 2.0).abs() < 1e-5);
 }
 
@@ -582,4 +602,69 @@ fn skipping_a_lane_follows_the_pattern() {
     assert_eq!(ff.skip_lane(), None);
     assert_eq!(ff.state(), FieldState::Done);
     assert_eq!(ff.lanes_done(), 3);
+}
+
+#[test]
+fn a_hidden_box_ends_no_rows_at_their_end() {
+    let config = RowEndConfig::default();
+    let mut d = RowEndDetector::new(config);
+    let row = seen(&[0, 1, 2, 3, 4, 5], &[0, 1, 2, 3, 4, 5]);
+    for _ in 0..3 {
+        d.on_count(row);
+    }
+    // Rows to 2.5 m ahead; open ground for 2.2 m, the end 0.3 m ahead.
+    let open = seen(&[], &[]);
+    d.on_count(open);
+    d.travelled(2.2);
+    let hidden = AheadCount {
+        blocked: 60,
+        ..open
+    };
+    // Hidden right there: the rows may go on behind what hides them.
+    assert!(!d.on_count(hidden));
+    assert!(!d.ended());
+    // Seen open again: ended.
+    assert!(d.on_count(open));
+    // Hidden once the LiDAR is well past the end: ended all the same.
+    d.travelled(0.5);
+    assert!(!d.on_count(hidden));
+    d.travelled(0.4);
+    assert!(d.on_count(hidden));
+    assert!((d.end_ahead().unwrap() + 0.6).abs() < 1e-5);
+}
+
+#[test]
+fn rows_ending_well_before_the_previous_lane_need_more_open_ground() {
+    let mut ff = field_follower(FieldConfig::default());
+    let open = seen(&[], &[]);
+    let row = seen(&[0, 1, 2, 3, 4, 5], &[0, 1, 2, 3, 4, 5]);
+    let ends_at = |ff: &mut FieldFollower<N>, pos: Option<f32>, open_m: f32| {
+        ff.detector.reset();
+        ff.lane_pos = pos;
+        for _ in 0..3 {
+            ff.detector.on_count(row);
+        }
+        ff.detector.on_count(open);
+        // The rows end 2.5 m ahead; the LiDAR drives to 0.2 m before it.
+        ff.detector.travelled(2.3);
+        if let Some(p) = ff.lane_pos.as_mut() {
+            *p += 2.3;
+        }
+        ff.detector.travelled(open_m - 2.3);
+        ff.detector.on_count(open);
+        assert!(ff.detector.ended() || open_m < 2.3);
+        ff.end_is_plausible()
+    };
+    // No lane before: any end goes.
+    assert!(ends_at(&mut ff, Some(20.0), 2.3));
+    // The previous lane's rows ended at 60 m: an end at 42.5 m is taken
+    // for a gap until the ground has been open for 2.5 m.
+    ff.prior_end = Some(60.0);
+    assert!(!ends_at(&mut ff, Some(40.0), 2.3));
+    assert!(ends_at(&mut ff, Some(40.0), 2.6));
+    // Ends near the previous lane's are taken at once, and without knowing
+    // where in the lane the robot is (put down in it), so is any end.
+    assert!(ends_at(&mut ff, Some(56.0), 2.3));
+    assert!(!ends_at(&mut ff, Some(55.0), 2.3));
+    assert!(ends_at(&mut ff, None, 2.3));
 }
