@@ -147,6 +147,8 @@ pub struct BandCount {
     /// least `min_run` planted bins, carried on over planted bins at most one
     /// empty bin apart, metres (`None`: the band holds no row).
     pub row_to: Option<f32>,
+    /// Distance ahead of the LiDAR to the near edge of that run, metres.
+    pub row_from: Option<f32>,
     /// Sideways position of the bin at `row_to`, metres from the band's row
     /// line (positive: to the left).
     pub row_offset: Option<f32>,
@@ -167,8 +169,9 @@ impl BandCount {
         let (mut run, mut longest, mut planted) = (0usize, 0usize, 0u32);
         let mut prev: Option<f32> = None;
         // Index one past the last bin of the row being carried on, and that
-        // bin's sideways position.
+        // bin's sideways position; the index of its first bin.
         let mut row_end: Option<(usize, f32)> = None;
+        let mut row_start = 0usize;
         for (k, &bin) in bins.iter().enumerate() {
             let Some(y) = bin else {
                 run = 0;
@@ -187,6 +190,10 @@ impl BandCount {
             // Right after the row's last bin, or one empty bin after it.
             let follows = row_end.is_some_and(|(e, p)| k <= e + 1 && in_line(p));
             if run >= min_run || follows {
+                let joined = follows || row_end.is_some_and(|(e, _)| e + run > k);
+                if !joined {
+                    row_start = k + 1 - run;
+                }
                 row_end = Some((k + 1, y));
             }
             prev = Some(y);
@@ -195,6 +202,7 @@ impl BandCount {
             planted,
             longest_run: longest as u32,
             row_to: row_end.map(|(k, _)| config.near + config.bin * k as f32),
+            row_from: row_end.map(|_| config.near + config.bin * row_start as f32),
             row_offset: row_end.map(|(_, y)| y),
             carried_to: None,
             carried_offset: None,
@@ -394,6 +402,38 @@ pub fn count_ahead_known<const N: usize>(
     }
 }
 
+/// Short runs standing apart beyond a row's known end count as clutter when
+/// they begin later than this before where the rows are expected to end,
+/// metres (rows going on after a gap begin well before it).
+pub const CLUTTER_FROM: f32 = 1.0;
+
+/// The far edge of the row `band` holds, ahead of the LiDAR, metres, with
+/// the LiDAR at `travel`, the row known to end at `known` and the rows
+/// expected to end at `expected` (all in travel coordinates): near the
+/// expected end, a run standing apart beyond the known end (more than one
+/// empty bin after it) is the row going on after a gap only if it is long
+/// (`2 min_run` bins) or runs on out of the box; a short one is clutter in
+/// the headland.
+fn row_of(
+    c: &RowEndConfig,
+    travel: f32,
+    band: &BandCount,
+    known: Option<f32>,
+    expected: Option<f32>,
+) -> Option<f32> {
+    let to = band.row_to?;
+    let (Some(known), Some(from), Some(expected)) = (known, band.row_from, expected) else {
+        return Some(to);
+    };
+    if travel + from < expected - CLUTTER_FROM {
+        return Some(to);
+    }
+    let apart = travel + from > known + c.bin * 1.01;
+    let long = to - from >= c.bin * (2 * c.min_run.max(1)) as f32 * 0.99
+        || to >= c.near + c.bin * c.bins() as f32 * 0.999;
+    (!apart || long).then_some(to)
+}
+
 /// Follows the rows ahead over odometry travel.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RowEndDetector {
@@ -414,6 +454,9 @@ pub struct RowEndDetector {
     streak: [(u32, f32, Option<f32>); 2],
     /// The latest scan's box was hidden.
     hidden: bool,
+    /// Where the rows are expected to end, in travel coordinates, metres
+    /// (`None`: not known).
+    expected: Option<f32>,
     last: AheadCount,
 }
 
@@ -428,6 +471,7 @@ impl RowEndDetector {
             row_offset: [None; 2],
             streak: [(0, 0.0, None); 2],
             hidden: false,
+            expected: None,
             last: AheadCount::default(),
         }
     }
@@ -440,6 +484,13 @@ impl RowEndDetector {
     /// The settings.
     pub fn config(&self) -> &RowEndConfig {
         &self.config
+    }
+
+    /// The rows are expected to end `ahead` metres ahead of the LiDAR (from
+    /// the lanes driven before; `None`: not known): near there, short runs
+    /// standing apart beyond a row's known end are taken for clutter.
+    pub fn expect_end(&mut self, ahead: Option<f32>) {
+        self.expected = ahead.filter(|a| a.is_finite()).map(|a| self.travel + a);
     }
 
     /// Odometry travel, metres, since the last sample.
@@ -479,7 +530,10 @@ impl RowEndDetector {
                     *offset = band.carried_offset;
                 }
             }
-            let Some(to) = band.row_to.map(|to| self.travel + to) else {
+            let expected = self.expected;
+            let Some(to) = row_of(&self.config, self.travel, &band, *slot, expected)
+                .map(|to| self.travel + to)
+            else {
                 *streak = (0, 0.0, None);
                 continue;
             };

@@ -360,7 +360,8 @@ fn turn_plans_respect_the_lane_offset_and_the_headland() {
     );
     assert!((one.radius - 0.38).abs() < 1e-6);
     assert!((one.target_y - 0.76).abs() < 1e-6);
-    assert!((one.turn_x - (0.15 + 0.27 + END_MARGIN)).abs() < 1e-6);
+    // A 3 m headland leaves room for the whole straight approach.
+    assert!((one.turn_x - (0.15 + 0.27 + END_MARGIN + APPROACH)).abs() < 1e-6);
     let three = TurnPlan::new(
         TurnStep {
             lanes: 3,
@@ -382,6 +383,22 @@ fn turn_plans_respect_the_lane_offset_and_the_headland() {
         &shallow,
     );
     assert_eq!(p.radius, 0.0, "too shallow for an arc: point turns");
+    assert!(
+        (p.turn_x - (0.15 + 0.27 + END_MARGIN)).abs() < 1e-6,
+        "no approach"
+    );
+    // A headland with room for the arc but not the whole approach.
+    let tight = FieldConfig { headland: 2.0, ..c };
+    let p = TurnPlan::new(
+        TurnStep {
+            lanes: 1,
+            side: TurnSide::Left,
+        },
+        &tight,
+    );
+    assert!((p.radius - 0.38).abs() < 1e-6);
+    let reach = p.turn_x + p.radius + 0.5 * (0.54f32.hypot(0.32));
+    assert!((reach - (2.0 - 0.15)).abs() < 1e-5, "reach {reach}");
 }
 
 fn field_follower(config: FieldConfig) -> FieldFollower<N> {
@@ -667,4 +684,43 @@ fn rows_ending_well_before_the_previous_lane_need_more_open_ground() {
     assert!(ends_at(&mut ff, Some(56.0), 2.3));
     assert!(!ends_at(&mut ff, Some(55.0), 2.3));
     assert!(ends_at(&mut ff, None, 2.3));
+}
+
+#[test]
+fn short_runs_past_the_expected_end_are_clutter() {
+    let config = RowEndConfig::default();
+    // Rows known to end 1.5 m ahead (bins 0-1 of three scans), then a run
+    // of three bins standing apart, 2.5-3.25 m ahead, in three scans.
+    let ends = [0, 1];
+    let clutter = seen(&[6, 7, 8], &[]);
+    let run = |expected: Option<f32>, later: AheadCount| {
+        let mut d = RowEndDetector::new(config);
+        d.expect_end(expected);
+        let near = seen(&[0, 1, 2, 3], &[0, 1, 2, 3]);
+        for _ in 0..3 {
+            d.on_count(near);
+        }
+        d.travelled(0.5);
+        d.expect_end(expected.map(|e| e - 0.5));
+        d.on_count(seen(&ends, &ends));
+        for _ in 0..3 {
+            d.on_count(later);
+        }
+        (d.open_for().is_some(), d.known_ahead()[0])
+    };
+    // Expected to end 3 m ahead: the short run there is clutter.
+    let (open, left) = run(Some(3.5), clutter);
+    assert!(open);
+    assert!((left.unwrap() - 1.5).abs() < 1e-5, "{left:?}");
+    // Not expected to end there, or no expectation: the row goes on.
+    for expected in [Some(6.0), None] {
+        let (open, left) = run(expected, clutter);
+        assert!(!open, "{expected:?}");
+        assert!((left.unwrap() - 3.25).abs() < 1e-5, "{left:?}");
+    }
+    // A long run apart, or one running out of the box, is the row going on.
+    for later in [seen(&[6, 7, 8, 9, 10, 11], &[]), seen(&[11, 12, 13], &[])] {
+        let (open, _) = run(Some(3.5), later);
+        assert!(!open, "{later:?}");
+    }
 }
