@@ -275,6 +275,27 @@ impl TurnPlan {
             turn_x: turn_x + approach,
         }
     }
+
+    /// This plan for a robot already at body-centre `x`, past the first
+    /// arc's start (the rows' end found late): the turn starts there, its
+    /// radius shrunk so that the body stays `clearance` inside the headland
+    /// (point turns when no arc fits).
+    pub fn from_late(mut self, x: f32, config: &FieldConfig) -> TurnPlan {
+        if !(x > self.turn_x) {
+            return self;
+        }
+        let half_diag = 0.5
+            * libm::sqrtf(
+                config.robot_length * config.robot_length + config.robot_width * config.robot_width,
+            );
+        let room = config.headland - config.clearance - half_diag - x;
+        self.turn_x = x;
+        self.radius = self.radius.min(room);
+        if !(self.radius > 0.05) {
+            self.radius = 0.0;
+        }
+        self
+    }
 }
 
 /// The rows' end is known to a bin or so (the last plants of a row stand
@@ -719,7 +740,10 @@ where
             y: lidar_y - a * libm::sinf(h),
             yaw: h,
         };
-        self.plan = turn.map(|t| TurnPlan::new(t, &self.config));
+        // Found late, already past the first arc's start: the turn starts
+        // here, tighter if the headland leaves no room for the arc.
+        self.plan =
+            turn.map(|t| TurnPlan::new(t, &self.config).from_late(self.pose.x, &self.config));
         if let Some(t) = turn {
             self.lane += self.direction * t.signed_lanes();
         }

@@ -412,8 +412,8 @@ pub const CLUTTER_FROM: f32 = 1.0;
 /// expected to end at `expected` (all in travel coordinates): near the
 /// expected end, a run standing apart beyond the known end (more than one
 /// empty bin after it) is the row going on after a gap only if it is long
-/// (`2 min_run` bins) or runs on out of the box; a short one is clutter in
-/// the headland.
+/// (`2 min_run` bins) or runs on out of the box, and well past the expected
+/// end so must any run; a short one is clutter in the headland.
 fn row_of(
     c: &RowEndConfig,
     travel: f32,
@@ -422,16 +422,26 @@ fn row_of(
     expected: Option<f32>,
 ) -> Option<f32> {
     let to = band.row_to?;
-    let (Some(known), Some(from), Some(expected)) = (known, band.row_from, expected) else {
+    let (Some(from), Some(expected)) = (band.row_from, expected) else {
+        return Some(to);
+    };
+    let long = to - from >= c.bin * (2 * c.min_run.max(1)) as f32 * 0.99
+        || to >= c.near + c.bin * c.bins() as f32 * 0.999;
+    if long {
+        return Some(to);
+    }
+    // Well past the expected end, only a long row is one.
+    if travel + to > expected + CLUTTER_FROM {
+        return None;
+    }
+    let Some(known) = known else {
         return Some(to);
     };
     if travel + from < expected - CLUTTER_FROM {
         return Some(to);
     }
     let apart = travel + from > known + c.bin * 1.01;
-    let long = to - from >= c.bin * (2 * c.min_run.max(1)) as f32 * 0.99
-        || to >= c.near + c.bin * c.bins() as f32 * 0.999;
-    (!apart || long).then_some(to)
+    (!apart).then_some(to)
 }
 
 /// Follows the rows ahead over odometry travel.
@@ -523,9 +533,11 @@ impl RowEndDetector {
         for (((slot, offset), streak), band) in slots.zip(&mut self.streak).zip(bands) {
             if let (Some(known), Some(to)) = (slot.as_mut(), band.carried_to) {
                 // The known row goes on, plant by plant: its last plants
-                // are too few for a run but follow it closely.
+                // are too few for a run but follow it closely (not well
+                // past where the rows are expected to end).
                 let to = self.travel + to;
-                if to > *known {
+                let plausible = self.expected.map_or(true, |e| to <= e + CLUTTER_FROM);
+                if to > *known && plausible {
                     *known = to;
                     *offset = band.carried_offset;
                 }
@@ -607,6 +619,15 @@ impl RowEndDetector {
     pub fn end_ahead(&self) -> Option<f32> {
         self.open_for?;
         let end = match self.row_to {
+            // Rows end raggedly, but not a metre apart: one going on well
+            // past the other and past where the rows were expected to end
+            // has been carried on by headland clutter.
+            [Some(a), Some(b)]
+                if libm::fabsf(a - b) > CLUTTER_FROM
+                    && self.expected.is_some_and(|e| a.max(b) > e + CLUTTER_FROM) =>
+            {
+                a.min(b)
+            }
             [Some(a), Some(b)] => a.max(b),
             [Some(a), None] | [None, Some(a)] => a,
             [None, None] => return None,

@@ -724,3 +724,63 @@ fn short_runs_past_the_expected_end_are_clutter() {
         assert!(!open, "{later:?}");
     }
 }
+
+#[test]
+fn well_past_the_expected_end_only_long_rows_go_on() {
+    let config = RowEndConfig::default();
+    let mut d = RowEndDetector::new(config);
+    // Expected to end 2 m ahead; rows seen to 2.0 m (left) and 2.25 m.
+    d.expect_end(Some(2.0));
+    for _ in 0..3 {
+        d.on_count(seen(&[0, 1, 2, 3], &[0, 1, 2, 3, 4]));
+    }
+    // A short run joined to the left row's end, out to 3.25 m: beyond the
+    // expected end plus a metre, clutter.
+    for _ in 0..3 {
+        d.on_count(seen(&[4, 5, 6, 7, 8], &[]));
+    }
+    assert!(d.open_for().is_some());
+    let [l, r] = d.known_ahead();
+    assert!((l.unwrap() - 2.0).abs() < 1e-5 && (r.unwrap() - 2.25).abs() < 1e-5);
+    // Carried on by single bins that far: not either.
+    let mut tail = seen(&[], &[]);
+    tail.left.carried_to = Some(3.5);
+    d.on_count(tail);
+    assert!((d.known_ahead()[0].unwrap() - 2.0).abs() < 1e-5);
+    // One row's end carried a metre and more past the other's and past the
+    // expected end (by clutter the expectation did not know of yet): the
+    // rows end at the nearer.
+    let mut d = RowEndDetector::new(config);
+    for _ in 0..3 {
+        d.on_count(seen(&[0, 1, 2, 3], &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9]));
+    }
+    d.on_count(seen(&[], &[]));
+    assert!((d.end_ahead().unwrap() - 3.5).abs() < 1e-5);
+    d.expect_end(Some(2.0));
+    assert!((d.end_ahead().unwrap() - 2.0).abs() < 1e-5);
+}
+
+#[test]
+fn a_turn_found_late_starts_where_the_robot_is_and_fits() {
+    let config = FieldConfig::default();
+    let step = TurnStep {
+        lanes: 1,
+        side: TurnSide::Left,
+    };
+    let plan = TurnPlan::new(step, &config);
+    // Found in time: unchanged.
+    assert_eq!(plan.from_late(plan.turn_x - 0.3, &config), plan);
+    let reach = |p: &TurnPlan| p.turn_x + p.radius + 0.5 * 0.54f32.hypot(0.32);
+    // A little late: the same arc from where the robot is.
+    let p = plan.from_late(plan.turn_x + 0.5, &config);
+    assert!((p.turn_x - (plan.turn_x + 0.5)).abs() < 1e-6);
+    assert_eq!(p.radius, plan.radius);
+    assert!(reach(&p) <= 3.0 - 0.15);
+    // Later: a tighter arc that still fits, then point turns.
+    let p = plan.from_late(2.3, &config);
+    assert!(p.radius > 0.05 && p.radius < plan.radius, "{p:?}");
+    assert!((reach(&p) - (3.0 - 0.15)).abs() < 1e-5);
+    let p = plan.from_late(2.5, &config);
+    assert_eq!(p.radius, 0.0);
+    assert_eq!(p.turn_x, 2.5);
+}
