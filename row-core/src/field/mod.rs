@@ -237,21 +237,16 @@ pub struct TurnPlan {
     pub target_y: f32,
     /// Arc radius, metres (0: point turns).
     pub radius: f32,
-    /// Body-centre x where the first arc starts (and the second one ends),
-    /// metres: the rear [`END_MARGIN`] and `clearance` past the row end, plus
-    /// the straight approach the headland leaves room for (at most
-    /// [`APPROACH`]), over which the robot lines up with the target lane's
-    /// rows before it enters.
+    /// Body-centre x where the first arc starts, metres.
     pub turn_x: f32,
 }
 
 impl TurnPlan {
     /// The turn `step` for `config`: the first arc starts with the rear
-    /// `clearance` plus [`END_MARGIN`] past the row end, and up to
-    /// [`APPROACH`] farther out where the headland leaves room; the arc
-    /// radius is half the lateral move at most, `max_turn_radius` at most,
-    /// and small enough that the body stays `clearance` inside the headland
-    /// (otherwise point turns).
+    /// `clearance` plus [`END_MARGIN`] past the row end; the arc radius is
+    /// half the lateral move at most, `max_turn_radius` at most, and small
+    /// enough that the body stays `clearance` inside the headland (otherwise
+    /// point turns).
     pub fn new(step: TurnStep, config: &FieldConfig) -> TurnPlan {
         let sign = step.side.sign();
         let offset = f32::from(step.lanes) * config.lane_width;
@@ -267,12 +262,11 @@ impl TurnPlan {
         if !(radius > 0.05) {
             radius = 0.0;
         }
-        let approach = (room - radius).clamp(0.0, APPROACH);
         TurnPlan {
             sign,
             target_y: sign * offset,
             radius,
-            turn_x: turn_x + approach,
+            turn_x,
         }
     }
 
@@ -302,14 +296,6 @@ impl TurnPlan {
 /// apart): the rear keeps this much more than `clearance` from it before the
 /// first arc, metres.
 pub const END_MARGIN: f32 = 0.2;
-
-/// Longest straight approach to the target lane's rows after the second arc,
-/// metres: room to line up with the rows seen before driving between them.
-pub const APPROACH: f32 = 0.6;
-
-/// The follower takes over a new lane once the LiDAR is this close to the
-/// rows' ends (and has seen both rows for `entry_scans`), metres.
-const HAND_OVER_AT: f32 = 0.3;
 
 /// Share of the difference between the pose and a measurement of the target
 /// lane's rows taken per scan while entering.
@@ -624,7 +610,7 @@ where
                 }
                 self.line_up(m);
                 let lidar_x = self.lidar_x();
-                let close = lidar_x <= HAND_OVER_AT;
+                let close = lidar_x <= self.config.row_end.near;
                 if (close && self.both_valid >= self.config.entry_scans)
                     || lidar_x <= -self.config.entry_depth
                 {

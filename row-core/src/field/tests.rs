@@ -360,8 +360,7 @@ fn turn_plans_respect_the_lane_offset_and_the_headland() {
     );
     assert!((one.radius - 0.38).abs() < 1e-6);
     assert!((one.target_y - 0.76).abs() < 1e-6);
-    // A 3 m headland leaves room for the whole straight approach.
-    assert!((one.turn_x - (0.15 + 0.27 + END_MARGIN + APPROACH)).abs() < 1e-6);
+    assert!((one.turn_x - (0.15 + 0.27 + END_MARGIN)).abs() < 1e-6);
     let three = TurnPlan::new(
         TurnStep {
             lanes: 3,
@@ -383,22 +382,6 @@ fn turn_plans_respect_the_lane_offset_and_the_headland() {
         &shallow,
     );
     assert_eq!(p.radius, 0.0, "too shallow for an arc: point turns");
-    assert!(
-        (p.turn_x - (0.15 + 0.27 + END_MARGIN)).abs() < 1e-6,
-        "no approach"
-    );
-    // A headland with room for the arc but not the whole approach.
-    let tight = FieldConfig { headland: 2.0, ..c };
-    let p = TurnPlan::new(
-        TurnStep {
-            lanes: 1,
-            side: TurnSide::Left,
-        },
-        &tight,
-    );
-    assert!((p.radius - 0.38).abs() < 1e-6);
-    let reach = p.turn_x + p.radius + 0.5 * (0.54f32.hypot(0.32));
-    assert!((reach - (2.0 - 0.15)).abs() < 1e-5, "reach {reach}");
 }
 
 fn field_follower(config: FieldConfig) -> FieldFollower<N> {
