@@ -41,7 +41,8 @@ use crate::time::Instant;
 
 pub use pattern::{PatternError, TurnPattern, TurnSide, TurnStep, MAX_TURNS};
 pub use row_end::{
-    count_ahead, count_ahead_from, AheadCount, BandCount, RowEndConfig, RowEndDetector,
+    count_ahead, count_ahead_from, count_ahead_known, AheadCount, BandCount, RowEndConfig,
+    RowEndDetector,
 };
 
 use core::f32::consts::{FRAC_PI_2, PI};
@@ -268,6 +269,27 @@ impl TurnPlan {
             turn_x,
         }
     }
+
+    /// This plan for a robot already at body-centre `x`, past the first
+    /// arc's start (the rows' end found late): the turn starts there, its
+    /// radius shrunk so that the body stays `clearance` inside the headland
+    /// (point turns when no arc fits).
+    pub fn from_late(mut self, x: f32, config: &FieldConfig) -> TurnPlan {
+        if !(x > self.turn_x) {
+            return self;
+        }
+        let half_diag = 0.5
+            * libm::sqrtf(
+                config.robot_length * config.robot_length + config.robot_width * config.robot_width,
+            );
+        let room = config.headland - config.clearance - half_diag - x;
+        self.turn_x = x;
+        self.radius = self.radius.min(room);
+        if !(self.radius > 0.05) {
+            self.radius = 0.0;
+        }
+        self
+    }
 }
 
 /// The rows' end is known to a bin or so (the last plants of a row stand
@@ -284,6 +306,14 @@ const LINE_UP_MAX_ERROR: f32 = 0.3;
 /// The target lane's rows are measured once the LiDAR is this close to
 /// their ends, metres.
 const LINE_UP_FROM: f32 = 1.5;
+
+/// Rows found to end more than this before where the previous lane's rows
+/// ended (both counted from the rows' start) end early for that lane: most
+/// likely a gap the detector took for the end, metres.
+pub const SHORT_LANE_MARGIN: f32 = 2.0;
+/// Open ground, metres of odometry, that ends a lane early for its
+/// predecessor's length: the LiDAR then has passed any gap a row may have.
+pub const SHORT_LANE_OPEN: f32 = 2.5;
 
 fn clamp(v: f32, limit: f32) -> f32 {
     if v.is_finite() {
@@ -314,6 +344,12 @@ pub struct FieldFollower<
     held_yaw_rate: f32,
     integrated_to: Option<Instant>,
     lane_travel: f32,
+    /// LiDAR travel along the lane from the line where its rows begin,
+    /// metres (`None`: not known, after a reset in the middle of a lane).
+    lane_pos: Option<f32>,
+    /// Where the previous lane's rows ended, from the line where they began,
+    /// metres (`None`: not known).
+    prior_end: Option<f32>,
     phase_start: Option<Instant>,
     now: Option<Instant>,
     both_valid: u32,
@@ -350,6 +386,8 @@ where
             held_yaw_rate: 0.0,
             integrated_to: None,
             lane_travel: 0.0,
+            lane_pos: Some(0.0),
+            prior_end: None,
             phase_start: None,
             now: None,
             both_valid: 0,
@@ -416,6 +454,8 @@ where
         self.held_yaw_rate = 0.0;
         self.integrated_to = None;
         self.lane_travel = 0.0;
+        // Put down somewhere in a lane: how far along it is not known.
+        self.lane_pos = None;
         self.phase_start = None;
         self.both_valid = 0;
         self.pending = None;
@@ -499,6 +539,9 @@ where
         self.pose.yaw = wrap(self.pose.yaw + self.held_yaw_rate * dt);
         let travel = libm::fabsf(ds);
         self.lane_travel += travel;
+        if let Some(p) = self.lane_pos.as_mut() {
+            *p += travel;
+        }
         self.detector.travelled(travel);
     }
 
@@ -536,11 +579,23 @@ where
                 self.command = s.command;
                 step = Some(s);
                 let state = s.report.estimate.state;
+                let expected = self.prior_end.zip(self.lane_pos).map(|(e, p)| e - p);
+                self.detector.expect_end(expected);
                 let known = self.detector.known_ahead();
-                let count =
-                    count_ahead_from(scan, &self.table, &state, &self.config.row_end, known);
+                let offsets = self.detector.known_offsets();
+                let count = count_ahead_known(
+                    scan,
+                    &self.table,
+                    &state,
+                    &self.config.row_end,
+                    known,
+                    offsets,
+                );
                 let ended = self.detector.on_count(count);
-                if ended && self.lane_travel >= self.config.min_row_travel {
+                if ended
+                    && self.lane_travel >= self.config.min_row_travel
+                    && self.end_is_plausible()
+                {
                     event = Some(self.row_ended(scan.stamp, &state));
                 }
             }
@@ -624,8 +679,32 @@ where
         self.pose.yaw = wrap(self.pose.yaw + LINE_UP_GAIN * dyaw);
     }
 
+    /// Where the rows of this lane end, from the line where they began,
+    /// metres (`None`: not known).
+    fn end_pos(&self) -> Option<f32> {
+        Some(self.lane_pos? + self.detector.end_ahead()?)
+    }
+
+    /// False while the rows seem to end well before the previous lane's rows
+    /// did (the lanes of a field are about as long as each other) and the
+    /// ground has not been open for [`SHORT_LANE_OPEN`] yet: a gap that
+    /// looks like the end is driven into until it shows the rows beyond it.
+    fn end_is_plausible(&self) -> bool {
+        let (Some(prior), Some(end)) = (self.prior_end, self.end_pos()) else {
+            return true;
+        };
+        end >= prior - SHORT_LANE_MARGIN
+            || self
+                .detector
+                .open_for()
+                .is_some_and(|d| d >= SHORT_LANE_OPEN)
+    }
+
     fn row_ended(&mut self, now: Instant, state: &crate::estimator::RowState) -> FieldEvent {
         self.lanes_done = self.lanes_done.saturating_add(1);
+        if let Some(end) = self.end_pos() {
+            self.prior_end = Some(end);
+        }
         let done = usize::from(self.lanes_done - 1);
         let lanes = usize::from(self.config.lanes);
         let turn = self.config.pattern.turn_after(done, lanes);
@@ -647,7 +726,10 @@ where
             y: lidar_y - a * libm::sinf(h),
             yaw: h,
         };
-        self.plan = turn.map(|t| TurnPlan::new(t, &self.config));
+        // Found late, already past the first arc's start: the turn starts
+        // here, tighter if the headland leaves no room for the arc.
+        self.plan =
+            turn.map(|t| TurnPlan::new(t, &self.config).from_late(self.pose.x, &self.config));
         if let Some(t) = turn {
             self.lane += self.direction * t.signed_lanes();
         }
@@ -671,6 +753,9 @@ where
 
     fn enter_lane(&mut self) {
         self.turns_done = self.turns_done.saturating_add(1);
+        // The new lane's rows begin about where the old lane's ended, at the
+        // turn frame's x = 0.
+        self.lane_pos = Some(-self.lidar_x());
         self.direction = -self.direction;
         self.detector.reset();
         self.state = FieldState::InRow;

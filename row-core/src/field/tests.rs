@@ -287,20 +287,37 @@ fn the_last_plants_carry_a_known_row_on() {
     // A row known to end 1.5 m ahead; its last plants, too few for a run,
     // follow it closely up to 2.0 m, a weed stands off at 3 m.
     let mut b = band_at(&[(2, 0.40), (3, 0.42), (8, 0.4)]);
-    b.carry(&bins_of(&[(2, 0.40), (3, 0.42), (8, 0.4)]), 1.5, &config);
+    b.carry(
+        &bins_of(&[(2, 0.40), (3, 0.42), (8, 0.4)]),
+        1.5,
+        None,
+        &config,
+    );
     assert!((b.carried_to.unwrap() - 2.0).abs() < 1e-6, "{b:?}");
     // One empty bin is bridged, two are not; a bin out of line is not.
     let p = [(1, 0.4), (3, 0.4), (6, 0.4)];
     let mut b = band_at(&p);
-    b.carry(&bins_of(&p), 1.25, &config);
+    b.carry(&bins_of(&p), 1.25, None, &config);
     assert!((b.carried_to.unwrap() - 2.0).abs() < 1e-6, "{b:?}");
     let p = [(1, 0.4), (2, 0.1)];
     let mut b = band_at(&p);
-    b.carry(&bins_of(&p), 1.25, &config);
+    b.carry(&bins_of(&p), 1.25, None, &config);
     assert!((b.carried_to.unwrap() - 1.5).abs() < 1e-6, "{b:?}");
     let mut b = band_at(&[]);
-    b.carry(&bins_of(&[]), 1.25, &config);
+    b.carry(&bins_of(&[]), 1.25, None, &config);
     assert_eq!(b.carried_to, None);
+    // The row's last plant known 0.4 m left of the band's line: a weed
+    // right after it but off its line does not carry it on, however many
+    // weeds in line with each other follow; the row's own plants do.
+    let p = [(1, 0.15), (2, 0.2), (3, 0.22)];
+    let mut b = band_at(&p);
+    b.carry(&bins_of(&p), 1.25, Some(0.4), &config);
+    assert_eq!(b.carried_to, None, "{b:?}");
+    let p = [(1, 0.45), (2, 0.2)];
+    let mut b = band_at(&p);
+    b.carry(&bins_of(&p), 1.25, Some(0.4), &config);
+    assert!((b.carried_to.unwrap() - 1.5).abs() < 1e-6, "{b:?}");
+    assert_eq!(b.carried_offset, Some(0.45));
 
     // In the detector: a row seen to 2.5 m, then its last plants.
     let mut d = RowEndDetector::new(config);
@@ -309,12 +326,15 @@ fn the_last_plants_carry_a_known_row_on() {
         d.on_count(row);
     }
     assert_eq!(d.known_ahead(), [Some(2.5), Some(2.5)]);
+    assert_eq!(d.known_offsets(), [Some(0.4), Some(0.4)]);
     d.travelled(1.0);
     let mut tail = seen(&[], &[]);
     tail.right.carried_to = Some(2.0);
+    tail.right.carried_offset = Some(0.43);
     d.on_count(tail);
     let [l, r] = d.known_ahead();
     assert!((l.unwrap() - 1.5).abs() < 1e-5 && (r.unwrap() - 2.0).abs() < 1e-5);
+    assert_eq!(d.known_offsets(), [Some(0.4), Some(0.43)]);
     assert!((d.end_ahead().unwrap() - 2.0).abs() < 1e-5);
 }
 
@@ -582,4 +602,168 @@ fn skipping_a_lane_follows_the_pattern() {
     assert_eq!(ff.skip_lane(), None);
     assert_eq!(ff.state(), FieldState::Done);
     assert_eq!(ff.lanes_done(), 3);
+}
+
+#[test]
+fn a_hidden_box_ends_no_rows_at_their_end() {
+    let config = RowEndConfig::default();
+    let mut d = RowEndDetector::new(config);
+    let row = seen(&[0, 1, 2, 3, 4, 5], &[0, 1, 2, 3, 4, 5]);
+    for _ in 0..3 {
+        d.on_count(row);
+    }
+    // Rows to 2.5 m ahead; open ground for 2.2 m, the end 0.3 m ahead.
+    let open = seen(&[], &[]);
+    d.on_count(open);
+    d.travelled(2.2);
+    let hidden = AheadCount {
+        blocked: 60,
+        ..open
+    };
+    // Hidden right there: the rows may go on behind what hides them.
+    assert!(!d.on_count(hidden));
+    assert!(!d.ended());
+    // Seen open again: ended.
+    assert!(d.on_count(open));
+    // Hidden once the LiDAR is well past the end: ended all the same.
+    d.travelled(0.5);
+    assert!(!d.on_count(hidden));
+    d.travelled(0.4);
+    assert!(d.on_count(hidden));
+    assert!((d.end_ahead().unwrap() + 0.6).abs() < 1e-5);
+}
+
+#[test]
+fn rows_ending_well_before_the_previous_lane_need_more_open_ground() {
+    let mut ff = field_follower(FieldConfig::default());
+    let open = seen(&[], &[]);
+    let row = seen(&[0, 1, 2, 3, 4, 5], &[0, 1, 2, 3, 4, 5]);
+    let ends_at = |ff: &mut FieldFollower<N>, pos: Option<f32>, open_m: f32| {
+        ff.detector.reset();
+        ff.lane_pos = pos;
+        for _ in 0..3 {
+            ff.detector.on_count(row);
+        }
+        ff.detector.on_count(open);
+        // The rows end 2.5 m ahead; the LiDAR drives to 0.2 m before it.
+        ff.detector.travelled(2.3);
+        if let Some(p) = ff.lane_pos.as_mut() {
+            *p += 2.3;
+        }
+        ff.detector.travelled(open_m - 2.3);
+        ff.detector.on_count(open);
+        assert!(ff.detector.ended() || open_m < 2.3);
+        ff.end_is_plausible()
+    };
+    // No lane before: any end goes.
+    assert!(ends_at(&mut ff, Some(20.0), 2.3));
+    // The previous lane's rows ended at 60 m: an end at 42.5 m is taken
+    // for a gap until the ground has been open for 2.5 m.
+    ff.prior_end = Some(60.0);
+    assert!(!ends_at(&mut ff, Some(40.0), 2.3));
+    assert!(ends_at(&mut ff, Some(40.0), 2.6));
+    // Ends near the previous lane's are taken at once, and without knowing
+    // where in the lane the robot is (put down in it), so is any end.
+    assert!(ends_at(&mut ff, Some(56.0), 2.3));
+    assert!(!ends_at(&mut ff, Some(55.0), 2.3));
+    assert!(ends_at(&mut ff, None, 2.3));
+}
+
+#[test]
+fn short_runs_past_the_expected_end_are_clutter() {
+    let config = RowEndConfig::default();
+    // Rows known to end 1.5 m ahead (bins 0-1 of three scans), then a run
+    // of three bins standing apart, 2.5-3.25 m ahead, in three scans.
+    let ends = [0, 1];
+    let clutter = seen(&[6, 7, 8], &[]);
+    let run = |expected: Option<f32>, later: AheadCount| {
+        let mut d = RowEndDetector::new(config);
+        d.expect_end(expected);
+        let near = seen(&[0, 1, 2, 3], &[0, 1, 2, 3]);
+        for _ in 0..3 {
+            d.on_count(near);
+        }
+        d.travelled(0.5);
+        d.expect_end(expected.map(|e| e - 0.5));
+        d.on_count(seen(&ends, &ends));
+        for _ in 0..3 {
+            d.on_count(later);
+        }
+        (d.open_for().is_some(), d.known_ahead()[0])
+    };
+    // Expected to end 3 m ahead: the short run there is clutter.
+    let (open, left) = run(Some(3.5), clutter);
+    assert!(open);
+    assert!((left.unwrap() - 1.5).abs() < 1e-5, "{left:?}");
+    // Not expected to end there, or no expectation: the row goes on.
+    for expected in [Some(6.0), None] {
+        let (open, left) = run(expected, clutter);
+        assert!(!open, "{expected:?}");
+        assert!((left.unwrap() - 3.25).abs() < 1e-5, "{left:?}");
+    }
+    // A long run apart, or one running out of the box, is the row going on.
+    for later in [seen(&[6, 7, 8, 9, 10, 11], &[]), seen(&[11, 12, 13], &[])] {
+        let (open, _) = run(Some(3.5), later);
+        assert!(!open, "{later:?}");
+    }
+}
+
+#[test]
+fn well_past_the_expected_end_only_long_rows_go_on() {
+    let config = RowEndConfig::default();
+    let mut d = RowEndDetector::new(config);
+    // Expected to end 2 m ahead; rows seen to 2.0 m (left) and 2.25 m.
+    d.expect_end(Some(2.0));
+    for _ in 0..3 {
+        d.on_count(seen(&[0, 1, 2, 3], &[0, 1, 2, 3, 4]));
+    }
+    // A short run joined to the left row's end, out to 3.25 m: beyond the
+    // expected end plus a metre, clutter.
+    for _ in 0..3 {
+        d.on_count(seen(&[4, 5, 6, 7, 8], &[]));
+    }
+    assert!(d.open_for().is_some());
+    let [l, r] = d.known_ahead();
+    assert!((l.unwrap() - 2.0).abs() < 1e-5 && (r.unwrap() - 2.25).abs() < 1e-5);
+    // Carried on by single bins that far: not either.
+    let mut tail = seen(&[], &[]);
+    tail.left.carried_to = Some(3.5);
+    d.on_count(tail);
+    assert!((d.known_ahead()[0].unwrap() - 2.0).abs() < 1e-5);
+    // One row's end carried a metre and more past the other's and past the
+    // expected end (by clutter the expectation did not know of yet): the
+    // rows end at the nearer.
+    let mut d = RowEndDetector::new(config);
+    for _ in 0..3 {
+        d.on_count(seen(&[0, 1, 2, 3], &[0, 1, 2, 3, 4, 5, 6, 7, 8, 9]));
+    }
+    d.on_count(seen(&[], &[]));
+    assert!((d.end_ahead().unwrap() - 3.5).abs() < 1e-5);
+    d.expect_end(Some(2.0));
+    assert!((d.end_ahead().unwrap() - 2.0).abs() < 1e-5);
+}
+
+#[test]
+fn a_turn_found_late_starts_where_the_robot_is_and_fits() {
+    let config = FieldConfig::default();
+    let step = TurnStep {
+        lanes: 1,
+        side: TurnSide::Left,
+    };
+    let plan = TurnPlan::new(step, &config);
+    // Found in time: unchanged.
+    assert_eq!(plan.from_late(plan.turn_x - 0.3, &config), plan);
+    let reach = |p: &TurnPlan| p.turn_x + p.radius + 0.5 * 0.54f32.hypot(0.32);
+    // A little late: the same arc from where the robot is.
+    let p = plan.from_late(plan.turn_x + 0.5, &config);
+    assert!((p.turn_x - (plan.turn_x + 0.5)).abs() < 1e-6);
+    assert_eq!(p.radius, plan.radius);
+    assert!(reach(&p) <= 3.0 - 0.15);
+    // Later: a tighter arc that still fits, then point turns.
+    let p = plan.from_late(2.3, &config);
+    assert!(p.radius > 0.05 && p.radius < plan.radius, "{p:?}");
+    assert!((reach(&p) - (3.0 - 0.15)).abs() < 1e-5);
+    let p = plan.from_late(2.5, &config);
+    assert_eq!(p.radius, 0.0);
+    assert_eq!(p.turn_x, 2.5);
 }
