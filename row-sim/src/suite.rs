@@ -186,7 +186,8 @@ pub fn production() -> FieldSpec {
 /// 0.5 m alleys across every row. Every 5.5 m the rows end and begin again,
 /// and each plot was planted on its own, so its rows sit a few centimetres
 /// (sd 9 cm, at most 18 cm) to the side of the last plot's: after each alley
-/// the lane jumps sideways and may narrow (never below 0.55 m), while the row
+/// the lane jumps sideways and may narrow (the shifts alone never below
+/// 0.55 m), while the row
 /// finder's lines mix stalks of both plots. The gaps dominate its
 /// interventions.
 pub fn es1() -> FieldSpec {

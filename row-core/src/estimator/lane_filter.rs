@@ -362,7 +362,10 @@ impl Estimator for LaneFilter {
                 Vector4::new(-1.0, 0.0, width_gain, 0.0),
                 Vector4::new(1.0, 0.0, width_gain, 0.0),
             );
-            let right_fits = use_r && fits(self, h_right, m.d_right - (0.5 * self.x.z + self.x.x));
+            // Only a row measured in this scan vouches for the lane.
+            let right_fits = use_r
+                && m.valid_right
+                && fits(self, h_right, m.d_right - (0.5 * self.x.z + self.x.x));
             // Both rows moved together (a plot planted to one side, or the
             // robot pushed sideways): the lane kept its width, so the shift is
             // believed whatever the gate says.
@@ -383,7 +386,7 @@ impl Estimator for LaneFilter {
             let mut left_fits = false;
             if use_l {
                 let nu = m.d_left - (0.5 * self.x.z - self.x.x);
-                left_fits = fits(self, h_left, nu);
+                left_fits = m.valid_left && fits(self, h_left, nu);
                 self.scalar_update(h_left, nu, self.config.r_distance, 0, right_fits)?;
             }
             if use_r {

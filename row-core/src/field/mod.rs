@@ -270,7 +270,8 @@ impl TurnPlan {
         }
     }
 
-    /// This plan for a robot already at body-centre `x`, past the first
+    /// This plan for a robot already at body-centre `x` (metres along the
+    /// lane, in the plan's frame), past the first
     /// arc's start (the rows' end found late): the turn starts there, its
     /// radius shrunk so that the body stays `clearance` inside the headland
     /// (point turns when no arc fits).

@@ -190,7 +190,9 @@ impl BandCount {
             // Right after the row's last bin, or one empty bin after it.
             let follows = row_end.is_some_and(|(e, p)| k <= e + 1 && in_line(p));
             if run >= min_run || follows {
-                let joined = follows || row_end.is_some_and(|(e, _)| e + run > k);
+                // The same run as the row's (it began before the row's
+                // last bin), or in line just after it.
+                let joined = follows || row_end.is_some_and(|(e, _)| e + run > k + 1);
                 if !joined {
                     row_start = k + 1 - run;
                 }
@@ -425,7 +427,7 @@ fn row_of(
     let (Some(from), Some(expected)) = (band.row_from, expected) else {
         return Some(to);
     };
-    let long = to - from >= c.bin * (2 * c.min_run.max(1)) as f32 * 0.99
+    let long = to - from >= c.bin * c.min_run.saturating_mul(2).max(1) as f32 * 0.99
         || to >= c.near + c.bin * c.bins() as f32 * 0.999;
     if long {
         return Some(to);

@@ -200,6 +200,17 @@ fn a_row_is_a_run_of_planted_bins() {
     // A weed right after a row, off its line, does not carry it on.
     let b = band_at(&[(0, 0.4), (1, 0.4), (2, 0.41), (4, 0.1)]);
     assert!((b.row_to.unwrap() - 1.75).abs() < 1e-6, "{b:?}");
+    // A run off the row's line right after its last bin is another row: it
+    // starts where it starts, not where the first row did.
+    let b = band_at(&[(0, 0.4), (1, 0.4), (2, 0.4), (3, 0.1), (4, 0.1), (5, 0.1)]);
+    assert!(
+        (b.row_to.unwrap() - (1.0 + 0.25 * 6.0)).abs() < 1e-6,
+        "{b:?}"
+    );
+    assert!(
+        (b.row_from.unwrap() - (1.0 + 0.25 * 3.0)).abs() < 1e-6,
+        "{b:?}"
+    );
 }
 
 fn seen(left: &[usize], right: &[usize]) -> AheadCount {

@@ -540,6 +540,11 @@ impl<const N: usize> ParallelRowFinder<N> {
                 None => break,
             }
         }
+        // The fitted bend is clamped before the rows are judged on it.
+        let total = (p.w + bend).clamp(-c.max_curvature_term, c.max_curvature_term);
+        if c.fit_curvature {
+            p.w = total - bend;
+        }
         // Statistics with the final scale.
         let scale = if c.robust { c.tukey_scale } else { gate };
         let mut stats = [SideStats::EMPTY; 2];
@@ -564,7 +569,7 @@ impl<const N: usize> ParallelRowFinder<N> {
                 }
             }
         }
-        p.w = (p.w + bend).clamp(-c.max_curvature_term, c.max_curvature_term);
+        p.w = total;
         (p, stats)
     }
 
