@@ -300,9 +300,6 @@ pub fn drive(cfg: &DriveConfig, stop: &AtomicBool, options: &DriveOptions) -> Re
     client.connect_timeout = cfg.lidar.connect_timeout;
     let lidar = NetworkLidar::spawn(client, clock)
         .map_err(|e| CliError::Runtime(format!("cannot start the LiDAR reader: {e}")))?;
-    let follower = cfg
-        .build_follower()
-        .map_err(|e| CliError::BadInput(e.to_string()))?;
     let field = cfg
         .build_field_follower()
         .map_err(|e| CliError::BadInput(e.to_string()))?;
@@ -339,7 +336,13 @@ pub fn drive(cfg: &DriveConfig, stop: &AtomicBool, options: &DriveOptions) -> Re
             ));
             drive_with(field, devices, cfg, stop, options, live)
         }
-        None => drive_with(follower, devices, cfg, stop, options, live),
+        None => {
+            // Built only when there is no field layer to own it.
+            let follower = cfg
+                .build_follower()
+                .map_err(|e| CliError::BadInput(e.to_string()))?;
+            drive_with(follower, devices, cfg, stop, options, live)
+        }
     }
 }
 
