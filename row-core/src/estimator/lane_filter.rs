@@ -212,6 +212,11 @@ impl LaneFilter {
         }
     }
 
+    /// The χ² gate: an innovation of variance `s` that it lets through.
+    fn inside_gate(&self, innovation: f32, s: f32) -> bool {
+        innovation * innovation <= self.config.gate * s
+    }
+
     /// One scalar update `z = h·x + offset` with variance `r`; `slot` indexes
     /// the rejection counters. Returns whether it was applied.
     fn scalar_update(
@@ -228,7 +233,7 @@ impl LaneFilter {
             return Err(EstimatorError::SingularInnovation);
         }
         let count = self.rejected.get(slot).copied().unwrap_or(0);
-        let outside = innovation * innovation > self.config.gate * s;
+        let outside = !self.inside_gate(innovation, s);
         // Just past an alley a row is not gated against the last section.
         let patience = if self.section_left > 0 && slot != 2 {
             0
@@ -356,7 +361,7 @@ impl Estimator for LaneFilter {
             // Whether each row, if measured, lies inside its gate as predicted.
             let fits = |filter: &Self, h: Vector4<f32>, nu: f32| {
                 let s = h.dot(&(filter.p * h)) + filter.config.r_distance;
-                nu * nu <= filter.config.gate * s
+                filter.inside_gate(nu, s)
             };
             let (h_left, h_right) = (
                 Vector4::new(-1.0, 0.0, width_gain, 0.0),

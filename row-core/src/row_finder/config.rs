@@ -2,6 +2,14 @@
 
 use crate::config_error::{check, non_negative, positive, ConfigError};
 
+/// Checks a row finder's box: `x_min` ≥ 0 m, `x_max` finite and beyond it,
+/// a positive half-width (metres); names the first bad field.
+pub(crate) fn check_box(x_min: f32, x_max: f32, half_width: f32) -> Result<(), ConfigError> {
+    check(non_negative(x_min), "box_x_min")?;
+    check(x_max.is_finite() && x_max > x_min, "box_x_max")?;
+    check(positive(half_width), "box_half_width")
+}
+
 /// Most histogram bins per side (bounds the finder's memory).
 pub const MAX_BINS: usize = 64;
 
@@ -108,12 +116,7 @@ impl RowFinderConfig {
             (MIN_LANE_WIDTH..=MAX_LANE_WIDTH).contains(&self.nominal_lane_width),
             "nominal_lane_width",
         )?;
-        check(non_negative(self.box_x_min), "box_x_min")?;
-        check(
-            self.box_x_max.is_finite() && self.box_x_max > self.box_x_min,
-            "box_x_max",
-        )?;
-        check(positive(self.box_half_width), "box_half_width")?;
+        check_box(self.box_x_min, self.box_x_max, self.box_half_width)?;
         check(positive(self.bin_width), "bin_width")?;
         check(self.bins() > 0 && self.bins() <= MAX_BINS, "bin_width")?;
         check(self.peak_neighbours < MAX_BINS, "peak_neighbours")?;

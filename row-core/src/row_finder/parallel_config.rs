@@ -4,6 +4,7 @@
 //! [`ParallelRowFinder`]: super::ParallelRowFinder
 
 use super::clearance::ClearanceConfig;
+use super::config::check_box;
 use crate::config_error::{check, non_negative, positive, ConfigError};
 
 /// Parameters of [`ParallelRowFinder`](super::ParallelRowFinder).
@@ -152,12 +153,7 @@ impl ParallelFinderConfig {
     /// Checks every value; names the first bad field.
     pub fn validate(&self) -> Result<(), ConfigError> {
         check(positive(self.nominal_lane_width), "nominal_lane_width")?;
-        check(non_negative(self.box_x_min), "box_x_min")?;
-        check(
-            self.box_x_max.is_finite() && self.box_x_max > self.box_x_min,
-            "box_x_max",
-        )?;
-        check(positive(self.box_half_width), "box_half_width")?;
+        check_box(self.box_x_min, self.box_x_max, self.box_half_width)?;
         check(positive(self.gate), "gate")?;
         check(non_negative(self.gate_growth), "gate_growth")?;
         check(
