@@ -28,3 +28,23 @@ fn a_channel_string_claiming_4_gb_is_refused() {
         }
     }
 }
+
+/// An uncompressed chunk whose inner record claims more bytes than the chunk
+/// has left: the `mcap` crate's linear reader subtracts unchecked (a panic
+/// with overflow checks on). The reader refuses the file before the crate
+/// reads it.
+#[test]
+fn a_record_running_past_its_chunk_is_refused() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../fuzz/corpus/replay_reader/seed-regression-chunk-record-overrun"
+    );
+    let bytes = std::fs::read(path).unwrap();
+    let err = ReplayReader::new(Cursor::new(bytes), ReplayTopics::default())
+        .err()
+        .expect("refused");
+    assert!(
+        err.to_string().contains("runs past the chunk's end"),
+        "{err}"
+    );
+}

@@ -18,6 +18,7 @@
 
 pub mod beam_map;
 pub mod cdr;
+mod chunk_check;
 mod error;
 pub mod reader;
 pub mod recorder;

@@ -227,6 +227,7 @@ impl<R: Read + Seek> ReplayReader<R> {
                 }
             }
         }
+        super::chunk_check::check_chunks(&mut source)?;
         source
             .seek(SeekFrom::Start(0))
             .map_err(|e| ReplayError::Io(e.to_string()))?;
