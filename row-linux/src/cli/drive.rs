@@ -200,6 +200,28 @@ impl<O: TakesCommand, W: Write + Seek> TakesCommand for RecordingOdometry<O, W> 
     }
 }
 
+/// The row estimate of the info line: the follower's last step, or why
+/// there is none. In the headland the follower sees no rows, so an
+/// estimate from the lane left behind is not shown as if it were current.
+fn estimate_text(t: &Tick) -> String {
+    match t.step {
+        Some(s) => {
+            let e = s.report.estimate.state;
+            let m = s.report.measurement;
+            format!(
+                "d_left {:.3} m{} d_right {:.3} m{} heading {:+.1}°",
+                e.d_left,
+                if m.valid_left { "" } else { "*" },
+                e.d_right,
+                if m.valid_right { "" } else { "*" },
+                e.heading.to_degrees()
+            )
+        }
+        None if t.state.in_headland() => "no row estimate in the headland".into(),
+        None => "no new scan".into(),
+    }
+}
+
 /// Scan rate and the last tick, for the info line.
 struct Stats {
     scans: u32,
@@ -218,21 +240,7 @@ fn info_line(now: Instant, stats: &Stats, seconds: f32, motors: Motors) -> Strin
         None => "driving".to_string(),
         Some(reason) => format!("stopped: {reason}"),
     };
-    let estimate = t
-        .step
-        .map(|s| {
-            let e = s.report.estimate.state;
-            let m = s.report.measurement;
-            format!(
-                "d_left {:.3} m{} d_right {:.3} m{} heading {:+.1}°",
-                e.d_left,
-                if m.valid_left { "" } else { "*" },
-                e.d_right,
-                if m.valid_right { "" } else { "*" },
-                e.heading.to_degrees()
-            )
-        })
-        .unwrap_or_else(|| "no new scan".into());
+    let estimate = estimate_text(&t);
     let verb = match motors {
         Motors::On => "",
         Motors::Off => "would command ",
@@ -507,6 +515,11 @@ where
             last.command = tick.command;
             last.stopped = tick.stopped;
             last.state = tick.state;
+            // A scan the follower did not process (a headland phase): its
+            // last estimate is of rows no longer followed.
+            if tick.scanned {
+                last.step = None;
+            }
         }
         if now >= next_info {
             let _ = info.line(info_line(now, &stats, interval_us as f32 * 1e-6, motors));
@@ -593,5 +606,44 @@ mod tests {
         assert_eq!(d.would_command(), COMMANDS[0]);
         // 0.7 m/s of 1.2 m/s full scale: 1.5 ms + 0.29 ms.
         assert_eq!(l.0.borrow().as_slice(), [1_792]);
+    }
+
+    #[test]
+    fn the_info_line_shows_no_row_estimate_in_the_headland() {
+        use row_core::field::{FieldState, TurnSide, TurnStep};
+        use row_core::PilotState;
+        let tick = Tick {
+            command: COMMANDS[0],
+            stopped: None,
+            step: None,
+            error: None,
+            scanned: true,
+            state: PilotState::Headland {
+                turn: Some(TurnStep {
+                    lanes: 2,
+                    side: TurnSide::Left,
+                }),
+                phase: FieldState::Across,
+            },
+            event: None,
+        };
+        let stats = Stats {
+            scans: 40,
+            last: Some(tick),
+        };
+        let line = info_line(Instant::from_millis(5_000), &stats, 1.0, Motors::On);
+        assert!(line.contains("no row estimate in the headland"), "{line}");
+        assert!(line.ends_with("| driving | turning 2L (across)"), "{line}");
+        let in_row = Tick {
+            state: PilotState::InRow { lane: 3, lanes: 10 },
+            ..tick
+        };
+        let stats = Stats {
+            scans: 40,
+            last: Some(in_row),
+        };
+        let line = info_line(Instant::from_millis(5_000), &stats, 1.0, Motors::On);
+        assert!(line.contains("no new scan"), "{line}");
+        assert!(line.ends_with("in row 3/10"), "{line}");
     }
 }
