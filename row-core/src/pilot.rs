@@ -125,6 +125,14 @@ pub trait Pilot<const N: usize> {
     /// Restarts as after an intervention: the robot is in a row again.
     fn reset(&mut self);
 
+    /// Restarts after an operator put the robot down where it should be and
+    /// said so: for a field layer whose headland turn failed, at the start of
+    /// the lane it was turning into; otherwise in the row it was in, as
+    /// [`reset`](Self::reset) (the default).
+    fn resume(&mut self) {
+        self.reset();
+    }
+
     /// What the pilot is doing now.
     fn state(&self) -> PilotState;
 }
@@ -194,6 +202,10 @@ where
 
     fn reset(&mut self) {
         FieldFollower::reset(self);
+    }
+
+    fn resume(&mut self) {
+        FieldFollower::resume(self);
     }
 
     fn state(&self) -> PilotState {

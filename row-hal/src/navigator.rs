@@ -296,6 +296,21 @@ where
     /// not forgotten: a frozen LiDAR stays frozen across a reset.
     pub fn reset(&mut self, now: Instant) -> Result<(), NavigatorError> {
         self.pilot.reset();
+        self.forget(now)
+    }
+
+    /// As [`reset`](Self::reset), for an operator who put the robot down
+    /// where it should be and said so: the pilot [resumes](Pilot::resume)
+    /// (a field layer whose turn failed goes on in the lane it was turning
+    /// into). A stop for a turn that timed out is cleared as by a reset.
+    pub fn resume(&mut self, now: Instant) -> Result<(), NavigatorError> {
+        self.pilot.resume();
+        self.forget(now)
+    }
+
+    /// Forgets all data and stops until fresh data arrive (after the pilot
+    /// was restarted).
+    fn forget(&mut self, now: Instant) -> Result<(), NavigatorError> {
         self.headland_since = None;
         self.turn_timed_out = false;
         self.rejected = None;

@@ -19,6 +19,7 @@ struct Scripted {
     state: PilotState,
     command: DriveCommand,
     resets: u32,
+    resumes: u32,
 }
 
 impl Pilot<1081> for Scripted {
@@ -39,6 +40,10 @@ impl Pilot<1081> for Scripted {
     fn reset(&mut self) {
         self.resets += 1;
         self.state = PilotState::InRow { lane: 1, lanes: 3 };
+    }
+    fn resume(&mut self) {
+        self.resumes += 1;
+        self.state = PilotState::InRow { lane: 2, lanes: 3 };
     }
     fn state(&self) -> PilotState {
         self.state
@@ -113,6 +118,7 @@ fn scripted(state: PilotState) -> Nav<Scripted> {
             state,
             command: TURNING,
             resets: 0,
+            resumes: 0,
         },
         OneScan(None),
         OneSample(None),
@@ -191,6 +197,25 @@ fn a_turn_that_never_ends_is_stopped_and_stays_stopped_until_reset() {
     assert_eq!(nav.pilot().resets, 1);
     let tick = feed(&mut nav, bound_ms + 2_050, Some(empty()));
     assert_eq!(tick.stopped, None, "{tick:?}");
+}
+
+#[test]
+fn an_operator_resumes_a_timed_out_turn_in_the_lane_it_was_turning_into() {
+    let mut nav = scripted(TURN);
+    let bound_ms = NavigatorConfig::default().headland_timeout_us / 1000;
+    let mut ms = 0;
+    while ms <= bound_ms + 100 {
+        ms += 25;
+        feed(&mut nav, ms, Some(empty()));
+    }
+    let tick = feed(&mut nav, ms + 25, Some(empty()));
+    assert_eq!(tick.stopped, Some(StopReason::TurnTimeout));
+    nav.resume(Instant::from_millis(ms + 30)).unwrap();
+    assert_eq!((nav.pilot().resumes, nav.pilot().resets), (1, 0));
+    // Neutral until fresh data, then on in the lane the turn went to.
+    let tick = feed(&mut nav, ms + 50, Some(empty()));
+    assert_eq!(tick.stopped, None, "{tick:?}");
+    assert_eq!(tick.state, PilotState::InRow { lane: 2, lanes: 3 });
 }
 
 #[test]

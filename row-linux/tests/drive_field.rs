@@ -174,6 +174,17 @@ fn drive_with_a_pattern_reports_the_field_state() {
     assert!(driving.is_some(), "never drove: {:?}", both(&root));
     // A few info lines (every 0.5 s).
     std::thread::sleep(Duration::from_millis(1_600));
+    // The operator's "go on" (SIGUSR1): in a row, the lane restarts.
+    let pid = driver.0.id().to_string();
+    assert!(std::process::Command::new("kill")
+        .args(["-USR1", &pid])
+        .status()
+        .unwrap()
+        .success());
+    std::thread::sleep(Duration::from_millis(300));
+    let again = wait_for(&root, Duration::from_secs(5), drive_support::moving);
+    assert!(again.is_some(), "never drove again: {:?}", both(&root));
+    std::thread::sleep(Duration::from_millis(300));
     let status = driver.terminate();
     assert!(status.success(), "{status:?}");
     emu.stop();
@@ -195,6 +206,13 @@ fn drive_with_a_pattern_reports_the_field_state() {
         .unwrap();
     eprintln!("stdout:\n{stdout}\nstderr:\n{stderr}");
     assert!(stderr.contains("field mode: 3 lane(s)"), "{stderr}");
+    let resumed = stderr
+        .find("operator: resumed (in row 1/3), neutral until fresh data")
+        .unwrap_or_else(|| panic!("no resume note: {stderr}"));
+    assert!(
+        stderr[resumed..].contains("fresh valid data, driving"),
+        "{stderr}"
+    );
     // Without a gyro and encoders the layer cannot turn, and says so.
     assert!(stderr.contains("[field] needs a gyro"), "{stderr}");
     // The existing fields, then the field state.

@@ -418,6 +418,27 @@ where
         self.reset();
     }
 
+    /// Restarts after an operator put the robot down and said so. During a
+    /// headland turn, or after one failed, the robot is taken to be at the
+    /// start of the lane it was turning into ([`reset_in_lane`] with that
+    /// lane, driving back); the turn is not counted as done. Anywhere else
+    /// it is in the lane it was in ([`reset`]). Returns the lane and the
+    /// direction it resumes in.
+    ///
+    /// [`reset_in_lane`]: Self::reset_in_lane
+    /// [`reset`]: Self::reset
+    pub fn resume(&mut self) -> (i32, i32) {
+        let turning = self.state.in_headland() || self.state == FieldState::Failed;
+        if turning && self.plan.is_some() {
+            // The target lane is taken when the turn starts; the direction
+            // flips only when the lane is entered.
+            self.reset_in_lane(self.lane, -self.direction);
+        } else {
+            self.reset();
+        }
+        (self.lane, self.direction)
+    }
+
     /// Counts the current lane as done without driving its end (an operator
     /// carried the robot past it) and moves on to the next lane of the
     /// pattern: returns that lane and its direction (see

@@ -412,6 +412,7 @@ struct Outcome {
     state: FieldState,
     lane: i32,
     turns: u16,
+    ff: FieldFollower<N>,
 }
 
 fn drive(config: FieldConfig, plants: &[(f32, f32)], seconds: f32) -> Outcome {
@@ -466,6 +467,7 @@ fn drive(config: FieldConfig, plants: &[(f32, f32)], seconds: f32) -> Outcome {
         state: ff.state(),
         lane: ff.lane(),
         turns: ff.turns_done(),
+        ff,
     }
 }
 
@@ -596,6 +598,27 @@ proptest! {
         prop_assert!(c.speed.is_finite() && c.speed >= 0.0 && c.speed <= 0.4 + 1e-6);
         prop_assert!(c.yaw_rate.is_finite() && c.yaw_rate.abs() <= 1.5 + 1e-6);
     }
+}
+
+#[test]
+fn after_a_failed_turn_the_operator_resumes_in_the_lane_it_was_turning_into() {
+    let plants = rows(&[-0.38, 0.38, 1.14, 1.90], 0.0, 8.0, 0.2, None);
+    let config = FieldConfig {
+        lanes: 3,
+        // Too short for driving out past the row end: the turn fails.
+        phase_timeout: 0.2,
+        ..FieldConfig::default()
+    };
+    let mut o = drive(config, &plants, 60.0);
+    assert_eq!(o.state, FieldState::Failed, "{:?}", o.events);
+    assert_eq!(o.turns, 0);
+    // Put down at the start of lane 1, facing back along the field.
+    assert_eq!(o.ff.resume(), (1, -1));
+    assert_eq!(o.ff.state(), FieldState::InRow);
+    assert_eq!((o.ff.turns_done(), o.ff.lanes_done()), (0, 1));
+    // In a row, a resume keeps the lane.
+    assert_eq!(o.ff.resume(), (1, -1));
+    assert_eq!(o.ff.state(), FieldState::InRow);
 }
 
 #[test]

@@ -28,6 +28,7 @@ use std::io::{Seek, Write};
 use std::path::PathBuf;
 use std::rc::Rc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Duration;
 
 use row_core::{DriveCommand, Instant, Pilot, Scan, UST10LX_BEAMS};
@@ -85,6 +86,11 @@ pub struct DriveOptions {
     pub motors: Motors,
     /// Serve the live view here.
     pub live: Option<std::net::SocketAddr>,
+    /// Set (by SIGUSR1) when an operator has put the robot down where it
+    /// should be and wants it to go on: after a failed headland turn, at the
+    /// start of the lane it was turning into; after any other stop, in the
+    /// row it was in. The loop clears it.
+    pub resume: Option<Arc<AtomicBool>>,
 }
 
 /// A drive whose commands reach the motors only with [`Motors::On`]; with
@@ -176,6 +182,7 @@ pub fn run(args: &DriveArgs) -> Result<(), CliError> {
         record: args.record.clone(),
         motors: args.motors,
         live: args.live,
+        resume: Some(stop_signal::install_resume()?),
     };
     drive(&cfg, &stop, &options)
 }
@@ -387,7 +394,14 @@ where
     } = devices;
     let Some(path) = options.record.as_deref() else {
         let mut nav = Navigator::new(pilot, lidar, gyro, encoders, drive, cfg.navigator);
-        let result = run_loop(&mut nav, cfg, stop, live.as_mut(), |_, _| {});
+        let result = run_loop(
+            &mut nav,
+            cfg,
+            stop,
+            options.resume.as_deref(),
+            live.as_mut(),
+            |_, _| {},
+        );
         report_live(live.as_ref(), cfg);
         return result;
     };
@@ -415,9 +429,14 @@ where
         drive,
         cfg.navigator,
     );
-    let result = run_loop(&mut nav, cfg, stop, live.as_mut(), |now, tick| {
-        record_tick(&shared, now, tick)
-    });
+    let result = run_loop(
+        &mut nav,
+        cfg,
+        stop,
+        options.resume.as_deref(),
+        live.as_mut(),
+        |now, tick| record_tick(&shared, now, tick),
+    );
     drop(nav);
     report_live(live.as_ref(), cfg);
     let recorder = Rc::try_unwrap(shared)
@@ -445,11 +464,13 @@ fn report_live(live: Option<&(LiveView, SharedScan)>, cfg: &DriveConfig) {
 type SharedScan = Rc<RefCell<Box<Scan<UST10LX_BEAMS>>>>;
 
 /// Polls the navigator every millisecond until `stop`, with the info line and
-/// stop/resume messages; `after` sees every tick. Ends with neutral.
+/// stop/resume messages; an operator's `resume` restarts the pilot
+/// ([`Navigator::resume`]); `after` sees every tick. Ends with neutral.
 fn run_loop<L, G, O, D, P>(
     nav: &mut Navigator<L, G, O, GatedDrive<D>, UST10LX_BEAMS, P>,
     cfg: &DriveConfig,
     stop: &AtomicBool,
+    resume: Option<&AtomicBool>,
     mut live: Option<&mut (LiveView, SharedScan)>,
     mut after: impl FnMut(Instant, &Tick),
 ) -> Result<(), CliError>
@@ -485,6 +506,16 @@ where
     let mut last_stop: Option<row_hal::StopReason> = None;
     while !stop.load(Ordering::Relaxed) {
         let now = clock.now();
+        if resume.is_some_and(|r| r.swap(false, Ordering::Relaxed)) {
+            match nav.resume(now) {
+                Ok(()) => note(format_args!(
+                    "operator: resumed ({}), neutral until fresh data",
+                    nav.pilot().state()
+                )),
+                Err(e) => note(format_args!("operator: resume failed: {e:?}")),
+            }
+            last_stop = None;
+        }
         let tick = nav.poll(now);
         nav.odometry_mut().set_command(tick.command);
         after(now, &tick);
