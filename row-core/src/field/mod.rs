@@ -114,6 +114,14 @@ impl Default for FieldConfig {
 }
 
 impl FieldConfig {
+    /// Half the diagonal of the robot's footprint, metres: how far any part
+    /// of the body reaches from its centre, whatever its heading.
+    pub fn half_diagonal(&self) -> f32 {
+        0.5 * libm::sqrtf(
+            self.robot_length * self.robot_length + self.robot_width * self.robot_width,
+        )
+    }
+
     /// Checks every field; names the first bad one.
     pub fn validate(&self) -> Result<(), ConfigError> {
         check(positive(self.lane_width), "lane_width")?;
@@ -253,10 +261,7 @@ impl TurnPlan {
         let turn_x = config.clearance + 0.5 * config.robot_length + END_MARGIN;
         // Farthest reach of the body during the turn: the arc apex plus the
         // half diagonal of the footprint.
-        let half_diag = 0.5
-            * libm::sqrtf(
-                config.robot_length * config.robot_length + config.robot_width * config.robot_width,
-            );
+        let half_diag = config.half_diagonal();
         let room = config.headland - config.clearance - half_diag - turn_x;
         let mut radius = (0.5 * offset).min(config.max_turn_radius).min(room);
         if !(radius > 0.05) {
@@ -279,11 +284,7 @@ impl TurnPlan {
         if !(x > self.turn_x) {
             return self;
         }
-        let half_diag = 0.5
-            * libm::sqrtf(
-                config.robot_length * config.robot_length + config.robot_width * config.robot_width,
-            );
-        let room = config.headland - config.clearance - half_diag - x;
+        let room = config.headland - config.clearance - config.half_diagonal() - x;
         self.turn_x = x;
         self.radius = self.radius.min(room);
         if !(self.radius > 0.05) {
@@ -297,6 +298,12 @@ impl TurnPlan {
 /// apart): the rear keeps this much more than `clearance` from it before the
 /// first arc, metres.
 pub const END_MARGIN: f32 = 0.2;
+
+/// How far dead reckoning may put the body past the headland's edge (or a
+/// late turn's planned reach) before the turn is given up, metres: a robot
+/// that starts a point turn at speed slides on about 0.1 m while it stops,
+/// wheels slip, and the rows' end is known to a bin.
+pub const HEADLAND_SLACK: f32 = 0.25;
 
 /// Share of the difference between the pose and a measurement of the target
 /// lane's rows taken per scan while entering.
@@ -648,7 +655,7 @@ where
         if let Some(p) = self.pending.take() {
             event = event.or(Some(p));
         }
-        if let Some(t) = self.timed_out(scan.stamp) {
+        if let Some(t) = self.given_up(scan.stamp) {
             event = Some(t);
         }
         Ok(FieldStep {
@@ -786,18 +793,39 @@ where
         self.phase_start = None;
     }
 
-    fn timed_out(&mut self, now: Instant) -> Option<FieldEvent> {
+    fn given_up(&mut self, now: Instant) -> Option<FieldEvent> {
         if !self.state.in_headland() {
             return None;
         }
-        let start = self.phase_start?;
-        let t = now.seconds_since(start)?;
-        if t > self.config.phase_timeout {
+        let late = self
+            .phase_start
+            .and_then(|start| now.seconds_since(start))
+            .is_some_and(|t| t > self.config.phase_timeout);
+        if late || self.left_headland() {
             self.state = FieldState::Failed;
             self.command = DriveCommand::STOP;
             return Some(FieldEvent::TurnFailed);
         }
         None
+    }
+
+    /// True when dead reckoning puts some part of the body more than
+    /// [`HEADLAND_SLACK`] past the headland's outer edge (or, for a turn
+    /// begun late, past the reach of its plan), or more than a lane beyond
+    /// the target lane (or a lane the wrong way): the turn is not going as
+    /// planned, and what lies beyond the headland (a fence, a road, the next
+    /// field) is not for the robot to find.
+    fn left_headland(&self) -> bool {
+        let Some(plan) = self.plan else {
+            return false;
+        };
+        let half_diag = self.config.half_diagonal();
+        let planned = plan.turn_x + plan.radius + half_diag;
+        let edge = self.config.headland.max(planned) + HEADLAND_SLACK;
+        let across = plan.sign * self.pose.y;
+        let target = plan.sign * plan.target_y;
+        let w = self.config.lane_width;
+        self.pose.x + half_diag > edge || across > target + w || across < -w
     }
 
     /// Track the line through `(px, py)` with direction `theta` at `speed`.

@@ -416,6 +416,18 @@ struct Outcome {
 }
 
 fn drive(config: FieldConfig, plants: &[(f32, f32)], seconds: f32) -> Outcome {
+    drive_steering(config, plants, seconds, 1.0)
+}
+
+/// As [`drive`], the robot turning at `steering` times the commanded yaw
+/// rate (0: its steering is broken, it only goes straight); the gyro
+/// reports the true rate.
+fn drive_steering(
+    config: FieldConfig,
+    plants: &[(f32, f32)],
+    seconds: f32,
+    steering: f32,
+) -> Outcome {
     let mut ff = field_follower(config);
     let (mut x, mut y, mut yaw) = (1.0f32 - 0.27, 0.0f32, 0.0f32);
     let mut cmd = DriveCommand::STOP;
@@ -429,9 +441,9 @@ fn drive(config: FieldConfig, plants: &[(f32, f32)], seconds: f32) -> Outcome {
         let dt = 0.005;
         x += cmd.speed * dt * yaw.cos();
         y += cmd.speed * dt * yaw.sin();
-        yaw = crate::angle::wrap(yaw + cmd.yaw_rate * dt);
+        yaw = crate::angle::wrap(yaw + steering * cmd.yaw_rate * dt);
         if k % 2 == 0 {
-            cmd = ff.on_yaw_rate(t, cmd.yaw_rate).unwrap();
+            cmd = ff.on_yaw_rate(t, steering * cmd.yaw_rate).unwrap();
             cmd = ff.on_speed(t, cmd.speed).unwrap();
         }
         if k % 5 == 0 {
@@ -619,6 +631,31 @@ fn after_a_failed_turn_the_operator_resumes_in_the_lane_it_was_turning_into() {
     // In a row, a resume keeps the lane.
     assert_eq!(o.ff.resume(), (1, -1));
     assert_eq!(o.ff.state(), FieldState::InRow);
+}
+
+#[test]
+fn a_turn_that_would_leave_the_headland_stops_at_its_edge() {
+    let plants = rows(&[-0.38, 0.38, 1.14, 1.90], 0.0, 8.0, 0.2, None);
+    let config = FieldConfig {
+        lanes: 2,
+        ..FieldConfig::default()
+    };
+    // The robot does not turn: it drives on into the headland.
+    let o = drive_steering(config, &plants, 60.0, 0.0);
+    assert_eq!(o.state, FieldState::Failed, "{:?}", o.events);
+    let (failed_at, _) = o.events.last().copied().unwrap();
+    assert_eq!(o.events.last().map(|e| e.1), Some(FieldEvent::TurnFailed));
+    // Stopped with the body at the 3 m headland's edge (the rows end at
+    // 8 m; the turn frame starts where the detector ends them, within one
+    // of its 0.25 m bins), not after 30 s of driving on.
+    let reach = o.max_x + config.half_diagonal();
+    let bin = config.row_end.bin;
+    assert!(
+        reach <= 8.0 + 3.0 + bin + HEADLAND_SLACK + 0.02,
+        "reached {reach}: {:?}",
+        o.events
+    );
+    assert!(failed_at > 8.0 + 3.0 - 0.5, "gave up early, at {failed_at}");
 }
 
 #[test]
