@@ -197,6 +197,7 @@ pub mod ablation {
         ("lateral-gain", 4096),
         ("curvature-prior", 8192),
         ("new-section", 16384),
+        ("hidden-row", 32768),
     ];
 
     /// Numeric parameters that can be overridden, by name.
@@ -291,6 +292,7 @@ pub mod ablation {
         finder.alley_cut &= !has(1024);
         finder.clearance.enabled &= !has(2048);
         finder.use_curvature_prior &= !has(8192);
+        finder.infer_hidden_row &= !has(32768);
         if has(16384) {
             filter.section_scans = 0;
         }

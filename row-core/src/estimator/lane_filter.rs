@@ -21,7 +21,7 @@ use nalgebra::{Matrix4, Vector4};
 use super::{Estimator, EstimatorError, RowEstimate, RowState};
 use crate::angle::wrap;
 use crate::config_error::{check, non_negative, positive, ConfigError};
-use crate::row_finder::RowMeasurement;
+use crate::row_finder::{RowMeasurement, SideFit, SideVerdict};
 
 /// Parameters of [`LaneFilter`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -348,7 +348,13 @@ impl Estimator for LaneFilter {
         let width_gain = if self.config.track_width { 0.5 } else { 0.0 };
         let mut run = || -> Result<(), EstimatorError> {
             if use_h {
-                let length = match (m.valid_left, m.valid_right) {
+                // A row placed from its neighbour did not fit the heading.
+                let fitted =
+                    |valid: bool, fit: &SideFit| valid && fit.verdict != SideVerdict::FromNeighbour;
+                let length = match (
+                    fitted(m.valid_left, &m.left),
+                    fitted(m.valid_right, &m.right),
+                ) {
                     (true, true) => m.left.length.max(m.right.length),
                     (true, false) => m.left.length,
                     (false, true) => m.right.length,
@@ -494,6 +500,26 @@ mod tests {
             left: side,
             right: side,
         }
+    }
+
+    #[test]
+    fn a_row_placed_from_its_neighbour_does_not_lengthen_the_heading() {
+        // The left row is short; the right one was placed from the row
+        // beyond it, whose extent says nothing about the fitted heading.
+        let mut m = measured(0.36, 0.38, 0.05, true, true);
+        m.left.length = 0.3;
+        m.right.verdict = SideVerdict::FromNeighbour;
+        let mut short = m;
+        short.right.length = 0.3;
+        let (mut a, mut b) = (filter(), filter());
+        a.update(&m).unwrap();
+        b.update(&short).unwrap();
+        assert_eq!(a.lane_state()[1], b.lane_state()[1]);
+        // A row fitted with that extent does count.
+        let mut c = filter();
+        m.right.verdict = SideVerdict::Valid;
+        c.update(&m).unwrap();
+        assert!(c.lane_state()[1] > a.lane_state()[1] + 1e-4);
     }
 
     fn filter() -> LaneFilter {

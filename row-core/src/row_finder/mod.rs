@@ -11,6 +11,7 @@ mod config;
 mod histogram;
 mod kept_points;
 pub mod line_fit;
+mod neighbour_row;
 mod parallel;
 mod parallel_config;
 mod validation;

@@ -28,7 +28,9 @@
 //! the fit, and only stalk-sized objects count toward accepting a side, so
 //! the tips of two leaves cannot make a row. A side hidden by a leaf beyond
 //! its first stalks is still accepted when it is short but the other side is
-//! accepted (the heading comes from both). When the rows lie well off the
+//! accepted (the heading comes from both); a row hidden altogether while
+//! the rows are being found is placed from the spacing between the other row
+//! and the row beyond it (`neighbour_row`). When the rows lie well off the
 //! predicted heading, they are searched for once more along the heading just
 //! fitted. Distances are to the planting lines: the fit runs through the
 //! stalks' near faces, and one mean stalk radius is added.
@@ -41,6 +43,7 @@ use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
 use super::biweight::{curve_moments, line_moments, Weighting};
 use super::clearance::{ClearanceTracker, Corridor};
 use super::kept_points::{KeptPoints, Mark};
+use super::neighbour_row::{find_neighbour, NeighbourRow, NeighbourSearch};
 use super::parallel_config::ParallelFinderConfig;
 use super::{RowFinder, RowMeasurement, SideFit, SideVerdict};
 use crate::angle::wrap;
@@ -573,6 +576,33 @@ impl<const N: usize> ParallelRowFinder<N> {
         (p, stats)
     }
 
+    /// The outer neighbour of the row accepted in the fit `p` (searched at
+    /// `heading`, radians), beyond the left row if `left` else the right one,
+    /// at a spacing the lane filter allows (0.5–1.5 times the nominal width).
+    fn neighbour(
+        &self,
+        scan: &Scan<N>,
+        heading: f32,
+        p: &Vector4<f32>,
+        left: bool,
+    ) -> Option<NeighbourRow> {
+        let c = &self.config;
+        let w = c.nominal_lane_width;
+        let search = NeighbourSearch {
+            heading,
+            bend: self.curvature,
+            offset: if left { p.x } else { -p.y },
+            slope: p.z,
+            outward: if left { 1.0 } else { -1.0 },
+            spacing: (0.5 * w, 1.5 * w),
+            x_range: (c.box_x_min, c.box_x_max),
+            min_points: c.min_points,
+            min_length: c.min_line_length,
+            max_sd: c.max_residual_sd,
+        };
+        find_neighbour(scan, &self.table, &search)
+    }
+
     fn judge(&self, st: &SideStats, offset: f32) -> SideVerdict {
         let c = &self.config;
         if st.points < c.min_points {
@@ -654,7 +684,8 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
         // While tracking with both rows the prediction is good enough; a
         // second search pays only while the rows are being found (a start,
         // a reset, a new section, one row missing).
-        let finding = first < 2 || self.section || self.scans < REFINE_SCANS;
+        let starting = self.scans < REFINE_SCANS;
+        let finding = first < 2 || self.section || starting;
         self.scans = self.scans.saturating_add(1);
         if first > 0 && finding && libm::fabsf(libm::atanf(p.z)) > c.refine_heading {
             // The rows lie well off the predicted heading: search again along
@@ -697,14 +728,41 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
             }
         };
         (vl, vr) = (paired(vl, &sl, vr), paired(vr, &sr, vl));
-        let left = side(&sl, p.x, vl);
-        let right = side(&sr, p.y, vr);
+        let mut left = side(&sl, p.x, vl);
+        let mut right = side(&sr, p.y, vr);
         let valid_left = vl == SideVerdict::Valid;
         let valid_right = vr == SideVerdict::Valid;
         let any = valid_left || valid_right;
         for (m, valid) in self.misses.iter_mut().zip([valid_left, valid_right]) {
             *m = if valid { 0 } else { m.saturating_add(1) };
         }
+        // One row hidden while the lane's width is still the nominal one: the
+        // row beyond the one seen gives the width.
+        if c.infer_hidden_row && starting && valid_left != valid_right && geometry_ok {
+            let (seen, hidden) = if valid_left {
+                (&left, &mut right)
+            } else {
+                (&right, &mut left)
+            };
+            if let Some(n) = self.neighbour(scan, heading, &p, valid_left) {
+                let d = n.spacing / norm - seen.distance;
+                if d > 0.0 && d < c.box_half_width {
+                    *hidden = SideFit {
+                        points: n.points,
+                        length: n.length,
+                        residual_sd: n.residual_sd,
+                        distance: d,
+                        heading: fitted_heading,
+                        verdict: SideVerdict::FromNeighbour,
+                    };
+                }
+            }
+        }
+        let inferred = |fit: &SideFit| fit.verdict == SideVerdict::FromNeighbour;
+        let (valid_left, valid_right) = (
+            valid_left || inferred(&left),
+            valid_right || inferred(&right),
+        );
         if any && c.fit_curvature && p.w.is_finite() {
             self.curvature = p.w;
         }
@@ -858,6 +916,57 @@ mod tests {
         assert!((m.d_left - 0.35).abs() < 0.01);
         assert_eq!(m.d_right, 0.39);
         assert!(m.heading.abs() < 0.01);
+    }
+
+    /// A scan of walls `(y, x_from, x_to)` in the robot frame (metres), the
+    /// nearest return along each beam.
+    fn wall_pieces(pieces: &[(f32, f32, f32)]) -> Scan<1081> {
+        let g = BeamGeometry::UST10LX;
+        let mut scan: Scan<1081> = Scan::empty(g);
+        for (i, r) in scan.raw_mut().iter_mut().enumerate() {
+            let a = g.angle(i);
+            let (s, c) = (libm::sinf(a), libm::cosf(a));
+            for &(wall, from, to) in pieces {
+                if s * wall > 0.0 {
+                    let t = wall / s;
+                    if t * c > from && t * c < to && !(r.is_finite() && *r < t) {
+                        *r = t;
+                    }
+                }
+            }
+        }
+        scan
+    }
+
+    #[test]
+    fn a_hidden_row_is_placed_from_the_row_beyond_the_other() {
+        let mut f = wall_finder();
+        // Left row at 0.30 m (seen from 0.6 m on, so that the row beyond
+        // shows through), its neighbour 0.62 m farther; no right row.
+        let scan = wall_pieces(&[(0.30, 0.6, 2.0), (0.92, 0.15, 2.0)]);
+        let prior = RowState::centred(0.75);
+        let m = f.find_with_prior(&scan, &prior);
+        assert!(m.valid_left && m.valid_right, "{m:?}");
+        assert_eq!(m.left.verdict, SideVerdict::Valid);
+        assert_eq!(m.right.verdict, SideVerdict::FromNeighbour);
+        assert!((m.d_left - 0.30).abs() < 0.01, "{m:?}");
+        assert!((m.d_right - 0.32).abs() < 0.015, "{m:?}");
+        // Only while the rows are being found: later the filter's width holds.
+        for _ in 0..REFINE_SCANS {
+            f.find_with_prior(&scan, &prior);
+        }
+        let m = f.find_with_prior(&scan, &prior);
+        assert!(m.valid_left && !m.valid_right, "{m:?}");
+        assert_eq!(m.d_right, prior.d_right);
+        // Switched off, the hidden row is held from the start.
+        let mut off = ParallelRowFinder::<1081>::new(ParallelFinderConfig {
+            stalk_radius: 0.0,
+            infer_hidden_row: false,
+            ..Default::default()
+        })
+        .unwrap();
+        let m = off.find_with_prior(&scan, &prior);
+        assert!(m.valid_left && !m.valid_right, "{m:?}");
     }
 
     #[test]

@@ -107,6 +107,11 @@ pub struct ParallelFinderConfig {
     /// the stalks' near faces, and the distances are given to the planting
     /// lines, this much farther (0: to the faces).
     pub stalk_radius: f32,
+    /// While the rows are being found (the first scans after a reset), place
+    /// a row that is not seen from the spacing between the other row and
+    /// that row's outer neighbour (off: the hidden row is the lane filter's,
+    /// from the nominal width).
+    pub infer_hidden_row: bool,
 }
 
 impl ParallelFinderConfig {
@@ -147,6 +152,7 @@ impl ParallelFinderConfig {
             object_weighting: true,
             refine_heading: 1.0f32.to_radians(),
             stalk_radius: 0.012,
+            infer_hidden_row: true,
         }
     }
 

@@ -22,6 +22,9 @@ pub enum SideVerdict {
     Jumped,
     /// The line is tilted too far from the heading prior.
     Tilted,
+    /// The row itself is hidden; its distance is the other row's plus the
+    /// spacing between that row and its outer neighbour.
+    FromNeighbour,
 }
 
 /// The validation step for one side, with its memory (last valid distance and
