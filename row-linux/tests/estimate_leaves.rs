@@ -11,10 +11,10 @@
 //! estimate from one line to the next.
 //!
 //! The asserted set is seed 7001, which was never used while tuning the
-//! robust finder (tuning used seeds 1–3; 7001 was run once, after it). The
-//! aim is 90 % with leaves and 97 % clean; the floors asserted are what the
-//! finder reaches on this set (89.0 % and 98.0 %), rounded down, so that the
-//! test catches a regression. The rates printed
+//! robust finder (tuning used seeds 1–3, the hidden row's placement seeds
+//! 1–6; 7001 was run after each). The floors asserted are the aims, 90 % with
+//! leaves and 97 % clean; the finder reaches 92.5 % and 98.0 % on this set.
+//! The rates printed
 //! (`cargo test -p row-linux --test estimate_leaves -- --nocapture`) are the
 //! same on every run and machine. Other seeds:
 //! `LEAF_SEED=2 LEAF_COUNT=400 cargo test --release -p row-linux --test
@@ -29,9 +29,8 @@ use row_sim::leaf_scans::{file_name, geometries, write_scans, Geometry};
 const SEED: u64 = 7001;
 /// Geometries in the asserted set.
 const COUNT: usize = 200;
-/// Least share of geometries `robust` must recover with leaves, percent (the
-/// aim is 90).
-const LEAVES_FLOOR: f64 = 88.0;
+/// Least share of geometries `robust` must recover with leaves, percent.
+const LEAVES_FLOOR: f64 = 90.0;
 /// Least share clean, percent.
 const CLEAN_FLOOR: f64 = 97.0;
 const D_TOL_M: f64 = 0.03;
