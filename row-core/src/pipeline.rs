@@ -197,6 +197,7 @@ pub mod ablation {
         ("lateral-gain", 4096),
         ("curvature-prior", 8192),
         ("new-section", 16384),
+        ("alley-bound", 32768),
     ];
 
     /// Numeric parameters that can be overridden, by name.
@@ -230,12 +231,13 @@ pub mod ablation {
         "section_min_gap",
         "max_curvature",
         "refine_heading_deg",
+        "alley_hold",
     ];
 
     const UNSET: u32 = 0x7fc0_0001;
     #[allow(clippy::declare_interior_mutable_const)]
     const CELL: AtomicU32 = AtomicU32::new(UNSET);
-    static VALUES: [AtomicU32; 29] = [CELL; 29];
+    static VALUES: [AtomicU32; 30] = [CELL; 30];
 
     /// Overrides parameter `name` (one of [`PARAMETERS`]) with `value`;
     /// false for an unknown name.
@@ -291,6 +293,7 @@ pub mod ablation {
         finder.alley_cut &= !has(1024);
         finder.clearance.enabled &= !has(2048);
         finder.use_curvature_prior &= !has(8192);
+        finder.alley_bound &= !has(32768);
         if has(16384) {
             filter.section_scans = 0;
         }
@@ -333,6 +336,7 @@ pub mod ablation {
         if let Some(v) = get(28) {
             finder.refine_heading = v.to_radians();
         }
+        set(29, &mut finder.alley_hold);
         if let Some(v) = get(15) {
             finder.iterations = v as u8;
         }

@@ -257,6 +257,11 @@ impl ClearanceTracker {
             .filter(|c| c.width.is_finite() && c.width >= self.config.min_width)
     }
 
+    /// Width between the predicted rows' near faces of the last scan, metres.
+    pub fn lane(&self) -> f32 {
+        self.d_left + self.d_right
+    }
+
     /// Forgets every obstacle.
     pub fn reset(&mut self) {
         self.sides = [SideBound::OPEN; 2];

@@ -4,6 +4,7 @@
 //! per-side histogram of the lateral coordinate, least-squares line through the
 //! peak bins, validation. Other finders implement [`RowFinder`] too.
 
+mod alley_bound;
 mod any;
 mod biweight;
 mod clearance;

@@ -38,6 +38,7 @@
 
 use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
 
+use super::alley_bound::{bounded, AlleyBound};
 use super::biweight::{curve_moments, line_moments, Weighting};
 use super::clearance::{ClearanceTracker, Corridor};
 use super::kept_points::{KeptPoints, Mark};
@@ -53,6 +54,13 @@ use crate::scan::{BeamGeometry, Scan};
 /// when the first fit's heading is far from the prediction.
 const REFINE_SCANS: u16 = 10;
 
+/// The near faces of a plot's rows (left, right; metres outward), each when
+/// seen.
+type OldFaces = (Option<f32>, Option<f32>);
+
+/// Least points on a row of the plot being left for its face to bound the
+/// lane past an alley.
+const OLD_FACE_POINTS: u32 = 4;
 /// Bins of the along-row occupancy used to find alleys.
 const X_BINS: usize = 32;
 /// Width of a bin of the residual histogram that starts the fit, metres.
@@ -86,6 +94,15 @@ pub struct ParallelRowFinder<const N: usize> {
     since_cut: u16,
     /// The last scan saw a new section ahead.
     section: bool,
+    /// The plot being left, as bounds of the lane.
+    alley: AlleyBound,
+    /// The near faces of the plot being left, seen before an alley in this
+    /// scan (left, right; metres outward, each if seen), and where the alley
+    /// begins, metres ahead.
+    old_faces: Option<(OldFaces, f32)>,
+    /// How far the plot being left reaches into the lane after the last
+    /// scan (left, right; metres), while it bounds it.
+    alley_reaches: Option<(f32, f32)>,
 }
 
 /// Per-side statistics of a fit.
@@ -190,6 +207,9 @@ impl<const N: usize> ParallelRowFinder<N> {
             curvature_prior: None,
             since_cut: u16::MAX,
             section: false,
+            alley: AlleyBound::new(),
+            old_faces: None,
+            alley_reaches: None,
         })
     }
 
@@ -319,6 +339,25 @@ impl<const N: usize> ParallelRowFinder<N> {
         cut
     }
 
+    /// The mean near faces (left, right; metres outward, each when at least
+    /// [`OLD_FACE_POINTS`] points show it) of the points kept before `end`
+    /// metres ahead: the plot being left, at an alley.
+    fn faces_before(&self, end: f32) -> OldFaces {
+        let face = |left: bool| {
+            let row = self.points.row(left);
+            let (mut n, mut sum) = (0u32, 0.0f32);
+            for (&x, &y) in row.xs.iter().zip(row.ys) {
+                if x <= end {
+                    n += 1;
+                    sum += y;
+                }
+            }
+            let mean = sum / n.max(1) as f32;
+            (n >= OLD_FACE_POINTS).then_some(if left { mean } else { -mean })
+        };
+        (face(true), face(false))
+    }
+
     /// Gathers the points around the rows predicted at `heading` (radians)
     /// with near faces at `faces` (left, right; metres), cuts at an alley,
     /// and fits; returns the parameters and the per-side statistics.
@@ -343,6 +382,10 @@ impl<const N: usize> ParallelRowFinder<N> {
                     // (the far end of a row flickers in and out of view).
                     self.section = gap >= c.section_min_gap && self.since_cut > c.section_quiet;
                     self.since_cut = 0;
+                }
+                if first && c.alley_bound {
+                    let end = cut - gap;
+                    self.old_faces = Some((self.faces_before(end), end));
                 }
                 // A new plot ahead: its rows may sit well to the side of this
                 // one's, so they are searched for with the widest gate.
@@ -643,8 +686,19 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
         self.section = false;
         self.since_cut = self.since_cut.saturating_add(1);
         let faces = (d_left, d_right);
+        self.old_faces = None;
         let (mut p, mut stats) = self.search(scan, geometry_ok, heading, faces, gates, true);
         self.clearance.finish(scan.stamp);
+        if let Some((old, end)) = self.old_faces.take() {
+            // The new plot's faces where the old one ends, from this fit.
+            let (left, right) = (p.x + p.z * end, p.y - p.z * end);
+            let seen = |old: Option<f32>, st: &SideStats, offset: f32| {
+                old.filter(|_| self.judge(st, offset) == SideVerdict::Valid)
+            };
+            let old = (seen(old.0, &stats[0], p.x), seen(old.1, &stats[1], p.y));
+            self.alley.observe(old, (left, right), scan.stamp);
+        }
+        self.alley_reaches = self.alley.reaches(scan.stamp, c.alley_hold);
         let accepted = |st: &[SideStats; 2], p: &Vector4<f32>, f: &Self| {
             usize::from(f.judge(&st[0], p.x) == SideVerdict::Valid)
                 + usize::from(f.judge(&st[1], p.y) == SideVerdict::Valid)
@@ -740,6 +794,9 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
         self.curvature_prior = None;
         self.since_cut = u16::MAX;
         self.section = false;
+        self.alley.reset();
+        self.old_faces = None;
+        self.alley_reaches = None;
     }
 
     fn new_section(&self) -> bool {
@@ -747,7 +804,11 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
     }
 
     fn corridor(&self) -> Option<Corridor> {
-        self.clearance.corridor()
+        let obstacles = self.clearance.corridor();
+        match self.alley_reaches {
+            Some(reaches) => Some(bounded(obstacles, self.clearance.lane(), reaches)),
+            None => obstacles,
+        }
     }
 
     fn predict_curvature(&mut self, curvature: f32) {
@@ -858,6 +919,57 @@ mod tests {
         assert!((m.d_left - 0.35).abs() < 0.01);
         assert_eq!(m.d_right, 0.39);
         assert!(m.heading.abs() < 0.01);
+    }
+
+    /// A scan of straight walls of points `(x_from, x_to, y)` in the row
+    /// frame (robot at heading 0), each beam ending on the nearest.
+    fn wall_pieces(pieces: &[(f32, f32, f32)]) -> Scan<1081> {
+        let g = BeamGeometry::UST10LX;
+        let mut scan: Scan<1081> = Scan::empty(g);
+        for (i, r) in scan.raw_mut().iter_mut().enumerate() {
+            let (s, c) = (libm::sinf(g.angle(i)), libm::cosf(g.angle(i)));
+            for &(from, to, y) in pieces {
+                if s * y > 0.0 {
+                    let t = y / s;
+                    if t * c > from && t * c < to && !(*r > 0.0 && *r < t) {
+                        *r = t;
+                    }
+                }
+            }
+        }
+        scan
+    }
+
+    #[test]
+    fn past_an_alley_the_old_plots_row_inside_the_new_lane_bounds_the_corridor() {
+        // The plot being left: rows 0.30 m left and 0.40 m right, ending
+        // 0.6 m ahead; the next plot from 1.1 m: rows 0.42 m left, 0.33 m
+        // right. Its left row stands 0.12 m outside the old one.
+        let scan = wall_pieces(&[
+            (0.12, 0.6, 0.30),
+            (0.12, 0.6, -0.40),
+            (1.1, 2.1, 0.42),
+            (1.1, 2.1, -0.33),
+        ]);
+        let prior = RowState {
+            d_left: 0.30,
+            d_right: 0.40,
+            heading: 0.0,
+        };
+        let mut f = wall_finder();
+        f.find_with_prior(&scan, &prior);
+        let c = f.corridor().unwrap();
+        assert!(c.left_inset > 0.08 && c.left_inset < 0.14, "{c:?}");
+        assert_eq!(c.right_inset, 0.0, "{c:?}");
+        // Without the rule only the plot ahead bounds the lane.
+        let mut f = ParallelRowFinder::<1081>::new(ParallelFinderConfig {
+            stalk_radius: 0.0,
+            alley_bound: false,
+            ..Default::default()
+        })
+        .unwrap();
+        f.find_with_prior(&scan, &prior);
+        assert_eq!(f.corridor(), None);
     }
 
     #[test]

@@ -77,6 +77,14 @@ pub struct ParallelFinderConfig {
     pub alley_cut: bool,
     /// Shortest alley that starts a new section for the estimator, metres.
     pub section_min_gap: f32,
+    /// Past an alley, keep the body inside the rows of the plot being left
+    /// as well as the plot ahead, where the old rows stand inside the new
+    /// lane (off: only the plot ahead bounds the lane).
+    pub alley_bound: bool,
+    /// How long the plot being left bounds the lane after it was last seen
+    /// ahead, seconds (about the time the rear of the body takes to pass its
+    /// last stalks).
+    pub alley_hold: f32,
     /// Scans without any alley cut before another new section is believed.
     pub section_quiet: u16,
     /// Search and fit along the estimator's curvature when it gives one
@@ -138,6 +146,8 @@ impl ParallelFinderConfig {
             alley_far_min: 0.5,
             alley_cut: true,
             section_min_gap: 0.4,
+            alley_bound: true,
+            alley_hold: 0.6,
             section_quiet: 40,
             use_curvature_prior: true,
             clearance: ClearanceConfig::default(),
@@ -173,6 +183,7 @@ impl ParallelFinderConfig {
         check(positive(self.alley_min), "alley_min")?;
         check(non_negative(self.alley_far_min), "alley_far_min")?;
         check(positive(self.section_min_gap), "section_min_gap")?;
+        check(non_negative(self.alley_hold), "alley_hold")?;
         self.clearance.validate()?;
         check(positive(self.object_size), "object_size")?;
         check(positive(self.object_link), "object_link")?;
