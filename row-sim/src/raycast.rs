@@ -82,8 +82,15 @@ fn wrap_angle(a: f32) -> f32 {
     }
 }
 
+/// Beams a sweep tests at once. A fixed width lets the compiler turn the
+/// test into vector instructions without a loop whose exit depends on the
+/// object (most objects cover a handful of beams).
+const BLOCK: usize = 8;
+
 /// Lowers `out[i]` to `hit(dx[i], dy[i])` (infinity for a miss) where that
-/// is nearer, for the beams `i0..=i1`.
+/// is nearer, for the beams `i0..=i1` and possibly some of their neighbours
+/// (whole blocks of [`BLOCK`] beams; testing a beam more than it needs
+/// changes nothing, as `out` keeps the nearest hit).
 #[inline(always)]
 fn test_beams(
     dx: &[f32],
@@ -92,10 +99,31 @@ fn test_beams(
     (i0, i1): (usize, usize),
     hit: impl Fn(f32, f32) -> f32,
 ) {
-    let beams = dx[i0..=i1].iter().zip(&dy[i0..=i1]);
-    for ((&dx, &dy), o) in beams.zip(&mut out[i0..=i1]) {
-        let t = hit(dx, dy);
-        *o = if t < *o { t } else { *o };
+    let n = out.len().min(dx.len()).min(dy.len());
+    let mut s = i0;
+    while s <= i1 {
+        // The last block ends at the fan's last beam.
+        let b = s.min(n.saturating_sub(BLOCK));
+        let block = (
+            <&[f32; BLOCK]>::try_from(&dx[b..(b + BLOCK).min(n)]),
+            <&[f32; BLOCK]>::try_from(&dy[b..(b + BLOCK).min(n)]),
+            <&mut [f32; BLOCK]>::try_from(&mut out[b..(b + BLOCK).min(n)]),
+        );
+        if let (Ok(dx), Ok(dy), Ok(out)) = block {
+            for k in 0..BLOCK {
+                let t = hit(dx[k], dy[k]);
+                out[k] = if t < out[k] { t } else { out[k] };
+            }
+        } else {
+            // A fan narrower than a block: beam by beam.
+            let beams = dx[i0..=i1].iter().zip(&dy[i0..=i1]);
+            for ((&dx, &dy), o) in beams.zip(&mut out[i0..=i1]) {
+                let t = hit(dx, dy);
+                *o = if t < *o { t } else { *o };
+            }
+            return;
+        }
+        s += BLOCK;
     }
 }
 
@@ -140,9 +168,17 @@ impl Fan<'_> {
 
     /// Beams `0..=last` whose directions lie in `[lo, hi]` (radians relative
     /// to `yaw`, `lo <= hi`, within 2π of `[-π, π]`), as at most two index
-    /// ranges.
+    /// ranges. `per_beam` is `1 / increment` (beams per radian; its rounding
+    /// moves a beam position by under 1e-3 beams, far inside the margins the
+    /// callers widen their intervals by).
     #[inline(always)]
-    fn beams(&self, lo: f32, hi: f32, last: f32, mut f: impl FnMut(usize, usize)) {
+    fn beams(
+        &self,
+        lo: f32,
+        hi: f32,
+        (last, per_beam): (f32, f32),
+        mut f: impl FnMut(usize, usize),
+    ) {
         use core::f32::consts::{PI, TAU};
         // The interval and its turns either way where they reach the fan,
         // tried in one place so that `f` is inlined once.
@@ -157,16 +193,23 @@ impl Fan<'_> {
             k += 1;
         }
         for &(lo, hi) in turns.iter().take(k) {
-            self.range(lo, hi, last, &mut f);
+            self.range(lo, hi, (last, per_beam), &mut f);
         }
     }
 
     /// The beams `0..=last` whose directions lie in `[lo, hi]`, if any.
     #[inline(always)]
-    fn range(&self, lo: f32, hi: f32, last: f32, f: &mut impl FnMut(usize, usize)) {
-        // Beam positions, clamped to the fan (NaN-safe: empty).
-        let a = ((lo - self.angle_min) / self.increment).max(0.0);
-        let b = ((hi - self.angle_min) / self.increment).min(last);
+    fn range(
+        &self,
+        lo: f32,
+        hi: f32,
+        (last, per_beam): (f32, f32),
+        f: &mut impl FnMut(usize, usize),
+    ) {
+        // Beam positions, clamped to the fan (NaN-safe: empty). A product,
+        // not a quotient: a division per object is slow.
+        let a = ((lo - self.angle_min) * per_beam).max(0.0);
+        let b = ((hi - self.angle_min) * per_beam).min(last);
         if a <= b {
             // Truncation is floor for non-negative values (no libm call).
             // Both lie in `[0, n - 1]` here (finite: `a <= b` is false for
@@ -697,6 +740,7 @@ impl Scene {
         }
         if !(fan.increment > 0.0
             && fan.increment.is_finite()
+            && (1.0 / fan.increment).is_finite()
             && max_range.is_finite()
             && n <= 1 << 24)
         {
@@ -711,8 +755,8 @@ impl Scene {
         let (ox, oy) = (fan.ox, fan.oy);
         let (dxs, dys) = (&fan.dx[..n], &fan.dy[..n]);
         let view = View::new(fan, n);
-        // The last beam's index.
-        let last = n as f32 - 1.0;
+        // The last beam's index, and beams per radian.
+        let fan_ends = (n as f32 - 1.0, 1.0 / fan.increment);
         let sweep = &self.sweep;
         // Cells wholly in the blind wedge are skipped: each object there would
         // be found blind by its own test below. The margins are those tests'
@@ -782,14 +826,12 @@ impl Scene {
                         1.0001 * sin.min(1.0).asin()
                     } + ANGLE_MARGIN;
                     let a = atan2_approx(ry, rx);
-                    // No beam meets the circle nearer than this (rounding of
-                    // the hit formula included, many times over): beams
-                    // that already hit something nearer cannot change.
-                    let hidden_beyond = d - r_wide - 1e-3;
-                    fan.beams(a - half, a + half, last, |i0, i1| {
-                        if !hidden(out, i0, i1, hidden_beyond) {
-                            test_circle(c, i0, i1, out);
-                        }
+                    // Not skipped when its beams already hit something
+                    // nearer: for a circle's few beams one block of tests
+                    // costs less than checking (a branch that goes either
+                    // way as often).
+                    fan.beams(a - half, a + half, fan_ends, |i0, i1| {
+                        test_circle(c, i0, i1, out);
                     });
                 }
             },
@@ -848,7 +890,7 @@ impl Scene {
                     };
                     // No point of the segment is nearer than `d_min`.
                     let hidden_beyond = d_min - SEGMENT_SLACK - 1e-3;
-                    fan.beams(lo - margin, hi + margin, last, |i0, i1| {
+                    fan.beams(lo - margin, hi + margin, fan_ends, |i0, i1| {
                         if !hidden(out, i0, i1, hidden_beyond) {
                             test_segment(s, i0, i1, out);
                         }
@@ -990,6 +1032,8 @@ mod tests {
             let max = if k % 3 == 0 { 3.0 } else { 10.0 };
             let (fov, n) = if k % 5 == 0 {
                 (6.0, 700) // nearly all round: no convex blind wedge
+            } else if k % 7 == 0 {
+                (0.5, 5) // fewer beams than a block of tests
             } else {
                 (270f32.to_radians(), 1081)
             };
