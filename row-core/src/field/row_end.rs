@@ -29,8 +29,10 @@
 //! a run of their own). Once the ground ahead is open, the rows end at the farther of
 //! the two, and the detector counts them as ended when the ground has stayed
 //! open for `open_travel` metres and the LiDAR has come within `lead` metres
-//! of that end. Late or early by a few scans, the end stays where the rows
-//! were seen to stop, and the turn is planned from there.
+//! of that end, and no scan of the last [`ROW_IN_VIEW_TRAVEL`] metres has
+//! shown a row at all (not even one too new to count yet). Late or early by
+//! a few scans, the end stays where the rows were seen to stop, and the turn
+//! is planned from there.
 
 use crate::beam_table::BeamTable;
 use crate::config_error::{check, non_negative, positive, ConfigError};
@@ -446,6 +448,12 @@ fn row_of(
     (!apart).then_some(to)
 }
 
+/// A row in view in the box, held long enough or not, keeps the rows from
+/// ending for this much odometry travel after it, metres: rows coming back
+/// into view past something hiding them show in one scan and not in the
+/// next.
+pub const ROW_IN_VIEW_TRAVEL: f32 = 0.25;
+
 /// Follows the rows ahead over odometry travel.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RowEndDetector {
@@ -466,6 +474,9 @@ pub struct RowEndDetector {
     streak: [(u32, f32, Option<f32>); 2],
     /// The latest scan's box was hidden.
     hidden: bool,
+    /// Travel at the latest scan that had a row in a band, held long enough
+    /// or not, metres (`None`: none since the reset).
+    row_in_view: Option<f32>,
     /// Where the rows are expected to end, in travel coordinates, metres
     /// (`None`: not known).
     expected: Option<f32>,
@@ -483,6 +494,7 @@ impl RowEndDetector {
             row_offset: [None; 2],
             streak: [(0, 0.0, None); 2],
             hidden: false,
+            row_in_view: None,
             expected: None,
             last: AheadCount::default(),
         }
@@ -551,6 +563,7 @@ impl RowEndDetector {
                 *streak = (0, 0.0, None);
                 continue;
             };
+            self.row_in_view = Some(self.travel);
             // The nearest far edge of the streak: the row goes on at least
             // that far in every scan of it.
             let (n, nearest, nearest_offset) = *streak;
@@ -582,7 +595,10 @@ impl RowEndDetector {
     /// True once the ground ahead has been open for `open_travel` and the
     /// LiDAR is within `lead` of the end of the rows, the latest box seen (a
     /// hidden box may hide the rows going on, just behind what hides it),
-    /// or hidden with the LiDAR already `open_travel` closer than that.
+    /// or hidden with the LiDAR already `open_travel` closer than that; and
+    /// no scan of the last [`ROW_IN_VIEW_TRAVEL`] metres has shown a row,
+    /// not even one seen in fewer than `confirm_scans` scans yet (rows
+    /// coming back into view past something hiding them).
     pub fn ended(&self) -> bool {
         let open = self.open_for.is_some_and(|d| d >= self.config.open_travel);
         let lead = if self.hidden {
@@ -590,7 +606,10 @@ impl RowEndDetector {
         } else {
             self.config.lead
         };
-        open && self.end_ahead().is_some_and(|e| e <= lead)
+        let in_view = self
+            .row_in_view
+            .is_some_and(|t| self.travel - t < ROW_IN_VIEW_TRAVEL);
+        open && !in_view && self.end_ahead().is_some_and(|e| e <= lead)
     }
 
     /// Where each row (left, right) is known to end, ahead of the LiDAR,

@@ -645,6 +645,45 @@ fn a_hidden_box_ends_no_rows_at_their_end() {
 }
 
 #[test]
+fn rows_back_in_view_end_no_lane_even_before_they_count() {
+    let config = RowEndConfig::default();
+    let mut d = RowEndDetector::new(config);
+    let row = seen(&[0, 1, 2, 3, 4, 5], &[0, 1, 2, 3, 4, 5]);
+    for _ in 0..3 {
+        d.on_count(row);
+    }
+    // Rows to 2.5 m ahead, then the bands empty (a leaf hiding the rows
+    // further out) while the LiDAR drives to 0.3 m before that end.
+    let open = seen(&[], &[]);
+    d.on_count(open);
+    d.travelled(2.2);
+    assert!(d.open_for().is_some_and(|o| o >= config.open_travel));
+    // The rows come back into view, not yet held for `confirm_scans`
+    // scans: not the end.
+    let back = seen(&[5, 6, 7, 8, 9, 10], &[6, 7, 8, 9, 10, 11]);
+    assert!(!d.on_count(back));
+    assert!(!d.ended());
+    // Held, they go on.
+    assert!(!d.on_count(back));
+    assert!(!d.on_count(back));
+    assert_eq!(d.open_for(), None);
+    // Seen in one scan and hidden again in the next (whatever hid them
+    // still in the way): no end for a quarter metre after, then the end.
+    let mut d2 = RowEndDetector::new(config);
+    for _ in 0..3 {
+        d2.on_count(row);
+    }
+    d2.on_count(open);
+    d2.travelled(2.2);
+    assert!(!d2.on_count(back));
+    assert!(!d2.on_count(open));
+    d2.travelled(0.2);
+    assert!(!d2.on_count(open));
+    d2.travelled(0.06);
+    assert!(d2.on_count(open));
+}
+
+#[test]
 fn rows_ending_well_before_the_previous_lane_need_more_open_ground() {
     let mut ff = field_follower(FieldConfig::default());
     let open = seen(&[], &[]);
