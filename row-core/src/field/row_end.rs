@@ -29,8 +29,9 @@
 //! a run of their own). Once the ground ahead is open, the rows end at the farther of
 //! the two, and the detector counts them as ended when the ground has stayed
 //! open for `open_travel` metres and the LiDAR has come within `lead` metres
-//! of that end, and no scan of the last [`ROW_IN_VIEW_TRAVEL`] metres has
-//! shown a row at all (not even one too new to count yet). Late or early by
+//! of that end, and (short of that end) no scan of the last
+//! [`ROW_IN_VIEW_TRAVEL`] metres has shown a long row, not even one too new
+//! to count yet. Late or early by
 //! a few scans, the end stays where the rows were seen to stop, and the turn
 //! is planned from there.
 
@@ -411,6 +412,16 @@ pub fn count_ahead_known<const N: usize>(
 /// metres (rows going on after a gap begin well before it).
 pub const CLUTTER_FROM: f32 = 1.0;
 
+/// True if the row `band` holds is long (`2 min_run` bins) or runs on out
+/// of the box: the row itself, not a line of weeds.
+fn is_long(c: &RowEndConfig, band: &BandCount) -> bool {
+    let (Some(to), Some(from)) = (band.row_to, band.row_from) else {
+        return false;
+    };
+    to - from >= c.bin * c.min_run.saturating_mul(2).max(1) as f32 * 0.99
+        || to >= c.near + c.bin * c.bins() as f32 * 0.999
+}
+
 /// The far edge of the row `band` holds, ahead of the LiDAR, metres, with
 /// the LiDAR at `travel`, the row known to end at `known` and the rows
 /// expected to end at `expected` (all in travel coordinates): near the
@@ -429,9 +440,7 @@ fn row_of(
     let (Some(from), Some(expected)) = (band.row_from, expected) else {
         return Some(to);
     };
-    let long = to - from >= c.bin * c.min_run.saturating_mul(2).max(1) as f32 * 0.99
-        || to >= c.near + c.bin * c.bins() as f32 * 0.999;
-    if long {
+    if is_long(c, band) {
         return Some(to);
     }
     // Well past the expected end, only a long row is one.
@@ -448,10 +457,11 @@ fn row_of(
     (!apart).then_some(to)
 }
 
-/// A row in view in the box, held long enough or not, keeps the rows from
-/// ending for this much odometry travel after it, metres: rows coming back
-/// into view past something hiding them show in one scan and not in the
-/// next.
+/// A long row in view in the box (`2 min_run` bins, or running on out of
+/// it), held long enough or not, keeps the rows from ending for this much
+/// odometry travel after it, metres: rows coming back into view past
+/// something hiding them show in one scan and not in the next (a line of
+/// headland weeds is short).
 pub const ROW_IN_VIEW_TRAVEL: f32 = 0.25;
 
 /// Follows the rows ahead over odometry travel.
@@ -474,8 +484,8 @@ pub struct RowEndDetector {
     streak: [(u32, f32, Option<f32>); 2],
     /// The latest scan's box was hidden.
     hidden: bool,
-    /// Travel at the latest scan that had a row in a band, held long enough
-    /// or not, metres (`None`: none since the reset).
+    /// Travel at the latest scan that had a long row in a band, held long
+    /// enough or not, metres (`None`: none since the reset).
     row_in_view: Option<f32>,
     /// Where the rows are expected to end, in travel coordinates, metres
     /// (`None`: not known).
@@ -563,7 +573,9 @@ impl RowEndDetector {
                 *streak = (0, 0.0, None);
                 continue;
             };
-            self.row_in_view = Some(self.travel);
+            if is_long(&self.config, &band) {
+                self.row_in_view = Some(self.travel);
+            }
             // The nearest far edge of the streak: the row goes on at least
             // that far in every scan of it.
             let (n, nearest, nearest_offset) = *streak;
@@ -595,10 +607,11 @@ impl RowEndDetector {
     /// True once the ground ahead has been open for `open_travel` and the
     /// LiDAR is within `lead` of the end of the rows, the latest box seen (a
     /// hidden box may hide the rows going on, just behind what hides it),
-    /// or hidden with the LiDAR already `open_travel` closer than that; and
-    /// no scan of the last [`ROW_IN_VIEW_TRAVEL`] metres has shown a row,
-    /// not even one seen in fewer than `confirm_scans` scans yet (rows
-    /// coming back into view past something hiding them).
+    /// or hidden with the LiDAR already `open_travel` closer than that; and,
+    /// short of that end, no scan of the last [`ROW_IN_VIEW_TRAVEL`] metres
+    /// has shown a long row, not even one seen in fewer than
+    /// `confirm_scans` scans yet (rows coming back into view past something
+    /// hiding them).
     pub fn ended(&self) -> bool {
         let open = self.open_for.is_some_and(|d| d >= self.config.open_travel);
         let lead = if self.hidden {
@@ -609,7 +622,11 @@ impl RowEndDetector {
         let in_view = self
             .row_in_view
             .is_some_and(|t| self.travel - t < ROW_IN_VIEW_TRAVEL);
-        open && !in_view && self.end_ahead().is_some_and(|e| e <= lead)
+        // Only short of the rows' known end: past it the box is in the
+        // headland, whose weeds may line up in any scan.
+        self.end_ahead()
+            .is_some_and(|e| e <= lead && !(in_view && e > 0.0))
+            && open
     }
 
     /// Where each row (left, right) is known to end, ahead of the LiDAR,

@@ -681,6 +681,14 @@ fn rows_back_in_view_end_no_lane_even_before_they_count() {
     assert!(!d2.on_count(open));
     d2.travelled(0.06);
     assert!(d2.on_count(open));
+    // A short line of headland weeds in one scan is no row coming back.
+    let mut d3 = RowEndDetector::new(config);
+    for _ in 0..3 {
+        d3.on_count(row);
+    }
+    d3.on_count(open);
+    d3.travelled(2.2);
+    assert!(d3.on_count(seen(&[8, 9, 10], &[])));
 }
 
 #[test]
