@@ -675,18 +675,25 @@ fn skipping_a_lane_follows_the_pattern() {
     assert_eq!(ff.lanes_done(), 3);
 }
 
-#[test]
-fn a_hidden_box_ends_no_rows_at_their_end() {
-    let config = RowEndConfig::default();
+/// A detector that has held both rows to 2.5 m ahead for three scans, then
+/// seen the bands open while the LiDAR drove 2.2 m on (the rows' end 0.3 m
+/// ahead), and the open count.
+fn detector_short_of_the_end(config: RowEndConfig) -> (RowEndDetector, AheadCount) {
     let mut d = RowEndDetector::new(config);
     let row = seen(&[0, 1, 2, 3, 4, 5], &[0, 1, 2, 3, 4, 5]);
     for _ in 0..3 {
         d.on_count(row);
     }
-    // Rows to 2.5 m ahead; open ground for 2.2 m, the end 0.3 m ahead.
     let open = seen(&[], &[]);
     d.on_count(open);
     d.travelled(2.2);
+    (d, open)
+}
+
+#[test]
+fn a_hidden_box_ends_no_rows_at_their_end() {
+    // Rows to 2.5 m ahead; open ground for 2.2 m, the end 0.3 m ahead.
+    let (mut d, open) = detector_short_of_the_end(RowEndConfig::default());
     let hidden = AheadCount {
         blocked: 60,
         ..open
@@ -707,16 +714,9 @@ fn a_hidden_box_ends_no_rows_at_their_end() {
 #[test]
 fn rows_back_in_view_end_no_lane_even_before_they_count() {
     let config = RowEndConfig::default();
-    let mut d = RowEndDetector::new(config);
-    let row = seen(&[0, 1, 2, 3, 4, 5], &[0, 1, 2, 3, 4, 5]);
-    for _ in 0..3 {
-        d.on_count(row);
-    }
     // Rows to 2.5 m ahead, then the bands empty (a leaf hiding the rows
     // further out) while the LiDAR drives to 0.3 m before that end.
-    let open = seen(&[], &[]);
-    d.on_count(open);
-    d.travelled(2.2);
+    let (mut d, open) = detector_short_of_the_end(config);
     assert!(d.open_for().is_some_and(|o| o >= config.open_travel));
     // The rows come back into view, not yet held for `confirm_scans`
     // scans: not the end.
@@ -729,12 +729,7 @@ fn rows_back_in_view_end_no_lane_even_before_they_count() {
     assert_eq!(d.open_for(), None);
     // Seen in one scan and hidden again in the next (whatever hid them
     // still in the way): no end for a quarter metre after, then the end.
-    let mut d2 = RowEndDetector::new(config);
-    for _ in 0..3 {
-        d2.on_count(row);
-    }
-    d2.on_count(open);
-    d2.travelled(2.2);
+    let (mut d2, _) = detector_short_of_the_end(config);
     assert!(!d2.on_count(back));
     assert!(!d2.on_count(open));
     d2.travelled(0.2);
@@ -742,12 +737,7 @@ fn rows_back_in_view_end_no_lane_even_before_they_count() {
     d2.travelled(0.06);
     assert!(d2.on_count(open));
     // A short line of headland weeds in one scan is no row coming back.
-    let mut d3 = RowEndDetector::new(config);
-    for _ in 0..3 {
-        d3.on_count(row);
-    }
-    d3.on_count(open);
-    d3.travelled(2.2);
+    let (mut d3, _) = detector_short_of_the_end(config);
     assert!(d3.on_count(seen(&[8, 9, 10], &[])));
 }
 

@@ -658,22 +658,20 @@ mod tests {
             },
             event: None,
         };
-        let stats = Stats {
-            scans: 40,
-            last: Some(tick),
+        let line_of = |last: Tick| {
+            let stats = Stats {
+                scans: 40,
+                last: Some(last),
+            };
+            info_line(Instant::from_millis(5_000), &stats, 1.0, Motors::On)
         };
-        let line = info_line(Instant::from_millis(5_000), &stats, 1.0, Motors::On);
+        let line = line_of(tick);
         assert!(line.contains("no row estimate in the headland"), "{line}");
         assert!(line.ends_with("| driving | turning 2L (across)"), "{line}");
-        let in_row = Tick {
+        let line = line_of(Tick {
             state: PilotState::InRow { lane: 3, lanes: 10 },
             ..tick
-        };
-        let stats = Stats {
-            scans: 40,
-            last: Some(in_row),
-        };
-        let line = info_line(Instant::from_millis(5_000), &stats, 1.0, Motors::On);
+        });
         assert!(line.contains("no new scan"), "{line}");
         assert!(line.ends_with("in row 3/10"), "{line}");
     }
