@@ -126,11 +126,16 @@ pub trait Pilot<const N: usize> {
     fn reset(&mut self);
 
     /// Restarts after an operator put the robot down where it should be and
-    /// said so: for a field layer whose headland turn failed, at the start of
-    /// the lane it was turning into; otherwise in the row it was in, as
-    /// [`reset`](Self::reset) (the default).
-    fn resume(&mut self) {
+    /// said so; `turn_lost` says the loop around gave the current headland
+    /// turn up. A field layer whose turn failed or was lost goes on at the
+    /// start of the lane it was turning into; one in a row restarts there,
+    /// as [`reset`](Self::reset) (the default, for any pilot); a turn that
+    /// goes on and the end of the field are left as they are. Returns
+    /// whether the pilot restarted.
+    fn resume(&mut self, turn_lost: bool) -> bool {
+        let _ = turn_lost;
         self.reset();
+        true
     }
 
     /// What the pilot is doing now.
@@ -204,8 +209,8 @@ where
         FieldFollower::reset(self);
     }
 
-    fn resume(&mut self) {
-        FieldFollower::resume(self);
+    fn resume(&mut self, turn_lost: bool) -> bool {
+        FieldFollower::resume(self, turn_lost).is_some()
     }
 
     fn state(&self) -> PilotState {

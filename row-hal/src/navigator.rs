@@ -301,11 +301,16 @@ where
 
     /// As [`reset`](Self::reset), for an operator who put the robot down
     /// where it should be and said so: the pilot [resumes](Pilot::resume)
-    /// (a field layer whose turn failed goes on in the lane it was turning
-    /// into). A stop for a turn that timed out is cleared as by a reset.
-    pub fn resume(&mut self, now: Instant) -> Result<(), NavigatorError> {
-        self.pilot.resume();
-        self.forget(now)
+    /// (a field layer whose turn failed, or timed out here, goes on in the
+    /// lane it was turning into) and the data are forgotten, so the robot
+    /// waits for fresh data. When the pilot has nothing to resume (a turn
+    /// under way, the end of the field) nothing changes and `Ok(false)` is
+    /// returned.
+    pub fn resume(&mut self, now: Instant) -> Result<bool, NavigatorError> {
+        if !self.pilot.resume(self.turn_timed_out) {
+            return Ok(false);
+        }
+        self.forget(now).map(|()| true)
     }
 
     /// Forgets all data and stops until fresh data arrive (after the pilot

@@ -41,9 +41,14 @@ impl Pilot<1081> for Scripted {
         self.resets += 1;
         self.state = PilotState::InRow { lane: 1, lanes: 3 };
     }
-    fn resume(&mut self) {
+    fn resume(&mut self, turn_lost: bool) -> bool {
+        // Only a lost turn is resumed, in the lane it was turning into.
+        if !turn_lost {
+            return false;
+        }
         self.resumes += 1;
         self.state = PilotState::InRow { lane: 2, lanes: 3 };
+        true
     }
     fn state(&self) -> PilotState {
         self.state
@@ -210,12 +215,27 @@ fn an_operator_resumes_a_timed_out_turn_in_the_lane_it_was_turning_into() {
     }
     let tick = feed(&mut nav, ms + 25, Some(empty()));
     assert_eq!(tick.stopped, Some(StopReason::TurnTimeout));
-    nav.resume(Instant::from_millis(ms + 30)).unwrap();
+    // The navigator tells the pilot the turn was lost.
+    assert!(nav.resume(Instant::from_millis(ms + 30)).unwrap());
     assert_eq!((nav.pilot().resumes, nav.pilot().resets), (1, 0));
     // Neutral until fresh data, then on in the lane the turn went to.
     let tick = feed(&mut nav, ms + 50, Some(empty()));
     assert_eq!(tick.stopped, None, "{tick:?}");
     assert_eq!(tick.state, PilotState::InRow { lane: 2, lanes: 3 });
+}
+
+#[test]
+fn a_resume_the_pilot_declines_changes_nothing() {
+    let mut nav = scripted(TURN);
+    for k in 1..=40u64 {
+        assert_eq!(feed(&mut nav, 25 * k, Some(empty())).stopped, None);
+    }
+    // A turn under way: the pilot has nothing to resume, the robot drives on.
+    assert!(!nav.resume(Instant::from_millis(1_010)).unwrap());
+    assert_eq!(nav.pilot().resumes, 0);
+    let tick = feed(&mut nav, 1_025, Some(empty()));
+    assert_eq!(tick.stopped, None, "{tick:?}");
+    assert_eq!(tick.state, TURN);
 }
 
 #[test]

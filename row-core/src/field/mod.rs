@@ -425,25 +425,32 @@ where
         self.reset();
     }
 
-    /// Restarts after an operator put the robot down and said so. During a
-    /// headland turn, or after one failed, the robot is taken to be at the
-    /// start of the lane it was turning into ([`reset_in_lane`] with that
-    /// lane, driving back); the turn is not counted as done. Anywhere else
-    /// it is in the lane it was in ([`reset`]). Returns the lane and the
-    /// direction it resumes in.
+    /// Restarts after an operator put the robot down and said so; `turn_lost`
+    /// says the loop around gave the current headland turn up (its own
+    /// bound on the headland). After a failed or lost turn the robot is taken
+    /// to be at the start of the lane it was turning into ([`reset_in_lane`]
+    /// with that lane, driving back; the turn is not counted as done). In a
+    /// row it is in the lane it was in ([`reset`]). During a turn that goes
+    /// on, and at the end of the field, there is nothing to resume: nothing
+    /// changes. Returns the lane and the direction it resumes in, `None` when
+    /// it did not.
     ///
     /// [`reset_in_lane`]: Self::reset_in_lane
     /// [`reset`]: Self::reset
-    pub fn resume(&mut self) -> (i32, i32) {
-        let turning = self.state.in_headland() || self.state == FieldState::Failed;
-        if turning && self.plan.is_some() {
+    pub fn resume(&mut self, turn_lost: bool) -> Option<(i32, i32)> {
+        let lost = self.state == FieldState::Failed || (turn_lost && self.state.in_headland());
+        if lost && self.plan.is_some() {
             // The target lane is taken when the turn starts; the direction
             // flips only when the lane is entered.
             self.reset_in_lane(self.lane, -self.direction);
-        } else {
+            // Put down at the start of the lane: where its rows begin.
+            self.lane_pos = Some(0.0);
+        } else if self.state == FieldState::InRow {
             self.reset();
+        } else {
+            return None;
         }
-        (self.lane, self.direction)
+        Some((self.lane, self.direction))
     }
 
     /// Counts the current lane as done without driving its end (an operator

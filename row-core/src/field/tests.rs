@@ -625,12 +625,42 @@ fn after_a_failed_turn_the_operator_resumes_in_the_lane_it_was_turning_into() {
     assert_eq!(o.state, FieldState::Failed, "{:?}", o.events);
     assert_eq!(o.turns, 0);
     // Put down at the start of lane 1, facing back along the field.
-    assert_eq!(o.ff.resume(), (1, -1));
+    assert_eq!(o.ff.resume(false), Some((1, -1)));
     assert_eq!(o.ff.state(), FieldState::InRow);
     assert_eq!((o.ff.turns_done(), o.ff.lanes_done()), (0, 1));
+    // At the start of its rows: the lane's length is known again.
+    assert_eq!(o.ff.lane_pos, Some(0.0));
     // In a row, a resume keeps the lane.
-    assert_eq!(o.ff.resume(), (1, -1));
+    assert_eq!(o.ff.resume(false), Some((1, -1)));
     assert_eq!(o.ff.state(), FieldState::InRow);
+}
+
+#[test]
+fn a_resume_changes_nothing_at_the_end_of_the_field_or_during_a_turn() {
+    let plants = rows(&[-1.14, -0.38, 0.38, 1.14], 0.0, 8.0, 0.2, None);
+    let mut o = drive(FieldConfig::default(), &plants, 30.0);
+    assert_eq!(o.state, FieldState::Done);
+    assert_eq!(o.ff.resume(false), None);
+    assert_eq!(o.ff.resume(true), None);
+    assert_eq!(o.ff.state(), FieldState::Done);
+    // A turn under way goes on; only a turn the loop gave up is resumed in
+    // its target lane.
+    let config = FieldConfig {
+        lanes: 2,
+        ..FieldConfig::default()
+    };
+    let mut ff = field_follower(config);
+    let step = TurnStep {
+        lanes: 1,
+        side: TurnSide::Left,
+    };
+    ff.plan = Some(TurnPlan::new(step, &config));
+    ff.lane = 1;
+    ff.state = FieldState::Across;
+    assert_eq!(ff.resume(false), None);
+    assert_eq!(ff.state(), FieldState::Across);
+    assert_eq!(ff.resume(true), Some((1, -1)));
+    assert_eq!(ff.state(), FieldState::InRow);
 }
 
 #[test]

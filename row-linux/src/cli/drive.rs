@@ -88,8 +88,9 @@ pub struct DriveOptions {
     pub live: Option<std::net::SocketAddr>,
     /// Set (by SIGUSR1) when an operator has put the robot down where it
     /// should be and wants it to go on: after a failed headland turn, at the
-    /// start of the lane it was turning into; after any other stop, in the
-    /// row it was in. The loop clears it.
+    /// start of the lane it was turning into; in a row, in the row it was in
+    /// (a turn under way and the end of the field are left as they are). The
+    /// loop clears it.
     pub resume: Option<Arc<AtomicBool>>,
 }
 
@@ -508,13 +509,20 @@ where
         let now = clock.now();
         if resume.is_some_and(|r| r.swap(false, Ordering::Relaxed)) {
             match nav.resume(now) {
-                Ok(()) => note(format_args!(
-                    "operator: resumed ({}), neutral until fresh data",
+                Ok(true) => {
+                    note(format_args!(
+                        "operator: resumed ({}), neutral until fresh data",
+                        nav.pilot().state()
+                    ));
+                    // As after a start: the next fresh data resume driving.
+                    last_stop = Some(row_hal::StopReason::NoScanYet);
+                }
+                Ok(false) => note(format_args!(
+                    "operator: nothing to resume ({})",
                     nav.pilot().state()
                 )),
                 Err(e) => note(format_args!("operator: resume failed: {e:?}")),
             }
-            last_stop = None;
         }
         let tick = nav.poll(now);
         nav.odometry_mut().set_command(tick.command);
