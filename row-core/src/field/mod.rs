@@ -323,6 +323,17 @@ pub const SHORT_LANE_MARGIN: f32 = 2.0;
 /// predecessor's length: the LiDAR then has passed any gap a row may have.
 pub const SHORT_LANE_OPEN: f32 = 2.5;
 
+/// Both rows of `m` valid and fitted in this scan: a row placed from its
+/// neighbour (robust's finder, while it finds the rows) is not one the
+/// entry may line up with or count.
+fn both_fitted(m: &crate::row_finder::RowMeasurement) -> bool {
+    use crate::row_finder::SideVerdict::FromNeighbour;
+    m.valid_left
+        && m.valid_right
+        && m.left.verdict != FromNeighbour
+        && m.right.verdict != FromNeighbour
+}
+
 fn clamp(v: f32, limit: f32) -> f32 {
     if v.is_finite() {
         v.clamp(-limit, limit)
@@ -639,7 +650,7 @@ where
                 let s = self.follower.on_scan(scan)?;
                 step = Some(s);
                 let m = &s.report.measurement;
-                if m.valid_left && m.valid_right {
+                if both_fitted(m) {
                     self.both_valid = self.both_valid.saturating_add(1);
                 } else {
                     self.both_valid = 0;
@@ -689,7 +700,7 @@ where
         let Some(plan) = self.plan else {
             return;
         };
-        if !(m.valid_left && m.valid_right && m.valid_heading) {
+        if !(both_fitted(m) && m.valid_heading) {
             return;
         }
         let width = m.d_left + m.d_right;

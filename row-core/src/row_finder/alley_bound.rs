@@ -51,17 +51,29 @@ impl AlleyBound {
     /// The plot being left seen at `now`: its rows' near faces stand `old`
     /// metres to the left and right of the robot (each `None` when not
     /// seen), the new plot's at `new` (left, right; metres, both positive
-    /// outward). A side not seen keeps the reach it had.
-    pub fn observe(&mut self, old: (Option<f32>, Option<f32>), new: (f32, f32), now: Instant) {
-        let before = self.held;
+    /// outward). A side not seen keeps the reach it had while that is still
+    /// held (seen at most `hold` seconds before); when neither side is
+    /// seen nothing changes, so the hold runs out from the last sighting.
+    pub fn observe(
+        &mut self,
+        old: (Option<f32>, Option<f32>),
+        new: (f32, f32),
+        now: Instant,
+        hold: f32,
+    ) {
+        let (left, right) = (reach(old.0, new.0), reach(old.1, new.1));
+        if left.is_none() && right.is_none() {
+            return;
+        }
+        let live = self
+            .held
+            .filter(|h| now.seconds_since(h.at).is_some_and(|age| age <= hold));
         let keep = |r: Option<f32>, held: fn(&Held) -> f32| {
-            r.or_else(|| before.as_ref().map(held)).unwrap_or(0.0)
+            r.or_else(|| live.as_ref().map(held)).unwrap_or(0.0)
         };
-        let left = keep(reach(old.0, new.0), |h| h.left);
-        let right = keep(reach(old.1, new.1), |h| h.right);
         self.held = Some(Held {
-            left,
-            right,
+            left: keep(left, |h| h.left),
+            right: keep(right, |h| h.right),
             at: now,
         });
     }
@@ -83,14 +95,26 @@ impl AlleyBound {
 
 /// The corridor `obstacles` (if any) in a lane `lane` metres wide, bounded
 /// also by the old plot's rows reaching `reaches` (left, right; metres) in:
-/// each side's deeper bound.
-pub fn bounded(obstacles: Option<Corridor>, lane: f32, reaches: (f32, f32)) -> Corridor {
+/// each side's deeper bound. When that leaves less than `min_width` metres
+/// the old rows are taken for something else (a misread plot, clutter) and
+/// only `obstacles` bound the lane, as the corridor does for clutter.
+pub fn bounded(
+    obstacles: Option<Corridor>,
+    lane: f32,
+    reaches: (f32, f32),
+    min_width: f32,
+) -> Option<Corridor> {
     let (l, r) = obstacles.map_or((0.0, 0.0), |c| (c.left_inset, c.right_inset));
     let (left_inset, right_inset) = (l.max(reaches.0), r.max(reaches.1));
-    Corridor {
-        left_inset,
-        right_inset,
-        width: lane - left_inset - right_inset,
+    let width = lane - left_inset - right_inset;
+    if width.is_finite() && width >= min_width {
+        Some(Corridor {
+            left_inset,
+            right_inset,
+            width,
+        })
+    } else {
+        obstacles
     }
 }
 
@@ -107,6 +131,7 @@ mod tests {
             (Some(0.30), Some(0.40)),
             (0.42, 0.33),
             Instant::from_millis(0),
+            1.0,
         );
         let (l, r) = b.reaches(Instant::from_millis(500), 1.0).unwrap();
         assert!((l - 0.12).abs() < 1e-6, "{l}");
@@ -121,11 +146,17 @@ mod tests {
             (Some(0.37), Some(0.38)),
             (0.38, 0.385),
             Instant::from_millis(0),
+            1.0,
         );
         assert_eq!(b.reaches(Instant::from_millis(0), 1.0), None);
-        b.observe((None, None), (0.5, 0.5), Instant::from_millis(25));
+        b.observe((None, None), (0.5, 0.5), Instant::from_millis(25), 1.0);
         assert_eq!(b.reaches(Instant::from_millis(25), 1.0), None);
-        b.observe((Some(f32::NAN), None), (0.5, 0.5), Instant::from_millis(50));
+        b.observe(
+            (Some(f32::NAN), None),
+            (0.5, 0.5),
+            Instant::from_millis(50),
+            1.0,
+        );
         assert_eq!(b.reaches(Instant::from_millis(50), 1.0), None);
     }
 
@@ -136,8 +167,14 @@ mod tests {
             (Some(0.30), Some(0.30)),
             (0.40, 0.35),
             Instant::from_millis(0),
+            1.0,
         );
-        b.observe((None, Some(0.30)), (0.40, 0.38), Instant::from_millis(25));
+        b.observe(
+            (None, Some(0.30)),
+            (0.40, 0.38),
+            Instant::from_millis(25),
+            1.0,
+        );
         let (l, r) = b.reaches(Instant::from_millis(25), 1.0).unwrap();
         assert!(
             (l - 0.10).abs() < 1e-6 && (r - 0.08).abs() < 1e-6,
@@ -154,12 +191,44 @@ mod tests {
             right_inset: 0.2,
             width: 0.5,
         };
-        let c = bounded(Some(obstacles), 0.75, (0.1, 0.1));
+        let c = bounded(Some(obstacles), 0.75, (0.1, 0.1), 0.4).unwrap();
         assert!((c.left_inset - 0.1).abs() < 1e-6);
         assert!((c.right_inset - 0.2).abs() < 1e-6);
         assert!((c.width - 0.45).abs() < 1e-6);
-        let c = bounded(None, 0.75, (0.0, 0.12));
+        let c = bounded(None, 0.75, (0.0, 0.12), 0.4).unwrap();
         assert_eq!(c.left_inset, 0.0);
         assert!((c.width - 0.63).abs() < 1e-6);
+        // Old rows that would leave less than the narrowest corridor bound
+        // nothing: only the obstacles do.
+        assert_eq!(bounded(None, 0.75, (0.2, 0.2), 0.4), None);
+        assert_eq!(
+            bounded(Some(obstacles), 0.75, (0.2, 0.2), 0.4),
+            Some(obstacles)
+        );
+    }
+
+    #[test]
+    fn a_reach_held_past_its_time_is_not_carried_to_a_later_alley() {
+        let mut b = AlleyBound::new();
+        b.observe(
+            (Some(0.30), Some(0.30)),
+            (0.40, 0.35),
+            Instant::from_millis(0),
+            0.6,
+        );
+        // Neither old row seen: the hold runs out from the last sighting.
+        b.observe((None, None), (0.40, 0.35), Instant::from_millis(500), 0.6);
+        assert_eq!(b.reaches(Instant::from_millis(700), 0.6), None);
+        // Ten seconds on, another alley shows only its right row: the old
+        // left reach is not brought back.
+        b.observe(
+            (None, Some(0.30)),
+            (0.40, 0.38),
+            Instant::from_millis(10_000),
+            0.6,
+        );
+        let (l, r) = b.reaches(Instant::from_millis(10_000), 0.6).unwrap();
+        assert_eq!(l, 0.0);
+        assert!((r - 0.08).abs() < 1e-6, "{r}");
     }
 }

@@ -726,7 +726,8 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
                 old.filter(|_| self.judge(st, offset) == SideVerdict::Valid)
             };
             let old = (seen(old.0, &stats[0], p.x), seen(old.1, &stats[1], p.y));
-            self.alley.observe(old, (left, right), scan.stamp);
+            self.alley
+                .observe(old, (left, right), scan.stamp, c.alley_hold);
         }
         self.alley_reaches = self.alley.reaches(scan.stamp, c.alley_hold);
         let accepted = |st: &[SideStats; 2], p: &Vector4<f32>, f: &Self| {
@@ -864,7 +865,12 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
     fn corridor(&self) -> Option<Corridor> {
         let obstacles = self.clearance.corridor();
         match self.alley_reaches {
-            Some(reaches) => Some(bounded(obstacles, self.clearance.lane(), reaches)),
+            Some(reaches) => bounded(
+                obstacles,
+                self.clearance.lane(),
+                reaches,
+                self.config.clearance.min_width,
+            ),
             None => obstacles,
         }
     }
