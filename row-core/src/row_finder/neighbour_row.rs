@@ -164,30 +164,31 @@ pub(super) fn find_neighbour<const N: usize>(
     })
 }
 
+/// A scan of walls `(y, x_from, x_to)` (robot frame, metres), the nearest
+/// return along each beam: the test scene of this module and the finder's.
+#[cfg(test)]
+pub(super) fn wall_pieces(ws: &[(f32, f32, f32)]) -> Scan<1081> {
+    let g = crate::scan::BeamGeometry::UST10LX;
+    let mut scan: Scan<1081> = Scan::empty(g);
+    for (i, r) in scan.raw_mut().iter_mut().enumerate() {
+        let a = g.angle(i);
+        let (s, c) = (libm::sinf(a), libm::cosf(a));
+        for &(wall, from, to) in ws {
+            if s * wall > 0.0 {
+                let t = wall / s;
+                if t * c > from && t * c < to && !(r.is_finite() && *r < t) {
+                    *r = t;
+                }
+            }
+        }
+    }
+    scan
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::scan::BeamGeometry;
-
-    /// A scan of walls `(y, x_from, x_to)` (robot frame, metres), the nearest
-    /// return along each beam.
-    fn walls(ws: &[(f32, f32, f32)]) -> Scan<1081> {
-        let g = BeamGeometry::UST10LX;
-        let mut scan: Scan<1081> = Scan::empty(g);
-        for (i, r) in scan.raw_mut().iter_mut().enumerate() {
-            let a = g.angle(i);
-            let (s, c) = (libm::sinf(a), libm::cosf(a));
-            for &(wall, from, to) in ws {
-                if s * wall > 0.0 {
-                    let t = wall / s;
-                    if t * c > from && t * c < to && !(r.is_finite() && *r < t) {
-                        *r = t;
-                    }
-                }
-            }
-        }
-        scan
-    }
 
     fn search(offset: f32, outward: f32) -> NeighbourSearch {
         NeighbourSearch {
@@ -210,7 +211,7 @@ mod tests {
         // Right row at -0.3 m (seen from 0.6 m on, so that the row beyond
         // shows through), its neighbour 0.65 m farther; the left row is not
         // in the scan.
-        let scan = walls(&[(-0.3, 0.6, 2.0), (-0.95, 0.15, 2.0)]);
+        let scan = wall_pieces(&[(-0.3, 0.6, 2.0), (-0.95, 0.15, 2.0)]);
         let n = find_neighbour(&scan, &table, &search(-0.3, -1.0)).unwrap();
         assert!((n.spacing - 0.65).abs() < 0.01, "{n:?}");
         assert!(n.points >= 8 && n.length >= 0.4, "{n:?}");
@@ -221,7 +222,7 @@ mod tests {
     #[test]
     fn a_spacing_outside_the_window_is_not_taken() {
         let table = BeamTable::<1081>::new(BeamGeometry::UST10LX);
-        let scan = walls(&[(0.3, 0.6, 2.0), (1.6, 0.15, 2.0)]);
+        let scan = wall_pieces(&[(0.3, 0.6, 2.0), (1.6, 0.15, 2.0)]);
         assert_eq!(find_neighbour(&scan, &table, &search(0.3, 1.0)), None);
     }
 }

@@ -883,6 +883,7 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::row_finder::neighbour_row::wall_pieces;
 
     /// The finder for walls of points, which have no stalk radius.
     fn wall_finder() -> ParallelRowFinder<1081> {
@@ -983,26 +984,6 @@ mod tests {
         assert!((m.d_left - 0.35).abs() < 0.01);
         assert_eq!(m.d_right, 0.39);
         assert!(m.heading.abs() < 0.01);
-    }
-
-    /// A scan of walls `(y, x_from, x_to)` in the robot frame (metres), the
-    /// nearest return along each beam.
-    fn wall_pieces(pieces: &[(f32, f32, f32)]) -> Scan<1081> {
-        let g = BeamGeometry::UST10LX;
-        let mut scan: Scan<1081> = Scan::empty(g);
-        for (i, r) in scan.raw_mut().iter_mut().enumerate() {
-            let a = g.angle(i);
-            let (s, c) = (libm::sinf(a), libm::cosf(a));
-            for &(wall, from, to) in pieces {
-                if s * wall > 0.0 {
-                    let t = wall / s;
-                    if t * c > from && t * c < to && !(r.is_finite() && *r < t) {
-                        *r = t;
-                    }
-                }
-            }
-        }
-        scan
     }
 
     #[test]
