@@ -199,6 +199,7 @@ pub mod ablation {
         ("new-section", 16384),
         ("hidden-row", 32768),
         ("alley-bound", 65536),
+        ("alley-both-rows", 131072),
     ];
 
     /// Numeric parameters that can be overridden, by name.
@@ -296,6 +297,7 @@ pub mod ablation {
         finder.use_curvature_prior &= !has(8192);
         finder.infer_hidden_row &= !has(32768);
         finder.alley_bound &= !has(65536);
+        finder.alley_both_rows &= !has(131072);
         if has(16384) {
             filter.section_scans = 0;
         }

@@ -54,12 +54,15 @@ impl AlleyBound {
     /// outward). A side not seen keeps the reach it had while that is still
     /// held (seen at most `hold` seconds before); when neither side is
     /// seen nothing changes, so the hold runs out from the last sighting.
+    /// With nothing held, a bound begins only if `starts` (the caller's
+    /// judgement that this is an alley across both rows).
     pub fn observe(
         &mut self,
         old: (Option<f32>, Option<f32>),
         new: (f32, f32),
         now: Instant,
         hold: f32,
+        starts: bool,
     ) {
         let (left, right) = (reach(old.0, new.0), reach(old.1, new.1));
         if left.is_none() && right.is_none() {
@@ -68,6 +71,9 @@ impl AlleyBound {
         let live = self
             .held
             .filter(|h| now.seconds_since(h.at).is_some_and(|age| age <= hold));
+        if live.is_none() && !starts {
+            return;
+        }
         let keep = |r: Option<f32>, held: fn(&Held) -> f32| {
             r.or_else(|| live.as_ref().map(held)).unwrap_or(0.0)
         };
@@ -132,6 +138,7 @@ mod tests {
             (0.42, 0.33),
             Instant::from_millis(0),
             1.0,
+            true,
         );
         let (l, r) = b.reaches(Instant::from_millis(500), 1.0).unwrap();
         assert!((l - 0.12).abs() < 1e-6, "{l}");
@@ -147,15 +154,23 @@ mod tests {
             (0.38, 0.385),
             Instant::from_millis(0),
             1.0,
+            true,
         );
         assert_eq!(b.reaches(Instant::from_millis(0), 1.0), None);
-        b.observe((None, None), (0.5, 0.5), Instant::from_millis(25), 1.0);
+        b.observe(
+            (None, None),
+            (0.5, 0.5),
+            Instant::from_millis(25),
+            1.0,
+            true,
+        );
         assert_eq!(b.reaches(Instant::from_millis(25), 1.0), None);
         b.observe(
             (Some(f32::NAN), None),
             (0.5, 0.5),
             Instant::from_millis(50),
             1.0,
+            true,
         );
         assert_eq!(b.reaches(Instant::from_millis(50), 1.0), None);
     }
@@ -168,12 +183,14 @@ mod tests {
             (0.40, 0.35),
             Instant::from_millis(0),
             1.0,
+            true,
         );
         b.observe(
             (None, Some(0.30)),
             (0.40, 0.38),
             Instant::from_millis(25),
             1.0,
+            true,
         );
         let (l, r) = b.reaches(Instant::from_millis(25), 1.0).unwrap();
         assert!(
@@ -215,9 +232,16 @@ mod tests {
             (0.40, 0.35),
             Instant::from_millis(0),
             0.6,
+            true,
         );
         // Neither old row seen: the hold runs out from the last sighting.
-        b.observe((None, None), (0.40, 0.35), Instant::from_millis(500), 0.6);
+        b.observe(
+            (None, None),
+            (0.40, 0.35),
+            Instant::from_millis(500),
+            0.6,
+            true,
+        );
         assert_eq!(b.reaches(Instant::from_millis(700), 0.6), None);
         // Ten seconds on, another alley shows only its right row: the old
         // left reach is not brought back.
@@ -226,9 +250,45 @@ mod tests {
             (0.40, 0.38),
             Instant::from_millis(10_000),
             0.6,
+            true,
         );
         let (l, r) = b.reaches(Instant::from_millis(10_000), 0.6).unwrap();
         assert_eq!(l, 0.0);
         assert!((r - 0.08).abs() < 1e-6, "{r}");
+    }
+
+    #[test]
+    fn one_old_row_alone_starts_no_bound_but_keeps_one_going() {
+        let mut b = AlleyBound::new();
+        // Only the left old row seen ending (a gap in one row): no bound.
+        b.observe(
+            (Some(0.30), None),
+            (0.42, 0.35),
+            Instant::from_millis(0),
+            0.6,
+            false,
+        );
+        assert_eq!(b.reaches(Instant::from_millis(0), 0.6), None);
+        // Both rows seen at an alley: the bound begins; a later scan that
+        // sees one of them goes on with it.
+        b.observe(
+            (Some(0.30), Some(0.30)),
+            (0.42, 0.35),
+            Instant::from_millis(25),
+            0.6,
+            true,
+        );
+        b.observe(
+            (Some(0.31), None),
+            (0.42, 0.35),
+            Instant::from_millis(50),
+            0.6,
+            false,
+        );
+        let (l, r) = b.reaches(Instant::from_millis(50), 0.6).unwrap();
+        assert!(
+            (l - 0.11).abs() < 1e-6 && (r - 0.05).abs() < 1e-6,
+            "{l} {r}"
+        );
     }
 }

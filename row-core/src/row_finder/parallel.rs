@@ -726,8 +726,9 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
                 old.filter(|_| self.judge(st, offset) == SideVerdict::Valid)
             };
             let old = (seen(old.0, &stats[0], p.x), seen(old.1, &stats[1], p.y));
+            let starts = !c.alley_both_rows || (old.0.is_some() && old.1.is_some());
             self.alley
-                .observe(old, (left, right), scan.stamp, c.alley_hold);
+                .observe(old, (left, right), scan.stamp, c.alley_hold, starts);
         }
         self.alley_reaches = self.alley.reaches(scan.stamp, c.alley_hold);
         let accepted = |st: &[SideStats; 2], p: &Vector4<f32>, f: &Self| {

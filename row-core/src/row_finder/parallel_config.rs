@@ -85,6 +85,12 @@ pub struct ParallelFinderConfig {
     /// ahead, seconds (about the time the rear of the body takes to pass its
     /// last stalks).
     pub alley_hold: f32,
+    /// The plot being left starts to bound the lane only where both its
+    /// rows are seen ending before the alley and both rows ahead are found:
+    /// an alley crosses every row, while a gap in the rows of one plot
+    /// (stalks missing or lying flat) often leaves one row going on (off:
+    /// one row seen ending suffices).
+    pub alley_both_rows: bool,
     /// Scans without any alley cut before another new section is believed.
     pub section_quiet: u16,
     /// Search and fit along the estimator's curvature when it gives one
@@ -153,6 +159,7 @@ impl ParallelFinderConfig {
             section_min_gap: 0.4,
             alley_bound: true,
             alley_hold: 0.6,
+            alley_both_rows: true,
             section_quiet: 40,
             use_curvature_prior: true,
             clearance: ClearanceConfig::default(),
