@@ -84,8 +84,10 @@ fn wrap_angle(a: f32) -> f32 {
 
 /// Beams a sweep tests at once. A fixed width lets the compiler turn the
 /// test into vector instructions without a loop whose exit depends on the
-/// object (most objects cover a handful of beams).
-const BLOCK: usize = 8;
+/// object. Four, one SSE vector: in a production scan five circles in six
+/// cover at most four beams (counting the one below their interval), and a
+/// wider block tests beams that no object needs.
+const BLOCK: usize = 4;
 
 /// Lowers `out[i]` to `hit(dx[i], dy[i])` (infinity for a miss) where that
 /// is nearer, for the beams `i0..=i1` and possibly some of their neighbours
@@ -197,7 +199,9 @@ impl Fan<'_> {
         }
     }
 
-    /// The beams `0..=last` whose directions lie in `[lo, hi]`, if any.
+    /// The beams `0..=last` whose directions lie in `[lo, hi]`, and the one
+    /// before them (or the one just below the interval if no beam lies in
+    /// it), whenever the interval reaches the fan.
     #[inline(always)]
     fn range(
         &self,
@@ -214,12 +218,13 @@ impl Fan<'_> {
             // Truncation is floor for non-negative values (no libm call).
             // Both lie in `[0, n - 1]` here (finite: `a <= b` is false for
             // NaN; a sweep has at most 2^24 beams), so the 32-bit
-            // conversion, cheaper than one to `usize`, is exact.
+            // conversion, cheaper than one to `usize`, is exact. From the
+            // floor of `a`, not its ceiling: a small object's interval
+            // often holds no beam, and whether it does is a branch the CPU
+            // guesses wrong half the time, dearer than testing one beam
+            // more (which changes nothing: a beam keeps its nearest hit).
             let (ka, kb) = (a as i32, b as i32);
-            let i0 = if (ka as f32) < a { ka + 1 } else { ka };
-            if i0 <= kb {
-                f(i0 as usize, kb as usize);
-            }
+            f(ka as usize, kb as usize);
         }
     }
 }
@@ -898,10 +903,10 @@ impl Scene {
                 }
             },
         );
+        // A select, not a conditional store: no branch per beam, and the
+        // loop vectorises.
         for o in out.iter_mut() {
-            if *o > max_range {
-                *o = f32::INFINITY;
-            }
+            *o = if *o > max_range { f32::INFINITY } else { *o };
         }
     }
 
@@ -973,6 +978,36 @@ mod tests {
         (angle_min, inc, dx, dy)
     }
 
+    /// An interval between two beams still yields a beam (the one below
+    /// it), so that whether it holds one is never a branch; one holding
+    /// beams yields them and the one below.
+    #[test]
+    fn an_interval_yields_the_beam_below_it_too() {
+        let (dx, dy) = (vec![1.0; 100], vec![0.0; 100]);
+        let fan = Fan {
+            ox: 0.0,
+            oy: 0.0,
+            yaw: 0.0,
+            angle_min: -0.5,
+            increment: 0.01,
+            dx: &dx,
+            dy: &dy,
+        };
+        let ends = (99.0, 100.0);
+        let got = |lo: f32, hi: f32| {
+            let mut got = Vec::new();
+            fan.beams(lo, hi, ends, |i0, i1| got.push((i0, i1)));
+            got
+        };
+        // Between beams 10 (-0.40) and 11 (-0.39).
+        assert_eq!(got(-0.398, -0.392), vec![(10, 10)]);
+        // Beams 11 to 13, and 10.
+        assert_eq!(got(-0.395, -0.365), vec![(10, 13)]);
+        // Before the first beam or beyond the last: none.
+        assert_eq!(got(-0.7, -0.6), vec![]);
+        assert_eq!(got(0.6, 0.7), vec![]);
+    }
+
     #[test]
     fn atan2_approximation_is_within_its_bound() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
@@ -1033,7 +1068,7 @@ mod tests {
             let (fov, n) = if k % 5 == 0 {
                 (6.0, 700) // nearly all round: no convex blind wedge
             } else if k % 7 == 0 {
-                (0.5, 5) // fewer beams than a block of tests
+                (0.5, 3) // fewer beams than a block of tests
             } else {
                 (270f32.to_radians(), 1081)
             };
