@@ -1,6 +1,6 @@
-// Longer than most files here: about 750 lines of code (the grid, its DDA walk
+// Longer than most files here: about 760 lines of code (the grid, its DDA walk
 // and the analytic hits share private invariants and are read together) and
-// 280 of tests next to them.
+// 310 of tests next to them.
 //! Analytic ray casting against circles and segments through a uniform grid.
 //!
 //! Objects are binned into square cells (a compact CSR layout: one offset
@@ -88,6 +88,9 @@ fn wrap_angle(a: f32) -> f32 {
 /// cover at most four beams (counting the one below their interval), and a
 /// wider block tests beams that no object needs.
 const BLOCK: usize = 4;
+
+/// Circles a sweep finds the beams of before testing any of them.
+const SPAN_CHUNK: usize = 64;
 
 /// Lowers `out[i]` to `hit(dx[i], dy[i])` (infinity for a miss) where that
 /// is nearer, for the beams `i0..=i1` and possibly some of their neighbours
@@ -203,29 +206,30 @@ impl Fan<'_> {
     /// before them (or the one just below the interval if no beam lies in
     /// it), whenever the interval reaches the fan.
     #[inline(always)]
-    fn range(
-        &self,
-        lo: f32,
-        hi: f32,
-        (last, per_beam): (f32, f32),
-        f: &mut impl FnMut(usize, usize),
-    ) {
+    fn range(&self, lo: f32, hi: f32, ends: (f32, f32), f: &mut impl FnMut(usize, usize)) {
+        let (i0, i1, any) = self.span(lo, hi, ends);
+        if any {
+            f(i0 as usize, i1 as usize);
+        }
+    }
+
+    /// [`Fan::range`]'s beams `i0..=i1` for `[lo, hi]`, and whether the
+    /// interval reaches the fan (if not, `i0` and `i1` mean nothing), without
+    /// a branch.
+    #[inline(always)]
+    fn span(&self, lo: f32, hi: f32, (last, per_beam): (f32, f32)) -> (u32, u32, bool) {
         // Beam positions, clamped to the fan (NaN-safe: empty). A product,
         // not a quotient: a division per object is slow.
         let a = ((lo - self.angle_min) * per_beam).max(0.0);
         let b = ((hi - self.angle_min) * per_beam).min(last);
-        if a <= b {
-            // Truncation is floor for non-negative values (no libm call).
-            // Both lie in `[0, n - 1]` here (finite: `a <= b` is false for
-            // NaN; a sweep has at most 2^24 beams), so the 32-bit
-            // conversion, cheaper than one to `usize`, is exact. From the
-            // floor of `a`, not its ceiling: a small object's interval
-            // often holds no beam, and whether it does is a branch the CPU
-            // guesses wrong half the time, dearer than testing one beam
-            // more (which changes nothing: a beam keeps its nearest hit).
-            let (ka, kb) = (a as i32, b as i32);
-            f(ka as usize, kb as usize);
-        }
+        // Truncation is floor for non-negative values (no libm call). Both
+        // lie in `[0, n - 1]` when `a <= b` (finite: it is false for NaN; a
+        // sweep has at most 2^24 beams), so the conversions are exact; else
+        // they saturate. From the floor of `a`, not its ceiling: a small
+        // object's interval often holds no beam, and whether it does is a
+        // branch the CPU guesses wrong half the time, dearer than testing
+        // one beam more (which changes nothing: a beam keeps its nearest hit).
+        (a as u32, b as u32, a <= b)
     }
 }
 
@@ -773,7 +777,10 @@ impl Scene {
                 + 1e-5
                 + BIN_SLACK;
         let segment_margin = sweep.segment_reach + SEGMENT_SLACK + 1e-5 + BIN_SLACK;
-        let test_circle = |c: &Circle, i0: usize, i1: usize, out: &mut [f32]| {
+        // Per run of cells, each circle's beams (index in its chunk, first
+        // beam, last beam), filled by the first pass below.
+        let mut spans = [(0u32, 0u32, 0u32); SPAN_CHUNK];
+        let test_circle = move |c: &Circle, i0: usize, i1: usize, out: &mut [f32]| {
             // `Circle::ray_hit`, its per-object terms hoisted, without branches.
             let (px, py) = (ox - c.x, oy - c.y);
             let cc = px * px + py * py - c.r * c.r;
@@ -804,40 +811,67 @@ impl Scene {
             max_range + sweep.circle_reach,
             |j| sweep.blind_columns(&view, ox, oy, circle_margin, j),
             |circles| {
-                for c in circles {
-                    let (px, py) = (c.x - ox, c.y - oy);
-                    let d2 = px * px + py * py;
-                    let reach = max_range + c.r + 1e-3;
-                    if d2 > reach * reach {
-                        continue;
+                // Copies, not the captured references: read once per call,
+                // not after every store to `out`.
+                let (ox, oy, max_range, n) = (ox, oy, max_range, n);
+                // Two passes: each circle's beams first, then the tests. A
+                // circle's chain from its centre through its angle to its
+                // beams' square roots is long; apart, the first pass has no
+                // stores for the next circle to wait on, and more circles
+                // are in flight at once.
+                for chunk in circles.chunks(SPAN_CHUNK) {
+                    let mut m = 0;
+                    for (k, c) in chunk.iter().enumerate() {
+                        let (px, py) = (c.x - ox, c.y - oy);
+                        let d2 = px * px + py * py;
+                        let reach = max_range + c.r + 1e-3;
+                        if d2 > reach * reach {
+                            continue;
+                        }
+                        // Rays within the widened radius may be counted as hits.
+                        let e2 = c.r * c.r + CIRCLE_SLACK * (1.0 + d2);
+                        if d2 <= e2 {
+                            test_circle(c, 0, n - 1, out);
+                            continue;
+                        }
+                        let r_wide = e2.sqrt();
+                        if view.blind(px, py, r_wide) {
+                            continue;
+                        }
+                        let (rx, ry) = view.rel(px, py);
+                        let d = d2.sqrt();
+                        let sin = r_wide / d;
+                        // asin(x) <= 1.0472 x for x <= 0.5.
+                        let half = if sin <= 0.5 {
+                            1.048 * sin
+                        } else {
+                            1.0001 * sin.min(1.0).asin()
+                        } + ANGLE_MARGIN;
+                        let a = atan2_approx(ry, rx);
+                        let (lo, hi) = (a - half, a + half);
+                        if lo < -core::f32::consts::PI || hi > core::f32::consts::PI {
+                            // Reaching behind the sensor (rare): its turns too.
+                            fan.beams(lo, hi, fan_ends, |i0, i1| {
+                                test_circle(c, i0, i1, out);
+                            });
+                            continue;
+                        }
+                        // Kept without a branch: written always, counted
+                        // only if it reaches the fan. (Not skipped when its
+                        // beams already hit something nearer: for a circle's
+                        // few beams one block of tests costs less than
+                        // checking, a branch that goes either way as often.)
+                        let (i0, i1, any) = fan.span(lo, hi, fan_ends);
+                        if let Some(slot) = spans.get_mut(m) {
+                            *slot = (k as u32, i0, i1);
+                        }
+                        m += usize::from(any);
                     }
-                    // Rays within the widened radius may be counted as hits.
-                    let e2 = c.r * c.r + CIRCLE_SLACK * (1.0 + d2);
-                    if d2 <= e2 {
-                        test_circle(c, 0, n - 1, out);
-                        continue;
+                    for &(k, i0, i1) in spans.iter().take(m) {
+                        if let Some(c) = chunk.get(k as usize) {
+                            test_circle(c, i0 as usize, i1 as usize, out);
+                        }
                     }
-                    let r_wide = e2.sqrt();
-                    if view.blind(px, py, r_wide) {
-                        continue;
-                    }
-                    let (rx, ry) = view.rel(px, py);
-                    let d = d2.sqrt();
-                    let sin = r_wide / d;
-                    // asin(x) <= 1.0472 x for x <= 0.5.
-                    let half = if sin <= 0.5 {
-                        1.048 * sin
-                    } else {
-                        1.0001 * sin.min(1.0).asin()
-                    } + ANGLE_MARGIN;
-                    let a = atan2_approx(ry, rx);
-                    // Not skipped when its beams already hit something
-                    // nearer: for a circle's few beams one block of tests
-                    // costs less than checking (a branch that goes either
-                    // way as often).
-                    fan.beams(a - half, a + half, fan_ends, |i0, i1| {
-                        test_circle(c, i0, i1, out);
-                    });
                 }
             },
         );
@@ -1100,6 +1134,41 @@ mod tests {
             }
         }
         assert!(hits > 20_000 && misses > 20_000, "{hits} {misses}");
+    }
+
+    /// More circles in one cell than a sweep finds the beams of at once:
+    /// every chunk of them is tested.
+    #[test]
+    fn sweep_tests_every_chunk_of_a_crowded_cell() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let circles: Vec<Circle> = (0..5 * SPAN_CHUNK + 7)
+            .map(|_| Circle {
+                x: rng.random_range(3.05..3.95),
+                y: rng.random_range(0.05..0.95),
+                r: rng.random_range(0.001..0.004),
+            })
+            .collect();
+        let scene = Scene::new(circles, vec![], 0.2);
+        let (angle_min, increment, dx, dy) = fan_dirs(1081, 270f32.to_radians(), 0.1);
+        let fan = Fan {
+            ox: 0.0,
+            oy: 0.5,
+            yaw: 0.1,
+            angle_min,
+            increment,
+            dx: &dx,
+            dy: &dy,
+        };
+        let mut out = vec![0.0; 1081];
+        scene.cast_fan(&fan, 10.0, &mut out);
+        let mut hits = 0;
+        for i in 0..1081 {
+            let b = brute(&scene, 0.0, 0.5, dx[i], dy[i], 10.0);
+            let got = (out[i] <= 10.0).then_some(out[i]);
+            assert_eq!(got.map(f32::to_bits), b.map(f32::to_bits), "beam {i}");
+            hits += usize::from(b.is_some());
+        }
+        assert!(hits > 30, "{hits}");
     }
 
     #[test]
