@@ -1,6 +1,6 @@
-// Longer than most files here: about 760 lines of code (the grid, its DDA walk
+// Longer than most files here: about 780 lines of code (the grid, its DDA walk
 // and the analytic hits share private invariants and are read together) and
-// 310 of tests next to them.
+// 320 of tests next to them.
 //! Analytic ray casting against circles and segments through a uniform grid.
 //!
 //! Objects are binned into square cells (a compact CSR layout: one offset
@@ -891,6 +891,9 @@ impl Scene {
                 }
             });
         };
+        // Per run of cells, each segment's beams (index in its chunk, first
+        // beam, last beam, the distance nothing of it is nearer than).
+        let mut segment_spans = [(0u32, 0u32, 0u32, 0f32); SPAN_CHUNK];
         sweep.around(
             &sweep.segment_start,
             &sweep.segments,
@@ -899,41 +902,63 @@ impl Scene {
             max_range + sweep.segment_reach,
             |j| sweep.blind_columns(&view, ox, oy, segment_margin, j),
             |segments| {
-                for s in segments {
-                    let d_min = s.distance_sq(ox, oy).sqrt();
-                    if d_min > max_range + 1e-3 {
-                        continue;
-                    }
-                    let (pa, pb) = ((s.ax - ox, s.ay - oy), (s.bx - ox, s.by - oy));
-                    // Both ends in the (convex) blind wedge: all of it is.
-                    if view.blind(pa.0, pa.1, SEGMENT_SLACK)
-                        && view.blind(pb.0, pb.1, SEGMENT_SLACK)
-                    {
-                        continue;
-                    }
-                    let (ax, ay) = view.rel(pa.0, pa.1);
-                    let (bx, by) = view.rel(pb.0, pb.1);
-                    let a = atan2_approx(ay, ax);
-                    let span = wrap_angle(atan2_approx(by, bx) - a);
-                    // Near the segment's line the interval approaches a half
-                    // turn and its side becomes uncertain: every beam.
-                    if d_min < 1e-3 || span.abs() > 2.5 {
-                        test_segment(s, 0, n - 1, out);
-                        continue;
-                    }
-                    let margin = SEGMENT_SLACK / d_min + ANGLE_MARGIN;
-                    let (lo, hi) = if span < 0.0 {
-                        (a + span, a)
-                    } else {
-                        (a, a + span)
-                    };
-                    // No point of the segment is nearer than `d_min`.
-                    let hidden_beyond = d_min - SEGMENT_SLACK - 1e-3;
-                    fan.beams(lo - margin, hi + margin, fan_ends, |i0, i1| {
-                        if !hidden(out, i0, i1, hidden_beyond) {
-                            test_segment(s, i0, i1, out);
+                // Two passes, as for the circles: each segment's beams, then
+                // the tests (skipped where its beams already hit nearer).
+                for chunk in segments.chunks(SPAN_CHUNK) {
+                    let mut m = 0;
+                    for (k, s) in chunk.iter().enumerate() {
+                        let d_min = s.distance_sq(ox, oy).sqrt();
+                        if d_min > max_range + 1e-3 {
+                            continue;
                         }
-                    });
+                        let (pa, pb) = ((s.ax - ox, s.ay - oy), (s.bx - ox, s.by - oy));
+                        // Both ends in the (convex) blind wedge: all of it is.
+                        if view.blind(pa.0, pa.1, SEGMENT_SLACK)
+                            && view.blind(pb.0, pb.1, SEGMENT_SLACK)
+                        {
+                            continue;
+                        }
+                        let (ax, ay) = view.rel(pa.0, pa.1);
+                        let (bx, by) = view.rel(pb.0, pb.1);
+                        let a = atan2_approx(ay, ax);
+                        let span = wrap_angle(atan2_approx(by, bx) - a);
+                        // Near the segment's line the interval approaches a half
+                        // turn and its side becomes uncertain: every beam.
+                        if d_min < 1e-3 || span.abs() > 2.5 {
+                            test_segment(s, 0, n - 1, out);
+                            continue;
+                        }
+                        let margin = SEGMENT_SLACK / d_min + ANGLE_MARGIN;
+                        let (lo, hi) = if span < 0.0 {
+                            (a + span, a)
+                        } else {
+                            (a, a + span)
+                        };
+                        // No point of the segment is nearer than `d_min`.
+                        let hidden_beyond = d_min - SEGMENT_SLACK - 1e-3;
+                        let (lo, hi) = (lo - margin, hi + margin);
+                        if lo < -core::f32::consts::PI || hi > core::f32::consts::PI {
+                            fan.beams(lo, hi, fan_ends, |i0, i1| {
+                                if !hidden(out, i0, i1, hidden_beyond) {
+                                    test_segment(s, i0, i1, out);
+                                }
+                            });
+                            continue;
+                        }
+                        let (i0, i1, any) = fan.span(lo, hi, fan_ends);
+                        if let Some(slot) = segment_spans.get_mut(m) {
+                            *slot = (k as u32, i0, i1, hidden_beyond);
+                        }
+                        m += usize::from(any);
+                    }
+                    for &(k, i0, i1, hidden_beyond) in segment_spans.iter().take(m) {
+                        let (i0, i1) = (i0 as usize, i1 as usize);
+                        if let Some(s) = chunk.get(k as usize) {
+                            if !hidden(out, i0, i1, hidden_beyond) {
+                                test_segment(s, i0, i1, out);
+                            }
+                        }
+                    }
                 }
             },
         );
@@ -1136,8 +1161,8 @@ mod tests {
         assert!(hits > 20_000 && misses > 20_000, "{hits} {misses}");
     }
 
-    /// More circles in one cell than a sweep finds the beams of at once:
-    /// every chunk of them is tested.
+    /// More circles (and segments) in one cell than a sweep finds the beams
+    /// of at once: every chunk of them is tested.
     #[test]
     fn sweep_tests_every_chunk_of_a_crowded_cell() {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
@@ -1148,7 +1173,19 @@ mod tests {
                 r: rng.random_range(0.001..0.004),
             })
             .collect();
-        let scene = Scene::new(circles, vec![], 0.2);
+        let segments: Vec<Segment> = (0..3 * SPAN_CHUNK + 5)
+            .map(|_| {
+                let (x, y): (f32, f32) = (rng.random_range(5.2..5.8), rng.random_range(0.2..0.8));
+                let a: f32 = rng.random_range(0.0..6.3);
+                Segment {
+                    ax: x,
+                    ay: y,
+                    bx: x + 0.1 * a.cos(),
+                    by: y + 0.1 * a.sin(),
+                }
+            })
+            .collect();
+        let scene = Scene::new(circles, segments, 0.2);
         let (angle_min, increment, dx, dy) = fan_dirs(1081, 270f32.to_radians(), 0.1);
         let fan = Fan {
             ox: 0.0,
