@@ -202,9 +202,10 @@ impl Fan<'_> {
         }
     }
 
-    /// The beams `0..=last` whose directions lie in `[lo, hi]`, and the one
-    /// before them (or the one just below the interval if no beam lies in
-    /// it), whenever the interval reaches the fan.
+    /// The beams `0..=last` whose directions lie in `[lo, hi]`, and the beam
+    /// at the floor of the interval's start (the one just below it unless the
+    /// start falls on a beam), whenever the interval reaches the fan: a
+    /// superset, which is all a nearest-hit test needs.
     #[inline(always)]
     fn range(&self, lo: f32, hi: f32, ends: (f32, f32), f: &mut impl FnMut(usize, usize)) {
         let (i0, i1, any) = self.span(lo, hi, ends);
@@ -218,13 +219,14 @@ impl Fan<'_> {
     /// a branch.
     #[inline(always)]
     fn span(&self, lo: f32, hi: f32, (last, per_beam): (f32, f32)) -> (u32, u32, bool) {
-        // Beam positions, clamped to the fan (NaN-safe: empty). A product,
+        // Beam positions, clamped to the fan (a NaN bound is dropped by
+        // `max`/`min`, so it gives the whole fan: slow, in bounds). A product,
         // not a quotient: a division per object is slow.
         let a = ((lo - self.angle_min) * per_beam).max(0.0);
         let b = ((hi - self.angle_min) * per_beam).min(last);
         // Truncation is floor for non-negative values (no libm call). Both
-        // lie in `[0, n - 1]` when `a <= b` (finite: it is false for NaN; a
-        // sweep has at most 2^24 beams), so the conversions are exact; else
+        // lie in `[0, n - 1]` when `a <= b` (a sweep has at most 2^24 beams),
+        // so the conversions are exact; else
         // they saturate. From the floor of `a`, not its ceiling: a small
         // object's interval often holds no beam, and whether it does is a
         // branch the CPU guesses wrong half the time, dearer than testing
@@ -751,7 +753,11 @@ impl Scene {
             && fan.increment.is_finite()
             && (1.0 / fan.increment).is_finite()
             && max_range.is_finite()
-            && n <= 1 << 24)
+            && n <= 1 << 24
+            // The object intervals are mapped with one turn either way, so
+            // every beam must lie within half a turn of `yaw`.
+            && fan.angle_min >= -core::f32::consts::PI
+            && fan.angle_min + fan.increment * (n - 1) as f32 <= core::f32::consts::PI)
         {
             // Not a fan the intervals can be mapped onto: beam by beam.
             for (i, o) in out.iter_mut().enumerate() {
@@ -1128,6 +1134,8 @@ mod tests {
                 (6.0, 700) // nearly all round: no convex blind wedge
             } else if k % 7 == 0 {
                 (0.5, 3) // fewer beams than a block of tests
+            } else if k % 11 == 0 {
+                (0.5, 5) // one block and a clamped overlapping tail
             } else {
                 (270f32.to_radians(), 1081)
             };

@@ -1051,6 +1051,32 @@ mod tests {
     }
 
     #[test]
+    fn an_old_row_ending_on_one_side_only_bounds_nothing() {
+        // As above, but the plot being left shows only its left row (a gap
+        // in one row, not an alley across both): no bound begins.
+        let scan = wall_pieces(&[(0.30, 0.12, 0.6), (0.42, 1.1, 2.1), (-0.33, 1.1, 2.1)]);
+        let prior = RowState {
+            d_left: 0.30,
+            d_right: 0.40,
+            heading: 0.0,
+        };
+        let mut f = wall_finder();
+        f.find_with_prior(&scan, &prior);
+        assert_eq!(f.corridor(), None);
+        // Without the both-rows rule the one old row bounds its side.
+        let mut f = ParallelRowFinder::<1081>::new(ParallelFinderConfig {
+            stalk_radius: 0.0,
+            alley_both_rows: false,
+            ..Default::default()
+        })
+        .unwrap();
+        f.find_with_prior(&scan, &prior);
+        let c = f.corridor().unwrap();
+        assert!(c.left_inset > 0.08 && c.left_inset < 0.14, "{c:?}");
+        assert_eq!(c.right_inset, 0.0, "{c:?}");
+    }
+
+    #[test]
     fn an_empty_scan_is_invalid_and_finite() {
         let mut f = wall_finder();
         let scan: Scan<1081> = Scan::empty(BeamGeometry::UST10LX);
