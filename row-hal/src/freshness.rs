@@ -142,17 +142,33 @@ impl ScanFreshness {
 }
 
 /// FNV-1a style over the ranges' bit patterns, a whole 32-bit word per step
-/// (a quarter of the work of a byte-wise hash, on every scan): equal arrays,
+/// (a quarter of the work of a byte-wise hash, on every scan), in
+/// [`HASH_LANES`] independent chains, one per residue of the beam index, so
+/// that the multiplications do not wait on each other (one chain over 1081
+/// beams was a long serial run of multiplies, on every scan): equal arrays,
 /// equal hashes; a 64-bit collision between two different noisy scans is not
 /// a concern.
 fn ranges_hash(ranges: &[f32]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for r in ranges {
-        h ^= u64::from(r.to_bits());
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    const PRIME: u64 = 0x0000_0100_0000_01b3;
+    let mut lanes = [0xcbf2_9ce4_8422_2325u64; HASH_LANES];
+    let mut chunks = ranges.chunks_exact(HASH_LANES);
+    for chunk in &mut chunks {
+        for (h, r) in lanes.iter_mut().zip(chunk) {
+            *h = (*h ^ u64::from(r.to_bits())).wrapping_mul(PRIME);
+        }
     }
-    h
+    for (h, r) in lanes.iter_mut().zip(chunks.remainder()) {
+        *h = (*h ^ u64::from(r.to_bits())).wrapping_mul(PRIME);
+    }
+    // The lanes in turn, as FNV over their words: a permutation of the
+    // ranges between lanes still changes the hash.
+    lanes.iter().fold(0xcbf2_9ce4_8422_2325u64, |acc, &h| {
+        (acc ^ h).wrapping_mul(PRIME)
+    })
 }
+
+/// Independent hash chains in [`ranges_hash`].
+const HASH_LANES: usize = 4;
 
 #[cfg(test)]
 mod tests {
@@ -163,6 +179,33 @@ mod tests {
         let mut s = Scan::new([1.0 + salt; 16], Instant::ZERO, Default::default());
         s.sensor_stamp = stamp_ms.map(SensorStamp::scip);
         s
+    }
+
+    #[test]
+    fn the_hash_sees_every_beam_and_their_order() {
+        // 11 beams: two whole rounds of the lanes and a remainder of three.
+        let base: [f32; 11] = core::array::from_fn(|i| 1.0 + i as f32 * 0.01);
+        let h = ranges_hash(&base);
+        assert_eq!(h, ranges_hash(&base), "equal ranges, equal hashes");
+        for i in 0..base.len() {
+            let mut changed = base;
+            changed[i] = f32::from_bits(changed[i].to_bits() ^ 1);
+            assert_ne!(h, ranges_hash(&changed), "beam {i} changed by one ulp");
+            let mut dropped = base;
+            dropped[i] = f32::NAN;
+            assert_ne!(h, ranges_hash(&dropped), "beam {i} dropped");
+        }
+        let mut swapped = base;
+        swapped.swap(0, 1);
+        assert_ne!(
+            h,
+            ranges_hash(&swapped),
+            "beams 0 and 1 swapped (two lanes)"
+        );
+        let mut swapped = base;
+        swapped.swap(0, 4);
+        assert_ne!(h, ranges_hash(&swapped), "beams 0 and 4 swapped (one lane)");
+        assert_ne!(ranges_hash(&base[..10]), h, "one beam fewer");
     }
 
     #[test]
