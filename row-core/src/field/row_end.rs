@@ -17,7 +17,9 @@
 //! neither band holds a row. A scan whose box is hidden (most beams toward
 //! it stopped short of `near` by a weed or a leaf right in front of the
 //! LiDAR) tells nothing either way, and the travel until the next scan does
-//! not count as open. A gap a couple of metres long leaves the
+//! not count as open; only a long run in one of its bands (`2 min_run` bins
+//! in line) is seen beside what hides the sector ahead, and keeps the ground
+//! from being open. A gap a couple of metres long leaves the
 //! rows continuing further ahead inside the box, so it is not open; the end
 //! of the field is.
 //!
@@ -415,11 +417,18 @@ pub const CLUTTER_FROM: f32 = 1.0;
 /// True if the row `band` holds is long (`2 min_run` bins) or runs on out
 /// of the box: the row itself, not a line of weeds.
 fn is_long(c: &RowEndConfig, band: &BandCount) -> bool {
+    let Some(to) = band.row_to else {
+        return false;
+    };
+    is_long_run(c, band) || to >= c.near + c.bin * c.bins() as f32 * 0.999
+}
+
+/// True if the row `band` holds is at least `2 min_run` bins long.
+fn is_long_run(c: &RowEndConfig, band: &BandCount) -> bool {
     let (Some(to), Some(from)) = (band.row_to, band.row_from) else {
         return false;
     };
     to - from >= c.bin * c.min_run.saturating_mul(2).max(1) as f32 * 0.99
-        || to >= c.near + c.bin * c.bins() as f32 * 0.999
 }
 
 /// The far edge of the row `band` holds, ahead of the LiDAR, metres, with
@@ -546,8 +555,11 @@ impl RowEndDetector {
         self.last = count;
         self.hidden = !count.is_seen(&self.config);
         if self.hidden {
-            // Hidden behind something right in front: nothing learnt either
-            // way, and the travel until the next scan does not count as open.
+            // Hidden behind something right in front: the sector straight
+            // ahead tells nothing, and the travel until the next scan does
+            // not count as open. A long run in a band is seen past it, off
+            // to the side: the rows go on there.
+            self.rows_seen_past_what_hides(&count);
             return self.ended();
         }
         let mut row_seen = false;
@@ -602,6 +614,31 @@ impl RowEndDetector {
             self.open_for = Some(0.0);
         }
         self.ended()
+    }
+
+    /// In a scan whose box is hidden, a band holding a long run (`2
+    /// min_run` bins in line, seen in this one scan) shows the rows going
+    /// on beside what hides the sector ahead: the ground ahead is not open,
+    /// and that row is known to go on to the run's far edge.
+    fn rows_seen_past_what_hides(&mut self, count: &AheadCount) {
+        let bands = [count.left, count.right];
+        let slots = self.row_to.iter_mut().zip(&mut self.row_offset);
+        let mut seen = false;
+        for ((slot, offset), band) in slots.zip(bands) {
+            let Some(to) = band.row_to.filter(|_| is_long_run(&self.config, &band)) else {
+                continue;
+            };
+            let to = self.travel + to;
+            if slot.map_or(true, |s| to > s) {
+                *slot = Some(to);
+                *offset = band.row_offset;
+            }
+            seen = true;
+        }
+        if seen {
+            self.open_for = None;
+            self.row_in_view = Some(self.travel);
+        }
     }
 
     /// True once the ground ahead has been open for `open_travel` and the

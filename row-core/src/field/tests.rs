@@ -772,6 +772,40 @@ fn rows_back_in_view_end_no_lane_even_before_they_count() {
 }
 
 #[test]
+fn a_long_row_beside_what_hides_the_box_keeps_the_lane_going() {
+    let config = RowEndConfig::default();
+    // Rows to 2.5 m ahead, then the bands empty for 2.2 m (the heading
+    // swung, the rows' plants out of line): the end 0.3 m ahead.
+    let (mut d, open) = detector_short_of_the_end(config);
+    // A leaf right in front hides the sector ahead, but the right band
+    // shows its row in line from 2.0 m to 3.75 m ahead.
+    let hidden_row = AheadCount {
+        blocked: 60,
+        ..seen(&[], &[4, 5, 6, 7, 8, 9, 10])
+    };
+    assert!(!hidden_row.is_seen(&config));
+    assert!(!d.on_count(hidden_row));
+    assert_eq!(d.open_for(), None);
+    // Seen open in the next scan: not the end, the rows went on.
+    assert!(!d.on_count(open));
+    assert!((d.end_ahead().unwrap() - 3.75).abs() < 1e-5);
+    // Open for a metre more, but that row's end still ahead: not yet; once
+    // the LiDAR is within half a metre of it, the end.
+    d.travelled(1.0);
+    assert!(!d.on_count(open));
+    d.travelled(2.3);
+    assert!(d.on_count(open));
+    // A short line of weeds beside a hidden box is no row going on.
+    let (mut d2, open2) = detector_short_of_the_end(config);
+    let hidden_weeds = AheadCount {
+        blocked: 60,
+        ..seen(&[8, 9, 10], &[])
+    };
+    assert!(!d2.on_count(hidden_weeds));
+    assert!(d2.on_count(open2));
+}
+
+#[test]
 fn rows_ending_well_before_the_previous_lane_need_more_open_ground() {
     let mut ff = field_follower(FieldConfig::default());
     let open = seen(&[], &[]);
