@@ -1018,60 +1018,64 @@ mod tests {
         assert!(m.valid_left && !m.valid_right, "{m:?}");
     }
 
-    #[test]
-    fn past_an_alley_the_old_plots_row_inside_the_new_lane_bounds_the_corridor() {
-        // The plot being left: rows 0.30 m left and 0.40 m right, ending
-        // 0.6 m ahead; the next plot from 1.1 m: rows 0.42 m left, 0.33 m
-        // right. Its left row stands 0.12 m outside the old one.
-        let scan = wall_pieces(&[
-            (0.30, 0.12, 0.6),
-            (-0.40, 0.12, 0.6),
-            (0.42, 1.1, 2.1),
-            (-0.33, 1.1, 2.1),
-        ]);
+    /// The corridor after one scan of `pieces` (walls: offset, start, end,
+    /// metres), the finder expecting the plot being left: rows 0.30 m left
+    /// and 0.40 m right.
+    fn corridor_past_an_alley(
+        pieces: &[(f32, f32, f32)],
+        config: ParallelFinderConfig,
+    ) -> Option<Corridor> {
         let prior = RowState {
             d_left: 0.30,
             d_right: 0.40,
             heading: 0.0,
         };
-        let mut f = wall_finder();
-        f.find_with_prior(&scan, &prior);
-        let c = f.corridor().unwrap();
+        let mut f = ParallelRowFinder::<1081>::new(ParallelFinderConfig {
+            stalk_radius: 0.0,
+            ..config
+        })
+        .unwrap();
+        f.find_with_prior(&wall_pieces(pieces), &prior);
+        f.corridor()
+    }
+
+    #[test]
+    fn past_an_alley_the_old_plots_row_inside_the_new_lane_bounds_the_corridor() {
+        // The plot being left ends 0.6 m ahead; the next plot from 1.1 m:
+        // rows 0.42 m left, 0.33 m right. Its left row stands 0.12 m outside
+        // the old one.
+        let alley = [
+            (0.30, 0.12, 0.6),
+            (-0.40, 0.12, 0.6),
+            (0.42, 1.1, 2.1),
+            (-0.33, 1.1, 2.1),
+        ];
+        let c = corridor_past_an_alley(&alley, ParallelFinderConfig::default()).unwrap();
         assert!(c.left_inset > 0.08 && c.left_inset < 0.14, "{c:?}");
         assert_eq!(c.right_inset, 0.0, "{c:?}");
         // Without the rule only the plot ahead bounds the lane.
-        let mut f = ParallelRowFinder::<1081>::new(ParallelFinderConfig {
-            stalk_radius: 0.0,
+        let off = ParallelFinderConfig {
             alley_bound: false,
             ..Default::default()
-        })
-        .unwrap();
-        f.find_with_prior(&scan, &prior);
-        assert_eq!(f.corridor(), None);
+        };
+        assert_eq!(corridor_past_an_alley(&alley, off), None);
     }
 
     #[test]
     fn an_old_row_ending_on_one_side_only_bounds_nothing() {
         // As above, but the plot being left shows only its left row (a gap
         // in one row, not an alley across both): no bound begins.
-        let scan = wall_pieces(&[(0.30, 0.12, 0.6), (0.42, 1.1, 2.1), (-0.33, 1.1, 2.1)]);
-        let prior = RowState {
-            d_left: 0.30,
-            d_right: 0.40,
-            heading: 0.0,
-        };
-        let mut f = wall_finder();
-        f.find_with_prior(&scan, &prior);
-        assert_eq!(f.corridor(), None);
+        let gap = [(0.30, 0.12, 0.6), (0.42, 1.1, 2.1), (-0.33, 1.1, 2.1)];
+        assert_eq!(
+            corridor_past_an_alley(&gap, ParallelFinderConfig::default()),
+            None
+        );
         // Without the both-rows rule the one old row bounds its side.
-        let mut f = ParallelRowFinder::<1081>::new(ParallelFinderConfig {
-            stalk_radius: 0.0,
+        let off = ParallelFinderConfig {
             alley_both_rows: false,
             ..Default::default()
-        })
-        .unwrap();
-        f.find_with_prior(&scan, &prior);
-        let c = f.corridor().unwrap();
+        };
+        let c = corridor_past_an_alley(&gap, off).unwrap();
         assert!(c.left_inset > 0.08 && c.left_inset < 0.14, "{c:?}");
         assert_eq!(c.right_inset, 0.0, "{c:?}");
     }
