@@ -168,9 +168,14 @@ fn duty(root: &Path, channel: u32) -> Option<u64> {
         .ok()
 }
 
+/// True if `pred` holds for the duty cycles at some read within `limit`.
+/// At least a few reads are made however long this thread is kept off the
+/// CPU: on a loaded machine one read may meet a duty file being rewritten.
 fn wait_for(root: &Path, limit: Duration, pred: impl Fn(u64, u64) -> bool) -> bool {
     let start = Instant::now();
-    while start.elapsed() < limit {
+    let mut reads = 0;
+    while reads < 5 || start.elapsed() < limit {
+        reads += 1;
         if let (Some(l), Some(r)) = (duty(root, 0), duty(root, 1)) {
             if pred(l, r) {
                 return true;
@@ -221,7 +226,7 @@ fn drive_keeps_driving_with_stdout_closed_and_ends_at_neutral() {
     // Many info lines (every 50 ms) have met the closed pipe by now.
     std::thread::sleep(Duration::from_millis(500));
     let alive = child.try_wait().unwrap().is_none();
-    let still_driving = wait_for(&root, Duration::from_millis(200), |l, r| {
+    let still_driving = wait_for(&root, Duration::from_secs(1), |l, r| {
         l != NEUTRAL_NS && r != NEUTRAL_NS
     });
     let pid = child.id().to_string();
