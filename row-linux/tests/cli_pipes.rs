@@ -10,7 +10,8 @@ use row_linux::devices::sysfs_pwm::create_fake_pwm_chip;
 use row_linux::scip::{emulator, EmulatorConfig};
 use row_linux::sim_scans::{Carrier, FieldScanSource};
 
-const NEUTRAL_NS: u64 = 1_500_000;
+mod drive_support;
+use drive_support::{duty, wait_for, NEUTRAL_NS};
 
 fn bin() -> &'static str {
     env!("CARGO_BIN_EXE_row-follow")
@@ -160,32 +161,6 @@ fn estimate_and_replay_stop_quietly_on_a_closed_stdout() {
     assert!(matches!(status.code(), Some(0 | 1)), "{status:?}");
 }
 
-fn duty(root: &Path, channel: u32) -> Option<u64> {
-    std::fs::read_to_string(root.join(format!("pwmchip0/pwm{channel}/duty_cycle")))
-        .ok()?
-        .trim()
-        .parse()
-        .ok()
-}
-
-/// True if `pred` holds for the duty cycles at some read within `limit`.
-/// At least a few reads are made however long this thread is kept off the
-/// CPU: on a loaded machine one read may meet a duty file being rewritten.
-fn wait_for(root: &Path, limit: Duration, pred: impl Fn(u64, u64) -> bool) -> bool {
-    let start = Instant::now();
-    let mut reads = 0;
-    while reads < 5 || start.elapsed() < limit {
-        reads += 1;
-        if let (Some(l), Some(r)) = (duty(root, 0), duty(root, 1)) {
-            if pred(l, r) {
-                return true;
-            }
-        }
-        std::thread::sleep(Duration::from_millis(2));
-    }
-    false
-}
-
 #[test]
 fn drive_keeps_driving_with_stdout_closed_and_ends_at_neutral() {
     let dir = tempfile::tempdir().unwrap();
@@ -222,13 +197,15 @@ fn drive_keeps_driving_with_stdout_closed_and_ends_at_neutral() {
     drop(child.stdout.take());
     let driving = wait_for(&root, Duration::from_secs(10), |l, r| {
         l != NEUTRAL_NS && r != NEUTRAL_NS
-    });
+    })
+    .is_some();
     // Many info lines (every 50 ms) have met the closed pipe by now.
     std::thread::sleep(Duration::from_millis(500));
     let alive = child.try_wait().unwrap().is_none();
     let still_driving = wait_for(&root, Duration::from_secs(1), |l, r| {
         l != NEUTRAL_NS && r != NEUTRAL_NS
-    });
+    })
+    .is_some();
     let pid = child.id().to_string();
     let _ = Command::new("kill").args(["-TERM", &pid]).status();
     let out = wait_bounded(child, Duration::from_secs(5));

@@ -62,10 +62,14 @@ pub fn both(root: &Path) -> Option<(u64, u64)> {
 }
 
 /// Polls every millisecond until `pred` holds for both outputs; returns the
-/// time it took, or `None` after `limit`.
+/// time it took, or `None` after `limit`. At least five polls are made
+/// however long this thread is kept off the CPU (a loaded machine), so a
+/// short window is never judged on no reading at all.
 pub fn wait_for(root: &Path, limit: Duration, pred: impl Fn(u64, u64) -> bool) -> Option<Duration> {
     let start = Instant::now();
-    while start.elapsed() < limit {
+    let mut polls = 0;
+    while polls < 5 || start.elapsed() < limit {
+        polls += 1;
         if let Some((l, r)) = both(root) {
             if pred(l, r) {
                 return Some(start.elapsed());
