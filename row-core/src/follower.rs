@@ -151,6 +151,9 @@ pub struct Report {
     /// Set if the estimator refused this scan's update (its estimate is then the
     /// prediction alone).
     pub estimator_error: Option<EstimatorError>,
+    /// The corridor the guidance steered for (insets from the rows, metres),
+    /// if obstacles narrowed the lane.
+    pub corridor: Option<Corridor>,
 }
 
 /// The result of one scan.
@@ -337,7 +340,8 @@ where
         let estimate = self.estimator.estimate();
         // Obstacles inside the lane narrow it: the guidance then steers for
         // the middle of the free stretch instead of the middle of the rows.
-        let guided = match self.finder.corridor() {
+        let corridor = self.finder.corridor();
+        let guided = match corridor {
             Some(corridor) => narrowed(estimate.state, corridor),
             None => estimate.state,
         };
@@ -371,6 +375,7 @@ where
                 estimate,
                 reference_heading,
                 estimator_error,
+                corridor,
             },
         })
     }

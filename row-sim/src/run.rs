@@ -154,6 +154,10 @@ pub struct TracePoint {
     pub yaw_rate_command: f32,
     /// Heading the guidance asked for, radians.
     pub reference_heading: f32,
+    /// The corridor's insets from the left and right rows, metres (NaN when
+    /// the guidance steered on the rows). Not written to the trace's JSON.
+    #[serde(skip)]
+    pub corridor_insets: (f32, f32),
 }
 
 /// The result of one run (field names of the results JSON in docs/cli.md;
@@ -649,6 +653,10 @@ fn closed_loop<L: Lidar<UST10LX_BEAMS>>(
                     valid_right: m.valid_right,
                     yaw_rate_command: step.command.yaw_rate,
                     reference_heading: step.report.reference_heading,
+                    corridor_insets: step
+                        .report
+                        .corridor
+                        .map_or((f32::NAN, f32::NAN), |c| (c.left_inset, c.right_inset)),
                 });
             }
         }
