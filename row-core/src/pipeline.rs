@@ -200,6 +200,7 @@ pub mod ablation {
         ("hidden-row", 32768),
         ("alley-bound", 65536),
         ("alley-both-rows", 131072),
+        ("solid-side", 262144),
     ];
 
     /// Numeric parameters that can be overridden, by name.
@@ -234,12 +235,14 @@ pub mod ablation {
         "max_curvature",
         "refine_heading_deg",
         "alley_hold",
+        "clearance_solid_span",
+        "clearance_solid_ratio",
     ];
 
     const UNSET: u32 = 0x7fc0_0001;
     #[allow(clippy::declare_interior_mutable_const)]
     const CELL: AtomicU32 = AtomicU32::new(UNSET);
-    static VALUES: [AtomicU32; 30] = [CELL; 30];
+    static VALUES: [AtomicU32; 32] = [CELL; 32];
 
     /// Overrides parameter `name` (one of [`PARAMETERS`]) with `value`;
     /// false for an unknown name.
@@ -298,6 +301,9 @@ pub mod ablation {
         finder.infer_hidden_row &= !has(32768);
         finder.alley_bound &= !has(65536);
         finder.alley_both_rows &= !has(131072);
+        if has(262144) {
+            finder.clearance.solid_span = 0.0;
+        }
         if has(16384) {
             filter.section_scans = 0;
         }
@@ -341,6 +347,8 @@ pub mod ablation {
             finder.refine_heading = v.to_radians();
         }
         set(29, &mut finder.alley_hold);
+        set(30, &mut finder.clearance.solid_span);
+        set(31, &mut finder.clearance.solid_ratio);
         if let Some(v) = get(15) {
             finder.iterations = v as u8;
         }

@@ -42,6 +42,17 @@ pub struct ClearanceConfig {
     /// to bound the corridor, metres (a weed or a leaning stalk is a few
     /// returns close together).
     pub min_extent: f32,
+    /// When both sides together leave less than `min_width`, a side whose
+    /// longest object spans at least this far along the rows (metres) and
+    /// more than `solid_ratio` times the other side's longest still bounds
+    /// the corridor, and the other side is ignored: a fallen stalk lies
+    /// along the row for half a metre or more, while a leaf (at most
+    /// 0.45 m long, at any angle) or a lodged stalk opposite is short and
+    /// bends away from the body. 0: both are ignored, as clutter.
+    pub solid_span: f32,
+    /// How many times the other side's longest object the kept side's must
+    /// span (see `solid_span`), a ratio.
+    pub solid_ratio: f32,
 }
 
 impl Default for ClearanceConfig {
@@ -53,6 +64,8 @@ impl Default for ClearanceConfig {
             hold: 0.8,
             min_width: 0.40,
             min_extent: 0.1,
+            solid_span: 0.4,
+            solid_ratio: 1.5,
         }
     }
 }
@@ -67,6 +80,14 @@ impl ClearanceConfig {
         check(
             self.min_extent.is_finite() && self.min_extent >= 0.0,
             "clearance.min_extent",
+        )?;
+        check(
+            self.solid_span.is_finite() && self.solid_span >= 0.0,
+            "clearance.solid_span",
+        )?;
+        check(
+            self.solid_ratio.is_finite() && self.solid_ratio >= 0.0,
+            "clearance.solid_ratio",
         )?;
         Ok(())
     }
@@ -83,6 +104,10 @@ pub struct Corridor {
     /// Free width between them, metres.
     pub width: f32,
 }
+
+/// Largest gap between neighbouring intruding returns of one object, metres
+/// (the finder links the returns of one object the same way).
+const OBJECT_LINK: f32 = 0.06;
 
 /// Depths into the lane at which a side's spread along the rows is
 /// tracked: bin `k` holds the returns reaching at least `margin + k ·
@@ -101,6 +126,11 @@ struct SideBound {
     x_min: [f32; REACH_BINS],
     x_max: [f32; REACH_BINS],
     held: Option<Held>,
+    /// The object being followed along the beams: its first and last
+    /// intruding returns (x, y), metres.
+    run: Option<((f32, f32), (f32, f32))>,
+    /// Longest span along the rows of this scan's objects, metres.
+    span: f32,
 }
 
 /// A bound kept in memory.
@@ -110,6 +140,9 @@ struct Held {
     reach: f32,
     /// When it was seen.
     at: Instant,
+    /// Longest span along the rows of one object of its side while it was
+    /// seen, metres.
+    span: f32,
 }
 
 impl SideBound {
@@ -117,7 +150,30 @@ impl SideBound {
         x_min: [f32::INFINITY; REACH_BINS],
         x_max: [f32::NEG_INFINITY; REACH_BINS],
         held: None,
+        run: None,
+        span: 0.0,
     };
+
+    /// Follows an intruding return at `(x, y)`: it continues the object if
+    /// within `link` of its last return, else starts another.
+    #[inline]
+    fn follow(&mut self, x: f32, y: f32, link: f32) {
+        self.run = match self.run {
+            Some((first, (lx, ly))) if (x - lx) * (x - lx) + (y - ly) * (y - ly) <= link * link => {
+                Some((first, (x, y)))
+            }
+            run => {
+                self.close_run(run);
+                Some(((x, y), (x, y)))
+            }
+        };
+    }
+
+    fn close_run(&mut self, run: Option<((f32, f32), (f32, f32))>) {
+        if let Some(((x0, _), (x1, _))) = run {
+            self.span = self.span.max(libm::fabsf(x1 - x0));
+        }
+    }
 
     /// A return `x` metres ahead reaching `depth` metres past the margin:
     /// kept in the bin of its own depth (each bin's spread is made
@@ -152,9 +208,12 @@ impl SideBound {
     /// or a leaning stalk's few returns); the held bound, after `hold`
     /// seconds of memory.
     fn finish(&mut self, now: Instant, hold: f32, min_extent: f32, margin: f32) -> Option<Held> {
+        self.close_run(self.run);
+        let span = self.span;
         let seen = self.deepest_spread(min_extent).map(|k| Held {
             reach: margin + k as f32 * REACH_STEP,
             at: now,
+            span,
         });
         *self = SideBound {
             held: self.held,
@@ -167,7 +226,11 @@ impl SideBound {
         self.held = match (held, seen) {
             // The same obstacle seen again: held from now on.
             (Some(h), Some(s)) if h.reach >= s.reach && h.reach - s.reach <= RESIGHT => {
-                Some(Held { at: now, ..h })
+                Some(Held {
+                    at: now,
+                    span: h.span.max(s.span),
+                    ..h
+                })
             }
             (Some(h), Some(s)) if h.reach >= s.reach => Some(h),
             (_, Some(s)) => Some(s),
@@ -224,6 +287,7 @@ impl ClearanceTracker {
         if inward > m {
             if let Some(s) = self.sides.get_mut(side) {
                 s.offer(x, inward - m);
+                s.follow(x, y, OBJECT_LINK);
             }
         }
     }
@@ -246,6 +310,21 @@ impl ClearanceTracker {
         };
         self.corridor = match (left, right) {
             (None, None) => None,
+            (Some(l), Some(r)) => {
+                let both = corridor(left, right);
+                let solid = |a: Held, b: Held| {
+                    c.solid_span > 0.0 && a.span >= c.solid_span && a.span > c.solid_ratio * b.span
+                };
+                if both.width >= c.min_width {
+                    Some(both)
+                } else if solid(l, r) {
+                    Some(corridor(left, None))
+                } else if solid(r, l) {
+                    Some(corridor(None, right))
+                } else {
+                    Some(both)
+                }
+            }
             _ => Some(corridor(left, right)),
         };
     }
@@ -386,6 +465,52 @@ mod tests {
             t.offer(x, -0.1);
         }
         t.finish(Instant::from_millis(50));
+        assert_eq!(t.corridor(), None);
+    }
+
+    /// Offers the returns of a straight object from `(x0, y0)` to `(x1, y1)`
+    /// (robot frame, metres), one every 2 cm.
+    fn offer_line(t: &mut ClearanceTracker, (x0, y0): (f32, f32), (x1, y1): (f32, f32)) {
+        let n = (libm::hypotf(x1 - x0, y1 - y0) / 0.02) as usize;
+        for i in 0..=n {
+            let f = i as f32 / n.max(1) as f32;
+            t.offer(x0 + f * (x1 - x0), y0 + f * (y1 - y0));
+        }
+    }
+
+    #[test]
+    fn a_long_obstacle_still_bounds_a_corridor_that_short_ones_opposite_make_too_narrow() {
+        let mut t = tracker();
+        t.begin(0.38, 0.38);
+        // A fallen stalk from the left row, 0.8 m along it, reaching 0.24 m
+        // in; a leaf in the right half, 0.15 m along the rows, 0.26 m in:
+        // together they leave 0.32 m.
+        offer_line(&mut t, (0.2, 0.38), (1.0, 0.14));
+        offer_line(&mut t, (0.5, -0.12), (0.65, -0.12));
+        t.finish(Instant::from_millis(0));
+        let c = t.corridor().unwrap();
+        assert!(c.left_inset > 0.15 && c.left_inset < 0.25, "{c:?}");
+        assert_eq!(c.right_inset, 0.0);
+        // Switched off, the narrow corridor is dropped as clutter.
+        let mut off = ClearanceTracker::new(ClearanceConfig {
+            solid_span: 0.0,
+            ..Default::default()
+        })
+        .unwrap();
+        off.begin(0.38, 0.38);
+        offer_line(&mut off, (0.2, 0.38), (1.0, 0.14));
+        offer_line(&mut off, (0.5, -0.12), (0.65, -0.12));
+        off.finish(Instant::from_millis(0));
+        assert_eq!(off.corridor(), None);
+    }
+
+    #[test]
+    fn two_long_obstacles_that_leave_too_little_are_both_ignored() {
+        let mut t = tracker();
+        t.begin(0.38, 0.38);
+        offer_line(&mut t, (0.2, 0.38), (1.0, 0.14));
+        offer_line(&mut t, (0.3, -0.12), (0.8, -0.12));
+        t.finish(Instant::from_millis(0));
         assert_eq!(t.corridor(), None);
     }
 
