@@ -1,5 +1,5 @@
-//! What the body touched at each collision of a run: `touch_probe SCENARIO
-//! PIPELINE SEED...` (with `--features ablation` for `OFF=` / `SET=`). For
+//! What the body touched at each collision of a run: `touch_probe
+//! SCENARIO[@HZ] PIPELINE SEED...` (with `--features ablation` for `OFF=` / `SET=`). For
 //! each collision, the fallen stalks and stalk bases the footprint (grown by
 //! 1 cm) touches: for a fallen stalk, its side, how far it reaches into the
 //! lane and its length; for a base, its side and whether it is lodged.
@@ -12,7 +12,15 @@ mod ablation_env;
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();
-    let spec = row_sim::scenario(&a[1]).unwrap();
+    // SCENARIO may carry @HZ, as in robust_eval.
+    let (name, rate) = match a[1].split_once('@') {
+        Some((n, r)) => (n, r.parse::<f32>().ok()),
+        None => (a[1].as_str(), None),
+    };
+    let mut spec = row_sim::scenario(name).unwrap();
+    if let Some(r) = rate {
+        spec.lidar.rate = r;
+    }
     let p = PipelineName::parse(&a[2]).unwrap();
     #[cfg(feature = "ablation")]
     ablation_env::apply();
