@@ -43,6 +43,7 @@ headland = 4.0
 turn_speed = 0.3
 max_turn_radius = 0.5
 phase_timeout = 20.0
+max_back_up = 1.5
 [field.row_end]
 far = 4.0
 open_travel = 0.7
@@ -72,6 +73,7 @@ open_travel = 0.7
     assert_eq!(f.turn_speed, 0.3);
     assert_eq!(f.max_turn_radius, 0.5);
     assert_eq!(f.phase_timeout, 20.0);
+    assert_eq!(f.max_back_up, 1.5);
     assert_eq!(f.row_end.far, 4.0);
     assert_eq!(f.row_end.open_travel, 0.7);
     // The lane width is the finder's; the rest keeps the defaults.
@@ -112,6 +114,7 @@ fn bad_field_keys_are_named() {
         ("lanes = 3\nturn_speed = -1.0", "field.turn_speed"),
         ("lanes = 3\nheadland = 0.0", "field.headland"),
         ("lanes = 3\nphase_timeout = 0.0", "field.phase_timeout"),
+        ("lanes = 3\nmax_back_up = -1.0", "field.max_back_up"),
         ("lanes = 3\n[field.row_end]\nfar = 0.5", "field.row_end.far"),
     ] {
         let e = field(table).unwrap_err();

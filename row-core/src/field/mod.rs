@@ -8,7 +8,7 @@
 //!
 //! ```text
 //! in row ─► out ─► first turn ─► across ─► second turn ─► enter ─► in row
-//!    │                                                        (follower reset)
+//!    │       └─► back up ─┘ (row end found late)              (follower reset)
 //!    └─► done (end of rows, nothing left to drive)
 //! ```
 //!
@@ -88,6 +88,12 @@ pub struct FieldConfig {
     /// Longest time a headland phase may take before the layer gives up and
     /// stops, seconds.
     pub phase_timeout: f32,
+    /// Farthest the robot backs up, metres, when the row end is found with
+    /// it already past the first arc's start: it reverses at `turn_speed`
+    /// along the lane's line to that start and turns as planned. Found later
+    /// than this (or with 0: a robot that must not reverse), the turn starts
+    /// where the robot is, tightened to fit the headland.
+    pub max_back_up: f32,
 }
 
 impl Default for FieldConfig {
@@ -109,6 +115,7 @@ impl Default for FieldConfig {
             entry_scans: 3,
             entry_depth: 0.8,
             phase_timeout: 30.0,
+            max_back_up: 2.0,
         }
     }
 }
@@ -142,7 +149,8 @@ impl FieldConfig {
         check(non_negative(self.clearance), "clearance")?;
         check(non_negative(self.min_row_travel), "min_row_travel")?;
         check(non_negative(self.entry_depth), "entry_depth")?;
-        check(positive(self.phase_timeout), "phase_timeout")
+        check(positive(self.phase_timeout), "phase_timeout")?;
+        check(non_negative(self.max_back_up), "max_back_up")
     }
 }
 
@@ -154,6 +162,10 @@ pub enum FieldState {
     /// Past the row end, driving out into the headland (in the last lane:
     /// on to the end of its rows).
     Out,
+    /// The row end was found late, the robot already past where the first
+    /// arc starts: backing up along the lane's line (over ground it has just
+    /// driven and seen clear) to that start.
+    Back,
     /// The first quarter turn.
     FirstTurn,
     /// Driving across the headland toward the target lane.
@@ -174,6 +186,7 @@ impl FieldState {
         match self {
             FieldState::InRow => "in_row",
             FieldState::Out => "out",
+            FieldState::Back => "back_up",
             FieldState::FirstTurn => "first_turn",
             FieldState::Across => "across",
             FieldState::SecondTurn => "second_turn",
@@ -189,6 +202,7 @@ impl FieldState {
         matches!(
             self,
             FieldState::Out
+                | FieldState::Back
                 | FieldState::FirstTurn
                 | FieldState::Across
                 | FieldState::SecondTurn
@@ -305,6 +319,14 @@ pub const END_MARGIN: f32 = 0.2;
 /// wheels slip, and the rows' end is known to a bin.
 pub const HEADLAND_SLACK: f32 = 0.25;
 
+/// A turn found late backs up only when it would start at least this much
+/// nearer the rows, metres.
+const BACK_UP_MIN: f32 = 0.05;
+
+/// Room kept around the ground the body sweeps in an arc when looking
+/// there for plants, metres.
+const ARC_SWEEP_MARGIN: f32 = 0.05;
+
 /// Share of the difference between the pose and a measurement of the target
 /// lane's rows taken per scan while entering.
 const LINE_UP_GAIN: f32 = 0.25;
@@ -322,6 +344,22 @@ pub const SHORT_LANE_MARGIN: f32 = 2.0;
 /// Open ground, metres of odometry, that ends a lane early for its
 /// predecessor's length: the LiDAR then has passed any gap a row may have.
 pub const SHORT_LANE_OPEN: f32 = 2.5;
+
+/// Body-centre x where a turn found late begins after backing up, metres
+/// in the turn frame: `turn_x` (the plan's start), or later when the rows
+/// may go on past the frame's origin. With the LiDAR at `lidar_x` and the
+/// box ahead open for the last `open_for` metres of travel (`None`: not
+/// open), the rows end at the latest `near` metres past where the LiDAR was
+/// when it opened: no row was in the box then.
+fn back_up_start(turn_x: f32, lidar_x: f32, open_for: Option<f32>, near: f32) -> f32 {
+    let rows_to = open_for
+        .filter(|d| d.is_finite())
+        .map(|d| lidar_x - d + near);
+    match rows_to {
+        Some(to) if to.is_finite() => turn_x.max(to + turn_x),
+        _ => turn_x,
+    }
+}
 
 /// Both rows of `m` valid and fitted in this scan: a row placed from its
 /// neighbour (robust's finder, while it finds the rows) is not one the
@@ -668,6 +706,10 @@ where
                     self.steer(scan.stamp);
                 }
             }
+            FieldState::Out | FieldState::Back => {
+                self.avoid_plants_in_the_arcs(scan);
+                self.steer(scan.stamp);
+            }
             _ => self.steer(scan.stamp),
         }
         if let Some(p) = self.pending.take() {
@@ -726,6 +768,59 @@ where
         self.pose.yaw = wrap(self.pose.yaw + LINE_UP_GAIN * dyaw);
     }
 
+    /// Before the first arc: a return in the ground the arcs would sweep but
+    /// point turns would not (a stray plant in the headland, a metre or so
+    /// past the row ends) makes the turn two point turns, which keep the
+    /// body within half its diagonal of the turn points and on the line
+    /// between them.
+    fn avoid_plants_in_the_arcs(&mut self, scan: &Scan<N>) {
+        let Some(plan) = self.plan.as_mut() else {
+            return;
+        };
+        if !(plan.radius > 0.0) {
+            return;
+        }
+        let r = plan.radius;
+        let half_width = 0.5 * self.config.robot_width;
+        let half_length = 0.5 * self.config.robot_length;
+        let outer = libm::hypotf(r + half_width, half_length) + ARC_SWEEP_MARGIN;
+        let inner = (r - half_width - ARC_SWEEP_MARGIN).max(0.0);
+        // Point turns sweep this far along the rows, and the line between
+        // their turn points.
+        let point_reach = plan.turn_x + self.config.half_diagonal() + ARC_SWEEP_MARGIN;
+        let across = plan.turn_x + r + half_width + ARC_SWEEP_MARGIN;
+        let centres = [plan.sign * r, plan.target_y - plan.sign * r];
+        let yaw = self.pose.yaw;
+        let (sy, cy) = (libm::sinf(yaw), libm::cosf(yaw));
+        let a = self.config.lidar_ahead;
+        let (lx, ly) = (self.pose.x + a * cy, self.pose.y + a * sy);
+        let beams = scan
+            .raw()
+            .iter()
+            .zip(self.table.cos())
+            .zip(self.table.sin());
+        for ((range, c), s) in beams {
+            if !scan.is_believable(*range) {
+                continue;
+            }
+            let px = lx + range * (c * cy - s * sy);
+            let py = ly + range * (s * cy + c * sy);
+            if !(px > point_reach) {
+                continue;
+            }
+            let in_arc = centres.iter().any(|&cy| {
+                let d = libm::hypotf(px - plan.turn_x, py - cy);
+                d >= inner && d <= outer
+            });
+            let [c1, c2] = centres;
+            let between = (py - c1) * (py - c2) <= 0.0 && px <= across;
+            if in_arc || between {
+                plan.radius = 0.0;
+                return;
+            }
+        }
+    }
+
     /// Where the rows of this lane end, from the line where they began,
     /// metres (`None`: not known).
     fn end_pos(&self) -> Option<f32> {
@@ -773,20 +868,52 @@ where
             y: lidar_y - a * libm::sinf(h),
             yaw: h,
         };
-        // Found late, already past the first arc's start: the turn starts
-        // here, tighter if the headland leaves no room for the arc.
-        self.plan =
-            turn.map(|t| TurnPlan::new(t, &self.config).from_late(self.pose.x, &self.config));
+        // Found late, already past the first arc's start: back up to it
+        // (the ground just driven is clear), or, too far past it, the turn
+        // starts here, tighter if the headland leaves no room for the arc.
+        let planned = turn.map(|t| TurnPlan::new(t, &self.config));
+        let start = planned.map(|p| self.back_up_to(&p, lidar_x));
+        let past = start.map_or(0.0, |s| self.pose.x - s);
+        let back = past > BACK_UP_MIN && past <= self.config.max_back_up;
+        self.plan = planned.map(|p| {
+            p.from_late(
+                if back {
+                    start.unwrap_or(p.turn_x)
+                } else {
+                    self.pose.x
+                },
+                &self.config,
+            )
+        });
         if let Some(t) = turn {
             self.lane += self.direction * t.signed_lanes();
         }
-        self.enter_phase(FieldState::Out, now);
+        let phase = if back {
+            FieldState::Back
+        } else {
+            FieldState::Out
+        };
+        self.enter_phase(phase, now);
         self.steer(now);
         if turn.is_some() {
             FieldEvent::RowEnd
         } else {
             FieldEvent::LastRowEnd
         }
+    }
+
+    /// Body-centre x of the turn frame where a turn found late may begin
+    /// after backing up, for `plan` and the LiDAR at `lidar_x`: the plan's
+    /// start, or later if the rows may go on past the frame's origin. No row
+    /// was in the box ahead when it last opened, so the rows end at the
+    /// latest at its near edge then; the rear keeps its room from there.
+    fn back_up_to(&self, plan: &TurnPlan, lidar_x: f32) -> f32 {
+        back_up_start(
+            plan.turn_x,
+            lidar_x,
+            self.detector.open_for(),
+            self.config.row_end.near,
+        )
     }
 
     fn enter_phase(&mut self, state: FieldState, now: Instant) {
@@ -843,7 +970,9 @@ where
         let across = plan.sign * self.pose.y;
         let target = plan.sign * plan.target_y;
         let w = self.config.lane_width;
-        self.pose.x + half_diag > edge || across > target + w || across < -w
+        // Backing up drives toward the rows, back inside the headland.
+        let past_edge = self.state != FieldState::Back && self.pose.x + half_diag > edge;
+        past_edge || across > target + w || across < -w
     }
 
     /// Track the line through `(px, py)` with direction `theta` at `speed`.
@@ -856,6 +985,22 @@ where
         let w = 2.5 * wrap(aim - he);
         DriveCommand {
             speed,
+            yaw_rate: clamp(w, self.config.max_yaw_rate),
+        }
+    }
+
+    /// Reverse at `speed` along the line through `(px, py)` with direction
+    /// `theta`, the robot facing `theta`.
+    fn track_back(&self, px: f32, py: f32, theta: f32, speed: f32) -> DriveCommand {
+        let (s, c) = (libm::sinf(theta), libm::cosf(theta));
+        let e = -(self.pose.x - px) * s + (self.pose.y - py) * c;
+        let he = wrap(self.pose.yaw - theta);
+        // Backwards, a heading to the left of the line moves the robot to
+        // its right: aim the other way than driving forward.
+        let aim = clamp(1.5 * e, 0.8);
+        let w = 2.5 * wrap(aim - he);
+        DriveCommand {
+            speed: -speed,
             yaw_rate: clamp(w, self.config.max_yaw_rate),
         }
     }
@@ -918,6 +1063,13 @@ where
                         continue;
                     }
                     self.command = self.track(0.0, 0.0, 0.0, v);
+                }
+                FieldState::Back => {
+                    if self.pose.x <= plan.turn_x {
+                        self.enter_phase(FieldState::FirstTurn, now);
+                        continue;
+                    }
+                    self.command = self.track_back(0.0, 0.0, 0.0, v);
                 }
                 FieldState::FirstTurn => {
                     if turned >= FRAC_PI_2 - 0.02 {

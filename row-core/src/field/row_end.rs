@@ -28,10 +28,12 @@
 //! of planted bins following it closely, in line) is where that row is known
 //! to go on to; the scans after carry it on over planted bins that follow
 //! its known end closely and in line (the last plants of a row, too few for
-//! a run of their own). Once the ground ahead is open, the rows end at the farther of
-//! the two, and the detector counts them as ended when the ground has stayed
-//! open for `open_travel` metres and the LiDAR has come within `lead` metres
-//! of that end, and (short of that end) no scan of the last
+//! a run of their own). Once the ground ahead is open, the rows end at the
+//! farther of the two (unless, with no expected end, only short runs and
+//! single plants carried it more than a metre past the other and past its
+//! own long runs: headland clutter), and the detector counts them as ended when the ground has
+//! stayed open for `open_travel` metres and the LiDAR has come within
+//! `lead` metres of that end, and (short of that end) no scan of the last
 //! [`ROW_IN_VIEW_TRAVEL`] metres has shown a long row, not even one too new
 //! to count yet. Late or early by
 //! a few scans, the end stays where the rows were seen to stop, and the turn
@@ -487,6 +489,11 @@ pub struct RowEndDetector {
     /// Sideways position of each row's last plant there, metres from its
     /// band's row line (`None`: not known).
     row_offset: [Option<f32>; 2],
+    /// How far each row (left, right) was seen to go on by long runs of it
+    /// (`2 min_run` bins in line), in travel
+    /// coordinates, metres: beyond, only short runs and single plants
+    /// carried it.
+    long_to: [Option<f32>; 2],
     /// Per band: scans running (that saw the box) holding a row, and the
     /// nearest far edge of the row among them, in travel coordinates, metres,
     /// with the sideways offset of the row there.
@@ -511,6 +518,7 @@ impl RowEndDetector {
             open_for: None,
             row_to: [None; 2],
             row_offset: [None; 2],
+            long_to: [None; 2],
             streak: [(0, 0.0, None); 2],
             hidden: false,
             row_in_view: None,
@@ -566,7 +574,8 @@ impl RowEndDetector {
         let bands = [count.left, count.right];
         let need = self.config.confirm_scans.max(1);
         let slots = self.row_to.iter_mut().zip(&mut self.row_offset);
-        for (((slot, offset), streak), band) in slots.zip(&mut self.streak).zip(bands) {
+        let slots = slots.zip(&mut self.long_to);
+        for ((((slot, offset), long_to), streak), band) in slots.zip(&mut self.streak).zip(bands) {
             if let (Some(known), Some(to)) = (slot.as_mut(), band.carried_to) {
                 // The known row goes on, plant by plant: its last plants
                 // are too few for a run but follow it closely (not well
@@ -588,6 +597,9 @@ impl RowEndDetector {
             if is_long(&self.config, &band) {
                 self.row_in_view = Some(self.travel);
             }
+            // A long run is the row itself, not weeds (a short one at the
+            // box's far edge may be either).
+            let long = is_long_run(&self.config, &band).then_some(to);
             // The nearest far edge of the streak: the row goes on at least
             // that far in every scan of it.
             let (n, nearest, nearest_offset) = *streak;
@@ -604,6 +616,9 @@ impl RowEndDetector {
                 if slot.map_or(true, |s| to >= s) {
                     *slot = Some(to);
                     *offset = streak.2;
+                }
+                if let Some(l) = long.filter(|&l| long_to.map_or(true, |k| l > k)) {
+                    *long_to = Some(l);
                 }
                 row_seen = true;
             }
@@ -624,7 +639,7 @@ impl RowEndDetector {
         let bands = [count.left, count.right];
         let slots = self.row_to.iter_mut().zip(&mut self.row_offset);
         let mut seen = false;
-        for ((slot, offset), band) in slots.zip(bands) {
+        for (((slot, offset), long_to), band) in slots.zip(&mut self.long_to).zip(bands) {
             let Some(to) = band.row_to.filter(|_| is_long_run(&self.config, &band)) else {
                 continue;
             };
@@ -632,6 +647,9 @@ impl RowEndDetector {
             if slot.map_or(true, |s| to > s) {
                 *slot = Some(to);
                 *offset = band.row_offset;
+            }
+            if long_to.map_or(true, |l| to > l) {
+                *long_to = Some(to);
             }
             seen = true;
         }
@@ -702,6 +720,19 @@ impl RowEndDetector {
                     && self.expected.is_some_and(|e| a.max(b) > e + CLUTTER_FROM) =>
             {
                 a.min(b)
+            }
+            // Nor, with no expected end (a field's first lane), does one go
+            // on over a metre past the other where only short runs and
+            // single plants carried it (weed blades and stray plants beside
+            // a row's end in the headland): the rows end where the other
+            // did, or where long runs of it were seen.
+            [Some(a), Some(b)] if libm::fabsf(a - b) > CLUTTER_FROM && self.expected.is_none() => {
+                let (far, near) = if a > b { (0, b) } else { (1, a) };
+                let long = self.long_to.get(far).copied().flatten();
+                match long {
+                    Some(l) if l + CLUTTER_FROM < a.max(b) => near.max(l),
+                    _ => a.max(b),
+                }
             }
             [Some(a), Some(b)] => a.max(b),
             [Some(a), None] | [None, Some(a)] => a,

@@ -412,6 +412,10 @@ struct Outcome {
     state: FieldState,
     lane: i32,
     turns: u16,
+    /// Body-centre x where the first arc began (`None`: never).
+    first_turn_x: Option<f32>,
+    /// Slowest speed commanded, m/s (negative: backwards).
+    slowest: f32,
     ff: FieldFollower<N>,
 }
 
@@ -434,6 +438,8 @@ fn drive_steering(
     let mut events = Vec::new();
     let mut max_x = f32::MIN;
     let mut min_clearance = f32::MAX;
+    let mut first_turn_x = None;
+    let mut slowest = f32::MAX;
     let steps = (seconds / 0.005) as u64;
     for k in 1..=steps {
         let t = Instant::from_micros(k * 5_000);
@@ -467,6 +473,10 @@ fn drive_steering(
             min_clearance = min_clearance.min(ou.hypot(ov) - STALK);
         }
         assert!(cmd.speed.is_finite() && cmd.yaw_rate.is_finite());
+        slowest = slowest.min(cmd.speed);
+        if first_turn_x.is_none() && ff.state() == FieldState::FirstTurn {
+            first_turn_x = Some(x);
+        }
         if k % 5 == 0 && matches!(ff.state(), FieldState::Done | FieldState::Failed) {
             break;
         }
@@ -479,6 +489,8 @@ fn drive_steering(
         state: ff.state(),
         lane: ff.lane(),
         turns: ff.turns_done(),
+        first_turn_x,
+        slowest,
         ff,
     }
 }
@@ -597,17 +609,19 @@ proptest! {
     #[test]
     fn headland_steering_is_bounded(
         x in -5.0f32..5.0, y in -5.0f32..5.0, yaw in -4.0f32..4.0,
-        lanes in 1u8..5, left in any::<bool>(), phase in 0usize..5,
+        lanes in 1u8..5, left in any::<bool>(), phase in 0usize..6,
     ) {
         let mut ff = field_follower(FieldConfig { lanes: 3, ..FieldConfig::default() });
         let side = if left { TurnSide::Left } else { TurnSide::Right };
         ff.plan = Some(TurnPlan::new(TurnStep { lanes, side }, &ff.config));
         ff.pose = TurnPose { x, y, yaw };
-        ff.state = [FieldState::Out, FieldState::FirstTurn, FieldState::Across,
+        ff.state = [FieldState::Out, FieldState::Back, FieldState::FirstTurn, FieldState::Across,
             FieldState::SecondTurn, FieldState::Enter][phase];
         ff.steer(Instant::from_micros(1));
         let c = ff.command();
-        prop_assert!(c.speed.is_finite() && c.speed >= 0.0 && c.speed <= 0.4 + 1e-6);
+        // Forward at turn speed at most; backwards only while backing up.
+        let slowest = if ff.state() == FieldState::Back { -0.4 - 1e-6 } else { 0.0 };
+        prop_assert!(c.speed.is_finite() && c.speed >= slowest && c.speed <= 0.4 + 1e-6);
         prop_assert!(c.yaw_rate.is_finite() && c.yaw_rate.abs() <= 1.5 + 1e-6);
     }
 }
@@ -938,4 +952,140 @@ fn a_turn_found_late_starts_where_the_robot_is_and_fits() {
     let p = plan.from_late(2.5, &config);
     assert_eq!(p.radius, 0.0);
     assert_eq!(p.turn_x, 2.5);
+}
+
+#[test]
+fn a_row_end_found_late_backs_up_to_the_turn_start() {
+    let plants = rows(&[-0.38, 0.38, 1.14, 1.90], 0.0, 8.0, 0.2, None);
+    // Rows declared ended only with the LiDAR 1.5 m past their end (the body
+    // 1.2 m past it, well past the first arc's start).
+    let late = RowEndConfig {
+        lead: -1.5,
+        ..RowEndConfig::default()
+    };
+    let config = FieldConfig {
+        lanes: 2,
+        row_end: late,
+        ..FieldConfig::default()
+    };
+    let plan = TurnPlan::new(
+        TurnStep {
+            lanes: 1,
+            side: TurnSide::Left,
+        },
+        &config,
+    );
+    let o = drive(config, &plants, 60.0);
+    assert_eq!(o.turns, 1, "{:?}", o.events);
+    assert_eq!(o.lane, 1);
+    assert!(o.max_x > 8.0 + 1.0, "not late: {}", o.max_x);
+    // It reversed at turn speed, no faster, and began the planned arc
+    // where it would have in time (the rows end within a bin of 8 m).
+    assert!(
+        o.slowest < -0.3 && o.slowest >= -0.4 - 1e-6,
+        "{}",
+        o.slowest
+    );
+    let x = o.first_turn_x.unwrap();
+    assert!((x - (8.0 + plan.turn_x)).abs() < 0.35, "first arc at {x}");
+    assert!(o.min_clearance > 0.05, "{}", o.min_clearance);
+    // A robot that must not reverse turns from where it is.
+    let no_reverse = FieldConfig {
+        max_back_up: 0.0,
+        ..config
+    };
+    let o = drive(no_reverse, &plants, 60.0);
+    assert!(o.slowest >= 0.0, "{}", o.slowest);
+    assert!(o.first_turn_x.unwrap() > 8.0 + plan.turn_x + 0.4);
+}
+
+#[test]
+fn a_stray_plant_in_the_arcs_path_makes_the_turn_point_turns() {
+    let config = FieldConfig {
+        lanes: 2,
+        ..FieldConfig::default()
+    };
+    let step = TurnStep {
+        lanes: 1,
+        side: TurnSide::Left,
+    };
+    let plan = TurnPlan::new(step, &config);
+    let radius_after = |plants: &[(f32, f32)]| {
+        let mut ff = field_follower(config);
+        ff.plan = Some(plan);
+        ff.state = FieldState::Out;
+        // Driving out, the body 0.3 m short of the first arc's start.
+        ff.pose = TurnPose {
+            x: plan.turn_x - 0.3,
+            y: 0.0,
+            yaw: 0.0,
+        };
+        let lidar_x = ff.pose.x + config.lidar_ahead;
+        ff.on_scan(&scan_of(plants, lidar_x, 0.0, 0.0, Instant::from_micros(1)))
+            .unwrap();
+        ff.plan().unwrap().radius
+    };
+    // The rows' last plants, behind the turn's start: the arcs are clear.
+    let rows_end = rows(&[-0.38, 0.38, 1.14], -3.0, 0.0, 0.2, None);
+    assert_eq!(radius_after(&rows_end), plan.radius);
+    // A stray plant 0.6 m past the arc's start, 0.3 m toward the turn:
+    // inside the arc's sweep, beyond a point turn's.
+    let mut stray = rows_end.clone();
+    stray.push((plan.turn_x + 0.6, 0.3));
+    assert_eq!(radius_after(&stray), 0.0);
+    // One further out than the arcs reach changes nothing.
+    let mut far = rows_end;
+    far.push((plan.turn_x + 1.4, 0.3));
+    assert_eq!(radius_after(&far), plan.radius);
+}
+
+#[test]
+fn a_late_turn_backs_up_no_nearer_the_rows_than_the_open_ground_allows() {
+    let turn_x = 0.62;
+    // Open since the LiDAR was 1 m short of the rows' end: they end there.
+    assert_eq!(back_up_start(turn_x, 1.5, Some(2.5), 1.0), turn_x);
+    // Open only for the last metre (a line of plants held the box until
+    // then): the rows may go on to 1.5 m; the rear keeps its room from there.
+    assert!((back_up_start(turn_x, 1.5, Some(1.0), 1.0) - (1.5 + turn_x)).abs() < 1e-6);
+    // Not open, or nonsense: the plan's own start.
+    assert_eq!(back_up_start(turn_x, 1.5, None, 1.0), turn_x);
+    assert_eq!(back_up_start(turn_x, f32::NAN, Some(1.0), 1.0), turn_x);
+}
+
+#[test]
+fn short_runs_do_not_carry_a_row_a_metre_past_the_other() {
+    let config = RowEndConfig::default();
+    let all: Vec<usize> = (0..14).collect();
+    // A first lane (nothing expected): both rows run on out of the box to
+    // 4.5 m; 3 m on, the left band is empty and the right one shows `later`
+    // (2-2.75 m ahead) in three scans; then the box is open for 1 m.
+    let run = |later: AheadCount| {
+        let mut d = RowEndDetector::new(config);
+        for _ in 0..3 {
+            d.on_count(seen(&all, &all));
+        }
+        d.travelled(3.0);
+        d.on_count(seen(&[], &[]));
+        for _ in 0..3 {
+            d.on_count(later);
+        }
+        d.travelled(1.0);
+        d.on_count(seen(&[], &[]));
+        d.travelled(1.0);
+        let ended = d.on_count(seen(&[], &[]));
+        (ended, d.end_ahead())
+    };
+    // A short run 1.25 m past the left row's end: headland clutter; the
+    // rows end with the left one, now 0.5 m behind the LiDAR.
+    let (ended, end) = run(seen(&[], &[4, 5, 6]));
+    assert!(ended, "{end:?}");
+    assert!((end.unwrap() + 0.5).abs() < 1e-5, "{end:?}");
+    // The right row itself, seen as a long run that far: it goes on.
+    let (ended, end) = run(seen(&[], &[0, 1, 2, 3, 4, 5, 6]));
+    assert!(!ended, "{end:?}");
+    assert!((end.unwrap() - 0.75).abs() < 1e-5, "{end:?}");
+    // Ragged ends, under a metre apart: the farther one.
+    let (ended, end) = run(seen(&[], &[2, 3, 4]));
+    assert!(!ended || end.unwrap() <= 0.5);
+    assert!((end.unwrap() - 0.25).abs() < 1e-5, "{end:?}");
 }

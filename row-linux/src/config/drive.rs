@@ -408,6 +408,7 @@ fn resolve_field(f: &RawField, follower: &FollowerConfig) -> Result<FieldConfig,
         entry_scans: f.entry_scans.unwrap_or(d.entry_scans),
         entry_depth: f.entry_depth.unwrap_or(d.entry_depth),
         phase_timeout: f.phase_timeout.unwrap_or(d.phase_timeout),
+        max_back_up: f.max_back_up.unwrap_or(d.max_back_up),
         ..d
     };
     config.validate().map_err(|e| {

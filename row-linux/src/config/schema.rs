@@ -128,6 +128,9 @@ pub struct RawField {
     pub entry_depth: Option<f32>,
     /// Longest headland phase, s.
     pub phase_timeout: Option<f32>,
+    /// Farthest the robot backs up to a turn's start after a row end found
+    /// late, m (0: never reverses).
+    pub max_back_up: Option<f32>,
     /// End-of-row detection: row-core's own struct, its defaults and its
     /// keys.
     pub row_end: Option<RowEndConfig>,
