@@ -51,7 +51,8 @@ pub struct ClearanceConfig {
     /// bends away from the body. 0: both are ignored, as clutter.
     pub solid_span: f32,
     /// How many times the other side's longest object the kept side's must
-    /// span (see `solid_span`), a ratio.
+    /// span (see `solid_span`), a ratio of at least 1 (so that only one side
+    /// can be the solid one).
     pub solid_ratio: f32,
 }
 
@@ -86,7 +87,7 @@ impl ClearanceConfig {
             "clearance.solid_span",
         )?;
         check(
-            self.solid_ratio.is_finite() && self.solid_ratio >= 0.0,
+            self.solid_ratio.is_finite() && self.solid_ratio >= 1.0,
             "clearance.solid_ratio",
         )?;
         Ok(())
