@@ -402,12 +402,21 @@ pub struct FieldFollower<
     integrated_to: Option<Instant>,
     lane_travel: f32,
     /// LiDAR travel along the lane from the line where its rows begin,
-    /// metres (`None`: not known, after a reset in the middle of a lane).
+    /// metres (`None`: not known, after the robot was put down in a lane
+    /// that was not entered from the headland).
     lane_pos: Option<f32>,
+    /// True once an operator has put the robot back in this lane (a reset
+    /// in a row): `lane_pos` goes on from where it was but misses the
+    /// stretch the robot was carried, so it is only a lower bound.
+    lane_pos_short: bool,
     /// Where the previous lane's rows ended, from the line where they began,
     /// metres (`None`: not known).
     prior_end: Option<f32>,
+    /// True if `prior_end` is only a lower bound (that lane had a reset).
+    prior_end_short: bool,
     phase_start: Option<Instant>,
+    /// Body-centre x of the turn frame where backing up began, metres.
+    back_from: f32,
     now: Option<Instant>,
     both_valid: u32,
     pending: Option<FieldEvent>,
@@ -444,8 +453,11 @@ where
             integrated_to: None,
             lane_travel: 0.0,
             lane_pos: Some(0.0),
+            lane_pos_short: false,
             prior_end: None,
+            prior_end_short: false,
             phase_start: None,
+            back_from: 0.0,
             now: None,
             both_valid: 0,
             pending: None,
@@ -458,10 +470,20 @@ where
 
     /// Restarts the current lane as at power-on (after an intervention that
     /// put the robot in a row): the follower is reset and the state is
-    /// [`FieldState::InRow`]. Counters and the lane are kept.
+    /// [`FieldState::InRow`]. Counters and the lane are kept, and so is
+    /// the position along the lane, from then on short by however far the
+    /// robot was carried: the lane's length it gives at the row end is a
+    /// lower bound, which the next lane checks its row end against (not
+    /// where it expects it).
     pub fn reset(&mut self) {
+        let pos = self.lane_pos;
         self.follower.reset();
         self.restart_lane();
+        // Put back where it was taken out, or a little further on: the lane
+        // position goes on from there, short by the carried stretch, and
+        // still bounds the lane's length from below for the next lane.
+        self.lane_pos = pos;
+        self.lane_pos_short = pos.is_some();
     }
 
     /// [`reset`](Self::reset), and the robot is now in `lane` (in lanes to
@@ -541,6 +563,7 @@ where
         self.lane_travel = 0.0;
         // Put down somewhere in a lane: how far along it is not known.
         self.lane_pos = None;
+        self.lane_pos_short = false;
         self.phase_start = None;
         self.both_valid = 0;
         self.pending = None;
@@ -664,7 +687,14 @@ where
                 self.command = s.command;
                 step = Some(s);
                 let state = s.report.estimate.state;
-                let expected = self.prior_end.zip(self.lane_pos).map(|(e, p)| e - p);
+                // Only exact positions place the end: a lower bound would
+                // call the last plants of a row clutter short of the end.
+                let exact = !(self.prior_end_short || self.lane_pos_short);
+                let expected = self
+                    .prior_end
+                    .zip(self.lane_pos)
+                    .filter(|_| exact)
+                    .map(|(e, p)| e - p);
                 self.detector.expect_end(expected);
                 let known = self.detector.known_ahead();
                 let offsets = self.detector.known_offsets();
@@ -832,6 +862,11 @@ where
     /// ground has not been open for [`SHORT_LANE_OPEN`] yet: a gap that
     /// looks like the end is driven into until it shows the rows beyond it.
     fn end_is_plausible(&self) -> bool {
+        // A short lane position would make a true end look early; a short
+        // previous lane only makes the check more lenient.
+        if self.lane_pos_short {
+            return true;
+        }
         let (Some(prior), Some(end)) = (self.prior_end, self.end_pos()) else {
             return true;
         };
@@ -846,6 +881,7 @@ where
         self.lanes_done = self.lanes_done.saturating_add(1);
         if let Some(end) = self.end_pos() {
             self.prior_end = Some(end);
+            self.prior_end_short = self.lane_pos_short;
         }
         let done = usize::from(self.lanes_done - 1);
         let lanes = usize::from(self.config.lanes);
@@ -888,6 +924,7 @@ where
         if let Some(t) = turn {
             self.lane += self.direction * t.signed_lanes();
         }
+        self.back_from = self.pose.x;
         let phase = if back {
             FieldState::Back
         } else {
@@ -930,6 +967,7 @@ where
         // The new lane's rows begin about where the old lane's ended, at the
         // turn frame's x = 0.
         self.lane_pos = Some(-self.lidar_x());
+        self.lane_pos_short = false;
         self.direction = -self.direction;
         self.detector.reset();
         self.state = FieldState::InRow;
@@ -942,16 +980,35 @@ where
         if !self.state.in_headland() {
             return None;
         }
+        let limit = if self.state == FieldState::Back {
+            self.back_up_time()
+        } else {
+            self.config.phase_timeout
+        };
         let late = self
             .phase_start
             .and_then(|start| now.seconds_since(start))
-            .is_some_and(|t| t > self.config.phase_timeout);
+            .is_some_and(|t| t > limit);
         if late || self.left_headland() {
             self.state = FieldState::Failed;
             self.command = DriveCommand::STOP;
             return Some(FieldEvent::TurnFailed);
         }
         None
+    }
+
+    /// Longest time backing up may take, seconds: twice what the planned
+    /// stretch takes at `turn_speed`, and a second to start and stop. The
+    /// LiDAR does not see behind; a robot that has backed into something
+    /// and stalls is stopped here rather than pushing on.
+    fn back_up_time(&self) -> f32 {
+        let stretch = self.plan.map_or(0.0, |p| self.back_from - p.turn_x);
+        let t = 2.0 * stretch.max(0.0) / self.config.turn_speed + 1.0;
+        if t.is_finite() {
+            t.min(self.config.phase_timeout)
+        } else {
+            self.config.phase_timeout
+        }
     }
 
     /// True when dead reckoning puts some part of the body more than
@@ -970,8 +1027,13 @@ where
         let across = plan.sign * self.pose.y;
         let target = plan.sign * plan.target_y;
         let w = self.config.lane_width;
-        // Backing up drives toward the rows, back inside the headland.
-        let past_edge = self.state != FieldState::Back && self.pose.x + half_diag > edge;
+        // Backing up drives toward the rows, back inside the headland: it
+        // must not get further out than where it began.
+        let past_edge = if self.state == FieldState::Back {
+            self.pose.x > self.back_from + HEADLAND_SLACK
+        } else {
+            self.pose.x + half_diag > edge
+        };
         past_edge || across > target + w || across < -w
     }
 

@@ -432,6 +432,19 @@ fn drive_steering(
     seconds: f32,
     steering: f32,
 ) -> Outcome {
+    drive_model(config, plants, seconds, steering, 1.0)
+}
+
+/// As [`drive_steering`], the robot moving backwards at `reverse` times the
+/// commanded speed (0: it has backed into something and stalls); the
+/// encoders report the true speed.
+fn drive_model(
+    config: FieldConfig,
+    plants: &[(f32, f32)],
+    seconds: f32,
+    steering: f32,
+    reverse: f32,
+) -> Outcome {
     let mut ff = field_follower(config);
     let (mut x, mut y, mut yaw) = (1.0f32 - 0.27, 0.0f32, 0.0f32);
     let mut cmd = DriveCommand::STOP;
@@ -445,12 +458,17 @@ fn drive_steering(
         let t = Instant::from_micros(k * 5_000);
         // Actuation is immediate.
         let dt = 0.005;
-        x += cmd.speed * dt * yaw.cos();
-        y += cmd.speed * dt * yaw.sin();
+        let speed = if cmd.speed < 0.0 {
+            reverse * cmd.speed
+        } else {
+            cmd.speed
+        };
+        x += speed * dt * yaw.cos();
+        y += speed * dt * yaw.sin();
         yaw = crate::angle::wrap(yaw + steering * cmd.yaw_rate * dt);
         if k % 2 == 0 {
-            cmd = ff.on_yaw_rate(t, steering * cmd.yaw_rate).unwrap();
-            cmd = ff.on_speed(t, cmd.speed).unwrap();
+            ff.on_yaw_rate(t, steering * cmd.yaw_rate).unwrap();
+            cmd = ff.on_speed(t, speed).unwrap();
         }
         if k % 5 == 0 {
             let (lx, ly) = (x + 0.27 * yaw.cos(), y + 0.27 * yaw.sin());
@@ -997,6 +1015,18 @@ fn a_row_end_found_late_backs_up_to_the_turn_start() {
     let o = drive(no_reverse, &plants, 60.0);
     assert!(o.slowest >= 0.0, "{}", o.slowest);
     assert!(o.first_turn_x.unwrap() > 8.0 + plan.turn_x + 0.4);
+    // Backed into something it cannot see, the robot stalls: it gives up
+    // within twice the back-up's time, not after the phase timeout.
+    let o = drive_model(config, &plants, 27.0, 1.0, 0.0);
+    assert_eq!(o.state, FieldState::Failed, "{:?}", o.events);
+    let failed = o.events.iter().filter(|e| e.1 == FieldEvent::TurnFailed);
+    assert_eq!(failed.count(), 1);
+    assert!(o.first_turn_x.is_none());
+    // Odometry that reads backing up as driving on: given up once it puts
+    // the body further out than where it began.
+    let o = drive_model(config, &plants, 27.0, 1.0, -1.0);
+    assert_eq!(o.state, FieldState::Failed, "{:?}", o.events);
+    assert!(o.max_x < 8.0 + 1.6 + 0.35, "drove on to {}", o.max_x);
 }
 
 #[test]
@@ -1088,4 +1118,52 @@ fn short_runs_do_not_carry_a_row_a_metre_past_the_other() {
     let (ended, end) = run(seen(&[], &[2, 3, 4]));
     assert!(!ended || end.unwrap() <= 0.5);
     assert!((end.unwrap() - 0.25).abs() < 1e-5, "{end:?}");
+}
+
+#[test]
+fn a_lane_with_a_reset_still_bounds_the_next_lanes_length() {
+    let mut ff = field_follower(FieldConfig::default());
+    let row = seen(&[0, 1, 2, 3, 4, 5], &[0, 1, 2, 3, 4, 5]);
+    let open = seen(&[], &[]);
+    // An operator puts the robot back 30 m into its first lane.
+    ff.lane_pos = Some(30.0);
+    ff.reset();
+    assert_eq!(ff.lane_pos, Some(30.0), "the lane position goes on");
+    // In that lane any end goes, as where it is is only a lower bound.
+    ff.prior_end = Some(60.0);
+    ff.lane_pos = Some(40.0);
+    for _ in 0..3 {
+        ff.detector.on_count(row);
+    }
+    ff.detector.on_count(open);
+    ff.detector.travelled(2.3);
+    ff.detector.on_count(open);
+    assert!(ff.detector.ended());
+    assert!(
+        ff.end_is_plausible(),
+        "a short position must not hold the end off"
+    );
+    // Its rows end 60 m in by its count: a lower bound for the next lane.
+    ff.lane_pos = Some(59.8);
+    let state = crate::estimator::RowState {
+        d_left: 0.38,
+        d_right: 0.38,
+        heading: 0.0,
+    };
+    ff.row_ended(Instant::from_micros(1), &state);
+    assert!(ff.prior_end.is_some_and(|e| (e - 60.0).abs() < 0.3));
+    assert!(ff.prior_end_short);
+    // The next lane, entered from the headland: an end 20 m short of that
+    // bound is taken for a gap until the ground has been open 2.5 m.
+    ff.lane_pos = Some(37.7);
+    ff.lane_pos_short = false;
+    ff.detector.reset();
+    for _ in 0..3 {
+        ff.detector.on_count(row);
+    }
+    ff.detector.on_count(open);
+    ff.detector.travelled(2.3);
+    ff.detector.on_count(open);
+    assert!(ff.detector.ended());
+    assert!(!ff.end_is_plausible(), "an end 20 m early was taken");
 }
