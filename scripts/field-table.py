@@ -10,7 +10,9 @@ the share of headland turns done without help, the mean time of a done turn
 (from the row end to the follower taking the new lane), the row-end
 overshoot (LiDAR past the lane's last plant when the end was declared; mean
 and largest over every lane end) and the interventions by cause; then the
-row ends declared early, over all runs. Standard library only; reads `-` as stdin.
+row ends declared early, over all runs; per pipeline, the share of lane ends
+within 1 m past the last plant, the longest done turn and the early row ends.
+Standard library only; reads `-` as stdin.
 """
 
 import json
@@ -62,6 +64,18 @@ def main() -> int:
         early_total += early
     print()
     print(f"Row ends declared early (inside the rows): {early_total}.")
+    for pipeline in sorted({r["pipeline"] for r in results}):
+        runs = [r for r in results if r["pipeline"] == pipeline]
+        over = [m for r in runs for m in r["end_of_row_overshoot_m"]["lanes"]]
+        secs = [t for r in runs for t in r["turn_seconds"]]
+        early = sum(r["row_ends_early"] for r in runs)
+        within = sum(1 for m in over if m <= 1.0)
+        share = f"{100.0 * within / len(over):.1f} %" if over else "\u2013"
+        longest = f"{max(secs):.1f} s" if secs else "\u2013"
+        print(
+            f"`{pipeline}`: lane ends within 1 m past the last plant {share} of "
+            f"{len(over)}; longest done turn {longest}; row ends declared early {early}."
+        )
     return 0
 
 

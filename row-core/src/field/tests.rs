@@ -1120,11 +1120,23 @@ fn short_runs_do_not_carry_a_row_a_metre_past_the_other() {
     assert!((end.unwrap() - 0.25).abs() < 1e-5, "{end:?}");
 }
 
+/// Rows seen ending 2.5 m ahead, then open ground, the LiDAR driven to
+/// 0.2 m short of their end: the detector has ended them.
+fn drive_past_rows_ending_ahead(detector: &mut RowEndDetector) {
+    let row = seen(&[0, 1, 2, 3, 4, 5], &[0, 1, 2, 3, 4, 5]);
+    let open = seen(&[], &[]);
+    for _ in 0..3 {
+        detector.on_count(row);
+    }
+    detector.on_count(open);
+    detector.travelled(2.3);
+    detector.on_count(open);
+    assert!(detector.ended());
+}
+
 #[test]
 fn a_lane_with_a_reset_still_bounds_the_next_lanes_length() {
     let mut ff = field_follower(FieldConfig::default());
-    let row = seen(&[0, 1, 2, 3, 4, 5], &[0, 1, 2, 3, 4, 5]);
-    let open = seen(&[], &[]);
     // An operator puts the robot back 30 m into its first lane.
     ff.lane_pos = Some(30.0);
     ff.reset();
@@ -1132,13 +1144,7 @@ fn a_lane_with_a_reset_still_bounds_the_next_lanes_length() {
     // In that lane any end goes, as where it is is only a lower bound.
     ff.prior_end = Some(60.0);
     ff.lane_pos = Some(40.0);
-    for _ in 0..3 {
-        ff.detector.on_count(row);
-    }
-    ff.detector.on_count(open);
-    ff.detector.travelled(2.3);
-    ff.detector.on_count(open);
-    assert!(ff.detector.ended());
+    drive_past_rows_ending_ahead(&mut ff.detector);
     assert!(
         ff.end_is_plausible(),
         "a short position must not hold the end off"
@@ -1158,12 +1164,6 @@ fn a_lane_with_a_reset_still_bounds_the_next_lanes_length() {
     ff.lane_pos = Some(37.7);
     ff.lane_pos_short = false;
     ff.detector.reset();
-    for _ in 0..3 {
-        ff.detector.on_count(row);
-    }
-    ff.detector.on_count(open);
-    ff.detector.travelled(2.3);
-    ff.detector.on_count(open);
-    assert!(ff.detector.ended());
+    drive_past_rows_ending_ahead(&mut ff.detector);
     assert!(!ff.end_is_plausible(), "an end 20 m early was taken");
 }
