@@ -1039,30 +1039,27 @@ where
 
     /// Track the line through `(px, py)` with direction `theta` at `speed`.
     fn track(&self, px: f32, py: f32, theta: f32, speed: f32) -> DriveCommand {
-        let (s, c) = (libm::sinf(theta), libm::cosf(theta));
-        let e = -(self.pose.x - px) * s + (self.pose.y - py) * c;
-        let he = wrap(self.pose.yaw - theta);
-        // Aim at most 45° at the line.
-        let aim = clamp(-1.5 * e, 0.8);
-        let w = 2.5 * wrap(aim - he);
-        DriveCommand {
-            speed,
-            yaw_rate: clamp(w, self.config.max_yaw_rate),
-        }
+        self.track_along(px, py, theta, speed, 1.0)
     }
 
     /// Reverse at `speed` along the line through `(px, py)` with direction
     /// `theta`, the robot facing `theta`.
     fn track_back(&self, px: f32, py: f32, theta: f32, speed: f32) -> DriveCommand {
+        self.track_along(px, py, theta, speed, -1.0)
+    }
+
+    /// Track the line forwards (`way` 1) or backwards (`way` −1, facing
+    /// `theta`).
+    fn track_along(&self, px: f32, py: f32, theta: f32, speed: f32, way: f32) -> DriveCommand {
         let (s, c) = (libm::sinf(theta), libm::cosf(theta));
         let e = -(self.pose.x - px) * s + (self.pose.y - py) * c;
         let he = wrap(self.pose.yaw - theta);
-        // Backwards, a heading to the left of the line moves the robot to
-        // its right: aim the other way than driving forward.
-        let aim = clamp(1.5 * e, 0.8);
+        // Aim at most 45° at the line; backwards, a heading to the left of
+        // the line moves the robot to its right, so aim the other way.
+        let aim = clamp(-1.5 * way * e, 0.8);
         let w = 2.5 * wrap(aim - he);
         DriveCommand {
-            speed: -speed,
+            speed: way * speed,
             yaw_rate: clamp(w, self.config.max_yaw_rate),
         }
     }
