@@ -64,7 +64,7 @@ impl RunHooks for Probe {
                     let f = |v: Option<f32>| v.map_or("-".into(), |v| format!("{v:.2}"));
                     let [l, r] = d.known_ahead();
                     println!(
-                        "D t {:7.2} s {:7.2} L {} (run {} to {} car {}) R {} (run {} to {} car {}) known {} {} open {} seen {} ({}/{}) est h {:.3} dl {:.2} dr {:.2} truth h {:.3} dl {:.2} dr {:.2} ended {ended}",
+                        "D t {:7.2} s {:7.2} L {} (run {} to {} car {}) R {} (run {} to {} car {}) known {} {} open {} seen {} ({}/{}) bands {:?}/{:?} est h {:.3} dl {:.2} dr {:.2} truth h {:.3} dl {:.2} dr {:.2} ended {ended}",
                         scan.stamp.as_micros() as f64 * 1e-6,
                         t.s,
                         c.left.planted,
@@ -81,6 +81,8 @@ impl RunHooks for Probe {
                         c.is_seen(&self.config),
                         c.blocked,
                         c.sector_beams,
+                        c.band_hidden,
+                        c.band_bins,
                         state.heading,
                         state.d_left,
                         state.d_right,

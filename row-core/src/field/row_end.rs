@@ -84,6 +84,11 @@ pub struct RowEndConfig {
     /// weed or a leaf right in front of the LiDAR) with which the box still
     /// counts as seen.
     pub max_blocked: f32,
+    /// Largest fraction of a band's bins hidden (most beams toward its row
+    /// line there stopped short, in the lane) with which the box still
+    /// counts as seen: rows further out may stand behind leaves across the
+    /// lane (1: a band is never hidden).
+    pub max_band_hidden: f32,
 }
 
 impl Default for RowEndConfig {
@@ -100,6 +105,7 @@ impl Default for RowEndConfig {
             lead: 0.5,
             sector: 0.25,
             max_blocked: 0.25,
+            max_band_hidden: 0.5,
         }
     }
 }
@@ -129,6 +135,10 @@ impl RowEndConfig {
         check(
             non_negative(self.max_blocked) && self.max_blocked <= 1.0,
             "max_blocked",
+        )?;
+        check(
+            non_negative(self.max_band_hidden) && self.max_band_hidden <= 1.0,
+            "max_band_hidden",
         )
     }
 
@@ -271,13 +281,25 @@ pub struct AheadCount {
     pub sector_beams: u32,
     /// Of those, beams stopped short of the box.
     pub blocked: u32,
+    /// Per band (left, right): bins of the box with a beam toward the
+    /// band's row line reaching that line there.
+    pub band_bins: [u32; 2],
+    /// Of those, bins at which most such beams stopped short, in the lane (on
+    /// a leaf across it, or on anything before the box): that row there is
+    /// hidden.
+    pub band_hidden: [u32; 2],
 }
 
 impl AheadCount {
     /// True if the box ahead was seen (not hidden behind something right in
     /// front of the LiDAR).
     pub fn is_seen(&self, config: &RowEndConfig) -> bool {
-        (self.blocked as f32) <= config.max_blocked * self.sector_beams as f32
+        let bands_seen = self
+            .band_hidden
+            .iter()
+            .zip(&self.band_bins)
+            .all(|(&h, &n)| (h as f32) <= config.max_band_hidden * n as f32);
+        (self.blocked as f32) <= config.max_blocked * self.sector_beams as f32 && bands_seen
     }
 
     /// True if the box ahead was seen and neither band holds a row.
@@ -344,12 +366,38 @@ pub fn count_ahead_known<const N: usize>(
     };
     let cos_sector = libm::cosf(config.sector);
     let (mut sector_beams, mut blocked) = (0u32, 0u32);
+    // Per band and bin: beams toward the row line reaching it there, and
+    // those of them stopped short.
+    let mut toward = [[(0u16, 0u16); MAX_BINS]; 2];
     for ((r, c), s) in scan.raw().iter().zip(table.cos()).zip(table.sin()) {
         // Beam direction against the row direction.
-        if c * ch - s * sh >= cos_sector {
+        let (dir_along, dir_across) = (c * ch - s * sh, c * sh + s * ch);
+        if dir_along >= cos_sector {
             sector_beams += 1;
             if scan.is_believable(*r) && *r < config.near {
                 blocked += 1;
+            }
+        }
+        // A beam toward a band's row line, reaching it inside the box,
+        // tells whether that row goes on there only if nothing nearer
+        // stopped it.
+        let line = if dir_across > 0.0 {
+            Some((0, d_left))
+        } else {
+            Some((1, d_right)).filter(|_| dir_across < 0.0)
+        };
+        if let Some((i, d)) = line {
+            let at = d * dir_along / libm::fabsf(dir_across);
+            let k = ((at - config.near) / config.bin) as usize;
+            let slot = toward.get_mut(i).and_then(|t| t.get_mut(k));
+            if let (Some((n, short)), true) = (slot, at >= config.near && k < bins) {
+                *n = n.saturating_add(1);
+                // Stopped short of the box, or inside it well short of the
+                // row's line, in the lane: a leaf across it.
+                let in_lane = *r * libm::fabsf(dir_across) < d - LANE_SIDE_OF_ROW;
+                if scan.is_believable(*r) && (*r * dir_along < config.near || in_lane) {
+                    *short = short.saturating_add(1);
+                }
             }
         }
         if !scan.is_believable(*r) {
@@ -401,6 +449,17 @@ pub fn count_ahead_known<const N: usize>(
         }
         b
     };
+    let (mut band_bins, mut band_hidden) = ([0u32; 2], [0u32; 2]);
+    for ((t, n), h) in toward.iter().zip(&mut band_bins).zip(&mut band_hidden) {
+        for &(beams, short) in t.iter().take(bins) {
+            if beams > 0 {
+                *n += 1;
+                if 2 * u32::from(short) > u32::from(beams) {
+                    *h += 1;
+                }
+            }
+        }
+    }
     let [known_left, known_right] = known;
     let [offset_left, offset_right] = offsets;
     AheadCount {
@@ -408,8 +467,15 @@ pub fn count_ahead_known<const N: usize>(
         right: band(&right, known_right, offset_right),
         sector_beams,
         blocked,
+        band_bins,
+        band_hidden,
     }
 }
+
+/// A return this far or further from a row's line, on the lane's side,
+/// metres, is in the lane (a leaf across it), not on that row: plants stand
+/// within a few centimetres of their line, their leaves reach into the lane.
+pub const LANE_SIDE_OF_ROW: f32 = 0.15;
 
 /// Short runs standing apart beyond a row's known end count as clutter when
 /// they begin later than this before where the rows are expected to end,
@@ -623,7 +689,13 @@ impl RowEndDetector {
                 row_seen = true;
             }
         }
-        if row_seen {
+        // Long runs in both bands in one scan are the rows themselves (a
+        // line of headland weeds is short, and not on both sides): seen
+        // again past a leaf or a stretch seen at a grazing angle, the rows
+        // go on, even before they have been held for `confirm_scans` scans.
+        let both_long =
+            is_long_run(&self.config, &count.left) && is_long_run(&self.config, &count.right);
+        if row_seen || both_long {
             self.open_for = None;
         } else if self.open_for.is_none() {
             self.open_for = Some(0.0);

@@ -125,6 +125,52 @@ fn headland_weeds_are_not_rows() {
     assert!((to - 2.0).abs() <= 0.26, "{c:?}");
 }
 
+/// Stalk circles every centimetre from `a` to `b`: a leaf in the scan plane.
+fn leaf(a: (f32, f32), b: (f32, f32)) -> Vec<(f32, f32)> {
+    let n = 1 + (((b.0 - a.0).hypot(b.1 - a.1)) / 0.01) as usize;
+    (0..=n)
+        .map(|i| {
+            let t = i as f32 / n as f32;
+            (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1))
+        })
+        .collect()
+}
+
+#[test]
+fn leaves_across_the_lane_hide_the_rows_beyond_them() {
+    let config = RowEndConfig::default();
+    // The rows go on, but leaves reach from both rows to the lane's middle
+    // 1.05 m and 1.6 m ahead: the beams toward the rows further out stop on
+    // them, in the lane.
+    let mut p = rows(&[-0.38, 0.38, 1.14, -1.14], -1.0, 20.0, 0.18, None);
+    for x in [1.05, 1.6] {
+        p.extend(leaf((x, -0.36), (x + 0.05, -0.02)));
+        p.extend(leaf((x, 0.36), (x + 0.05, 0.02)));
+    }
+    let c = counts(&p);
+    let [left, right] = c.band_hidden;
+    assert!(
+        2 * left > c.band_bins[0] && 2 * right > c.band_bins[1],
+        "{c:?}"
+    );
+    assert!(!c.is_seen(&config) && !c.is_open(&config), "{c:?}");
+    // The same leaves where the rows have ended leave the ground beyond
+    // them hidden too: it does not count as open.
+    let mut p = rows(&[-0.38, 0.38, 1.14, -1.14], -1.0, 0.9, 0.18, None);
+    for x in [1.05, 1.6] {
+        p.extend(leaf((x, -0.36), (x + 0.05, -0.02)));
+        p.extend(leaf((x, 0.36), (x + 0.05, 0.02)));
+    }
+    let c = counts(&p);
+    assert!(!c.is_open(&config), "{c:?}");
+    // Bare ground beyond the ends: every beam toward the rows' lines gets
+    // there.
+    let c = counts(&rows(&[-0.38, 0.38, 1.14, -1.14], -1.0, 0.9, 0.18, None));
+    assert_eq!(c.band_bins, [14, 14], "{c:?}");
+    assert_eq!(c.band_hidden, [0, 0]);
+    assert!(c.is_open(&config));
+}
+
 #[test]
 fn a_weed_in_front_of_the_lidar_hides_the_box() {
     let mut p = rows(&[-0.38, 0.38], -1.0, 20.0, 0.18, None);
@@ -219,6 +265,8 @@ fn seen(left: &[usize], right: &[usize]) -> AheadCount {
         right: band(right),
         sector_beams: 100,
         blocked: 3,
+        band_bins: [14, 14],
+        band_hidden: [0, 0],
     }
 }
 
@@ -789,10 +837,10 @@ fn rows_back_in_view_end_no_lane_even_before_they_count() {
     assert!(!d.on_count(back));
     assert!(!d.on_count(back));
     assert_eq!(d.open_for(), None);
-    // Seen in one scan and hidden again in the next (whatever hid them
-    // still in the way): no end for a quarter metre after, then the end.
+    // One row seen in one scan and hidden again in the next (whatever hid
+    // it still in the way): no end for a quarter metre after, then the end.
     let (mut d2, _) = detector_short_of_the_end(config);
-    assert!(!d2.on_count(back));
+    assert!(!d2.on_count(seen(&[5, 6, 7, 8, 9, 10], &[])));
     assert!(!d2.on_count(open));
     d2.travelled(0.2);
     assert!(!d2.on_count(open));
@@ -801,6 +849,32 @@ fn rows_back_in_view_end_no_lane_even_before_they_count() {
     // A short line of headland weeds in one scan is no row coming back.
     let (mut d3, _) = detector_short_of_the_end(config);
     assert!(d3.on_count(seen(&[8, 9, 10], &[])));
+}
+
+#[test]
+fn both_rows_long_in_one_scan_restart_the_open_ground() {
+    let config = RowEndConfig::default();
+    // Rows to 2.5 m ahead, then open ground while the LiDAR drives 3.5 m:
+    // the rows' known end is a metre behind it, so a row in view short of
+    // that end holds nothing off.
+    let (mut d, open) = detector_short_of_the_end(config);
+    d.travelled(1.3);
+    assert!(d.end_ahead().is_some_and(|e| e < -0.9));
+    // Both rows seen again, long, in one scan (past a leaf, or after a
+    // stretch seen at a grazing angle): they go on, not yet counted.
+    let back = seen(&[2, 3, 4, 5, 6, 7, 8], &[1, 2, 3, 4, 5, 6, 7, 8, 9]);
+    assert!(!d.on_count(back));
+    assert_eq!(d.open_for(), None);
+    // Open again: a metre more of it before the end.
+    assert!(!d.on_count(open));
+    d.travelled(0.9);
+    assert!(!d.on_count(open));
+    d.travelled(0.15);
+    assert!(d.on_count(open));
+    // One long row alone, the other band empty, is not enough there.
+    let (mut d2, _) = detector_short_of_the_end(config);
+    d2.travelled(1.3);
+    assert!(d2.on_count(seen(&[2, 3, 4, 5, 6, 7, 8], &[])));
 }
 
 #[test]
