@@ -594,3 +594,77 @@ mod stale_in_every_state {
         }
     }
 }
+
+#[test]
+fn stale_data_stop_every_headland_phase_backing_up_included() {
+    const BACKING: DriveCommand = DriveCommand {
+        speed: -0.4,
+        yaw_rate: 0.1,
+    };
+    for phase in [
+        FieldState::Out,
+        FieldState::Back,
+        FieldState::FirstTurn,
+        FieldState::Across,
+        FieldState::SecondTurn,
+        FieldState::Enter,
+    ] {
+        let state = PilotState::Headland {
+            turn: Some(TurnStep {
+                lanes: 2,
+                side: TurnSide::Right,
+            }),
+            phase,
+        };
+        let mut nav = scripted(state);
+        let command = if phase == FieldState::Back {
+            BACKING
+        } else {
+            TURNING
+        };
+        nav.pilot_mut().command = command;
+        for k in 1..=40u64 {
+            let tick = feed(&mut nav, 25 * k, Some(empty()));
+            assert_eq!(tick.stopped, None, "{phase:?}");
+            assert_eq!(tick.command, command, "{phase:?}");
+        }
+        // Scans stop at 1000 ms: neutral once they are older than the
+        // timeout, in this phase as in a row, reversing or not.
+        let mut stopped_at = None;
+        for ms in (1005..=1200).step_by(5) {
+            let tick = feed(&mut nav, ms, None);
+            if tick.stopped.is_some() {
+                assert_eq!(tick.stopped, Some(StopReason::StaleScan), "{phase:?} {ms}");
+                assert_eq!(tick.command, DriveCommand::STOP);
+                assert_eq!(nav.drive_mut().0, Some(DriveCommand::STOP));
+                stopped_at.get_or_insert(ms);
+            } else {
+                assert_eq!(tick.command, command, "{phase:?} {ms}");
+            }
+        }
+        assert_eq!(stopped_at, Some(1105), "{phase:?}");
+        // Scans again; then the odometry falls silent, then the gyro.
+        assert_eq!(feed(&mut nav, 1225, Some(empty())).stopped, None);
+        for (ms, silent, reason) in [
+            (1400, "odometry", StopReason::StaleOdometry),
+            (1600, "gyro", StopReason::StaleGyro),
+        ] {
+            // 175 ms after the last sample of the device falling silent.
+            let t = Instant::from_millis(ms);
+            let fresh = Sample {
+                stamp: t,
+                value: 0.4,
+            };
+            *nav.gyro_mut() = OneSample((silent != "gyro").then_some(fresh));
+            *nav.odometry_mut() = OneSample((silent != "odometry").then_some(fresh));
+            let mut scan = empty();
+            scan.stamp = t;
+            nav.lidar_mut().0 = Some(scan);
+            let tick = nav.poll(t);
+            assert_eq!(tick.stopped, Some(reason), "{phase:?} {silent}");
+            assert_eq!(tick.command, DriveCommand::STOP);
+            assert_eq!(feed(&mut nav, ms + 25, Some(empty())).stopped, None);
+            assert_eq!(nav.drive_mut().0, Some(command), "{phase:?}");
+        }
+    }
+}
