@@ -201,6 +201,7 @@ pub mod ablation {
         ("alley-bound", 65536),
         ("alley-both-rows", 131072),
         ("solid-side", 262144),
+        ("solid-slope", 524288),
     ];
 
     /// Numeric parameters that can be overridden, by name.
@@ -237,12 +238,13 @@ pub mod ablation {
         "alley_hold",
         "clearance_solid_span",
         "clearance_solid_ratio",
+        "clearance_solid_slope",
     ];
 
     const UNSET: u32 = 0x7fc0_0001;
     #[allow(clippy::declare_interior_mutable_const)]
     const CELL: AtomicU32 = AtomicU32::new(UNSET);
-    static VALUES: [AtomicU32; 32] = [CELL; 32];
+    static VALUES: [AtomicU32; 40] = [CELL; 40];
 
     /// Overrides parameter `name` (one of [`PARAMETERS`]) with `value`;
     /// false for an unknown name.
@@ -277,8 +279,8 @@ pub mod ablation {
     }
 
     /// `finder` and `filter` with the masked components switched off (the
-    /// curvature-fit and slow-down bits switch those on instead: they are off
-    /// by default).
+    /// curvature-fit, slow-down and solid-slope bits switch those on
+    /// instead: they are off by default; solid-slope at 0.36).
     pub fn apply(
         mut finder: ParallelFinderConfig,
         mut filter: LaneFilterConfig,
@@ -303,6 +305,9 @@ pub mod ablation {
         finder.alley_both_rows &= !has(131072);
         if has(262144) {
             finder.clearance.solid_span = 0.0;
+        }
+        if has(524288) {
+            finder.clearance.solid_slope = 0.36;
         }
         if has(16384) {
             filter.section_scans = 0;
@@ -349,6 +354,7 @@ pub mod ablation {
         set(29, &mut finder.alley_hold);
         set(30, &mut finder.clearance.solid_span);
         set(31, &mut finder.clearance.solid_ratio);
+        set(32, &mut finder.clearance.solid_slope);
         if let Some(v) = get(15) {
             finder.iterations = v as u8;
         }

@@ -54,6 +54,14 @@ pub struct ClearanceConfig {
     /// span (see `solid_span`), a ratio of at least 1 (so that only one side
     /// can be the solid one).
     pub solid_ratio: f32,
+    /// When positive, the kept side's long object must also lie along the
+    /// rows: from its first return to its last it comes at most this far
+    /// into the lane per metre along them. A stalk broken at the base lies
+    /// along its row, propped up by its neighbours; a leaf that long crosses
+    /// the lane more steeply, and so does a leaf followed on through the
+    /// plant it grows on when that plant leans into the lane. 0 (as
+    /// shipped): any long object keeps its side.
+    pub solid_slope: f32,
 }
 
 impl Default for ClearanceConfig {
@@ -67,6 +75,7 @@ impl Default for ClearanceConfig {
             min_extent: 0.1,
             solid_span: 0.4,
             solid_ratio: 1.5,
+            solid_slope: 0.0,
         }
     }
 }
@@ -89,6 +98,10 @@ impl ClearanceConfig {
         check(
             self.solid_ratio.is_finite() && self.solid_ratio >= 1.0,
             "clearance.solid_ratio",
+        )?;
+        check(
+            self.solid_slope.is_finite() && self.solid_slope >= 0.0,
+            "clearance.solid_slope",
         )?;
         Ok(())
     }
@@ -132,6 +145,18 @@ struct SideBound {
     run: Option<((f32, f32), (f32, f32))>,
     /// Longest span along the rows of this scan's objects, metres.
     span: f32,
+    /// The same of the objects that lie along the rows (see
+    /// `ClearanceConfig::solid_slope`), metres.
+    lying: f32,
+    /// The longest object's first and last intruding returns.
+    #[cfg(feature = "ablation")]
+    longest: ((f32, f32), (f32, f32)),
+    /// The current run's moments (n, sx, sy, sxx, sxy, syy).
+    #[cfg(feature = "ablation")]
+    mom: [f32; 6],
+    /// The longest object's rms distance from its line, and its returns.
+    #[cfg(feature = "ablation")]
+    longest_fit: (f32, f32),
 }
 
 /// A bound kept in memory.
@@ -144,6 +169,8 @@ struct Held {
     /// Longest span along the rows of one object of its side while it was
     /// seen, metres.
     span: f32,
+    /// The same of the objects that lie along the rows, metres.
+    lying: f32,
 }
 
 impl SideBound {
@@ -153,26 +180,63 @@ impl SideBound {
         held: None,
         run: None,
         span: 0.0,
+        lying: 0.0,
+        #[cfg(feature = "ablation")]
+        longest: ((0.0, 0.0), (0.0, 0.0)),
+        #[cfg(feature = "ablation")]
+        mom: [0.0; 6],
+        #[cfg(feature = "ablation")]
+        longest_fit: (0.0, 0.0),
     };
 
     /// Follows an intruding return at `(x, y)`: it continues the object if
     /// within `link` of its last return, else starts another.
     #[inline]
-    fn follow(&mut self, x: f32, y: f32, link: f32) {
+    fn follow(&mut self, x: f32, y: f32, link: f32, slope: f32) {
         self.run = match self.run {
             Some((first, (lx, ly))) if (x - lx) * (x - lx) + (y - ly) * (y - ly) <= link * link => {
                 Some((first, (x, y)))
             }
             run => {
-                self.close_run(run);
+                self.close_run(run, slope);
+                #[cfg(feature = "ablation")]
+                {
+                    self.mom = [0.0; 6];
+                }
                 Some(((x, y), (x, y)))
             }
         };
+        #[cfg(feature = "ablation")]
+        {
+            let m = &mut self.mom;
+            m[0] += 1.0;
+            m[1] += x;
+            m[2] += y;
+            m[3] += x * x;
+            m[4] += x * y;
+            m[5] += y * y;
+        }
     }
 
-    fn close_run(&mut self, run: Option<((f32, f32), (f32, f32))>) {
-        if let Some(((x0, _), (x1, _))) = run {
-            self.span = self.span.max(libm::fabsf(x1 - x0));
+    /// Ends the object `run`: its span along the rows, and whether it lies
+    /// along them (comes at most `slope` into the lane per metre along).
+    fn close_run(&mut self, run: Option<((f32, f32), (f32, f32))>, slope: f32) {
+        if let Some(((x0, y0), (x1, y1))) = run {
+            #[cfg(feature = "ablation")]
+            if libm::fabsf(x1 - x0) > self.span {
+                self.longest = ((x0, y0), (x1, y1));
+                let m = self.mom;
+                let n = m[0].max(1.0);
+                let (mx, my) = (m[1] / n, m[2] / n);
+                let (a, b, c) = (m[3] / n - mx * mx, m[4] / n - mx * my, m[5] / n - my * my);
+                let l = 0.5 * (a + c) - libm::sqrtf(0.25 * (a - c) * (a - c) + b * b);
+                self.longest_fit = (libm::sqrtf(l.max(0.0)), m[0]);
+            }
+            let span = libm::fabsf(x1 - x0);
+            self.span = self.span.max(span);
+            if slope <= 0.0 || libm::fabsf(y1 - y0) <= slope * span {
+                self.lying = self.lying.max(span);
+            }
         }
     }
 
@@ -208,18 +272,27 @@ impl SideBound {
     /// least `min_extent` metres along the rows (a fallen stalk, not a weed
     /// or a leaning stalk's few returns); the held bound, after `hold`
     /// seconds of memory.
-    fn finish(&mut self, now: Instant, hold: f32, min_extent: f32, margin: f32) -> Option<Held> {
-        self.close_run(self.run);
-        let span = self.span;
+    fn finish(&mut self, now: Instant, c: &ClearanceConfig) -> Option<Held> {
+        let (hold, min_extent, margin) = (c.hold, c.min_extent, c.row_margin);
+        self.close_run(self.run, c.solid_slope);
+        #[cfg(feature = "ablation")]
+        let longest = (self.span > 0.0).then_some((self.longest, self.longest_fit));
+        let (span, lying) = (self.span, self.lying);
         let seen = self.deepest_spread(min_extent).map(|k| Held {
             reach: margin + k as f32 * REACH_STEP,
             at: now,
             span,
+            lying,
         });
         *self = SideBound {
             held: self.held,
             ..SideBound::OPEN
         };
+        #[cfg(feature = "ablation")]
+        if let Some((l, f)) = longest {
+            self.longest = l;
+            self.longest_fit = f;
+        }
         let held = self.held.filter(|h| {
             now.seconds_since(h.at)
                 .is_some_and(|age| (0.0..=hold).contains(&age))
@@ -230,6 +303,7 @@ impl SideBound {
                 Some(Held {
                     at: now,
                     span: h.span.max(s.span),
+                    lying: h.lying.max(s.lying),
                     ..h
                 })
             }
@@ -288,7 +362,7 @@ impl ClearanceTracker {
         if inward > m {
             if let Some(s) = self.sides.get_mut(side) {
                 s.offer(x, inward - m);
-                s.follow(x, y, OBJECT_LINK);
+                s.follow(x, y, OBJECT_LINK, self.config.solid_slope);
             }
         }
     }
@@ -297,8 +371,8 @@ impl ClearanceTracker {
     pub fn finish(&mut self, now: Instant) {
         let c = self.config;
         let [l, r] = &mut self.sides;
-        let left = l.finish(now, c.hold, c.min_extent, c.row_margin);
-        let right = r.finish(now, c.hold, c.min_extent, c.row_margin);
+        let left = l.finish(now, &c);
+        let right = r.finish(now, &c);
         let lane = self.d_left + self.d_right;
         let corridor = |left: Option<Held>, right: Option<Held>| {
             let left_inset = left.map_or(0.0, |h| h.reach);
@@ -314,13 +388,19 @@ impl ClearanceTracker {
             (Some(l), Some(r)) => {
                 let both = corridor(left, right);
                 let solid = |a: Held, b: Held| {
-                    c.solid_span > 0.0 && a.span >= c.solid_span && a.span > c.solid_ratio * b.span
+                    c.solid_span > 0.0
+                        && a.lying >= c.solid_span
+                        && a.lying > c.solid_ratio * b.span
                 };
                 if both.width >= c.min_width {
                     Some(both)
                 } else if solid(l, r) {
+                    #[cfg(feature = "ablation")]
+                    probe::fired(0, l, r, self.sides[0].longest, self.sides[0].longest_fit);
                     Some(corridor(left, None))
                 } else if solid(r, l) {
+                    #[cfg(feature = "ablation")]
+                    probe::fired(1, r, l, self.sides[1].longest, self.sides[1].longest_fit);
                     Some(corridor(None, right))
                 } else {
                     Some(both)
@@ -346,6 +426,58 @@ impl ClearanceTracker {
     pub fn reset(&mut self) {
         self.sides = [SideBound::OPEN; 2];
         self.corridor = None;
+    }
+}
+
+/// What the long-object rule last did, for probes (ablation feature only).
+#[cfg(feature = "ablation")]
+pub mod probe {
+    use super::Held;
+    use core::sync::atomic::{AtomicU32, Ordering};
+
+    /// Scans in which a side was kept by the long-object rule.
+    pub static FIRED: AtomicU32 = AtomicU32::new(0);
+    #[allow(clippy::declare_interior_mutable_const)]
+    const Z: AtomicU32 = AtomicU32::new(0);
+    /// Kept side (0 left), kept span, other span, kept reach, other reach,
+    /// the kept side's longest object of the last scan that saw one (x0, y0,
+    /// x1, y1, rows' frame at the LiDAR), the rms distance of its returns
+    /// from their line and their number.
+    pub static LAST: [AtomicU32; 11] = [Z; 11];
+
+    pub(super) fn fired(
+        side: u32,
+        kept: Held,
+        other: Held,
+        l: ((f32, f32), (f32, f32)),
+        fit: (f32, f32),
+    ) {
+        FIRED.fetch_add(1, Ordering::Relaxed);
+        let v = [
+            side as f32,
+            kept.span,
+            other.span,
+            kept.reach,
+            other.reach,
+            l.0 .0,
+            l.0 .1,
+            l.1 .0,
+            l.1 .1,
+            fit.0,
+            fit.1,
+        ];
+        for (c, x) in LAST.iter().zip(v) {
+            c.store(x.to_bits(), Ordering::Relaxed);
+        }
+    }
+
+    /// The values of [`LAST`].
+    pub fn last() -> [f32; 11] {
+        let mut v = [0.0; 11];
+        for (x, c) in v.iter_mut().zip(LAST.iter()) {
+            *x = f32::from_bits(c.load(Ordering::Relaxed));
+        }
+        v
     }
 }
 
@@ -503,6 +635,50 @@ mod tests {
         offer_line(&mut off, (0.5, -0.12), (0.65, -0.12));
         off.finish(Instant::from_millis(0));
         assert_eq!(off.corridor(), None);
+    }
+
+    #[test]
+    fn with_the_slope_test_a_fallen_stalk_keeps_its_side_a_leaf_as_long_does_not() {
+        // A slope of 0.36 (20°). `side` 1: the long object on the left, the
+        // short one on the right; -1: mirrored.
+        for side in [1.0f32, -1.0] {
+            let corridor = |long: ((f32, f32), (f32, f32))| {
+                let mut t = ClearanceTracker::new(ClearanceConfig {
+                    solid_slope: 0.36,
+                    ..Default::default()
+                })
+                .unwrap();
+                t.begin(0.38, 0.38);
+                let ((x0, y0), (x1, y1)) = long;
+                offer_line(&mut t, (x0, side * y0), (x1, side * y1));
+                // Opposite: 0.15 m along the rows, 0.26 m in.
+                offer_line(&mut t, (0.5, -side * 0.12), (0.65, -side * 0.12));
+                t.finish(Instant::from_millis(0));
+                t.corridor()
+            };
+            // A stalk broken at the base, from the row 0.8 m along it and
+            // 0.24 m in (about 17°): it keeps its side.
+            let c = corridor(((0.2, 0.38), (1.0, 0.14))).unwrap();
+            let (kept, other) = if side > 0.0 {
+                (c.left_inset, c.right_inset)
+            } else {
+                (c.right_inset, c.left_inset)
+            };
+            assert!(kept > 0.15 && kept < 0.25, "{side} {c:?}");
+            assert_eq!(other, 0.0, "{side} {c:?}");
+            // A 0.45 m leaf on a plant that leans 0.14 m into the lane,
+            // crossing it at 22°: 0.42 m along the rows, as long as the
+            // stalk's bound needs, but 0.17 m into the lane over them. Both
+            // sides together leave 0.19 m: clutter, ignored.
+            assert_eq!(corridor(((0.30, 0.24), (0.72, 0.07))), None, "{side}");
+            // Without the slope test (as shipped) the leaf keeps its side.
+            let mut t = tracker();
+            t.begin(0.38, 0.38);
+            offer_line(&mut t, (0.30, side * 0.24), (0.72, side * 0.07));
+            offer_line(&mut t, (0.5, -side * 0.12), (0.65, -side * 0.12));
+            t.finish(Instant::from_millis(0));
+            assert!(t.corridor().is_some(), "{side}");
+        }
     }
 
     #[test]
