@@ -279,15 +279,15 @@ pub mod ablation {
     }
 
     /// `finder` and `filter` with the masked components switched off (the
-    /// curvature-fit, slow-down and solid-slope bits switch those on
-    /// instead: they are off by default; solid-slope at 0.36).
+    /// prior-search, curvature-fit, slow-down and solid-slope bits switch
+    /// those on instead: they are off by default; solid-slope at 0.36).
     pub fn apply(
         mut finder: ParallelFinderConfig,
         mut filter: LaneFilterConfig,
     ) -> (ParallelFinderConfig, LaneFilterConfig) {
         let off = OFF.load(Ordering::Relaxed);
         let has = |bit: u32| off & bit != 0;
-        finder.use_prior &= !has(1);
+        finder.use_prior ^= has(1);
         finder.robust &= !has(2);
         finder.fit_curvature ^= has(4);
         finder.range_weighting &= !has(8);

@@ -682,12 +682,15 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
         } else {
             0.0
         };
-        let (d_left, d_right) =
-            if c.use_prior && plausible(prior.d_left) && plausible(prior.d_right) {
-                (prior.d_left, prior.d_right)
-            } else {
-                (half, half)
-            };
+        let known = plausible(prior.d_left) && plausible(prior.d_right);
+        // A side not measured reports the prior's distance, wherever the
+        // rows are searched for.
+        let held = if known {
+            (prior.d_left, prior.d_right)
+        } else {
+            (half, half)
+        };
+        let (d_left, d_right) = if c.use_prior { held } else { (half, half) };
         let geometry_ok = scan.geometry.validate().is_ok();
         if geometry_ok && *self.table.geometry() != scan.geometry {
             self.table.rebuild(scan.geometry);
@@ -710,7 +713,6 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
         // row has been missing (a width gone wrong must not hide it for ever).
         let gates = (self.gate(0), self.gate(1));
         // The rows' near faces, where the points are.
-        let held = (d_left, d_right);
         let (d_left, d_right) = (d_left - c.stalk_radius, d_right - c.stalk_radius);
         self.clearance.begin(d_left, d_right);
         self.section = false;

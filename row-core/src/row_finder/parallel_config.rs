@@ -55,7 +55,11 @@ pub struct ParallelFinderConfig {
     /// radius of `1 / (2 q)` is clamped.
     pub max_curvature_term: f32,
     /// Search around the predicted rows (off: around a centred lane of the
-    /// nominal width, like a fixed box split).
+    /// nominal width, like a fixed box split). Off by default: measured on
+    /// the tuning seeds 200-299, the paper suite had 72 interventions
+    /// without it against 106 with it (fewest in clutter and at 10 and
+    /// 5 Hz); each side's gate, the robust weights and the corridor keep
+    /// the fit on its row.
     pub use_prior: bool,
     /// Reweight robustly (off: one plain least-squares fit of the gated points).
     pub robust: bool,
@@ -149,7 +153,7 @@ impl ParallelFinderConfig {
             min_paired_length: 0.2,
             max_residual_sd: 0.05,
             max_curvature_term: 0.1,
-            use_prior: true,
+            use_prior: false,
             robust: true,
             fit_curvature: false,
             range_weighting: true,
