@@ -83,7 +83,7 @@ impl PipelineName {
             },
             PipelineName::Robust => PipelineEntry {
                 name: "robust",
-                description: "both rows fitted as parallel curves around the prediction, a lane filter (offset, heading, width, curvature) updated per measured side behind a gate, guidance, PID with curvature feed-forward",
+                description: "both rows fitted as parallel curves within a gate of each row, a lane filter (offset, heading, width, curvature) updated per measured side behind a gate, guidance, PID with curvature feed-forward",
                 needs_motion_sensors: true,
                 fallback: PipelineName::Pl,
             },

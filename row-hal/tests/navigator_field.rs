@@ -639,6 +639,8 @@ fn stale_data_stop_every_headland_phase_backing_up_included() {
                 assert_eq!(nav.drive_mut().0, Some(DriveCommand::STOP));
                 stopped_at.get_or_insert(ms);
             } else {
+                // Once stopped, it stays stopped until scans come again.
+                assert_eq!(stopped_at, None, "{phase:?} {ms}");
                 assert_eq!(tick.command, command, "{phase:?} {ms}");
             }
         }

@@ -44,8 +44,8 @@ pub struct LaneFilterConfig {
     /// Initial covariance diagonal `[e, φ, w, κ]` (m², rad², m², 1/m²).
     pub initial_variance: [f32; 4],
     /// χ² gate of one scalar innovation (dimensionless; 9 = 3σ, 30 ≈ 5.5σ:
-    /// the finder already searched around the prediction, so the gate only
-    /// has to stop what is plainly not the row).
+    /// the finder already kept each row's points within a gate, so the gate
+    /// only has to stop what is plainly not the row).
     pub gate: f32,
     /// Consecutive gated-out measurements of a component after which the next
     /// one is taken anyway.

@@ -19,7 +19,10 @@
 //! LiDAR) tells nothing either way, and the travel until the next scan does
 //! not count as open; only a long run in one of its bands (`2 min_run` bins
 //! in line) is seen beside what hides the sector ahead, and keeps the ground
-//! from being open. A gap a couple of metres long leaves the
+//! from being open. The box is hidden, too, when more than
+//! `max_band_hidden` of a band's bins could not be seen (the beams toward
+//! the row's line there stopped short, in the lane: leaves across it), and
+//! a scan with long runs in both bands keeps the ground from being open. A gap a couple of metres long leaves the
 //! rows continuing further ahead inside the box, so it is not open; the end
 //! of the field is.
 //!
@@ -291,8 +294,9 @@ pub struct AheadCount {
 }
 
 impl AheadCount {
-    /// True if the box ahead was seen (not hidden behind something right in
-    /// front of the LiDAR).
+    /// True if the box ahead was seen: not hidden behind something right in
+    /// front of the LiDAR, nor either band's row line behind leaves across
+    /// the lane.
     pub fn is_seen(&self, config: &RowEndConfig) -> bool {
         let bands_seen = self
             .band_hidden
@@ -695,6 +699,12 @@ impl RowEndDetector {
         // go on, even before they have been held for `confirm_scans` scans.
         let both_long =
             is_long_run(&self.config, &count.left) && is_long_run(&self.config, &count.right);
+        if both_long && !row_seen {
+            // And they are known to go on to the runs' far edges, as beside
+            // a hidden box: hidden again before they are held, the lane
+            // does not end at a known end left behind.
+            self.rows_seen_past_what_hides(&count);
+        }
         if row_seen || both_long {
             self.open_for = None;
         } else if self.open_for.is_none() {

@@ -865,11 +865,20 @@ fn both_rows_long_in_one_scan_restart_the_open_ground() {
     let back = seen(&[2, 3, 4, 5, 6, 7, 8], &[1, 2, 3, 4, 5, 6, 7, 8, 9]);
     assert!(!d.on_count(back));
     assert_eq!(d.open_for(), None);
-    // Open again: a metre more of it before the end.
+    // Known to go on to the far edge of the longer run, 3.5 m ahead.
+    let ahead = d.known_ahead();
+    assert!(
+        ahead[1].is_some_and(|e| (e - 3.5).abs() < 1e-4),
+        "{ahead:?}"
+    );
+    // Open again: a metre more of it, and the LiDAR within half a metre of
+    // where the rows were seen to go on to, before the end.
     assert!(!d.on_count(open));
-    d.travelled(0.9);
+    d.travelled(1.0);
     assert!(!d.on_count(open));
-    d.travelled(0.15);
+    d.travelled(1.95);
+    assert!(!d.on_count(open));
+    d.travelled(0.1);
     assert!(d.on_count(open));
     // One long row alone, the other band empty, is not enough there.
     let (mut d2, _) = detector_short_of_the_end(config);

@@ -341,7 +341,7 @@ impl ClearanceTracker {
     }
 
     /// Starts a scan seen by a robot `d_left` and `d_right` metres from the
-    /// predicted rows.
+    /// rows' near faces where the finder searches for them.
     pub fn begin(&mut self, d_left: f32, d_right: f32) {
         self.d_left = d_left;
         self.d_right = d_right;

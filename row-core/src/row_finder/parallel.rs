@@ -229,7 +229,7 @@ impl<const N: usize> ParallelRowFinder<N> {
     }
 
     /// Projects the beams into the path frame (rotated by `heading`, radians)
-    /// and keeps those within the gate of the predicted rows at `d_left`,
+    /// and keeps those within the gate of the rows searched for at `d_left`,
     /// `d_right` (metres). Returns the number kept.
     fn gather(
         &mut self,
