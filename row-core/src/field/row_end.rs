@@ -22,9 +22,9 @@
 //! from being open. The box is hidden, too, when more than
 //! `max_band_hidden` of a band's bins could not be seen (the beams toward
 //! the row's line there stopped short, in the lane: leaves across it), and
-//! a scan with long runs in both bands keeps the ground from being open. A gap a couple of metres long leaves the
-//! rows continuing further ahead inside the box, so it is not open; the end
-//! of the field is.
+//! a scan with long runs in both bands keeps the ground from being open. A
+//! gap a couple of metres long leaves the rows continuing further ahead
+//! inside the box, so it is not open; the end of the field is.
 //!
 //! Where each row ends is kept in odometry coordinates (metres travelled in
 //! the lane): while a band holds a row, the far edge of its farthest run (and
@@ -387,14 +387,17 @@ pub fn count_ahead_known<const N: usize>(
         // stopped it.
         let line = if dir_across > 0.0 {
             Some((0, d_left))
+        } else if dir_across < 0.0 {
+            Some((1, d_right))
         } else {
-            Some((1, d_right)).filter(|_| dir_across < 0.0)
+            None
         };
         if let Some((i, d)) = line {
             let at = d * dir_along / libm::fabsf(dir_across);
             let k = ((at - config.near) / config.bin) as usize;
+            let inside = at >= config.near && k < bins;
             let slot = toward.get_mut(i).and_then(|t| t.get_mut(k));
-            if let (Some((n, short)), true) = (slot, at >= config.near && k < bins) {
+            if let Some((n, short)) = slot.filter(|_| inside) {
                 *n = n.saturating_add(1);
                 // Stopped short of the box, or inside it well short of the
                 // row's line, in the lane: a leaf across it.
