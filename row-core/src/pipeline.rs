@@ -202,6 +202,8 @@ pub mod ablation {
         ("alley-both-rows", 131072),
         ("solid-side", 262144),
         ("solid-slope", 524288),
+        ("corridor-estimate", 1048576),
+        ("alley-one-ahead", 2097152),
     ];
 
     /// Numeric parameters that can be overridden, by name.
@@ -279,8 +281,9 @@ pub mod ablation {
     }
 
     /// `finder` and `filter` with the masked components switched off (the
-    /// prior-search, curvature-fit, slow-down and solid-slope bits switch
-    /// those on instead: they are off by default; solid-slope at 0.36).
+    /// prior-search, corridor-estimate, alley-one-ahead, curvature-fit,
+    /// slow-down and solid-slope bits switch those on instead: they are off
+    /// by default; solid-slope at 0.36).
     pub fn apply(
         mut finder: ParallelFinderConfig,
         mut filter: LaneFilterConfig,
@@ -303,6 +306,8 @@ pub mod ablation {
         finder.infer_hidden_row &= !has(32768);
         finder.alley_bound &= !has(65536);
         finder.alley_both_rows &= !has(131072);
+        finder.corridor_from_estimate ^= has(1048576);
+        finder.alley_one_ahead ^= has(2097152);
         if has(262144) {
             finder.clearance.solid_span = 0.0;
         }

@@ -172,6 +172,41 @@ fn leaves_across_the_lane_hide_the_rows_beyond_them() {
 }
 
 #[test]
+fn leaves_hide_the_rows_also_for_a_robot_off_centre_and_turned() {
+    // As above, with the LiDAR 8 cm left of the lane's middle and turned
+    // 4 degrees toward the left row: the bands follow the estimate, not the
+    // scan's axes.
+    let config = RowEndConfig::default();
+    let (y, yaw) = (0.08f32, 4f32.to_radians());
+    let state = RowState {
+        d_left: 0.38 - y,
+        d_right: 0.38 + y,
+        heading: yaw,
+    };
+    let count = |p: &[(f32, f32)]| {
+        let scan = scan_of(p, 0.0, y, yaw, Instant::ZERO);
+        let table = BeamTable::new(scan.geometry);
+        count_ahead(&scan, &table, &state, &config)
+    };
+    let mut p = rows(&[-0.38, 0.38, 1.14, -1.14], -1.0, 20.0, 0.18, None);
+    for x in [1.05, 1.6] {
+        p.extend(leaf((x, -0.36), (x + 0.05, -0.02)));
+        p.extend(leaf((x, 0.36), (x + 0.05, 0.02)));
+    }
+    let c = count(&p);
+    let [left, right] = c.band_hidden;
+    assert!(
+        2 * left > c.band_bins[0] && 2 * right > c.band_bins[1],
+        "{c:?}"
+    );
+    assert!(!c.is_seen(&config) && !c.is_open(&config), "{c:?}");
+    // Bare ground beyond the rows' ends: nothing hidden, open.
+    let c = count(&rows(&[-0.38, 0.38, 1.14, -1.14], -1.0, 0.9, 0.18, None));
+    assert_eq!(c.band_hidden, [0, 0], "{c:?}");
+    assert!(c.is_open(&config), "{c:?}");
+}
+
+#[test]
 fn a_weed_in_front_of_the_lidar_hides_the_box() {
     let mut p = rows(&[-0.38, 0.38], -1.0, 20.0, 0.18, None);
     p.push((0.08, 0.0));

@@ -341,7 +341,7 @@ impl ClearanceTracker {
     }
 
     /// Starts a scan seen by a robot `d_left` and `d_right` metres from the
-    /// rows' near faces where the finder searches for them.
+    /// rows' near faces the obstacles' reach is measured from.
     pub fn begin(&mut self, d_left: f32, d_right: f32) {
         self.d_left = d_left;
         self.d_right = d_right;
@@ -417,7 +417,8 @@ impl ClearanceTracker {
             .filter(|c| c.width.is_finite() && c.width >= self.config.min_width)
     }
 
-    /// Width between the predicted rows' near faces of the last scan, metres.
+    /// Width between the rows' near faces of the last scan (those given to
+    /// [`ClearanceTracker::begin`]), metres.
     pub fn lane(&self) -> f32 {
         self.d_left + self.d_right
     }

@@ -712,9 +712,19 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
         // Each row is searched for within its own gate, wider the longer the
         // row has been missing (a width gone wrong must not hide it for ever).
         let gates = (self.gate(0), self.gate(1));
+        // Intrusions are measured from the rows searched for, or from the
+        // estimator's (which the guidance narrows by them); see the config.
+        let corridor_rows = if c.corridor_from_estimate {
+            held
+        } else {
+            (d_left, d_right)
+        };
+        self.clearance.begin(
+            corridor_rows.0 - c.stalk_radius,
+            corridor_rows.1 - c.stalk_radius,
+        );
         // The rows' near faces, where the points are.
         let (d_left, d_right) = (d_left - c.stalk_radius, d_right - c.stalk_radius);
-        self.clearance.begin(d_left, d_right);
         self.section = false;
         self.since_cut = self.since_cut.saturating_add(1);
         let faces = (d_left, d_right);
@@ -727,8 +737,14 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
             let seen = |old: Option<f32>, st: &SideStats, offset: f32| {
                 old.filter(|_| self.judge(st, offset) == SideVerdict::Valid)
             };
+            let ended = old.0.is_some() && old.1.is_some();
             let old = (seen(old.0, &stats[0], p.x), seen(old.1, &stats[1], p.y));
-            let starts = !c.alley_both_rows || (old.0.is_some() && old.1.is_some());
+            let ahead = if c.alley_one_ahead {
+                old.0.is_some() || old.1.is_some()
+            } else {
+                old.0.is_some() && old.1.is_some()
+            };
+            let starts = !c.alley_both_rows || (ended && ahead);
             self.alley
                 .observe(old, (left, right), scan.stamp, c.alley_hold, starts);
         }
@@ -1080,6 +1096,59 @@ mod tests {
         let c = corridor_past_an_alley(&gap, off).unwrap();
         assert!(c.left_inset > 0.08 && c.left_inset < 0.14, "{c:?}");
         assert_eq!(c.right_inset, 0.0, "{c:?}");
+    }
+
+    #[test]
+    fn both_old_rows_ending_and_one_row_ahead_found_start_the_bound() {
+        // Both rows of the plot being left end 0.6 m ahead; of the plot
+        // ahead only the left row is long enough to be accepted (the right
+        // one shows 0.2 m, as when leaves hide it).
+        let alley = [
+            (0.30, 0.12, 0.6),
+            (-0.40, 0.12, 0.6),
+            (0.42, 1.1, 2.1),
+            (-0.33, 1.1, 1.3),
+        ];
+        // As shipped, both rows ahead must be found: nothing bounds the lane.
+        assert_eq!(
+            corridor_past_an_alley(&alley, ParallelFinderConfig::default()),
+            None
+        );
+        // With one row ahead enough, the old left row bounds its side.
+        let one = ParallelFinderConfig {
+            alley_one_ahead: true,
+            ..Default::default()
+        };
+        let c = corridor_past_an_alley(&alley, one).unwrap();
+        assert!(c.left_inset > 0.08 && c.left_inset < 0.14, "{c:?}");
+        assert_eq!(c.right_inset, 0.0, "{c:?}");
+    }
+
+    #[test]
+    fn corridor_insets_are_measured_from_the_rows_chosen() {
+        // A lane 0.50 m wide where 0.76 m is nominal, the robot centred and
+        // knowing it. Measured from the centred nominal lane, each row's own
+        // points reach into it; measured from the estimator's rows, nothing.
+        let walls = [(0.25, 0.12, 2.1), (-0.25, 0.12, 2.1)];
+        let prior = RowState {
+            d_left: 0.25,
+            d_right: 0.25,
+            heading: 0.0,
+        };
+        let corridor = |from_estimate: bool| {
+            let mut f = ParallelRowFinder::<1081>::new(ParallelFinderConfig {
+                stalk_radius: 0.0,
+                corridor_from_estimate: from_estimate,
+                ..Default::default()
+            })
+            .unwrap();
+            f.find_with_prior(&wall_pieces(&walls), &prior);
+            f.corridor()
+        };
+        let c = corridor(false).unwrap();
+        assert!(c.left_inset > 0.02 && c.right_inset > 0.02, "{c:?}");
+        assert!((c.left_inset - c.right_inset).abs() < 0.01, "{c:?}");
+        assert_eq!(corridor(true), None);
     }
 
     #[test]

@@ -61,6 +61,15 @@ pub struct ParallelFinderConfig {
     /// 5 Hz); each side's gate, the robust weights and the corridor keep
     /// the fit on its row.
     pub use_prior: bool,
+    /// Measure the obstacles' reach into the lane (the corridor's insets and
+    /// the lane width its bounds are checked against) from the estimator's
+    /// rows, which the guidance narrows by the insets. Off, as shipped: from
+    /// the faces the rows are searched at, the centred lane of nominal width
+    /// (the same as the estimator's rows with `use_prior`). Measured on the
+    /// tuning seeds 200-299, the paper suite had 109 interventions with it
+    /// against 72 without (why was not traced; a likely reason is that a
+    /// row's own scattered stalks then reach past the margin more often).
+    pub corridor_from_estimate: bool,
     /// Reweight robustly (off: one plain least-squares fit of the gated points).
     pub robust: bool,
     /// Fit the curvature term (off: straight parallel lines). Off by default:
@@ -95,6 +104,17 @@ pub struct ParallelFinderConfig {
     /// (stalks missing or lying flat) often leaves one row going on (off:
     /// one row seen ending suffices).
     pub alley_both_rows: bool,
+    /// With `alley_both_rows`, both old rows seen ending and one row ahead
+    /// found suffice (leaves or a short stretch of the new plot in view
+    /// often leave one row ahead unaccepted while the robot already steers
+    /// for the row that is); only the old row on the side whose row ahead
+    /// was accepted then bounds the lane. Off as shipped, both rows ahead
+    /// must be found: on the tuning seeds 200-299 it took the paper suite
+    /// from 72 to 64 interventions, but with it the field layer ended two
+    /// first lanes of `lane-b-field` 97 and 175 m early, which without it
+    /// did not happen (a weakness of the row-end detector that the changed
+    /// path brought out, not yet traced to its cause).
+    pub alley_one_ahead: bool,
     /// Scans without any alley cut before another new section is believed.
     pub section_quiet: u16,
     /// Search and fit along the estimator's curvature when it gives one
@@ -154,6 +174,7 @@ impl ParallelFinderConfig {
             max_residual_sd: 0.05,
             max_curvature_term: 0.1,
             use_prior: false,
+            corridor_from_estimate: false,
             robust: true,
             fit_curvature: false,
             range_weighting: true,
@@ -164,6 +185,7 @@ impl ParallelFinderConfig {
             alley_bound: true,
             alley_hold: 0.6,
             alley_both_rows: true,
+            alley_one_ahead: false,
             section_quiet: 40,
             use_curvature_prior: true,
             clearance: ClearanceConfig::default(),
