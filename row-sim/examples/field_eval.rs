@@ -3,10 +3,17 @@
 //! done, longest turn, share of lane ends with at most 1 m of overshoot and
 //! row ends declared early. With `-v` every run with trouble is listed.
 //! `cargo run --release -p row-sim --example field_eval -- PIPELINE FIRST_SEED SEEDS [-v] [NAME...]`
+//! (with `--features ablation` for `OFF=` / `SET=`)
 
 use row_sim::{field_suite, run_trial, Job, PipelineName, RunOptions};
 
+#[cfg(feature = "ablation")]
+#[path = "support/ablation_env.rs"]
+mod ablation_env;
+
 fn main() {
+    #[cfg(feature = "ablation")]
+    ablation_env::apply();
     let mut args = std::env::args().skip(1);
     let pipeline = args
         .next()

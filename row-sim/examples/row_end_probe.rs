@@ -8,6 +8,7 @@
 //! follower's estimate, as in the field layer): where each row is known to
 //! go on to, ahead of the LiDAR, and whether the rows have ended.
 //! `cargo run --release -p row-sim --example row_end_probe -- FIELD SEED [PIPELINE]`
+//! (with `--features ablation` for `OFF=` / `SET=`)
 
 use row_core::field::{count_ahead, count_ahead_known, FieldEvent, RowEndConfig, RowEndDetector};
 use row_core::{BeamTable, Instant, RowState, Scan, UST10LX_BEAMS};
@@ -161,7 +162,13 @@ impl RunHooks for Probe {
     }
 }
 
+#[cfg(feature = "ablation")]
+#[path = "support/ablation_env.rs"]
+mod ablation_env;
+
 fn main() {
+    #[cfg(feature = "ablation")]
+    ablation_env::apply();
     let mut args = std::env::args().skip(1);
     let name = args.next().unwrap_or_else(|| "field-serpentine".into());
     let seed: u64 = args.next().and_then(|s| s.parse().ok()).unwrap_or(0);

@@ -18,6 +18,8 @@ use std::sync::atomic::Ordering;
 
 #[path = "support/ablation_env.rs"]
 mod ablation_env;
+#[path = "support/scenario_arg.rs"]
+mod scenario_arg;
 
 /// One episode of kept scans.
 #[derive(Default)]
@@ -68,17 +70,6 @@ impl Hooks<'_> {
     }
 }
 
-fn segment_distance(s: &Segment, (px, py): (f32, f32)) -> f32 {
-    let (dx, dy) = (s.bx - s.ax, s.by - s.ay);
-    let l2 = dx * dx + dy * dy;
-    let t = if l2 > 0.0 {
-        (((px - s.ax) * dx + (py - s.ay) * dy) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (s.ax + t * dx - px).hypot(s.ay + t * dy - py)
-}
-
 impl RunHooks for Hooks<'_> {
     fn on_truth(&mut self, _: Instant, t: &TruthSample) {
         self.truth = Some(*t);
@@ -127,7 +118,7 @@ impl RunHooks for Hooks<'_> {
         let near = |seg: &Segment| {
             points
                 .iter()
-                .map(|&p| segment_distance(seg, p))
+                .map(|&(px, py)| seg.distance_sq(px, py).sqrt())
                 .fold(f32::INFINITY, f32::min)
                 < 0.03
         };
@@ -178,14 +169,7 @@ impl RunHooks for Hooks<'_> {
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();
-    let (name, rate) = match a[1].split_once('@') {
-        Some((n, r)) => (n, r.parse::<f32>().ok()),
-        None => (a[1].as_str(), None),
-    };
-    let mut spec = row_sim::scenario(name).unwrap();
-    if let Some(r) = rate {
-        spec.lidar.rate = r;
-    }
+    let spec = scenario_arg::scenario_at(&a[1]);
     let first: u64 = a[2].parse().unwrap();
     let count: u64 = a[3].parse().unwrap();
     let verbose = a.get(4).is_some_and(|s| s == "v");

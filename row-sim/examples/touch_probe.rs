@@ -9,18 +9,13 @@ use row_sim::{run, Field, PipelineName, RunOptions, Trigger};
 #[cfg(feature = "ablation")]
 #[path = "support/ablation_env.rs"]
 mod ablation_env;
+#[path = "support/scenario_arg.rs"]
+mod scenario_arg;
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();
     // SCENARIO may carry @HZ, as in robust_eval.
-    let (name, rate) = match a[1].split_once('@') {
-        Some((n, r)) => (n, r.parse::<f32>().ok()),
-        None => (a[1].as_str(), None),
-    };
-    let mut spec = row_sim::scenario(name).unwrap();
-    if let Some(r) = rate {
-        spec.lidar.rate = r;
-    }
+    let spec = scenario_arg::scenario_at(&a[1]);
     let p = PipelineName::parse(&a[2]).unwrap();
     #[cfg(feature = "ablation")]
     ablation_env::apply();
