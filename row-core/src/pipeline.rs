@@ -204,6 +204,7 @@ pub mod ablation {
         ("solid-slope", 524288),
         ("corridor-estimate", 1048576),
         ("alley-one-ahead", 2097152),
+        ("corridor-frame", 4194304),
     ];
 
     /// Numeric parameters that can be overridden, by name.
@@ -308,6 +309,7 @@ pub mod ablation {
         finder.alley_both_rows &= !has(131072);
         finder.corridor_from_estimate ^= has(1048576);
         finder.alley_one_ahead ^= has(2097152);
+        finder.corridor_in_estimate_frame &= !has(4194304);
         if has(262144) {
             finder.clearance.solid_span = 0.0;
         }

@@ -323,6 +323,10 @@ pub struct ClearanceTracker {
     /// Predicted distances to the rows of the scan being gathered, metres.
     d_left: f32,
     d_right: f32,
+    /// Near faces of the rows the guidance narrows by the corridor (left,
+    /// right; metres from the LiDAR): the reaches are handed over as insets
+    /// from these.
+    guided: (f32, f32),
     sides: [SideBound; 2],
     corridor: Option<Corridor>,
 }
@@ -335,6 +339,7 @@ impl ClearanceTracker {
             config,
             d_left: 0.0,
             d_right: 0.0,
+            guided: (0.0, 0.0),
             sides: [SideBound::OPEN; 2],
             corridor: None,
         })
@@ -345,6 +350,17 @@ impl ClearanceTracker {
     pub fn begin(&mut self, d_left: f32, d_right: f32) {
         self.d_left = d_left;
         self.d_right = d_right;
+        self.guided = (d_left, d_right);
+    }
+
+    /// After [`ClearanceTracker::begin`]: the guidance narrows rows whose
+    /// near faces stand `left` and `right` metres from the LiDAR. An obstacle
+    /// keeps its place across the lane, so its inset from such a face is its
+    /// reach less how far that face stands inside the one it was measured
+    /// from (0 when it stands outside the guided face); the free width, the
+    /// long-object rule included, is judged between the guided faces.
+    pub fn guide_between(&mut self, left: f32, right: f32) {
+        self.guided = (left, right);
     }
 
     /// Offers a return `x` metres ahead of the LiDAR and `y` metres to its
@@ -373,10 +389,14 @@ impl ClearanceTracker {
         let [l, r] = &mut self.sides;
         let left = l.finish(now, &c);
         let right = r.finish(now, &c);
-        let lane = self.d_left + self.d_right;
+        let lane = self.guided.0 + self.guided.1;
+        let shift = (
+            (self.d_left - self.guided.0).max(0.0),
+            (self.d_right - self.guided.1).max(0.0),
+        );
         let corridor = |left: Option<Held>, right: Option<Held>| {
-            let left_inset = left.map_or(0.0, |h| h.reach);
-            let right_inset = right.map_or(0.0, |h| h.reach);
+            let left_inset = left.map_or(0.0, |h| (h.reach - shift.0).max(0.0));
+            let right_inset = right.map_or(0.0, |h| (h.reach - shift.1).max(0.0));
             Corridor {
                 left_inset,
                 right_inset,
@@ -413,14 +433,18 @@ impl ClearanceTracker {
     /// The corridor after the last scan: `None` when nothing narrows the
     /// lane, or when what does leaves less than `min_width` (clutter).
     pub fn corridor(&self) -> Option<Corridor> {
-        self.corridor
-            .filter(|c| c.width.is_finite() && c.width >= self.config.min_width)
+        self.corridor.filter(|c| {
+            c.width.is_finite()
+                && c.width >= self.config.min_width
+                && (c.left_inset > 0.0 || c.right_inset > 0.0)
+        })
     }
 
-    /// Width between the rows' near faces of the last scan (those given to
-    /// [`ClearanceTracker::begin`]), metres.
+    /// Width between the near faces of the rows the last scan's corridor is
+    /// handed over for (those given to [`ClearanceTracker::begin`], or to
+    /// [`ClearanceTracker::guide_between`]), metres.
     pub fn lane(&self) -> f32 {
-        self.d_left + self.d_right
+        self.guided.0 + self.guided.1
     }
 
     /// Forgets every obstacle.
@@ -520,6 +544,53 @@ mod tests {
         assert!((c.left_inset - 0.16).abs() < 1e-5, "{c:?}");
         assert_eq!(c.right_inset, 0.0);
         assert!((c.width - (0.76 - 0.16)).abs() < 1e-5, "{c:?}");
+    }
+
+    #[test]
+    fn insets_are_handed_over_from_the_guided_faces_inside_the_measured_ones() {
+        // Measured from a centred lane of 0.76 m (faces 0.368 m out), guided
+        // between the faces of a 0.55 m lane (0.263 m out): the obstacle
+        // 0.145 m left of the LiDAR reaches 0.22 m in from the measured face
+        // but only 0.115 m from the guided one.
+        let obstacle = |t: &mut ClearanceTracker, y: f32| {
+            for i in 0..6 {
+                t.offer(0.3 + 0.04 * i as f32, y);
+            }
+            t.finish(Instant::from_millis(0));
+            t.corridor()
+        };
+        let mut t = tracker();
+        t.begin(0.368, 0.368);
+        t.guide_between(0.263, 0.263);
+        let c = obstacle(&mut t, 0.145).unwrap();
+        assert!((c.left_inset - 0.115).abs() < 1e-5, "{c:?}");
+        assert_eq!(c.right_inset, 0.0);
+        assert!((c.width - (0.526 - 0.115)).abs() < 1e-5, "{c:?}");
+        assert!((t.lane() - 0.526).abs() < 1e-6);
+        // Measured and guided alike, the same obstacle narrows by its reach.
+        let mut t = tracker();
+        t.begin(0.368, 0.368);
+        let c = obstacle(&mut t, 0.145).unwrap();
+        assert!((c.left_inset - 0.22).abs() < 1e-5, "{c:?}");
+        // 4 cm farther in it would leave 0.37 m between the guided faces,
+        // less than the narrowest corridor: clutter, ignored.
+        let mut t = tracker();
+        t.begin(0.368, 0.368);
+        t.guide_between(0.263, 0.263);
+        assert_eq!(obstacle(&mut t, 0.105), None);
+        // A guided face outside the measured one (a wide lane) keeps the
+        // reach as it was measured.
+        let mut t = tracker();
+        t.begin(0.368, 0.368);
+        t.guide_between(0.45, 0.45);
+        let c = obstacle(&mut t, 0.145).unwrap();
+        assert!((c.left_inset - 0.22).abs() < 1e-5, "{c:?}");
+        assert!((c.width - (0.9 - 0.22)).abs() < 1e-5, "{c:?}");
+        // An obstacle reaching no farther than the guided face is none.
+        let mut t = tracker();
+        t.begin(0.368, 0.368);
+        t.guide_between(0.2, 0.263);
+        assert_eq!(obstacle(&mut t, 0.25), None);
     }
 
     #[test]

@@ -723,6 +723,10 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
             corridor_rows.0 - c.stalk_radius,
             corridor_rows.1 - c.stalk_radius,
         );
+        if c.corridor_in_estimate_frame {
+            self.clearance
+                .guide_between(held.0 - c.stalk_radius, held.1 - c.stalk_radius);
+        }
         // The rows' near faces, where the points are.
         let (d_left, d_right) = (d_left - c.stalk_radius, d_right - c.stalk_radius);
         self.section = false;
@@ -1128,27 +1132,31 @@ mod tests {
     fn corridor_insets_are_measured_from_the_rows_chosen() {
         // A lane 0.50 m wide where 0.76 m is nominal, the robot centred and
         // knowing it. Measured from the centred nominal lane, each row's own
-        // points reach into it; measured from the estimator's rows, nothing.
+        // points reach into it; handed over from the estimator's rows (as
+        // shipped) or measured from them, they reach nowhere.
         let walls = [(0.25, 0.12, 2.1), (-0.25, 0.12, 2.1)];
         let prior = RowState {
             d_left: 0.25,
             d_right: 0.25,
             heading: 0.0,
         };
-        let corridor = |from_estimate: bool| {
+        let corridor = |from_estimate: bool, in_estimate_frame: bool| {
             let mut f = ParallelRowFinder::<1081>::new(ParallelFinderConfig {
                 stalk_radius: 0.0,
                 corridor_from_estimate: from_estimate,
+                corridor_in_estimate_frame: in_estimate_frame,
                 ..Default::default()
             })
             .unwrap();
             f.find_with_prior(&wall_pieces(&walls), &prior);
             f.corridor()
         };
-        let c = corridor(false).unwrap();
+        let c = corridor(false, false).unwrap();
         assert!(c.left_inset > 0.02 && c.right_inset > 0.02, "{c:?}");
         assert!((c.left_inset - c.right_inset).abs() < 0.01, "{c:?}");
-        assert_eq!(corridor(true), None);
+        assert_eq!(corridor(false, true), None);
+        assert_eq!(corridor(true, false), None);
+        assert_eq!(corridor(true, true), None);
     }
 
     #[test]

@@ -70,6 +70,22 @@ pub struct ParallelFinderConfig {
     /// against 72 without (why was not traced; a likely reason is that a
     /// row's own scattered stalks then reach past the margin more often).
     pub corridor_from_estimate: bool,
+    /// Hand the guidance the obstacles' reach from the estimator's rows,
+    /// which it narrows: an obstacle keeps its place across the lane, so
+    /// where the estimator's face stands inside the face the reach was
+    /// measured from (a lane narrower than the nominal one, the robot off
+    /// its middle) the inset shrinks by the difference, and the free width
+    /// (`clearance.min_width`, the long-object rule) is judged between the
+    /// estimator's faces. A face standing outside keeps the reach measured:
+    /// moving away from an obstacle then lessens its measured reach, which
+    /// keeps the robot from swerving far for a leaf. Off: the reach is
+    /// applied to the estimator's rows as measured, and in a 0.55 m lane a
+    /// reach measured 0.2 m in from the nominal lane's face puts the robot
+    /// 10 cm off the middle, against the other row. Tuning seeds 200-399,
+    /// the paper suite: 137 interventions without it, 111 with it (es1 41
+    /// against 21, production 75 against 71); seeds 0-69, production 23
+    /// against 20 and es1 16 against 9.
+    pub corridor_in_estimate_frame: bool,
     /// Reweight robustly (off: one plain least-squares fit of the gated points).
     pub robust: bool,
     /// Fit the curvature term (off: straight parallel lines). Off by default:
@@ -175,6 +191,7 @@ impl ParallelFinderConfig {
             max_curvature_term: 0.1,
             use_prior: false,
             corridor_from_estimate: false,
+            corridor_in_estimate_frame: true,
             robust: true,
             fit_curvature: false,
             range_weighting: true,
