@@ -20,8 +20,10 @@
 //! not count as open; only a long run in one of its bands (`2 min_run` bins
 //! in line) is seen beside what hides the sector ahead, and keeps the ground
 //! from being open. The box is hidden, too, when more than
-//! `max_band_hidden` of a band's bins could not be seen (the beams toward
-//! the row's line there stopped short, in the lane: leaves across it), and
+//! `max_band_hidden` of a band's bins could not be seen (most beams toward
+//! the row's line there stopped short, in the lane — leaves across it — or
+//! went on through the row to the next one out, between stalks standing
+//! apart), and
 //! a scan with long runs in both bands keeps the ground from being open. A
 //! gap a couple of metres long leaves the rows continuing further ahead
 //! inside the box, so it is not open; the end of the field is.
@@ -88,7 +90,8 @@ pub struct RowEndConfig {
     /// counts as seen.
     pub max_blocked: f32,
     /// Largest fraction of a band's bins hidden (most beams toward its row
-    /// line there stopped short, in the lane) with which the box still
+    /// line there stopped short, in the lane, or reached the next row out)
+    /// with which the box still
     /// counts as seen: rows further out may stand behind leaves across the
     /// lane (1: a band is never hidden).
     pub max_band_hidden: f32,
@@ -400,9 +403,14 @@ pub fn count_ahead_known<const N: usize>(
             if let Some((n, short)) = slot.filter(|_| inside) {
                 *n = n.saturating_add(1);
                 // Stopped short of the box, or inside it well short of the
-                // row's line, in the lane: a leaf across it.
-                let in_lane = *r * libm::fabsf(dir_across) < d - LANE_SIDE_OF_ROW;
-                if scan.is_believable(*r) && (*r * dir_along < config.near || in_lane) {
+                // row's line, in the lane: a leaf across it. Or gone on past
+                // the band to the next row out: through a row whose stalks
+                // stand apart, which says nothing of whether the row goes on
+                // there (where the rows end, the rows beside end too).
+                let reach = *r * libm::fabsf(dir_across);
+                let in_lane = reach < d - LANE_SIDE_OF_ROW;
+                let through = reach > d + config.band && reach < d + NEXT_ROW_OUT;
+                if scan.is_believable(*r) && (*r * dir_along < config.near || in_lane || through) {
                     *short = short.saturating_add(1);
                 }
             }
@@ -483,6 +491,11 @@ pub fn count_ahead_known<const N: usize>(
 /// metres, is in the lane (a leaf across it), not on that row: plants stand
 /// within a few centimetres of their line, their leaves reach into the lane.
 pub const LANE_SIDE_OF_ROW: f32 = 0.15;
+
+/// A beam toward a row's line that returns from past the band, less than
+/// this far beyond the line, metres, went through the row to the next one
+/// out (rows stand 0.5-1 m apart): it tells nothing of the row it crossed.
+pub const NEXT_ROW_OUT: f32 = 1.2;
 
 /// Short runs standing apart beyond a row's known end count as clutter when
 /// they begin later than this before where the rows are expected to end,

@@ -98,6 +98,29 @@ fn rows_ending_leave_the_box_ahead_open() {
 }
 
 #[test]
+fn beams_through_the_rows_to_the_next_ones_out_do_not_make_open_ground() {
+    // The lane's rows missing from 1.2 m to 6 m ahead while the rows beside
+    // them go on: the beams toward the lane's rows there reach the next
+    // rows out, as they do through a row whose stalks stand apart. That
+    // tells nothing of the lane's rows, so it is not open ground.
+    let config = RowEndConfig::default();
+    let mut p = rows(&[-0.38, 0.38], -1.0, 20.0, 0.18, Some((1.2, 6.0)));
+    p.extend(rows(&[1.14, -1.14], -1.0, 20.0, 0.18, None));
+    let c = counts(&p);
+    assert!(c.left.planted <= 1 && c.right.planted <= 1, "{c:?}");
+    let [left, right] = c.band_hidden;
+    assert!(
+        2 * left > c.band_bins[0] && 2 * right > c.band_bins[1],
+        "{c:?}"
+    );
+    assert!(!c.is_seen(&config) && !c.is_open(&config), "{c:?}");
+    // Where every row ends, the beams find nothing beyond: open.
+    let c = counts(&rows(&[-0.38, 0.38, 1.14, -1.14], -1.0, 1.2, 0.18, None));
+    assert_eq!(c.band_hidden, [0, 0], "{c:?}");
+    assert!(c.is_open(&config), "{c:?}");
+}
+
+#[test]
 fn headland_weeds_are_not_rows() {
     // Rows ending 0.5 m into the box, then weeds scattered in both bands
     // (more planted bins than a row's stub) and a stray plant.
