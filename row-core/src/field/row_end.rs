@@ -21,12 +21,16 @@
 //! in line) is seen beside what hides the sector ahead, and keeps the ground
 //! from being open. The box is hidden, too, when more than
 //! `max_band_hidden` of a band's bins could not be seen (most beams toward
-//! the row's line there stopped short, in the lane — leaves across it — or
-//! went on through the row to the next one out, between stalks standing
-//! apart), and
+//! the row's line there stopped short, in the lane: leaves across it), and
 //! a scan with long runs in both bands keeps the ground from being open. A
 //! gap a couple of metres long leaves the rows continuing further ahead
-//! inside the box, so it is not open; the end of the field is.
+//! inside the box, so it is not open; the end of the field is. Bins whose
+//! beams mostly went on through the row to the next one out (between
+//! stalks standing apart, seen at a shallow angle) say nothing of that row:
+//! counted with the hidden ones, more than `max_band_hidden` of a band
+//! makes the scan *unclear*. An unclear scan still shows the rows it holds,
+//! but open ground does not start in it, and the travel until the next scan
+//! does not add to open ground already counted.
 //!
 //! Where each row ends is kept in odometry coordinates (metres travelled in
 //! the lane): while a band holds a row, the far edge of its farthest run (and
@@ -90,10 +94,11 @@ pub struct RowEndConfig {
     /// counts as seen.
     pub max_blocked: f32,
     /// Largest fraction of a band's bins hidden (most beams toward its row
-    /// line there stopped short, in the lane, or reached the next row out)
-    /// with which the box still
+    /// line there stopped short, in the lane) with which the box still
     /// counts as seen: rows further out may stand behind leaves across the
-    /// lane (1: a band is never hidden).
+    /// lane (1: a band is never hidden). Also the largest fraction hidden
+    /// and seen through together (most beams went on to the next row out)
+    /// with which a seen scan counts as clear (1: never unclear).
     pub max_band_hidden: f32,
 }
 
@@ -294,6 +299,9 @@ pub struct AheadCount {
     /// a leaf across it, or on anything before the box): that row there is
     /// hidden.
     pub band_hidden: [u32; 2],
+    /// Of those, bins not hidden at which most such beams went on through
+    /// the row's line to the next row out: that row there is not seen.
+    pub band_through: [u32; 2],
 }
 
 impl AheadCount {
@@ -309,9 +317,22 @@ impl AheadCount {
         (self.blocked as f32) <= config.max_blocked * self.sector_beams as f32 && bands_seen
     }
 
-    /// True if the box ahead was seen and neither band holds a row.
+    /// True if the box ahead was seen and each band saw its row line in
+    /// enough of its bins: hidden and seen-through bins together are at most
+    /// `max_band_hidden` of the band's.
+    pub fn is_clear(&self, config: &RowEndConfig) -> bool {
+        let lines_seen = (0..2).all(|i| {
+            let hidden = self.band_hidden.get(i).copied().unwrap_or(0);
+            let through = self.band_through.get(i).copied().unwrap_or(0);
+            let bins = self.band_bins.get(i).copied().unwrap_or(0);
+            (hidden.saturating_add(through) as f32) <= config.max_band_hidden * bins as f32
+        });
+        self.is_seen(config) && lines_seen
+    }
+
+    /// True if the box ahead was seen clearly and neither band holds a row.
     pub fn is_open(&self, config: &RowEndConfig) -> bool {
-        self.is_seen(config) && !self.left.holds_row() && !self.right.holds_row()
+        self.is_clear(config) && !self.left.holds_row() && !self.right.holds_row()
     }
 }
 
@@ -373,9 +394,9 @@ pub fn count_ahead_known<const N: usize>(
     };
     let cos_sector = libm::cosf(config.sector);
     let (mut sector_beams, mut blocked) = (0u32, 0u32);
-    // Per band and bin: beams toward the row line reaching it there, and
-    // those of them stopped short.
-    let mut toward = [[(0u16, 0u16); MAX_BINS]; 2];
+    // Per band and bin: beams toward the row line reaching it there, those
+    // of them stopped short, and those gone on through to the next row out.
+    let mut toward = [[(0u16, 0u16, 0u16); MAX_BINS]; 2];
     for ((r, c), s) in scan.raw().iter().zip(table.cos()).zip(table.sin()) {
         // Beam direction against the row direction.
         let (dir_along, dir_across) = (c * ch - s * sh, c * sh + s * ch);
@@ -400,18 +421,22 @@ pub fn count_ahead_known<const N: usize>(
             let k = ((at - config.near) / config.bin) as usize;
             let inside = at >= config.near && k < bins;
             let slot = toward.get_mut(i).and_then(|t| t.get_mut(k));
-            if let Some((n, short)) = slot.filter(|_| inside) {
+            if let Some((n, short, through)) = slot.filter(|_| inside) {
                 *n = n.saturating_add(1);
                 // Stopped short of the box, or inside it well short of the
-                // row's line, in the lane: a leaf across it. Or gone on past
-                // the band to the next row out: through a row whose stalks
-                // stand apart, which says nothing of whether the row goes on
-                // there (where the rows end, the rows beside end too).
+                // row's line, in the lane: a leaf across it.
                 let reach = *r * libm::fabsf(dir_across);
                 let in_lane = reach < d - LANE_SIDE_OF_ROW;
-                let through = reach > d + config.band && reach < d + NEXT_ROW_OUT;
-                if scan.is_believable(*r) && (*r * dir_along < config.near || in_lane || through) {
+                if scan.is_believable(*r) && (*r * dir_along < config.near || in_lane) {
                     *short = short.saturating_add(1);
+                }
+                // Gone on past the band to the next row out: through a row
+                // whose stalks stand apart, which says nothing of whether
+                // the row goes on there (where the rows end, the rows beside
+                // end too, and such a beam finds nothing).
+                let beyond = reach > d + config.band && reach < d + NEXT_ROW_OUT;
+                if scan.is_believable(*r) && beyond {
+                    *through = through.saturating_add(1);
                 }
             }
         }
@@ -464,13 +489,19 @@ pub fn count_ahead_known<const N: usize>(
         }
         b
     };
-    let (mut band_bins, mut band_hidden) = ([0u32; 2], [0u32; 2]);
-    for ((t, n), h) in toward.iter().zip(&mut band_bins).zip(&mut band_hidden) {
-        for &(beams, short) in t.iter().take(bins) {
+    let (mut band_bins, mut band_hidden, mut band_through) = ([0u32; 2], [0u32; 2], [0u32; 2]);
+    let totals = band_bins
+        .iter_mut()
+        .zip(&mut band_hidden)
+        .zip(&mut band_through);
+    for (t, ((n, h), th)) in toward.iter().zip(totals) {
+        for &(beams, short, through) in t.iter().take(bins) {
             if beams > 0 {
                 *n += 1;
                 if 2 * u32::from(short) > u32::from(beams) {
                     *h += 1;
+                } else if 2 * u32::from(through) > u32::from(beams) {
+                    *th += 1;
                 }
             }
         }
@@ -484,6 +515,7 @@ pub fn count_ahead_known<const N: usize>(
         blocked,
         band_bins,
         band_hidden,
+        band_through,
     }
 }
 
@@ -586,6 +618,9 @@ pub struct RowEndDetector {
     streak: [(u32, f32, Option<f32>); 2],
     /// The latest scan's box was hidden.
     hidden: bool,
+    /// The latest scan was seen but not clearly (see
+    /// [`AheadCount::is_clear`]): no open ground in it.
+    unclear: bool,
     /// Travel at the latest scan that had a long row in a band, held long
     /// enough or not, metres (`None`: none since the reset).
     row_in_view: Option<f32>,
@@ -607,6 +642,7 @@ impl RowEndDetector {
             long_to: [None; 2],
             streak: [(0, 0.0, None); 2],
             hidden: false,
+            unclear: false,
             row_in_view: None,
             expected: None,
             last: AheadCount::default(),
@@ -636,7 +672,7 @@ impl RowEndDetector {
             return;
         }
         self.travel += metres;
-        if self.hidden {
+        if self.hidden || self.unclear {
             return;
         }
         if let Some(d) = self.open_for.as_mut() {
@@ -648,6 +684,7 @@ impl RowEndDetector {
     pub fn on_count(&mut self, count: AheadCount) -> bool {
         self.last = count;
         self.hidden = !count.is_seen(&self.config);
+        self.unclear = !self.hidden && !count.is_clear(&self.config);
         if self.hidden {
             // Hidden behind something right in front: the sector straight
             // ahead tells nothing, and the travel until the next scan does
@@ -723,7 +760,7 @@ impl RowEndDetector {
         }
         if row_seen || both_long {
             self.open_for = None;
-        } else if self.open_for.is_none() {
+        } else if self.open_for.is_none() && !self.unclear {
             self.open_for = Some(0.0);
         }
         self.ended()
@@ -760,14 +797,15 @@ impl RowEndDetector {
     /// True once the ground ahead has been open for `open_travel` and the
     /// LiDAR is within `lead` of the end of the rows, the latest box seen (a
     /// hidden box may hide the rows going on, just behind what hides it),
-    /// or hidden with the LiDAR already `open_travel` closer than that; and,
+    /// or hidden or unclear with the LiDAR already `open_travel` closer than
+    /// that; and,
     /// short of that end, no scan of the last [`ROW_IN_VIEW_TRAVEL`] metres
     /// has shown a long row, not even one seen in fewer than
     /// `confirm_scans` scans yet (rows coming back into view past something
     /// hiding them).
     pub fn ended(&self) -> bool {
         let open = self.open_for.is_some_and(|d| d >= self.config.open_travel);
-        let lead = if self.hidden {
+        let lead = if self.hidden || self.unclear {
             self.config.lead - self.config.open_travel
         } else {
             self.config.lead

@@ -108,15 +108,18 @@ fn beams_through_the_rows_to_the_next_ones_out_do_not_make_open_ground() {
     p.extend(rows(&[1.14, -1.14], -1.0, 20.0, 0.18, None));
     let c = counts(&p);
     assert!(c.left.planted <= 1 && c.right.planted <= 1, "{c:?}");
-    let [left, right] = c.band_hidden;
+    assert_eq!(c.band_hidden, [0, 0], "{c:?}");
+    let [left, right] = c.band_through;
     assert!(
         2 * left > c.band_bins[0] && 2 * right > c.band_bins[1],
         "{c:?}"
     );
-    assert!(!c.is_seen(&config) && !c.is_open(&config), "{c:?}");
+    // Seen (nothing hides the box), but not clearly: not open.
+    assert!(c.is_seen(&config), "{c:?}");
+    assert!(!c.is_clear(&config) && !c.is_open(&config), "{c:?}");
     // Where every row ends, the beams find nothing beyond: open.
     let c = counts(&rows(&[-0.38, 0.38, 1.14, -1.14], -1.0, 1.2, 0.18, None));
-    assert_eq!(c.band_hidden, [0, 0], "{c:?}");
+    assert_eq!((c.band_hidden, c.band_through), ([0, 0], [0, 0]), "{c:?}");
     assert!(c.is_open(&config), "{c:?}");
 }
 
@@ -325,7 +328,62 @@ fn seen(left: &[usize], right: &[usize]) -> AheadCount {
         blocked: 3,
         band_bins: [14, 14],
         band_hidden: [0, 0],
+        band_through: [0, 0],
     }
+}
+
+#[test]
+fn unclear_scans_show_rows_but_no_open_ground() {
+    let config = RowEndConfig {
+        open_travel: 0.5,
+        lead: 0.5,
+        ..RowEndConfig::default()
+    };
+    let mut d = RowEndDetector::new(config);
+    // Rows on both sides going on to 1 + 0.25 * 4 = 2 m, three scans.
+    let both = seen(&[0, 1, 2, 3], &[0, 1, 2, 3]);
+    for _ in 0..3 {
+        assert!(!d.on_count(both));
+    }
+    // Past them, 8 of the right band's 14 bins seen through to the next
+    // row out: the ground there is not open, and travel does not count.
+    let through = AheadCount {
+        band_through: [0, 8],
+        ..seen(&[], &[])
+    };
+    assert!(through.is_seen(&config) && !through.is_clear(&config));
+    d.travelled(1.6);
+    assert!(!d.on_count(through));
+    assert_eq!(d.open_for(), None);
+    d.travelled(1.0);
+    assert!(!d.on_count(through));
+    assert_eq!(d.open_for(), None);
+    // Rows held in unclear scans still count: the right row is known to go
+    // on to 2.5 m ahead.
+    let held = AheadCount {
+        band_through: [0, 8],
+        ..seen(&[], &[0, 1, 2, 3, 4, 5])
+    };
+    for _ in 0..3 {
+        assert!(!d.on_count(held));
+    }
+    let right = d.known_ahead()[1].unwrap();
+    assert!((right - 2.5).abs() < 1e-5, "{right}");
+    assert_eq!(d.open_for(), None);
+    // Seen clearly, the same empty bands are open ground.
+    d.travelled(0.2);
+    assert!(!d.on_count(seen(&[], &[])));
+    assert_eq!(d.open_for(), Some(0.0));
+    d.travelled(0.3);
+    assert!(!d.on_count(through));
+    // Travel after an unclear scan does not add to it; after a clear one it
+    // does.
+    d.travelled(0.4);
+    assert_eq!(d.open_for(), Some(0.3));
+    assert!(!d.on_count(seen(&[], &[])));
+    d.travelled(0.1);
+    let open = d.open_for().unwrap();
+    assert!((open - 0.4).abs() < 1e-6, "{open}");
 }
 
 #[test]

@@ -7,10 +7,13 @@
 //! (the LiDAR sits at the front of the body, so an obstacle is passed by the
 //! rear half of the body after it is last seen).
 //!
-//! Obstacles are kept as their reach in from the row (metres), which does not
-//! change as the robot moves across the lane. A return at lateral `y` (robot
-//! frame, left positive) of a robot `d_left` from the left row reaches
-//! `d_left - y` in from it.
+//! Obstacles are kept as their reach in from the faces they were measured
+//! from (metres). A return at lateral `y` (robot frame, left positive) of a
+//! robot `d_left` from the left face reaches `d_left - y` in from it. When
+//! those faces are the centred lane the rows are searched in, they move
+//! with the robot, so a kept reach is as the robot saw it then; handed to
+//! the guidance between other faces ([`ClearanceTracker::guide_between`]),
+//! it is re-based each scan by the faces' difference in that scan.
 
 use crate::config_error::{check, positive, ConfigError};
 use crate::time::Instant;
@@ -111,9 +114,11 @@ impl ClearanceConfig {
 /// inside the lane on that side). The body should stay between them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Corridor {
-    /// Reach of the innermost obstacle from the left row, metres.
+    /// Reach of the innermost obstacle from the left row's face the
+    /// guidance narrows, metres.
     pub left_inset: f32,
-    /// Reach of the innermost obstacle from the right row, metres.
+    /// Reach of the innermost obstacle from the right row's face the
+    /// guidance narrows, metres.
     pub right_inset: f32,
     /// Free width between them, metres.
     pub width: f32,
