@@ -362,8 +362,11 @@ impl ClearanceTracker {
     /// near faces stand `left` and `right` metres from the LiDAR. An obstacle
     /// keeps its place across the lane, so its inset from such a face is its
     /// reach less how far that face stands inside the one it was measured
-    /// from (0 when it stands outside the guided face); the free width, the
-    /// long-object rule included, is judged between the guided faces.
+    /// from (0 when the obstacle stands outside the guided face); a guided
+    /// face standing outside the measured one keeps the reach as measured
+    /// (moving away from an obstacle then lessens its reach as measured,
+    /// which keeps the robot from swerving far for a leaf). The free width,
+    /// the long-object rule included, is judged between the guided faces.
     pub fn guide_between(&mut self, left: f32, right: f32) {
         self.guided = (left, right);
     }
