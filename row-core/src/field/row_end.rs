@@ -321,12 +321,14 @@ impl AheadCount {
     /// enough of its bins: hidden and seen-through bins together are at most
     /// `max_band_hidden` of the band's.
     pub fn is_clear(&self, config: &RowEndConfig) -> bool {
-        let lines_seen = (0..2).all(|i| {
-            let hidden = self.band_hidden.get(i).copied().unwrap_or(0);
-            let through = self.band_through.get(i).copied().unwrap_or(0);
-            let bins = self.band_bins.get(i).copied().unwrap_or(0);
-            (hidden.saturating_add(through) as f32) <= config.max_band_hidden * bins as f32
-        });
+        let lines_seen = self
+            .band_hidden
+            .iter()
+            .zip(&self.band_through)
+            .zip(&self.band_bins)
+            .all(|((&h, &t), &n)| {
+                (h.saturating_add(t) as f32) <= config.max_band_hidden * n as f32
+            });
         self.is_seen(config) && lines_seen
     }
 
@@ -619,7 +621,8 @@ pub struct RowEndDetector {
     /// The latest scan's box was hidden.
     hidden: bool,
     /// The latest scan was seen but not clearly (see
-    /// [`AheadCount::is_clear`]): no open ground in it.
+    /// [`AheadCount::is_clear`]): open ground neither starts in it nor grows
+    /// until the next scan.
     unclear: bool,
     /// Travel at the latest scan that had a long row in a band, held long
     /// enough or not, metres (`None`: none since the reset).

@@ -66,9 +66,10 @@ pub struct ParallelFinderConfig {
     /// rows, which the guidance narrows by the insets. Off, as shipped: from
     /// the faces the rows are searched at, the centred lane of nominal width
     /// (the same as the estimator's rows with `use_prior`). Measured on the
-    /// tuning seeds 200-299, the paper suite had 109 interventions with it
-    /// against 72 without (why was not traced; a likely reason is that a
-    /// row's own scattered stalks then reach past the margin more often).
+    /// tuning seeds 200-299 before `corridor_in_estimate_frame`, the paper
+    /// suite had 109 interventions with it against 72 without (why was not
+    /// traced; a likely reason is that a row's own scattered stalks then
+    /// reach past the margin more often).
     pub corridor_from_estimate: bool,
     /// Hand the guidance the obstacles' reach from the estimator's rows,
     /// which it narrows: an obstacle keeps its place across the lane, so
@@ -125,11 +126,12 @@ pub struct ParallelFinderConfig {
     /// often leave one row ahead unaccepted while the robot already steers
     /// for the row that is); only the old row on the side whose row ahead
     /// was accepted then bounds the lane. Off as shipped, both rows ahead
-    /// must be found: on the tuning seeds 200-299 it took the paper suite
-    /// from 72 to 64 interventions, but with it the field layer ended two
-    /// first lanes of `lane-b-field` 97 and 175 m early, which without it
-    /// did not happen (a weakness of the row-end detector that the changed
-    /// path brought out, not yet traced to its cause).
+    /// must be found: on the tuning seeds 200-299, before
+    /// `corridor_in_estimate_frame`, it took the paper suite from 72 to 64
+    /// interventions, but with it the field layer ended two first lanes of
+    /// `lane-b-field` 97 and 175 m early. The 175 m one was traced to beams
+    /// seen through a porous row, which the row-end detector now takes for
+    /// telling nothing; the switch was not measured again since.
     pub alley_one_ahead: bool,
     /// Scans without any alley cut before another new section is believed.
     pub section_quiet: u16,
