@@ -8,10 +8,18 @@
 //!   stale). After a sensor restart its counter starts again from zero; the new
 //!   timeline is taken once [`RESYNC_SCANS`] scans in a row have each advanced
 //!   from the one before, which a replay of old frames never does;
-//! - a long run of bit-identical range arrays while the robot is moving: real
-//!   ranges carry noise on every beam and change as the robot moves, so they
-//!   never repeat exactly. A standing robot in a noise-free simulation does see
-//!   identical scans, so the check applies only while moving.
+//! - a run of scans whose returns are bit-identical while the robot is moving
+//!   (four scans, 100 ms at 40 Hz, by default). Real ranges carry noise on
+//!   every beam and change as the robot moves, so they never repeat exactly:
+//!   with the UST-10LX's millimetre resolution and ~13 mm noise, one beam
+//!   repeats its value with a chance of about 1 in 45, and the check needs
+//!   every one of at least [`MIN_RETURNS`] returns to repeat, three times.
+//!   Beams with no return are left out (open headland has few returns and
+//!   many empty beams, identical from anywhere); a scan with fewer than
+//!   [`MIN_RETURNS`] returns is not judged. A standing robot in a
+//!   noise-free simulation does see identical scans, so the check applies
+//!   only while moving, but once it has fired it holds until the ranges
+//!   change: stopping the robot does not make a frozen sensor fresh.
 
 use row_core::{Scan, SensorStamp};
 
@@ -30,7 +38,7 @@ pub enum Staleness {
     RepeatedStamp,
     /// The sensor stamp went backwards.
     BackwardStamp,
-    /// The ranges have been bit-identical for too many scans while moving.
+    /// The returns have been bit-identical for too many scans while moving.
     IdenticalRanges,
 }
 
@@ -44,13 +52,16 @@ pub struct ScanFreshness {
     consistent: u8,
     last_hash: Option<u64>,
     identical_run: u32,
+    /// The identical-ranges check fired and the ranges have not changed since.
+    frozen: bool,
 }
 
 impl ScanFreshness {
     /// A judge for scans `period_us` microseconds apart: a stamp must advance by
-    /// at least half a period (and at least 1 ms); `identical_limit` scans with
-    /// the same ranges in a row while moving are frozen (0 turns that check
-    /// off).
+    /// at least half a period (and at least 1 ms); a scan whose returns repeat
+    /// those of the scan before for the `identical_limit`-th time in a row
+    /// while moving is frozen (3: the fourth identical scan; 0 turns that
+    /// check off).
     pub fn new(period_us: u64, identical_limit: u32) -> Self {
         let half_ms = period_us / 2_000;
         ScanFreshness {
@@ -61,6 +72,7 @@ impl ScanFreshness {
             consistent: 0,
             last_hash: None,
             identical_run: 0,
+            frozen: false,
         }
     }
 
@@ -71,6 +83,7 @@ impl ScanFreshness {
         self.consistent = 0;
         self.last_hash = None;
         self.identical_run = 0;
+        self.frozen = false;
     }
 
     /// Judges `scan`; `moving` says whether the robot is moving (by odometry,
@@ -124,16 +137,19 @@ impl ScanFreshness {
         if self.identical_limit == 0 || scan.valid_count() < MIN_RETURNS {
             self.last_hash = None;
             self.identical_run = 0;
+            self.frozen = false;
             return Ok(());
         }
-        let hash = ranges_hash(scan.raw());
+        let hash = returns_hash(scan.raw());
         self.identical_run = if self.last_hash == Some(hash) {
             self.identical_run.saturating_add(1)
         } else {
+            self.frozen = false;
             0
         };
         self.last_hash = Some(hash);
-        if moving && self.identical_run >= self.identical_limit {
+        if self.identical_run >= self.identical_limit && (moving || self.frozen) {
+            self.frozen = true;
             Err(Staleness::IdenticalRanges)
         } else {
             Ok(())
@@ -141,24 +157,34 @@ impl ScanFreshness {
     }
 }
 
-/// FNV-1a style over the ranges' bit patterns, a whole 32-bit word per step
+/// FNV-1a style over the returns' bit patterns, a whole 32-bit word per step
 /// (a quarter of the work of a byte-wise hash, on every scan), in
 /// [`HASH_LANES`] independent chains, one per residue of the beam index, so
 /// that the multiplications do not wait on each other (one chain over 1081
-/// beams was a long serial run of multiplies, on every scan): equal arrays,
-/// equal hashes; a 64-bit collision between two different noisy scans is not
-/// a concern.
-fn ranges_hash(ranges: &[f32]) -> u64 {
+/// beams was a long serial run of multiplies, on every scan). A beam with no
+/// return (not finite, or not positive) is hashed as one fixed word, so
+/// which beams returned still counts but not what "no return" was written
+/// as: equal returns, equal hashes; a 64-bit collision between two different
+/// noisy scans is not a concern.
+fn returns_hash(ranges: &[f32]) -> u64 {
     const PRIME: u64 = 0x0000_0100_0000_01b3;
+    const NO_RETURN: u64 = 0x1_0000_0000;
+    let word = |r: &f32| {
+        if r.is_finite() && *r > 0.0 {
+            u64::from(r.to_bits())
+        } else {
+            NO_RETURN
+        }
+    };
     let mut lanes = [0xcbf2_9ce4_8422_2325u64; HASH_LANES];
     let mut chunks = ranges.chunks_exact(HASH_LANES);
     for chunk in &mut chunks {
         for (h, r) in lanes.iter_mut().zip(chunk) {
-            *h = (*h ^ u64::from(r.to_bits())).wrapping_mul(PRIME);
+            *h = (*h ^ word(r)).wrapping_mul(PRIME);
         }
     }
     for (h, r) in lanes.iter_mut().zip(chunks.remainder()) {
-        *h = (*h ^ u64::from(r.to_bits())).wrapping_mul(PRIME);
+        *h = (*h ^ word(r)).wrapping_mul(PRIME);
     }
     // The lanes in turn, as FNV over their words: a permutation of the
     // ranges between lanes still changes the hash.
@@ -167,13 +193,14 @@ fn ranges_hash(ranges: &[f32]) -> u64 {
     })
 }
 
-/// Independent hash chains in [`ranges_hash`].
+/// Independent hash chains in [`returns_hash`].
 const HASH_LANES: usize = 4;
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use row_core::Instant;
+    use std::vec::Vec;
 
     fn scan(stamp_ms: Option<u32>, salt: f32) -> Scan<16> {
         let mut s = Scan::new([1.0 + salt; 16], Instant::ZERO, Default::default());
@@ -185,27 +212,31 @@ mod tests {
     fn the_hash_sees_every_beam_and_their_order() {
         // 11 beams: two whole rounds of the lanes and a remainder of three.
         let base: [f32; 11] = core::array::from_fn(|i| 1.0 + i as f32 * 0.01);
-        let h = ranges_hash(&base);
-        assert_eq!(h, ranges_hash(&base), "equal ranges, equal hashes");
+        let h = returns_hash(&base);
+        assert_eq!(h, returns_hash(&base), "equal ranges, equal hashes");
         for i in 0..base.len() {
             let mut changed = base;
             changed[i] = f32::from_bits(changed[i].to_bits() ^ 1);
-            assert_ne!(h, ranges_hash(&changed), "beam {i} changed by one ulp");
+            assert_ne!(h, returns_hash(&changed), "beam {i} changed by one ulp");
             let mut dropped = base;
             dropped[i] = f32::NAN;
-            assert_ne!(h, ranges_hash(&dropped), "beam {i} dropped");
+            assert_ne!(h, returns_hash(&dropped), "beam {i} dropped");
         }
         let mut swapped = base;
         swapped.swap(0, 1);
         assert_ne!(
             h,
-            ranges_hash(&swapped),
+            returns_hash(&swapped),
             "beams 0 and 1 swapped (two lanes)"
         );
         let mut swapped = base;
         swapped.swap(0, 4);
-        assert_ne!(h, ranges_hash(&swapped), "beams 0 and 4 swapped (one lane)");
-        assert_ne!(ranges_hash(&base[..10]), h, "one beam fewer");
+        assert_ne!(
+            h,
+            returns_hash(&swapped),
+            "beams 0 and 4 swapped (one lane)"
+        );
+        assert_ne!(returns_hash(&base[..10]), h, "one beam fewer");
     }
 
     #[test]
@@ -279,6 +310,41 @@ mod tests {
         assert_eq!(first_frozen, Some(40));
         // One changed range ends the run.
         assert_eq!(f.judge(&scan(Some(5000), 0.5), true), Ok(()));
+    }
+
+    #[test]
+    fn a_frozen_sensor_stays_frozen_once_the_robot_has_stopped() {
+        let mut f = ScanFreshness::new(25_000, 3);
+        let verdicts: Vec<_> = (0..8u32)
+            .map(|k| f.judge(&scan(Some(25 * k), 0.0), k < 4))
+            .collect();
+        // The fourth identical scan, while moving, is frozen; standing after
+        // it (k >= 4) does not make the same ranges fresh.
+        assert_eq!(verdicts[..3], [Ok(()), Ok(()), Ok(())]);
+        assert!(verdicts[3..]
+            .iter()
+            .all(|v| *v == Err(Staleness::IdenticalRanges)));
+        // New ranges are fresh at once, moving or not.
+        assert_eq!(f.judge(&scan(Some(500), 0.25), false), Ok(()));
+        // Identical scans while standing, never frozen.
+        for k in 0..10u32 {
+            assert_eq!(f.judge(&scan(Some(600 + 25 * k), 0.25), false), Ok(()));
+        }
+    }
+
+    #[test]
+    fn beams_with_no_return_are_judged_only_by_having_none() {
+        // However "no return" is written (NaN, 0, infinity), it is the same.
+        let mut a = [1.5f32; 16];
+        let mut b = a;
+        a[3] = f32::NAN;
+        b[3] = 0.0;
+        assert_eq!(returns_hash(&a), returns_hash(&b));
+        b[3] = f32::INFINITY;
+        assert_eq!(returns_hash(&a), returns_hash(&b));
+        // A beam that returns where the other has none is a difference.
+        b[3] = 1.5;
+        assert_ne!(returns_hash(&a), returns_hash(&b));
     }
 
     #[test]

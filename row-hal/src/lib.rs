@@ -50,6 +50,8 @@ mod navigator;
 mod odometry;
 mod ppm;
 mod sample;
+pub mod scan_rate;
+pub mod sensor_clock;
 
 pub use absent::{NoGyro, NoOdometry};
 pub use drive::{Drive, DriveError, PwmDrive};
@@ -59,9 +61,12 @@ pub use gyro::Gyro;
 pub use lidar::Lidar;
 pub use mixer::{SkidSteerMixer, WheelSpeeds};
 pub use navigator::{
-    Navigator, NavigatorConfig, NavigatorError, StopReason, Tick, DEFAULT_HEADLAND_TIMEOUT_US,
+    Navigator, NavigatorConfig, NavigatorError, Sensor, StopReason, Tick,
+    DEFAULT_HEADLAND_TIMEOUT_US, DEFAULT_IDENTICAL_SCANS_LIMIT, DEFAULT_MIN_SCAN_RATE_PERCENT,
     MAX_SAMPLES_PER_POLL, MOVING_SPEED,
 };
 pub use odometry::WheelOdometry;
 pub use ppm::{PpmError, PpmMapping, PpmSettings};
 pub use sample::Sample;
+pub use scan_rate::ScanRate;
+pub use sensor_clock::SensorClock;

@@ -3,12 +3,26 @@
 //!
 //! Rules, checked on every [`Navigator::poll`], in every state of the pilot
 //! (in a row, mid-turn in the headland, entering a lane):
-//! - no scan yet, or the newest *new* scan older than `scan_timeout` → neutral.
-//!   A scan is new only if the sensor's own time stamp moved on and its ranges
-//!   are not frozen (see [`crate::freshness`]); a repeated scan is neither
-//!   given to the follower nor counts as fresh, so a frozen LiDAR stops the
-//!   robot like a silent one;
-//! - a gyro or encoder that is present but silent for `motion_timeout` → neutral;
+//! - no scan yet, or the data of the newest *new* scan older than
+//!   `scan_timeout` → neutral. A scan is new only if the sensor's own time
+//!   stamp moved on and its ranges are not frozen (see [`crate::freshness`]);
+//!   a repeated scan is neither given to the follower nor counts as fresh, so
+//!   a frozen LiDAR stops the robot like a silent one. Four scans with
+//!   identical returns while moving stop it at once;
+//! - how old a scan's data are is measured by the sensor's clock mapped onto
+//!   the host's (see [`crate::sensor_clock`]), not by when the scan arrived:
+//!   a scan whose data were older than `max_scan_age` when it arrived is not
+//!   given to the follower and stops the robot at once, so a link that
+//!   queues scans cannot drive it on where the rows were. After a stop for
+//!   stale or late scans, only a scan younger than half of `max_scan_age`
+//!   drives again, so a link hovering at the limit does not start and stop
+//!   the robot scan by scan;
+//! - new scans arriving at less than `min_scan_rate_percent` of the
+//!   configured rate (over the last [`RATE_WINDOW`](crate::scan_rate::RATE_WINDOW) of them) → neutral;
+//! - a gyro or encoder that is present but silent for `motion_timeout` →
+//!   neutral; one of their samples older than `motion_timeout` when polled, or
+//!   stamped further than that ahead of the clock, is not given to the pilot
+//!   and stops the robot at once;
 //! - while the pilot follows rows: no scan with a valid row for
 //!   `row_loss_timeout` → neutral. Off the rows (a headland turn) that rule
 //!   is waived and the turn's own bounds hold instead: the headland left
@@ -33,6 +47,8 @@ use crate::freshness::{ScanFreshness, Staleness};
 use crate::gyro::Gyro;
 use crate::lidar::Lidar;
 use crate::odometry::WheelOdometry;
+use crate::scan_rate::ScanRate;
+use crate::sensor_clock::{SensorClock, DEFAULT_CLOCK_DRIFT_PPM};
 
 /// Gyro or odometry samples taken per poll at most; the rest wait for the
 /// next poll, so a device that always has a sample cannot hang the loop.
@@ -46,17 +62,34 @@ pub const MOVING_SPEED: f32 = 0.05;
 /// 6–12 s; a minute leaves room for a slow one and still stops a lost one.
 pub const DEFAULT_HEADLAND_TIMEOUT_US: u64 = 60_000_000;
 
+/// Default lowest rate of new scans, percent of the configured rate.
+pub const DEFAULT_MIN_SCAN_RATE_PERCENT: u32 = 75;
+
+/// Default repeats of the same returns that make a LiDAR frozen: the fourth
+/// identical scan in a row (100 ms at 40 Hz).
+pub const DEFAULT_IDENTICAL_SCANS_LIMIT: u32 = 3;
+
 /// Timeouts and freshness rules of the safety checks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct NavigatorConfig {
     /// Nominal time between scans, microseconds: a sensor stamp must advance by
     /// at least half of it for a scan to be new.
     pub scan_period_us: u64,
-    /// Consecutive scans with bit-identical ranges, while moving, after which
-    /// the LiDAR counts as frozen (0: never).
+    /// Scans in a row whose returns repeat those of the scan before, while
+    /// moving, after which the LiDAR counts as frozen and the robot stops at
+    /// once (3: the fourth identical scan; 0: never).
     pub identical_scans_limit: u32,
-    /// Newest scan older than this → stop.
+    /// Data of the newest new scan older than this → stop, microseconds.
     pub scan_timeout_us: u64,
+    /// A scan whose data were older than this when it arrived (beyond the
+    /// link's fastest transfer) → stop at once, microseconds.
+    pub max_scan_age_us: u64,
+    /// New scans arriving at less than this percentage of one per
+    /// `scan_period_us` → stop (0: never).
+    pub min_scan_rate_percent: u32,
+    /// How fast the estimate of the sensor clock's offset may creep, parts
+    /// per million of host time (see [`crate::sensor_clock`]).
+    pub clock_drift_ppm: u32,
     /// A present gyro or encoder silent this long → stop.
     pub motion_timeout_us: u64,
     /// No valid row seen this long → stop. Longer than the gaps a row follower
@@ -82,12 +115,13 @@ impl NavigatorConfig {
         // `as` saturates; the product is positive and finite here.
         let scan_timeout_us = ((4.0 * period_us) as u64).max(100_000);
         let scan_period_us = period_us as u64;
-        // About one second of scans, at least four.
-        let identical_scans_limit = ((1e6 / period_us) as u32).max(4);
         NavigatorConfig {
             scan_period_us,
-            identical_scans_limit,
+            identical_scans_limit: DEFAULT_IDENTICAL_SCANS_LIMIT,
             scan_timeout_us,
+            max_scan_age_us: scan_timeout_us,
+            min_scan_rate_percent: DEFAULT_MIN_SCAN_RATE_PERCENT,
+            clock_drift_ppm: DEFAULT_CLOCK_DRIFT_PPM,
             motion_timeout_us: 100_000,
             row_loss_timeout_us: 4_000_000,
             headland_timeout_us: DEFAULT_HEADLAND_TIMEOUT_US,
@@ -101,14 +135,52 @@ impl Default for NavigatorConfig {
     }
 }
 
+/// A device whose samples the navigator judges by age.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sensor {
+    /// The LiDAR.
+    Lidar,
+    /// The gyro.
+    Gyro,
+    /// The wheel encoders.
+    Odometry,
+}
+
+impl core::fmt::Display for Sensor {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Sensor::Lidar => "scans",
+            Sensor::Gyro => "gyro samples",
+            Sensor::Odometry => "wheel odometry samples",
+        })
+    }
+}
+
 /// Why the navigator holds the robot in neutral.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum StopReason {
     /// No scan has arrived since start or reset.
     NoScanYet,
-    /// The newest scan is older than the scan timeout.
+    /// The data of the newest new scan are older than the scan timeout.
     StaleScan,
+    /// The newest sample of `sensor` was `age_ms` milliseconds old when it
+    /// arrived, more than its age limit.
+    Late {
+        /// Whose sample.
+        sensor: Sensor,
+        /// Its age, milliseconds (saturating).
+        age_ms: u32,
+    },
+    /// The newest sample of a sensor was stamped further ahead of the
+    /// navigator's clock than its age limit.
+    AheadOfClock(Sensor),
+    /// New scans arrive at `percent` of the configured rate, less than the
+    /// configured lowest.
+    LowScanRate {
+        /// The measured rate, percent of the configured one.
+        percent: u32,
+    },
     /// Scans arrive but none has been new for the scan timeout: the sensor
     /// repeats itself.
     FrozenScan(Staleness),
@@ -135,6 +207,15 @@ impl core::fmt::Display for StopReason {
         match self {
             StopReason::NoScanYet => f.write_str("no scan yet"),
             StopReason::StaleScan => f.write_str("scans are stale"),
+            StopReason::Late { sensor, age_ms } => {
+                write!(f, "{sensor} are late (data {age_ms} ms old)")
+            }
+            StopReason::AheadOfClock(sensor) => {
+                write!(f, "{sensor} are stamped ahead of the clock")
+            }
+            StopReason::LowScanRate { percent } => {
+                write!(f, "scans arrive at {percent} % of the configured rate")
+            }
             StopReason::FrozenScan(Staleness::RepeatedStamp) => {
                 f.write_str("scans are frozen (the sensor time stamp does not advance)")
             }
@@ -142,7 +223,7 @@ impl core::fmt::Display for StopReason {
                 f.write_str("scans are frozen (the sensor time stamp went backwards)")
             }
             StopReason::FrozenScan(Staleness::IdenticalRanges) => {
-                f.write_str("scans are frozen (identical ranges while moving)")
+                f.write_str("scans are frozen (identical returns while moving)")
             }
             StopReason::StaleGyro => f.write_str("gyro is silent"),
             StopReason::StaleOdometry => f.write_str("wheel odometry is silent"),
@@ -215,8 +296,21 @@ pub struct Navigator<L, G, O, D, const N: usize = { row_core::UST10LX_BEAMS }, P
     /// Why the newest scans were not new, while none has been since the last
     /// new one.
     rejected: Option<Staleness>,
+    /// The LiDAR's clock mapped onto the navigator's (kept across resets: it
+    /// belongs to the link, not to the run).
+    sensor_clock: SensorClock,
+    scan_rate: ScanRate,
+    /// Why the newest sample of each sensor was refused by age, until one is
+    /// taken.
+    scan_age_refusal: Option<StopReason>,
+    /// Stopped for stale or late scans: the next scan must be younger than
+    /// half the age limit to drive again.
+    awaiting_fresh_scan: bool,
+    gyro_age_refusal: Option<StopReason>,
+    odometry_age_refusal: Option<StopReason>,
     speed: f32,
     command: DriveCommand,
+    /// When the data of the newest new scan were taken (not when it arrived).
     last_scan: Option<Instant>,
     last_gyro: Option<Instant>,
     last_odometry: Option<Instant>,
@@ -226,6 +320,23 @@ pub struct Navigator<L, G, O, D, const N: usize = { row_core::UST10LX_BEAMS }, P
     headland_since: Option<Instant>,
     /// The headland timeout passed; cleared by a reset.
     turn_timed_out: bool,
+}
+
+/// Judges the age at `now` of data taken at `taken`: `None` when it is within
+/// `limit_us` (a stamp up to `limit_us` ahead of `now` is a device that read
+/// its clock after the caller did), else why not.
+fn age_refusal(sensor: Sensor, now: Instant, taken: Instant, limit_us: u64) -> Option<StopReason> {
+    match now.micros_since(taken) {
+        Some(age) if age > limit_us => Some(StopReason::Late {
+            sensor,
+            age_ms: u32::try_from(age / 1000).unwrap_or(u32::MAX),
+        }),
+        Some(_) => None,
+        None => match taken.micros_since(now) {
+            Some(ahead) if ahead > limit_us => Some(StopReason::AheadOfClock(sensor)),
+            _ => None,
+        },
+    }
 }
 
 fn older_than(now: Instant, then: Option<Instant>, timeout_us: u64) -> bool {
@@ -265,6 +376,12 @@ where
             scan: Scan::default(),
             freshness: ScanFreshness::new(config.scan_period_us, config.identical_scans_limit),
             rejected: None,
+            sensor_clock: SensorClock::new(config.clock_drift_ppm),
+            scan_rate: ScanRate::new(),
+            scan_age_refusal: None,
+            awaiting_fresh_scan: false,
+            gyro_age_refusal: None,
+            odometry_age_refusal: None,
             speed: 0.0,
             command: DriveCommand::STOP,
             last_scan: None,
@@ -319,6 +436,11 @@ where
         self.headland_since = None;
         self.turn_timed_out = false;
         self.rejected = None;
+        self.scan_rate.clear();
+        self.scan_age_refusal = None;
+        self.awaiting_fresh_scan = false;
+        self.gyro_age_refusal = None;
+        self.odometry_age_refusal = None;
         self.last_scan = None;
         self.last_gyro = None;
         self.last_odometry = None;
@@ -340,6 +462,11 @@ where
         for _ in 0..MAX_SAMPLES_PER_POLL {
             match self.gyro.poll_yaw_rate() {
                 Ok(Some(s)) => {
+                    let c = self.config.motion_timeout_us;
+                    self.gyro_age_refusal = age_refusal(Sensor::Gyro, now, s.stamp, c);
+                    if self.gyro_age_refusal.is_some() {
+                        continue;
+                    }
                     if let Ok(command) = self.pilot.on_yaw_rate(s.stamp, s.value) {
                         self.last_gyro = Some(s.stamp);
                         if let Some(c) = command {
@@ -357,6 +484,11 @@ where
         for _ in 0..MAX_SAMPLES_PER_POLL {
             match self.odometry.poll_speed() {
                 Ok(Some(s)) => {
+                    let c = self.config.motion_timeout_us;
+                    self.odometry_age_refusal = age_refusal(Sensor::Odometry, now, s.stamp, c);
+                    if self.odometry_age_refusal.is_some() {
+                        continue;
+                    }
                     if let Ok(command) = self.pilot.on_speed(s.stamp, s.value) {
                         self.last_odometry = Some(s.stamp);
                         self.speed = s.value;
@@ -385,8 +517,28 @@ where
                 Err(why) => self.rejected = Some(why),
                 Ok(()) => {
                     self.rejected = None;
-                    if let Ok(p) = self.pilot.on_scan(&self.scan) {
-                        self.last_scan = Some(self.scan.stamp);
+                    let arrival = self.scan.stamp;
+                    let age_at_arrival = match self.scan.sensor_stamp {
+                        Some(stamp) => self.sensor_clock.observe(stamp, arrival),
+                        None => 0,
+                    };
+                    let taken =
+                        Instant::from_micros(arrival.as_micros().saturating_sub(age_at_arrival));
+                    let c = self.config;
+                    self.scan_rate.record(arrival, c.scan_timeout_us);
+                    let limit_us = if self.awaiting_fresh_scan {
+                        c.max_scan_age_us / 2
+                    } else {
+                        c.max_scan_age_us
+                    };
+                    self.scan_age_refusal = age_refusal(Sensor::Lidar, now, taken, limit_us);
+                    let pilot = if self.scan_age_refusal.is_none() {
+                        self.pilot.on_scan(&self.scan).ok()
+                    } else {
+                        None
+                    };
+                    if let Some(p) = pilot {
+                        self.last_scan = Some(taken);
                         if let Some(s) = &p.step {
                             let m = &s.report.measurement;
                             if m.valid_left || m.valid_right {
@@ -422,8 +574,13 @@ where
             }
         }
         let rows_since = self.last_rows.or(self.started);
+        let rate = self.scan_rate.percent_of(c.scan_period_us);
         let stopped = if let Some(e) = error {
             Some(StopReason::DeviceError(e.kind()))
+        } else if let Some(refusal) = self.scan_age_refusal {
+            Some(refusal)
+        } else if self.rejected == Some(Staleness::IdenticalRanges) {
+            Some(StopReason::FrozenScan(Staleness::IdenticalRanges))
         } else if self.last_scan.is_none() {
             Some(StopReason::NoScanYet)
         } else if older_than(now, self.last_scan, c.scan_timeout_us) {
@@ -431,6 +588,10 @@ where
                 Some(why) => StopReason::FrozenScan(why),
                 None => StopReason::StaleScan,
             })
+        } else if let Some(percent) = rate.filter(|p| *p < c.min_scan_rate_percent) {
+            Some(StopReason::LowScanRate { percent })
+        } else if let Some(refusal) = self.gyro_age_refusal.or(self.odometry_age_refusal) {
+            Some(refusal)
         } else if self.gyro.is_present() && older_than(now, self.last_gyro, c.motion_timeout_us) {
             Some(StopReason::StaleGyro)
         } else if self.odometry.is_present()
@@ -451,6 +612,20 @@ where
             None
         };
 
+        if matches!(
+            stopped,
+            Some(
+                StopReason::StaleScan
+                    | StopReason::Late {
+                        sensor: Sensor::Lidar,
+                        ..
+                    }
+            )
+        ) {
+            self.awaiting_fresh_scan = true;
+        } else if self.scan_age_refusal.is_none() && scanned {
+            self.awaiting_fresh_scan = false;
+        }
         let sent = match stopped {
             None => match self.drive.drive(self.command) {
                 Ok(()) => self.command,
@@ -480,6 +655,19 @@ where
             state,
             event,
         }
+    }
+
+    /// How old the data of the newest new scan are at `now`, microseconds
+    /// (`None` before the first one since start or reset, or while its
+    /// stamp lies ahead of `now`).
+    pub fn scan_age_us(&self, now: Instant) -> Option<u64> {
+        self.last_scan.and_then(|t| now.micros_since(t))
+    }
+
+    /// The rate of new scans over the last [`RATE_WINDOW`](crate::scan_rate::RATE_WINDOW) of them, percent
+    /// of the configured rate (`None` until that many have arrived).
+    pub fn scan_rate_percent(&self) -> Option<u32> {
+        self.scan_rate.percent_of(self.config.scan_period_us)
     }
 
     /// The pilot.
@@ -721,6 +909,246 @@ mod tests {
         let t = poll(&mut nav, 1025, stamped(1025, 1025));
         assert_eq!(t.stopped, None);
         assert!(t.command.speed > 0.0);
+    }
+
+    /// A lane scan taken by the sensor at `sensor_ms` (its clock reads the
+    /// host's), delivered at `arrival_ms`.
+    fn taken_at(sensor_ms: u64, arrival_ms: u64) -> Scan {
+        let mut s = lane_scan(0.375, Instant::from_millis(sensor_ms));
+        s.stamp = Instant::from_millis(arrival_ms);
+        s.sensor_stamp = Some(row_core::SensorStamp::scip((sensor_ms % (1 << 24)) as u32));
+        s
+    }
+
+    /// Polls every millisecond from `from_ms` to `to_ms` with fresh gyro and
+    /// odometry, delivering the scans of `deliveries` (sensor ms, arrival ms)
+    /// when due; returns per poll the true age of the newest data delivered
+    /// (ms) and the tick.
+    fn run_link(
+        nav: &mut Nav,
+        from_ms: u64,
+        to_ms: u64,
+        deliveries: &[(u64, u64)],
+        newest: &mut u64,
+    ) -> Vec<(u64, u64, Tick)> {
+        let mut out = Vec::new();
+        for ms in from_ms..to_ms {
+            let t = Instant::from_millis(ms);
+            nav.gyro.0 = Some(t);
+            nav.odometry.0 = Some(t);
+            if let Some(&(sensor, _)) = deliveries.iter().find(|(_, a)| *a == ms) {
+                nav.lidar.0.push(taken_at(sensor, ms));
+                *newest = sensor;
+            }
+            let tick = nav.poll(t);
+            out.push((ms, ms - *newest, tick));
+        }
+        out
+    }
+
+    /// Every poll whose newest data are older than the limit is neutral.
+    fn assert_never_drives_on_old_data(ticks: &[(u64, u64, Tick)], limit_ms: u64) {
+        for (ms, age, tick) in ticks {
+            if *age > limit_ms {
+                assert_eq!(
+                    tick.command,
+                    DriveCommand::STOP,
+                    "at {ms} ms, data {age} ms old: {tick:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_link_that_queues_scans_stops_the_robot_when_the_data_grow_old() {
+        // 40 Hz sensor; from 1000 ms on, the link delivers one queued scan
+        // every 50 ms (half the rate), then every 31.25 ms (0.8x).
+        for delivery_us in [50_000u64, 31_250] {
+            let mut nav = navigator();
+            let mut d: Vec<(u64, u64)> = (1..40).map(|k| (25 * k, 25 * k)).collect();
+            for j in 0..80u64 {
+                d.push((1000 + 25 * j, 1000 + j * delivery_us / 1000));
+            }
+            let mut newest = 0;
+            let ticks = run_link(&mut nav, 25, 3000, &d, &mut newest);
+            assert_never_drives_on_old_data(&ticks, 100);
+            let drove_before = ticks
+                .iter()
+                .any(|(ms, _, t)| *ms < 1000 && t.stopped.is_none());
+            assert!(drove_before);
+            let last = ticks.last().unwrap();
+            assert!(
+                matches!(
+                    last.2.stopped,
+                    Some(
+                        StopReason::Late {
+                            sensor: Sensor::Lidar,
+                            ..
+                        } | StopReason::LowScanRate { .. }
+                    )
+                ),
+                "{delivery_us}: {:?}",
+                last.2
+            );
+        }
+    }
+
+    #[test]
+    fn a_delay_that_starts_mid_run_stops_the_robot_until_fresh_data_return() {
+        for delay in [150u64, 400] {
+            let mut nav = navigator();
+            let mut d: Vec<(u64, u64)> = (1..40).map(|k| (25 * k, 25 * k + 2)).collect();
+            // Delayed from 1000 ms to 3000 ms (what is still queued then is
+            // dropped), then on time again.
+            d.extend(
+                (40..120)
+                    .map(|k| (25 * k, 25 * k + 2 + delay))
+                    .filter(|&(_, a)| a < 3000),
+            );
+            d.extend((120..160).map(|k| (25 * k, 25 * k + 2)));
+            let mut newest = 0;
+            let ticks = run_link(&mut nav, 25, 4000, &d, &mut newest);
+            // Ages count from the fastest transfer seen (2 ms here).
+            assert_never_drives_on_old_data(&ticks, 102);
+            let late = ticks
+                .iter()
+                .filter(|(ms, _, _)| (1100 + delay..3000).contains(ms))
+                .all(|(_, _, t)| t.stopped.is_some());
+            assert!(late, "{delay} ms: drove during the delay");
+            let resumed = ticks
+                .iter()
+                .find(|(ms, _, t)| *ms >= 3000 && t.stopped.is_none());
+            assert!(resumed.is_some(), "{delay} ms: never drove again");
+            assert!(
+                resumed.unwrap().0 <= 3100,
+                "{delay} ms: resumed at {:?}",
+                resumed.unwrap().0
+            );
+        }
+    }
+
+    #[test]
+    fn a_slow_sensor_stops_the_robot_by_its_rate() {
+        // Stamps and arrivals agree, but only 20 scans a second arrive.
+        let mut nav = navigator();
+        let d: Vec<(u64, u64)> = (1..100).map(|k| (50 * k, 50 * k)).collect();
+        let mut newest = 0;
+        let ticks = run_link(&mut nav, 50, 5000, &d, &mut newest);
+        let stopped = ticks
+            .iter()
+            .filter(|(ms, _, _)| *ms > 1000)
+            .all(|(_, _, t)| t.stopped == Some(StopReason::LowScanRate { percent: 50 }));
+        assert!(stopped, "{:?}", ticks[1000].2);
+    }
+
+    #[test]
+    fn a_sensor_clock_that_jumps_back_stops_then_resumes_on_the_new_timeline() {
+        let mut nav = navigator();
+        let mut d: Vec<(u64, u64)> = (1..40).map(|k| (25 * k, 25 * k + 1)).collect();
+        let mut newest = 0;
+        let mut ticks = run_link(&mut nav, 25, 1000, &d, &mut newest);
+        // From 1000 ms on, stamps read 5 s less (a restarted sensor clock).
+        d = (40..120).map(|k| (25 * k, 25 * k + 1)).collect();
+        for ms in 1000..3000u64 {
+            let t = Instant::from_millis(ms);
+            nav.gyro.0 = Some(t);
+            nav.odometry.0 = Some(t);
+            if let Some(&(sensor, _)) = d.iter().find(|(_, a)| *a == ms) {
+                let mut s = taken_at(sensor, ms);
+                s.sensor_stamp = Some(row_core::SensorStamp::scip(
+                    (sensor + (1 << 24) - 5000) as u32 % (1 << 24),
+                ));
+                nav.lidar.0.push(s);
+                newest = sensor;
+            }
+            ticks.push((ms, ms - newest, nav.poll(t)));
+        }
+        assert_never_drives_on_old_data(&ticks, 101);
+        let stop = ticks
+            .iter()
+            .find(|(ms, _, t)| *ms > 1000 && t.stopped.is_some())
+            .unwrap();
+        assert!(stop.0 <= 1100, "stopped at {}", stop.0);
+        let resumed = ticks
+            .iter()
+            .find(|(ms, _, t)| *ms > stop.0 && t.stopped.is_none())
+            .unwrap();
+        // Eight scans on the new timeline, then fresh.
+        assert!(
+            resumed.0 <= 1000 + 25 * (u64::from(crate::freshness::RESYNC_SCANS) + 2),
+            "resumed at {}",
+            resumed.0
+        );
+        assert!(ticks.last().unwrap().2.stopped.is_none());
+    }
+
+    #[test]
+    fn four_identical_scans_while_moving_stop_the_robot_at_once() {
+        let mut nav = navigator();
+        for k in 1..=20 {
+            feed(&mut nav, 25 * k, true);
+        }
+        // The sensor repeats one frame with advancing stamps from 525 ms on.
+        let frozen = lane_scan(0.375, Instant::from_millis(525));
+        let mut stopped_at = None;
+        for k in 21..=40u64 {
+            let t = Instant::from_millis(25 * k);
+            nav.gyro.0 = Some(t);
+            nav.odometry.0 = Some(t);
+            let mut s = frozen.clone();
+            s.stamp = t;
+            s.sensor_stamp = Some(row_core::SensorStamp::scip(25 * k as u32));
+            nav.lidar.0.push(s);
+            let tick = nav.poll(t);
+            if tick.stopped.is_some() {
+                assert_eq!(
+                    tick.stopped,
+                    Some(StopReason::FrozenScan(Staleness::IdenticalRanges))
+                );
+                stopped_at.get_or_insert(25 * k);
+            } else {
+                assert!(stopped_at.is_none(), "drove again at {} ms", 25 * k);
+            }
+        }
+        // Frames at 525, 550, 575 and 600 ms: the fourth stops the robot.
+        assert_eq!(stopped_at, Some(600));
+    }
+
+    #[test]
+    fn a_late_gyro_sample_stops_the_robot_at_once() {
+        let mut nav = navigator();
+        feed(&mut nav, 25, true);
+        let t = Instant::from_millis(50);
+        nav.gyro.0 = Some(Instant::ZERO.plus_micros(0));
+        nav.odometry.0 = Some(t);
+        nav.lidar.0.push(lane_scan(0.375, t));
+        // 50 ms old: within the 100 ms limit.
+        assert_eq!(nav.poll(t).stopped, None);
+        let t = Instant::from_millis(200);
+        nav.gyro.0 = Some(Instant::from_millis(60));
+        nav.odometry.0 = Some(t);
+        nav.lidar.0.push(lane_scan(0.375, t));
+        assert_eq!(
+            nav.poll(t).stopped,
+            Some(StopReason::Late {
+                sensor: Sensor::Gyro,
+                age_ms: 140
+            })
+        );
+        // Stamped 5 s ahead of the clock: refused too.
+        let t = Instant::from_millis(210);
+        nav.gyro.0 = Some(Instant::from_millis(5_210));
+        nav.odometry.0 = Some(t);
+        assert_eq!(
+            nav.poll(t).stopped,
+            Some(StopReason::AheadOfClock(Sensor::Gyro))
+        );
+        // A fresh sample: driving again.
+        let t = Instant::from_millis(225);
+        nav.gyro.0 = Some(t);
+        nav.odometry.0 = Some(t);
+        nav.lidar.0.push(lane_scan(0.375, t));
+        assert_eq!(nav.poll(t).stopped, None);
     }
 
     #[test]

@@ -212,12 +212,21 @@ fn settings() -> impl Strategy<Value = PpmSettings> {
 fn config() -> impl Strategy<Value = NavigatorConfig> {
     prop_oneof![
         3 => prop_oneof![Just(40.0f32), Just(10.0), Just(5.0)].prop_map(NavigatorConfig::for_scan_rate),
-        1 => (0u64..200_000, 0u32..100, 0u64..1_000_000, 0u64..1_000_000, 0u64..10_000_000).prop_map(
-            |(scan_period_us, identical_scans_limit, scan_timeout_us, motion_timeout_us, row_loss_timeout_us)| {
+        1 => (
+            (0u64..200_000, 0u32..100, 0u64..1_000_000, 0u64..1_000_000, 0u64..10_000_000),
+            (0u64..1_000_000, 0u32..150, 0u32..100_000),
+        ).prop_map(
+            |(
+                (scan_period_us, identical_scans_limit, scan_timeout_us, motion_timeout_us, row_loss_timeout_us),
+                (max_scan_age_us, min_scan_rate_percent, clock_drift_ppm),
+            )| {
                 NavigatorConfig {
                     scan_period_us,
                     identical_scans_limit,
                     scan_timeout_us,
+                    max_scan_age_us,
+                    min_scan_rate_percent,
+                    clock_drift_ppm,
                     motion_timeout_us,
                     row_loss_timeout_us,
                     headland_timeout_us: row_hal::DEFAULT_HEADLAND_TIMEOUT_US,

@@ -224,7 +224,7 @@ fn drive_with_a_pattern_reports_the_field_state() {
         .filter(|l| l.contains("v 0.70 m/s") && l.ends_with("| driving | in row 1/3"))
         .collect();
     assert!(lines.len() >= 2, "info lines:\n{stdout}");
-    assert!(lines[0].contains("scans/s | d_left "), "{}", lines[0]);
+    assert!(lines[0].contains(" ms old | d_left "), "{}", lines[0]);
     // The recording carries it on /rowfollow/state.
     let states = recorded_states(&recording);
     assert!(

@@ -230,9 +230,11 @@ fn estimate_text(t: &Tick) -> String {
     }
 }
 
-/// Scan rate and the last tick, for the info line.
+/// Scan rate, data age and the last tick, for the info line.
 struct Stats {
     scans: u32,
+    /// How old the newest new scan's data are, ms (by the sensor's clock).
+    scan_age_ms: Option<u64>,
     last: Option<Tick>,
 }
 
@@ -249,6 +251,10 @@ fn info_line(now: Instant, stats: &Stats, seconds: f32, motors: Motors) -> Strin
         Some(reason) => format!("stopped: {reason}"),
     };
     let estimate = estimate_text(&t);
+    let age = stats.scan_age_ms.map_or_else(
+        || "data age unknown".to_string(),
+        |a| format!("data {a} ms old"),
+    );
     let verb = match motors {
         Motors::On => "",
         Motors::Off => "would command ",
@@ -264,7 +270,7 @@ fn info_line(now: Instant, stats: &Stats, seconds: f32, motors: Motors) -> Strin
         .map(|f| format!(" | {f}"))
         .unwrap_or_default();
     format!(
-        "{rate:.1} scans/s | {estimate} | {verb}v {:.2} m/s ω {:+.2} rad/s | {state}{tail}{field}",
+        "{rate:.1} scans/s | {age} | {estimate} | {verb}v {:.2} m/s ω {:+.2} rad/s | {state}{tail}{field}",
         t.command.speed, t.command.yaw_rate
     )
 }
@@ -502,6 +508,7 @@ where
     let mut next_info = clock.now().plus_micros(interval_us);
     let mut stats = Stats {
         scans: 0,
+        scan_age_ms: None,
         last: None,
     };
     let mut last_stop: Option<row_hal::StopReason> = None;
@@ -540,7 +547,10 @@ where
         if tick.scanned {
             stats.scans += 1;
         }
-        if tick.stopped != last_stop {
+        stats.scan_age_ms = nav.scan_age_us(now).map(|a| a / 1000);
+        // A change of reason, not of the figures it carries (a late scan's age).
+        let kind = |s: Option<row_hal::StopReason>| s.map(|r| std::mem::discriminant(&r));
+        if kind(tick.stopped) != kind(last_stop) {
             match tick.stopped {
                 Some(reason) => note(format_args!("neutral: {reason}")),
                 None if motors == Motors::Off => note("fresh valid data, would drive (motors off)"),
@@ -669,12 +679,14 @@ mod tests {
         let line_of = |last: Tick| {
             let stats = Stats {
                 scans: 40,
+                scan_age_ms: Some(12),
                 last: Some(last),
             };
             info_line(Instant::from_millis(5_000), &stats, 1.0, Motors::On)
         };
         let line = line_of(tick);
         assert!(line.contains("no row estimate in the headland"), "{line}");
+        assert!(line.contains("40.0 scans/s | data 12 ms old |"), "{line}");
         assert!(line.ends_with("| driving | turning 2L (across)"), "{line}");
         let line = line_of(Tick {
             state: PilotState::InRow { lane: 3, lanes: 10 },

@@ -682,6 +682,25 @@ fn resolve_timeouts(
             ),
         ));
     }
+    let max_scan_age_us = match t.scan_age {
+        Some(s) => seconds_us("timeouts.scan_age", s, 10.0)?,
+        None => scaled.max_scan_age_us,
+    };
+    if max_scan_age_us < period_us {
+        return Err(ConfigError::invalid(
+            "timeouts.scan_age",
+            format!(
+                "({} s) must be at least one scan period at lidar.rate = {rate_hz} Hz ({} s), at most 10 s",
+                max_scan_age_us as f64 * 1e-6,
+                period_us as f64 * 1e-6
+            ),
+        ));
+    }
+    let min_scan_rate_percent = match t.min_scan_rate {
+        // Within [0, 1]: the product rounds into 0..=100.
+        Some(f) => (within("timeouts.min_scan_rate", f, 0.0, 1.0)? * 100.0).round() as u32,
+        None => scaled.min_scan_rate_percent,
+    };
     let motion_timeout_us = match t.motion {
         Some(s) => seconds_us("timeouts.motion", s, 10.0)?,
         None => scaled.motion_timeout_us,
@@ -717,6 +736,9 @@ fn resolve_timeouts(
     Ok(NavigatorConfig {
         headland_timeout_us,
         scan_timeout_us,
+        max_scan_age_us,
+        min_scan_rate_percent,
+        clock_drift_ppm: scaled.clock_drift_ppm,
         scan_period_us: scaled.scan_period_us,
         identical_scans_limit: scaled.identical_scans_limit,
         motion_timeout_us,

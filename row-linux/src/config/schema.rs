@@ -282,6 +282,11 @@ fn default_info_interval() -> f32 {
 pub struct RawTimeouts {
     /// Newest scan older than this → stop.
     pub scan: Option<f32>,
+    /// A scan whose data were older than this when it arrived → stop.
+    pub scan_age: Option<f32>,
+    /// New scans arriving at less than this fraction of `lidar.rate` → stop
+    /// (0: never).
+    pub min_scan_rate: Option<f32>,
     /// Gyro or encoders silent this long → stop.
     pub motion: Option<f32>,
     /// No valid row this long → stop.
