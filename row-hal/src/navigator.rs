@@ -164,23 +164,16 @@ pub enum StopReason {
     NoScanYet,
     /// The data of the newest new scan are older than the scan timeout.
     StaleScan,
-    /// The newest sample of `sensor` was `age_ms` milliseconds old when it
-    /// arrived, more than its age limit.
-    Late {
-        /// Whose sample.
-        sensor: Sensor,
-        /// Its age, milliseconds (saturating).
-        age_ms: u32,
-    },
+    /// The newest sample of a sensor was older than its age limit when it
+    /// arrived (for scans, by the sensor's clock; the figure is
+    /// [`Navigator::scan_age_us`]).
+    Late(Sensor),
     /// The newest sample of a sensor was stamped further ahead of the
     /// navigator's clock than its age limit.
     AheadOfClock(Sensor),
-    /// New scans arrive at `percent` of the configured rate, less than the
-    /// configured lowest.
-    LowScanRate {
-        /// The measured rate, percent of the configured one.
-        percent: u32,
-    },
+    /// New scans arrive at less than the configured lowest rate (the figure
+    /// is [`Navigator::scan_rate_percent`]).
+    LowScanRate,
     /// Scans arrive but none has been new for the scan timeout: the sensor
     /// repeats itself.
     FrozenScan(Staleness),
@@ -207,15 +200,11 @@ impl core::fmt::Display for StopReason {
         match self {
             StopReason::NoScanYet => f.write_str("no scan yet"),
             StopReason::StaleScan => f.write_str("scans are stale"),
-            StopReason::Late { sensor, age_ms } => {
-                write!(f, "{sensor} are late (data {age_ms} ms old)")
-            }
+            StopReason::Late(sensor) => write!(f, "{sensor} are late (older than the age limit)"),
             StopReason::AheadOfClock(sensor) => {
                 write!(f, "{sensor} are stamped ahead of the clock")
             }
-            StopReason::LowScanRate { percent } => {
-                write!(f, "scans arrive at {percent} % of the configured rate")
-            }
+            StopReason::LowScanRate => f.write_str("scans arrive below the lowest rate"),
             StopReason::FrozenScan(Staleness::RepeatedStamp) => {
                 f.write_str("scans are frozen (the sensor time stamp does not advance)")
             }
@@ -327,10 +316,7 @@ pub struct Navigator<L, G, O, D, const N: usize = { row_core::UST10LX_BEAMS }, P
 /// its clock after the caller did), else why not.
 fn age_refusal(sensor: Sensor, now: Instant, taken: Instant, limit_us: u64) -> Option<StopReason> {
     match now.micros_since(taken) {
-        Some(age) if age > limit_us => Some(StopReason::Late {
-            sensor,
-            age_ms: u32::try_from(age / 1000).unwrap_or(u32::MAX),
-        }),
+        Some(age) if age > limit_us => Some(StopReason::Late(sensor)),
         Some(_) => None,
         None => match taken.micros_since(now) {
             Some(ahead) if ahead > limit_us => Some(StopReason::AheadOfClock(sensor)),
@@ -554,6 +540,9 @@ where
             },
             Ok(false) => {}
             Err(e) => {
+                // A LiDAR that failed (a lost connection, a power cycle) may
+                // come back with another clock: its offset is learnt again.
+                self.sensor_clock.reset();
                 error.get_or_insert(NavigatorError::Lidar(e.kind()));
             }
         }
@@ -588,8 +577,8 @@ where
                 Some(why) => StopReason::FrozenScan(why),
                 None => StopReason::StaleScan,
             })
-        } else if let Some(percent) = rate.filter(|p| *p < c.min_scan_rate_percent) {
-            Some(StopReason::LowScanRate { percent })
+        } else if rate.is_some_and(|p| p < c.min_scan_rate_percent) {
+            Some(StopReason::LowScanRate)
         } else if let Some(refusal) = self.gyro_age_refusal.or(self.odometry_age_refusal) {
             Some(refusal)
         } else if self.gyro.is_present() && older_than(now, self.last_gyro, c.motion_timeout_us) {
@@ -614,13 +603,7 @@ where
 
         if matches!(
             stopped,
-            Some(
-                StopReason::StaleScan
-                    | StopReason::Late {
-                        sensor: Sensor::Lidar,
-                        ..
-                    }
-            )
+            Some(StopReason::StaleScan | StopReason::Late(Sensor::Lidar))
         ) {
             self.awaiting_fresh_scan = true;
         } else if self.scan_age_refusal.is_none() && scanned {
@@ -980,12 +963,7 @@ mod tests {
             assert!(
                 matches!(
                     last.2.stopped,
-                    Some(
-                        StopReason::Late {
-                            sensor: Sensor::Lidar,
-                            ..
-                        } | StopReason::LowScanRate { .. }
-                    )
+                    Some(StopReason::Late(Sensor::Lidar) | StopReason::LowScanRate)
                 ),
                 "{delivery_us}: {:?}",
                 last.2
@@ -1037,8 +1015,9 @@ mod tests {
         let stopped = ticks
             .iter()
             .filter(|(ms, _, _)| *ms > 1000)
-            .all(|(_, _, t)| t.stopped == Some(StopReason::LowScanRate { percent: 50 }));
+            .all(|(_, _, t)| t.stopped == Some(StopReason::LowScanRate));
         assert!(stopped, "{:?}", ticks[1000].2);
+        assert_eq!(nav.scan_rate_percent(), Some(50));
     }
 
     #[test]
@@ -1128,13 +1107,7 @@ mod tests {
         nav.gyro.0 = Some(Instant::from_millis(60));
         nav.odometry.0 = Some(t);
         nav.lidar.0.push(lane_scan(0.375, t));
-        assert_eq!(
-            nav.poll(t).stopped,
-            Some(StopReason::Late {
-                sensor: Sensor::Gyro,
-                age_ms: 140
-            })
-        );
+        assert_eq!(nav.poll(t).stopped, Some(StopReason::Late(Sensor::Gyro)));
         // Stamped 5 s ahead of the clock: refused too.
         let t = Instant::from_millis(210);
         nav.gyro.0 = Some(Instant::from_millis(5_210));

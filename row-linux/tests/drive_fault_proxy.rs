@@ -545,7 +545,7 @@ fn every_fault_stops_the_motors_within_100_ms_of_the_data_growing_old_and_fresh_
     assert!(
         states
             .iter()
-            .any(|s| s.starts_with("neutral: scans are late (data ")),
+            .any(|s| s == "neutral: scans are late (older than the age limit)"),
         "{states:?}"
     );
 }

@@ -548,9 +548,7 @@ where
             stats.scans += 1;
         }
         stats.scan_age_ms = nav.scan_age_us(now).map(|a| a / 1000);
-        // A change of reason, not of the figures it carries (a late scan's age).
-        let kind = |s: Option<row_hal::StopReason>| s.map(|r| std::mem::discriminant(&r));
-        if kind(tick.stopped) != kind(last_stop) {
+        if tick.stopped != last_stop {
             match tick.stopped {
                 Some(reason) => note(format_args!("neutral: {reason}")),
                 None if motors == Motors::Off => note("fresh valid data, would drive (motors off)"),
