@@ -44,7 +44,7 @@ use crate::record::tap::{
 use crate::record::{RecordCompression, Recorder, RecorderOptions, RunInfo};
 use crate::scip::ClientConfig;
 
-use super::live::{LiveFrame, LiveView};
+use super::live::{LiveFrame, LiveOptions, LiveView};
 use super::output::{note, Out};
 use super::{stop_signal, CliError};
 
@@ -321,7 +321,10 @@ pub fn drive(cfg: &DriveConfig, stop: &AtomicBool, options: &DriveOptions) -> Re
         .map_err(|e| CliError::BadInput(e.to_string()))?;
     let live = match options.live {
         Some(addr) => {
-            let view = LiveView::start(addr, cfg.follower.finder)
+            let options = LiveOptions {
+                max_clients: cfg.live_clients,
+            };
+            let view = LiveView::start_with(addr, cfg.follower.finder, options)
                 .map_err(|e| CliError::Runtime(e.to_string()))?;
             note(format_args!(
                 "live view on ws://{} (Foxglove WebSocket; no authentication: robot network only)",

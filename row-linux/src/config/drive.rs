@@ -68,6 +68,8 @@ pub struct DriveConfig {
     pub navigator: NavigatorConfig,
     /// Whole-field mode (`[field]`), or `None` to follow one lane.
     pub field: Option<FieldConfig>,
+    /// Most live-view clients connected at once (`[live] clients`).
+    pub live_clients: usize,
     /// What the caller should tell the user.
     pub warnings: Vec<ConfigWarning>,
 }
@@ -319,6 +321,8 @@ pub(crate) fn resolve(
         warnings.push(ConfigWarning::FieldWithoutMotion { missing });
     }
 
+    let live_clients = resolve_live_clients(raw.live.clients)?;
+
     if follower.speed > max_wheel_speed {
         return Err(ConfigError::invalid(
             "speed",
@@ -340,8 +344,26 @@ pub(crate) fn resolve(
         follower,
         navigator,
         field,
+        live_clients,
         warnings,
     })
+}
+
+/// `[live] clients`: 1 to the live view's maximum, its default if absent.
+fn resolve_live_clients(clients: Option<i64>) -> Result<usize, ConfigError> {
+    use crate::cli::live::{DEFAULT_CLIENTS, MAX_CLIENTS};
+    let Some(n) = clients else {
+        return Ok(DEFAULT_CLIENTS);
+    };
+    usize::try_from(n)
+        .ok()
+        .filter(|n| (1..=MAX_CLIENTS).contains(n))
+        .ok_or_else(|| {
+            ConfigError::invalid(
+                "live.clients",
+                format!("must be between 1 and {MAX_CLIENTS} (got {n})"),
+            )
+        })
 }
 
 /// `[field]` over row-core's defaults, checked by row-core.

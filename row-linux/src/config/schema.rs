@@ -90,6 +90,17 @@ pub struct RawDriveConfig {
     pub timeouts: RawTimeouts,
     /// Whole-field mode: without this table `drive` follows one lane.
     pub field: Option<RawField>,
+    /// The live view (`--live`).
+    #[serde(default)]
+    pub live: RawLive,
+}
+
+/// `[live]`: the live view served with `--live`.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawLive {
+    /// Most clients connected at once.
+    pub clients: Option<i64>,
 }
 
 /// `[field]`: drive a whole field, lane after lane. Every key is optional;

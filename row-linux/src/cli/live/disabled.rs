@@ -4,7 +4,7 @@ use std::net::SocketAddr;
 
 use row_core::RowFinderConfig;
 
-use super::{LiveError, LiveFrame, PublishCost};
+use super::{LiveError, LiveFrame, LiveOptions, PublishCost};
 
 /// The live view of a build without it: [`start`](Self::start) always fails.
 pub struct LiveView {
@@ -19,6 +19,15 @@ impl LiveView {
             message: "this row-follow was built without the live view (cargo feature `live`)"
                 .into(),
         })
+    }
+
+    /// Refuses: this build has no live view.
+    pub fn start_with(
+        addr: SocketAddr,
+        finder: RowFinderConfig,
+        _options: LiveOptions,
+    ) -> Result<Self, LiveError> {
+        Self::start(addr, finder)
     }
 
     /// Never called: no value of this type exists.

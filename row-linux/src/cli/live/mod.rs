@@ -18,11 +18,29 @@
 //! publish (its `advertise` is answered with an error), call services or set
 //! parameters. It binds only the address given. There is no authentication
 //! and no encryption: serve it on the robot's own network only.
-
 //!
-//! The server is the `live` cargo feature (on by default; it brings the SDK
-//! and its tokio runtime). Built without it, `--live` is refused with a
-//! sentence saying so.
+//! The control loop never waits for the view and never works per client:
+//! [`LiveView::publish`] copies the frame into a triple buffer (no
+//! allocation, no lock) and returns. One publisher thread takes the newest
+//! frame (frames it had no time for are dropped, newest wins), encodes each
+//! message once and queues it for every subscribed client; the same thread
+//! accepts connections, runs the handshakes and writes to the sockets, all
+//! non-blocking. Bounds, whatever clients do:
+//! - at most [`LiveOptions::max_clients`] clients (default
+//!   [`DEFAULT_CLIENTS`]); one more gets HTTP 503;
+//! - at most [`MAX_HANDSHAKES`] connections in their handshake, each closed
+//!   after [`HANDSHAKE_TIMEOUT`]; a connection beyond them is answered 503
+//!   and closed at once;
+//! - per client, at most [`CLIENT_QUEUE`] messages queued: a client whose
+//!   socket is full has its oldest messages dropped, and one that stays
+//!   behind for [`BEHIND_LIMIT`] is disconnected, as is one that sends
+//!   nothing (not even the answer to a ping) for [`SILENCE_LIMIT`];
+//! - an error accepting a connection (out of file descriptors, …) pauses
+//!   accepting for a moment (10 ms, doubling up to 1 s) and accepting goes
+//!   on: the listener lasts as long as the program.
+//!
+//! The server is the `live` cargo feature (on by default). Built without it,
+//! `--live` is refused with a sentence saying so.
 
 use std::net::SocketAddr;
 use std::time::{Duration, Instant as StdInstant};
@@ -30,8 +48,12 @@ use std::time::{Duration, Instant as StdInstant};
 use row_core::{DriveCommand, RowFinderConfig, Scan, Step, UST10LX_BEAMS};
 use row_hal::StopReason;
 
+#[cfg(feature = "live")]
+mod connections;
 #[cfg(not(feature = "live"))]
 mod disabled;
+#[cfg(feature = "live")]
+mod messages;
 #[cfg(feature = "live")]
 mod server;
 
@@ -52,6 +74,41 @@ pub const COMMAND_TOPIC: &str = "/cmd";
 pub const STATE_TOPIC: &str = "/state";
 /// The frame every message is in.
 pub const FRAME: &str = "lidar";
+
+/// Clients served at once unless configured otherwise.
+pub const DEFAULT_CLIENTS: usize = 4;
+/// The most clients [`LiveOptions::max_clients`] may allow.
+pub const MAX_CLIENTS: usize = 32;
+/// Connections in their WebSocket handshake at once; more are refused.
+pub const MAX_HANDSHAKES: usize = 16;
+/// A connection that has not completed its WebSocket handshake by then is
+/// closed.
+pub const HANDSHAKE_TIMEOUT: Duration = Duration::from_secs(2);
+/// Messages queued per client (about three scans' worth of the five topics).
+pub const CLIENT_QUEUE: usize = 16;
+/// A client that has had messages dropped and not caught up for this long is
+/// disconnected.
+pub const BEHIND_LIMIT: Duration = Duration::from_secs(3);
+/// Interval of the server's pings.
+pub const PING_INTERVAL: Duration = Duration::from_secs(2);
+/// A client from which nothing (no message, no pong) has come for this long
+/// is disconnected.
+pub const SILENCE_LIMIT: Duration = Duration::from_secs(10);
+
+/// How many clients the live view serves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LiveOptions {
+    /// Most clients connected at once, 1 to [`MAX_CLIENTS`].
+    pub max_clients: usize,
+}
+
+impl Default for LiveOptions {
+    fn default() -> Self {
+        LiveOptions {
+            max_clients: DEFAULT_CLIENTS,
+        }
+    }
+}
 
 /// The live view could not start.
 #[derive(Debug)]
@@ -88,11 +145,14 @@ pub struct LiveFrame<'a> {
     pub motors_on: bool,
 }
 
-/// Time spent publishing, for the report at exit.
+/// Time the control loop spends publishing, for the report at exit.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PublishCost {
-    /// Publishes that sent something (a scan, or a change of state).
+    /// Frames handed to the publisher (a scan, or a change of state).
     pub frames: u64,
+    /// Frames the publisher had not taken when the next came: dropped, the
+    /// newer one wins.
+    pub dropped: u64,
     /// Total time in [`LiveView::publish`].
     pub total: Duration,
     /// Longest single publish.
@@ -114,8 +174,9 @@ impl PublishCost {
     pub fn summary(&self, period: Duration) -> String {
         let share = self.mean().as_secs_f64() / period.as_secs_f64().max(1e-9) * 100.0;
         format!(
-            "live view: {} frames published, {:.1} µs each on average ({share:.2} % of the {} ms scan period), longest {:.1} µs",
+            "live view: {} frames handed over ({} dropped, the publisher behind), {:.1} µs each on average ({share:.2} % of the {} ms scan period), longest {:.1} µs",
             self.frames,
+            self.dropped,
             self.mean().as_secs_f64() * 1e6,
             period.as_millis(),
             self.max.as_secs_f64() * 1e6,
@@ -192,6 +253,7 @@ mod tests {
     fn the_cost_summary_gives_the_share_of_the_period() {
         let cost = PublishCost {
             frames: 4,
+            dropped: 1,
             total: Duration::from_micros(1000),
             max: Duration::from_micros(400),
         };
@@ -199,5 +261,6 @@ mod tests {
         let s = cost.summary(Duration::from_millis(25));
         assert!(s.contains("1.00 %"), "{s}");
         assert!(s.contains("longest 400.0"), "{s}");
+        assert!(s.contains("(1 dropped"), "{s}");
     }
 }
