@@ -39,6 +39,11 @@ fn the_unit_starts_drive_after_the_network_and_always_ends_at_neutral() {
     // Observe mode unless /etc/default/row-follow says otherwise.
     assert_eq!(key(&u, "Environment"), ["ROW_FOLLOW_ARGS=--motors=off"]);
     assert_eq!(key(&u, "WantedBy"), ["multi-user.target"]);
+    // A bound on open files, explicit and well above what drive needs.
+    let nofile = key(&u, "LimitNOFILE");
+    assert_eq!(nofile.len(), 1, "{nofile:?}");
+    let n: u32 = nofile[0].parse().unwrap();
+    assert!((256..=65_536).contains(&n), "{n}");
 }
 
 #[test]

@@ -297,6 +297,23 @@ fn out_of_range_values() {
 }
 
 #[test]
+fn the_live_view_client_limit_is_4_unless_given_and_1_to_32() {
+    assert_eq!(with("").unwrap().live_clients, 4);
+    assert_eq!(in_table("live", "clients = 1").unwrap().live_clients, 1);
+    assert_eq!(in_table("live", "clients = 32").unwrap().live_clients, 32);
+    for bad in ["0", "33", "-1", "100000000000"] {
+        let msg = assert_invalid(
+            in_table("live", &format!("clients = {bad}")),
+            "live.clients",
+        );
+        assert!(msg.contains("between 1 and 32"), "{msg}");
+        assert!(msg.contains(&format!("got {bad}")), "{msg}");
+    }
+    let e = in_table("live", "client = 4").expect_err("an unknown key");
+    assert_eq!(e.key(), Some("live.client"), "{e}");
+}
+
+#[test]
 fn bad_names_and_addresses() {
     let msg = assert_invalid(with("pipeline = \"ekf\""), "pipeline");
     assert!(msg.contains("\"ekf\""), "{msg}");

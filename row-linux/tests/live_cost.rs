@@ -1,9 +1,11 @@
 //! What the live view costs the control loop: the time one
 //! `LiveView::publish` takes on a scan of the simulated lane (scan, rows,
 //! estimate, command, state), with a subscribed client and with none,
-//! printed as a share of the 25 ms scan period. A measurement, not a timed
-//! assertion: the checks are on what the client received. Run with
-//! `--nocapture` (release build for numbers that mean something) to see it.
+//! printed as a share of the 25 ms scan period. `publish` only hands the
+//! frame to the publisher thread, so the client makes little difference.
+//! A measurement, not a timed assertion: the checks are on what the client
+//! received. Run with `--nocapture` (release build for numbers that mean
+//! something) to see it.
 #![cfg(feature = "live")]
 
 use std::time::{Duration, Instant};
@@ -16,7 +18,8 @@ use row_linux::sim_scans::{Carrier, FieldScanSource};
 mod support_ws;
 use support_ws::FoxgloveClient;
 
-const FRAMES: u32 = 400;
+/// Four seconds of scans at 40 Hz.
+const FRAMES: u32 = 160;
 
 fn lane_scans(n: u32) -> Vec<Scan<UST10LX_BEAMS>> {
     let spec = row_sim::scenario("lane-a").unwrap();
@@ -55,7 +58,7 @@ fn publish_all(view: &mut LiveView, scans: &[Scan<UST10LX_BEAMS>]) -> (Duration,
             stopped: None,
             motors_on: false,
         });
-        std::thread::sleep(Duration::from_millis(2));
+        std::thread::sleep(Duration::from_millis(25));
     }
     let after = view.cost();
     let n = u32::try_from(after.frames - before.frames).unwrap();
@@ -69,7 +72,7 @@ fn publishing_costs_a_small_share_of_the_scan_period() {
     let mut view = LiveView::start("127.0.0.1:0".parse().unwrap(), cfg.finder).unwrap();
     let addr = view.local_addr();
 
-    let (idle_mean, _) = publish_all(&mut view, &scans[..100]);
+    let (idle_mean, _) = publish_all(&mut view, &scans[..40]);
 
     let reader = std::thread::spawn(move || {
         let mut client = FoxgloveClient::connect(addr);
@@ -83,7 +86,7 @@ fn publishing_costs_a_small_share_of_the_scan_period() {
         {
             client.subscribe(id as u32 + 1, topic);
         }
-        client.count_data(Duration::from_secs(4))
+        client.count_data(Duration::from_secs(6))
     });
     // Give the client time to subscribe, then publish with it listening.
     let deadline = Instant::now() + Duration::from_secs(5);
@@ -110,14 +113,17 @@ fn publishing_costs_a_small_share_of_the_scan_period() {
         max.as_secs_f64() * 1e6,
         share(max)
     );
-    eprintln!("received per subscription: {counts:?}");
-    // The client got the scans and the estimates it subscribed to.
-    assert!(
-        counts.get(&1).copied().unwrap_or(0) > (FRAMES / 2) as usize,
-        "{counts:?}"
+    let cost = view.cost();
+    eprintln!(
+        "received per subscription: {counts:?}; {} of {} frames dropped before the publisher took them",
+        cost.dropped, cost.frames
     );
-    assert!(
-        counts.get(&3).copied().unwrap_or(0) > (FRAMES / 2) as usize,
-        "{counts:?}"
-    );
+    // The client got (nearly) every scan and row update it subscribed to:
+    // at 40 Hz the publisher keeps up.
+    for sub in [1, 2, 3] {
+        assert!(
+            counts.get(&sub).copied().unwrap_or(0) >= (FRAMES * 3 / 4) as usize,
+            "{counts:?}"
+        );
+    }
 }

@@ -31,6 +31,29 @@ pub struct Data {
 }
 
 impl FoxgloveClient {
+    /// One attempt: connects and handshakes within about `limit`, or says
+    /// why not (refused, closed, timed out).
+    pub fn try_connect(addr: SocketAddr, limit: Duration) -> Result<Self, String> {
+        let stream = TcpStream::connect_timeout(&addr, limit).map_err(|e| e.to_string())?;
+        stream
+            .set_read_timeout(Some(limit))
+            .map_err(|e| e.to_string())?;
+        let mut request = format!("ws://{addr}/").into_client_request().unwrap();
+        request.headers_mut().insert(
+            "Sec-WebSocket-Protocol",
+            HeaderValue::from_static(SUBPROTOCOL),
+        );
+        let (ws, _) = tungstenite::client(request, stream).map_err(|e| e.to_string())?;
+        ws.get_ref()
+            .set_read_timeout(Some(Duration::from_millis(200)))
+            .map_err(|e| e.to_string())?;
+        Ok(FoxgloveClient {
+            ws,
+            channels: HashMap::new(),
+            json: Vec::new(),
+        })
+    }
+
     /// Connects (retrying for up to 5 s while the server starts).
     pub fn connect(addr: SocketAddr) -> Self {
         let deadline = Instant::now() + Duration::from_secs(5);

@@ -48,6 +48,10 @@ const MAX_CLIENT_MESSAGE: usize = 64 * 1024;
 /// The most the WebSocket may hold unsent for a client (a frame in flight
 /// and replies); a client that lets more build up is disconnected.
 const MAX_UNSENT: usize = 512 * 1024;
+/// Kernel send buffer of a client's socket: bounds what a client that does
+/// not read holds in the kernel, and lets it fall behind (and go) in well
+/// under a second instead of after megabytes.
+const SEND_BUFFER: usize = 128 * 1024;
 /// The answer to a connection refused before its handshake.
 const REFUSED: &[u8] =
     b"HTTP/1.1 503 Service Unavailable\r\nConnection: close\r\nContent-Length: 0\r\n\r\n";
@@ -197,8 +201,9 @@ impl Client {
         self.queue.push_back(out.clone());
     }
 
-    /// Writes `msg`; `Ok(false)` when the socket is full (the message is
-    /// kept by the WebSocket and goes out once the socket takes it).
+    /// Writes `msg`. When the socket is full the message is kept by the
+    /// WebSocket (to go out once the socket takes it) and the client is
+    /// marked blocked.
     fn write(&mut self, msg: Message) -> Result<(), Gone> {
         match self.ws.write(msg) {
             Ok(()) => Ok(()),
@@ -407,6 +412,8 @@ impl Server {
             return;
         }
         let _ = stream.set_nodelay(true);
+        let _ =
+            nix::sys::socket::setsockopt(&stream, nix::sys::socket::sockopt::SndBuf, &SEND_BUFFER);
         if self.pending.len() >= MAX_HANDSHAKES {
             // One try, never waiting; closed either way.
             let _ = stream.write(REFUSED);
@@ -531,8 +538,8 @@ pub(super) fn run(
             Ok(()) => true,
             Err(Gone::Closed) => false,
             Err(why) => {
-                let _ = c.ws.get_mut().shutdown(std::net::Shutdown::Both);
                 let peer = c.ws.get_ref().peer_addr().ok();
+                let _ = c.ws.get_mut().shutdown(std::net::Shutdown::Both);
                 note(format_args!(
                     "live view: disconnected {}: {}",
                     peer.map_or_else(|| "a client".into(), |p| p.to_string()),
