@@ -159,6 +159,108 @@ fn a_client_decodes_scans_and_estimates_and_cannot_publish() {
 }
 
 #[test]
+fn parameters_services_assets_and_the_connection_graph_are_refused() {
+    let (_sim, addr) = start_live(&["sim", "--field", "lane-a", "--live", "127.0.0.1:0"]);
+    let mut client = FoxgloveClient::connect(addr);
+    assert!(client.wait_for_topics(&TOPICS, Duration::from_secs(5)));
+    let asks = [
+        (
+            json!({"op": "getParameters", "parameterNames": ["speed"]}),
+            "parameters",
+        ),
+        (
+            json!({"op": "setParameters", "parameters": [{"name": "speed", "value": 2.0}]}),
+            "parameters",
+        ),
+        (
+            json!({"op": "subscribeParameterUpdates", "parameterNames": ["speed"]}),
+            "parameters",
+        ),
+        (
+            json!({"op": "fetchAsset", "uri": "file:///etc/passwd", "requestId": 1}),
+            "assets",
+        ),
+        (json!({"op": "subscribeConnectionGraph"}), "connectionGraph"),
+    ];
+    for (ask, capability) in asks {
+        client.send_json(ask.clone());
+        let status = client
+            .wait_json(Duration::from_secs(5), |v| v["op"] == "status")
+            .unwrap_or_else(|| panic!("no answer to {ask}"));
+        assert_eq!(status["level"], 2, "{ask}: {status}");
+        assert!(
+            status["message"].as_str().unwrap().contains(capability),
+            "{ask}: {status}"
+        );
+    }
+    // A service call (binary opcode 2) and client message data (opcode 1).
+    for (opcode, capability) in [(2u8, "services"), (1u8, "clientPublish")] {
+        let mut call = vec![opcode];
+        call.extend_from_slice(&[0; 12]);
+        client.send_binary(call);
+        let status = client
+            .wait_json(Duration::from_secs(5), |v| v["op"] == "status")
+            .expect("no answer to the binary message");
+        assert!(
+            status["message"].as_str().unwrap().contains(capability),
+            "{status}"
+        );
+    }
+    // Still served.
+    client.subscribe(1, "/scan");
+    assert!(client.wait_data(1, Duration::from_secs(5)).is_some());
+}
+
+#[test]
+fn a_client_over_the_limit_is_refused_and_a_silent_connection_closed() {
+    let (_sim, addr) = start_live(&["sim", "--field", "lane-a", "--live", "127.0.0.1:0"]);
+    // The default limit: four clients.
+    let mut four: Vec<_> = (0..4).map(|_| FoxgloveClient::connect(addr)).collect();
+    let refused = FoxgloveClient::try_connect(addr, Duration::from_secs(2))
+        .err()
+        .expect("a fifth client was accepted");
+    assert!(refused.contains("503"), "{refused}");
+    for c in &mut four {
+        c.subscribe_when_advertised(1, "/scan");
+        assert!(c.wait_data(1, Duration::from_secs(5)).is_some());
+    }
+    // One leaves: the next one is served.
+    drop(four.pop());
+    let started = std::time::Instant::now();
+    let fifth = loop {
+        match FoxgloveClient::try_connect(addr, Duration::from_secs(2)) {
+            Ok(c) => break c,
+            Err(e) if started.elapsed() < Duration::from_secs(5) => {
+                eprintln!("{e}, retrying");
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            Err(e) => panic!("the freed place was not given: {e}"),
+        }
+    };
+    drop(fifth);
+
+    // A connection that never sends its handshake is closed after 2 s.
+    use std::io::Read;
+    let mut plain = std::net::TcpStream::connect(addr).unwrap();
+    plain
+        .set_read_timeout(Some(Duration::from_secs(5)))
+        .unwrap();
+    let started = std::time::Instant::now();
+    let mut buf = [0u8; 16];
+    let n = plain.read(&mut buf);
+    let took = started.elapsed();
+    eprintln!("a connection without a handshake closed after {took:?}: {n:?}");
+    assert!(
+        matches!(n, Ok(0)) || n.is_err() && took < Duration::from_secs(5),
+        "{n:?}"
+    );
+    assert!(
+        took >= Duration::from_millis(1500) && took < Duration::from_secs(4),
+        "{took:?}"
+    );
+}
+
+#[test]
 fn the_live_view_is_off_unless_asked() {
     // Without --live nothing listens: a run of a short field finishes
     // without ever announcing an address.

@@ -151,6 +151,19 @@ impl FoxgloveClient {
         self.ws.send(Message::text(v.to_string())).unwrap();
     }
 
+    pub fn send_binary(&mut self, b: Vec<u8>) {
+        self.ws.send(Message::binary(b)).unwrap();
+    }
+
+    /// Waits for `topic` to be advertised, then subscribes to it.
+    pub fn subscribe_when_advertised(&mut self, id: u32, topic: &str) {
+        assert!(
+            self.wait_for_topics(&[topic], Duration::from_secs(5)),
+            "{topic} not advertised"
+        );
+        self.subscribe(id, topic);
+    }
+
     /// Subscribes to `topic` as subscription `id`.
     pub fn subscribe(&mut self, id: u32, topic: &str) {
         let channel = self.channels[topic].0;
