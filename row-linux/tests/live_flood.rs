@@ -91,7 +91,7 @@ fn scan_rate(line: &str) -> Option<f32> {
         return None;
     }
     before
-        .rsplit(|c: char| c == ' ' || c == '|')
+        .rsplit([' ', '|'])
         .next()?
         .parse()
         .ok()
@@ -219,7 +219,7 @@ fn relay(client: TcpStream, upstream: SocketAddr, stall: &AtomicBool, stop: &Ato
 /// What a hostile connection holds open until the flood ends.
 enum Held {
     Plain(#[allow(dead_code)] TcpStream),
-    Subscribed(#[allow(dead_code)] tungstenite::WebSocket<TcpStream>),
+    Subscribed(#[allow(dead_code)] Box<tungstenite::WebSocket<TcpStream>>),
 }
 
 /// How the hostile connections fared.
@@ -259,7 +259,7 @@ fn hostile(k: usize, addr: SocketAddr, held: &mut Vec<Held>, o: &mut Outcomes) {
                         "subscriptions": (1..=5).map(|c| serde_json::json!({"id": c, "channelId": c})).collect::<Vec<_>>(),
                     });
                     let _ = ws.send(tungstenite::Message::text(subscribe.to_string()));
-                    held.push(Held::Subscribed(ws));
+                    held.push(Held::Subscribed(Box::new(ws)));
                     o.subscribed += 1;
                 }
                 Err(_) => o.handshake_refused += 1,
