@@ -31,6 +31,29 @@ pub struct Data {
 }
 
 impl FoxgloveClient {
+    /// One attempt: connects and handshakes within about `limit`, or says
+    /// why not (refused, closed, timed out).
+    pub fn try_connect(addr: SocketAddr, limit: Duration) -> Result<Self, String> {
+        let stream = TcpStream::connect_timeout(&addr, limit).map_err(|e| e.to_string())?;
+        stream
+            .set_read_timeout(Some(limit))
+            .map_err(|e| e.to_string())?;
+        let mut request = format!("ws://{addr}/").into_client_request().unwrap();
+        request.headers_mut().insert(
+            "Sec-WebSocket-Protocol",
+            HeaderValue::from_static(SUBPROTOCOL),
+        );
+        let (ws, _) = tungstenite::client(request, stream).map_err(|e| e.to_string())?;
+        ws.get_ref()
+            .set_read_timeout(Some(Duration::from_millis(200)))
+            .map_err(|e| e.to_string())?;
+        Ok(FoxgloveClient {
+            ws,
+            channels: HashMap::new(),
+            json: Vec::new(),
+        })
+    }
+
     /// Connects (retrying for up to 5 s while the server starts).
     pub fn connect(addr: SocketAddr) -> Self {
         let deadline = Instant::now() + Duration::from_secs(5);
@@ -126,6 +149,19 @@ impl FoxgloveClient {
 
     pub fn send_json(&mut self, v: Value) {
         self.ws.send(Message::text(v.to_string())).unwrap();
+    }
+
+    pub fn send_binary(&mut self, b: Vec<u8>) {
+        self.ws.send(Message::binary(b)).unwrap();
+    }
+
+    /// Waits for `topic` to be advertised, then subscribes to it.
+    pub fn subscribe_when_advertised(&mut self, id: u32, topic: &str) {
+        assert!(
+            self.wait_for_topics(&[topic], Duration::from_secs(5)),
+            "{topic} not advertised"
+        );
+        self.subscribe(id, topic);
     }
 
     /// Subscribes to `topic` as subscription `id`.
