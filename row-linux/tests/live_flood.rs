@@ -5,7 +5,9 @@
 //! are held open, clients that handshake, subscribe to every topic and
 //! never read, and connections opened and closed at once. Checked: the
 //! loop still handles about 40 scans/s (the info line), a LiDAR stall
-//! still gives neutral within 100 ms, the drive process stays under 100 MB
+//! still gives neutral within 100 ms of the first scan held back (and
+//! within the 100 ms scan timeout and a few polls of the last scan
+//! delivered), the drive process stays under 100 MB
 //! (VmRSS), and a well-behaved client connecting after the flood receives
 //! scans. A second test runs the live view out of file descriptors and
 //! checks that it goes on accepting afterwards. The measured numbers are
@@ -90,11 +92,7 @@ fn scan_rate(line: &str) -> Option<f32> {
     if before.len() == line.len() {
         return None;
     }
-    before
-        .rsplit([' ', '|'])
-        .next()?
-        .parse()
-        .ok()
+    before.rsplit([' ', '|']).next()?.parse().ok()
 }
 
 /// Resident memory of `pid`, MB.
@@ -111,13 +109,52 @@ fn vm_rss_mb(pid: u32) -> Option<f64> {
     Some(kb / 1024.0)
 }
 
+/// CPU time of `pid` (its threads named `thread`, or all), seconds.
+fn cpu_seconds(pid: u32, thread: Option<&str>) -> f64 {
+    let ticks = |stat: &str| -> Option<u64> {
+        // After the command name in parentheses: utime and stime are the
+        // 12th and 13th fields.
+        let rest = stat.rsplit_once(')')?.1;
+        let f: Vec<&str> = rest.split_whitespace().collect();
+        Some(f.get(11)?.parse::<u64>().ok()? + f.get(12)?.parse::<u64>().ok()?)
+    };
+    let total: u64 = match thread {
+        None => std::fs::read_to_string(format!("/proc/{pid}/stat"))
+            .ok()
+            .and_then(|s| ticks(&s))
+            .unwrap_or(0),
+        Some(name) => std::fs::read_dir(format!("/proc/{pid}/task"))
+            .map(|d| {
+                d.filter_map(Result::ok)
+                    .filter(|t| {
+                        std::fs::read_to_string(t.path().join("comm"))
+                            .is_ok_and(|c| c.trim() == name)
+                    })
+                    .filter_map(|t| std::fs::read_to_string(t.path().join("stat")).ok())
+                    .filter_map(|s| ticks(&s))
+                    .sum()
+            })
+            .unwrap_or(0),
+    };
+    // Clock ticks of 10 ms (USER_HZ is 100 on Linux).
+    total as f64 / 100.0
+}
+
 /// A loopback relay between the emulator and `drive` that passes whole
 /// SCIP replies, or (stalled) passes nothing while keeping the connection.
 struct Relay {
     addr: SocketAddr,
     stall: Arc<AtomicBool>,
     stop: Arc<AtomicBool>,
+    times: Arc<Mutex<ReplyTimes>>,
     thread: Option<JoinHandle<()>>,
+}
+
+/// When the relay last passed a reply, and when it first held one back.
+#[derive(Clone, Copy, Debug, Default)]
+struct ReplyTimes {
+    last_passed: Option<Instant>,
+    first_withheld: Option<Instant>,
 }
 
 impl Relay {
@@ -127,15 +164,16 @@ impl Relay {
         let addr = listener.local_addr().unwrap();
         let stall = Arc::new(AtomicBool::new(false));
         let stop = Arc::new(AtomicBool::new(false));
-        let (st, sp) = (Arc::clone(&stall), Arc::clone(&stop));
+        let times: Arc<Mutex<ReplyTimes>> = Arc::default();
+        let (st, sp, tm) = (Arc::clone(&stall), Arc::clone(&stop), Arc::clone(&times));
         let thread = std::thread::spawn(move || {
             let mut sessions = Vec::new();
             while !sp.load(Ordering::SeqCst) {
                 match listener.accept() {
                     Ok((client, _)) => {
-                        let (st, sp) = (Arc::clone(&st), Arc::clone(&sp));
+                        let (st, sp, tm) = (Arc::clone(&st), Arc::clone(&sp), Arc::clone(&tm));
                         sessions.push(std::thread::spawn(move || {
-                            relay(client, upstream, &st, &sp)
+                            relay(client, upstream, &st, &sp, &tm)
                         }));
                     }
                     Err(_) => std::thread::sleep(Duration::from_millis(2)),
@@ -149,6 +187,7 @@ impl Relay {
             addr,
             stall,
             stop,
+            times,
             thread: Some(thread),
         }
     }
@@ -170,7 +209,13 @@ fn timed_out(e: &std::io::Error) -> bool {
     )
 }
 
-fn relay(client: TcpStream, upstream: SocketAddr, stall: &AtomicBool, stop: &AtomicBool) {
+fn relay(
+    client: TcpStream,
+    upstream: SocketAddr,
+    stall: &AtomicBool,
+    stop: &AtomicBool,
+    times: &Mutex<ReplyTimes>,
+) {
     let Ok(up) = TcpStream::connect_timeout(&upstream, Duration::from_secs(1)) else {
         return;
     };
@@ -205,7 +250,12 @@ fn relay(client: TcpStream, upstream: SocketAddr, stall: &AtomicBool, stop: &Ato
         }
         while let Some(end) = pending.windows(2).position(|w| w == b"\n\n") {
             let reply: Vec<u8> = pending.drain(..end + 2).collect();
-            if !stall.load(Ordering::SeqCst) && c_out.write_all(&reply).is_err() {
+            let now = Instant::now();
+            if stall.load(Ordering::SeqCst) {
+                times.lock().unwrap().first_withheld.get_or_insert(now);
+            } else if c_out.write_all(&reply).is_ok() {
+                times.lock().unwrap().last_passed = Some(now);
+            } else {
                 ended.store(true, Ordering::SeqCst);
             }
         }
@@ -336,6 +386,7 @@ fn a_flood_of_hostile_clients_leaves_the_loop_at_40_hz_and_the_view_serving() {
     let rss_before = vm_rss_mb(pid).unwrap_or(0.0);
 
     // The flood.
+    let cpu_before = (cpu_seconds(pid, None), cpu_seconds(pid, Some("live-view")));
     let flood_start = Instant::now();
     let flood_end = flood_start + FLOOD;
     let per_worker = hostile_total.div_ceil(WORKERS);
@@ -377,9 +428,12 @@ fn a_flood_of_hostile_clients_leaves_the_loop_at_40_hz_and_the_view_serving() {
         "not driving before the stall: {:?}",
         both(&root)
     );
+    relay.times.lock().unwrap().first_withheld = None;
     relay.stall.store(true, Ordering::SeqCst);
     let stalled = Instant::now();
     let to_neutral = wait_for(&root, Duration::from_secs(2), neutral);
+    let neutral_at = Instant::now();
+    let times = *relay.times.lock().unwrap();
     std::thread::sleep(Duration::from_millis(300));
     relay.stall.store(false, Ordering::SeqCst);
     let resumed = wait_for(&root, Duration::from_secs(10), moving);
@@ -388,6 +442,10 @@ fn a_flood_of_hostile_clients_leaves_the_loop_at_40_hz_and_the_view_serving() {
         rss_max = rss_max.max(vm_rss_mb(pid).unwrap_or(0.0));
         std::thread::sleep(Duration::from_millis(100));
     }
+    let cpu = (
+        cpu_seconds(pid, None) - cpu_before.0,
+        cpu_seconds(pid, Some("live-view")) - cpu_before.1,
+    );
     let mut outcomes = Outcomes::default();
     for w in workers {
         let o = w.join().unwrap();
@@ -459,8 +517,18 @@ fn a_flood_of_hostile_clients_leaves_the_loop_at_40_hz_and_the_view_serving() {
         min(&during),
         during.len()
     );
+    // The stall counts from the first scan held back; the scan timeout
+    // (100 ms at 40 Hz) from the last scan delivered.
+    let since = |t: Option<Instant>| t.map(|t| neutral_at.saturating_duration_since(t));
+    let after_withheld = since(times.first_withheld);
+    let after_last = since(times.last_passed);
     eprintln!(
-        "LiDAR stall during the flood: neutral after {to_neutral:?}, driving again {resumed:?} after the stall ended"
+        "LiDAR stall during the flood: neutral {after_withheld:?} after the first scan held back, {after_last:?} after the last scan delivered ({to_neutral:?} after the stall was set); driving again {resumed:?} after the stall ended"
+    );
+    eprintln!(
+        "drive CPU during the flood: {:.0} % of one core, of which the live view's thread {:.0} %",
+        cpu.0 / FLOOD.as_secs_f64() * 100.0,
+        cpu.1 / FLOOD.as_secs_f64() * 100.0
     );
     eprintln!(
         "drive VmRSS: {rss_before:.1} MB before the flood, at most {rss_max:.1} MB during it"
@@ -477,10 +545,18 @@ fn a_flood_of_hostile_clients_leaves_the_loop_at_40_hz_and_the_view_serving() {
     assert!(during.len() >= 8, "too few info lines: {lines:?}");
     assert!(mean(&during) >= 36.0, "{during:?}");
     assert!(min(&during) >= 30.0, "{during:?}");
-    let took = to_neutral.expect("the LiDAR stall never gave neutral");
+    assert!(to_neutral.is_some(), "the LiDAR stall never gave neutral");
+    let took = after_withheld.expect("no scan was held back");
     assert!(
         took <= Duration::from_millis(100),
-        "neutral only after {took:?}"
+        "neutral only {took:?} after the first scan held back"
+    );
+    // No more than the scan timeout and less than a scan period after the
+    // last scan.
+    let late = after_last.expect("no scan was delivered");
+    assert!(
+        late <= Duration::from_millis(125),
+        "neutral {late:?} after the last scan"
     );
     assert!(resumed.is_some(), "did not drive again after the stall");
     assert!(rss_max < 100.0, "VmRSS {rss_max:.1} MB");

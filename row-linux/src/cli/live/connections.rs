@@ -157,6 +157,9 @@ struct Client {
     behind_since: Option<Instant>,
     last_heard: Instant,
     next_ping: Instant,
+    /// Bits of the channels subscribed since the last round: they are sent
+    /// the latest command and state at once.
+    fresh: u8,
 }
 
 /// Why a client is disconnected.
@@ -177,6 +180,7 @@ impl Client {
             behind_since: None,
             last_heard: now,
             next_ping: now + PING_INTERVAL,
+            fresh: 0,
         }
     }
 
@@ -345,6 +349,7 @@ impl Client {
             );
         }
         self.subscriptions[channel] = Some(s.id);
+        self.fresh |= 1 << channel;
         Ok(())
     }
 }
@@ -532,6 +537,16 @@ pub(super) fn run(
                     c.enqueue(o, now);
                 }
             }
+        }
+        for c in &mut server.clients {
+            for channel in [messages::COMMAND, messages::STATE] {
+                if c.fresh & (1 << channel) != 0 {
+                    if let Some(latest) = encoder.latest(channel) {
+                        c.enqueue(latest, now);
+                    }
+                }
+            }
+            c.fresh = 0;
         }
         let before = server.clients.len();
         server.clients.retain_mut(|c| match c.service(now) {

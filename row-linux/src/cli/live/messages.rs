@@ -222,6 +222,10 @@ pub(super) struct Encoder {
     scan_msg: LaserScan,
     /// The state and motor setting last sent.
     last_state: Option<(Option<StopReason>, bool)>,
+    /// The command and the state last encoded, for a client that
+    /// subscribes after them.
+    latest_command: Option<Outgoing>,
+    latest_state: Option<Outgoing>,
 }
 
 fn protobuf(msg: &impl Encode) -> Option<Bytes> {
@@ -245,13 +249,27 @@ impl Encoder {
                 ..LaserScan::default()
             },
             last_state: None,
+            latest_command: None,
+            latest_state: None,
+        }
+    }
+
+    /// The last command or state encoded (`channel` [`COMMAND`] or
+    /// [`STATE`]), for a client that has just subscribed to it: a robot
+    /// stopped long ago still shows why.
+    pub(super) fn latest(&self, channel: usize) -> Option<&Outgoing> {
+        match channel {
+            COMMAND => self.latest_command.as_ref(),
+            STATE => self.latest_state.as_ref(),
+            _ => None,
         }
     }
 
     /// The messages of `slot` for the channels `wanted` (a bit per channel
     /// index): the scan, the rows and the estimate when a scan was
     /// processed; the command and the state with every step and whenever
-    /// they change. Each is encoded once.
+    /// they change (these two are small and always encoded, to be kept as
+    /// the [`latest`](Self::latest)). Each is encoded once.
     pub(super) fn encode(&mut self, slot: &Slot, wanted: u8, out: &mut Vec<Outgoing>) {
         out.clear();
         let nanos = slot.stamp_ns;
@@ -282,22 +300,35 @@ impl Encoder {
         }
         let state = (slot.stopped, slot.motors_on);
         if slot.step.is_some() || self.last_state != Some(state) {
-            if want(COMMAND) {
-                push(
-                    COMMAND,
-                    to_json(&CommandMsg {
-                        speed: slot.command.speed,
-                        yaw_rate: slot.command.yaw_rate,
-                        motors: if slot.motors_on { "on" } else { "off" },
-                    }),
-                );
-            }
-            if want(STATE) {
-                let (state, reason) = match slot.stopped {
-                    None => ("driving", String::new()),
-                    Some(r) => ("stopped", r.to_string()),
-                };
-                push(STATE, to_json(&StateMsg { state, reason }));
+            let command = to_json(&CommandMsg {
+                speed: slot.command.speed,
+                yaw_rate: slot.command.yaw_rate,
+                motors: if slot.motors_on { "on" } else { "off" },
+            });
+            let (name, reason) = match slot.stopped {
+                None => ("driving", String::new()),
+                Some(r) => ("stopped", r.to_string()),
+            };
+            let state_msg = to_json(&StateMsg {
+                state: name,
+                reason,
+            });
+            let keep = |channel: usize, payload: Option<Bytes>| {
+                payload.map(|payload| Outgoing {
+                    channel,
+                    log_time: nanos,
+                    payload,
+                })
+            };
+            self.latest_command = keep(COMMAND, command).or(self.latest_command.take());
+            self.latest_state = keep(STATE, state_msg).or(self.latest_state.take());
+            for latest in [&self.latest_command, &self.latest_state]
+                .into_iter()
+                .flatten()
+            {
+                if want(latest.channel) {
+                    out.push(latest.clone());
+                }
             }
             self.last_state = Some(state);
         }
@@ -453,5 +484,15 @@ mod tests {
         assert_eq!(channels(&out), [SCAN]);
         let scan = <LaserScan as foxglove::Decode>::decode(out[0].payload.as_ref()).unwrap();
         assert_eq!(scan.ranges.len(), UST10LX_BEAMS);
+        // The latest state is kept for a client that subscribes later, even
+        // when nobody wanted it as it went out.
+        slot.stopped = Some(StopReason::StaleScan);
+        enc.encode(&slot, 0, &mut out);
+        assert!(out.is_empty());
+        let latest = enc.latest(STATE).unwrap();
+        let state: serde_json::Value = serde_json::from_slice(&latest.payload).unwrap();
+        assert_eq!(state["reason"], StopReason::StaleScan.to_string());
+        assert_eq!(enc.latest(COMMAND).unwrap().channel, COMMAND);
+        assert!(enc.latest(SCAN).is_none());
     }
 }

@@ -14,6 +14,10 @@
 //!   (rad/s), and whether the motors receive it (`motors` `"on"`/`"off"`);
 //! - [`STATE_TOPIC`] JSON: `state` (`"driving"`/`"stopped"`) and `reason`.
 //!
+//! The command and the state go out with every scan the follower processes
+//! and whenever they change; a client that subscribes to either is sent the
+//! latest at once (a robot stopped for a while still shows why).
+//!
 //! Read-only: the server advertises no capability, so a client cannot
 //! publish (its `advertise` is answered with an error), call services or set
 //! parameters. It binds only the address given. There is no authentication
