@@ -1,6 +1,10 @@
-//! `--live ADDR`: a read-only live view over the Foxglove WebSocket protocol,
-//! served by the Foxglove SDK, for the Foxglove app (or any client of the
-//! protocol) on the robot's own network.
+//! `--live ADDR`: a read-only live view over the Foxglove WebSocket protocol
+//! (subprotocol `foxglove.sdk.v1`, or its older name
+//! `foxglove.websocket.v1`), for the Foxglove app (or any client of the
+//! protocol) on the robot's own network. The WebSocket is tungstenite's;
+//! the messages and their schemas are the Foxglove SDK's. The SDK's own
+//! server is not used: it cannot bound its clients or its handshakes, and
+//! its accept loop ends at the first accept error.
 //!
 //! Topics, all in the LiDAR frame (`lidar`: x forward, y left, metres):
 //! - [`SCAN_TOPIC`] `foxglove.LaserScan`: every scan, ranges in metres (beams
