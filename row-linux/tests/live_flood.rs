@@ -150,11 +150,13 @@ struct Relay {
     thread: Option<JoinHandle<()>>,
 }
 
-/// When the relay last passed a reply, and when it first held one back.
-#[derive(Clone, Copy, Debug, Default)]
+/// When the relay passed replies, and when it first held one back.
+#[derive(Clone, Debug, Default)]
 struct ReplyTimes {
     last_passed: Option<Instant>,
     first_withheld: Option<Instant>,
+    /// Every reply passed (about 40 a second while the test runs).
+    passed: Vec<Instant>,
 }
 
 impl Relay {
@@ -254,7 +256,9 @@ fn relay(
             if stall.load(Ordering::SeqCst) {
                 times.lock().unwrap().first_withheld.get_or_insert(now);
             } else if c_out.write_all(&reply).is_ok() {
-                times.lock().unwrap().last_passed = Some(now);
+                let mut t = times.lock().unwrap();
+                t.last_passed = Some(now);
+                t.passed.push(now);
             } else {
                 ended.store(true, Ordering::SeqCst);
             }
@@ -433,7 +437,7 @@ fn a_flood_of_hostile_clients_leaves_the_loop_at_40_hz_and_the_view_serving() {
     let stalled = Instant::now();
     let to_neutral = wait_for(&root, Duration::from_secs(2), neutral);
     let neutral_at = Instant::now();
-    let times = *relay.times.lock().unwrap();
+    let times = relay.times.lock().unwrap().clone();
     std::thread::sleep(Duration::from_millis(300));
     relay.stall.store(false, Ordering::SeqCst);
     let resumed = wait_for(&root, Duration::from_secs(10), moving);
@@ -484,7 +488,7 @@ fn a_flood_of_hostile_clients_leaves_the_loop_at_40_hz_and_the_view_serving() {
 
     let status = driver.terminate();
     let summary = wait_line(&notes, "frames handed over", Duration::from_secs(2));
-    relay.stall.store(false, Ordering::SeqCst);
+    let passed = relay.times.lock().unwrap().passed.clone();
     drop(relay);
     emu.stop();
 
@@ -492,12 +496,22 @@ fn a_flood_of_hostile_clients_leaves_the_loop_at_40_hz_and_the_view_serving() {
     // first second (the lines cover the half second before them) and the
     // stall with a second after it.
     let lines = info.lock().unwrap().clone();
-    let during: Vec<f32> = lines
+    // Beside each, the rate the relay delivered in the half second before
+    // the line: on a loaded machine the emulator and the relay (in this
+    // process) can fall short, and the loop cannot handle scans it is not
+    // given.
+    let delivered = |t: Instant| {
+        let from = t.checked_sub(Duration::from_millis(500)).unwrap_or(t);
+        passed.iter().filter(|p| **p > from && **p <= t).count() as f32 * 2.0
+    };
+    let window: Vec<(f32, f32)> = lines
         .iter()
         .filter(|(t, _)| *t > flood_start + Duration::from_secs(1) && *t <= flood_end)
         .filter(|(t, _)| *t < stalled || *t > resumed_at + Duration::from_secs(1))
-        .filter_map(|(_, l)| scan_rate(l))
+        .filter_map(|(t, l)| Some((scan_rate(l)?, delivered(*t))))
         .collect();
+    let during: Vec<f32> = window.iter().map(|w| w.0).collect();
+    let given: Vec<f32> = window.iter().map(|w| w.1).collect();
     let before: Vec<f32> = lines
         .iter()
         .filter(|(t, _)| *t < flood_start)
@@ -512,10 +526,11 @@ fn a_flood_of_hostile_clients_leaves_the_loop_at_40_hz_and_the_view_serving() {
         before.len()
     );
     eprintln!(
-        "scans/s during the flood: mean {:.1}, lowest {:.1} over {} info lines: {during:?}",
+        "scans/s during the flood: mean {:.1}, lowest {:.1} over {} info lines: {during:?}; delivered by the relay: mean {:.1}, {given:?}",
         mean(&during),
         min(&during),
-        during.len()
+        during.len(),
+        mean(&given)
     );
     // The stall counts from the first scan held back; the scan timeout
     // (100 ms at 40 Hz) from the last scan delivered.
@@ -544,7 +559,14 @@ fn a_flood_of_hostile_clients_leaves_the_loop_at_40_hz_and_the_view_serving() {
     assert!(status.success(), "{status:?}");
     assert!(during.len() >= 8, "too few info lines: {lines:?}");
     assert!(mean(&during) >= 36.0, "{during:?}");
-    assert!(min(&during) >= 30.0, "{during:?}");
+    // Each half second, at most three scans fewer than delivered (the
+    // windows of the info line and of the relay do not match exactly).
+    for (handled, delivered) in &window {
+        assert!(
+            *handled >= delivered - 6.0,
+            "handled, delivered: {window:?}"
+        );
+    }
     assert!(to_neutral.is_some(), "the LiDAR stall never gave neutral");
     let took = after_withheld.expect("no scan was held back");
     assert!(
