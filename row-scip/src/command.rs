@@ -7,8 +7,10 @@
 //! sensor would answer with. Writing one goes through a [`Writer`] and is
 //! all-or-nothing.
 
-use crate::emit::{EmitError, Writer};
 use crate::status::{CommandFault, StatusError};
+use crate::writer::{EmitError, Writer};
+
+pub use crate::error::ParameterOutOfRange;
 
 /// Longest string tag a command may carry, characters.
 pub const MAX_TAG_LEN: usize = 16;
@@ -91,28 +93,6 @@ pub enum Command {
     /// `%ST` (UST series): sensor state.
     UstState,
 }
-
-/// A parameter of a command does not fit its fixed decimal width, so the
-/// command cannot be written.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct ParameterOutOfRange {
-    /// Name of the parameter.
-    pub name: &'static str,
-    /// Its value.
-    pub value: u32,
-}
-
-impl core::fmt::Display for ParameterOutOfRange {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(
-            f,
-            "command parameter {} = {} is out of range",
-            self.name, self.value
-        )
-    }
-}
-
-impl core::error::Error for ParameterOutOfRange {}
 
 /// Why a command line was refused, with the status a sensor answers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -1,4 +1,5 @@
-//! Typed errors of the SCIP codec: framing, characters, checksums, content.
+//! Typed errors of the SCIP codec: framing, characters, checksums, content,
+//! and a command parameter that cannot be written.
 
 use crate::status::StatusError;
 
@@ -140,3 +141,25 @@ impl DecodeError {
         )
     }
 }
+
+/// A parameter of a command does not fit its fixed decimal width, so the
+/// command cannot be written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ParameterOutOfRange {
+    /// Name of the parameter.
+    pub name: &'static str,
+    /// Its value.
+    pub value: u32,
+}
+
+impl core::fmt::Display for ParameterOutOfRange {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "command parameter {} = {} is out of range",
+            self.name, self.value
+        )
+    }
+}
+
+impl core::error::Error for ParameterOutOfRange {}

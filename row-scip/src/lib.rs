@@ -15,8 +15,14 @@
 //! - [`params`]: the `KEY:VALUE;c` lines of `PP`/`VV`/`II` and the `%ST`
 //!   state code, borrowed from the reply;
 //! - [`timestamp`]: unwrapping the sensor's 24-bit millisecond clock;
-//! - [`emit`]: writing replies and command lines into a caller's `&mut [u8]`
-//!   through a [`Writer`].
+//! - [`writer`]: [`Writer`], the all-or-nothing cursor over a caller's
+//!   `&mut [u8]` that commands and replies are written through;
+//! - [`emit`]: writing replies into a [`Writer`].
+//!
+//! The modules form a tree, each using only those below it: [`status`],
+//! [`checksum`] and [`timestamp`]; [`error`]; [`encoding`]; [`writer`];
+//! [`command`]; [`codec`] (which parses the echo as a command); [`emit`];
+//! [`params`].
 //!
 //! **No function here panics, whatever the bytes.** Every fault is a typed
 //! error ([`DecodeError`], [`CommandError`], [`EmitError`]); once a view is
@@ -50,14 +56,15 @@ pub mod error;
 pub mod params;
 pub mod status;
 pub mod timestamp;
+pub mod writer;
 
 pub use codec::{parse_time_reply, reply_len, LineRule, Reply, ScanReply};
 pub use command::{
     Command, CommandError, ParameterOutOfRange, ParsedCommand, StepRange, TimeControl,
 };
-pub use emit::{EmitError, Writer};
 pub use encoding::{EncodeOverflow, Width};
 pub use error::DecodeError;
 pub use params::{KeyValue, ParamsView, UstState};
 pub use status::{CommandFault, Status, StatusError};
 pub use timestamp::StampUnwrapper;
+pub use writer::{EmitError, Writer};

@@ -9,9 +9,10 @@
 //! each) or radians where named, the motor speed in rpm.
 
 use crate::codec::Reply;
-use crate::emit::{emit_data_line, emit_key_number, emit_key_value, EmitError, Writer};
+use crate::emit::{emit_data_line, emit_key_number, emit_key_value};
 use crate::error::DecodeError;
 use crate::status::Status;
+use crate::writer::{EmitError, Writer};
 
 /// One `KEY:VALUE` pair of a parameter reply, borrowed from the reply.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
