@@ -1,14 +1,14 @@
 //! Arbitrary bytes into every SCIP 2.0 parser, as the client meets them: each
 //! framed reply inside the bytes, then the bytes as one reply. No panic.
-//! The codec is row-scip; the owned parameter structs of row-linux are
-//! parsed too, since the client uses them.
+//! The codec is row-scip; its owned parameter structs (feature `alloc`) are
+//! parsed too, since the client uses them, with the client's beam geometry.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use row_linux::scip::{SensorInfo, SensorParams, VersionInfo};
+use row_linux::scip::beam_geometry;
 use row_scip::{
     encoding, params::visit_key_values, parse_time_reply, reply_len, Command, ParamsView, Reply,
-    ScanReply, UstState,
+    ScanReply, SensorInfo, SensorParams, UstState, VersionInfo,
 };
 
 fn try_reply(bytes: &[u8], ranges: &mut [f32; 1081], intensities: &mut [u32; 1081]) {
@@ -20,7 +20,7 @@ fn try_reply(bytes: &[u8], ranges: &mut [f32; 1081], intensities: &mut [u32; 108
         let _ = (p.steps(), p.scan_period_us(), p.step_angle(p.amax));
     }
     if let Ok(p) = SensorParams::parse(&reply) {
-        let _ = (p.beam_geometry(), p.steps(), p.scan_period_us());
+        let _ = (beam_geometry(&p), p.steps(), p.scan_period_us());
     }
     let _ = visit_key_values(&reply, b"II", |_, _| {});
     let _ = VersionInfo::parse(&reply);

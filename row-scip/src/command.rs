@@ -8,6 +8,8 @@
 //! all-or-nothing.
 
 use crate::status::{CommandFault, StatusError};
+#[cfg(feature = "alloc")]
+use crate::writer::append;
 use crate::writer::{EmitError, Writer};
 
 pub use crate::error::ParameterOutOfRange;
@@ -368,6 +370,32 @@ impl Command {
     }
 }
 
+/// Appending command lines to a `Vec<u8>` (feature `alloc`).
+#[cfg(feature = "alloc")]
+impl Command {
+    /// Appends the command line, without tag, ending in LF.
+    pub fn emit(&self, out: &mut alloc::vec::Vec<u8>) -> Result<(), ParameterOutOfRange> {
+        self.emit_tagged(b"", out)
+    }
+
+    /// Appends the command line with the string tag `tag` (`;tag`, left out if
+    /// empty), ending in LF. Fails, appending nothing, if a parameter does not
+    /// fit or the tag is longer than 16 characters or not printable ASCII.
+    pub fn emit_tagged(
+        &self,
+        tag: &[u8],
+        out: &mut alloc::vec::Vec<u8>,
+    ) -> Result<(), ParameterOutOfRange> {
+        let len = self.line_len(tag)?;
+        match append(out, len, |w| self.emit_line(tag, w)) {
+            Ok(()) => Ok(()),
+            Err(EmitError::Parameter(p)) => Err(p),
+            // line_len() checked the parameters and sized the buffer.
+            Err(_) => Ok(()),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -526,6 +554,38 @@ mod tests {
             *b"0E",
             "unknown commands get 0E"
         );
+    }
+
+    #[cfg(feature = "alloc")]
+    #[test]
+    fn appends_lines() {
+        let mut out = b"x".to_vec();
+        Command::Quit.emit(&mut out).unwrap();
+        Command::Version.emit_tagged(b"abc", &mut out).unwrap();
+        let md = Command::Stream {
+            intensity: false,
+            range: FULL,
+            interval: 0,
+            count: 0,
+        };
+        md.emit(&mut out).unwrap();
+        assert_eq!(out, b"xQT\nVV;abc\nMD0000108000000\n");
+    }
+
+    #[cfg(feature = "alloc")]
+    #[test]
+    fn refusals_append_nothing() {
+        let mut out = b"x".to_vec();
+        let bad = Command::Stream {
+            intensity: false,
+            range: FULL,
+            interval: 10,
+            count: 0,
+        };
+        assert_eq!(bad.emit(&mut out).unwrap_err().name, "scan interval");
+        assert!(Command::Quit.emit_tagged(&[b'a'; 17], &mut out).is_err());
+        assert!(Command::Quit.emit_tagged(b"a\nb", &mut out).is_err());
+        assert_eq!(out, b"x");
     }
 
     #[test]

@@ -6,6 +6,9 @@
 //! `&mut [u8]` that can be reset and reused from reply to reply. The `*_len`
 //! functions give the exact size of a reply, so a buffer can be sized first.
 //!
+//! With the feature `alloc`, `vec` has the same emitters appending to a
+//! `Vec<u8>` instead.
+//!
 //! Nothing here can panic (the `*_len` functions saturate at `usize::MAX`
 //! rather than overflow). Every emitter is all-or-nothing: if the bytes do
 //! not fit, it writes none of them and returns [`EmitError::BufferFull`].
@@ -16,6 +19,9 @@ use crate::encoding::{encode_value, Width};
 use crate::status::Status;
 
 pub use crate::writer::{EmitError, Writer};
+
+#[cfg(feature = "alloc")]
+pub mod vec;
 
 /// Length of the echo line of `echo_len` bytes, with its LF.
 pub const fn echo_len(echo_len: usize) -> usize {

@@ -90,6 +90,18 @@ pub fn encode_value(value: u32, width: Width) -> Result<Encoded, EncodeOverflow>
     Ok(Encoded { chars, len })
 }
 
+/// Appends `value` encoded in `width` characters to `out`; fails (appending
+/// nothing) if the value does not fit.
+#[cfg(feature = "alloc")]
+pub fn encode(
+    value: u32,
+    width: Width,
+    out: &mut alloc::vec::Vec<u8>,
+) -> Result<(), EncodeOverflow> {
+    out.extend_from_slice(encode_value(value, width)?.as_bytes());
+    Ok(())
+}
+
 /// A value too large for the chosen encoding width.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct EncodeOverflow {
@@ -149,6 +161,17 @@ mod tests {
         assert_eq!(err.width, Width::Two);
         assert!(encode_value(1 << 18, Width::Three).is_err());
         assert!(encode_value(1 << 24, Width::Four).is_err());
+    }
+
+    #[cfg(feature = "alloc")]
+    #[test]
+    fn encode_appends() {
+        let mut out = b"x".to_vec();
+        encode(5432, Width::Three, &mut out).unwrap();
+        assert_eq!(out, b"x1Dh");
+        assert_eq!(encode(4096, Width::Two, &mut out).unwrap_err().value, 4096);
+        assert_eq!(out, b"x1Dh");
+        assert_eq!(decode(&out[1..]), Ok(5432));
     }
 
     #[test]

@@ -1,7 +1,8 @@
 //! # row-scip
 //!
 //! The Hokuyo SCIP 2.0 protocol (as a UST-10LX speaks it over TCP) as a pure
-//! codec: `#![no_std]`, no heap, no I/O, no panics on any input. Firmware
+//! codec: `#![no_std]`, no heap (unless the feature `alloc` is on), no I/O, no
+//! panics on any input. Firmware
 //! uses it directly; the Linux TCP client and the virtual sensor build on it.
 //!
 //! In the style of smoltcp's `wire` module:
@@ -29,6 +30,15 @@
 //! checked its accessors cannot fail; an emitter that does not fit writes
 //! nothing.
 //!
+//! ## Feature `alloc`
+//!
+//! Off by default. With it (as smoltcp does with its own `alloc` feature)
+//! the crate adds an owning API for hosts with a heap: `emit::vec`
+//! appends replies to a `Vec<u8>`, `Command::emit` appends command lines,
+//! `encoding::encode` appends one value, and `SensorParams`,
+//! `VersionInfo` and `SensorInfo` hold the `PP`/`VV`/`II` replies with
+//! `String` fields. The bytes written are those of the slice emitters.
+//!
 //! Units: ranges in mm on the wire (metres once decoded into `f32`), sensor
 //! time stamps in ms, step angles in radians.
 #![no_std]
@@ -44,6 +54,8 @@
     )
 )]
 
+#[cfg(feature = "alloc")]
+extern crate alloc;
 #[cfg(test)]
 extern crate std;
 
@@ -64,7 +76,9 @@ pub use command::{
 };
 pub use encoding::{EncodeOverflow, Width};
 pub use error::DecodeError;
-pub use params::{KeyValue, ParamsView, UstState};
+pub use params::{KeyValue, Params, ParamsView, UstState};
+#[cfg(feature = "alloc")]
+pub use params::{SensorInfo, SensorParams, VersionInfo};
 pub use status::{CommandFault, Status, StatusError};
 pub use timestamp::StampUnwrapper;
 pub use writer::{EmitError, Writer};

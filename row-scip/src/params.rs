@@ -5,6 +5,10 @@
 //! Parsing works on a checked [`Reply`], so it cannot panic; a missing key or
 //! a non-numeric number is a typed [`DecodeError`].
 //!
+//! With the feature `alloc`, `SensorParams`, `VersionInfo` and
+//! `SensorInfo` hold the replies as owned values with text fields, and
+//! append their lines to a `Vec<u8>`.
+//!
 //! Units: ranges in mm, angles in steps of the sensor (2π/`ARES` radians
 //! each) or radians where named, the motor speed in rpm.
 
@@ -13,6 +17,11 @@ use crate::emit::{emit_data_line, emit_key_number, emit_key_value};
 use crate::error::DecodeError;
 use crate::status::Status;
 use crate::writer::{EmitError, Writer};
+
+#[cfg(feature = "alloc")]
+mod owned;
+#[cfg(feature = "alloc")]
+pub use owned::{SensorInfo, SensorParams, VersionInfo};
 
 /// One `KEY:VALUE` pair of a parameter reply, borrowed from the reply.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -73,12 +82,14 @@ pub fn parse_number(value: Option<&[u8]>, key: &'static str) -> Result<u32, Deco
     Ok(v.iter().fold(0u32, |acc, d| acc * 10 + u32::from(d - b'0')))
 }
 
-/// The sensor parameters of a `PP` reply, checked, with the model text
-/// borrowed from the reply.
+/// The sensor parameters of a `PP` reply, checked. `M` holds the model
+/// text: borrowed from the reply in a [`ParamsView`], owned in a
+/// `SensorParams` (feature `alloc`); the numbers and what they give are the
+/// same for both.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct ParamsView<'a> {
+pub struct Params<M> {
     /// `MODL`: model text as sent (empty if missing).
-    pub model: &'a [u8],
+    pub model: M,
     /// `DMIN`: shortest range, mm; smaller values are error codes.
     pub dmin_mm: u32,
     /// `DMAX`: longest range, mm.
@@ -95,9 +106,13 @@ pub struct ParamsView<'a> {
     pub scan_rpm: u32,
 }
 
+/// The sensor parameters of a `PP` reply, with the model text borrowed from
+/// the reply.
+pub type ParamsView<'a> = Params<&'a [u8]>;
+
 impl<'a> ParamsView<'a> {
     /// A UST-10LX as a real one reports itself.
-    pub const UST10LX: ParamsView<'static> = ParamsView {
+    pub const UST10LX: ParamsView<'static> = Params {
         model: b"UST-10LX",
         dmin_mm: 20,
         dmax_mm: 30_000,
@@ -124,7 +139,7 @@ impl<'a> ParamsView<'a> {
             }
         })?;
         let [modl, dmin, dmax, ares, amin, amax, afrt, scan] = v;
-        let p = ParamsView {
+        let p = Params {
             model: modl.unwrap_or(&[]),
             dmin_mm: parse_number(dmin, "DMIN")?,
             dmax_mm: parse_number(dmax, "DMAX")?,
@@ -143,6 +158,22 @@ impl<'a> ParamsView<'a> {
             Ok(p)
         } else {
             Err(DecodeError::BadParameters)
+        }
+    }
+}
+
+impl<M> Params<M> {
+    /// The same numbers with the model text made by `f` from this one's.
+    pub fn map_model<N>(self, f: impl FnOnce(M) -> N) -> Params<N> {
+        Params {
+            model: f(self.model),
+            dmin_mm: self.dmin_mm,
+            dmax_mm: self.dmax_mm,
+            ares: self.ares,
+            amin: self.amin,
+            amax: self.amax,
+            afrt: self.afrt,
+            scan_rpm: self.scan_rpm,
         }
     }
 
@@ -170,12 +201,14 @@ impl<'a> ParamsView<'a> {
     pub fn scan_period_us(&self) -> u64 {
         60_000_000 / u64::from(self.scan_rpm.max(1))
     }
+}
 
+impl<M: AsRef<[u8]>> Params<M> {
     /// Writes the `PP` data lines (`MODL` first, then the numbers in
     /// decimal), all or none.
     pub fn emit_lines(&self, out: &mut Writer<'_>) -> Result<(), EmitError> {
         out.atomic(|w| {
-            emit_key_value(w, b"MODL", self.model)?;
+            emit_key_value(w, b"MODL", self.model.as_ref())?;
             for (k, v) in [
                 (&b"DMIN"[..], self.dmin_mm),
                 (b"DMAX", self.dmax_mm),

@@ -142,3 +142,35 @@ impl<'a> Writer<'a> {
         self.written().get(mark..).unwrap_or(&[])
     }
 }
+
+/// Appends to `out` what `f` writes through a [`Writer`] over `len` new
+/// bytes (at most `len` of them are kept); if `f` fails, appends nothing.
+#[cfg(feature = "alloc")]
+pub(crate) fn append<T>(
+    out: &mut alloc::vec::Vec<u8>,
+    len: usize,
+    f: impl FnOnce(&mut Writer<'_>) -> Result<T, EmitError>,
+) -> Result<T, EmitError> {
+    let start = out.len();
+    out.resize(start.saturating_add(len), 0);
+    let (result, written) = match out.get_mut(start..) {
+        Some(tail) => {
+            let mut w = Writer::new(tail);
+            let result = f(&mut w);
+            (result, w.len())
+        }
+        None => (
+            Err(EmitError::BufferFull {
+                needed: len,
+                available: 0,
+            }),
+            0,
+        ),
+    };
+    out.truncate(if result.is_ok() {
+        start.saturating_add(written)
+    } else {
+        start
+    });
+    result
+}

@@ -40,9 +40,9 @@ use std::time::Duration;
 use row_core::{BeamGeometry, Instant, Scan, SensorStamp};
 
 use super::codec::{reply_len, Reply, ScanReply};
-use super::command::{Command, CommandVecExt, StepRange};
+use super::command::{Command, StepRange};
 use super::error::DecodeError;
-use super::params::SensorParams;
+use super::params::{Params, SensorParams};
 use super::status::{Status, StatusError};
 use super::timestamp::StampUnwrapper;
 
@@ -51,6 +51,18 @@ pub const DEFAULT_ADDR: &str = "192.168.0.10:10940";
 
 /// Longest reply accepted, bytes (a full `ME` scan is about 7 KiB).
 pub const MAX_REPLY_LEN: usize = 16 * 1024;
+
+/// Beam geometry of a scan of steps `AMIN..=AMAX` of a sensor with the
+/// parameters `p`: beam 0 is step `AMIN`, beams 2π/ARES rad apart, ranges
+/// DMIN..DMAX converted to metres.
+pub fn beam_geometry<M>(p: &Params<M>) -> BeamGeometry {
+    BeamGeometry {
+        angle_min: p.step_angle(p.amin),
+        angle_increment: p.step_increment(),
+        range_min: p.dmin_mm as f32 * 1e-3,
+        range_max: p.dmax_mm as f32 * 1e-3,
+    }
+}
 
 /// Settings of the client.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -229,7 +241,7 @@ impl Ust10lx {
 
     /// The beam geometry from the sensor's parameters, once connected.
     pub fn geometry(&self) -> Option<BeamGeometry> {
-        self.params.as_ref().map(SensorParams::beam_geometry)
+        self.params.as_ref().map(beam_geometry)
     }
 
     /// True while connected.
@@ -321,7 +333,7 @@ impl Ust10lx {
         let stamp = Instant::from_millis(self.unwrapper.unwrap(raw));
         scan.stamp = stamp;
         scan.sensor_stamp = Some(SensorStamp::scip(raw));
-        scan.geometry = params.beam_geometry();
+        scan.geometry = beam_geometry(params);
         Some(Ok(ScanMeta {
             raw_stamp_ms: raw,
             stamp,
@@ -515,6 +527,18 @@ fn read_some(conn: &mut Connection, timeout: Duration) -> io::Result<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ust10lx_geometry() {
+        let g = beam_geometry(&SensorParams::ust10lx());
+        let ust = BeamGeometry::UST10LX;
+        assert!((g.angle_min - ust.angle_min).abs() < 1e-6);
+        assert!((g.angle_increment - ust.angle_increment).abs() < 1e-7);
+        assert!((g.range_min - 0.02).abs() < 1e-7);
+        assert!((g.range_max - 30.0).abs() < 1e-4);
+        // The borrowed view gives the same geometry.
+        assert_eq!(beam_geometry(&crate::scip::params::ParamsView::UST10LX), g);
+    }
 
     #[test]
     fn backoff_doubles_up_to_the_cap() {

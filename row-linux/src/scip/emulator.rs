@@ -55,8 +55,10 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use super::command::{Command, StepRange, TimeControl};
-use super::emit::{emit_echo, emit_end, emit_scan, emit_simple_reply, emit_status, emit_timestamp};
-use super::params::{SensorInfo, SensorParams, UstState, UstStateVecExt, VersionInfo};
+use super::emit::vec::{
+    emit_echo, emit_end, emit_scan, emit_simple_reply, emit_status, emit_timestamp,
+};
+use super::params::{SensorInfo, SensorParams, UstState, VersionInfo};
 use super::status::{CommandFault, Status, StatusError};
 
 /// Range code sent for a step with no return (mm). Some drivers report that a

@@ -1,49 +1,18 @@
-//! Writing SCIP 2.0 replies into a growing `Vec<u8>`, for the emulator: the
-//! emitters of [`row_scip::emit`] (which write into a fixed `&mut [u8]`)
-//! with the buffer sized for them. The bytes are the same.
+//! Writing SCIP 2.0 replies into a growing `Vec<u8>` (feature `alloc`), as a
+//! virtual sensor does: the emitters of [`crate::emit`] (which write into a
+//! fixed `&mut [u8]`) with the buffer sized for them. The bytes are the same.
 //!
 //! Everything is appended to a caller's `Vec<u8>`, which can be reused from
 //! reply to reply. Nothing here can panic.
 
-pub use row_scip::emit::{
-    data_block_len, echo_len, scan_reply_len, simple_reply_len, DataBlock, EmitError, Writer,
-    STATUS_LEN, TIMESTAMP_LEN,
+use alloc::vec::Vec;
+
+use crate::emit::{
+    self as slice, echo_len, simple_reply_len, DataBlock, STATUS_LEN, TIMESTAMP_LEN,
 };
-
-use row_scip::emit as slice;
-use row_scip::encoding::{EncodeOverflow, Width};
-use row_scip::Status;
-
-/// Appends at most `len` bytes written by `f` through a [`Writer`]; if `f`
-/// fails, appends nothing.
-pub(crate) fn append<T>(
-    out: &mut Vec<u8>,
-    len: usize,
-    f: impl FnOnce(&mut Writer<'_>) -> Result<T, EmitError>,
-) -> Result<T, EmitError> {
-    let start = out.len();
-    out.resize(start.saturating_add(len), 0);
-    let (result, written) = match out.get_mut(start..) {
-        Some(tail) => {
-            let mut w = Writer::new(tail);
-            let result = f(&mut w);
-            (result, w.len())
-        }
-        None => (
-            Err(EmitError::BufferFull {
-                needed: len,
-                available: 0,
-            }),
-            0,
-        ),
-    };
-    out.truncate(if result.is_ok() {
-        start + written
-    } else {
-        start
-    });
-    result
-}
+use crate::encoding::{EncodeOverflow, Width};
+use crate::status::Status;
+use crate::writer::{append, EmitError};
 
 /// Appends the echo line: `line` (the command as received, without its line
 /// ending) and LF.
@@ -71,16 +40,18 @@ pub fn emit_simple_reply(out: &mut Vec<u8>, echo: &[u8], status: Status) {
 
 /// Appends one data line: `payload`, its checksum, LF.
 pub fn emit_data_line(out: &mut Vec<u8>, payload: &[u8]) {
-    let _ = append(out, payload.len() + 2, |w| {
+    let _ = append(out, payload.len().saturating_add(2), |w| {
         slice::emit_data_line(w, payload)
     });
 }
 
 /// Appends a `KEY:VALUE;c` line; the checksum leaves out the `;`.
 pub fn emit_key_value(out: &mut Vec<u8>, key: &[u8], value: &[u8]) {
-    let _ = append(out, key.len() + value.len() + 4, |w| {
-        slice::emit_key_value(w, key, value)
-    });
+    let _ = append(
+        out,
+        key.len().saturating_add(value.len()).saturating_add(4),
+        |w| slice::emit_key_value(w, key, value),
+    );
 }
 
 /// Appends the time stamp line: the low 24 bits of `stamp_ms` in 4
@@ -168,7 +139,10 @@ pub fn emit_scan<R, I>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use row_scip::codec::{Reply, ScanReply, LF};
+    use crate::codec::{Reply, ScanReply, LF};
+    use crate::emit::scan_reply_len;
+    use crate::writer::Writer;
+    use std::vec;
 
     #[test]
     fn status_lines() {
