@@ -27,8 +27,6 @@
 //! named pipelines of [`PipelineName`] `pl` and `pl-ekf` stay faithful to the paper;
 //! `robust` is ours (a parallel-rows finder and a lane filter).
 #![no_std]
-#![forbid(unsafe_code)]
-#![deny(missing_docs)]
 #![cfg_attr(
     not(test),
     deny(
@@ -38,8 +36,6 @@
         clippy::panic
     )
 )]
-// `!(a > b)` is how this crate rejects NaN along with out-of-range values.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 #[cfg(test)]
 extern crate std;

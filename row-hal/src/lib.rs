@@ -23,8 +23,6 @@
 //! [`Navigator::poll`] (the time of arrival is a good choice on Linux). Return
 //! `Ok(None)`/`Ok(false)` when nothing new is ready; never block.
 #![no_std]
-#![forbid(unsafe_code)]
-#![deny(missing_docs)]
 #![cfg_attr(
     not(test),
     deny(
@@ -34,7 +32,6 @@
         clippy::panic
     )
 )]
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 #[cfg(test)]
 extern crate std;

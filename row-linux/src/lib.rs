@@ -2,8 +2,6 @@
 //!
 //! rowfollow on Linux (a Raspberry Pi on the robot, or any PC for simulation and
 //! replay): the Hokuyo UST-10LX over SCIP 2.0, and the `row-follow` binary.
-#![forbid(unsafe_code)]
-#![deny(missing_docs)]
 #![cfg_attr(not(test), deny(clippy::unwrap_used, clippy::expect_used))]
 
 pub mod cli;

@@ -42,8 +42,6 @@
 //! Units: ranges in mm on the wire (metres once decoded into `f32`), sensor
 //! time stamps in ms, step angles in radians.
 #![no_std]
-#![forbid(unsafe_code)]
-#![deny(missing_docs)]
 #![cfg_attr(
     not(test),
     deny(

@@ -1,3 +1,6 @@
+//! Prints the `pl` row finder's measurement against the truth every 0.5 m
+//! along a scenario's lane: `probe [SCENARIO]`.
+
 use rand::SeedableRng;
 use row_core::{FollowerConfig, HistogramRowFinder, Instant, RowFinder};
 use row_sim::{

@@ -14,9 +14,6 @@
 //! Everything is deterministic: the same spec, seed and options give the same
 //! [`RunResult`], bit for bit.
 
-#![forbid(unsafe_code)]
-#![deny(missing_docs)]
-
 pub mod field;
 pub mod field_file;
 pub mod field_run;
