@@ -10,4 +10,5 @@ pub mod devices;
 mod excerpt;
 pub mod record;
 pub mod scip;
+#[cfg(feature = "sim")]
 pub mod sim_scans;

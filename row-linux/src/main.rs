@@ -27,11 +27,26 @@ enum Command {
     /// Perception only, offline: one JSON object per scan line of FILE.
     Estimate(cli::estimate::EstimateArgs),
     /// One closed-loop run in a simulated field.
+    #[cfg(feature = "sim")]
     Sim(cli::sim::SimArgs),
     /// Many runs (scenario × pipeline × seed) on every core, with the paper's table.
+    #[cfg(feature = "sim")]
     Trial(cli::trial::TrialArgs),
     /// A virtual UST-10LX on the network serving simulated scans.
+    #[cfg(feature = "sim")]
     Emulate(cli::emulate::EmulateArgs),
+    /// Not in this build (it was built without the simulator).
+    #[cfg(not(feature = "sim"))]
+    #[command(hide = true)]
+    Sim(NotBuilt),
+    /// Not in this build (it was built without the simulator).
+    #[cfg(not(feature = "sim"))]
+    #[command(hide = true)]
+    Trial(NotBuilt),
+    /// Not in this build (it was built without the simulator).
+    #[cfg(not(feature = "sim"))]
+    #[command(hide = true)]
+    Emulate(NotBuilt),
     /// Drive the real robot (`--motors off`: observe with outputs at neutral).
     Drive(cli::drive::DriveArgs),
     /// Open every configured device and say what to fix.
@@ -40,6 +55,24 @@ enum Command {
     Neutral(cli::neutral::NeutralArgs),
     /// Runs a pipeline on a recording (rowfollow or ROS 2 MCAP).
     Replay(cli::replay::ReplayArgs),
+}
+
+/// The arguments of a simulator command in a build without the simulator:
+/// anything, since the command only says that it is not there.
+#[cfg(not(feature = "sim"))]
+#[derive(clap::Args)]
+#[command(disable_help_flag = true)]
+struct NotBuilt {
+    #[arg(num_args = 0.., trailing_var_arg = true, allow_hyphen_values = true)]
+    _args: Vec<String>,
+}
+
+/// The error of a simulator command in a build without the simulator.
+#[cfg(not(feature = "sim"))]
+fn not_built(command: &str) -> Result<(), cli::CliError> {
+    Err(cli::CliError::BadInput(format!(
+        "`row-follow {command}` is not in this build: it needs the simulator (cargo feature `sim`, on by default)"
+    )))
 }
 
 fn main() -> ExitCode {
@@ -54,9 +87,18 @@ fn main() -> ExitCode {
     };
     let result = match args.command {
         Command::Estimate(a) => cli::estimate::run(&a),
+        #[cfg(feature = "sim")]
         Command::Sim(a) => cli::sim::run_sim(&a),
+        #[cfg(feature = "sim")]
         Command::Trial(a) => cli::trial::run(&a),
+        #[cfg(feature = "sim")]
         Command::Emulate(a) => cli::emulate::run(&a),
+        #[cfg(not(feature = "sim"))]
+        Command::Sim(_) => not_built("sim"),
+        #[cfg(not(feature = "sim"))]
+        Command::Trial(_) => not_built("trial"),
+        #[cfg(not(feature = "sim"))]
+        Command::Emulate(_) => not_built("emulate"),
         Command::Drive(a) => cli::drive::run(&a),
         Command::Check(a) => cli::check::run(&a),
         Command::Neutral(a) => cli::neutral::run(&a),

@@ -39,7 +39,7 @@ pub struct EstimateArgs {
     #[arg(long, value_name = "FILE")]
     pub scans: PathBuf,
     /// Pipeline whose row finder and estimator run on the scans.
-    #[arg(long, default_value = "pl", value_parser = super::sim::parse_pipeline)]
+    #[arg(long, default_value = "pl", value_parser = super::parse_pipeline)]
     pub pipeline: PipelineName,
 }
 

@@ -2,19 +2,30 @@
 
 pub mod check;
 pub mod drive;
+#[cfg(feature = "sim")]
 pub mod emulate;
 mod error;
 pub mod estimate;
+#[cfg(feature = "sim")]
 mod field_arg;
 pub mod live;
 pub mod neutral;
 pub mod output;
 pub mod replay;
+#[cfg(feature = "sim")]
 mod results_json;
+#[cfg(feature = "sim")]
 pub mod sim;
+#[cfg(feature = "sim")]
 mod sim_record;
 mod stop_signal;
 mod svg;
+#[cfg(feature = "sim")]
 pub mod trial;
 
 pub use error::CliError;
+
+/// Parses a pipeline name for clap.
+pub fn parse_pipeline(s: &str) -> Result<row_core::PipelineName, String> {
+    row_core::PipelineName::parse(s).map_err(|e| format!("{s:?}: {e}"))
+}

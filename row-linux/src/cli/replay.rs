@@ -16,7 +16,7 @@ use row_core::{FollowerConfig, PipelineName, Step};
 use serde::Serialize;
 
 use super::output::{note, Out};
-use super::sim::parse_pipeline;
+use super::parse_pipeline;
 use super::svg::{write_series, SeriesPoint};
 use super::CliError;
 use crate::record::{ReplayError, ReplayInput, ReplayReader, ReplayTopics, Replayer};

@@ -48,10 +48,7 @@ pub struct SimArgs {
     pub live: Option<std::net::SocketAddr>,
 }
 
-/// Parses a pipeline name for clap.
-pub fn parse_pipeline(s: &str) -> Result<PipelineName, String> {
-    PipelineName::parse(s).map_err(|e| format!("{s:?}: {e}"))
-}
+pub use super::parse_pipeline;
 
 /// Checks an optional flag's value: finite and within `[lo, hi]` `unit`.
 pub fn check_within(

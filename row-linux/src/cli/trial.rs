@@ -24,7 +24,7 @@ pub struct TrialArgs {
     #[arg(long, value_name = "FILE")]
     pub field: Vec<String>,
     /// Pipelines, comma-separated.
-    #[arg(long, default_value = "pl,pl-ekf", value_delimiter = ',', value_parser = super::sim::parse_pipeline)]
+    #[arg(long, default_value = "pl,pl-ekf", value_delimiter = ',', value_parser = super::parse_pipeline)]
     pub pipelines: Vec<PipelineName>,
     /// Seeds per scenario and pipeline (0..N); a trial makes at most
     /// 1000000 runs (scenarios × pipelines × seeds).

@@ -25,9 +25,13 @@
 //! sentence saying so.
 
 use std::net::SocketAddr;
-use std::time::{Duration, Instant as StdInstant};
+use std::time::Duration;
+#[cfg(feature = "sim")]
+use std::time::Instant as StdInstant;
 
-use row_core::{DriveCommand, RowFinderConfig, Scan, Step, UST10LX_BEAMS};
+#[cfg(feature = "sim")]
+use row_core::RowFinderConfig;
+use row_core::{DriveCommand, Scan, Step, UST10LX_BEAMS};
 use row_hal::StopReason;
 
 #[cfg(not(feature = "live"))]
@@ -126,6 +130,7 @@ impl PublishCost {
 /// The live view as simulator run hooks: each scan is held back until its
 /// simulated time has come on the wall clock (the run goes at real time),
 /// then shown with the step the navigator made of it.
+#[cfg(feature = "sim")]
 pub struct LiveSim {
     view: LiveView,
     /// Wall time and simulated time of the first scan.
@@ -133,6 +138,7 @@ pub struct LiveSim {
     scan: Box<Scan<UST10LX_BEAMS>>,
 }
 
+#[cfg(feature = "sim")]
 impl LiveSim {
     /// Serves on `addr`; see [`LiveView::start`].
     pub fn start(addr: SocketAddr, finder: RowFinderConfig) -> Result<Self, LiveError> {
@@ -163,6 +169,7 @@ impl LiveSim {
     }
 }
 
+#[cfg(feature = "sim")]
 impl row_sim::RunHooks for LiveSim {
     fn on_scan(&mut self, stamp: row_core::Instant, scan: &Scan<UST10LX_BEAMS>) {
         self.pace(stamp);

@@ -23,6 +23,7 @@ impl Scale {
     }
 
     /// Pixels per unit.
+    #[cfg(feature = "sim")]
     pub(super) fn gain(&self) -> f64 {
         ((self.p1 - self.p0) / (self.v1 - self.v0)).abs()
     }

@@ -121,6 +121,7 @@ pub(super) fn text_width(s: &str, size: f64) -> f64 {
 }
 
 /// Rough width of `s` in bold.
+#[cfg(feature = "sim")]
 pub(super) fn bold_width(s: &str, size: f64) -> f64 {
     s.chars().count() as f64 * size * 0.69
 }

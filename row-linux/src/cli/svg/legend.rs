@@ -8,8 +8,11 @@ pub(super) enum Swatch {
     Line(&'static str),
     Band(&'static str),
     /// A thick stroke of the class (the robot's width).
+    #[cfg(feature = "sim")]
     Thick(&'static str),
+    #[cfg(feature = "sim")]
     Cause(Cause),
+    #[cfg(feature = "sim")]
     Trigger(Trigger),
 }
 
@@ -45,6 +48,7 @@ pub(super) fn legend_row(doc: &mut Doc, mut y: f64, title: &str, items: &[(Swatc
                 );
             }
             Swatch::Band(class) => doc.rect(x, y - 6.0, 18.0, 12.0, class),
+            #[cfg(feature = "sim")]
             Swatch::Thick(class) => {
                 let _ = write!(
                     doc.body,
@@ -53,6 +57,7 @@ pub(super) fn legend_row(doc: &mut Doc, mut y: f64, title: &str, items: &[(Swatc
                     x + 12.0
                 );
             }
+            #[cfg(feature = "sim")]
             Swatch::Cause(c) => {
                 let _ = write!(
                     doc.body,
@@ -61,6 +66,7 @@ pub(super) fn legend_row(doc: &mut Doc, mut y: f64, title: &str, items: &[(Swatc
                     cause_colour(*c)
                 );
             }
+            #[cfg(feature = "sim")]
             Swatch::Trigger(t) => trigger_symbol(doc, *t, x + 9.0, y, "#555"),
         }
         doc.text(x + 24.0, y + 4.0, "", label);

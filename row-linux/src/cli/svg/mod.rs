@@ -19,8 +19,11 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+#[cfg(feature = "sim")]
 use row_sim::layout::{GapZone, Layout, Straightener};
+#[cfg(feature = "sim")]
 use row_sim::robot::{LENGTH, WIDTH};
+#[cfg(feature = "sim")]
 use row_sim::{Cause, Field, FieldSpec, RunOptions, RunResult, Side, TracePoint, Trigger};
 
 use super::CliError;
@@ -28,26 +31,38 @@ use super::CliError;
 mod axes;
 mod decimate;
 mod document;
+// The run and field pages draw a simulated field (cargo feature `sim`); the
+// series page of `replay` needs only the drawing helpers.
+#[cfg(feature = "sim")]
 mod field_page;
+#[cfg(feature = "sim")]
 mod flat;
+#[cfg(feature = "sim")]
 mod lane_strip;
 mod legend;
+#[cfg(feature = "sim")]
 mod markers;
 mod panels;
+#[cfg(feature = "sim")]
 mod run_page;
 mod series_page;
-#[cfg(test)]
+#[cfg(all(test, feature = "sim"))]
 mod tests;
 
 use axes::*;
 use decimate::*;
 use document::*;
+#[cfg(feature = "sim")]
 pub use field_page::{write_field, PathRecorder};
+#[cfg(feature = "sim")]
 use flat::*;
+#[cfg(feature = "sim")]
 use lane_strip::*;
 use legend::*;
+#[cfg(feature = "sim")]
 use markers::*;
 use panels::*;
+#[cfg(feature = "sim")]
 use run_page::*;
 use series_page::*;
 
@@ -88,7 +103,9 @@ pub struct SeriesPoint {
 const PAGE_W: f64 = 1400.0;
 const PLOT_X0: f64 = 86.0;
 const PLOT_X1: f64 = 1378.0;
+#[cfg(feature = "sim")]
 const LANE_H: f64 = 170.0;
+#[cfg(feature = "sim")]
 const MARKS_H: f64 = 44.0;
 const PANEL_H: f64 = 112.0;
 const PANEL_GAP: f64 = 8.0;
@@ -97,6 +114,7 @@ const STRIP_GAP: f64 = 34.0;
 /// Points kept per drawn line over the whole picture (about).
 const POINT_BUDGET: usize = 3800;
 /// Wanted strip length, metres (of distance) or seconds (of time).
+#[cfg(feature = "sim")]
 const STRIP_TARGET_M: f64 = 40.0;
 const STRIP_TARGET_S: f64 = 60.0;
 const MAX_STRIPS: usize = 8;
@@ -108,6 +126,7 @@ const MAX_STRIPS: usize = 8;
 /// The field is regenerated from `spec` and `options.seed` (deterministic, so
 /// it is the field of the run). Without a trace (`options.record_trace`
 /// false) only the lane and the interventions are drawn.
+#[cfg(feature = "sim")]
 pub fn write_run(
     path: &Path,
     spec: &FieldSpec,
