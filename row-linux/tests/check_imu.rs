@@ -9,32 +9,8 @@ use embedded_hal_mock::eh1::i2c::{Mock, Transaction as T};
 use row_linux::cli::check::{check_imu_on, Verdict};
 use row_linux::devices::bno055_gyro::{BiasConfig, Bno055Config};
 
-const ADDR: u8 = 0x28;
-
-fn page0() -> T {
-    T::write(ADDR, vec![0x07, 0x00])
-}
-
-fn init() -> Vec<T> {
-    vec![
-        page0(),
-        page0(),
-        T::write_read(ADDR, vec![0x00], vec![0xA0]),
-        page0(),
-        T::write(ADDR, vec![0x3F, 0x20]),
-        page0(),
-        T::write(ADDR, vec![0x3E, 0x00]),
-        T::write(ADDR, vec![0x3F, 0x00]),
-    ]
-}
-
-fn gyro_read(z: i16) -> Vec<T> {
-    let [zl, zh] = z.to_le_bytes();
-    vec![
-        page0(),
-        T::write_read(ADDR, vec![0x14], vec![0x05, 0x00, 0xFB, 0xFF, zl, zh]),
-    ]
-}
+mod support;
+use support::bno055::{gyro_read, init, page0, ADDR};
 
 fn config(samples: u32) -> Bno055Config {
     Bno055Config {

@@ -1,10 +1,7 @@
 //! `row-follow estimate` as a user runs it.
 
-use std::process::Command;
-
-fn row_follow() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_row-follow"))
-}
+mod support;
+use support::{assert_success, row_follow};
 
 fn example() -> String {
     format!(
@@ -19,11 +16,7 @@ fn estimates_the_example_lane() {
         .args(["estimate", "--scans", &example()])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let text = String::from_utf8(out.stdout).unwrap();
     let lines: Vec<serde_json::Value> = text
         .lines()

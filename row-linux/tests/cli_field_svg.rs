@@ -2,11 +2,9 @@
 //! whole-field picture as a user makes it.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-fn row_follow() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_row-follow"))
-}
+mod support;
+use support::{assert_success, row_follow};
 
 /// Three 12 m lanes with headland turns.
 const FIELD: &str = r#"
@@ -56,11 +54,7 @@ fn sim_draws_the_whole_field() {
         .arg(&svg)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let text = std::fs::read_to_string(&svg).unwrap();
     check_field_picture(&text);
     // Not the single-lane picture.
@@ -90,11 +84,7 @@ fn trial_draws_the_first_seed_of_each_field() {
         .arg(&pictures)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let names: Vec<String> = std::fs::read_dir(&pictures)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())

@@ -1,11 +1,10 @@
 //! `row-follow sim --svg` as a user runs it: a short lane with a gap.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn row_follow() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_row-follow"))
-}
+mod support;
+use support::{assert_success, row_follow};
 
 /// 20 m of lane with a 3.5 m gap, leaves, weeds, fallen and lodged stalks:
 /// the unfiltered `pl` pipeline needs the operator here.
@@ -103,11 +102,7 @@ fn draws_the_lane_the_path_the_interventions_and_the_series() {
     let field = field_file(dir.path());
     let out_path = dir.path().join("run.svg");
     let out = sim(&field, &out_path);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let stdout = String::from_utf8(out.stdout).unwrap();
     let interventions = stdout.matches("  intervention at ").count();
     assert!(

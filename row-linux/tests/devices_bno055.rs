@@ -14,38 +14,8 @@ use row_linux::devices::bno055_gyro::{
 };
 use row_linux::devices::ManualClock;
 
-const ADDR: u8 = 0x28;
-
-fn page0() -> T {
-    T::write(ADDR, vec![0x07, 0x00])
-}
-
-/// `init()`: page, chip id, soft reset, normal power, clear SYS_TRIGGER.
-fn init() -> Vec<T> {
-    vec![
-        page0(),
-        page0(),
-        T::write_read(ADDR, vec![0x00], vec![0xA0]),
-        page0(),
-        T::write(ADDR, vec![0x3F, 0x20]),
-        page0(),
-        T::write(ADDR, vec![0x3E, 0x00]),
-        T::write(ADDR, vec![0x3F, 0x00]),
-    ]
-}
-
-fn imu_mode() -> Vec<T> {
-    vec![page0(), T::write(ADDR, vec![0x3D, 0x08])]
-}
-
-/// One gyro read returning raw z (1/16 °/s).
-fn gyro_read(z: i16) -> Vec<T> {
-    let [zl, zh] = z.to_le_bytes();
-    vec![
-        page0(),
-        T::write_read(ADDR, vec![0x14], vec![0x05, 0x00, 0xFB, 0xFF, zl, zh]),
-    ]
-}
+mod support;
+use support::bno055::{gyro_read, imu_mode, init, page0, ADDR};
 
 fn config(samples: u32) -> Bno055Config {
     Bno055Config {

@@ -21,9 +21,11 @@
 //! estimate_leaves -- --ignored --nocapture`.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use row_sim::leaf_scans::{file_name, geometries, write_scans, Geometry};
+
+mod support;
+use support::{assert_success, row_follow};
 
 /// Seed of the asserted set (not a tuning seed).
 const SEED: u64 = 7001;
@@ -54,16 +56,12 @@ impl Errors {
 
 /// The last line `row-follow estimate --pipeline P --scans FILE` prints.
 fn last_estimate(pipeline: &str, file: &Path) -> serde_json::Value {
-    let out = Command::new(env!("CARGO_BIN_EXE_row-follow"))
+    let out = row_follow()
         .args(["estimate", "--pipeline", pipeline, "--scans"])
         .arg(file)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let text = String::from_utf8(out.stdout).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), row_sim::leaf_scans::SCANS_PER_GEOMETRY);

@@ -29,7 +29,6 @@
 //! seconds). Every wait is bounded and the whole test runs under a deadline.
 
 use std::net::SocketAddr;
-use std::sync::mpsc;
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::Duration;
 
@@ -42,6 +41,9 @@ use row_linux::sim_scans::{Carrier, FieldScanSource};
 use row_sim::{
     run_with_lidar, suite, Field, LidarLink, NoHooks, PipelineName, RunOptions, SensorPose,
 };
+
+mod support;
+use support::within;
 
 /// The simulated LiDAR's scan rate (simulated time).
 const RATE_HZ: f32 = 40.0;
@@ -214,19 +216,6 @@ impl LidarLink<LockstepLidar> for NetLink {
 
     fn clear(&mut self, lidar: &mut LockstepLidar) {
         lidar.ready = false;
-    }
-}
-
-/// Runs `f` on its own thread and fails if it takes longer than `limit`.
-fn within<T: Send + 'static>(limit: Duration, f: impl FnOnce() -> T + Send + 'static) -> T {
-    let (tx, rx) = mpsc::channel();
-    std::thread::spawn(move || {
-        let _ = tx.send(f());
-    });
-    match rx.recv_timeout(limit) {
-        Ok(v) => v,
-        Err(mpsc::RecvTimeoutError::Timeout) => panic!("test took longer than {limit:?}"),
-        Err(mpsc::RecvTimeoutError::Disconnected) => panic!("test body panicked"),
     }
 }
 

@@ -6,27 +6,16 @@
 
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
-use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use row_linux::scip::emulator::{self, EmulatorConfig, EmulatorHandle, TestPattern};
 use row_linux::scip::{reply_len, Reply, ScanReply, Status, UstState};
 
+mod support;
+use support::within;
+
 /// The UST-10LX's scan period at 40 Hz, ms.
 const PERIOD_MS: u32 = 25;
-
-/// Runs `f` on its own thread and fails if it takes longer than `limit`.
-fn within<T: Send + 'static>(limit: Duration, f: impl FnOnce() -> T + Send + 'static) -> T {
-    let (tx, rx) = mpsc::channel();
-    std::thread::spawn(move || {
-        let _ = tx.send(f());
-    });
-    match rx.recv_timeout(limit) {
-        Ok(v) => v,
-        Err(mpsc::RecvTimeoutError::Timeout) => panic!("test took longer than {limit:?}"),
-        Err(mpsc::RecvTimeoutError::Disconnected) => panic!("test body panicked"),
-    }
-}
 
 /// A 40 Hz emulator and the instant just before it started: its sensor time
 /// `s` ms is never earlier than `before + s`.

@@ -4,7 +4,6 @@
 
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
-use std::sync::mpsc;
 use std::time::Duration;
 
 use row_core::{BeamGeometry, Scan};
@@ -15,20 +14,10 @@ use row_linux::scip::{
     SensorParams, Status, StatusError, Ust10lx, UstState, VersionInfo,
 };
 
-const BEAMS: usize = 1081;
+mod support;
+use support::within;
 
-/// Runs `f` on its own thread and fails if it takes longer than `limit`.
-fn within<T: Send + 'static>(limit: Duration, f: impl FnOnce() -> T + Send + 'static) -> T {
-    let (tx, rx) = mpsc::channel();
-    std::thread::spawn(move || {
-        let _ = tx.send(f());
-    });
-    match rx.recv_timeout(limit) {
-        Ok(v) => v,
-        Err(mpsc::RecvTimeoutError::Timeout) => panic!("test took longer than {limit:?}"),
-        Err(mpsc::RecvTimeoutError::Disconnected) => panic!("test body panicked"),
-    }
-}
+const BEAMS: usize = 1081;
 
 fn emulator(faults: Faults, rate_hz: f64, stamp_offset_ms: u32) -> EmulatorHandle {
     let mut cfg = EmulatorConfig::new(SocketAddr::from(([127, 0, 0, 1], 0)));

@@ -1,0 +1,80 @@
+//! Helpers that many row-linux tests share: the `row-follow` binary as a
+//! command, a deadline for a test body, and the BNO055's replayed I2C
+//! transactions.
+#![allow(dead_code)]
+
+use std::process::{Command, Output};
+use std::sync::mpsc;
+use std::time::Duration;
+
+/// The `row-follow` binary this test run built, as a command to add
+/// arguments to.
+pub fn row_follow() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_row-follow"))
+}
+
+/// Fails the test, showing stderr, unless the command succeeded.
+pub fn assert_success(out: &Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Runs `f` on its own thread and fails if it takes longer than `limit`.
+pub fn within<T: Send + 'static>(limit: Duration, f: impl FnOnce() -> T + Send + 'static) -> T {
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(f());
+    });
+    match rx.recv_timeout(limit) {
+        Ok(v) => v,
+        Err(mpsc::RecvTimeoutError::Timeout) => panic!("test took longer than {limit:?}"),
+        Err(mpsc::RecvTimeoutError::Disconnected) => panic!("test body panicked"),
+    }
+}
+
+/// The BNO055 on the I2C bus as embedded-hal-mock replays it. The register
+/// sequence is the `bno055` 0.4 crate's: every access first selects
+/// register page 0 (`PAGE_ID` 0x07), reads are write-then-read of a register
+/// address, writes are `[register, value]`.
+pub mod bno055 {
+    use embedded_hal_mock::eh1::i2c::Transaction as T;
+
+    /// The chip's I2C address.
+    pub const ADDR: u8 = 0x28;
+
+    /// Selecting register page 0.
+    pub fn page0() -> T {
+        T::write(ADDR, vec![0x07, 0x00])
+    }
+
+    /// `init()`: page, chip id, soft reset, normal power, clear SYS_TRIGGER.
+    pub fn init() -> Vec<T> {
+        vec![
+            page0(),
+            page0(),
+            T::write_read(ADDR, vec![0x00], vec![0xA0]),
+            page0(),
+            T::write(ADDR, vec![0x3F, 0x20]),
+            page0(),
+            T::write(ADDR, vec![0x3E, 0x00]),
+            T::write(ADDR, vec![0x3F, 0x00]),
+        ]
+    }
+
+    /// Switching to the IMU fusion mode.
+    pub fn imu_mode() -> Vec<T> {
+        vec![page0(), T::write(ADDR, vec![0x3D, 0x08])]
+    }
+
+    /// One gyro read returning raw z (1/16 °/s).
+    pub fn gyro_read(z: i16) -> Vec<T> {
+        let [zl, zh] = z.to_le_bytes();
+        vec![
+            page0(),
+            T::write_read(ADDR, vec![0x14], vec![0x05, 0x00, 0xFB, 0xFF, zl, zh]),
+        ]
+    }
+}
