@@ -21,21 +21,14 @@ pub const SCENARIOS: [&str; 9] = [
     "es2",
 ];
 
-/// A well-kept research-farm lane (the common base of lanes A and B).
+/// A well-kept research-farm lane (the common base of lanes A and B): the
+/// default field's 220 m of four rows 0.76 m apart, with a few missing
+/// plants, few leaves and weeds and some ground hits.
 fn research_lane(name: &str) -> FieldSpec {
     FieldSpec {
         name: name.into(),
-        length: 220.0,
-        lane_width: 0.76,
-        lane_width_sd: 0.03,
-        rows: 4,
-        plant_spacing: 0.10,
-        plant_spacing_sd: 0.03,
-        plant_jitter: 0.02,
-        stalk_diameter: [0.018, 0.030],
         missing_prob: 0.03,
         leaves_per_plant: 0.04,
-        leaf_length: [0.10, 0.45],
         weeds_per_m2: 0.2,
         ground_hits_prob: 0.01,
         ..FieldSpec::default()
