@@ -51,9 +51,13 @@
 //! `--live` is refused with a sentence saying so.
 
 use std::net::SocketAddr;
-use std::time::{Duration, Instant as StdInstant};
+use std::time::Duration;
+#[cfg(feature = "sim")]
+use std::time::Instant as StdInstant;
 
-use row_core::{DriveCommand, RowFinderConfig, Scan, Step, UST10LX_BEAMS};
+#[cfg(feature = "sim")]
+use row_core::RowFinderConfig;
+use row_core::{DriveCommand, Scan, Step, UST10LX_BEAMS};
 use row_hal::StopReason;
 
 #[cfg(feature = "live")]
@@ -195,6 +199,7 @@ impl PublishCost {
 /// The live view as simulator run hooks: each scan is held back until its
 /// simulated time has come on the wall clock (the run goes at real time),
 /// then shown with the step the navigator made of it.
+#[cfg(feature = "sim")]
 pub struct LiveSim {
     view: LiveView,
     /// Wall time and simulated time of the first scan.
@@ -202,6 +207,7 @@ pub struct LiveSim {
     scan: Box<Scan<UST10LX_BEAMS>>,
 }
 
+#[cfg(feature = "sim")]
 impl LiveSim {
     /// Serves on `addr`; see [`LiveView::start`].
     pub fn start(addr: SocketAddr, finder: RowFinderConfig) -> Result<Self, LiveError> {
@@ -232,6 +238,7 @@ impl LiveSim {
     }
 }
 
+#[cfg(feature = "sim")]
 impl row_sim::RunHooks for LiveSim {
     fn on_scan(&mut self, stamp: row_core::Instant, scan: &Scan<UST10LX_BEAMS>) {
         self.pace(stamp);
