@@ -7,6 +7,7 @@
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
+use std::thread;
 
 use row_core::PipelineName;
 
@@ -17,6 +18,78 @@ use crate::run::{run, RunOptions, RunResult, SimError};
 /// second or more of computing) and keeps its result for the table, so a
 /// million is already weeks of work on a few cores.
 pub const MAX_RUNS: u64 = 1_000_000;
+
+/// Most worker threads a trial may ask for per core: more only adds thread
+/// stacks and switching, never speed.
+pub const THREADS_PER_CORE: usize = 4;
+
+/// Most worker threads a trial may ask for on any machine.
+pub const MAX_THREADS: usize = 256;
+
+/// Most memory the fields of the runs in progress may take together, bytes
+/// (estimated from their keys, see
+/// [`FieldSpec::object_estimate`](crate::FieldSpec::object_estimate)):
+/// every worker builds the field of its own run (each seed draws another
+/// field), so fewer workers run at once when the fields are big.
+pub const TRIAL_FIELD_BYTES: f64 = 2.0e9;
+
+/// The cores of this machine (1 if it cannot tell).
+pub fn cores() -> usize {
+    thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// Most worker threads `--threads` may ask for on this machine:
+/// [`THREADS_PER_CORE`] per core, at most [`MAX_THREADS`].
+pub fn thread_limit() -> usize {
+    cores()
+        .saturating_mul(THREADS_PER_CORE)
+        .clamp(1, MAX_THREADS)
+}
+
+/// Workers a trial of `specs` runs on when asked for `requested` (0: one
+/// per core): no more than there are runs (`runs`) and no more than
+/// [`TRIAL_FIELD_BYTES`] holds fields of the biggest spec, at least one.
+pub fn workers(specs: &[FieldSpec], runs: usize, requested: usize) -> usize {
+    let wanted = if requested == 0 { cores() } else { requested };
+    let biggest = specs
+        .iter()
+        .map(|s| s.object_estimate().bytes())
+        .fold(0.0f64, f64::max);
+    let fit = if biggest > 0.0 {
+        // Positive and finite: the cast saturates at usize::MAX at worst.
+        (TRIAL_FIELD_BYTES / biggest).floor() as usize
+    } else {
+        usize::MAX
+    };
+    wanted.min(fit).min(runs).max(1)
+}
+
+/// A worker thread the operating system would not start (out of memory or
+/// of threads); the workers already started finish their current run and
+/// stop.
+#[derive(Debug)]
+pub struct SpawnError {
+    /// Workers started before the failure.
+    pub started: usize,
+    /// Workers asked for.
+    pub wanted: usize,
+    /// The operating system's reason.
+    pub error: std::io::Error,
+}
+
+impl core::fmt::Display for SpawnError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "cannot start worker thread {} of {}: {}",
+            self.started + 1,
+            self.wanted,
+            self.error
+        )
+    }
+}
+
+impl std::error::Error for SpawnError {}
 
 /// One run to make.
 #[derive(Clone, Debug)]
@@ -170,25 +243,43 @@ pub struct Progress<'a> {
 
 /// Runs `jobs` on `threads` threads (0: all cores) and returns their results
 /// in job order. `progress` is called from the worker threads after each run.
+/// If a worker thread cannot be started, every run reports that as its error.
 pub fn run_trial<F>(jobs: &[Job], threads: usize, progress: F) -> Vec<Result<RunResult, SimError>>
 where
     F: Fn(Progress<'_>) + Sync,
 {
+    let threads = if threads == 0 { cores() } else { threads };
     run_indexed(
         jobs.len(),
         |k| jobs.get(k).map(|j| (&j.spec, j.options)),
         threads,
         progress,
     )
+    .unwrap_or_else(|e| {
+        let message = e.to_string();
+        jobs.iter()
+            .map(|_| Err(SimError::Option(message.clone())))
+            .collect()
+    })
 }
 
-/// Runs every run of `plan` on `threads` threads (0: all cores) and returns
-/// their results in plan order; memory grows with the runs finished only.
-/// `progress` is called from the worker threads after each run.
-pub fn run_plan<F>(plan: &Plan<'_>, threads: usize, progress: F) -> Vec<Result<RunResult, SimError>>
+/// Runs every run of `plan` on `threads` threads (0: as [`workers`] picks)
+/// and returns their results in plan order; memory grows with the runs
+/// finished only. `progress` is called from the worker threads after each
+/// run. A worker thread that cannot be started stops the trial.
+pub fn run_plan<F>(
+    plan: &Plan<'_>,
+    threads: usize,
+    progress: F,
+) -> Result<Vec<Result<RunResult, SimError>>, SpawnError>
 where
     F: Fn(Progress<'_>) + Sync,
 {
+    let threads = if threads == 0 {
+        workers(plan.specs, plan.len(), 0)
+    } else {
+        threads
+    };
     run_indexed(
         plan.len(),
         |k| plan.get(k).map(|r| (r.spec, r.options)),
@@ -197,44 +288,51 @@ where
     )
 }
 
+/// Runs `total` runs on `threads` workers (at least one, at most `total`).
 fn run_indexed<'s, G, F>(
     total: usize,
     get: G,
     threads: usize,
     progress: F,
-) -> Vec<Result<RunResult, SimError>>
+) -> Result<Vec<Result<RunResult, SimError>>, SpawnError>
 where
     G: Fn(usize) -> Option<(&'s FieldSpec, RunOptions)> + Sync,
     F: Fn(Progress<'_>) + Sync,
 {
-    let threads = if threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        threads
-    }
-    .min(total.max(1));
+    let threads = threads.clamp(1, total.max(1));
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     // Filled as runs finish (not sized up front), sorted at the end.
     let finished: Mutex<Vec<(usize, Result<RunResult, SimError>)>> = Mutex::new(Vec::new());
-    std::thread::scope(|scope| {
-        for _ in 0..threads {
-            scope.spawn(|| loop {
-                let k = next.fetch_add(1, Ordering::Relaxed);
-                let Some((spec, options)) = get(k) else { break };
-                let result = run(spec, &options);
-                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-                progress(Progress {
-                    done: n,
-                    total,
-                    result: result.as_ref().ok(),
-                });
-                if let Ok(mut f) = finished.lock() {
-                    f.push((k, result));
-                }
-            });
+    let worker = || loop {
+        let k = next.fetch_add(1, Ordering::Relaxed);
+        let Some((spec, options)) = get(k) else { break };
+        let result = run(spec, &options);
+        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+        progress(Progress {
+            done: n,
+            total,
+            result: result.as_ref().ok(),
+        });
+        if let Ok(mut f) = finished.lock() {
+            f.push((k, result));
         }
+    };
+    let spawned = thread::scope(|scope| {
+        for started in 0..threads {
+            if let Err(error) = thread::Builder::new().spawn_scoped(scope, worker) {
+                // No run is taken after this; the started ones end theirs.
+                next.store(total, Ordering::Relaxed);
+                return Err(SpawnError {
+                    started,
+                    wanted: threads,
+                    error,
+                });
+            }
+        }
+        Ok(())
     });
+    spawned?;
     let mut finished = finished.into_inner().unwrap_or_default();
     finished.sort_by_key(|(k, _)| *k);
     let mut out = Vec::with_capacity(total);
@@ -245,7 +343,7 @@ where
             None => out.push(Err(SimError::Option("a run did not finish".into()))),
         }
     }
-    out
+    Ok(out)
 }
 
 #[cfg(test)]

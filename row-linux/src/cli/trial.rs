@@ -5,7 +5,10 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use row_core::PipelineName;
-use row_sim::trial::{run_plan, Plan, PlanError, MAX_RUNS};
+use row_sim::trial::{
+    cores, run_plan, thread_limit, workers, Plan, PlanError, MAX_RUNS, MAX_THREADS,
+    THREADS_PER_CORE, TRIAL_FIELD_BYTES,
+};
 use row_sim::{
     field_suite, format_table, paper_suite, run_with, summarize, Field, FieldSpec, RunOptions,
     RunResult,
@@ -34,7 +37,8 @@ pub struct TrialArgs {
     /// never tuned on).
     #[arg(long, value_name = "FIRST", default_value_t = 0)]
     pub seed_start: u64,
-    /// Worker threads (0: every core).
+    /// Worker threads (0: every core); at most 4 per core and 256, fewer
+    /// when the fields are big.
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
     /// Write every run's results as JSON (`-` for stdout).
@@ -83,6 +87,31 @@ pub fn run(args: &TrialArgs) -> Result<(), CliError> {
         )),
     })?
     .starting_at(args.seed_start);
+    let limit = thread_limit();
+    if args.threads > limit {
+        return Err(CliError::BadInput(format!(
+            "--threads {} is more than the {limit} this machine allows ({THREADS_PER_CORE} per core on its {} cores, at most {MAX_THREADS})",
+            args.threads,
+            cores()
+        )));
+    }
+    let threads = workers(&specs, plan.len(), args.threads);
+    let asked = if args.threads == 0 {
+        cores().min(plan.len())
+    } else {
+        args.threads.min(plan.len())
+    };
+    if threads < asked {
+        eprintln!(
+            "row-follow: running {threads} of {asked} threads: the biggest field needs about {:.0} MB, and the fields built at once are kept within {:.0} GB",
+            specs
+                .iter()
+                .map(|s| s.object_estimate().bytes())
+                .fold(0.0f64, f64::max)
+                / 1e6,
+            TRIAL_FIELD_BYTES / 1e9
+        );
+    }
     let bar = ProgressBar::new(plan.len() as u64);
     bar.set_style(
         ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} runs {msg}")
@@ -90,13 +119,14 @@ pub fn run(args: &TrialArgs) -> Result<(), CliError> {
             .progress_chars("=> "),
     );
     let wall = Instant::now();
-    let outcomes = run_plan(&plan, args.threads, |p| {
+    let outcomes = run_plan(&plan, threads, |p| {
         bar.set_position(p.done as u64);
         if let Some(r) = p.result {
             bar.set_message(format!("{} {} seed {}", r.scenario, r.pipeline, r.seed));
         }
     });
     bar.finish_and_clear();
+    let outcomes = outcomes.map_err(|e| CliError::Runtime(format!("{e}; try fewer --threads")))?;
     let wall_s = wall.elapsed().as_secs_f64();
     let mut results: Vec<RunResult> = Vec::with_capacity(outcomes.len());
     for (job, outcome) in plan.iter().zip(outcomes) {

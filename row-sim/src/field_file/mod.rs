@@ -12,12 +12,13 @@
 //!    the robot can turn, gaps and curves inside the lane, the LiDAR rate from
 //!    [`MIN_LIDAR_RATE_HZ`] to [`MAX_LIDAR_RATE_HZ`], the speed from
 //!    [`MIN_SPEED_MPS`] to [`MAX_SPEED_MPS`];
-//! 4. the resource budget: a field whose keys describe more than
-//!    [`MAX_FIELD_OBJECTS`] objects (stalks, leaves, weeds and grass, fallen
-//!    stalks; see [`FieldSpec::object_estimate`]) is refused before anything
-//!    is generated, with the keys that make it so big named. At about
-//!    [`BYTES_PER_OBJECT`] bytes each while a field is built and indexed, the
-//!    budget is about 4 GB per field (`trial` builds one per worker thread).
+//! 4. the resource budget: a field whose keys describe objects (stalks,
+//!    leaves, weeds and grass, fallen stalks; see
+//!    [`FieldSpec::object_estimate`]) that would take more than
+//!    [`MAX_FIELD_BYTES`] to build and index is refused before anything is
+//!    generated, with the keys that make it so big named; `trial` runs as
+//!    many fields at once as fit in
+//!    [`TRIAL_FIELD_BYTES`](crate::trial::TRIAL_FIELD_BYTES).
 //!
 //! A value quoted in a message is cut to [`QUOTE_LIMIT`] characters with an
 //! ellipsis, so a careless 200 kB string never floods the terminal.
@@ -32,7 +33,10 @@ mod budget;
 mod tests;
 mod wording;
 
-pub use budget::ObjectEstimate;
+pub use budget::{
+    ObjectEstimate, FALLEN_BYTES, GRID_CELL_BYTES, LEAF_BYTES, LEAF_BYTES_PER_M, STALK_BYTES,
+    WEED_BYTES,
+};
 use wording::{dotted_key, num, plain_problem, shorten_quoted};
 
 /// Tightest curve radius the robot follows, metres: a skid steer at 0.7 m/s
@@ -55,13 +59,11 @@ pub const MIN_SPEED_MPS: f32 = 0.1;
 /// Fastest commanded speed, m/s (the motors' top speed).
 pub const MAX_SPEED_MPS: f32 = 1.2;
 
-/// Most objects (stalks, leaves, weeds and grass, fallen stalks) one field
-/// may hold. See [`FieldSpec::object_estimate`].
-pub const MAX_FIELD_OBJECTS: f64 = 20.0e6;
-
-/// Peak memory per object while a field is generated and indexed for ray
-/// casting, bytes (measured: about 170 for a stalk, 210 for a leaf).
-pub const BYTES_PER_OBJECT: f64 = 200.0;
+/// Most memory one field may take while it is generated and indexed for ray
+/// casting, bytes, as [`ObjectEstimate::bytes`] estimates it from the keys.
+/// `trial` runs fewer fields at once when they are big (see
+/// [`TRIAL_FIELD_BYTES`](crate::trial::TRIAL_FIELD_BYTES)).
+pub const MAX_FIELD_BYTES: f64 = 1.0e9;
 
 /// Longest part of a value quoted in an error message, characters.
 pub const QUOTE_LIMIT: usize = 40;

@@ -261,27 +261,83 @@ fn fields_over_the_budget_are_refused_naming_the_keys() {
         "rows",
         "plant_spacing",
         "leaves_per_plant",
-        "20 M",
+        "more than the 1.0 GB a field may use",
     ] {
         assert!(m.contains(key), "{key} missing from: {m}");
     }
-    assert!(m.starts_with("is too big to simulate: about 135 M objects (6.4 M plants from length = 1000, rows = 64 and plant_spacing = 0.01; 129 M leaves"), "{m}");
+    // Steps of 0.01 m ± 0.03 m, none shorter than 0.01 m, average 0.0220 m.
+    assert!(m.starts_with("is too big to simulate: about 61 M objects (2.9 M plants from length = 1000, rows = 64 and plant_spacing = 0.01; 58 M leaves"), "{m}");
+    assert!(m.contains("would need about 14.2 GB to build"), "{m}");
     // Weeds alone can be too many too, and only their keys are named.
     let m = err("length = 100000\nlane_width = 3\nweeds_per_m2 = 200").to_string();
     assert!(m.contains("weeds_per_m2 = 200"), "{m}");
     assert!(!m.contains("leaves_per_plant"), "{m}");
     // Every built-in scenario is far inside it.
     for spec in crate::paper_suite() {
-        assert!(spec.object_estimate().total() < 0.01 * MAX_FIELD_OBJECTS);
+        assert!(
+            spec.object_estimate().bytes() < 0.1 * MAX_FIELD_BYTES,
+            "{}",
+            spec.name
+        );
     }
     // Just inside it is accepted.
     let ok = FieldSpec {
         length: 4000.0,
-        rows: 40,
+        rows: 24,
         plant_spacing: 0.01,
         leaves_per_plant: 0.0,
         ..FieldSpec::default()
     };
-    assert!(ok.object_estimate().total() < MAX_FIELD_OBJECTS);
+    let bytes = ok.object_estimate().bytes();
+    assert!(
+        bytes < MAX_FIELD_BYTES && bytes > 0.8 * MAX_FIELD_BYTES,
+        "{bytes}"
+    );
     assert_eq!(ok.validate(), Ok(()));
+}
+
+#[test]
+fn the_estimate_follows_steps_lengthened_by_their_noise() {
+    // Steps of 0.01 m with an sd of 0.03 m: most would be shorter than the
+    // 0.01 m floor, so the mean step is about 0.022 m, not 0.01 m.
+    let spec = FieldSpec {
+        length: 20.0,
+        plant_spacing: 0.01,
+        leaves_per_plant: 20.0,
+        ..FieldSpec::default()
+    };
+    let e = spec.object_estimate();
+    let f = crate::Field::generate(&spec, 2);
+    let made = f.stalks.len() as f64;
+    assert!(
+        (e.plants - made).abs() < 0.05 * made,
+        "{} vs {made}",
+        e.plants
+    );
+    let leaves = f.leaves.len() as f64;
+    assert!(
+        (e.leaves - leaves).abs() < 0.05 * leaves,
+        "{} vs {leaves}",
+        e.leaves
+    );
+}
+
+#[test]
+fn long_leaves_and_fallen_stalks_cost_more_than_short_ones() {
+    let short = FieldSpec {
+        leaves_per_plant: 10.0,
+        leaf_length: [0.1, 0.1],
+        ..FieldSpec::default()
+    };
+    let long = FieldSpec {
+        leaf_length: [2.0, 2.0],
+        ..short.clone()
+    };
+    let (a, b) = (short.object_estimate(), long.object_estimate());
+    assert_eq!(a.total(), b.total());
+    // 140 + 340 × 0.1 against 140 + 340 × 2 bytes a leaf.
+    let leaf_bytes =
+        |e: &ObjectEstimate| e.bytes() - e.plants * STALK_BYTES - e.grid_cells * GRID_CELL_BYTES;
+    let ratio = leaf_bytes(&b) / leaf_bytes(&a);
+    assert!((ratio - 820.0 / 174.0).abs() < 0.01, "{ratio}");
 }

@@ -60,6 +60,15 @@ pub(super) fn millions(n: f64) -> String {
     }
 }
 
+/// Bytes, for the budget message: `820 MB`, `1.6 GB`.
+pub(super) fn bytes(n: f64) -> String {
+    if n >= 1e9 {
+        format!("{:.1} GB", n / 1e9)
+    } else {
+        format!("{:.0} MB", (n / 1e6).max(1.0))
+    }
+}
+
 /// The dotted key of a serde path (`gap[1].side`), each name cut short.
 pub(super) fn dotted_key(path: &serde_path_to_error::Path) -> String {
     use serde_path_to_error::Segment;
