@@ -25,12 +25,13 @@
 //!
 //! Time is passed in; nothing allocates or panics.
 
+pub mod bounds;
 pub mod pattern;
 pub mod row_end;
 
 use crate::angle::wrap;
 use crate::beam_table::BeamTable;
-use crate::config_error::{check, non_negative, positive, ConfigError};
+use crate::config_error::{check, ConfigError};
 use crate::estimator::Estimator;
 use crate::follower::{DriveCommand, Follower, InputError, Step};
 use crate::guidance::Guidance;
@@ -129,28 +130,36 @@ impl FieldConfig {
         )
     }
 
-    /// Checks every field; names the first bad one.
+    /// Checks every field against its [`bounds`]; names the first bad one.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        check(positive(self.lane_width), "lane_width")?;
-        check(positive(self.headland), "headland")?;
+        use bounds::field as b;
+        check(b::LANE_WIDTH.accepts(self.lane_width), "lane_width")?;
+        check(b::HEADLAND.accepts(self.headland), "headland")?;
         self.row_end.validate()?;
+        check(b::TURN_SPEED.accepts(self.turn_speed), "turn_speed")?;
         check(
-            positive(self.turn_speed) && self.turn_speed <= 2.0,
-            "turn_speed",
+            b::MAX_TURN_RADIUS.accepts(self.max_turn_radius),
+            "max_turn_radius",
         )?;
-        check(non_negative(self.max_turn_radius), "max_turn_radius")?;
+        check(b::MAX_YAW_RATE.accepts(self.max_yaw_rate), "max_yaw_rate")?;
+        check(b::ROBOT_LENGTH.accepts(self.robot_length), "robot_length")?;
+        check(b::ROBOT_WIDTH.accepts(self.robot_width), "robot_width")?;
+        check(b::LIDAR_AHEAD.accepts(self.lidar_ahead), "lidar_ahead")?;
+        check(b::CLEARANCE.accepts(self.clearance), "clearance")?;
         check(
-            positive(self.max_yaw_rate) && self.max_yaw_rate <= 5.0,
-            "max_yaw_rate",
+            b::MIN_ROW_TRAVEL.accepts(self.min_row_travel),
+            "min_row_travel",
         )?;
-        check(positive(self.robot_length), "robot_length")?;
-        check(positive(self.robot_width), "robot_width")?;
-        check(non_negative(self.lidar_ahead), "lidar_ahead")?;
-        check(non_negative(self.clearance), "clearance")?;
-        check(non_negative(self.min_row_travel), "min_row_travel")?;
-        check(non_negative(self.entry_depth), "entry_depth")?;
-        check(positive(self.phase_timeout), "phase_timeout")?;
-        check(non_negative(self.max_back_up), "max_back_up")
+        check(
+            b::ENTRY_SCANS.accepts_count(self.entry_scans),
+            "entry_scans",
+        )?;
+        check(b::ENTRY_DEPTH.accepts(self.entry_depth), "entry_depth")?;
+        check(
+            b::PHASE_TIMEOUT.accepts(self.phase_timeout),
+            "phase_timeout",
+        )?;
+        check(b::MAX_BACK_UP_M.accepts(self.max_back_up), "max_back_up")
     }
 }
 

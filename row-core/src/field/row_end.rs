@@ -49,7 +49,7 @@
 //! is planned from there.
 
 use crate::beam_table::BeamTable;
-use crate::config_error::{check, non_negative, positive, ConfigError};
+use crate::config_error::{check, ConfigError};
 use crate::estimator::RowState;
 use crate::scan::Scan;
 
@@ -124,31 +124,35 @@ impl Default for RowEndConfig {
 impl RowEndConfig {
     /// Checks every field; names the first bad one.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        check(positive(self.near), "near")?;
-        check(positive(self.far) && self.far > self.near, "far")?;
-        check(positive(self.band), "band")?;
+        use super::bounds::row_end as b;
+        check(b::NEAR.accepts(self.near), "near")?;
+        check(b::FAR.accepts(self.far) && self.far > self.near, "far")?;
+        check(b::BAND.accepts(self.band), "band")?;
         check(
-            positive(self.bin) && (self.far - self.near) / self.bin <= MAX_BINS as f32,
+            b::BIN.accepts(self.bin) && (self.far - self.near) / self.bin <= MAX_BINS as f32,
             "bin",
         )?;
         check(
-            self.min_run >= 1 && self.min_run as usize <= self.bins(),
+            b::MIN_RUN.accepts_count(self.min_run) && self.min_run as usize <= self.bins(),
             "min_run",
         )?;
-        check(positive(self.row_step), "row_step")?;
-        check(self.confirm_scans >= 1, "confirm_scans")?;
-        check(positive(self.open_travel), "open_travel")?;
-        check(self.lead.is_finite() && self.lead.abs() <= self.far, "lead")?;
+        check(b::ROW_STEP.accepts(self.row_step), "row_step")?;
         check(
-            positive(self.sector) && self.sector < core::f32::consts::FRAC_PI_2,
-            "sector",
+            b::CONFIRM_SCANS.accepts_count(self.confirm_scans),
+            "confirm_scans",
         )?;
         check(
-            non_negative(self.max_blocked) && self.max_blocked <= 1.0,
-            "max_blocked",
+            b::OPEN_TRAVEL.accepts(self.open_travel) && self.open_travel <= self.far - self.near,
+            "open_travel",
         )?;
         check(
-            non_negative(self.max_band_hidden) && self.max_band_hidden <= 1.0,
+            b::LEAD.accepts(self.lead) && self.lead.abs() <= self.far,
+            "lead",
+        )?;
+        check(b::SECTOR.accepts(self.sector), "sector")?;
+        check(b::MAX_BLOCKED.accepts(self.max_blocked), "max_blocked")?;
+        check(
+            b::MAX_BAND_HIDDEN.accepts(self.max_band_hidden),
             "max_band_hidden",
         )
     }

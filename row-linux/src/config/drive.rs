@@ -88,7 +88,49 @@ impl DriveConfig {
         let follower = self.build_follower()?;
         FieldFollower::new(follower, field)
             .map(Some)
-            .map_err(|e| ConfigError::invalid(field_key(e.field), "is out of range"))
+            .map_err(|e| field_error(None, e, false))
+    }
+}
+
+/// A field-layer check that failed, named by its key in the file, with the
+/// accepted range from row-core's bounds and the value as written (when the
+/// file is at hand; "the default" for a key it leaves out).
+fn field_error(text: Option<&str>, error: row_core::ConfigError, row_end: bool) -> ConfigError {
+    use row_core::field::bounds::{field_bound, row_end_bound};
+    let (key, bound) = if row_end {
+        (
+            format!("field.row_end.{}", error.field),
+            row_end_bound(error.field),
+        )
+    } else {
+        (field_key(error.field), field_bound(error.field))
+    };
+    let got = text.map(|t| {
+        super::written_value(t, &key).map_or_else(|| "the default".to_string(), |v| excerpt(&v))
+    });
+    let rule = match bound {
+        Some(b) => {
+            let unit = if b.unit.is_empty() {
+                String::new()
+            } else {
+                format!(" {}", b.unit)
+            };
+            let range = if b.above_min {
+                format!("must be above {} and at most {}{unit}", b.min, b.max)
+            } else {
+                format!("must be between {} and {}{unit}", b.min, b.max)
+            };
+            if b.also.is_empty() {
+                range
+            } else {
+                format!("{range}, {}", b.also)
+            }
+        }
+        None => "is out of range or not finite".to_string(),
+    };
+    match got {
+        Some(v) => ConfigError::invalid(key, format!("{rule} (got {v})")),
+        None => ConfigError::invalid(key, rule),
     }
 }
 
@@ -313,8 +355,11 @@ pub(crate) fn resolve(
 
     let field = match &raw.field {
         None => None,
-        Some(f) => Some(resolve_field(f, &follower)?),
+        Some(f) => Some(resolve_field(f, &follower, text)?),
     };
+    if let Some(f) = &field {
+        confirm_within_row_loss(f, rate_hz, &navigator)?;
+    }
     if let (Some(_), Some(missing)) = (field, missing) {
         warnings.push(ConfigWarning::FieldWithoutMotion { missing });
     }
@@ -344,8 +389,33 @@ pub(crate) fn resolve(
     })
 }
 
+/// A row seen again after a gap must count (`confirm_scans` scans running)
+/// before the navigator stops for row loss, or every gap ends the run.
+fn confirm_within_row_loss(
+    field: &FieldConfig,
+    rate_hz: f32,
+    navigator: &NavigatorConfig,
+) -> Result<(), ConfigError> {
+    let scans = field.row_end.confirm_scans;
+    let confirm_s = f64::from(scans) / f64::from(rate_hz);
+    let row_loss_s = navigator.row_loss_timeout_us as f64 * 1e-6;
+    if confirm_s < row_loss_s {
+        return Ok(());
+    }
+    Err(ConfigError::invalid(
+        "field.row_end.confirm_scans",
+        format!(
+            "({scans} scans, {confirm_s} s at lidar.rate = {rate_hz} Hz) must take less than timeouts.row_loss ({row_loss_s} s)"
+        ),
+    ))
+}
+
 /// `[field]` over row-core's defaults, checked by row-core.
-fn resolve_field(f: &RawField, follower: &FollowerConfig) -> Result<FieldConfig, ConfigError> {
+fn resolve_field(
+    f: &RawField,
+    follower: &FollowerConfig,
+    text: &str,
+) -> Result<FieldConfig, ConfigError> {
     let d = FieldConfig::default();
     let steps = f.pattern.as_deref().unwrap_or(&[]);
     let mut pattern = TurnPattern::default();
@@ -383,12 +453,9 @@ fn resolve_field(f: &RawField, follower: &FollowerConfig) -> Result<FieldConfig,
         ));
     }
     let row_end = f.row_end.unwrap_or_default();
-    row_end.validate().map_err(|e| {
-        ConfigError::invalid(
-            format!("field.row_end.{}", e.field),
-            "is out of range or not finite",
-        )
-    })?;
+    row_end
+        .validate()
+        .map_err(|e| field_error(Some(text), e, true))?;
     // Fields the file has no key for keep row-core's defaults.
     #[allow(clippy::needless_update)]
     let config = FieldConfig {
@@ -411,12 +478,9 @@ fn resolve_field(f: &RawField, follower: &FollowerConfig) -> Result<FieldConfig,
         max_back_up: f.max_back_up.unwrap_or(d.max_back_up),
         ..d
     };
-    config.validate().map_err(|e| {
-        ConfigError::invalid(
-            field_key(e.field),
-            "is out of range or not finite".to_string(),
-        )
-    })?;
+    config
+        .validate()
+        .map_err(|e| field_error(Some(text), e, false))?;
     Ok(config)
 }
 
