@@ -19,7 +19,7 @@ use super::output::{note, Out};
 use super::sim::parse_pipeline;
 use super::svg::{write_series, SeriesPoint};
 use super::CliError;
-use crate::record::{ReplayError, ReplayInput, ReplayReader, ReplayTopics, Replayer};
+use crate::record::{ReadCounts, ReplayError, ReplayInput, ReplayReader, ReplayTopics, Replayer};
 
 /// Arguments of `replay`.
 #[derive(clap::Args, Debug)]
@@ -47,6 +47,10 @@ pub struct ReplayArgs {
     /// Draw cross-track error and heading against time as SVG.
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
+    /// Replay a recording that was cut short (a power cut, a full disk) up
+    /// to its last whole chunk, saying on stderr where it stopped.
+    #[arg(long)]
+    pub salvage: bool,
 }
 
 /// One output line per scan.
@@ -132,6 +136,10 @@ struct JsonDocument<'a> {
 fn replay_error(file: &Path, e: ReplayError) -> CliError {
     match e {
         ReplayError::Io(m) => CliError::Runtime(format!("cannot read {}: {m}", file.display())),
+        e @ ReplayError::Truncated { .. } => CliError::BadInput(format!(
+            "{}: {e}; `replay --salvage` replays it up to its last whole chunk",
+            file.display()
+        )),
         other => CliError::BadInput(format!("{}: {other}", file.display())),
     }
 }
@@ -188,7 +196,50 @@ pub fn run(args: &ReplayArgs) -> Result<(), CliError> {
         require_imu: args.imu_topic.is_some(),
         require_odom: args.odom_topic.is_some(),
     };
+    if args.salvage {
+        let (reader, point) =
+            ReplayReader::open_salvaged(file, topics).map_err(|e| replay_error(file, e))?;
+        let cut = if point.whole_end == point.file_size || point.data_complete {
+            "whole: its data ends with its last record".to_string()
+        } else {
+            format!(
+                "cut short at byte {}: reading up to byte {}, the end of its last whole chunk ({} chunks)",
+                point.file_size, point.whole_end, point.chunks
+            )
+        };
+        note(format_args!("salvaging {}: {cut}", file.display()));
+        let counts = replay(args, reader)?;
+        let span = counts.log_span.map_or_else(
+            || "no message".to_string(),
+            |(a, b)| {
+                format!(
+                    "log time {:.3} s to {:.3} s ({:.3} s)",
+                    a as f64 * 1e-9,
+                    b as f64 * 1e-9,
+                    b.saturating_sub(a) as f64 * 1e-9
+                )
+            },
+        );
+        note(format_args!(
+            "salvaged {}: {} messages ({} scans) up to byte {} of {}, {span}",
+            file.display(),
+            counts.messages,
+            counts.scans,
+            point.whole_end,
+            point.file_size
+        ));
+        return Ok(());
+    }
     let reader = ReplayReader::open(file, topics).map_err(|e| replay_error(file, e))?;
+    replay(args, reader).map(|_| ())
+}
+
+/// Replays what `reader` reads; what it read.
+fn replay<R: std::io::Read>(
+    args: &ReplayArgs,
+    reader: ReplayReader<R>,
+) -> Result<ReadCounts, CliError> {
+    let file = &args.file;
     let info = reader.run_info().cloned();
     let pipeline = args
         .pipeline
@@ -233,7 +284,7 @@ pub fn run(args: &ReplayArgs) -> Result<(), CliError> {
         out.line(serde_json::to_string(&line).map_err(encode_error)?)?;
         if out.is_closed() && !keep {
             // Nobody reads the lines and nothing else is asked for: stop.
-            return Ok(());
+            return Ok(reader.counts());
         }
         if keep {
             lines.push(line);
@@ -311,5 +362,5 @@ pub fn run(args: &ReplayArgs) -> Result<(), CliError> {
         let title = format!("replay of {} ({})", file.display(), pipeline.as_str());
         write_series(path, &title, &series)?;
     }
-    Ok(())
+    Ok(counts)
 }

@@ -37,9 +37,14 @@ impl From<mcap::McapError> for RecordError {
 pub enum ReplayError {
     /// Reading the file failed.
     Io(String),
-    /// The file is not MCAP, or ends before its end (truncated), or a record
-    /// in it is corrupt.
+    /// The file is not MCAP, or a record in it is corrupt.
     Corrupt(String),
+    /// The file starts as MCAP but ends without its summary and end magic:
+    /// cut short (a power cut, a full disk, a killed recorder).
+    Truncated {
+        /// Its size, bytes.
+        size: u64,
+    },
     /// A required topic is not in the file.
     MissingTopic {
         /// The topic asked for.
@@ -83,6 +88,10 @@ impl fmt::Display for ReplayError {
             ReplayError::Corrupt(m) => {
                 write!(f, "the recording is not a complete MCAP file ({m})")
             }
+            ReplayError::Truncated { size } => write!(
+                f,
+                "the recording is cut short: it ends at byte {size} without the MCAP summary and end magic"
+            ),
             ReplayError::MissingTopic {
                 topic,
                 role,

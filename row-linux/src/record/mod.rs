@@ -26,6 +26,7 @@ pub mod replayer;
 pub mod ros_msgs;
 pub mod row_estimate_msg;
 pub mod run_info;
+pub mod salvage;
 pub mod schemas;
 pub mod tap;
 pub mod topics;
@@ -37,4 +38,5 @@ pub use recorder::{GroundTruth, RecordCompression, Recorder, RecorderOptions, Re
 pub use replayer::{ReplayRefusals, Replayer};
 pub use row_estimate_msg::RowEstimateMsg;
 pub use run_info::RunInfo;
+pub use salvage::SalvagePoint;
 pub use topics::ReplayTopics;

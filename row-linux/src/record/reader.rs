@@ -29,6 +29,7 @@ use super::beam_map::{map_laser_scan, BeamMapping};
 use super::error::ReplayError;
 use super::ros_msgs::{Header, Imu, LaserScan, Odometry, RosMessage, Time};
 use super::run_info::RunInfo;
+use super::salvage::{self, salvage_point, Prefix, SalvagePoint};
 use super::topics::{self, ReplayTopics};
 
 /// Messages are released once a later one is this far ahead in log time.
@@ -76,6 +77,11 @@ pub struct ReadCounts {
     pub resets: u64,
     /// Messages on other topics, skipped.
     pub skipped: u64,
+    /// Every message read, on any topic.
+    pub messages: u64,
+    /// Log times of the first and the last message read (file order),
+    /// nanoseconds.
+    pub log_span: Option<(u64, u64)>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -142,6 +148,18 @@ impl ReplayReader<BufReader<File>> {
     }
 }
 
+impl ReplayReader<salvage::Prefix<BufReader<File>>> {
+    /// Opens `path` as a recording that may be cut short (see
+    /// [`ReplayReader::salvage`]).
+    pub fn open_salvaged(
+        path: &Path,
+        topics: ReplayTopics,
+    ) -> Result<(Self, SalvagePoint), ReplayError> {
+        let file = File::open(path).map_err(|e| ReplayError::Io(e.to_string()))?;
+        ReplayReader::salvage(BufReader::with_capacity(1 << 16, file), topics)
+    }
+}
+
 fn corrupt(e: mcap::McapError) -> ReplayError {
     match e {
         mcap::McapError::Io(io) => ReplayError::Corrupt(format!("read failed: {io}")),
@@ -161,12 +179,12 @@ fn read_summary<R: Read + Seek>(source: &mut R) -> Result<Option<mcap::Summary>,
             .with_record_length_limit(RECORD_LIMIT),
     );
     while let Some(event) = reader.next_event() {
-        match event.map_err(|e| match e {
-            mcap::McapError::BadMagic => ReplayError::Corrupt(
-                "it does not end in the MCAP magic: truncated, or not MCAP".into(),
-            ),
-            other => corrupt(other),
-        })? {
+        let event = match event {
+            Ok(event) => event,
+            Err(mcap::McapError::BadMagic) => return Err(truncated_or_not_mcap(source, size)),
+            Err(other) => return Err(corrupt(other)),
+        };
+        match event {
             SummaryReadEvent::ReadRequest(n) => {
                 let buf = reader.insert(n);
                 let read = source
@@ -183,6 +201,48 @@ fn read_summary<R: Read + Seek>(source: &mut R) -> Result<Option<mcap::Summary>,
         }
     }
     Ok(reader.finish())
+}
+
+/// A file without the MCAP magic at its end: cut short if it starts with it.
+fn truncated_or_not_mcap<R: Read + Seek>(source: &mut R, size: u64) -> ReplayError {
+    let mut start = [0u8; 8];
+    let starts_right = source.seek(SeekFrom::Start(0)).is_ok()
+        && source.read_exact(&mut start).is_ok()
+        && start == salvage::MAGIC;
+    if starts_right {
+        ReplayError::Truncated { size }
+    } else {
+        ReplayError::Corrupt("it does not end in the MCAP magic: truncated, or not MCAP".into())
+    }
+}
+
+impl<R: Read + Seek> ReplayReader<Prefix<R>> {
+    /// A reader over the whole records of `source`, a recording that may be
+    /// cut short (a power cut, a full disk): its records up to the end of
+    /// the last one that lies whole in the file, without the summary (so
+    /// without the recorded follower settings either), and where that end
+    /// is. An error if `source` is not MCAP or holds no whole chunk.
+    pub fn salvage(
+        mut source: R,
+        topics: ReplayTopics,
+    ) -> Result<(Self, SalvagePoint), ReplayError> {
+        let point = salvage_point(&mut source)?;
+        let mut prefix =
+            Prefix::new(source, point.whole_end).map_err(|e| ReplayError::Io(e.to_string()))?;
+        super::chunk_check::check_chunks(&mut prefix)?;
+        prefix
+            .seek(SeekFrom::Start(0))
+            .map_err(|e| ReplayError::Io(e.to_string()))?;
+        // The prefix ends at a record boundary, with no end magic.
+        let options = LinearReaderOptions::default()
+            .with_record_length_limit(RECORD_LIMIT)
+            .with_validate_chunk_crcs(true)
+            .with_skip_end_magic(true);
+        Ok((
+            ReplayReader::with_messages(prefix, options, topics, None),
+            point,
+        ))
+    }
 }
 
 impl<R: Read + Seek> ReplayReader<R> {
@@ -234,7 +294,20 @@ impl<R: Read + Seek> ReplayReader<R> {
         let options = LinearReaderOptions::default()
             .with_record_length_limit(RECORD_LIMIT)
             .with_validate_chunk_crcs(true);
-        Ok(ReplayReader {
+        Ok(ReplayReader::with_messages(
+            source, options, topics, run_info,
+        ))
+    }
+}
+
+impl<R: Read> ReplayReader<R> {
+    fn with_messages(
+        source: R,
+        options: LinearReaderOptions,
+        topics: ReplayTopics,
+        run_info: Option<RunInfo>,
+    ) -> Self {
+        ReplayReader {
             messages: mcap::io::MessageReader::new_with_options(source, options),
             topics,
             roles: BTreeMap::new(),
@@ -248,7 +321,7 @@ impl<R: Read + Seek> ReplayReader<R> {
             decoded: LaserScan::default(),
             target: BeamGeometry::UST10LX,
             run_info,
-        })
+        }
     }
 }
 
@@ -416,6 +489,12 @@ impl<R: Read> ReplayReader<R> {
                 }
                 Some(Err(e)) => return Err(corrupt(e)),
                 Some(Ok(message)) => {
+                    self.counts.messages += 1;
+                    let (first, _) = self
+                        .counts
+                        .log_span
+                        .unwrap_or((message.log_time, message.log_time));
+                    self.counts.log_span = Some((first, message.log_time));
                     let role = self.role(&message.channel)?;
                     if let Some(input) = self.decode(&message, role)? {
                         self.newest_log = self.newest_log.max(message.log_time);
