@@ -1,5 +1,6 @@
 //! Arbitrary bytes as an MCAP recording: the replay reader and the follower
-//! behind it must return errors, never panic, hang or allocate without bound.
+//! behind it must return errors, never panic, hang or allocate without bound;
+//! so must the salvaging reader of a cut-short recording, on the same bytes.
 #![no_main]
 
 use std::io::Cursor;
@@ -9,6 +10,15 @@ use row_core::{FollowerConfig, PipelineName};
 use row_linux::record::{ReplayReader, ReplayTopics, Replayer};
 
 fuzz_target!(|data: &[u8]| {
+    if let Ok((salvaged, point)) = ReplayReader::salvage(Cursor::new(data), ReplayTopics::default())
+    {
+        assert!(point.whole_end <= data.len() as u64);
+        for event in salvaged {
+            if event.is_err() {
+                break;
+            }
+        }
+    }
     let Ok(reader) = ReplayReader::new(Cursor::new(data), ReplayTopics::default()) else {
         return;
     };

@@ -66,7 +66,7 @@ fn an_oversized_field_is_refused_before_it_is_generated() {
         "rows",
         "plant_spacing",
         "leaves_per_plant",
-        "20 M objects",
+        "would need about 14.2 GB to build, more than the 1.0 GB a field may use",
     ] {
         assert!(err.contains(key), "{key} not named: {err}");
     }
@@ -74,6 +74,106 @@ fn an_oversized_field_is_refused_before_it_is_generated() {
     let out = row_follow_limited(1 << 20, &["trial", "--field", path.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2), "{out:?}");
     assert!(one_sentence(&out).contains("too big to simulate"));
+}
+
+#[test]
+fn a_field_under_the_old_object_count_but_over_the_memory_is_refused() {
+    // About 7.7 M objects: under a 20 M object count, but ~1.7 GB to build
+    // (measured), and trial builds one field per worker.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("dense.toml");
+    std::fs::write(
+        &path,
+        "length = 2000\nplant_spacing = 0.01\nleaves_per_plant = 20\n",
+    )
+    .unwrap();
+    let out = row_follow_limited(
+        1 << 20,
+        &["trial", "--field", path.to_str().unwrap(), "--seeds", "1"],
+    );
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    let err = one_sentence(&out);
+    assert!(
+        err.contains("about 7.7 M objects") && err.contains("would need about 1.8 GB to build"),
+        "{err}"
+    );
+    assert!(
+        err.contains("more than the 1.0 GB a field may use (about 4.3 M objects like these)"),
+        "{err}"
+    );
+}
+
+#[test]
+fn thousands_of_threads_are_refused_before_any_is_started() {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let limit = (4 * cores).min(256);
+    // 100 MB of address space: 3000 thread stacks cannot fit in it.
+    let out = row_follow_limited(
+        100 * 1024,
+        &["trial", "--field", "lane-a", "--threads", "3000"],
+    );
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    let err = one_sentence(&out);
+    assert!(
+        err.contains(&format!(
+            "--threads 3000 is more than the {limit} this machine allows (4 per core on its {cores} cores, at most 256)"
+        )),
+        "{err}"
+    );
+    let over = (limit + 1).to_string();
+    let out = row_follow()
+        .args(["trial", "--field", "lane-a", "--threads", &over])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+}
+
+#[test]
+fn a_thread_the_system_refuses_is_an_error_never_a_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("tiny.toml");
+    std::fs::write(&path, "name = \"tiny\"\nlength = 2\n").unwrap();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = (4 * cores).min(256).to_string();
+    // Address space from ample down to tight: each run either finishes or
+    // reports the worker it could not start, in one sentence.
+    let (mut finished, mut refused) = (0, 0);
+    for mib in [400, 200, 170, 160, 150, 140] {
+        let out = row_follow_limited(
+            mib * 1024,
+            &[
+                "trial",
+                "--field",
+                path.to_str().unwrap(),
+                "--pipelines",
+                "pl",
+                "--seeds",
+                &threads,
+                "--threads",
+                &threads,
+            ],
+        );
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("panicked"), "{mib} MiB: {err}");
+        match out.status.code() {
+            Some(0) => finished += 1,
+            Some(1) => {
+                refused += 1;
+                let err = one_sentence(&out);
+                assert!(
+                    err.contains("cannot start worker thread")
+                        && err.contains("try fewer --threads"),
+                    "{err}"
+                );
+            }
+            // An allocation the limit refuses aborts (not a panic); only
+            // thread starts are the trial's to handle.
+            Some(134) | None => assert!(err.contains("memory allocation"), "{mib} MiB: {err}"),
+            other => panic!("{mib} MiB: exit {other:?}: {err}"),
+        }
+    }
+    eprintln!("{finished} finished, {refused} refused a thread");
+    assert!(finished >= 1);
 }
 
 #[test]

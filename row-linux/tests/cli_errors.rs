@@ -171,3 +171,57 @@ fn oversized_input_files_are_refused_unread() {
     bad_input(&["drive", "--config", d], &["is a directory"]);
     bad_input(&["estimate", "--scans", d], &["is a directory"]);
 }
+
+#[test]
+fn field_settings_out_of_range_state_the_accepted_range() {
+    let dir = tempfile::tempdir().unwrap();
+    let devices = "[lidar]\n[imu]\n[encoders]\n[motors]\n[field]\nlanes = 3\n";
+    for (table, expect) in [
+        (
+            "[field.row_end]\nconfirm_scans = 4294967295\n",
+            "key `field.row_end.confirm_scans` must be between 1 and 40 (got 4294967295)",
+        ),
+        (
+            "entry_depth = 1e9\n",
+            "key `field.entry_depth` must be between 0 and 2 m (got 1e9)",
+        ),
+        (
+            "entry_scans = 0\n",
+            "key `field.entry_scans` must be between 1 and 40 (got 0)",
+        ),
+        (
+            "min_row_travel = 500.0\n",
+            "key `field.min_row_travel` must be between 0 and 10 m (got 500.0)",
+        ),
+        (
+            "phase_timeout = 1e30\n",
+            "key `field.phase_timeout` must be above 0 and at most 60 s (got 1e30)",
+        ),
+        (
+            "[field.row_end]\nfar = 0.5\n",
+            "key `field.row_end.far` must be above 0 and at most 10 m, and beyond field.row_end.near (got 0.5)",
+        ),
+        (
+            "[field.row_end]\nopen_travel = 4.0\n",
+            "key `field.row_end.open_travel` must be above 0 and at most 10 m, and at most far - near (got 4.0)",
+        ),
+        (
+            "turn_speed = -1.0\n",
+            "key `field.turn_speed` must be above 0 and at most 2 m/s (got -1.0)",
+        ),
+    ] {
+        let f = write(dir.path(), "drive.toml", &format!("{devices}{table}"));
+        bad_input(&["check", "--config", &f], &[&f, expect]);
+    }
+    // Confirming a row must take less than the row-loss timeout at the
+    // configured scan rate.
+    let f = write(
+        dir.path(),
+        "slow.toml",
+        "[lidar]\nrate = 5\n[imu]\n[encoders]\n[motors]\n[field]\nlanes = 3\n[field.row_end]\nconfirm_scans = 30\n",
+    );
+    bad_input(
+        &["check", "--config", &f],
+        &["key `field.row_end.confirm_scans` (30 scans, 6 s at lidar.rate = 5 Hz) must take less than timeouts.row_loss (4 s)"],
+    );
+}
