@@ -508,7 +508,13 @@ impl FieldSpec {
         positive("length", self.length)?;
         self.validate_lanes()?;
         if self.length > 100_000.0 {
-            return Err(FieldFileError::new("length", "must be at most 100 km"));
+            return Err(FieldFileError::new(
+                "length",
+                format!(
+                    "must lie between 0 and 100000 m (100 km), not {}",
+                    num(self.length)
+                ),
+            ));
         }
         positive("lane_width", self.lane_width)?;
         if self.lane_width < 0.4 || self.lane_width > 3.0 {
@@ -524,7 +530,11 @@ impl FieldSpec {
         if self.lane_width_sd > 0.25 * self.lane_width {
             return Err(FieldFileError::new(
                 "lane_width_sd",
-                "must be at most a quarter of lane_width",
+                format!(
+                    "must lie between 0 and a quarter of lane_width ({} m), not {}",
+                    num(0.25 * self.lane_width),
+                    num(self.lane_width_sd)
+                ),
             ));
         }
         if !(MIN_ROWS..=MAX_ROWS).contains(&self.rows) {
@@ -534,7 +544,7 @@ impl FieldSpec {
         if self.plant_spacing < 0.01 {
             return Err(FieldFileError::new(
                 "plant_spacing",
-                "must be at least 0.01 m",
+                format!("must be at least 0.01 m, not {}", num(self.plant_spacing)),
             ));
         }
         non_negative("plant_spacing_sd", self.plant_spacing_sd)?;
@@ -542,14 +552,22 @@ impl FieldSpec {
         if self.plant_jitter > 0.25 * self.lane_width {
             return Err(FieldFileError::new(
                 "plant_jitter",
-                "must be at most a quarter of lane_width",
+                format!(
+                    "must lie between 0 and a quarter of lane_width ({} m), not {}",
+                    num(0.25 * self.lane_width),
+                    num(self.plant_jitter)
+                ),
             ));
         }
         range("stalk_diameter", self.stalk_diameter, false)?;
         if self.stalk_diameter[1] > 0.2 {
             return Err(FieldFileError::new(
                 "stalk_diameter",
-                "must be at most 0.2 m",
+                format!(
+                    "must lie within 0 to 0.2 m, not [{}, {}]",
+                    num(self.stalk_diameter[0]),
+                    num(self.stalk_diameter[1])
+                ),
             ));
         }
         probability("missing_prob", self.missing_prob)?;
@@ -558,29 +576,50 @@ impl FieldSpec {
         if self.lodging_shift[1] > 0.5 * self.lane_width {
             return Err(FieldFileError::new(
                 "lodging_shift",
-                "must not exceed half the lane width",
+                format!(
+                    "must lie within 0 to half the lane width ({} m), not [{}, {}]",
+                    num(0.5 * self.lane_width),
+                    num(self.lodging_shift[0]),
+                    num(self.lodging_shift[1])
+                ),
             ));
         }
         non_negative("leaves_per_plant", self.leaves_per_plant)?;
         if self.leaves_per_plant > 20.0 {
             return Err(FieldFileError::new(
                 "leaves_per_plant",
-                "must be at most 20",
+                format!(
+                    "must lie between 0 and 20, not {}",
+                    num(self.leaves_per_plant)
+                ),
             ));
         }
         range("leaf_length", self.leaf_length, false)?;
         if self.leaf_length[1] > 2.0 {
-            return Err(FieldFileError::new("leaf_length", "must be at most 2 m"));
+            return Err(FieldFileError::new(
+                "leaf_length",
+                format!(
+                    "must lie within 0 to 2 m, not [{}, {}]",
+                    num(self.leaf_length[0]),
+                    num(self.leaf_length[1])
+                ),
+            ));
         }
         non_negative("weeds_per_m2", self.weeds_per_m2)?;
         if self.weeds_per_m2 > 200.0 {
-            return Err(FieldFileError::new("weeds_per_m2", "must be at most 200"));
+            return Err(FieldFileError::new(
+                "weeds_per_m2",
+                format!("must lie between 0 and 200, not {}", num(self.weeds_per_m2)),
+            ));
         }
         non_negative("fallen_stalks_per_100m", self.fallen_stalks_per_100m)?;
         if self.fallen_stalks_per_100m > 1000.0 {
             return Err(FieldFileError::new(
                 "fallen_stalks_per_100m",
-                "must be at most 1000",
+                format!(
+                    "must lie between 0 and 1000, not {}",
+                    num(self.fallen_stalks_per_100m)
+                ),
             ));
         }
         probability("ground_hits_prob", self.ground_hits_prob)?;
@@ -606,13 +645,17 @@ impl FieldSpec {
             if e.offset_sd > 0.25 * self.lane_width {
                 return Err(FieldFileError::new(
                     "gaps_every.offset_sd",
-                    "must be at most a quarter of lane_width",
+                    format!(
+                        "must lie between 0 and a quarter of lane_width ({} m), not {}",
+                        num(0.25 * self.lane_width),
+                        num(e.offset_sd)
+                    ),
                 ));
             }
             if e.section < 0.5 {
                 return Err(FieldFileError::new(
                     "gaps_every.section",
-                    "must be at least 0.5 m",
+                    format!("must be at least 0.5 m, not {}", num(e.section)),
                 ));
             }
             if e.section + e.gap > self.length {
@@ -691,7 +734,7 @@ impl FieldSpec {
         if l.range_noise > 1.0 {
             return Err(FieldFileError::new(
                 "lidar.range_noise",
-                "must be at most 1 m",
+                format!("must lie between 0 and 1 m, not {}", num(l.range_noise)),
             ));
         }
         probability("lidar.dropout", l.dropout)?;
@@ -699,7 +742,7 @@ impl FieldSpec {
         if l.max_range <= 0.02 || l.max_range > 30.0 {
             return Err(FieldFileError::new(
                 "lidar.max_range",
-                "must lie between 0.02 m and 30 m",
+                format!("must lie between 0.02 m and 30 m, not {}", num(l.max_range)),
             ));
         }
         self.check_budget()

@@ -341,3 +341,53 @@ fn long_leaves_and_fallen_stalks_cost_more_than_short_ones() {
     let ratio = leaf_bytes(&b) / leaf_bytes(&a);
     assert!((ratio - 820.0 / 174.0).abs() < 0.01, "{ratio}");
 }
+
+#[test]
+fn range_errors_state_the_range_and_the_value() {
+    for (text, key, expect) in [
+        (
+            "leaves_per_plant = 25",
+            "leaves_per_plant",
+            "must lie between 0 and 20, not 25",
+        ),
+        (
+            "weeds_per_m2 = 300",
+            "weeds_per_m2",
+            "must lie between 0 and 200, not 300",
+        ),
+        (
+            "length = 2e5",
+            "length",
+            "between 0 and 100000 m (100 km), not 200000",
+        ),
+        (
+            "plant_spacing = 0.001",
+            "plant_spacing",
+            "at least 0.01 m, not 0.001",
+        ),
+        (
+            "leaf_length = [0.1, 3.0]",
+            "leaf_length",
+            "within 0 to 2 m, not [0.1, 3]",
+        ),
+        (
+            "lane_width_sd = 0.5",
+            "lane_width_sd",
+            "a quarter of lane_width (0.19 m), not 0.5",
+        ),
+        (
+            "[lidar]\nmax_range = 50",
+            "lidar.max_range",
+            "between 0.02 m and 30 m, not 50",
+        ),
+        (
+            "[lidar]\nrange_noise = 2",
+            "lidar.range_noise",
+            "between 0 and 1 m, not 2",
+        ),
+    ] {
+        let e = err(text);
+        assert_eq!(e.key, key, "{text}");
+        assert!(e.problem.contains(expect), "{text}: {e}");
+    }
+}
