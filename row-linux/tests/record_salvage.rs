@@ -202,12 +202,18 @@ fn replay_refuses_a_cut_recording_pointing_at_salvage_which_replays_it() {
         scans > 0 && text.lines().count() as u64 == scans + 1,
         "{scans}"
     );
-    // The whole recording replays more scans than the salvaged part.
+    assert_eq!(summary["summary"]["settings_from_recording"], true);
+    // The whole recording replays more scans, the salvaged ones first and
+    // the same (the recorded settings were found in the salvaged part).
     let whole = write(dir.path(), "whole.mcap", &bytes);
     let out = replay(&[&whole]);
     assert!(out.status.success());
-    let lines = String::from_utf8(out.stdout).unwrap().lines().count() as u64;
+    let whole_text = String::from_utf8(out.stdout).unwrap();
+    let lines = whole_text.lines().count() as u64;
     assert!(lines > scans + 1, "{lines} vs {scans}");
+    for (a, b) in text.lines().zip(whole_text.lines()).take(scans as usize) {
+        assert_eq!(a, b);
+    }
 
     // Cut inside the header: exit 2, nothing to salvage.
     let head = write(dir.path(), "head.mcap", &bytes[..20]);

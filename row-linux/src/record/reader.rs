@@ -35,6 +35,9 @@ use super::topics::{self, ReplayTopics};
 /// Messages are released once a later one is this far ahead in log time.
 pub const REORDER_WINDOW_NS: u64 = 500_000_000;
 
+/// Messages a salvaged recording is searched for its recorded settings.
+const SETTINGS_SEARCH_MESSAGES: usize = 10_000;
+
 /// Largest MCAP record read, bytes (a corrupt length cannot allocate more).
 const RECORD_LIMIT: usize = 64 << 20;
 
@@ -219,9 +222,10 @@ fn truncated_or_not_mcap<R: Read + Seek>(source: &mut R, size: u64) -> ReplayErr
 impl<R: Read + Seek> ReplayReader<Prefix<R>> {
     /// A reader over the whole records of `source`, a recording that may be
     /// cut short (a power cut, a full disk): its records up to the end of
-    /// the last one that lies whole in the file, without the summary (so
-    /// without the recorded follower settings either), and where that end
-    /// is. An error if `source` is not MCAP or holds no whole chunk.
+    /// the last one that lies whole in the file, and where that end is. The
+    /// recorded follower settings are taken from the estimate channel when
+    /// one of the first messages is on it. An error if `source` is not MCAP
+    /// or holds no whole chunk.
     pub fn salvage(
         mut source: R,
         topics: ReplayTopics,
@@ -238,8 +242,19 @@ impl<R: Read + Seek> ReplayReader<Prefix<R>> {
             .with_record_length_limit(RECORD_LIMIT)
             .with_validate_chunk_crcs(true)
             .with_skip_end_magic(true);
+        // The recorded settings ride on the estimate channel, which the
+        // recorder writes with the first scan: look for it among the first
+        // messages, then read from the start again.
+        let run_info = mcap::io::MessageReader::new_with_options(&mut prefix, options.clone())
+            .take(SETTINGS_SEARCH_MESSAGES)
+            .map_while(Result::ok)
+            .find(|m| m.channel.topic == topics::ROW_ESTIMATE)
+            .and_then(|m| RunInfo::from_metadata(&m.channel.metadata));
+        prefix
+            .seek(SeekFrom::Start(0))
+            .map_err(|e| ReplayError::Io(e.to_string()))?;
         Ok((
-            ReplayReader::with_messages(prefix, options, topics, None),
+            ReplayReader::with_messages(prefix, options, topics, run_info),
             point,
         ))
     }
