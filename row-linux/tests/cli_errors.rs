@@ -225,3 +225,43 @@ fn field_settings_out_of_range_state_the_accepted_range() {
         &["key `field.row_end.confirm_scans` (30 scans, 6 s at lidar.rate = 5 Hz) must take less than timeouts.row_loss (4 s)"],
     );
 }
+
+#[test]
+fn follower_settings_out_of_range_state_the_accepted_range() {
+    let dir = tempfile::tempdir().unwrap();
+    let devices = "[lidar]\n[imu]\n[encoders]\n[motors]\n";
+    for (table, expect) in [
+        ("speed = 6.0\n", "key `speed` must be between 0 and 5 m/s (got 6.0)"),
+        (
+            "[finder]\nlane_width = 5.0\n",
+            "key `finder.lane_width` must be between 0.2 and 3 m (got 5.0)",
+        ),
+        (
+            "[finder]\nmin_points = 1\n",
+            "key `finder.min_points` must be at least 2 (got 1)",
+        ),
+        (
+            "[finder]\ntrim_passes = 9\n",
+            "key `finder.trim_passes` must be between 0 and 8 (got 9)",
+        ),
+        (
+            "[finder]\nmax_line_tilt = 2.0\n",
+            "key `finder.max_line_tilt` must be above 0 and at most 1.5708 rad (a right angle) (got 2.0)",
+        ),
+        (
+            "[guidance]\nd_ref = 2.0\n",
+            "key `guidance.d_ref` must be between -1 and 1 m (got 2.0)",
+        ),
+        (
+            "[pid]\nkp = -1.0\n",
+            "key `pid.kp` must be a finite number, 0 or more (got -1.0)",
+        ),
+        (
+            "[pid]\noutput_limit = 0.0\n",
+            "key `pid.output_limit` must be a finite number above 0 (got 0.0)",
+        ),
+    ] {
+        let f = write(dir.path(), "drive.toml", &format!("{table}{devices}"));
+        bad_input(&["check", "--config", &f], &[&f, expect]);
+    }
+}

@@ -75,8 +75,11 @@ pub struct DriveConfig {
 impl DriveConfig {
     /// The follower of the configured pipeline.
     pub fn build_follower(&self) -> Result<Follower, ConfigError> {
-        Follower::for_pipeline(self.pipeline, &self.follower)
-            .map_err(|e| ConfigError::invalid(core_key(e.field), "is out of range"))
+        Follower::for_pipeline(self.pipeline, &self.follower).map_err(|e| {
+            let key = core_key(e.field);
+            let rule = core_rule(&key);
+            ConfigError::invalid(key, rule)
+        })
     }
 
     /// The field layer around the configured pipeline, when `[field]` is
@@ -717,10 +720,45 @@ fn core_error(text: &str, error: row_core::ConfigError) -> ConfigError {
     let key = core_key(error.field);
     let written =
         super::written_value(text, &key).map_or_else(|| "the default".to_string(), |v| excerpt(&v));
-    ConfigError::invalid(
-        key,
-        format!("is out of range or not finite (got {written})"),
-    )
+    ConfigError::invalid(key.clone(), format!("{} (got {written})", core_rule(&key)))
+}
+
+/// What row-core's follower checks accept for a key of the file, as the end
+/// of a sentence (each rule as its `validate` states it).
+fn core_rule(key: &str) -> String {
+    use row_core::row_finder::{MAX_BINS, MAX_LANE_WIDTH, MIN_LANE_WIDTH};
+    let above = "must be a finite number above 0";
+    let zero_or_more = "must be a finite number, 0 or more";
+    match key {
+        "speed" => "must be between 0 and 5 m/s".into(),
+        "prediction.max_step" | "prediction.max_motion_gap" => format!("{above} s"),
+        "finder.lane_width" => {
+            format!("must be between {MIN_LANE_WIDTH} and {MAX_LANE_WIDTH} m")
+        }
+        "finder.box_x_min" => format!("{zero_or_more} m"),
+        "finder.box_x_max" => "must be a finite number beyond finder.box_x_min, in m".into(),
+        "finder.box_half_width" => format!("{above} m"),
+        "finder.bin_width" => {
+            format!("{above} m that cuts finder.box_half_width into at most {MAX_BINS} bins")
+        }
+        "finder.peak_neighbours" => format!("must be below {MAX_BINS}"),
+        "finder.min_points" => "must be at least 2".into(),
+        "finder.min_line_length" => format!("{zero_or_more} m"),
+        "finder.max_residual_sd" | "finder.max_distance_jump" | "finder.trim_floor" => {
+            format!("{above} m")
+        }
+        "finder.trim_sigmas" | "ekf.q_period" | "guidance.c" | "guidance.e" => above.into(),
+        "finder.max_line_tilt" => "must be above 0 and at most 1.5708 rad (a right angle)".into(),
+        "finder.trim_passes" => "must be between 0 and 8".into(),
+        "ekf.q" | "ekf.r" | "ekf.initial_variance" => {
+            "must hold only finite numbers above 0".into()
+        }
+        "guidance.b" => format!("{above}, with c · b^c · e^c above 0 too"),
+        "guidance.d_ref" => "must be between -1 and 1 m".into(),
+        "pid.kp" | "pid.ki" | "pid.kd" | "pid.integral_limit" => zero_or_more.into(),
+        "pid.output_limit" => above.into(),
+        _ => "is out of range or not finite".into(),
+    }
 }
 
 fn resolve_timeouts(
