@@ -391,6 +391,26 @@ mod tests {
     }
 
     #[test]
+    fn big_fields_run_on_fewer_workers() {
+        let small = [crate::suite::lane_a()];
+        assert_eq!(workers(&small, 100, 8), 8);
+        assert_eq!(workers(&small, 3, 8), 3);
+        assert_eq!(workers(&small, 100, 0), cores().min(100));
+        // About 0.9 GB a field: two fit in the trial's 2 GB.
+        let big = FieldSpec {
+            length: 1000.0,
+            rows: 5,
+            plant_spacing: 0.02,
+            leaves_per_plant: 20.0,
+            ..FieldSpec::default()
+        };
+        let bytes = big.object_estimate().bytes();
+        assert!(bytes > 0.8e9 && bytes < 1.0e9, "{bytes}");
+        assert_eq!(workers(&[small[0].clone(), big], 100, 8), 2);
+        assert!(thread_limit() >= 1 && thread_limit() <= MAX_THREADS);
+    }
+
+    #[test]
     fn absurd_plans_are_refused_without_allocating() {
         let specs = [crate::suite::lane_a()];
         let p = [PipelineName::Pl];
