@@ -77,8 +77,11 @@ pub struct DriveConfig {
 impl DriveConfig {
     /// The follower of the configured pipeline.
     pub fn build_follower(&self) -> Result<Follower, ConfigError> {
-        Follower::for_pipeline(self.pipeline, &self.follower)
-            .map_err(|e| ConfigError::invalid(core_key(e.field), "is out of range"))
+        Follower::for_pipeline(self.pipeline, &self.follower).map_err(|e| {
+            let key = core_key(e.field);
+            let rule = core_rule(&key);
+            ConfigError::invalid(key, rule)
+        })
     }
 
     /// The field layer around the configured pipeline, when `[field]` is
@@ -90,7 +93,49 @@ impl DriveConfig {
         let follower = self.build_follower()?;
         FieldFollower::new(follower, field)
             .map(Some)
-            .map_err(|e| ConfigError::invalid(field_key(e.field), "is out of range"))
+            .map_err(|e| field_error(None, e, false))
+    }
+}
+
+/// A field-layer check that failed, named by its key in the file, with the
+/// accepted range from row-core's bounds and the value as written (when the
+/// file is at hand; "the default" for a key it leaves out).
+fn field_error(text: Option<&str>, error: row_core::ConfigError, row_end: bool) -> ConfigError {
+    use row_core::field::bounds::{field_bound, row_end_bound};
+    let (key, bound) = if row_end {
+        (
+            format!("field.row_end.{}", error.field),
+            row_end_bound(error.field),
+        )
+    } else {
+        (field_key(error.field), field_bound(error.field))
+    };
+    let got = text.map(|t| {
+        super::written_value(t, &key).map_or_else(|| "the default".to_string(), |v| excerpt(&v))
+    });
+    let rule = match bound {
+        Some(b) => {
+            let unit = if b.unit.is_empty() {
+                String::new()
+            } else {
+                format!(" {}", b.unit)
+            };
+            let range = if b.above_min {
+                format!("must be above {} and at most {}{unit}", b.min, b.max)
+            } else {
+                format!("must be between {} and {}{unit}", b.min, b.max)
+            };
+            if b.also.is_empty() {
+                range
+            } else {
+                format!("{range}, {}", b.also)
+            }
+        }
+        None => "is out of range or not finite".to_string(),
+    };
+    match got {
+        Some(v) => ConfigError::invalid(key, format!("{rule} (got {v})")),
+        None => ConfigError::invalid(key, rule),
     }
 }
 
@@ -315,8 +360,11 @@ pub(crate) fn resolve(
 
     let field = match &raw.field {
         None => None,
-        Some(f) => Some(resolve_field(f, &follower)?),
+        Some(f) => Some(resolve_field(f, &follower, text)?),
     };
+    if let Some(f) = &field {
+        confirm_within_row_loss(f, rate_hz, &navigator)?;
+    }
     if let (Some(_), Some(missing)) = (field, missing) {
         warnings.push(ConfigWarning::FieldWithoutMotion { missing });
     }
@@ -366,8 +414,33 @@ fn resolve_live_clients(clients: Option<i64>) -> Result<usize, ConfigError> {
         })
 }
 
+/// A row seen again after a gap must count (`confirm_scans` scans running)
+/// before the navigator stops for row loss, or every gap ends the run.
+fn confirm_within_row_loss(
+    field: &FieldConfig,
+    rate_hz: f32,
+    navigator: &NavigatorConfig,
+) -> Result<(), ConfigError> {
+    let scans = field.row_end.confirm_scans;
+    let confirm_s = f64::from(scans) / f64::from(rate_hz);
+    let row_loss_s = navigator.row_loss_timeout_us as f64 * 1e-6;
+    if confirm_s < row_loss_s {
+        return Ok(());
+    }
+    Err(ConfigError::invalid(
+        "field.row_end.confirm_scans",
+        format!(
+            "({scans} scans, {confirm_s} s at lidar.rate = {rate_hz} Hz) must take less than timeouts.row_loss ({row_loss_s} s)"
+        ),
+    ))
+}
+
 /// `[field]` over row-core's defaults, checked by row-core.
-fn resolve_field(f: &RawField, follower: &FollowerConfig) -> Result<FieldConfig, ConfigError> {
+fn resolve_field(
+    f: &RawField,
+    follower: &FollowerConfig,
+    text: &str,
+) -> Result<FieldConfig, ConfigError> {
     let d = FieldConfig::default();
     let steps = f.pattern.as_deref().unwrap_or(&[]);
     let mut pattern = TurnPattern::default();
@@ -405,12 +478,9 @@ fn resolve_field(f: &RawField, follower: &FollowerConfig) -> Result<FieldConfig,
         ));
     }
     let row_end = f.row_end.unwrap_or_default();
-    row_end.validate().map_err(|e| {
-        ConfigError::invalid(
-            format!("field.row_end.{}", e.field),
-            "is out of range or not finite",
-        )
-    })?;
+    row_end
+        .validate()
+        .map_err(|e| field_error(Some(text), e, true))?;
     // Fields the file has no key for keep row-core's defaults.
     #[allow(clippy::needless_update)]
     let config = FieldConfig {
@@ -433,12 +503,9 @@ fn resolve_field(f: &RawField, follower: &FollowerConfig) -> Result<FieldConfig,
         max_back_up: f.max_back_up.unwrap_or(d.max_back_up),
         ..d
     };
-    config.validate().map_err(|e| {
-        ConfigError::invalid(
-            field_key(e.field),
-            "is out of range or not finite".to_string(),
-        )
-    })?;
+    config
+        .validate()
+        .map_err(|e| field_error(Some(text), e, false))?;
     Ok(config)
 }
 
@@ -675,10 +742,45 @@ fn core_error(text: &str, error: row_core::ConfigError) -> ConfigError {
     let key = core_key(error.field);
     let written =
         super::written_value(text, &key).map_or_else(|| "the default".to_string(), |v| excerpt(&v));
-    ConfigError::invalid(
-        key,
-        format!("is out of range or not finite (got {written})"),
-    )
+    ConfigError::invalid(key.clone(), format!("{} (got {written})", core_rule(&key)))
+}
+
+/// What row-core's follower checks accept for a key of the file, as the end
+/// of a sentence (each rule as its `validate` states it).
+fn core_rule(key: &str) -> String {
+    use row_core::row_finder::{MAX_BINS, MAX_LANE_WIDTH, MIN_LANE_WIDTH};
+    let above = "must be a finite number above 0";
+    let zero_or_more = "must be a finite number, 0 or more";
+    match key {
+        "speed" => "must be between 0 and 5 m/s".into(),
+        "prediction.max_step" | "prediction.max_motion_gap" => format!("{above} s"),
+        "finder.lane_width" => {
+            format!("must be between {MIN_LANE_WIDTH} and {MAX_LANE_WIDTH} m")
+        }
+        "finder.box_x_min" => format!("{zero_or_more} m"),
+        "finder.box_x_max" => "must be a finite number beyond finder.box_x_min, in m".into(),
+        "finder.box_half_width" => format!("{above} m"),
+        "finder.bin_width" => {
+            format!("{above} m that cuts finder.box_half_width into at most {MAX_BINS} bins")
+        }
+        "finder.peak_neighbours" => format!("must be below {MAX_BINS}"),
+        "finder.min_points" => "must be at least 2".into(),
+        "finder.min_line_length" => format!("{zero_or_more} m"),
+        "finder.max_residual_sd" | "finder.max_distance_jump" | "finder.trim_floor" => {
+            format!("{above} m")
+        }
+        "finder.trim_sigmas" | "ekf.q_period" | "guidance.c" | "guidance.e" => above.into(),
+        "finder.max_line_tilt" => "must be above 0 and at most 1.5708 rad (a right angle)".into(),
+        "finder.trim_passes" => "must be between 0 and 8".into(),
+        "ekf.q" | "ekf.r" | "ekf.initial_variance" => {
+            "must hold only finite numbers above 0".into()
+        }
+        "guidance.b" => format!("{above}, with c · b^c · e^c above 0 too"),
+        "guidance.d_ref" => "must be between -1 and 1 m".into(),
+        "pid.kp" | "pid.ki" | "pid.kd" | "pid.integral_limit" => zero_or_more.into(),
+        "pid.output_limit" => above.into(),
+        _ => "is out of range or not finite".into(),
+    }
 }
 
 fn resolve_timeouts(

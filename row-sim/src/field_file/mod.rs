@@ -12,12 +12,13 @@
 //!    the robot can turn, gaps and curves inside the lane, the LiDAR rate from
 //!    [`MIN_LIDAR_RATE_HZ`] to [`MAX_LIDAR_RATE_HZ`], the speed from
 //!    [`MIN_SPEED_MPS`] to [`MAX_SPEED_MPS`];
-//! 4. the resource budget: a field whose keys describe more than
-//!    [`MAX_FIELD_OBJECTS`] objects (stalks, leaves, weeds and grass, fallen
-//!    stalks; see [`FieldSpec::object_estimate`]) is refused before anything
-//!    is generated, with the keys that make it so big named. At about
-//!    [`BYTES_PER_OBJECT`] bytes each while a field is built and indexed, the
-//!    budget is about 4 GB per field (`trial` builds one per worker thread).
+//! 4. the resource budget: a field whose keys describe objects (stalks,
+//!    leaves, weeds and grass, fallen stalks; see
+//!    [`FieldSpec::object_estimate`]) that would take more than
+//!    [`MAX_FIELD_BYTES`] to build and index is refused before anything is
+//!    generated, with the keys that make it so big named; `trial` runs as
+//!    many fields at once as fit in
+//!    [`TRIAL_FIELD_BYTES`](crate::trial::TRIAL_FIELD_BYTES).
 //!
 //! A value quoted in a message is cut to [`QUOTE_LIMIT`] characters with an
 //! ellipsis, so a careless 200 kB string never floods the terminal.
@@ -32,7 +33,10 @@ mod budget;
 mod tests;
 mod wording;
 
-pub use budget::ObjectEstimate;
+pub use budget::{
+    ObjectEstimate, FALLEN_BYTES, GRID_CELL_BYTES, LEAF_BYTES, LEAF_BYTES_PER_M, STALK_BYTES,
+    WEED_BYTES,
+};
 use wording::{dotted_key, num, plain_problem, shorten_quoted};
 
 /// Tightest curve radius the robot follows, metres: a skid steer at 0.7 m/s
@@ -55,13 +59,11 @@ pub const MIN_SPEED_MPS: f32 = 0.1;
 /// Fastest commanded speed, m/s (the motors' top speed).
 pub const MAX_SPEED_MPS: f32 = 1.2;
 
-/// Most objects (stalks, leaves, weeds and grass, fallen stalks) one field
-/// may hold. See [`FieldSpec::object_estimate`].
-pub const MAX_FIELD_OBJECTS: f64 = 20.0e6;
-
-/// Peak memory per object while a field is generated and indexed for ray
-/// casting, bytes (measured: about 170 for a stalk, 210 for a leaf).
-pub const BYTES_PER_OBJECT: f64 = 200.0;
+/// Most memory one field may take while it is generated and indexed for ray
+/// casting, bytes, as [`ObjectEstimate::bytes`] estimates it from the keys.
+/// `trial` runs fewer fields at once when they are big (see
+/// [`TRIAL_FIELD_BYTES`](crate::trial::TRIAL_FIELD_BYTES)).
+pub const MAX_FIELD_BYTES: f64 = 1.0e9;
 
 /// Longest part of a value quoted in an error message, characters.
 pub const QUOTE_LIMIT: usize = 40;
@@ -506,7 +508,13 @@ impl FieldSpec {
         positive("length", self.length)?;
         self.validate_lanes()?;
         if self.length > 100_000.0 {
-            return Err(FieldFileError::new("length", "must be at most 100 km"));
+            return Err(FieldFileError::new(
+                "length",
+                format!(
+                    "must lie between 0 and 100000 m (100 km), not {}",
+                    num(self.length)
+                ),
+            ));
         }
         positive("lane_width", self.lane_width)?;
         if self.lane_width < 0.4 || self.lane_width > 3.0 {
@@ -522,7 +530,11 @@ impl FieldSpec {
         if self.lane_width_sd > 0.25 * self.lane_width {
             return Err(FieldFileError::new(
                 "lane_width_sd",
-                "must be at most a quarter of lane_width",
+                format!(
+                    "must lie between 0 and a quarter of lane_width ({} m), not {}",
+                    num(0.25 * self.lane_width),
+                    num(self.lane_width_sd)
+                ),
             ));
         }
         if !(MIN_ROWS..=MAX_ROWS).contains(&self.rows) {
@@ -532,7 +544,7 @@ impl FieldSpec {
         if self.plant_spacing < 0.01 {
             return Err(FieldFileError::new(
                 "plant_spacing",
-                "must be at least 0.01 m",
+                format!("must be at least 0.01 m, not {}", num(self.plant_spacing)),
             ));
         }
         non_negative("plant_spacing_sd", self.plant_spacing_sd)?;
@@ -540,14 +552,22 @@ impl FieldSpec {
         if self.plant_jitter > 0.25 * self.lane_width {
             return Err(FieldFileError::new(
                 "plant_jitter",
-                "must be at most a quarter of lane_width",
+                format!(
+                    "must lie between 0 and a quarter of lane_width ({} m), not {}",
+                    num(0.25 * self.lane_width),
+                    num(self.plant_jitter)
+                ),
             ));
         }
         range("stalk_diameter", self.stalk_diameter, false)?;
         if self.stalk_diameter[1] > 0.2 {
             return Err(FieldFileError::new(
                 "stalk_diameter",
-                "must be at most 0.2 m",
+                format!(
+                    "must lie within 0 to 0.2 m, not [{}, {}]",
+                    num(self.stalk_diameter[0]),
+                    num(self.stalk_diameter[1])
+                ),
             ));
         }
         probability("missing_prob", self.missing_prob)?;
@@ -556,29 +576,50 @@ impl FieldSpec {
         if self.lodging_shift[1] > 0.5 * self.lane_width {
             return Err(FieldFileError::new(
                 "lodging_shift",
-                "must not exceed half the lane width",
+                format!(
+                    "must lie within 0 to half the lane width ({} m), not [{}, {}]",
+                    num(0.5 * self.lane_width),
+                    num(self.lodging_shift[0]),
+                    num(self.lodging_shift[1])
+                ),
             ));
         }
         non_negative("leaves_per_plant", self.leaves_per_plant)?;
         if self.leaves_per_plant > 20.0 {
             return Err(FieldFileError::new(
                 "leaves_per_plant",
-                "must be at most 20",
+                format!(
+                    "must lie between 0 and 20, not {}",
+                    num(self.leaves_per_plant)
+                ),
             ));
         }
         range("leaf_length", self.leaf_length, false)?;
         if self.leaf_length[1] > 2.0 {
-            return Err(FieldFileError::new("leaf_length", "must be at most 2 m"));
+            return Err(FieldFileError::new(
+                "leaf_length",
+                format!(
+                    "must lie within 0 to 2 m, not [{}, {}]",
+                    num(self.leaf_length[0]),
+                    num(self.leaf_length[1])
+                ),
+            ));
         }
         non_negative("weeds_per_m2", self.weeds_per_m2)?;
         if self.weeds_per_m2 > 200.0 {
-            return Err(FieldFileError::new("weeds_per_m2", "must be at most 200"));
+            return Err(FieldFileError::new(
+                "weeds_per_m2",
+                format!("must lie between 0 and 200, not {}", num(self.weeds_per_m2)),
+            ));
         }
         non_negative("fallen_stalks_per_100m", self.fallen_stalks_per_100m)?;
         if self.fallen_stalks_per_100m > 1000.0 {
             return Err(FieldFileError::new(
                 "fallen_stalks_per_100m",
-                "must be at most 1000",
+                format!(
+                    "must lie between 0 and 1000, not {}",
+                    num(self.fallen_stalks_per_100m)
+                ),
             ));
         }
         probability("ground_hits_prob", self.ground_hits_prob)?;
@@ -604,13 +645,17 @@ impl FieldSpec {
             if e.offset_sd > 0.25 * self.lane_width {
                 return Err(FieldFileError::new(
                     "gaps_every.offset_sd",
-                    "must be at most a quarter of lane_width",
+                    format!(
+                        "must lie between 0 and a quarter of lane_width ({} m), not {}",
+                        num(0.25 * self.lane_width),
+                        num(e.offset_sd)
+                    ),
                 ));
             }
             if e.section < 0.5 {
                 return Err(FieldFileError::new(
                     "gaps_every.section",
-                    "must be at least 0.5 m",
+                    format!("must be at least 0.5 m, not {}", num(e.section)),
                 ));
             }
             if e.section + e.gap > self.length {
@@ -689,7 +734,7 @@ impl FieldSpec {
         if l.range_noise > 1.0 {
             return Err(FieldFileError::new(
                 "lidar.range_noise",
-                "must be at most 1 m",
+                format!("must lie between 0 and 1 m, not {}", num(l.range_noise)),
             ));
         }
         probability("lidar.dropout", l.dropout)?;
@@ -697,7 +742,7 @@ impl FieldSpec {
         if l.max_range <= 0.02 || l.max_range > 30.0 {
             return Err(FieldFileError::new(
                 "lidar.max_range",
-                "must lie between 0.02 m and 30 m",
+                format!("must lie between 0.02 m and 30 m, not {}", num(l.max_range)),
             ));
         }
         self.check_budget()
