@@ -75,7 +75,7 @@ pub use follower::{
 pub use guidance::{Guidance, VectorFieldConfig, VectorFieldGuidance};
 pub use pid::{Controller, Pid, PidConfig};
 pub use pilot::{Pilot, PilotState, PilotStep};
-pub use pipeline::{PipelineEntry, PipelineName, UnknownPipeline};
+pub use pipeline::{PipelineEntry, PipelineName, RobustConfig, UnknownPipeline};
 pub use row_finder::{
     AnyRowFinder, ClearanceConfig, Corridor, HistogramRowFinder, ParallelFinderConfig,
     ParallelRowFinder, RowFinder, RowFinderConfig, RowMeasurement, SideFit, SideValidator,

@@ -130,243 +130,67 @@ impl PipelineName {
                 histogram()?,
                 AnyEstimator::Ekf(Ekf::new(config.ekf, initial)?),
             ),
-            PipelineName::Robust => {
-                let (finder, filter) = robust_configs(config);
-                (
-                    AnyRowFinder::Parallel(ParallelRowFinder::new(finder)?),
-                    AnyEstimator::Lane(LaneFilter::new(filter, initial)?),
-                )
-            }
+            PipelineName::Robust => robust_stages(&RobustConfig::for_follower(config), initial)?,
         })
     }
 }
 
-/// The linear term `robust` adds to the vector field, rad per metre of
-/// lateral error: 5 cm off the middle of the free stretch asks for about
-/// 2.3° more heading than the paper's field alone (which asks for 0.6°), so
-/// a narrow plot or an obstacle is lined up within a metre or two.
+/// The default of [`RobustConfig::lateral_gain`], rad per metre of lateral
+/// error: 5 cm off the middle of the free stretch asks for about 2.3° more
+/// heading than the paper's field alone (which asks for 0.6°), so a narrow
+/// plot or an obstacle is lined up within a metre or two.
 pub const ROBUST_LATERAL_GAIN: f32 = 0.8;
 
-fn robust_lateral_gain() -> f32 {
-    #[cfg(feature = "ablation")]
-    {
-        ablation::lateral_gain(ROBUST_LATERAL_GAIN)
-    }
-    #[cfg(not(feature = "ablation"))]
-    {
-        ROBUST_LATERAL_GAIN
+/// The `robust` pipeline's own configuration: its row finder, its lane
+/// filter and the linear term it adds to the guidance. A follower
+/// configuration gives the defaults ([`RobustConfig::for_follower`]); a user
+/// or a study changes fields of it and builds the follower with
+/// [`Follower::robust`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RobustConfig {
+    /// The parallel-rows finder.
+    pub finder: ParallelFinderConfig,
+    /// The lane filter.
+    pub filter: LaneFilterConfig,
+    /// The linear term added to the vector field's heading command, rad per
+    /// metre of lateral error (default [`ROBUST_LATERAL_GAIN`], 0.8; 0 leaves
+    /// the paper's field alone). Larger lines the robot up with a narrow
+    /// plot or the free stretch beside an obstacle sooner, at the price of
+    /// more weaving.
+    pub lateral_gain: f32,
+}
+
+impl RobustConfig {
+    /// The defaults for a follower configuration: the lane width and the
+    /// box's half-width come from `config.finder`.
+    pub fn for_follower(config: &FollowerConfig) -> Self {
+        let lane_width = config.finder.nominal_lane_width;
+        let mut finder = ParallelFinderConfig::for_lane_width(lane_width);
+        finder.box_half_width = config.finder.box_half_width;
+        RobustConfig {
+            finder,
+            filter: LaneFilterConfig::for_lane_width(lane_width),
+            lateral_gain: ROBUST_LATERAL_GAIN,
+        }
     }
 }
 
-/// The `robust` pipeline's stage configurations for a follower configuration:
-/// its lane width and box come from `config.finder`.
+/// The `robust` pipeline's finder and estimator.
+fn robust_stages<const N: usize>(
+    robust: &RobustConfig,
+    initial: RowState,
+) -> Result<(AnyRowFinder<N>, AnyEstimator), ConfigError> {
+    Ok((
+        AnyRowFinder::Parallel(ParallelRowFinder::new(robust.finder)?),
+        AnyEstimator::Lane(LaneFilter::new(robust.filter, initial)?),
+    ))
+}
+
+/// The `robust` pipeline's stage configurations for a follower configuration
+/// (those of [`RobustConfig::for_follower`]).
 pub fn robust_configs(config: &FollowerConfig) -> (ParallelFinderConfig, LaneFilterConfig) {
-    let lane_width = config.finder.nominal_lane_width;
-    let mut finder = ParallelFinderConfig::for_lane_width(lane_width);
-    finder.box_half_width = config.finder.box_half_width;
-    let filter = LaneFilterConfig::for_lane_width(lane_width);
-    #[cfg(feature = "ablation")]
-    let (finder, filter) = ablation::apply(finder, filter);
-    (finder, filter)
-}
-
-/// Switches for measuring what each part of `robust` contributes: a
-/// process-wide mask read when a `robust` follower is built. Only with the
-/// `ablation` feature; never in a deployed build.
-#[cfg(feature = "ablation")]
-pub mod ablation {
-    use super::{LaneFilterConfig, ParallelFinderConfig};
-    use core::sync::atomic::{AtomicU32, Ordering};
-
-    static OFF: AtomicU32 = AtomicU32::new(0);
-
-    /// The components that can be switched off, by name, with their bit.
-    pub const COMPONENTS: &[(&str, u32)] = &[
-        ("prior-search", 1),
-        ("robust-weights", 2),
-        ("curvature-fit", 4),
-        ("range-weighting", 8),
-        ("gate", 16),
-        ("width-state", 32),
-        ("curvature-state", 64),
-        ("feed-forward", 128),
-        ("fresh-only", 256),
-        ("slow-down", 512),
-        ("alley-cut", 1024),
-        ("clearance", 2048),
-        ("lateral-gain", 4096),
-        ("curvature-prior", 8192),
-        ("new-section", 16384),
-        ("hidden-row", 32768),
-        ("alley-bound", 65536),
-        ("alley-both-rows", 131072),
-        ("solid-side", 262144),
-        ("solid-slope", 524288),
-        ("corridor-estimate", 1048576),
-        ("alley-one-ahead", 2097152),
-        ("corridor-frame", 4194304),
-    ];
-
-    /// Numeric parameters that can be overridden, by name.
-    pub const PARAMETERS: &[&str] = &[
-        "offset_prior",
-        "slope_prior",
-        "curvature_prior",
-        "r_heading",
-        "r_distance",
-        "gate",
-        "tukey_scale",
-        "q_e",
-        "q_phi",
-        "q_w",
-        "q_k",
-        "box_x_max",
-        "search_gate",
-        "full_length",
-        "min_line_length",
-        "iterations",
-        "shift_agreement",
-        "reacquire_after",
-        "max_gate",
-        "alley_far_min",
-        "lateral_gain",
-        "clearance_hold",
-        "clearance_margin",
-        "clearance_look_ahead",
-        "section_scans",
-        "clearance_min_width",
-        "section_min_gap",
-        "max_curvature",
-        "refine_heading_deg",
-        "alley_hold",
-        "clearance_solid_span",
-        "clearance_solid_ratio",
-        "clearance_solid_slope",
-    ];
-
-    const UNSET: u32 = 0x7fc0_0001;
-    #[allow(clippy::declare_interior_mutable_const)]
-    const CELL: AtomicU32 = AtomicU32::new(UNSET);
-    static VALUES: [AtomicU32; 40] = [CELL; 40];
-
-    /// Overrides parameter `name` (one of [`PARAMETERS`]) with `value`;
-    /// false for an unknown name.
-    pub fn set_parameter(name: &str, value: f32) -> bool {
-        match PARAMETERS.iter().position(|p| *p == name) {
-            Some(i) => {
-                if let Some(cell) = VALUES.get(i) {
-                    cell.store(value.to_bits(), Ordering::Relaxed);
-                }
-                true
-            }
-            None => false,
-        }
-    }
-
-    fn get(i: usize) -> Option<f32> {
-        let bits = VALUES.get(i)?.load(Ordering::Relaxed);
-        (bits != UNSET).then(|| f32::from_bits(bits))
-    }
-
-    /// `default` unless overridden, 0 with the lateral-gain bit set.
-    pub fn lateral_gain(default: f32) -> f32 {
-        if OFF.load(Ordering::Relaxed) & 4096 != 0 {
-            return 0.0;
-        }
-        get(20).unwrap_or(default)
-    }
-
-    /// Sets the mask of switched-off components (bits of [`COMPONENTS`]).
-    pub fn set_off(mask: u32) {
-        OFF.store(mask, Ordering::Relaxed);
-    }
-
-    /// `finder` and `filter` with the masked components switched off (the
-    /// prior-search, corridor-estimate, alley-one-ahead, curvature-fit,
-    /// slow-down and solid-slope bits switch those on instead: they are off
-    /// by default; solid-slope at 0.36).
-    pub fn apply(
-        mut finder: ParallelFinderConfig,
-        mut filter: LaneFilterConfig,
-    ) -> (ParallelFinderConfig, LaneFilterConfig) {
-        let off = OFF.load(Ordering::Relaxed);
-        let has = |bit: u32| off & bit != 0;
-        finder.use_prior ^= has(1);
-        finder.robust &= !has(2);
-        finder.fit_curvature ^= has(4);
-        finder.range_weighting &= !has(8);
-        filter.use_gate &= !has(16);
-        filter.track_width &= !has(32);
-        filter.track_curvature &= !has(64);
-        filter.feed_forward &= !has(128);
-        filter.fresh_only &= !has(256);
-        filter.slow_down ^= has(512);
-        finder.alley_cut &= !has(1024);
-        finder.clearance.enabled &= !has(2048);
-        finder.use_curvature_prior &= !has(8192);
-        finder.infer_hidden_row &= !has(32768);
-        finder.alley_bound &= !has(65536);
-        finder.alley_both_rows &= !has(131072);
-        finder.corridor_from_estimate ^= has(1048576);
-        finder.alley_one_ahead ^= has(2097152);
-        finder.corridor_in_estimate_frame &= !has(4194304);
-        if has(262144) {
-            finder.clearance.solid_span = 0.0;
-        }
-        if has(524288) {
-            finder.clearance.solid_slope = 0.36;
-        }
-        if has(16384) {
-            filter.section_scans = 0;
-        }
-        let set = |i: usize, target: &mut f32| {
-            if let Some(v) = get(i) {
-                *target = v;
-            }
-        };
-        set(0, &mut finder.offset_prior);
-        set(1, &mut finder.slope_prior);
-        set(2, &mut finder.curvature_prior);
-        set(3, &mut filter.r_heading);
-        set(4, &mut filter.r_distance);
-        set(5, &mut filter.gate);
-        set(6, &mut finder.tukey_scale);
-        for k in 0..4 {
-            if let Some(q) = filter.q.get_mut(k) {
-                set(7 + k, q);
-            }
-        }
-        set(11, &mut finder.box_x_max);
-        set(12, &mut finder.gate);
-        set(13, &mut filter.full_length);
-        set(14, &mut finder.min_line_length);
-        set(16, &mut filter.shift_agreement);
-        if let Some(v) = get(17) {
-            filter.reacquire_after = v as u16;
-        }
-        set(18, &mut finder.max_gate);
-        set(19, &mut finder.alley_far_min);
-        set(21, &mut finder.clearance.hold);
-        set(22, &mut finder.clearance.row_margin);
-        set(23, &mut finder.clearance.look_ahead);
-        if let Some(v) = get(24) {
-            filter.section_scans = v as u16;
-        }
-        set(25, &mut finder.clearance.min_width);
-        set(26, &mut finder.section_min_gap);
-        set(27, &mut filter.max_curvature);
-        if let Some(v) = get(28) {
-            finder.refine_heading = v.to_radians();
-        }
-        set(29, &mut finder.alley_hold);
-        set(30, &mut finder.clearance.solid_span);
-        set(31, &mut finder.clearance.solid_ratio);
-        set(32, &mut finder.clearance.solid_slope);
-        if let Some(v) = get(15) {
-            finder.iterations = v as u8;
-        }
-        (finder, filter)
-    }
+    let robust = RobustConfig::for_follower(config);
+    (robust.finder, robust.filter)
 }
 
 impl core::fmt::Display for PipelineName {
@@ -385,13 +209,29 @@ impl core::str::FromStr for PipelineName {
 impl<const N: usize> Follower<N> {
     /// The follower of a named pipeline with `config`.
     pub fn for_pipeline(name: PipelineName, config: &FollowerConfig) -> Result<Self, ConfigError> {
+        if name == PipelineName::Robust {
+            return Follower::robust(config, &RobustConfig::for_follower(config));
+        }
         config.validate()?;
         let (finder, estimator) = name.stages(config)?;
-        let guidance = VectorFieldGuidance::new(config.guidance)?;
-        let guidance = match name {
-            PipelineName::Robust => guidance.with_lateral_gain(robust_lateral_gain())?,
-            _ => guidance,
-        };
+        Ok(Follower::from_parts(
+            finder,
+            estimator,
+            VectorFieldGuidance::new(config.guidance)?,
+            Pid::new(config.pid)?,
+            config.settings(),
+        ))
+    }
+
+    /// The `robust` follower with `config` for what all pipelines share
+    /// (speed, guidance, PID, the lane width the defaults came from) and
+    /// `robust` for its own stages.
+    pub fn robust(config: &FollowerConfig, robust: &RobustConfig) -> Result<Self, ConfigError> {
+        config.validate()?;
+        let initial = RowState::centred(config.finder.nominal_lane_width);
+        let (finder, estimator) = robust_stages(robust, initial)?;
+        let guidance =
+            VectorFieldGuidance::new(config.guidance)?.with_lateral_gain(robust.lateral_gain)?;
         Ok(Follower::from_parts(
             finder,
             estimator,

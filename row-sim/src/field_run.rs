@@ -224,12 +224,23 @@ pub fn run_field_with(
     options: &RunOptions,
     hooks: &mut dyn RunHooks,
 ) -> Result<RunResult, SimError> {
+    run_field_tuned(field, options, hooks, &crate::run::untuned)
+}
+
+/// [`run_field_with`] with `tune` applied to the `robust` pipeline's
+/// configuration.
+pub(crate) fn run_field_tuned(
+    field: &Field,
+    options: &RunOptions,
+    hooks: &mut dyn RunHooks,
+    tune: crate::run::Tuning<'_>,
+) -> Result<RunResult, SimError> {
     let wall = std::time::Instant::now();
     let Setup {
         rate,
         speed,
         follower,
-    } = Setup::new(field, options)?;
+    } = Setup::new(field, options, tune)?;
     let spec = &field.spec;
     let layout = &field.layout;
     let name = &spec.name;

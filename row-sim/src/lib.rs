@@ -46,10 +46,11 @@ pub use raycast::Scene;
 pub use robot::{MotorChannel, Robot, RobotParams};
 pub use row_core::PipelineName;
 pub use run::{
-    run, run_on, run_with, run_with_lidar, InterventionEvent, LidarLink, NoHooks, Overshoot,
-    RunHooks, RunOptions, RunResult, SimError, TracePoint, TruthSample, TurnCounts,
+    run, run_on, run_tuned, run_with, run_with_lidar, run_with_tuned, InterventionEvent, LidarLink,
+    NoHooks, Overshoot, RunHooks, RunOptions, RunResult, SimError, TracePoint, TruthSample, Tuning,
+    TurnCounts,
 };
 pub use scoring::{Cause, Interventions, Rmse, Trigger};
 pub use suite::{field_suite, paper_suite, scenario, SCENARIOS};
 pub use summary::{format_table, summarize, SummaryRow};
-pub use trial::{jobs, run_trial, Job, Progress};
+pub use trial::{jobs, run_trial, run_trial_tuned, Job, Progress};

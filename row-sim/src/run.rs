@@ -17,14 +17,16 @@
 //! interventions), for a recorder; [`run_with_lidar`] runs it with another
 //! LiDAR in place of the simulated one (a real client talking to an emulator
 //! of the sensor, say), told where the sensor is at each capture time through
-//! a [`LidarLink`].
+//! a [`LidarLink`]. [`run_tuned`] runs the `robust` pipeline with changes to
+//! its configuration (a [`Tuning`]), for studies of what its parts do.
 
 use serde::Serialize;
 
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
 use row_core::{
-    DriveCommand, Follower, FollowerConfig, Instant, PipelineName, Scan, UST10LX_BEAMS,
+    DriveCommand, Follower, FollowerConfig, Instant, PipelineName, RobustConfig, Scan,
+    UST10LX_BEAMS,
 };
 use row_hal::{ErrorType, Lidar, Navigator, NavigatorConfig, Tick};
 
@@ -409,11 +411,30 @@ pub(crate) fn robot_params(spec: &FieldSpec, rng: &mut impl Rng) -> RobotParams 
     }
 }
 
+/// Changes made to the `robust` pipeline's configuration before each run's
+/// follower is built: it is handed the defaults for the field's lane width
+/// ([`RobustConfig::for_follower`]). Runs of other pipelines ignore it.
+pub type Tuning<'a> = &'a (dyn Fn(&mut RobustConfig) + Sync);
+
+/// The tuning that changes nothing.
+pub(crate) fn untuned(_: &mut RobustConfig) {}
+
 /// Runs `spec` with `options`.
 pub fn run(spec: &FieldSpec, options: &RunOptions) -> Result<RunResult, SimError> {
+    run_tuned(spec, options, &untuned)
+}
+
+/// [`run`] with `tune` applied to the `robust` pipeline's configuration
+/// (see [`Tuning`]); a configuration it leaves invalid is
+/// [`SimError::Config`], naming the field.
+pub fn run_tuned(
+    spec: &FieldSpec,
+    options: &RunOptions,
+    tune: Tuning<'_>,
+) -> Result<RunResult, SimError> {
     spec.validate().map_err(SimError::Field)?;
     let field = Field::generate(spec, options.seed);
-    run_on(&field, options)
+    run_with_tuned(&field, options, &mut NoHooks, tune)
 }
 
 /// Runs an already generated field (see [`Field::generate`]) with `options`.
@@ -428,11 +449,22 @@ pub fn run_with(
     options: &RunOptions,
     hooks: &mut dyn RunHooks,
 ) -> Result<RunResult, SimError> {
+    run_with_tuned(field, options, hooks, &untuned)
+}
+
+/// [`run_with`] with `tune` applied to the `robust` pipeline's
+/// configuration (see [`Tuning`]).
+pub fn run_with_tuned(
+    field: &Field,
+    options: &RunOptions,
+    hooks: &mut dyn RunHooks,
+    tune: Tuning<'_>,
+) -> Result<RunResult, SimError> {
     if field.spec.lanes > 1 {
-        return crate::field_run::run_field_with(field, options, hooks);
+        return crate::field_run::run_field_tuned(field, options, hooks, tune);
     }
     let wall = std::time::Instant::now();
-    let setup = Setup::new(field, options)?;
+    let setup = Setup::new(field, options, tune)?;
     let spec = &field.spec;
     let lidar = SimLidar::new(
         &spec.lidar,
@@ -458,7 +490,7 @@ pub fn run_with_lidar<L: Lidar<UST10LX_BEAMS>>(
     link: &mut dyn LidarLink<L>,
 ) -> Result<RunResult, SimError> {
     let wall = std::time::Instant::now();
-    let setup = Setup::new(field, options)?;
+    let setup = Setup::new(field, options, &untuned)?;
     let lidar = Tapped {
         inner: lidar,
         scan: Scan::default(),
@@ -513,7 +545,11 @@ pub(crate) struct Setup {
 }
 
 impl Setup {
-    pub(crate) fn new(field: &Field, options: &RunOptions) -> Result<Setup, SimError> {
+    pub(crate) fn new(
+        field: &Field,
+        options: &RunOptions,
+        tune: Tuning<'_>,
+    ) -> Result<Setup, SimError> {
         let spec = &field.spec;
         let rate = options.rate_hz.unwrap_or(spec.lidar.rate);
         if !(rate.is_finite() && rate > 0.0 && rate <= 200.0) {
@@ -529,8 +565,15 @@ impl Setup {
         }
         let mut config = FollowerConfig::for_lane_width(spec.lane_width);
         config.speed = speed;
-        let follower = Follower::<UST10LX_BEAMS>::for_pipeline(options.pipeline, &config)
-            .map_err(SimError::Config)?;
+        let follower = match options.pipeline {
+            PipelineName::Robust => {
+                let mut robust = RobustConfig::for_follower(&config);
+                tune(&mut robust);
+                Follower::<UST10LX_BEAMS>::robust(&config, &robust)
+            }
+            pipeline => Follower::<UST10LX_BEAMS>::for_pipeline(pipeline, &config),
+        }
+        .map_err(SimError::Config)?;
         Ok(Setup {
             rate,
             speed,

@@ -11,7 +11,7 @@ use std::sync::Mutex;
 use row_core::PipelineName;
 
 use crate::field_file::FieldSpec;
-use crate::run::{run, RunOptions, RunResult, SimError};
+use crate::run::{run_tuned, untuned, RunOptions, RunResult, SimError, Tuning};
 
 /// Most runs one trial may plan. Each run simulates minutes of driving (a
 /// second or more of computing) and keeps its result for the table, so a
@@ -174,10 +174,25 @@ pub fn run_trial<F>(jobs: &[Job], threads: usize, progress: F) -> Vec<Result<Run
 where
     F: Fn(Progress<'_>) + Sync,
 {
+    run_trial_tuned(jobs, threads, &untuned, progress)
+}
+
+/// [`run_trial`] with `tune` applied to the `robust` pipeline's
+/// configuration in every run (see [`Tuning`]).
+pub fn run_trial_tuned<F>(
+    jobs: &[Job],
+    threads: usize,
+    tune: Tuning<'_>,
+    progress: F,
+) -> Vec<Result<RunResult, SimError>>
+where
+    F: Fn(Progress<'_>) + Sync,
+{
     run_indexed(
         jobs.len(),
         |k| jobs.get(k).map(|j| (&j.spec, j.options)),
         threads,
+        tune,
         progress,
     )
 }
@@ -193,6 +208,7 @@ where
         plan.len(),
         |k| plan.get(k).map(|r| (r.spec, r.options)),
         threads,
+        &untuned,
         progress,
     )
 }
@@ -201,6 +217,7 @@ fn run_indexed<'s, G, F>(
     total: usize,
     get: G,
     threads: usize,
+    tune: Tuning<'_>,
     progress: F,
 ) -> Vec<Result<RunResult, SimError>>
 where
@@ -222,7 +239,7 @@ where
             scope.spawn(|| loop {
                 let k = next.fetch_add(1, Ordering::Relaxed);
                 let Some((spec, options)) = get(k) else { break };
-                let result = run(spec, &options);
+                let result = run_tuned(spec, &options, tune);
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                 progress(Progress {
                     done: n,

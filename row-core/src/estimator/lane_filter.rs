@@ -62,19 +62,14 @@ pub struct LaneFilterConfig {
     /// pure sideways shift leaves at 0), metres, for a shift seen by both rows
     /// to be taken past the gate.
     pub shift_agreement: f32,
-    /// Gate the innovations (off: every measured component is taken).
-    pub use_gate: bool,
-    /// Track the lane width (off: held at the nominal value).
-    pub track_width: bool,
-    /// Track the curvature (off: rows are taken as straight).
-    pub track_curvature: bool,
-    /// Offer the curvature for feed-forward (off: the follower gets 0).
-    pub feed_forward: bool,
-    /// Slow down with the lateral uncertainty (off: speed factor 1).
+    /// Slow down as the lateral uncertainty grows (default off: the speed
+    /// factor is always 1). On, the follower's speed drops linearly from
+    /// full at a lateral standard deviation of `slow_from` to
+    /// `min_speed_factor` at `slow_at`, as when a long gap is crossed on the
+    /// gyro and odometry alone: for a robot whose body leaves little room
+    /// in the lane, or an operator who prefers a slower pass to an
+    /// intervention.
     pub slow_down: bool,
-    /// Update only with what this scan measured (off: the held values of
-    /// invalid sides are taken as if fresh, as the paper's filter does).
-    pub fresh_only: bool,
     /// Scans after a new section starts ahead during which a row measured
     /// outside the gate is believed at once (0: sections are not told
     /// apart): the new section's rows owe nothing to the last one's.
@@ -100,12 +95,7 @@ impl LaneFilterConfig {
             min_speed_factor: 0.5,
             shift_agreement: 0.05,
             section_scans: 40,
-            use_gate: true,
-            track_width: true,
-            track_curvature: true,
-            feed_forward: true,
             slow_down: false,
-            fresh_only: true,
         }
     }
 
@@ -204,12 +194,6 @@ impl LaneFilter {
         let w = c.nominal_lane_width;
         x.z = x.z.clamp(0.5 * w, 1.5 * w);
         x.w = x.w.clamp(-c.max_curvature, c.max_curvature);
-        if !c.track_curvature {
-            x.w = 0.0;
-        }
-        if !c.track_width {
-            x.z = w;
-        }
     }
 
     /// The χ² gate: an innovation of variance `s` that it lets through.
@@ -240,7 +224,7 @@ impl LaneFilter {
         } else {
             self.config.reacquire_after
         };
-        if self.config.use_gate && outside {
+        if outside {
             if count < patience {
                 if let Some(c) = self.rejected.get_mut(slot) {
                     *c = c.saturating_add(1);
@@ -253,7 +237,7 @@ impl LaneFilter {
             let nu2 = innovation * innovation;
             if slot == 2 {
                 self.p.m22 += nu2;
-            } else if other_row_fits && self.config.track_width {
+            } else if other_row_fits {
                 // The other row, measured in this scan, is where it was
                 // predicted: only this row moved (a plot planted on its own,
                 // a row found again past a gap). The variance is opened along
@@ -265,9 +249,7 @@ impl LaneFilter {
                 // A row found again away from the lane: the offset or the
                 // width (or both) is wrong, so both are opened.
                 self.p.m11 += nu2;
-                if self.config.track_width {
-                    self.p.m33 += nu2;
-                }
+                self.p.m33 += nu2;
             }
             ph = self.p * h;
             s = h.dot(&ph) + r;
@@ -319,9 +301,7 @@ impl Estimator for LaneFilter {
         self.clamp_state(&mut x);
         let mut f = Matrix4::identity();
         f.m12 = speed * co * dt;
-        if c.track_curvature {
-            f.m24 = -speed * dt;
-        }
+        f.m24 = -speed * dt;
         let scale = dt / c.q_period;
         let q = Matrix4::from_diagonal(&Vector4::from(c.q)) * scale;
         let p = f * self.p * f.transpose() + q;
@@ -338,14 +318,11 @@ impl Estimator for LaneFilter {
         if !(m.d_left.is_finite() && m.d_right.is_finite() && m.heading.is_finite()) {
             return Err(EstimatorError::NonFiniteInput);
         }
-        let fresh = self.config.fresh_only;
-        let (use_l, use_r, use_h) = if fresh {
-            (m.valid_left, m.valid_right, m.valid_heading)
-        } else {
-            (true, true, true)
-        };
+        // Only what this scan measured: the held values of invalid sides are
+        // never taken as if fresh.
+        let (use_l, use_r, use_h) = (m.valid_left, m.valid_right, m.valid_heading);
         let before = (self.x, self.p, self.rejected);
-        let width_gain = if self.config.track_width { 0.5 } else { 0.0 };
+        let width_gain = 0.5;
         let mut run = || -> Result<(), EstimatorError> {
             if use_h {
                 // A row placed from its neighbour did not fit the heading.
@@ -455,11 +432,7 @@ impl Estimator for LaneFilter {
     }
 
     fn curvature(&self) -> f32 {
-        if self.config.feed_forward && self.config.track_curvature {
-            self.x.w
-        } else {
-            0.0
-        }
+        self.x.w
     }
 
     fn begin_section(&mut self) {
@@ -543,6 +516,22 @@ mod tests {
         // P_eφ = v cos φ dt · P_φφ = 0.0174126 · 0.01.
         let p = f.lane_covariance();
         assert!((p[0][1] - 0.017_412_6 * 0.01).abs() < 1e-6, "{p:?}");
+    }
+
+    #[test]
+    fn the_speed_drops_with_the_lateral_uncertainty_only_when_asked() {
+        // Just after a reset the lateral standard deviation is 0.1 m, half
+        // way from `slow_from` (0.05 m) to `slow_at` (0.15 m).
+        assert_eq!(filter().speed_factor(), 1.0);
+        let slow = LaneFilter::new(
+            LaneFilterConfig {
+                slow_down: true,
+                ..LaneFilterConfig::for_lane_width(0.75)
+            },
+            RowState::centred(0.75),
+        )
+        .unwrap();
+        assert!((slow.speed_factor() - 0.75).abs() < 1e-6);
     }
 
     #[test]

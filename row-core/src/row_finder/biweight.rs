@@ -1,8 +1,9 @@
-//! The weighted moments of one row of points about a curve, for one pass of
+//! The weighted moments of one row of points about a line, for one pass of
 //! the parallel-rows fit's iteratively reweighted least squares.
 //!
-//! A point's weight is the weight of its object, times its range `x` when
-//! range weighting is on, times Tukey's biweight `(1 − (r/s)²)²` of its
+//! A point's weight is the weight of its object, times its range `x` (so
+//! that the many beams a leaf close to the LiDAR returns do not outnumber
+//! the rows), times Tukey's biweight `(1 − (r/s)²)²` of its
 //! residual `r` (zero beyond the scale `s`). The loops have no branch per
 //! point, so that the compiler can keep them short.
 
@@ -14,8 +15,6 @@ pub(super) struct Weighting {
     /// `1 / s²` for Tukey's biweight at scale `s` metres (0: every residual
     /// weighs 1), 1/m².
     pub inv_scale2: f32,
-    /// Multiply each weight by the point's range `x`.
-    pub range: bool,
 }
 
 impl Weighting {
@@ -23,7 +22,7 @@ impl Weighting {
     fn weight(&self, x: f32, r: f32, ow: f32) -> f32 {
         let t = 1.0 - r * r * self.inv_scale2;
         let t = if t > 0.0 { t } else { 0.0 };
-        let base = if self.range { ow * x } else { ow };
+        let base = ow * x;
         base * (t * t)
     }
 }
@@ -39,24 +38,6 @@ fn line_terms(x: f32, y: f32, ow: f32, offset: f32, slope: f32, w: Weighting) ->
     let w = w.weight(x, r, ow);
     let (wx, wy) = (w * x, w * y);
     [w, wx, wx * x, wy, wy * x]
-}
-
-/// One point's contribution to the curve moments.
-#[inline(always)]
-fn curve_terms(
-    x: f32,
-    y: f32,
-    ow: f32,
-    offset: f32,
-    slope: f32,
-    bend: f32,
-    w: Weighting,
-) -> [f32; 8] {
-    let x2 = x * x;
-    let r = y - (offset + slope * x + bend * x2);
-    let w = w.weight(x, r, ow);
-    let (wx, wx2, wy) = (w * x, w * x2, w * y);
-    [w, wx, wx2, wx2 * x, wx2 * x2, wy, wy * x, wy * x2]
 }
 
 /// Sums `terms` over the points of `row`, `LANES` points at a time.
@@ -98,20 +79,6 @@ pub(super) fn line_moments(row: Row<'_>, offset: f32, slope: f32, w: Weighting) 
     sum_terms(row, |x, y, ow| line_terms(x, y, ow, offset, slope, w))
 }
 
-/// Moments of a row about `y = offset + slope·x + bend·x²` (metres): `[Σw,
-/// Σwx, Σwx², Σwx³, Σwx⁴, Σwy, Σwxy, Σwx²y]`.
-pub(super) fn curve_moments(
-    row: Row<'_>,
-    offset: f32,
-    slope: f32,
-    bend: f32,
-    w: Weighting,
-) -> [f32; 8] {
-    sum_terms(row, |x, y, ow| {
-        curve_terms(x, y, ow, offset, slope, bend, w)
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -127,57 +94,30 @@ mod tests {
             ys: &ys,
             ws: &ws,
         };
-        // Plain least squares, object weights only.
-        let plain = Weighting {
-            inv_scale2: 0.0,
-            range: false,
-        };
+        // Least squares weighted by object and range only: x · ow is 1, 1
+        // and 1.5.
+        let plain = Weighting { inv_scale2: 0.0 };
         let m = line_moments(row, 0.3, 0.1, plain);
-        let want = [2.5, 3.5, 5.25, 1.3, 1.875];
+        let want = [3.5, 5.25, 8.375, 1.875, 2.8625];
         for (a, b) in m.iter().zip(want) {
             assert!((a - b).abs() < 1e-5, "{m:?}");
         }
-        // Biweight at 0.1 m: the point 0.2 m off weighs nothing; with range
-        // weighting the others weigh x · ow.
-        let robust = Weighting {
-            inv_scale2: 100.0,
-            range: true,
-        };
+        // Biweight at 0.1 m: the point 0.2 m off weighs nothing.
+        let robust = Weighting { inv_scale2: 100.0 };
         let m = line_moments(row, 0.3, 0.1, robust);
         let want = [2.0, 3.0, 5.0, 0.9, 1.4];
         for (a, b) in m.iter().zip(want) {
             assert!((a - b).abs() < 1e-5, "{m:?}");
         }
-        // The same without range weighting, through the curve's moments.
-        let m = curve_moments(
-            row,
-            0.3,
-            0.1,
-            0.0,
-            Weighting {
-                inv_scale2: 100.0,
-                ..plain
-            },
-        );
-        assert!((m[0] - (1.0 + 0.5 + 0.0)).abs() < 1e-5, "{m:?}");
         // A residual of half the scale weighs (1 − 0.25)².
         let half = Row {
             xs: &xs[..1],
             ys: &[0.45],
             ws: &ws[..1],
         };
-        let m = curve_moments(
-            half,
-            0.3,
-            0.1,
-            0.0,
-            Weighting {
-                inv_scale2: 1.0 / 0.01,
-                ..plain
-            },
-        );
+        let m = line_moments(half, 0.3, 0.1, robust);
         assert!((m[0] - 0.5625).abs() < 1e-5, "{m:?}");
-        assert!((m[7] - 0.5625 * 0.45).abs() < 1e-5, "{m:?}");
+        assert!((m[3] - 0.5625 * 0.45).abs() < 1e-5, "{m:?}");
     }
 
     /// Every length, including the points left over after whole lanes,
@@ -189,7 +129,6 @@ mod tests {
         let ws: [f32; 11] = core::array::from_fn(|i| if i % 3 == 0 { 0.4 } else { 1.0 });
         let w = Weighting {
             inv_scale2: 1.0 / (0.05 * 0.05),
-            range: true,
         };
         for n in 0..=11 {
             let row = Row {
@@ -197,44 +136,22 @@ mod tests {
                 ys: &ys[..n],
                 ws: &ws[..n],
             };
-            let mut want = [0.0f32; 8];
+            let mut want = [0.0f32; 5];
             for i in 0..n {
                 let x = xs[i];
-                let r = ys[i] - (0.31 + 0.002 * x + 0.001 * x * x);
+                let r = ys[i] - (0.31 + 0.002 * x);
                 let t = (1.0 - r * r * w.inv_scale2).max(0.0);
                 let pw = ws[i] * x * t * t;
-                let terms = [
-                    pw,
-                    pw * x,
-                    pw * x * x,
-                    pw * x * x * x,
-                    pw * x * x * x * x,
-                    pw * ys[i],
-                    pw * ys[i] * x,
-                    pw * ys[i] * x * x,
-                ];
+                let terms = [pw, pw * x, pw * x * x, pw * ys[i], pw * ys[i] * x];
                 for (a, t) in want.iter_mut().zip(terms) {
                     *a += t;
                 }
             }
-            let got = curve_moments(row, 0.31, 0.002, 0.001, w);
+            let got = line_moments(row, 0.31, 0.002, w);
             for (a, b) in got.iter().zip(want) {
                 assert!(
                     (a - b).abs() < 1e-4 * (1.0 + b.abs()),
                     "{n}: {got:?} {want:?}"
-                );
-            }
-            let line = line_moments(row, 0.31, 0.002, w);
-            // With no bend the line's moments are the curve's first three
-            // and its sums of y.
-            let flat = curve_moments(row, 0.31, 0.002, 0.0, w);
-            for (a, b) in line
-                .iter()
-                .zip([flat[0], flat[1], flat[2], flat[5], flat[6]])
-            {
-                assert!(
-                    (a - b).abs() < 1e-5 * (1.0 + b.abs()),
-                    "{n}: {line:?} {flat:?}"
                 );
             }
         }

@@ -25,7 +25,12 @@ const RESIGHT: f32 = 0.05;
 /// Parameters of the [`ClearanceTracker`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClearanceConfig {
-    /// Track obstacles at all (off: the corridor is always the lane).
+    /// Track obstacles inside the lane and hand the guidance the free
+    /// corridor between them (default on). Off, the corridor is always the
+    /// whole lane and the robot keeps to the lane's middle whatever reaches
+    /// into it: for a lane known to be clear, or one whose in-lane returns
+    /// are plants the body pushes aside (a cover crop between the rows),
+    /// where steering around them would only make the robot weave.
     pub enabled: bool,
     /// Farthest return ahead of the LiDAR that bounds the corridor, metres.
     pub look_ahead: f32,
@@ -62,8 +67,11 @@ pub struct ClearanceConfig {
     /// into the lane per metre along them. A stalk broken at the base lies
     /// along its row, propped up by its neighbours; a leaf that long crosses
     /// the lane more steeply, and so does a leaf followed on through the
-    /// plant it grows on when that plant leans into the lane. 0 (as
-    /// shipped): any long object keeps its side.
+    /// plant it grows on when that plant leans into the lane. Default 0:
+    /// any long object keeps its side. Set it (about 0.36, i.e. 20°) where
+    /// long leaves lean into the lane, late in the season, so that such a
+    /// leaf is not taken for a fallen stalk and the robot does not steer
+    /// around it into the other row's leaves.
     pub solid_slope: f32,
 }
 
@@ -153,15 +161,6 @@ struct SideBound {
     /// The same of the objects that lie along the rows (see
     /// `ClearanceConfig::solid_slope`), metres.
     lying: f32,
-    /// The longest object's first and last intruding returns.
-    #[cfg(feature = "ablation")]
-    longest: ((f32, f32), (f32, f32)),
-    /// The current run's moments (n, sx, sy, sxx, sxy, syy).
-    #[cfg(feature = "ablation")]
-    mom: [f32; 6],
-    /// The longest object's rms distance from its line, and its returns.
-    #[cfg(feature = "ablation")]
-    longest_fit: (f32, f32),
 }
 
 /// A bound kept in memory.
@@ -186,12 +185,6 @@ impl SideBound {
         run: None,
         span: 0.0,
         lying: 0.0,
-        #[cfg(feature = "ablation")]
-        longest: ((0.0, 0.0), (0.0, 0.0)),
-        #[cfg(feature = "ablation")]
-        mom: [0.0; 6],
-        #[cfg(feature = "ablation")]
-        longest_fit: (0.0, 0.0),
     };
 
     /// Follows an intruding return at `(x, y)`: it continues the object if
@@ -204,39 +197,15 @@ impl SideBound {
             }
             run => {
                 self.close_run(run, slope);
-                #[cfg(feature = "ablation")]
-                {
-                    self.mom = [0.0; 6];
-                }
                 Some(((x, y), (x, y)))
             }
         };
-        #[cfg(feature = "ablation")]
-        {
-            let m = &mut self.mom;
-            m[0] += 1.0;
-            m[1] += x;
-            m[2] += y;
-            m[3] += x * x;
-            m[4] += x * y;
-            m[5] += y * y;
-        }
     }
 
     /// Ends the object `run`: its span along the rows, and whether it lies
     /// along them (comes at most `slope` into the lane per metre along).
     fn close_run(&mut self, run: Option<((f32, f32), (f32, f32))>, slope: f32) {
         if let Some(((x0, y0), (x1, y1))) = run {
-            #[cfg(feature = "ablation")]
-            if libm::fabsf(x1 - x0) > self.span {
-                self.longest = ((x0, y0), (x1, y1));
-                let m = self.mom;
-                let n = m[0].max(1.0);
-                let (mx, my) = (m[1] / n, m[2] / n);
-                let (a, b, c) = (m[3] / n - mx * mx, m[4] / n - mx * my, m[5] / n - my * my);
-                let l = 0.5 * (a + c) - libm::sqrtf(0.25 * (a - c) * (a - c) + b * b);
-                self.longest_fit = (libm::sqrtf(l.max(0.0)), m[0]);
-            }
             let span = libm::fabsf(x1 - x0);
             self.span = self.span.max(span);
             if slope <= 0.0 || libm::fabsf(y1 - y0) <= slope * span {
@@ -280,8 +249,6 @@ impl SideBound {
     fn finish(&mut self, now: Instant, c: &ClearanceConfig) -> Option<Held> {
         let (hold, min_extent, margin) = (c.hold, c.min_extent, c.row_margin);
         self.close_run(self.run, c.solid_slope);
-        #[cfg(feature = "ablation")]
-        let longest = (self.span > 0.0).then_some((self.longest, self.longest_fit));
         let (span, lying) = (self.span, self.lying);
         let seen = self.deepest_spread(min_extent).map(|k| Held {
             reach: margin + k as f32 * REACH_STEP,
@@ -293,11 +260,6 @@ impl SideBound {
             held: self.held,
             ..SideBound::OPEN
         };
-        #[cfg(feature = "ablation")]
-        if let Some((l, f)) = longest {
-            self.longest = l;
-            self.longest_fit = f;
-        }
         let held = self.held.filter(|h| {
             now.seconds_since(h.at)
                 .is_some_and(|age| (0.0..=hold).contains(&age))
@@ -423,12 +385,8 @@ impl ClearanceTracker {
                 if both.width >= c.min_width {
                     Some(both)
                 } else if solid(l, r) {
-                    #[cfg(feature = "ablation")]
-                    probe::fired(0, l, r, self.sides[0].longest, self.sides[0].longest_fit);
                     Some(corridor(left, None))
                 } else if solid(r, l) {
-                    #[cfg(feature = "ablation")]
-                    probe::fired(1, r, l, self.sides[1].longest, self.sides[1].longest_fit);
                     Some(corridor(None, right))
                 } else {
                     Some(both)
@@ -459,58 +417,6 @@ impl ClearanceTracker {
     pub fn reset(&mut self) {
         self.sides = [SideBound::OPEN; 2];
         self.corridor = None;
-    }
-}
-
-/// What the long-object rule last did, for probes (ablation feature only).
-#[cfg(feature = "ablation")]
-pub mod probe {
-    use super::Held;
-    use core::sync::atomic::{AtomicU32, Ordering};
-
-    /// Scans in which a side was kept by the long-object rule.
-    pub static FIRED: AtomicU32 = AtomicU32::new(0);
-    #[allow(clippy::declare_interior_mutable_const)]
-    const Z: AtomicU32 = AtomicU32::new(0);
-    /// Kept side (0 left), kept span, other span, kept reach, other reach,
-    /// the kept side's longest object of the last scan that saw one (x0, y0,
-    /// x1, y1, rows' frame at the LiDAR), the rms distance of its returns
-    /// from their line and their number.
-    pub static LAST: [AtomicU32; 11] = [Z; 11];
-
-    pub(super) fn fired(
-        side: u32,
-        kept: Held,
-        other: Held,
-        l: ((f32, f32), (f32, f32)),
-        fit: (f32, f32),
-    ) {
-        FIRED.fetch_add(1, Ordering::Relaxed);
-        let v = [
-            side as f32,
-            kept.span,
-            other.span,
-            kept.reach,
-            other.reach,
-            l.0 .0,
-            l.0 .1,
-            l.1 .0,
-            l.1 .1,
-            fit.0,
-            fit.1,
-        ];
-        for (c, x) in LAST.iter().zip(v) {
-            c.store(x.to_bits(), Ordering::Relaxed);
-        }
-    }
-
-    /// The values of [`LAST`].
-    pub fn last() -> [f32; 11] {
-        let mut v = [0.0; 11];
-        for (x, c) in v.iter_mut().zip(LAST.iter()) {
-            *x = f32::from_bits(c.load(Ordering::Relaxed));
-        }
-        v
     }
 }
 
@@ -552,6 +458,25 @@ mod tests {
         assert!((c.left_inset - 0.16).abs() < 1e-5, "{c:?}");
         assert_eq!(c.right_inset, 0.0);
         assert!((c.width - (0.76 - 0.16)).abs() < 1e-5, "{c:?}");
+    }
+
+    #[test]
+    fn switched_off_the_corridor_is_always_the_lane() {
+        let stalk = |t: &mut ClearanceTracker| {
+            t.begin(0.38, 0.38);
+            for i in 0..10 {
+                t.offer(0.3 + 0.05 * i as f32, 0.2);
+            }
+            t.finish(Instant::from_millis(0));
+            t.corridor()
+        };
+        assert!(stalk(&mut tracker()).is_some());
+        let mut off = ClearanceTracker::new(ClearanceConfig {
+            enabled: false,
+            ..Default::default()
+        })
+        .unwrap();
+        assert_eq!(stalk(&mut off), None);
     }
 
     #[test]
@@ -751,7 +676,7 @@ mod tests {
             // stalk's bound needs, but 0.17 m into the lane over them. Both
             // sides together leave 0.19 m: clutter, ignored.
             assert_eq!(corridor(((0.30, 0.24), (0.72, 0.07))), None, "{side}");
-            // Without the slope test (as shipped) the leaf keeps its side.
+            // Without the slope test (the default) the leaf keeps its side.
             let mut t = tracker();
             t.begin(0.38, 0.38);
             offer_line(&mut t, (0.30, side * 0.24), (0.72, side * 0.07));

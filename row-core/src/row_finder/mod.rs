@@ -18,8 +18,6 @@ mod parallel_config;
 mod validation;
 
 pub use any::AnyRowFinder;
-#[cfg(feature = "ablation")]
-pub use clearance::probe as solid_probe;
 pub use clearance::{ClearanceConfig, ClearanceTracker, Corridor};
 pub use config::{RowFinderConfig, MAX_BINS, MAX_LANE_WIDTH, MIN_LANE_WIDTH};
 pub use histogram::HistogramRowFinder;

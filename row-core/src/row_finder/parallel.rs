@@ -12,7 +12,8 @@
 //!    that row's predicted curve `y = ±d + q₀ x²` (the gate widens while no
 //!    row is seen, so a lost row is searched for farther out);
 //! 3. the model `y = a_L + m x + q x²` (left) and `y = -a_R + m x + q x²`
-//!    (right) is fitted by iteratively reweighted least squares with Tukey's
+//!    (right), with `q` the estimator's curvature held, is fitted by
+//!    iteratively reweighted least squares with Tukey's
 //!    biweight, its scale shrinking from the gate to `tukey_scale`, starting
 //!    from each side's residual mode and pulled weakly toward the prediction (a ridge on each
 //!    parameter) so that the fit is defined even when one row is missing;
@@ -38,10 +39,10 @@
 //! Memory is fixed: a beam table and the kept points of one scan (`12 · N`
 //! bytes besides the table), no allocation.
 
-use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
+use nalgebra::{Matrix3, Vector3, Vector4};
 
 use super::alley_bound::{bounded, AlleyBound};
-use super::biweight::{curve_moments, line_moments, Weighting};
+use super::biweight::{line_moments, Weighting};
 use super::clearance::{ClearanceTracker, Corridor};
 use super::kept_points::{KeptPoints, Mark};
 use super::neighbour_row::{find_neighbour, NeighbourRow, NeighbourSearch};
@@ -79,7 +80,7 @@ pub struct ParallelRowFinder<const N: usize> {
     /// The points kept in this scan, by row.
     points: KeptPoints<N>,
     /// Curvature term the rows are searched along in this scan (the
-    /// estimator's prior, or the last accepted fit), 1/m.
+    /// estimator's prior, or none), 1/m.
     curvature: f32,
     /// Scans since each side (left, right) was last accepted.
     misses: [u32; 2],
@@ -261,19 +262,17 @@ impl<const N: usize> ParallelRowFinder<N> {
                 continue;
             }
             let (xr, yr) = (r * cb, r * sb);
-            if c.object_weighting {
-                let here = (xr, yr);
-                object = match object {
-                    Some(o) if squared_distance(o.last, here) <= link2 => {
-                        Some(Object { last: here, ..o })
-                    }
-                    Some(o) => {
-                        weigh_object(&mut self.points, o.since, distance(o.first, o.last), &c);
-                        Some(Object::at(here, self.points.mark()))
-                    }
-                    None => Some(Object::at(here, self.points.mark())),
-                };
-            }
+            let here = (xr, yr);
+            object = match object {
+                Some(o) if squared_distance(o.last, here) <= link2 => {
+                    Some(Object { last: here, ..o })
+                }
+                Some(o) => {
+                    weigh_object(&mut self.points, o.since, distance(o.first, o.last), &c);
+                    Some(Object::at(here, self.points.mark()))
+                }
+                None => Some(Object::at(here, self.points.mark())),
+            };
             let x = xr * cos_p - yr * sin_p;
             let y = xr * sin_p + yr * cos_p;
             if !(x > c.box_x_min && x < c.box_x_max && libm::fabsf(y) < c.box_half_width) {
@@ -386,7 +385,7 @@ impl<const N: usize> ParallelRowFinder<N> {
                     self.section = gap >= c.section_min_gap && self.since_cut > c.section_quiet;
                     self.since_cut = 0;
                 }
-                if first && c.alley_bound {
+                if first {
                     let end = cut - gap;
                     self.old_faces = Some((self.faces_before(end), end));
                 }
@@ -418,46 +417,7 @@ impl<const N: usize> ParallelRowFinder<N> {
             } else {
                 0.0
             },
-            range: self.config.range_weighting,
         }
-    }
-
-    /// One reweighted pass with the curvature term fitted: the normal
-    /// equations of `[a_L, a_R, m, q]` from eight weighted moments per row
-    /// (the regressors are `[1, 0, x, x²]` on the left and `[0, -1, x, x²]`
-    /// on the right; `q` here is the change from the bend the points were
-    /// gathered along).
-    fn curved_pass(
-        &self,
-        p: Vector4<f32>,
-        p0: Vector4<f32>,
-        ridge: &Vector4<f32>,
-        scale: f32,
-    ) -> Option<Vector4<f32>> {
-        let w = self.weighting(scale);
-        let l = curve_moments(self.points.row(true), p.x, p.z, p.w, w);
-        let r = curve_moments(self.points.row(false), -p.y, p.z, p.w, w);
-        let a = Matrix4::new(
-            l[0],
-            0.0,
-            l[1],
-            l[2], //
-            0.0,
-            r[0],
-            -r[1],
-            -r[2], //
-            l[1],
-            -r[1],
-            l[2] + r[2],
-            l[3] + r[3], //
-            l[2],
-            -r[2],
-            l[3] + r[3],
-            l[4] + r[4],
-        ) + Matrix4::from_diagonal(ridge);
-        let b = Vector4::new(l[5], -r[5], l[6] + r[6], l[7] + r[7]) + ridge.component_mul(&p0);
-        let next = a.cholesky()?.solve(&b);
-        next.iter().all(|v| v.is_finite()).then_some(next)
     }
 
     /// One reweighted pass with the curvature term held (the points are
@@ -467,13 +427,12 @@ impl<const N: usize> ParallelRowFinder<N> {
         &self,
         p: Vector4<f32>,
         p0: Vector4<f32>,
-        ridge: &Vector4<f32>,
+        d: &Vector3<f32>,
         scale: f32,
     ) -> Option<Vector4<f32>> {
         let w = self.weighting(scale);
         let l = line_moments(self.points.row(true), p.x, p.z, w);
         let r = line_moments(self.points.row(false), -p.y, p.z, w);
-        let d = Vector3::new(ridge.x, ridge.y, ridge.z);
         let a = Matrix3::new(
             l[0],
             0.0,
@@ -484,7 +443,7 @@ impl<const N: usize> ParallelRowFinder<N> {
             l[1],
             -r[1],
             l[2] + r[2],
-        ) + Matrix3::from_diagonal(&d);
+        ) + Matrix3::from_diagonal(d);
         let b = Vector3::new(l[3], -r[3], l[4] + r[4])
             + d.component_mul(&Vector3::new(p0.x, p0.y, p0.z));
         let next = a.cholesky()?.solve(&b);
@@ -497,7 +456,6 @@ impl<const N: usize> ParallelRowFinder<N> {
     /// residuals from `p0` (a histogram of `MODE_BIN` bins over the gate,
     /// three bins together, leaves counting as single objects).
     fn residual_modes(&self, p0: Vector4<f32>, gate: f32) -> Vector4<f32> {
-        let c = &self.config;
         let bins = ((2.0 * gate / MODE_BIN) as usize).clamp(1, MODE_BINS);
         let per_bin = 1.0 / MODE_BIN;
         let mut p = p0;
@@ -508,7 +466,7 @@ impl<const N: usize> ParallelRowFinder<N> {
             for ((&x, &y), &ow) in row.xs.iter().zip(row.ys).zip(row.ws) {
                 let k = ((y - offset + gate) * per_bin) as usize;
                 if let Some(h) = hist.get_mut(k) {
-                    *h += if c.range_weighting { ow * x } else { ow };
+                    *h += ow * x;
                 }
             }
             let h = hist.get(..bins).unwrap_or(&[]);
@@ -543,56 +501,32 @@ impl<const N: usize> ParallelRowFinder<N> {
     fn fit(&self, p0: Vector4<f32>) -> (Vector4<f32>, [SideStats; 2]) {
         let c = &self.config;
         let gate = self.used_gate;
-        let ridge = Vector4::new(
-            c.offset_prior,
-            c.offset_prior,
-            c.slope_prior,
-            if c.fit_curvature {
-                c.curvature_prior
-            } else {
-                1e6
-            },
-        );
+        let ridge = Vector3::new(c.offset_prior, c.offset_prior, c.slope_prior);
         // The points were stored straightened by the prior's bend: the fit's
         // curvature term is the change from it.
         let bend = p0.w;
         let p0 = Vector4::new(p0.x, p0.y, p0.z, 0.0);
-        let iterations = if c.robust { c.iterations } else { 1 };
-        let mut p = p0;
-        if c.robust {
-            // Start each row's offset where its points are, so that a row
-            // found well away from where it was predicted (after a start,
-            // past an alley, missing for a while) is fitted where it is, not
-            // pulled from the prediction.
-            p = self.residual_modes(p0, gate);
-        }
+        let iterations = c.iterations;
+        // Start each row's offset where its points are, so that a row found
+        // well away from where it was predicted (after a start, past an
+        // alley, missing for a while) is fitted where it is, not pulled from
+        // the prediction.
+        let mut p = self.residual_modes(p0, gate);
         for it in 0..iterations {
             // The scale shrinks from the gate to the final one: the first
             // passes see the rows as the gate caught them, the last only the
             // points on the fitted curves.
-            let scale = if c.robust {
-                let t = (it as f32 + 1.0) / iterations as f32;
-                gate + (c.tukey_scale - gate) * t
-            } else {
-                f32::INFINITY
-            };
-            let next = if c.fit_curvature {
-                self.curved_pass(p, p0, &ridge, scale)
-            } else {
-                self.straight_pass(p, p0, &ridge, scale)
-            };
-            match next {
+            let t = (it as f32 + 1.0) / iterations as f32;
+            let scale = gate + (c.tukey_scale - gate) * t;
+            match self.straight_pass(p, p0, &ridge, scale) {
                 Some(next) => p = next,
                 None => break,
             }
         }
-        // The fitted bend is clamped before the rows are judged on it.
+        // The bend the rows were searched along, clamped.
         let total = (p.w + bend).clamp(-c.max_curvature_term, c.max_curvature_term);
-        if c.fit_curvature {
-            p.w = total - bend;
-        }
         // Statistics with the final scale.
-        let scale = if c.robust { c.tukey_scale } else { gate };
+        let scale = c.tukey_scale;
         let mut stats = [SideStats::EMPTY; 2];
         for (st, left) in stats.iter_mut().zip([true, false]) {
             let offset = if left { p.x } else { -p.y };
@@ -690,43 +624,34 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
         } else {
             (half, half)
         };
-        let (d_left, d_right) = if c.use_prior { held } else { (half, half) };
+        // The rows are searched for around a centred lane of the nominal
+        // width: each side's gate, the robust weights and the corridor keep
+        // the fit on its row.
+        let (d_left, d_right) = (half, half);
         let geometry_ok = scan.geometry.validate().is_ok();
         if geometry_ok && *self.table.geometry() != scan.geometry {
             self.table.rebuild(scan.geometry);
         }
         // The bend the rows are searched along: the estimator's curvature
-        // when it tracks one (y = ±d + κ x² / 2 in the rows' frame), else the
-        // last fit's term, or none.
-        let predicted = self
+        // when it tracks one (y = ±d + κ x² / 2 in the rows' frame), else
+        // none.
+        self.curvature = self
             .curvature_prior
             .take()
-            .filter(|k| c.use_curvature_prior && k.is_finite())
-            .map(|k| (0.5 * k).clamp(-c.max_curvature_term, c.max_curvature_term));
-        let curvature = match predicted {
-            Some(q) => q,
-            None if c.fit_curvature => self.curvature,
-            None => 0.0,
-        };
-        self.curvature = curvature;
+            .filter(|k| k.is_finite())
+            .map_or(0.0, |k| {
+                (0.5 * k).clamp(-c.max_curvature_term, c.max_curvature_term)
+            });
         // Each row is searched for within its own gate, wider the longer the
         // row has been missing (a width gone wrong must not hide it for ever).
         let gates = (self.gate(0), self.gate(1));
-        // Intrusions are measured from the rows searched for, or from the
-        // estimator's (which the guidance narrows by them); see the config.
-        let corridor_rows = if c.corridor_from_estimate {
-            held
-        } else {
-            (d_left, d_right)
-        };
-        self.clearance.begin(
-            corridor_rows.0 - c.stalk_radius,
-            corridor_rows.1 - c.stalk_radius,
-        );
-        if c.corridor_in_estimate_frame {
-            self.clearance
-                .guide_between(held.0 - c.stalk_radius, held.1 - c.stalk_radius);
-        }
+        // Intrusions are measured from the rows searched for and handed to
+        // the guidance as insets from the estimator's rows, which it narrows
+        // by them.
+        self.clearance
+            .begin(d_left - c.stalk_radius, d_right - c.stalk_radius);
+        self.clearance
+            .guide_between(held.0 - c.stalk_radius, held.1 - c.stalk_radius);
         // The rows' near faces, where the points are.
         let (d_left, d_right) = (d_left - c.stalk_radius, d_right - c.stalk_radius);
         self.section = false;
@@ -743,12 +668,9 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
             };
             let ended = old.0.is_some() && old.1.is_some();
             let old = (seen(old.0, &stats[0], p.x), seen(old.1, &stats[1], p.y));
-            let ahead = if c.alley_one_ahead {
-                old.0.is_some() || old.1.is_some()
-            } else {
-                old.0.is_some() && old.1.is_some()
-            };
-            let starts = !c.alley_both_rows || (ended && ahead);
+            // Both old rows seen ending and both rows ahead found: an alley
+            // crosses every row, a gap in one plot's rows often does not.
+            let starts = ended && old.0.is_some() && old.1.is_some();
             self.alley
                 .observe(old, (left, right), scan.stamp, c.alley_hold, starts);
         }
@@ -816,7 +738,7 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
         }
         // One row hidden while the lane's width is still the nominal one: the
         // row beyond the one seen gives the width.
-        if c.infer_hidden_row && starting && valid_left != valid_right && geometry_ok {
+        if starting && valid_left != valid_right && geometry_ok {
             let (seen, hidden) = if valid_left {
                 (&left, &mut right)
             } else {
@@ -841,9 +763,6 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
             valid_left || inferred(&left),
             valid_right || inferred(&right),
         );
-        if any && c.fit_curvature && p.w.is_finite() {
-            self.curvature = p.w;
-        }
         let pick = |valid: bool, fit: &SideFit, held: f32| {
             if valid && fit.distance.is_finite() {
                 fit.distance
@@ -1029,15 +948,6 @@ mod tests {
         let m = f.find_with_prior(&scan, &prior);
         assert!(m.valid_left && !m.valid_right, "{m:?}");
         assert_eq!(m.d_right, prior.d_right);
-        // Switched off, the hidden row is held from the start.
-        let mut off = ParallelRowFinder::<1081>::new(ParallelFinderConfig {
-            stalk_radius: 0.0,
-            infer_hidden_row: false,
-            ..Default::default()
-        })
-        .unwrap();
-        let m = off.find_with_prior(&scan, &prior);
-        assert!(m.valid_left && !m.valid_right, "{m:?}");
     }
 
     /// The corridor after one scan of `pieces` (walls: offset, start, end,
@@ -1075,12 +985,39 @@ mod tests {
         let c = corridor_past_an_alley(&alley, ParallelFinderConfig::default()).unwrap();
         assert!(c.left_inset > 0.08 && c.left_inset < 0.14, "{c:?}");
         assert_eq!(c.right_inset, 0.0, "{c:?}");
-        // Without the rule only the plot ahead bounds the lane.
+        // Without the alley cut nothing past the alley is told apart.
         let off = ParallelFinderConfig {
-            alley_bound: false,
+            alley_cut: false,
             ..Default::default()
         };
         assert_eq!(corridor_past_an_alley(&alley, off), None);
+    }
+
+    #[test]
+    fn an_alley_starts_a_new_section_unless_the_cut_is_off() {
+        let alley = wall_pieces(&[
+            (0.30, 0.12, 0.6),
+            (-0.40, 0.12, 0.6),
+            (0.42, 1.1, 2.1),
+            (-0.33, 1.1, 2.1),
+        ]);
+        let prior = RowState {
+            d_left: 0.30,
+            d_right: 0.40,
+            heading: 0.0,
+        };
+        let section = |alley_cut: bool| {
+            let mut f = ParallelRowFinder::<1081>::new(ParallelFinderConfig {
+                stalk_radius: 0.0,
+                alley_cut,
+                ..Default::default()
+            })
+            .unwrap();
+            f.find_with_prior(&alley, &prior);
+            f.new_section()
+        };
+        assert!(section(true));
+        assert!(!section(false));
     }
 
     #[test]
@@ -1092,18 +1029,10 @@ mod tests {
             corridor_past_an_alley(&gap, ParallelFinderConfig::default()),
             None
         );
-        // Without the both-rows rule the one old row bounds its side.
-        let off = ParallelFinderConfig {
-            alley_both_rows: false,
-            ..Default::default()
-        };
-        let c = corridor_past_an_alley(&gap, off).unwrap();
-        assert!(c.left_inset > 0.08 && c.left_inset < 0.14, "{c:?}");
-        assert_eq!(c.right_inset, 0.0, "{c:?}");
     }
 
     #[test]
-    fn both_old_rows_ending_and_one_row_ahead_found_start_the_bound() {
+    fn both_old_rows_ending_and_one_row_ahead_found_start_no_bound() {
         // Both rows of the plot being left end 0.6 m ahead; of the plot
         // ahead only the left row is long enough to be accepted (the right
         // one shows 0.2 m, as when leaves hide it).
@@ -1113,50 +1042,32 @@ mod tests {
             (0.42, 1.1, 2.1),
             (-0.33, 1.1, 1.3),
         ];
-        // As shipped, both rows ahead must be found: nothing bounds the lane.
+        // Both rows ahead must be found: nothing bounds the lane.
         assert_eq!(
             corridor_past_an_alley(&alley, ParallelFinderConfig::default()),
             None
         );
-        // With one row ahead enough, the old left row bounds its side.
-        let one = ParallelFinderConfig {
-            alley_one_ahead: true,
-            ..Default::default()
-        };
-        let c = corridor_past_an_alley(&alley, one).unwrap();
-        assert!(c.left_inset > 0.08 && c.left_inset < 0.14, "{c:?}");
-        assert_eq!(c.right_inset, 0.0, "{c:?}");
     }
 
     #[test]
-    fn corridor_insets_are_measured_from_the_rows_chosen() {
+    fn a_narrow_lane_known_to_the_estimator_has_no_corridor() {
         // A lane 0.50 m wide where 0.76 m is nominal, the robot centred and
         // knowing it. Measured from the centred nominal lane, each row's own
-        // points reach into it; handed over from the estimator's rows (as
-        // shipped) or measured from them, they reach nowhere.
+        // points reach into it; handed over from the estimator's rows, they
+        // reach nowhere.
         let walls = [(0.25, 0.12, 2.1), (-0.25, 0.12, 2.1)];
         let prior = RowState {
             d_left: 0.25,
             d_right: 0.25,
             heading: 0.0,
         };
-        let corridor = |from_estimate: bool, in_estimate_frame: bool| {
-            let mut f = ParallelRowFinder::<1081>::new(ParallelFinderConfig {
-                stalk_radius: 0.0,
-                corridor_from_estimate: from_estimate,
-                corridor_in_estimate_frame: in_estimate_frame,
-                ..Default::default()
-            })
-            .unwrap();
-            f.find_with_prior(&wall_pieces(&walls), &prior);
-            f.corridor()
-        };
-        let c = corridor(false, false).unwrap();
-        assert!(c.left_inset > 0.02 && c.right_inset > 0.02, "{c:?}");
-        assert!((c.left_inset - c.right_inset).abs() < 0.01, "{c:?}");
-        assert_eq!(corridor(false, true), None);
-        assert_eq!(corridor(true, false), None);
-        assert_eq!(corridor(true, true), None);
+        let mut f = ParallelRowFinder::<1081>::new(ParallelFinderConfig {
+            stalk_radius: 0.0,
+            ..Default::default()
+        })
+        .unwrap();
+        f.find_with_prior(&wall_pieces(&walls), &prior);
+        assert_eq!(f.corridor(), None);
     }
 
     #[test]

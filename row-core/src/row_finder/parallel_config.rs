@@ -38,10 +38,6 @@ pub struct ParallelFinderConfig {
     /// σ_slope)²` (dimensionless; 2 ≈ 0.014 rad: the predicted heading, carried
     /// by the gyro, is better than one scan's lines).
     pub slope_prior: f32,
-    /// Ridge pulling the curvature term toward the last one found,
-    /// `(σ_point / σ_q)²` with σ_q in 1/m (dimensionless; 20 ≈ 0.0045 /m per
-    /// scan, so the term follows a curve over a few dozen scans).
-    pub curvature_prior: f32,
     /// Fewest inlier points for a side to be accepted.
     pub min_points: u32,
     /// Shortest accepted extent of a side's inliers along the rows, metres.
@@ -54,48 +50,6 @@ pub struct ParallelFinderConfig {
     /// Largest curvature term `q` (`y'' / 2`), 1/m: a curve tighter than a
     /// radius of `1 / (2 q)` is clamped.
     pub max_curvature_term: f32,
-    /// Search around the predicted rows (off: around a centred lane of the
-    /// nominal width, like a fixed box split). Off by default: measured on
-    /// the tuning seeds 200-299, the paper suite had 72 interventions
-    /// without it against 106 with it (fewest in clutter and at 10 and
-    /// 5 Hz); each side's gate, the robust weights and the corridor keep
-    /// the fit on its row.
-    pub use_prior: bool,
-    /// Measure the obstacles' reach into the lane (the corridor's insets and
-    /// the lane width its bounds are checked against) from the estimator's
-    /// rows, which the guidance narrows by the insets. Off, as shipped: from
-    /// the faces the rows are searched at, the centred lane of nominal width
-    /// (the same as the estimator's rows with `use_prior`). Measured on the
-    /// tuning seeds 200-299 before `corridor_in_estimate_frame`, the paper
-    /// suite had 109 interventions with it against 72 without (why was not
-    /// traced; a likely reason is that a row's own scattered stalks then
-    /// reach past the margin more often).
-    pub corridor_from_estimate: bool,
-    /// Hand the guidance the obstacles' reach from the estimator's rows,
-    /// which it narrows: an obstacle keeps its place across the lane, so
-    /// where the estimator's face stands inside the face the reach was
-    /// measured from (a lane narrower than the nominal one, the robot off
-    /// its middle) the inset shrinks by the difference, and the free width
-    /// (`clearance.min_width`, the long-object rule) is judged between the
-    /// estimator's faces. A face standing outside keeps the reach measured:
-    /// moving away from an obstacle then lessens its measured reach, which
-    /// keeps the robot from swerving far for a leaf. Off: the reach is
-    /// applied to the estimator's rows as measured, and in a 0.55 m lane a
-    /// reach measured 0.2 m in from the nominal lane's face puts the robot
-    /// 10 cm off the middle, against the other row. Tuning seeds 200-399,
-    /// the paper suite: 137 interventions without it, 111 with it (es1 41
-    /// against 21, production 75 against 71); seeds 0-69, production 23
-    /// against 20 and es1 16 against 9.
-    pub corridor_in_estimate_frame: bool,
-    /// Reweight robustly (off: one plain least-squares fit of the gated points).
-    pub robust: bool,
-    /// Fit the curvature term (off: straight parallel lines). Off by default:
-    /// over a 2 m box the term is poorly defined by one scan and trades off
-    /// against the heading; the lane filter learns the curvature from the
-    /// heading and the gyro instead (measured better on the tuning seeds).
-    pub fit_curvature: bool,
-    /// Weight each point by its range (off: every beam counts the same).
-    pub range_weighting: bool,
     /// Shortest stretch along the rows with no point on either row that is
     /// taken as an alley between plots, metres: the points before it belong to
     /// a plot the robot is leaving, and only those after it are fitted, so
@@ -103,41 +57,27 @@ pub struct ParallelFinderConfig {
     pub alley_min: f32,
     /// Least extent of points beyond an alley for the cut to be made, metres.
     pub alley_far_min: f32,
-    /// Cut at alleys (off: every gated point is fitted).
+    /// Cut at alleys (default on): fit only the points past the last
+    /// alley, start a new section for the estimator at a wide one, and keep
+    /// the body inside the rows of the plot being left until its rear has
+    /// passed them. Off, every gated point is fitted and sections are never
+    /// told apart: for a field planted as one continuous plot, where a gap
+    /// across both rows (plants missing on both sides at once) is no alley
+    /// and should not reset what the estimator knows of the lane.
     pub alley_cut: bool,
     /// Shortest alley that starts a new section for the estimator, metres.
     pub section_min_gap: f32,
-    /// Past an alley, keep the body inside the rows of the plot being left
-    /// as well as the plot ahead, where the old rows stand inside the new
-    /// lane (off: only the plot ahead bounds the lane).
-    pub alley_bound: bool,
     /// How long the plot being left bounds the lane after it was last seen
     /// ahead, seconds (about the time the rear of the body takes to pass its
-    /// last stalks).
+    /// last stalks). Past an alley the body is kept inside the rows of the
+    /// plot being left as well as the plot ahead, where the old rows stand
+    /// inside the new lane; the bound starts only where both old rows are
+    /// seen ending before the alley and both rows ahead are found (an alley
+    /// crosses every row, while a gap in one plot's rows often leaves one
+    /// row going on).
     pub alley_hold: f32,
-    /// The plot being left starts to bound the lane only where both its
-    /// rows are seen ending before the alley and both rows ahead are found:
-    /// an alley crosses every row, while a gap in the rows of one plot
-    /// (stalks missing or lying flat) often leaves one row going on (off:
-    /// one row seen ending suffices).
-    pub alley_both_rows: bool,
-    /// With `alley_both_rows`, both old rows seen ending and one row ahead
-    /// found suffice (leaves or a short stretch of the new plot in view
-    /// often leave one row ahead unaccepted while the robot already steers
-    /// for the row that is); only the old row on the side whose row ahead
-    /// was accepted then bounds the lane. Off as shipped, both rows ahead
-    /// must be found: on the tuning seeds 200-299, before
-    /// `corridor_in_estimate_frame`, it took the paper suite from 72 to 64
-    /// interventions, but with it the field layer ended two first lanes of
-    /// `lane-b-field` 97 and 175 m early. The 175 m one was traced to beams
-    /// seen through a porous row, which the row-end detector now takes for
-    /// telling nothing; the switch was not measured again since.
-    pub alley_one_ahead: bool,
     /// Scans without any alley cut before another new section is believed.
     pub section_quiet: u16,
-    /// Search and fit along the estimator's curvature when it gives one
-    /// (off: along the last fit's curvature term, or straight).
-    pub use_curvature_prior: bool,
     /// Obstacles inside the lane, for the corridor the guidance steers in.
     pub clearance: ClearanceConfig,
     /// Largest extent of one object that counts fully, metres: beams in a
@@ -152,9 +92,6 @@ pub struct ParallelFinderConfig {
     /// Largest distance between the returns of neighbouring beams on one
     /// object, metres.
     pub object_link: f32,
-    /// Weight points by the extent of their object (off: every point of a
-    /// leaf counts like a point of a stalk).
-    pub object_weighting: bool,
     /// Difference between the fitted and the predicted heading above which
     /// the rows are searched for again along the fitted heading, radians
     /// (infinite: never).
@@ -163,11 +100,6 @@ pub struct ParallelFinderConfig {
     /// the stalks' near faces, and the distances are given to the planting
     /// lines, this much farther (0: to the faces).
     pub stalk_radius: f32,
-    /// While the rows are being found (the first scans after a reset), place
-    /// a row that is not seen from the spacing between the other row and
-    /// that row's outer neighbour (off: the hidden row is the lane filter's,
-    /// from the nominal width).
-    pub infer_hidden_row: bool,
 }
 
 impl ParallelFinderConfig {
@@ -185,36 +117,23 @@ impl ParallelFinderConfig {
             iterations: 4,
             offset_prior: 0.05,
             slope_prior: 2.0,
-            curvature_prior: 20.0,
             min_points: 8,
             min_line_length: 0.4,
             min_paired_length: 0.2,
             max_residual_sd: 0.05,
             max_curvature_term: 0.1,
-            use_prior: false,
-            corridor_from_estimate: false,
-            corridor_in_estimate_frame: true,
-            robust: true,
-            fit_curvature: false,
-            range_weighting: true,
             alley_min: 0.3,
             alley_far_min: 0.5,
             alley_cut: true,
             section_min_gap: 0.4,
-            alley_bound: true,
             alley_hold: 0.6,
-            alley_both_rows: true,
-            alley_one_ahead: false,
             section_quiet: 40,
-            use_curvature_prior: true,
             clearance: ClearanceConfig::default(),
             object_size: 0.06,
             object_max: 0.6,
             object_link: 0.06,
-            object_weighting: true,
             refine_heading: 1.0f32.to_radians(),
             stalk_radius: 0.012,
-            infer_hidden_row: true,
         }
     }
 
@@ -232,7 +151,6 @@ impl ParallelFinderConfig {
         check(self.iterations >= 1 && self.iterations <= 16, "iterations")?;
         check(positive(self.offset_prior), "offset_prior")?;
         check(positive(self.slope_prior), "slope_prior")?;
-        check(positive(self.curvature_prior), "curvature_prior")?;
         check(self.min_points >= 2, "min_points")?;
         check(non_negative(self.min_line_length), "min_line_length")?;
         check(non_negative(self.min_paired_length), "min_paired_length")?;
