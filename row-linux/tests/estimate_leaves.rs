@@ -5,8 +5,7 @@
 //! the truth on both `d_left` and `d_right` (the planting lines, not the stalk
 //! faces) and within 2° on the heading.
 //!
-//! The scans come from row-sim (`row_sim::leaf_scans`, also written to disk by
-//! `cargo run -p row-sim --example leaf_scans -- DIR`); each geometry is its
+//! The scans come from row-sim (`row_sim::leaf_scans`); each geometry is its
 //! own file and its own run of the binary, because `estimate` carries its
 //! estimate from one line to the next.
 //!
@@ -16,9 +15,9 @@
 //! leaves and 97 % clean; the finder reaches 92.5 % and 98.0 % on this set.
 //! The rates printed
 //! (`cargo test -p row-linux --test estimate_leaves -- --nocapture`) are the
-//! same on every run and machine. Other seeds:
-//! `LEAF_SEED=2 LEAF_COUNT=400 cargo test --release -p row-linux --test
-//! estimate_leaves -- --ignored --nocapture`.
+//! same on every run and machine. Other seeds, in process and without the
+//! binary: `cargo run --release -p row-sim --example follow_scans -- SEED
+//! COUNT PIPELINE`.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -185,21 +184,4 @@ fn robust_recovers_the_rows_through_leaves() {
         "clean: {:.1} %",
         robust(false)
     );
-}
-
-/// The benchmark on another set (a tuning seed, or a larger sample).
-#[test]
-#[ignore]
-fn leaf_benchmark_on_any_seed() {
-    let seed = std::env::var("LEAF_SEED")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(1);
-    let count = std::env::var("LEAF_COUNT")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(COUNT);
-    let pipelines = std::env::var("LEAF_PIPELINES").unwrap_or_else(|_| "pl,pl-ekf,robust".into());
-    let pipelines: Vec<&str> = pipelines.split(',').collect();
-    bench(seed, count, &pipelines);
 }
