@@ -28,39 +28,45 @@ use crate::row_finder::{RowMeasurement, SideFit, SideVerdict};
 pub struct LaneFilterConfig {
     /// Nominal lane width, metres (start and reset value, and the centre of
     /// the allowed range `[0.5, 1.5] ×` this).
+    /// Default: the lane width it is made for.
     pub nominal_lane_width: f32,
     /// Process noise per `q_period`: diagonal for `[e, φ, w, κ]`
-    /// (m², rad², m², 1/m²).
+    /// (m², rad², m², 1/m²). Default [2e-6, 1e-5, 1e-7, 2e-6].
     pub q: [f32; 4],
-    /// Step length `q` refers to, seconds.
+    /// Step length `q` refers to, seconds. Default 0.025.
     pub q_period: f32,
-    /// Variance of a side's distance, m².
+    /// Variance of a side's distance, m². Default 1e-3.
     pub r_distance: f32,
     /// Variance of the heading from a line spanning `full_length` or more, rad².
+    /// Default 0.01.
     pub r_heading: f32,
     /// Extent along the rows at which a fitted heading is trusted fully,
     /// metres; shorter lines get `r_heading · (full_length / length)²`.
+    /// Default 1.2.
     pub full_length: f32,
     /// Initial covariance diagonal `[e, φ, w, κ]` (m², rad², m², 1/m²).
+    /// Default [0.01, 0.01, 0.0025, 0.0025].
     pub initial_variance: [f32; 4],
     /// χ² gate of one scalar innovation (dimensionless; 9 = 3σ, 30 ≈ 5.5σ:
     /// the finder already kept each row's points within a gate, so the gate
-    /// only has to stop what is plainly not the row).
+    /// only has to stop what is plainly not the row). Default 30.0.
     pub gate: f32,
     /// Consecutive gated-out measurements of a component after which the next
-    /// one is taken anyway.
+    /// one is taken anyway. Default 6.
     pub reacquire_after: u16,
-    /// Largest curvature magnitude, 1/m.
+    /// Largest curvature magnitude, 1/m. Default 0.4.
     pub max_curvature: f32,
     /// Lateral standard deviation below which the full speed is kept, metres.
+    /// Default 0.05.
     pub slow_from: f32,
     /// Lateral standard deviation at which the speed reaches `min_speed_factor`, metres.
+    /// Default 0.15.
     pub slow_at: f32,
-    /// Lowest speed factor (0–1).
+    /// Lowest speed factor (0–1). Default 0.5.
     pub min_speed_factor: f32,
     /// Largest disagreement of the two sides' innovations (their sum, which a
     /// pure sideways shift leaves at 0), metres, for a shift seen by both rows
-    /// to be taken past the gate.
+    /// to be taken past the gate. Default 0.05.
     pub shift_agreement: f32,
     /// Slow down as the lateral uncertainty grows (default off: the speed
     /// factor is always 1). On, the follower's speed drops linearly from
@@ -73,6 +79,7 @@ pub struct LaneFilterConfig {
     /// Scans after a new section starts ahead during which a row measured
     /// outside the gate is believed at once (0: sections are not told
     /// apart): the new section's rows owe nothing to the last one's.
+    /// Default 40.
     pub section_scans: u16,
 }
 

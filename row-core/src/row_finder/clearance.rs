@@ -33,22 +33,25 @@ pub struct ClearanceConfig {
     /// where steering around them would only make the robot weave.
     pub enabled: bool,
     /// Farthest return ahead of the LiDAR that bounds the corridor, metres.
+    /// Default 1.2.
     pub look_ahead: f32,
     /// A return counts as inside the lane when it lies this far inside the
     /// predicted row, metres (stalk scatter, row wander and range noise stay
-    /// outside it).
+    /// outside it). Default 0.08.
     pub row_margin: f32,
     /// How long the deepest reach bounds the corridor after it was last
     /// seen, seconds (about the time the body takes to pass an obstacle): a
     /// deeper one replaces it at once, a shallower one once it has expired.
     /// Seeing it again (a reach up to 5 cm shallower) restarts the time.
+    /// Default 0.8.
     pub hold: f32,
     /// Narrowest corridor worth steering into, metres: a narrower one is
     /// taken for clutter the body pushes aside (leaves, grass) and ignored.
+    /// Default 0.40.
     pub min_width: f32,
     /// Least spread along the rows of the returns inside the lane for them
     /// to bound the corridor, metres (a weed or a leaning stalk is a few
-    /// returns close together).
+    /// returns close together). Default 0.1.
     pub min_extent: f32,
     /// When both sides together leave less than `min_width`, a side whose
     /// longest object spans at least this far along the rows (metres) and
@@ -56,11 +59,11 @@ pub struct ClearanceConfig {
     /// the corridor, and the other side is ignored: a fallen stalk lies
     /// along the row for half a metre or more, while a leaf (at most
     /// 0.45 m long, at any angle) or a lodged stalk opposite is short and
-    /// bends away from the body. 0: both are ignored, as clutter.
+    /// bends away from the body. 0: both are ignored, as clutter. Default 0.4.
     pub solid_span: f32,
     /// How many times the other side's longest object the kept side's must
     /// span (see `solid_span`), a ratio of at least 1 (so that only one side
-    /// can be the solid one).
+    /// can be the solid one). Default 1.5.
     pub solid_ratio: f32,
     /// When positive, the kept side's long object must also lie along the
     /// rows: from its first return to its last it comes at most this far

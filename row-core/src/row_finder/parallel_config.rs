@@ -11,51 +11,59 @@ use crate::config_error::{check, non_negative, positive, ConfigError};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ParallelFinderConfig {
     /// Nominal row spacing, metres: the search starts from a lane this wide.
+    /// Default: the lane width it is made for.
     pub nominal_lane_width: f32,
-    /// Near edge of the box ahead of the LiDAR, metres.
+    /// Near edge of the box ahead of the LiDAR, metres. Default 0.1.
     pub box_x_min: f32,
-    /// Far edge of the box, metres.
+    /// Far edge of the box, metres. Default 2.2.
     pub box_x_max: f32,
     /// Largest lateral distance of a kept point, metres.
+    /// Default: the lane width.
     pub box_half_width: f32,
     /// Half-width of the search gate around each predicted row, metres.
+    /// Default 0.15.
     pub gate: f32,
     /// Widening of the gate per scan with no accepted row, metres.
+    /// Default 0.005.
     pub gate_growth: f32,
-    /// Widest gate, metres.
+    /// Widest gate, metres. Default 0.3.
     pub max_gate: f32,
     /// Final scale of Tukey's biweight, metres: residuals beyond it get no
     /// weight (a stalk's radius plus its placement scatter and range noise).
+    /// Default 0.05.
     pub tukey_scale: f32,
-    /// Reweighting iterations (at least 1).
+    /// Reweighting iterations (at least 1). Default 4.
     pub iterations: u8,
     /// Ridge pulling each row's offset toward its prediction, as the weight
     /// of one point: `(σ_point / σ_offset)²` with σ_point ≈ 2 cm the scatter of
     /// a point about its row and σ_offset the prior's uncertainty
-    /// (dimensionless; 0.05 ≈ 9 cm).
+    /// (dimensionless; 0.05 ≈ 9 cm). Default 0.05.
     pub offset_prior: f32,
     /// Ridge pulling the slope toward the predicted heading, `(σ_point /
     /// σ_slope)²` (dimensionless; 2 ≈ 0.014 rad: the predicted heading, carried
-    /// by the gyro, is better than one scan's lines).
+    /// by the gyro, is better than one scan's lines). Default 2.0.
     pub slope_prior: f32,
-    /// Fewest inlier points for a side to be accepted.
+    /// Fewest inlier points for a side to be accepted. Default 8.
     pub min_points: u32,
     /// Shortest accepted extent of a side's inliers along the rows, metres.
+    /// Default 0.4.
     pub min_line_length: f32,
     /// Shortest accepted extent of a side whose other side is accepted,
-    /// metres.
+    /// metres. Default 0.2.
     pub min_paired_length: f32,
-    /// Largest accepted RMS residual of a side's inliers, metres.
+    /// Largest accepted RMS residual of a side's inliers, metres. Default 0.05.
     pub max_residual_sd: f32,
     /// Largest curvature term `q` (`y'' / 2`), 1/m: a curve tighter than a
-    /// radius of `1 / (2 q)` is clamped.
+    /// radius of `1 / (2 q)` is clamped. Default 0.1.
     pub max_curvature_term: f32,
     /// Shortest stretch along the rows with no point on either row that is
     /// taken as an alley between plots, metres: the points before it belong to
     /// a plot the robot is leaving, and only those after it are fitted, so
     /// that a plot planted to one side is followed before it is reached.
+    /// Default 0.3.
     pub alley_min: f32,
     /// Least extent of points beyond an alley for the cut to be made, metres.
+    /// Default 0.5.
     pub alley_far_min: f32,
     /// Cut at alleys (default on): fit only the points past the last
     /// alley, start a new section for the estimator at a wide one, and keep
@@ -66,6 +74,7 @@ pub struct ParallelFinderConfig {
     /// and should not reset what the estimator knows of the lane.
     pub alley_cut: bool,
     /// Shortest alley that starts a new section for the estimator, metres.
+    /// Default 0.4.
     pub section_min_gap: f32,
     /// How long the plot being left bounds the lane after it was last seen
     /// ahead, seconds (about the time the rear of the body takes to pass its
@@ -74,31 +83,33 @@ pub struct ParallelFinderConfig {
     /// inside the new lane; the bound starts only where both old rows are
     /// seen ending before the alley and both rows ahead are found (an alley
     /// crosses every row, while a gap in one plot's rows often leaves one
-    /// row going on).
+    /// row going on). Default 0.6.
     pub alley_hold: f32,
     /// Scans without any alley cut before another new section is believed.
+    /// Default 40.
     pub section_quiet: u16,
     /// Obstacles inside the lane, for the corridor the guidance steers in.
+    /// Default: `ClearanceConfig::default()`.
     pub clearance: ClearanceConfig,
     /// Largest extent of one object that counts fully, metres: beams in a
     /// row whose returns lie within `object_link` of each other are one
     /// object, and the points of an object wider than this (a leaf, not a
     /// stalk) are weighted by `object_size / extent`, so that a leaf counts
-    /// about as much as one stalk however many beams it returns.
+    /// about as much as one stalk however many beams it returns. Default 0.06.
     pub object_size: f32,
     /// Extent beyond which an object is no leaf (a wall of plants, a
-    /// continuous row) and counts fully again, metres.
+    /// continuous row) and counts fully again, metres. Default 0.6.
     pub object_max: f32,
     /// Largest distance between the returns of neighbouring beams on one
-    /// object, metres.
+    /// object, metres. Default 0.06.
     pub object_link: f32,
     /// Difference between the fitted and the predicted heading above which
     /// the rows are searched for again along the fitted heading, radians
-    /// (infinite: never).
+    /// (infinite: never). Default 1° (0.01745 rad).
     pub refine_heading: f32,
     /// Mean stalk radius at scan height, metres: the rows are fitted through
     /// the stalks' near faces, and the distances are given to the planting
-    /// lines, this much farther (0: to the faces).
+    /// lines, this much farther (0: to the faces). Default 0.012.
     pub stalk_radius: f32,
 }
 
