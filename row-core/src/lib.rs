@@ -55,6 +55,7 @@ pub mod pid;
 pub mod pilot;
 pub mod pipeline;
 pub mod row_finder;
+pub mod rows;
 pub mod scan;
 pub mod sensor_stamp;
 pub mod time;

@@ -1,7 +1,7 @@
 //! Run-time choice between the estimators (for the named pipelines).
 
 use super::{Ekf, Estimator, EstimatorError, LaneFilter, Passthrough, RowEstimate, RowState};
-use crate::row_finder::RowMeasurement;
+use crate::rows::RowMeasurement;
 
 /// One of the built-in estimators, chosen at run time.
 #[derive(Clone, Debug)]

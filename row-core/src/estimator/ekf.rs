@@ -12,7 +12,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::{Estimator, EstimatorError, RowEstimate, RowState};
 use crate::angle::wrap;
 use crate::config_error::{check, positive, ConfigError};
-use crate::row_finder::RowMeasurement;
+use crate::rows::RowMeasurement;
 
 /// Parameters of [`Ekf`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -178,7 +178,7 @@ impl Estimator for Ekf {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::row_finder::{RowMeasurement, SideFit};
+    use crate::rows::{RowMeasurement, SideFit};
 
     fn measurement(d_left: f32, d_right: f32, heading: f32) -> RowMeasurement {
         RowMeasurement {

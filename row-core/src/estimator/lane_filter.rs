@@ -21,7 +21,7 @@ use nalgebra::{Matrix4, Vector4};
 use super::{Estimator, EstimatorError, RowEstimate, RowState};
 use crate::angle::wrap;
 use crate::config_error::{check, non_negative, positive, ConfigError};
-use crate::row_finder::{RowMeasurement, SideFit, SideVerdict};
+use crate::rows::{RowMeasurement, SideFit, SideVerdict};
 
 /// Parameters of [`LaneFilter`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -463,7 +463,7 @@ impl Estimator for LaneFilter {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::row_finder::SideFit;
+    use crate::rows::SideFit;
 
     fn measured(d_left: f32, d_right: f32, heading: f32, vl: bool, vr: bool) -> RowMeasurement {
         let side = SideFit {

@@ -11,44 +11,8 @@ pub use ekf::{Ekf, EkfConfig};
 pub use lane_filter::{LaneFilter, LaneFilterConfig};
 pub use passthrough::Passthrough;
 
-use crate::row_finder::RowMeasurement;
-
-/// The state every estimator tracks.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RowState {
-    /// Distance to the left row, metres.
-    pub d_left: f32,
-    /// Distance to the right row, metres.
-    pub d_right: f32,
-    /// Heading relative to the rows, radians (nose toward the left row positive).
-    pub heading: f32,
-}
-
-impl RowState {
-    /// Centred in a lane `lane_width` metres wide and aligned with it.
-    pub fn centred(lane_width: f32) -> Self {
-        RowState {
-            d_left: 0.5 * lane_width,
-            d_right: 0.5 * lane_width,
-            heading: 0.0,
-        }
-    }
-
-    /// Cross-track error `0.5 (d_right - d_left)`, metres.
-    pub fn cte(&self) -> f32 {
-        0.5 * (self.d_right - self.d_left)
-    }
-
-    /// Lane width `d_left + d_right`, metres.
-    pub fn lane_width(&self) -> f32 {
-        self.d_left + self.d_right
-    }
-
-    /// True if every component is finite.
-    pub fn is_finite(&self) -> bool {
-        self.d_left.is_finite() && self.d_right.is_finite() && self.heading.is_finite()
-    }
-}
+use crate::rows::RowMeasurement;
+pub use crate::rows::RowState;
 
 /// An estimate: the state and its covariance (order `d_left`, `d_right`,
 /// `heading`; m², m·rad, rad²).

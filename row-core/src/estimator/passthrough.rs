@@ -1,7 +1,7 @@
 //! The no-filter baseline (the paper's "PL"): the estimate is the measurement.
 
 use super::{Estimator, EstimatorError, RowEstimate, RowState};
-use crate::row_finder::RowMeasurement;
+use crate::rows::RowMeasurement;
 
 /// Passes measurements through unchanged and ignores motion. Its covariance is
 /// the measurement noise it was given, so that reports stay comparable.

@@ -1,7 +1,7 @@
 //! Run-time choice between the row finders of the named pipelines.
 
 use super::{Corridor, HistogramRowFinder, ParallelRowFinder, RowFinder, RowMeasurement};
-use crate::estimator::RowState;
+use crate::rows::RowState;
 use crate::scan::Scan;
 
 /// One of the built-in row finders, chosen at run time by a pipeline's

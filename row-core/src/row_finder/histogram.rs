@@ -4,11 +4,12 @@
 
 use super::config::{RowFinderConfig, MAX_BINS};
 use super::line_fit::{LineFit, LineSums};
-use super::validation::{SideValidator, SideVerdict};
+use super::validation::SideValidator;
 use super::{RowFinder, RowMeasurement, SideFit};
 use crate::angle::wrap;
 use crate::beam_table::BeamTable;
 use crate::config_error::ConfigError;
+use crate::rows::SideVerdict;
 use crate::scan::Scan;
 
 const LEFT: usize = 0;

@@ -23,77 +23,11 @@ pub use config::{RowFinderConfig, MAX_BINS, MAX_LANE_WIDTH, MIN_LANE_WIDTH};
 pub use histogram::HistogramRowFinder;
 pub use parallel::ParallelRowFinder;
 pub use parallel_config::ParallelFinderConfig;
-pub use validation::{SideValidator, SideVerdict};
+pub use validation::SideValidator;
 
-use crate::estimator::RowState;
+use crate::rows::RowState;
+pub use crate::rows::{RowMeasurement, SideFit, SideVerdict};
 use crate::scan::Scan;
-
-/// What the finder made of one side of the lane in one scan.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SideFit {
-    /// Points in the peak bins (0 when the side had none).
-    pub points: u32,
-    /// Extent of the fitted points along the rows, metres.
-    pub length: f32,
-    /// RMS residual of the line, metres (NaN when no line was fitted).
-    pub residual_sd: f32,
-    /// Perpendicular distance from the LiDAR to the fitted line, metres (NaN when
-    /// no line was fitted).
-    pub distance: f32,
-    /// Heading the line implies, radians (NaN when no line was fitted).
-    pub heading: f32,
-    /// Whether the side was accepted, and if not why.
-    pub verdict: SideVerdict,
-}
-
-impl SideFit {
-    /// A side with nothing to fit.
-    pub const NONE: SideFit = SideFit {
-        points: 0,
-        length: 0.0,
-        residual_sd: f32::NAN,
-        distance: f32::NAN,
-        heading: f32::NAN,
-        verdict: SideVerdict::TooFewPoints,
-    };
-}
-
-/// The rows as one scan measured them, with the paper's hold rule applied: a side
-/// that fails validation reports its last valid distance, and the heading is the
-/// last valid one when neither side is valid.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RowMeasurement {
-    /// Distance to the left row, metres (positive).
-    pub d_left: f32,
-    /// Distance to the right row, metres (positive).
-    pub d_right: f32,
-    /// Heading relative to the rows, radians, positive with the nose toward the
-    /// left row.
-    pub heading: f32,
-    /// The left distance comes from this scan.
-    pub valid_left: bool,
-    /// The right distance comes from this scan.
-    pub valid_right: bool,
-    /// The heading comes from this scan (at least one side is valid).
-    pub valid_heading: bool,
-    /// Details of the left fit.
-    pub left: SideFit,
-    /// Details of the right fit.
-    pub right: SideFit,
-}
-
-impl RowMeasurement {
-    /// Cross-track error `0.5 (d_right - d_left)`, metres, positive when the robot
-    /// is left of the lane centre.
-    pub fn cte(&self) -> f32 {
-        0.5 * (self.d_right - self.d_left)
-    }
-
-    /// Lane width `d_left + d_right`, metres.
-    pub fn lane_width(&self) -> f32 {
-        self.d_left + self.d_right
-    }
-}
 
 /// A row finder: one scan plus the current heading estimate in, a measurement out.
 ///

@@ -51,7 +51,7 @@ use super::{RowFinder, RowMeasurement, SideFit, SideVerdict};
 use crate::angle::wrap;
 use crate::beam_table::BeamTable;
 use crate::config_error::ConfigError;
-use crate::estimator::RowState;
+use crate::rows::RowState;
 use crate::scan::{BeamGeometry, Scan};
 
 /// Scans after a reset during which the rows are searched for a second time

@@ -3,29 +3,7 @@
 use super::config::RowFinderConfig;
 use super::line_fit::LineFit;
 use crate::angle::wrap;
-
-/// Why a side was accepted or rejected.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[non_exhaustive]
-pub enum SideVerdict {
-    /// The line is accepted.
-    Valid,
-    /// Too few points in the peak bins.
-    TooFewPoints,
-    /// The points span too short a length along the rows.
-    TooShort,
-    /// The points scatter too far from their line.
-    TooSpread,
-    /// The line lies on the wrong side of the LiDAR or outside the box.
-    OutOfRange,
-    /// The distance moved too far from its last valid value.
-    Jumped,
-    /// The line is tilted too far from the heading prior.
-    Tilted,
-    /// The row itself is hidden; its distance is the other row's plus the
-    /// spacing between that row and its outer neighbour.
-    FromNeighbour,
-}
+use crate::rows::SideVerdict;
 
 /// The validation step for one side, with its memory (last valid distance and
 /// the candidate being reacquired).
