@@ -25,299 +25,33 @@
 //!
 //! Time is passed in; nothing allocates or panics.
 
+mod config;
 pub mod pattern;
 pub mod row_end;
+mod state;
+mod turn_plan;
 
 use crate::angle::wrap;
 use crate::beam_table::BeamTable;
-use crate::config_error::{check, non_negative, positive, ConfigError};
+use crate::config_error::ConfigError;
 use crate::estimator::Estimator;
-use crate::follower::{DriveCommand, Follower, InputError, Step};
+use crate::follower::{DriveCommand, Follower, InputError};
 use crate::guidance::Guidance;
 use crate::pid::Controller;
 use crate::row_finder::RowFinder;
 use crate::scan::Scan;
 use crate::time::Instant;
 
+pub use config::FieldConfig;
 pub use pattern::{PatternError, TurnPattern, TurnSide, TurnStep, MAX_TURNS};
 pub use row_end::{
     count_ahead, count_ahead_from, count_ahead_known, AheadCount, BandCount, RowEndConfig,
     RowEndDetector,
 };
+pub use state::{FieldEvent, FieldState, FieldStep};
+pub use turn_plan::{TurnPlan, TurnPose, END_MARGIN, HEADLAND_SLACK};
 
 use core::f32::consts::{FRAC_PI_2, PI};
-
-/// How to drive the field.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FieldConfig {
-    /// Row spacing, metres.
-    pub lane_width: f32,
-    /// Depth of the headland past the row ends, metres.
-    pub headland: f32,
-    /// Lanes to drive in all, the first included (0: as many as the pattern
-    /// has turns plus one; a serpentine needs a count). 1 stops at the first
-    /// row end.
-    pub lanes: u16,
-    /// Turns to make.
-    pub pattern: TurnPattern,
-    /// End-of-row detection.
-    pub row_end: RowEndConfig,
-    /// Forward speed in the headland, m/s.
-    pub turn_speed: f32,
-    /// Largest arc radius of a turn, metres.
-    pub max_turn_radius: f32,
-    /// Largest yaw rate commanded in the headland, rad/s.
-    pub max_yaw_rate: f32,
-    /// Robot length, metres.
-    pub robot_length: f32,
-    /// Robot width, metres.
-    pub robot_width: f32,
-    /// Distance from the body centre forward to the LiDAR, metres.
-    pub lidar_ahead: f32,
-    /// Distance the rear keeps from the row ends before turning, and the
-    /// body from the headland's outer edge, metres.
-    pub clearance: f32,
-    /// Travel in a lane before its end may be detected, metres.
-    pub min_row_travel: f32,
-    /// Consecutive scans with both rows valid that hand the entry over to
-    /// the follower.
-    pub entry_scans: u32,
-    /// The follower takes over at the latest once the LiDAR is this far into
-    /// the new lane, metres.
-    pub entry_depth: f32,
-    /// Longest time a headland phase may take before the layer gives up and
-    /// stops, seconds.
-    pub phase_timeout: f32,
-    /// Farthest the robot backs up, metres, when the row end is found with
-    /// it already past the first arc's start: it reverses at `turn_speed`
-    /// along the lane's line to that start and turns as planned. Found later
-    /// than this (or with 0: a robot that must not reverse), the turn starts
-    /// where the robot is, tightened to fit the headland.
-    pub max_back_up: f32,
-}
-
-impl Default for FieldConfig {
-    fn default() -> Self {
-        FieldConfig {
-            lane_width: 0.76,
-            headland: 3.0,
-            lanes: 1,
-            pattern: TurnPattern::default(),
-            row_end: RowEndConfig::default(),
-            turn_speed: 0.4,
-            max_turn_radius: 0.6,
-            max_yaw_rate: 1.5,
-            robot_length: 0.54,
-            robot_width: 0.32,
-            lidar_ahead: 0.27,
-            clearance: 0.15,
-            min_row_travel: 2.0,
-            entry_scans: 3,
-            entry_depth: 0.8,
-            phase_timeout: 30.0,
-            max_back_up: 2.0,
-        }
-    }
-}
-
-impl FieldConfig {
-    /// Half the diagonal of the robot's footprint, metres: how far any part
-    /// of the body reaches from its centre, whatever its heading.
-    pub fn half_diagonal(&self) -> f32 {
-        0.5 * libm::sqrtf(
-            self.robot_length * self.robot_length + self.robot_width * self.robot_width,
-        )
-    }
-
-    /// Checks every field; names the first bad one.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        check(positive(self.lane_width), "lane_width")?;
-        check(positive(self.headland), "headland")?;
-        self.row_end.validate()?;
-        check(
-            positive(self.turn_speed) && self.turn_speed <= 2.0,
-            "turn_speed",
-        )?;
-        check(non_negative(self.max_turn_radius), "max_turn_radius")?;
-        check(
-            positive(self.max_yaw_rate) && self.max_yaw_rate <= 5.0,
-            "max_yaw_rate",
-        )?;
-        check(positive(self.robot_length), "robot_length")?;
-        check(positive(self.robot_width), "robot_width")?;
-        check(non_negative(self.lidar_ahead), "lidar_ahead")?;
-        check(non_negative(self.clearance), "clearance")?;
-        check(non_negative(self.min_row_travel), "min_row_travel")?;
-        check(non_negative(self.entry_depth), "entry_depth")?;
-        check(positive(self.phase_timeout), "phase_timeout")?;
-        check(non_negative(self.max_back_up), "max_back_up")
-    }
-}
-
-/// Where the field layer is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum FieldState {
-    /// Following a row (the follower drives).
-    InRow,
-    /// Past the row end, driving out into the headland (in the last lane:
-    /// on to the end of its rows).
-    Out,
-    /// The row end was found late, the robot already past where the first
-    /// arc starts: backing up along the lane's line (over ground it has just
-    /// driven and seen clear) to that start.
-    Back,
-    /// The first quarter turn.
-    FirstTurn,
-    /// Driving across the headland toward the target lane.
-    Across,
-    /// The second quarter turn.
-    SecondTurn,
-    /// Driving into the target lane until the follower has its rows.
-    Enter,
-    /// Stopped at the end of the rows: nothing left to drive.
-    Done,
-    /// Stopped: a headland phase took too long.
-    Failed,
-}
-
-impl FieldState {
-    /// Short name for logs.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            FieldState::InRow => "in_row",
-            FieldState::Out => "out",
-            FieldState::Back => "back_up",
-            FieldState::FirstTurn => "first_turn",
-            FieldState::Across => "across",
-            FieldState::SecondTurn => "second_turn",
-            FieldState::Enter => "enter",
-            FieldState::Done => "end_of_row",
-            FieldState::Failed => "turn_failed",
-        }
-    }
-
-    /// True in the headland (between leaving a row and handing a new one to
-    /// the follower).
-    pub fn in_headland(self) -> bool {
-        matches!(
-            self,
-            FieldState::Out
-                | FieldState::Back
-                | FieldState::FirstTurn
-                | FieldState::Across
-                | FieldState::SecondTurn
-                | FieldState::Enter
-        )
-    }
-}
-
-/// Something that happened at this input.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum FieldEvent {
-    /// The rows of the current lane ended; a turn begins.
-    RowEnd,
-    /// The rows of the last lane ended: on to their end, then stop.
-    LastRowEnd,
-    /// At the end of the last lane's rows: stopped.
-    EndOfField,
-    /// The follower took over a new lane.
-    LaneEntered,
-    /// A headland phase timed out: stopped.
-    TurnFailed,
-}
-
-/// The result of one scan.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FieldStep {
-    /// The command to send to the motors.
-    pub command: DriveCommand,
-    /// The state after this scan.
-    pub state: FieldState,
-    /// The follower's step, when it processed this scan.
-    pub step: Option<Step>,
-    /// What happened, if anything.
-    pub event: Option<FieldEvent>,
-}
-
-/// Pose of the body centre in the turn frame: metres and radians.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct TurnPose {
-    /// Along the rows left behind, metres past their end.
-    pub x: f32,
-    /// To the left of the lane left behind, metres.
-    pub y: f32,
-    /// Yaw from the direction of the rows left behind, radians.
-    pub yaw: f32,
-}
-
-/// The plan of one headland turn, in the turn frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TurnPlan {
-    /// `+1` left, `-1` right.
-    pub sign: f32,
-    /// Centreline of the target lane, metres (signed like y).
-    pub target_y: f32,
-    /// Arc radius, metres (0: point turns).
-    pub radius: f32,
-    /// Body-centre x where the first arc starts, metres.
-    pub turn_x: f32,
-}
-
-impl TurnPlan {
-    /// The turn `step` for `config`: the first arc starts with the rear
-    /// `clearance` plus [`END_MARGIN`] past the row end; the arc radius is
-    /// half the lateral move at most, `max_turn_radius` at most, and small
-    /// enough that the body stays `clearance` inside the headland (otherwise
-    /// point turns).
-    pub fn new(step: TurnStep, config: &FieldConfig) -> TurnPlan {
-        let sign = step.side.sign();
-        let offset = f32::from(step.lanes) * config.lane_width;
-        let turn_x = config.clearance + 0.5 * config.robot_length + END_MARGIN;
-        // Farthest reach of the body during the turn: the arc apex plus the
-        // half diagonal of the footprint.
-        let half_diag = config.half_diagonal();
-        let room = config.headland - config.clearance - half_diag - turn_x;
-        let mut radius = (0.5 * offset).min(config.max_turn_radius).min(room);
-        if !(radius > 0.05) {
-            radius = 0.0;
-        }
-        TurnPlan {
-            sign,
-            target_y: sign * offset,
-            radius,
-            turn_x,
-        }
-    }
-
-    /// This plan for a robot already at body-centre `x` (metres along the
-    /// lane, in the plan's frame), past the first
-    /// arc's start (the rows' end found late): the turn starts there, its
-    /// radius shrunk so that the body stays `clearance` inside the headland
-    /// (point turns when no arc fits).
-    pub fn from_late(mut self, x: f32, config: &FieldConfig) -> TurnPlan {
-        if !(x > self.turn_x) {
-            return self;
-        }
-        let room = config.headland - config.clearance - config.half_diagonal() - x;
-        self.turn_x = x;
-        self.radius = self.radius.min(room);
-        if !(self.radius > 0.05) {
-            self.radius = 0.0;
-        }
-        self
-    }
-}
-
-/// The rows' end is known to a bin or so (the last plants of a row stand
-/// apart): the rear keeps this much more than `clearance` from it before the
-/// first arc, metres.
-pub const END_MARGIN: f32 = 0.2;
-
-/// How far dead reckoning may put the body past the headland's edge (or a
-/// late turn's planned reach) before the turn is given up, metres: a robot
-/// that starts a point turn at speed slides on about 0.1 m while it stops,
-/// wheels slip, and the rows' end is known to a bin.
-pub const HEADLAND_SLACK: f32 = 0.25;
 
 /// A turn found late backs up only when it would start at least this much
 /// nearer the rows, metres.
