@@ -1,34 +1,16 @@
-// Longer than most files here: about 780 lines of code (the grid, its DDA walk
-// and the analytic hits share private invariants and are read together) and
-// 320 of tests next to them.
-//! Analytic ray casting against circles and segments through a uniform grid.
-//!
-//! Objects are binned into square cells (a compact CSR layout: one offset
-//! array, one item array); a ray walks the cells it crosses in order
-//! (Amanatides–Woo DDA) and stops as soon as the nearest hit found lies within
-//! the cell being visited, so a beam costs the cells up to its first hit,
-//! never more than `max_range`.
-//!
-//! A whole scan is cast faster as a *sweep* ([`Scene::cast_fan`]): the objects
-//! within `max_range` of the sensor are gathered from a coarse index (each
-//! object once), each one's angular interval as seen from the sensor is
-//! turned into the range of beams it can meet, and only those beams are
-//! tested against it, keeping the nearest hit per beam. The intersection
-//! formulas are the same as [`Scene::cast`]'s, so a beam's distance is the
-//! same float; the intervals are widened by more than the rounding of the
-//! formulas and of the angle approximation, so no object a beam can hit is
-//! left out.
+//! The sweep of a whole scan ([`Scene::cast_fan`]): the coarse index of
+//! the objects near the sensor, each object's angular interval turned into
+//! the beams it can meet, and the per-beam tests.
 
-use crate::geometry::{Circle, OrientedBox, Segment};
-
-const SEGMENT_FLAG: u32 = 1 << 31;
+use super::{bin, Scene};
+use crate::geometry::{Circle, Segment};
 
 /// Cell size of the sweep's coarse index, metres.
 const SWEEP_CELL: f32 = 1.0;
 
 /// Widening of every angular interval, radians: ten times the error of
 /// [`atan2_approx`] plus the rounding of beam directions and indices.
-const ANGLE_MARGIN: f32 = 2e-4;
+pub(super) const ANGLE_MARGIN: f32 = 2e-4;
 
 /// Extra squared radius a circle is widened by, relative to `1 + d²`: the
 /// rounding of `b² - c` in [`Circle::ray_hit`] at distance `d` is a few
@@ -47,7 +29,7 @@ const BIN_SLACK: f32 = 0.01;
 
 /// `atan2(y, x)` within 1.1e-5 rad (Hastings' odd polynomial on [0, 1]).
 #[inline]
-fn atan2_approx(y: f32, x: f32) -> f32 {
+pub(super) fn atan2_approx(y: f32, x: f32) -> f32 {
     use core::f32::consts::{FRAC_PI_2, PI};
     let (ax, ay) = (x.abs(), y.abs());
     let (lo, hi) = if ax > ay { (ay, ax) } else { (ax, ay) };
@@ -90,7 +72,7 @@ fn wrap_angle(a: f32) -> f32 {
 const BLOCK: usize = 4;
 
 /// Circles a sweep finds the beams of before testing any of them.
-const SPAN_CHUNK: usize = 64;
+pub(super) const SPAN_CHUNK: usize = 64;
 
 /// Lowers `out[i]` to `hit(dx[i], dy[i])` (infinity for a miss) where that
 /// is nearer, for the beams `i0..=i1` and possibly some of their neighbours
@@ -177,7 +159,7 @@ impl Fan<'_> {
     /// moves a beam position by under 1e-3 beams, far inside the margins the
     /// callers widen their intervals by).
     #[inline(always)]
-    fn beams(
+    pub(super) fn beams(
         &self,
         lo: f32,
         hi: f32,
@@ -294,7 +276,7 @@ impl View {
 /// Objects binned once each (circles by their centre, segments by their
 /// midpoint) into coarse cells, for gathering what a sweep can hit.
 #[derive(Clone, Debug, Default)]
-struct SweepIndex {
+pub(super) struct SweepIndex {
     x0: f32,
     y0: f32,
     inv_cell: f32,
@@ -311,7 +293,14 @@ struct SweepIndex {
 }
 
 impl SweepIndex {
-    fn new(circles: &[Circle], segments: &[Segment], x0: f32, y0: f32, w: f32, h: f32) -> Self {
+    pub(super) fn new(
+        circles: &[Circle],
+        segments: &[Segment],
+        x0: f32,
+        y0: f32,
+        w: f32,
+        h: f32,
+    ) -> Self {
         let mut cell = SWEEP_CELL;
         while (w / cell).ceil() * (h / cell).ceil() > 4.0e6 {
             cell *= 1.5;
@@ -452,291 +441,7 @@ impl SweepIndex {
     }
 }
 
-/// Counting sort of `items` by `cells` (each below `n`): CSR offsets and the
-/// items in cell order.
-fn bin<T: Copy>(items: &[T], cells: &[usize], n: usize) -> (Vec<u32>, Vec<T>) {
-    let mut start = vec![0u32; n + 1];
-    for &c in cells {
-        start[c + 1] += 1;
-    }
-    for c in 0..n {
-        start[c + 1] += start[c];
-    }
-    // Stable: objects keep their given order within a cell.
-    let mut order: Vec<usize> = (0..items.len()).collect();
-    order.sort_by_key(|&k| cells[k]);
-    let out = order.iter().map(|&k| items[k]).collect();
-    (start, out)
-}
-
-/// Circles and segments with a grid index for rays and box queries.
-#[derive(Clone, Debug)]
-pub struct Scene {
-    circles: Vec<Circle>,
-    segments: Vec<Segment>,
-    x0: f32,
-    y0: f32,
-    cell: f32,
-    inv_cell: f32,
-    nx: usize,
-    ny: usize,
-    /// `cell_start[c]..cell_start[c + 1]` index `items` for cell `c`.
-    cell_start: Vec<u32>,
-    items: Vec<u32>,
-    /// The coarse index of [`Scene::cast_fan`].
-    sweep: SweepIndex,
-    /// Per cell, `(first circle, first segment)` in the inline copies below.
-    inline_start: Vec<(u32, u32)>,
-    /// Circles by cell, copied inline for the ray loop (no indirection).
-    inline_circles: Vec<Circle>,
-    /// Segments by cell, copied inline.
-    inline_segments: Vec<Segment>,
-}
-
 impl Scene {
-    /// Indexes `circles` and `segments` in cells of `cell` metres (at least
-    /// 5 cm; enlarged if the area would need more than 16 M cells).
-    pub fn new(circles: Vec<Circle>, segments: Vec<Segment>, cell: f32) -> Scene {
-        let mut bounds = (
-            f32::INFINITY,
-            f32::INFINITY,
-            f32::NEG_INFINITY,
-            f32::NEG_INFINITY,
-        );
-        let mut grow = |b: (f32, f32, f32, f32)| {
-            bounds.0 = bounds.0.min(b.0);
-            bounds.1 = bounds.1.min(b.1);
-            bounds.2 = bounds.2.max(b.2);
-            bounds.3 = bounds.3.max(b.3);
-        };
-        circles.iter().for_each(|c| grow(c.bounds()));
-        segments.iter().for_each(|s| grow(s.bounds()));
-        if !bounds.0.is_finite() {
-            bounds = (0.0, 0.0, 1.0, 1.0);
-        }
-        let (x0, y0) = (bounds.0 - 0.01, bounds.1 - 0.01);
-        let (w, h) = (bounds.2 - x0 + 0.01, bounds.3 - y0 + 0.01);
-        let mut cell = cell.max(0.05);
-        while (w / cell).ceil() * (h / cell).ceil() > 16.0e6 {
-            cell *= 1.5;
-        }
-        let nx = ((w / cell).ceil() as usize).max(1);
-        let ny = ((h / cell).ceil() as usize).max(1);
-        let inv_cell = 1.0 / cell;
-        let sweep = SweepIndex::new(&circles, &segments, x0, y0, w, h);
-        let mut scene = Scene {
-            sweep,
-            circles,
-            segments,
-            x0,
-            y0,
-            cell,
-            inv_cell,
-            nx,
-            ny,
-            cell_start: Vec::new(),
-            items: Vec::new(),
-            inline_start: Vec::new(),
-            inline_circles: Vec::new(),
-            inline_segments: Vec::new(),
-        };
-        scene.build();
-        scene
-    }
-
-    fn cell_range(&self, b: (f32, f32, f32, f32)) -> (usize, usize, usize, usize) {
-        let cx =
-            |x: f32| (((x - self.x0) * self.inv_cell).floor().max(0.0) as usize).min(self.nx - 1);
-        let cy =
-            |y: f32| (((y - self.y0) * self.inv_cell).floor().max(0.0) as usize).min(self.ny - 1);
-        (cx(b.0), cy(b.1), cx(b.2), cy(b.3))
-    }
-
-    /// Cells a segment crosses (a thin walk, so long fallen stalks do not fill
-    /// their whole bounding box).
-    fn segment_cells(&self, s: &Segment, out: &mut Vec<usize>) {
-        out.clear();
-        let len = s.length();
-        let steps = ((len * self.inv_cell * 4.0).ceil() as usize).max(1);
-        for k in 0..=steps {
-            let u = k as f32 / steps as f32;
-            let (x, y) = (s.ax + u * (s.bx - s.ax), s.ay + u * (s.by - s.ay));
-            // A small margin covers the cells the line grazes between samples.
-            let m = 0.26 * self.cell;
-            let (i0, j0, i1, j1) = self.cell_range((x - m, y - m, x + m, y + m));
-            for j in j0..=j1 {
-                for i in i0..=i1 {
-                    out.push(j * self.nx + i);
-                }
-            }
-        }
-        out.sort_unstable();
-        out.dedup();
-    }
-
-    fn build(&mut self) {
-        let n_cells = self.nx * self.ny;
-        let mut counts = vec![0u32; n_cells + 1];
-        let mut scratch = Vec::new();
-        let mut per_object: Vec<(u32, usize)> = Vec::new();
-        for (k, c) in self.circles.iter().enumerate() {
-            let (i0, j0, i1, j1) = self.cell_range(c.bounds());
-            for j in j0..=j1 {
-                for i in i0..=i1 {
-                    per_object.push((k as u32, j * self.nx + i));
-                }
-            }
-        }
-        for (k, s) in self.segments.iter().enumerate() {
-            self.segment_cells(s, &mut scratch);
-            for &c in &scratch {
-                per_object.push((k as u32 | SEGMENT_FLAG, c));
-            }
-        }
-        for &(_, c) in &per_object {
-            counts[c + 1] += 1;
-        }
-        for c in 0..n_cells {
-            counts[c + 1] += counts[c];
-        }
-        let mut fill = counts.clone();
-        let mut items = vec![0u32; per_object.len()];
-        for &(item, c) in &per_object {
-            items[fill[c] as usize] = item;
-            fill[c] += 1;
-        }
-        self.cell_start = counts;
-        self.items = items;
-        let mut inline_start = Vec::with_capacity(n_cells + 1);
-        let (mut circles, mut segments) = (Vec::new(), Vec::new());
-        for c in 0..n_cells {
-            inline_start.push((circles.len() as u32, segments.len() as u32));
-            for &item in self.cell_items(c) {
-                if item & SEGMENT_FLAG != 0 {
-                    segments.push(self.segments[(item & !SEGMENT_FLAG) as usize]);
-                } else {
-                    circles.push(self.circles[item as usize]);
-                }
-            }
-        }
-        inline_start.push((circles.len() as u32, segments.len() as u32));
-        self.inline_start = inline_start;
-        self.inline_circles = circles;
-        self.inline_segments = segments;
-    }
-
-    /// The circles, in the order given.
-    pub fn circles(&self) -> &[Circle] {
-        &self.circles
-    }
-
-    /// The segments, in the order given.
-    pub fn segments(&self) -> &[Segment] {
-        &self.segments
-    }
-
-    #[inline]
-    fn cell_items(&self, c: usize) -> &[u32] {
-        let a = self.cell_start[c] as usize;
-        let b = self.cell_start[c + 1] as usize;
-        &self.items[a..b]
-    }
-
-    /// Nearest hit among the objects of cell `c`, or `best` if none is nearer.
-    #[inline]
-    fn cell_hit(&self, c: usize, ox: f32, oy: f32, dx: f32, dy: f32, mut best: f32) -> f32 {
-        let (c0, s0) = self.inline_start[c];
-        let (c1, s1) = self.inline_start[c + 1];
-        for circle in &self.inline_circles[c0 as usize..c1 as usize] {
-            if let Some(t) = circle.ray_hit(ox, oy, dx, dy) {
-                best = best.min(t);
-            }
-        }
-        for segment in &self.inline_segments[s0 as usize..s1 as usize] {
-            if let Some(t) = segment.ray_hit(ox, oy, dx, dy) {
-                best = best.min(t);
-            }
-        }
-        best
-    }
-
-    /// Distance from `(ox, oy)` along the unit direction `(dx, dy)` to the
-    /// nearest object, if one lies within `max_range` metres.
-    pub fn cast(&self, ox: f32, oy: f32, dx: f32, dy: f32, max_range: f32) -> Option<f32> {
-        let w = self.nx as f32 * self.cell;
-        let h = self.ny as f32 * self.cell;
-        // Ray in grid coordinates, clipped to the grid rectangle.
-        let (gx, gy) = (ox - self.x0, oy - self.y0);
-        let mut t_enter = 0.0f32;
-        let mut t_leave = max_range;
-        for (o, d, size) in [(gx, dx, w), (gy, dy, h)] {
-            if d.abs() < 1e-12 {
-                if o < 0.0 || o >= size {
-                    return None;
-                }
-            } else {
-                let (a, b) = ((0.0 - o) / d, (size - o) / d);
-                let (a, b) = if a < b { (a, b) } else { (b, a) };
-                t_enter = t_enter.max(a);
-                t_leave = t_leave.min(b);
-            }
-        }
-        if t_enter > t_leave {
-            return None;
-        }
-        let px = gx + dx * t_enter;
-        let py = gy + dy * t_enter;
-        let mut i = ((px * self.inv_cell) as isize).clamp(0, self.nx as isize - 1);
-        let mut j = ((py * self.inv_cell) as isize).clamp(0, self.ny as isize - 1);
-        let step_i: isize = if dx > 0.0 { 1 } else { -1 };
-        let step_j: isize = if dy > 0.0 { 1 } else { -1 };
-        let t_delta_x = if dx != 0.0 {
-            (self.cell / dx).abs()
-        } else {
-            f32::INFINITY
-        };
-        let t_delta_y = if dy != 0.0 {
-            (self.cell / dy).abs()
-        } else {
-            f32::INFINITY
-        };
-        let next_boundary =
-            |k: isize, step: isize| (k + if step > 0 { 1 } else { 0 }) as f32 * self.cell;
-        let mut t_max_x = if dx != 0.0 {
-            (next_boundary(i, step_i) - gx) / dx
-        } else {
-            f32::INFINITY
-        };
-        let mut t_max_y = if dy != 0.0 {
-            (next_boundary(j, step_j) - gy) / dy
-        } else {
-            f32::INFINITY
-        };
-        let mut best = f32::INFINITY;
-        loop {
-            let c = j as usize * self.nx + i as usize;
-            best = self.cell_hit(c, ox, oy, dx, dy, best);
-            let t_exit = t_max_x.min(t_max_y);
-            if best <= t_exit || t_exit > t_leave {
-                break;
-            }
-            if t_max_x < t_max_y {
-                i += step_i;
-                if i < 0 || i >= self.nx as isize {
-                    break;
-                }
-                t_max_x += t_delta_x;
-            } else {
-                j += step_j;
-                if j < 0 || j >= self.ny as isize {
-                    break;
-                }
-                t_max_y += t_delta_y;
-            }
-        }
-        (best <= max_range).then_some(best)
-    }
-
     /// Casts every beam of `fan` at once (a sweep; see the module notes):
     /// `out[i]` becomes the distance along beam `i` to the nearest object if
     /// one lies within `max_range` metres, else infinity. Each distance is
@@ -972,396 +677,6 @@ impl Scene {
         // loop vectorises.
         for o in out.iter_mut() {
             *o = if *o > max_range { f32::INFINITY } else { *o };
-        }
-    }
-
-    /// True if any object touches the box.
-    pub fn touches(&self, b: &OrientedBox) -> bool {
-        self.first_touch(b).is_some()
-    }
-
-    /// The first object (in index order) that touches the box:
-    /// `Ok(circle index)` or `Err(segment index)`.
-    pub fn first_touch(&self, b: &OrientedBox) -> Option<Result<usize, usize>> {
-        let (i0, j0, i1, j1) = self.cell_range(b.bounds());
-        let mut found: Option<(u32, Result<usize, usize>)> = None;
-        for j in j0..=j1 {
-            for i in i0..=i1 {
-                for &item in self.cell_items(j * self.nx + i) {
-                    let hit = if item & SEGMENT_FLAG != 0 {
-                        let k = (item & !SEGMENT_FLAG) as usize;
-                        b.touches_segment(&self.segments[k]).then_some(Err(k))
-                    } else {
-                        let k = item as usize;
-                        b.touches_circle(&self.circles[k]).then_some(Ok(k))
-                    };
-                    if let Some(h) = hit {
-                        if found.map_or(true, |(f, _)| item < f) {
-                            found = Some((item, h));
-                        }
-                    }
-                }
-            }
-        }
-        found.map(|(_, h)| h)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use rand::{Rng, SeedableRng};
-    use rand_chacha::ChaCha8Rng;
-
-    /// Brute force over every object.
-    fn brute(scene: &Scene, ox: f32, oy: f32, dx: f32, dy: f32, max: f32) -> Option<f32> {
-        let c = scene
-            .circles
-            .iter()
-            .filter_map(|c| c.ray_hit(ox, oy, dx, dy));
-        let s = scene
-            .segments
-            .iter()
-            .filter_map(|s| s.ray_hit(ox, oy, dx, dy));
-        c.chain(s)
-            .fold(None, |a: Option<f32>, t| Some(a.map_or(t, |a| a.min(t))))
-            .filter(|t| *t <= max)
-    }
-
-    /// A fan of `n` beams over `fov` radians centred on `yaw`, as the LiDAR
-    /// computes its directions.
-    fn fan_dirs(n: usize, fov: f32, yaw: f32) -> (f32, f32, Vec<f32>, Vec<f32>) {
-        let (angle_min, inc) = (-0.5 * fov, fov / (n - 1) as f32);
-        let (cy, sy) = (yaw.cos(), yaw.sin());
-        let (dx, dy) = (0..n)
-            .map(|i| {
-                let a = angle_min + inc * i as f32;
-                let (cb, sb) = (a.cos(), a.sin());
-                (cb * cy - sb * sy, cb * sy + sb * cy)
-            })
-            .unzip();
-        (angle_min, inc, dx, dy)
-    }
-
-    /// An interval between two beams still yields a beam (the one below
-    /// it), so that whether it holds one is never a branch; one holding
-    /// beams yields them and the one below.
-    #[test]
-    fn an_interval_yields_the_beam_below_it_too() {
-        let (dx, dy) = (vec![1.0; 100], vec![0.0; 100]);
-        let fan = Fan {
-            ox: 0.0,
-            oy: 0.0,
-            yaw: 0.0,
-            angle_min: -0.5,
-            increment: 0.01,
-            dx: &dx,
-            dy: &dy,
-        };
-        let ends = (99.0, 100.0);
-        let got = |lo: f32, hi: f32| {
-            let mut got = Vec::new();
-            fan.beams(lo, hi, ends, |i0, i1| got.push((i0, i1)));
-            got
-        };
-        // Between beams 10 (-0.40) and 11 (-0.39).
-        assert_eq!(got(-0.398, -0.392), vec![(10, 10)]);
-        // Beams 11 to 13, and 10.
-        assert_eq!(got(-0.395, -0.365), vec![(10, 13)]);
-        // Before the first beam or beyond the last: none.
-        assert_eq!(got(-0.7, -0.6), vec![]);
-        assert_eq!(got(0.6, 0.7), vec![]);
-    }
-
-    #[test]
-    fn atan2_approximation_is_within_its_bound() {
-        let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let mut worst = 0.0f32;
-        for _ in 0..200_000 {
-            let (y, x): (f32, f32) = (rng.random_range(-9.0..9.0), rng.random_range(-9.0..9.0));
-            let e = (atan2_approx(y, x) - y.atan2(x)).abs();
-            worst = worst.max(e.min(core::f32::consts::TAU - e));
-        }
-        for (y, x) in [(0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0), (1.0, 1.0)] {
-            let e = (atan2_approx(y, x) - f32::atan2(y, x)).abs();
-            worst = worst.max(e.min(core::f32::consts::TAU - e));
-        }
-        assert!(worst < 1.2e-5, "{worst}");
-        assert!(worst * 10.0 < ANGLE_MARGIN);
-    }
-
-    /// The sweep must give exactly the nearest of all intersections (the
-    /// brute force over every object), for every beam, bit for bit.
-    #[test]
-    fn sweep_is_bit_identical_to_brute_force() {
-        let mut rng = ChaCha8Rng::seed_from_u64(11);
-        let mut circles: Vec<Circle> = (0..600)
-            .map(|_| Circle {
-                x: rng.random_range(-12.0..12.0),
-                y: rng.random_range(-3.0..3.0),
-                r: rng.random_range(0.0025..0.02),
-            })
-            .collect();
-        // A few large ones, which the sensor may stand next to or inside.
-        circles.extend((0..20).map(|_| Circle {
-            x: rng.random_range(-6.0..6.0),
-            y: rng.random_range(-2.0..2.0),
-            r: rng.random_range(0.1..0.6),
-        }));
-        let segments: Vec<Segment> = (0..150)
-            .map(|_| {
-                let (x, y): (f32, f32) =
-                    (rng.random_range(-12.0..12.0), rng.random_range(-3.0..3.0));
-                let a: f32 = rng.random_range(0.0..6.3);
-                let l: f32 = rng.random_range(0.02..2.0);
-                Segment {
-                    ax: x,
-                    ay: y,
-                    bx: x + l * a.cos(),
-                    by: y + l * a.sin(),
-                }
-            })
-            .collect();
-        let scene = Scene::new(circles, segments, 0.2);
-        let mut out = vec![0.0; 1081];
-        let (mut hits, mut misses) = (0, 0);
-        for k in 0..300 {
-            let (ox, oy): (f32, f32) = (rng.random_range(-8.0..8.0), rng.random_range(-2.5..2.5));
-            // Any heading, including several turns either way.
-            let yaw: f32 = rng.random_range(-20.0..20.0);
-            let max = if k % 3 == 0 { 3.0 } else { 10.0 };
-            let (fov, n) = if k % 5 == 0 {
-                (6.0, 700) // nearly all round: no convex blind wedge
-            } else if k % 7 == 0 {
-                (0.5, 3) // fewer beams than a block of tests
-            } else if k % 11 == 0 {
-                (0.5, 5) // one block and a clamped overlapping tail
-            } else {
-                (270f32.to_radians(), 1081)
-            };
-            let (angle_min, increment, dx, dy) = fan_dirs(n, fov, yaw);
-            let fan = Fan {
-                ox,
-                oy,
-                yaw,
-                angle_min,
-                increment,
-                dx: &dx,
-                dy: &dy,
-            };
-            scene.cast_fan(&fan, max, &mut out);
-            for i in 0..n {
-                let b = brute(&scene, ox, oy, dx[i], dy[i], max);
-                let got = (out[i] <= max).then_some(out[i]);
-                assert_eq!(
-                    got.map(f32::to_bits),
-                    b.map(f32::to_bits),
-                    "beam {i} from ({ox}, {oy}) yaw {yaw}: {got:?} vs {b:?}"
-                );
-                if b.is_some() {
-                    hits += 1;
-                } else {
-                    misses += 1;
-                    assert_eq!(out[i], f32::INFINITY);
-                }
-            }
-        }
-        assert!(hits > 20_000 && misses > 20_000, "{hits} {misses}");
-    }
-
-    /// More circles (and segments) in one cell than a sweep finds the beams
-    /// of at once: every chunk of them is tested.
-    #[test]
-    fn sweep_tests_every_chunk_of_a_crowded_cell() {
-        let mut rng = ChaCha8Rng::seed_from_u64(5);
-        let circles: Vec<Circle> = (0..5 * SPAN_CHUNK + 7)
-            .map(|_| Circle {
-                x: rng.random_range(3.05..3.95),
-                y: rng.random_range(0.05..0.95),
-                r: rng.random_range(0.001..0.004),
-            })
-            .collect();
-        let segments: Vec<Segment> = (0..3 * SPAN_CHUNK + 5)
-            .map(|_| {
-                let (x, y): (f32, f32) = (rng.random_range(5.2..5.8), rng.random_range(0.2..0.8));
-                let a: f32 = rng.random_range(0.0..6.3);
-                Segment {
-                    ax: x,
-                    ay: y,
-                    bx: x + 0.1 * a.cos(),
-                    by: y + 0.1 * a.sin(),
-                }
-            })
-            .collect();
-        let scene = Scene::new(circles, segments, 0.2);
-        let (angle_min, increment, dx, dy) = fan_dirs(1081, 270f32.to_radians(), 0.1);
-        let fan = Fan {
-            ox: 0.0,
-            oy: 0.5,
-            yaw: 0.1,
-            angle_min,
-            increment,
-            dx: &dx,
-            dy: &dy,
-        };
-        let mut out = vec![0.0; 1081];
-        scene.cast_fan(&fan, 10.0, &mut out);
-        let mut hits = 0;
-        for i in 0..1081 {
-            let b = brute(&scene, 0.0, 0.5, dx[i], dy[i], 10.0);
-            let got = (out[i] <= 10.0).then_some(out[i]);
-            assert_eq!(got.map(f32::to_bits), b.map(f32::to_bits), "beam {i}");
-            hits += usize::from(b.is_some());
-        }
-        assert!(hits > 30, "{hits}");
-    }
-
-    #[test]
-    fn sweep_agrees_with_the_grid_in_a_field() {
-        let spec = crate::FieldSpec {
-            length: 30.0,
-            leaves_per_plant: 1.0,
-            weeds_per_m2: 2.0,
-            fallen_stalks_per_100m: 20.0,
-            ..Default::default()
-        };
-        let field = crate::Field::generate(&spec, 5);
-        let scene = field.scan_scene();
-        let g = row_core::BeamGeometry::UST10LX;
-        let mut out = vec![0.0; 1081];
-        for k in 0..60 {
-            let c = field.layout.centre(1.0 + k as f32 * 0.45);
-            let yaw = c.theta + 0.3 * ((k as f32) * 0.7).sin();
-            let (cy, sy) = (yaw.cos(), yaw.sin());
-            let (dx, dy): (Vec<f32>, Vec<f32>) = (0..1081)
-                .map(|i| {
-                    let (cb, sb) = (g.angle(i).cos(), g.angle(i).sin());
-                    (cb * cy - sb * sy, cb * sy + sb * cy)
-                })
-                .unzip();
-            let fan = Fan {
-                ox: c.x,
-                oy: c.y,
-                yaw,
-                angle_min: g.angle_min,
-                increment: g.angle_increment,
-                dx: &dx,
-                dy: &dy,
-            };
-            scene.cast_fan(&fan, 10.0, &mut out);
-            for i in 0..1081 {
-                let grid = scene.cast(c.x, c.y, dx[i], dy[i], 10.0);
-                let got = (out[i] <= 10.0).then_some(out[i]);
-                assert_eq!(got.map(f32::to_bits), grid.map(f32::to_bits), "beam {i}");
-            }
-        }
-    }
-
-    #[test]
-    fn circle_distance_is_analytic() {
-        // A circle of radius 0.5 at (3, 0): the ray along +x hits at 2.5; a ray
-        // at angle a hits at 3 cos a - sqrt(0.25 - 9 sin² a).
-        let scene = Scene::new(
-            vec![Circle {
-                x: 3.0,
-                y: 0.0,
-                r: 0.5,
-            }],
-            vec![],
-            0.2,
-        );
-        let t = scene.cast(0.0, 0.0, 1.0, 0.0, 10.0).unwrap();
-        assert!((t - 2.5).abs() < 1e-5, "{t}");
-        for a in [0.05f32, 0.1, -0.12, 0.16] {
-            let expected = 3.0 * a.cos() - (0.25 - 9.0 * a.sin().powi(2)).sqrt();
-            let t = scene.cast(0.0, 0.0, a.cos(), a.sin(), 10.0).unwrap();
-            assert!((t - expected).abs() < 1e-4, "a={a}: {t} vs {expected}");
-        }
-        // Tangent-missing ray and out-of-range.
-        assert!(scene
-            .cast(0.0, 0.0, 0.17f32.cos(), 0.17f32.sin(), 10.0)
-            .is_none());
-        assert!(scene.cast(0.0, 0.0, 1.0, 0.0, 2.0).is_none());
-        // From the far side, backwards.
-        let t = scene.cast(6.0, 0.0, -1.0, 0.0, 10.0).unwrap();
-        assert!((t - 2.5).abs() < 1e-5);
-    }
-
-    #[test]
-    fn segment_distance_is_analytic() {
-        // A wall x = 2 from y = -1 to y = 1: a ray at angle a hits at 2 / cos a
-        // while |2 tan a| <= 1.
-        let scene = Scene::new(
-            vec![],
-            vec![Segment {
-                ax: 2.0,
-                ay: -1.0,
-                bx: 2.0,
-                by: 1.0,
-            }],
-            0.25,
-        );
-        for a in [0.0f32, 0.2, -0.4, 0.46] {
-            let t = scene.cast(0.0, 0.0, a.cos(), a.sin(), 10.0).unwrap();
-            assert!((t - 2.0 / a.cos()).abs() < 1e-4, "a={a}: {t}");
-        }
-        assert!(scene
-            .cast(0.0, 0.0, 0.5f32.cos(), 0.5f32.sin(), 10.0)
-            .is_none());
-        // A diagonal segment y = x - 1 from (1,0) to (3,2); the ray along +y from
-        // (2, -5) hits at y = 1, t = 6.
-        let scene = Scene::new(
-            vec![],
-            vec![Segment {
-                ax: 1.0,
-                ay: 0.0,
-                bx: 3.0,
-                by: 2.0,
-            }],
-            0.1,
-        );
-        let t = scene.cast(2.0, -5.0, 0.0, 1.0, 10.0).unwrap();
-        assert!((t - 6.0).abs() < 1e-4);
-        // Origin outside the grid, pointing in.
-        let t = scene.cast(-10.0, 0.5, 1.0, 0.0, 20.0).unwrap();
-        assert!((t - 11.5).abs() < 1e-4, "{t}");
-    }
-
-    #[test]
-    fn grid_agrees_with_brute_force() {
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
-        let circles: Vec<Circle> = (0..400)
-            .map(|_| Circle {
-                x: rng.random_range(-5.0..5.0),
-                y: rng.random_range(-5.0..5.0),
-                r: rng.random_range(0.005..0.1),
-            })
-            .collect();
-        let segments: Vec<Segment> = (0..100)
-            .map(|_| {
-                let (x, y): (f32, f32) = (rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0));
-                let a: f32 = rng.random_range(0.0..6.3);
-                let l: f32 = rng.random_range(0.05..2.0);
-                Segment {
-                    ax: x,
-                    ay: y,
-                    bx: x + l * a.cos(),
-                    by: y + l * a.sin(),
-                }
-            })
-            .collect();
-        let scene = Scene::new(circles, segments, 0.3);
-        for _ in 0..3000 {
-            let (ox, oy): (f32, f32) = (rng.random_range(-6.0..6.0), rng.random_range(-6.0..6.0));
-            let a: f32 = rng.random_range(0.0..6.3);
-            let (dx, dy) = (a.cos(), a.sin());
-            let g = scene.cast(ox, oy, dx, dy, 8.0);
-            let b = brute(&scene, ox, oy, dx, dy, 8.0);
-            match (g, b) {
-                (Some(g), Some(b)) => assert!((g - b).abs() < 1e-4, "{g} {b}"),
-                (None, None) => {}
-                other => panic!("grid {other:?} at ({ox},{oy}) dir {a}"),
-            }
         }
     }
 }
