@@ -121,3 +121,33 @@ fn trials_keep_job_order() {
         .collect();
     assert_eq!(order, expected);
 }
+
+#[test]
+fn a_tuning_changes_only_the_robust_runs_and_an_invalid_one_is_named() {
+    use row_sim::{run_trial_tuned, run_tuned};
+    let spec = short_lane_a();
+    let robust = RunOptions {
+        record_trace: true,
+        ..RunOptions::new(PipelineName::Robust, 3)
+    };
+    let json = |r: row_sim::RunResult| serde_json::to_string(&r).unwrap();
+    let plain = json(run(&spec, &robust).unwrap());
+    // Changing nothing is the plain run, bit for bit.
+    assert_eq!(json(run_tuned(&spec, &robust, &|_| {}).unwrap()), plain);
+    // Without the lateral term the robot steers otherwise.
+    let no_gain = |c: &mut row_core::RobustConfig| c.lateral_gain = 0.0;
+    assert_ne!(json(run_tuned(&spec, &robust, &no_gain).unwrap()), plain);
+    // Other pipelines ignore the tuning.
+    let ekf = RunOptions::new(PipelineName::PlEkf, 3);
+    assert_eq!(
+        json(run_tuned(&spec, &ekf, &no_gain).unwrap()),
+        json(run(&spec, &ekf).unwrap())
+    );
+    // A value the configuration refuses names its field.
+    let bad = |c: &mut row_core::RobustConfig| c.filter.r_distance = -1.0;
+    let results = run_trial_tuned(&jobs(&[spec], &[PipelineName::Robust], 1), 1, &bad, |_| {});
+    match &results[..] {
+        [Err(row_sim::SimError::Config(e))] => assert_eq!(e.field, "r_distance"),
+        other => panic!("{other:?}"),
+    }
+}
