@@ -23,14 +23,15 @@ use row_core::{DriveCommand, FieldConfig, FieldFollower, FieldState, Instant, US
 use row_hal::{Navigator, StopReason};
 
 use crate::field::{stream, Field};
-use crate::imu::{SimGyro, GYRO_PERIOD_US};
+use crate::imu::SimGyro;
 use crate::layout::Layout;
 use crate::lidar::{period_us, SensorPose, SimLidar};
-use crate::odometry::{SimOdometry, ODOMETRY_PERIOD_US};
+use crate::odometry::SimOdometry;
+use crate::rig::{physics_step, untuned, Clock, Rig, Setup, Tuning};
 use crate::robot::{Robot, LENGTH, WIDTH};
-use crate::run::{
-    InterventionEvent, NoHooks, Overshoot, Rig, RunHooks, RunOptions, RunResult, Setup, SimError,
-    TruthSample, TurnCounts, PHYSICS_STEP_US,
+use crate::run_data::{
+    InterventionEvent, NoHooks, Overshoot, RunHooks, RunOptions, RunResult, SimError, TruthSample,
+    TurnCounts,
 };
 use crate::scoring::{
     self, Accuracy, Cause, EstimateError, Interventions, Trigger, Truth, MAX_HEADING_DEG,
@@ -224,7 +225,7 @@ pub fn run_field_with(
     options: &RunOptions,
     hooks: &mut dyn RunHooks,
 ) -> Result<RunResult, SimError> {
-    run_field_tuned(field, options, hooks, &crate::run::untuned)
+    run_field_tuned(field, options, hooks, &untuned)
 }
 
 /// [`run_field_with`] with `tune` applied to the `robust` pipeline's
@@ -233,7 +234,7 @@ pub(crate) fn run_field_tuned(
     field: &Field,
     options: &RunOptions,
     hooks: &mut dyn RunHooks,
-    tune: crate::run::Tuning<'_>,
+    tune: Tuning<'_>,
 ) -> Result<RunResult, SimError> {
     let wall = std::time::Instant::now();
     let Setup {
@@ -277,7 +278,7 @@ pub(crate) fn run_field_tuned(
         mut nav,
         mut physics_rng,
     } = Rig::at_start(field, seed, rate, ff, lidar);
-    let scan_period = period_us(rate);
+    let mut clock = Clock::new(period_us(rate));
     let mut last_command: Option<DriveCommand> = None;
 
     let mut interventions = Interventions::default();
@@ -293,8 +294,6 @@ pub(crate) fn run_field_tuned(
     // Time the follower took over the lane of a turn not yet confirmed.
     let mut entering: Option<u64> = None;
 
-    let mut t_us: u64 = 0;
-    let (mut next_gyro, mut next_odo, mut next_scan) = (0u64, 0u64, 0u64);
     let mut hint_s = 0.0f32;
     let mut body_hint = -0.5 * LENGTH;
     let mut segment_progress = 0.0f32;
@@ -305,28 +304,15 @@ pub(crate) fn run_field_tuned(
     let mut progress_mark = (0u64, 0.0f32);
     let lanes = spec.lanes.max(1) as f32;
     let limit_us = ((lanes * (4.0 * length / speed + 60.0)) * 1e6) as u64;
-    let dt = PHYSICS_STEP_US as f32 * 1e-6;
 
-    while t_us < limit_us {
-        t_us += PHYSICS_STEP_US;
-        let now = Instant::from_micros(t_us);
-        let (wl, wr) = robot.step(dt, &mut physics_rng);
-        nav.odometry_mut().advance(wl, wr);
-        if t_us >= next_gyro {
-            let sample = nav.gyro_mut().measure(now, robot.yaw_rate());
-            hooks.on_yaw_rate(now, sample.value);
-            next_gyro = t_us + GYRO_PERIOD_US;
-        }
-        if t_us >= next_odo {
-            let sample = nav.odometry_mut().measure(now);
-            hooks.on_speed(now, sample.value);
-            next_odo = t_us + ODOMETRY_PERIOD_US;
-        }
+    while clock.t_us < limit_us {
+        let now = physics_step(&mut robot, &mut nav, &mut physics_rng, &mut clock, hooks);
+        let t_us = clock.t_us;
         let pose = robot.lidar_pose();
         let (truth, lateral) = lane.truth(layout, pose, hint_s);
         hint_s = truth.s;
         let progress = lane.progress(truth.s, length);
-        if t_us >= next_scan {
+        if clock.scan_due() {
             hooks.on_truth(
                 now,
                 &TruthSample {
@@ -341,7 +327,6 @@ pub(crate) fn run_field_tuned(
             );
             nav.lidar_mut().capture(field.scan_scene(), pose, now);
             hooks.on_scan(now, nav.lidar_mut().last_scan());
-            next_scan = t_us + scan_period;
         }
         // Motion samples cannot take the field layer into or out of a row
         // (only scans do), so the state before the poll is the state the
@@ -608,7 +593,7 @@ pub(crate) fn run_field_tuned(
         distance_per_intervention_m: (total > 0).then(|| distance / f64::from(total)),
         rmse: accuracy.rmse(),
         lane_width_within_5cm: accuracy.lane_width_within(),
-        sim_seconds: t_us as f64 * 1e-6,
+        sim_seconds: clock.t_us as f64 * 1e-6,
         wall_seconds: wall.elapsed().as_secs_f64(),
         scans,
         lanes_completed,

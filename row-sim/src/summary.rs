@@ -4,7 +4,7 @@
 
 use serde::Serialize;
 
-use crate::run::RunResult;
+use crate::run_data::RunResult;
 use crate::scoring::Interventions;
 
 /// One row of the table.

@@ -11,7 +11,9 @@ use std::sync::Mutex;
 use row_core::PipelineName;
 
 use crate::field_file::FieldSpec;
-use crate::run::{run_tuned, untuned, RunOptions, RunResult, SimError, Tuning};
+use crate::rig::{untuned, Tuning};
+use crate::run::run_tuned;
+use crate::run_data::{RunOptions, RunResult, SimError};
 
 /// Most runs one trial may plan. Each run simulates minutes of driving (a
 /// second or more of computing) and keeps its result for the table, so a
