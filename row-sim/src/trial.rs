@@ -12,7 +12,9 @@ use std::thread;
 use row_core::PipelineName;
 
 use crate::field_file::FieldSpec;
-use crate::run::{run, RunOptions, RunResult, SimError};
+use crate::rig::{untuned, Tuning};
+use crate::run::run_tuned;
+use crate::run_data::{RunOptions, RunResult, SimError};
 
 /// Most runs one trial may plan. Each run simulates minutes of driving (a
 /// second or more of computing) and keeps its result for the table, so a
@@ -248,11 +250,26 @@ pub fn run_trial<F>(jobs: &[Job], threads: usize, progress: F) -> Vec<Result<Run
 where
     F: Fn(Progress<'_>) + Sync,
 {
+    run_trial_tuned(jobs, threads, &untuned, progress)
+}
+
+/// [`run_trial`] with `tune` applied to the `robust` pipeline's
+/// configuration in every run (see [`Tuning`]).
+pub fn run_trial_tuned<F>(
+    jobs: &[Job],
+    threads: usize,
+    tune: Tuning<'_>,
+    progress: F,
+) -> Vec<Result<RunResult, SimError>>
+where
+    F: Fn(Progress<'_>) + Sync,
+{
     let threads = if threads == 0 { cores() } else { threads };
     run_indexed(
         jobs.len(),
         |k| jobs.get(k).map(|j| (&j.spec, j.options)),
         threads,
+        tune,
         progress,
     )
     .unwrap_or_else(|e| {
@@ -284,6 +301,7 @@ where
         plan.len(),
         |k| plan.get(k).map(|r| (r.spec, r.options)),
         threads,
+        &untuned,
         progress,
     )
 }
@@ -293,6 +311,7 @@ fn run_indexed<'s, G, F>(
     total: usize,
     get: G,
     threads: usize,
+    tune: Tuning<'_>,
     progress: F,
 ) -> Result<Vec<Result<RunResult, SimError>>, SpawnError>
 where
@@ -307,7 +326,7 @@ where
     let worker = || loop {
         let k = next.fetch_add(1, Ordering::Relaxed);
         let Some((spec, options)) = get(k) else { break };
-        let result = run(spec, &options);
+        let result = run_tuned(spec, &options, tune);
         let n = done.fetch_add(1, Ordering::Relaxed) + 1;
         progress(Progress {
             done: n,

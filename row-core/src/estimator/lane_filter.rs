@@ -21,63 +21,65 @@ use nalgebra::{Matrix4, Vector4};
 use super::{Estimator, EstimatorError, RowEstimate, RowState};
 use crate::angle::wrap;
 use crate::config_error::{check, non_negative, positive, ConfigError};
-use crate::row_finder::{RowMeasurement, SideFit, SideVerdict};
+use crate::rows::{RowMeasurement, SideFit, SideVerdict};
 
 /// Parameters of [`LaneFilter`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LaneFilterConfig {
     /// Nominal lane width, metres (start and reset value, and the centre of
     /// the allowed range `[0.5, 1.5] ×` this).
+    /// Default: the lane width it is made for.
     pub nominal_lane_width: f32,
     /// Process noise per `q_period`: diagonal for `[e, φ, w, κ]`
-    /// (m², rad², m², 1/m²).
+    /// (m², rad², m², 1/m²). Default [2e-6, 1e-5, 1e-7, 2e-6].
     pub q: [f32; 4],
-    /// Step length `q` refers to, seconds.
+    /// Step length `q` refers to, seconds. Default 0.025.
     pub q_period: f32,
-    /// Variance of a side's distance, m².
+    /// Variance of a side's distance, m². Default 1e-3.
     pub r_distance: f32,
     /// Variance of the heading from a line spanning `full_length` or more, rad².
+    /// Default 0.01.
     pub r_heading: f32,
     /// Extent along the rows at which a fitted heading is trusted fully,
     /// metres; shorter lines get `r_heading · (full_length / length)²`.
+    /// Default 1.2.
     pub full_length: f32,
     /// Initial covariance diagonal `[e, φ, w, κ]` (m², rad², m², 1/m²).
+    /// Default [0.01, 0.01, 0.0025, 0.0025].
     pub initial_variance: [f32; 4],
     /// χ² gate of one scalar innovation (dimensionless; 9 = 3σ, 30 ≈ 5.5σ:
     /// the finder already kept each row's points within a gate, so the gate
-    /// only has to stop what is plainly not the row).
+    /// only has to stop what is plainly not the row). Default 30.0.
     pub gate: f32,
     /// Consecutive gated-out measurements of a component after which the next
-    /// one is taken anyway.
+    /// one is taken anyway. Default 6.
     pub reacquire_after: u16,
-    /// Largest curvature magnitude, 1/m.
+    /// Largest curvature magnitude, 1/m. Default 0.4.
     pub max_curvature: f32,
     /// Lateral standard deviation below which the full speed is kept, metres.
+    /// Default 0.05.
     pub slow_from: f32,
     /// Lateral standard deviation at which the speed reaches `min_speed_factor`, metres.
+    /// Default 0.15.
     pub slow_at: f32,
-    /// Lowest speed factor (0–1).
+    /// Lowest speed factor (0–1). Default 0.5.
     pub min_speed_factor: f32,
     /// Largest disagreement of the two sides' innovations (their sum, which a
     /// pure sideways shift leaves at 0), metres, for a shift seen by both rows
-    /// to be taken past the gate.
+    /// to be taken past the gate. Default 0.05.
     pub shift_agreement: f32,
-    /// Gate the innovations (off: every measured component is taken).
-    pub use_gate: bool,
-    /// Track the lane width (off: held at the nominal value).
-    pub track_width: bool,
-    /// Track the curvature (off: rows are taken as straight).
-    pub track_curvature: bool,
-    /// Offer the curvature for feed-forward (off: the follower gets 0).
-    pub feed_forward: bool,
-    /// Slow down with the lateral uncertainty (off: speed factor 1).
+    /// Slow down as the lateral uncertainty grows (default off: the speed
+    /// factor is always 1). On, the follower's speed drops linearly from
+    /// full at a lateral standard deviation of `slow_from` to
+    /// `min_speed_factor` at `slow_at`, as when a long gap is crossed on the
+    /// gyro and odometry alone: for a robot whose body leaves little room
+    /// in the lane, or an operator who prefers a slower pass to an
+    /// intervention.
     pub slow_down: bool,
-    /// Update only with what this scan measured (off: the held values of
-    /// invalid sides are taken as if fresh, as the paper's filter does).
-    pub fresh_only: bool,
     /// Scans after a new section starts ahead during which a row measured
     /// outside the gate is believed at once (0: sections are not told
     /// apart): the new section's rows owe nothing to the last one's.
+    /// Default 40.
     pub section_scans: u16,
 }
 
@@ -100,12 +102,7 @@ impl LaneFilterConfig {
             min_speed_factor: 0.5,
             shift_agreement: 0.05,
             section_scans: 40,
-            use_gate: true,
-            track_width: true,
-            track_curvature: true,
-            feed_forward: true,
             slow_down: false,
-            fresh_only: true,
         }
     }
 
@@ -204,12 +201,6 @@ impl LaneFilter {
         let w = c.nominal_lane_width;
         x.z = x.z.clamp(0.5 * w, 1.5 * w);
         x.w = x.w.clamp(-c.max_curvature, c.max_curvature);
-        if !c.track_curvature {
-            x.w = 0.0;
-        }
-        if !c.track_width {
-            x.z = w;
-        }
     }
 
     /// The χ² gate: an innovation of variance `s` that it lets through.
@@ -240,7 +231,7 @@ impl LaneFilter {
         } else {
             self.config.reacquire_after
         };
-        if self.config.use_gate && outside {
+        if outside {
             if count < patience {
                 if let Some(c) = self.rejected.get_mut(slot) {
                     *c = c.saturating_add(1);
@@ -253,7 +244,7 @@ impl LaneFilter {
             let nu2 = innovation * innovation;
             if slot == 2 {
                 self.p.m22 += nu2;
-            } else if other_row_fits && self.config.track_width {
+            } else if other_row_fits {
                 // The other row, measured in this scan, is where it was
                 // predicted: only this row moved (a plot planted on its own,
                 // a row found again past a gap). The variance is opened along
@@ -265,9 +256,7 @@ impl LaneFilter {
                 // A row found again away from the lane: the offset or the
                 // width (or both) is wrong, so both are opened.
                 self.p.m11 += nu2;
-                if self.config.track_width {
-                    self.p.m33 += nu2;
-                }
+                self.p.m33 += nu2;
             }
             ph = self.p * h;
             s = h.dot(&ph) + r;
@@ -319,9 +308,7 @@ impl Estimator for LaneFilter {
         self.clamp_state(&mut x);
         let mut f = Matrix4::identity();
         f.m12 = speed * co * dt;
-        if c.track_curvature {
-            f.m24 = -speed * dt;
-        }
+        f.m24 = -speed * dt;
         let scale = dt / c.q_period;
         let q = Matrix4::from_diagonal(&Vector4::from(c.q)) * scale;
         let p = f * self.p * f.transpose() + q;
@@ -338,14 +325,11 @@ impl Estimator for LaneFilter {
         if !(m.d_left.is_finite() && m.d_right.is_finite() && m.heading.is_finite()) {
             return Err(EstimatorError::NonFiniteInput);
         }
-        let fresh = self.config.fresh_only;
-        let (use_l, use_r, use_h) = if fresh {
-            (m.valid_left, m.valid_right, m.valid_heading)
-        } else {
-            (true, true, true)
-        };
+        // Only what this scan measured: the held values of invalid sides are
+        // never taken as if fresh.
+        let (use_l, use_r, use_h) = (m.valid_left, m.valid_right, m.valid_heading);
         let before = (self.x, self.p, self.rejected);
-        let width_gain = if self.config.track_width { 0.5 } else { 0.0 };
+        let width_gain = 0.5;
         let mut run = || -> Result<(), EstimatorError> {
             if use_h {
                 // A row placed from its neighbour did not fit the heading.
@@ -455,11 +439,7 @@ impl Estimator for LaneFilter {
     }
 
     fn curvature(&self) -> f32 {
-        if self.config.feed_forward && self.config.track_curvature {
-            self.x.w
-        } else {
-            0.0
-        }
+        self.x.w
     }
 
     fn begin_section(&mut self) {
@@ -483,7 +463,7 @@ impl Estimator for LaneFilter {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::row_finder::SideFit;
+    use crate::rows::SideFit;
 
     fn measured(d_left: f32, d_right: f32, heading: f32, vl: bool, vr: bool) -> RowMeasurement {
         let side = SideFit {
@@ -543,6 +523,22 @@ mod tests {
         // P_eφ = v cos φ dt · P_φφ = 0.0174126 · 0.01.
         let p = f.lane_covariance();
         assert!((p[0][1] - 0.017_412_6 * 0.01).abs() < 1e-6, "{p:?}");
+    }
+
+    #[test]
+    fn the_speed_drops_with_the_lateral_uncertainty_only_when_asked() {
+        // Just after a reset the lateral standard deviation is 0.1 m, half
+        // way from `slow_from` (0.05 m) to `slow_at` (0.15 m).
+        assert_eq!(filter().speed_factor(), 1.0);
+        let slow = LaneFilter::new(
+            LaneFilterConfig {
+                slow_down: true,
+                ..LaneFilterConfig::for_lane_width(0.75)
+            },
+            RowState::centred(0.75),
+        )
+        .unwrap();
+        assert!((slow.speed_factor() - 0.75).abs() < 1e-6);
     }
 
     #[test]
