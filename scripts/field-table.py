@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The README's whole-field table from `row-follow trial --json` results.
+"""The whole-field table from `row-follow trial --json` results.
 
     row-follow trial --suite field --pipelines pl-ekf,robust --seeds 20 \\
         --seed-start 100 --json field.json
@@ -12,34 +12,32 @@ overshoot (LiDAR past the lane's last plant when the end was declared; mean
 and largest over every lane end) and the interventions by cause; then the
 row ends declared early, over all runs; per pipeline, the share of lane ends
 within 1 m past the last plant, the longest done turn and the early row ends.
-Standard library only; reads `-` as stdin.
+Standard library only; reads `-` as stdin. scripts/results.py uses the same
+functions for docs/results.md.
 """
 
 import json
 import sys
 
 
-def main() -> int:
-    if len(sys.argv) != 2:
-        print(__doc__.strip(), file=sys.stderr)
-        return 2
-    src = sys.stdin if sys.argv[1] == "-" else open(sys.argv[1], encoding="utf-8")
+def load(path: str) -> list:
+    """The runs of a results document (`-`: stdin)."""
+    src = sys.stdin if path == "-" else open(path, encoding="utf-8")
     with src:
         doc = json.load(src)
-    results = doc["results"] if isinstance(doc, dict) else doc
+    return doc["results"] if isinstance(doc, dict) else doc
+
+
+def table(results: list) -> list:
+    """The per-field table, as Markdown lines."""
     groups = {}
     for r in results:
         groups.setdefault((r["scenario"], r["pipeline"]), []).append(r)
-    seeds = sorted({r["seed"] for r in results})
-    if seeds:
-        print(f"Seeds {seeds[0]}\u2013{seeds[-1]} ({len(seeds)} per field and pipeline).")
-        print()
-    print(
+    lines = [
         "| field | pipeline | fields clean | turns done | s/turn | overshoot (m) "
-        "| interventions: turn / gap / perception / control / bad start |"
-    )
-    print("|---|---|---|---|---|---|---|")
-    early_total = 0
+        "| interventions: turn / gap / perception / control / bad start |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for (scenario, pipeline), runs in groups.items():
         clean = sum(
             1 for r in runs if r["interventions"]["total"] == 0 and r["end_of_lane"] == 1
@@ -48,7 +46,6 @@ def main() -> int:
         failed = sum(r["turns"]["failed"] for r in runs)
         secs = [t for r in runs for t in r["turn_seconds"]]
         over = [m for r in runs for m in r["end_of_row_overshoot_m"]["lanes"]]
-        early = sum(r["row_ends_early"] for r in runs)
         iv = {k: sum(r["interventions"][k] for r in runs) for k in
               ("turn", "gap", "perception", "control", "bad_start")}
         turns = f"{100.0 * done / (done + failed):.0f} % ({done}/{done + failed})" if done + failed else "\u2013"
@@ -56,14 +53,18 @@ def main() -> int:
         overshoot = (
             f"{minus(sum(over) / len(over))} / {minus(max(over))}" if over else "\u2013"
         )
-        print(
+        lines.append(
             f"| {scenario} | `{pipeline}` | {clean}/{len(runs)} | {turns} | {per_turn} "
             f"| {overshoot} | {iv['turn']} / {iv['gap']} / {iv['perception']} "
             f"/ {iv['control']} / {iv['bad_start']} |"
         )
-        early_total += early
-    print()
-    print(f"Row ends declared early (inside the rows): {early_total}.")
+    return lines
+
+
+def totals(results: list) -> list:
+    """The early row ends over all runs, then one line per pipeline."""
+    early_total = sum(r["row_ends_early"] for r in results)
+    lines = [f"Row ends declared early (inside the rows): {early_total}."]
     for pipeline in sorted({r["pipeline"] for r in results}):
         runs = [r for r in results if r["pipeline"] == pipeline]
         over = [m for r in runs for m in r["end_of_row_overshoot_m"]["lanes"]]
@@ -72,10 +73,25 @@ def main() -> int:
         within = sum(1 for m in over if m <= 1.0)
         share = f"{100.0 * within / len(over):.1f} %" if over else "\u2013"
         longest = f"{max(secs):.1f} s" if secs else "\u2013"
-        print(
+        lines.append(
             f"`{pipeline}`: lane ends within 1 m past the last plant {share} of "
             f"{len(over)}; longest done turn {longest}; row ends declared early {early}."
         )
+    return lines
+
+
+def main() -> int:
+    if len(sys.argv) != 2:
+        print(__doc__.strip(), file=sys.stderr)
+        return 2
+    results = load(sys.argv[1])
+    seeds = sorted({r["seed"] for r in results})
+    if seeds:
+        print(f"Seeds {seeds[0]}\u2013{seeds[-1]} ({len(seeds)} per field and pipeline).")
+        print()
+    print("\n".join(table(results)))
+    print()
+    print("\n".join(totals(results)))
     return 0
 
 
