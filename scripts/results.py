@@ -31,11 +31,11 @@ DASH = "\u2013"
 # The reference paper's figures (distance per intervention, metres), beside
 # the simulated scenarios they correspond to.
 PAPER = [
-    ("research farm, lanes A\u2013F", ["lane-a", "lane-b", "sparse-c", "sparse-d",
+    ("research farm, lanes A\u2013F, 40 Hz", ["lane-a", "lane-b", "sparse-c", "sparse-d",
                                           "cluttered-e", "cluttered-f"], 51.6, 400.0),
-    ("production field", ["production"], 16.3, 56.1),
-    ("ES 1 (5 m plots, 0.5 m alleys)", ["es1"], None, 47.5),
-    ("ES 2 (4.8 m sections, 0.8 m rows)", ["es2"], None, 386.9),
+    ("production field, 40 Hz", ["production"], 16.3, 56.1),
+    ("ES 1, 40 Hz (5 m plots, 0.5 m alleys)", ["es1"], None, 47.5),
+    ("ES 2, 40 Hz (4.8 m sections, 0.8 m rows)", ["es2"], None, 386.9),
 ]
 # Lane B's interventions at 40, 10 and 5 Hz in the paper (one run each).
 PAPER_LANE_B = {"pl": (5, 8, 8), "pl-ekf": (2, 2, 2)}
@@ -194,7 +194,7 @@ def paper_comparison(rows: list, pipelines_present: set) -> list:
             d, n, _ = pick(rows, scenarios, p)
             cells.append(mpi_text(d, n))
         paper = [DASH if v is None else f"{v:g}" for v in (pl, ekf)]
-        lines.append(f"| {label} (40 Hz) | {paper[0]} | {paper[1]} | " + " | ".join(cells) + " |")
+        lines.append(f"| {label} | {paper[0]} | {paper[1]} | " + " | ".join(cells) + " |")
     counts = []
     for p in sims:
         ns = [pick(rows, ["lane-b"], p, hz)[1] for hz in (40.0, 10.0, 5.0)]
@@ -323,7 +323,9 @@ def build() -> tuple:
     field_sets = []
     for path in sorted(DATA.glob("field-*.json*")):
         name = path.name.split(".")[0]
-        field_sets.append((name, read_json(name)))
+        runs = read_json(name)
+        _, _, tail = checked_table(name, runs)
+        field_sets.append((name, runs, tail))
     per, _ = per_scan_cost()
     sz = sizes()
     ft = field_table()
@@ -388,6 +390,15 @@ def build() -> tuple:
     w("")
     out.extend(paper_comparison(main_rows, {r["pipeline"] for r in main}))
     w("")
+    w("Reading the comparison: the paper's figures are single field days, ours sums over")
+    w("seeds, and five seeds give a handful of `pl-ekf` interventions per scenario, so")
+    w("each ratio moves by tens of percent with the seed set (the report seeds below")
+    w("have twenty). The simulator models no weather, dust, wet leaves, robot faults,")
+    w("operator stops or partial runs, so well-kept fields come out easier than real")
+    w("ones. Where the paper leaves a choice open, `pl` takes the sensible reading: its")
+    w("heading comes from the side whose line is longest for its residual, so a short")
+    w("leaf seen by many beams does not set it, which makes it a stronger baseline.")
+    w("")
 
     for i, (name, runs, rows, table, tail) in enumerate(paper_sets):
         seeds = seeds_of(runs)
@@ -424,7 +435,7 @@ def build() -> tuple:
         out.extend(robust_table(base[2], extra))
         w("")
 
-    for name, runs in field_sets:
+    for name, runs, tail in field_sets:
         w(f"## The field suite on seeds {seeds_of(runs)}")
         w("")
         w("```sh")
@@ -443,9 +454,9 @@ def build() -> tuple:
         for line in ft.totals(runs):
             w(line)
             w("")
-        tail = [l for l in printed(name) if "real time" in l]
+        tail = [l for l in tail if "real time" in l]
         if tail:
-            w(f"The trial's last line: {tail[-1].strip()}")
+            w(f"The trial's last line: `{tail[-1].strip()}`")
             w("")
 
     w("## Per-scan cost")
