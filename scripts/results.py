@@ -37,6 +37,8 @@ PAPER = [
     ("ES 1, 40 Hz (5 m plots, 0.5 m alleys)", ["es1"], None, 47.5),
     ("ES 2, 40 Hz (4.8 m sections, 0.8 m rows)", ["es2"], None, 386.9),
 ]
+# The seed sets scripts/results.sh runs by default: the report seeds first.
+SEED_SETS = [100, 500, 600, 700]
 # Lane B's interventions at 40, 10 and 5 Hz in the paper (one run each).
 PAPER_LANE_B = {"pl": (5, 8, 8), "pl-ekf": (2, 2, 2)}
 
@@ -342,9 +344,14 @@ def build() -> tuple:
     w("commands shown. To measure again at another revision:")
     w("")
     w("```sh")
-    w("scripts/results.sh              # every measurement below, then the page (about half an hour)")
+    w("scripts/results.sh              # every measurement below, then the page (an hour or more)")
     w("python3 scripts/results.py      # the page again from the files already there")
     w("```")
+    w("")
+    json_bytes = sum(p.stat().st_size for p in DATA.glob("*.json*"))
+    w(f"The trials' JSON ({json_bytes / 1e6:.1f} MB) is not committed: `scripts/results.sh` "
+      "writes it. The tables the trials printed, the instruction counts and the tests' "
+      "output are committed beside it, and this page's tables are checked against them.")
     w("")
     w(f"Measured at revision `{rev.get('revision', '?')}` (code {rev.get('code', '?')}), "
       f"{rev.get('date', '?')}, on {rev.get('machine', '?')}; load average "
@@ -423,6 +430,12 @@ def build() -> tuple:
                 w("")
                 out.extend(paper_comparison(rows, present))
                 w("")
+    run_starts = {min(r["seed"] for r in s[1]) for s in paper_sets}
+    missing = [f"{s}\u2013{s + 19}" for s in SEED_SETS if s not in run_starts]
+    if missing:
+        w(f"Not run at this revision: the paper suite on seeds {', '.join(missing)} "
+          f"(`scripts/results.sh {' '.join(str(s) for s in SEED_SETS)}` runs every set).")
+        w("")
     if paper_sets:
         base = paper_sets[0]
         extra = [(seeds_of(s[1]), s[2]) for s in paper_sets[1:]]
@@ -458,6 +471,14 @@ def build() -> tuple:
         if tail:
             w(f"The trial's last line: `{tail[-1].strip()}`")
             w("")
+
+    if "picture" in commands:
+        w("The README's picture, [pictures/field-serpentine.svg](pictures/field-serpentine.svg):")
+        w("")
+        w("```sh")
+        w(commands["picture"])
+        w("```")
+        w("")
 
     w("## Per-scan cost")
     w("")

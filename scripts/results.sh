@@ -5,17 +5,18 @@
 #
 # Builds `row-follow` and `per-scan` in release, runs the README's main job,
 # the paper suite on the first seed set (20 seeds from the first SEED_START,
-# every pipeline) and the field suite on it, counts instructions per scan
-# with callgrind, runs the two tests that print a figure, then the paper
-# suite on the other seed sets (`pl-ekf` and `robust`), and writes every
-# output into docs/results-data/. A measurement cut short leaves no JSON and
-# is left out of the page. Then
+# every pipeline) and the field suite on it, draws the README's picture,
+# counts instructions per scan with callgrind, runs the two tests that print
+# a figure, then the paper suite on the other seed sets (`pl-ekf` and
+# `robust`), and writes every output into docs/results-data/. A measurement
+# cut short leaves no JSON and is left out of the page. Then
 # scripts/results.py turns those files into docs/results.md and refreshes the
-# README's main-job table. `scripts/results.py` alone regenerates the page
+# README's tables; `python3 scripts/results.py` alone regenerates the page
 # from the files already there.
 #
 # Needs cargo, valgrind, python3 (3.11, standard library only) and git. The
-# whole run takes about half an hour on two busy cores.
+# trials use every core; on two cores shared with other builds the whole run
+# took well over an hour.
 set -eu
 
 cd "$(dirname "$0")/.."
@@ -66,6 +67,11 @@ run "paper-$first" trial --suite paper --pipelines pl,pl-ekf,robust --seeds 20 \
     --seed-start "$first" --json "$out/paper-$first.json"
 run "field-$first" trial --suite field --pipelines pl-ekf,robust --seeds 20 \
     --seed-start "$first" --json "$out/field-$first.json"
+
+# The README's picture: the serpentine, robust, the first seed of the first set.
+"$rf" sim --field field-serpentine --pipeline robust --seed "$first" \
+    --svg docs/pictures/field-serpentine.svg >/dev/null
+printf '%s\t%s\n' picture "row-follow sim --field field-serpentine --pipeline robust --seed $first --svg docs/pictures/field-serpentine.svg" >>"$commands"
 
 # Instructions per scan: the difference between 2000 and 1000 scans removes
 # start-up and the generation of the scans.
