@@ -89,9 +89,9 @@ printf '%s\t%s\n' per-scan "valgrind --tool=callgrind --callgrind-out-file=/dev/
 printf '%s\t%s\n' per-scan-sizes "target/release/per-scan 2000 pl-ekf" >>"$commands"
 
 # The tests that print a figure.
-cargo test -p row-core --test finder_properties -- --nocapture >"$out/finder-properties.txt" 2>&1
+cargo test -p row-core --test finder_properties -- --nocapture >"$out/finder-properties.txt"
 printf '%s\t%s\n' finder-properties "cargo test -p row-core --test finder_properties -- --nocapture" >>"$commands"
-cargo test --release -p row-linux --test estimate_leaves -- --nocapture >"$out/estimate-leaves.txt" 2>&1
+cargo test --release -p row-linux --test estimate_leaves -- --nocapture >"$out/estimate-leaves.txt"
 printf '%s\t%s\n' estimate-leaves "cargo test --release -p row-linux --test estimate_leaves -- --nocapture" >>"$commands"
 
 # The other seed sets, pl-ekf against robust.
