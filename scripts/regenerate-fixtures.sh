@@ -22,10 +22,10 @@ fi
 for w in "${what[@]}"; do
   case "$w" in
     golden)
-      ROWFOLLOW_REGENERATE=1 cargo test -p row-sim --test golden_suite -- --nocapture
+      cargo test -p row-sim --test golden_suite -- --ignored --nocapture write_the_golden_results
       ;;
     fuzz-seeds)
-      ROWFOLLOW_REGENERATE=1 cargo test -p row-linux --test fuzz_seeds -- --nocapture
+      cargo test -p row-linux --test fuzz_seeds -- --ignored --nocapture write_the_fuzz_seeds
       ;;
     *)
       echo "regenerate-fixtures: unknown set '$w' (golden, fuzz-seeds)" >&2

@@ -32,8 +32,10 @@ impl Corpus {
     }
 }
 
-fn corpus(target: &str) -> Corpus {
-    if std::env::var("ROWFOLLOW_REGENERATE").is_ok_and(|v| v == "1") {
+/// Where the seeds of `target` go: into `fuzz/corpus/` when `write`, else
+/// into a temporary directory.
+fn corpus(target: &str, write: bool) -> Corpus {
+    if write {
         let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
             .join("../fuzz/corpus")
             .join(target);
@@ -51,6 +53,10 @@ fn corpus(target: &str) -> Corpus {
 
 #[test]
 fn write_scip_seeds() {
+    write_scip_seeds_into(false);
+}
+
+fn write_scip_seeds_into(write: bool) {
     let emu = emulator::start(
         EmulatorConfig::new("127.0.0.1:0".parse().unwrap()),
         TestPattern,
@@ -72,7 +78,7 @@ fn write_scip_seeds() {
         }
     }
     emu.stop();
-    let out = corpus("scip_decode");
+    let out = corpus("scip_decode", write);
     let dir = out.path();
     let mut rest = bytes.as_slice();
     let mut k = 0;
@@ -88,7 +94,11 @@ fn write_scip_seeds() {
 
 #[test]
 fn write_field_file_seeds() {
-    let out = corpus("field_file");
+    write_field_file_seeds_into(false);
+}
+
+fn write_field_file_seeds_into(write: bool) {
+    let out = corpus("field_file", write);
     let dir = out.path();
     for spec in row_sim::paper_suite()
         .into_iter()
@@ -119,9 +129,13 @@ fn write_field_file_seeds() {
 
 #[test]
 fn write_scan_pipeline_seeds() {
+    write_scan_pipeline_seeds_into(false);
+}
+
+fn write_scan_pipeline_seeds_into(write: bool) {
     use row_linux::scip::ScanSource;
     use row_linux::sim_scans::{Carrier, FieldScanSource};
-    let out = corpus("scan_pipeline");
+    let out = corpus("scan_pipeline", write);
     let dir = out.path();
     for (name, start) in [
         ("lane-a", 50.0),
@@ -157,4 +171,14 @@ fn write_scan_pipeline_seeds() {
         assert_eq!(bytes.len(), 4 + 20 * (7 + 7 + 3 + 2 * 1081), "{name}");
         std::fs::write(dir.join(format!("seed-{name}")), bytes).unwrap();
     }
+}
+
+/// Writes every seed into `fuzz/corpus/` (run deliberately, with
+/// `--ignored`, after a change to what the seeds are made from).
+#[test]
+#[ignore = "writes fuzz/corpus/"]
+fn write_the_fuzz_seeds() {
+    write_scip_seeds_into(true);
+    write_field_file_seeds_into(true);
+    write_scan_pipeline_seeds_into(true);
 }

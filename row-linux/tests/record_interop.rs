@@ -135,9 +135,8 @@ fn fields(schema: &str, data: &[u8]) -> Value {
 
 #[test]
 fn write_interop_recording() {
-    let temp = tempfile::tempdir().unwrap();
-    let dir = std::env::var_os("ROWFOLLOW_INTEROP_DIR")
-        .map_or_else(|| temp.path().to_path_buf(), std::path::PathBuf::from);
+    // The interop check (tests/interop/run.sh) reads them from here.
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("interop");
     std::fs::create_dir_all(&dir).unwrap();
     let (_, out) = record_support::record_sim_run(
         Cursor::new(Vec::new()),

@@ -11,7 +11,7 @@
 //! When a change is meant to move them, regenerate the file deliberately:
 //!
 //! ```text
-//! ROWFOLLOW_REGENERATE=1 cargo test -p row-sim --test golden_suite
+//! cargo test -p row-sim --test golden_suite -- --ignored write_the_golden_results
 //! ```
 //!
 //! (or `scripts/regenerate-fixtures.sh golden`), and commit it with the change.
@@ -32,7 +32,8 @@ use row_sim::{
 use serde_json::Value;
 
 /// Set to `1` to rewrite the golden file instead of comparing with it.
-const REGENERATE_VAR: &str = "ROWFOLLOW_REGENERATE";
+const REGENERATE: &str =
+    "`cargo test -p row-sim --test golden_suite -- --ignored write_the_golden_results`";
 const SEEDS: u64 = 2;
 
 fn golden_path() -> PathBuf {
@@ -159,6 +160,20 @@ fn aggregate(results: &[RunResult], scenarios: &[&str], pipeline: &str) -> Aggre
 
 #[test]
 fn small_suite_matches_the_golden_results() {
+    golden_suite(false);
+}
+
+/// Rewrites the golden file from the code as it is (run deliberately, with
+/// `--ignored`, when a change is meant to move the results).
+#[test]
+#[ignore = "writes tests/golden/suite.json"]
+fn write_the_golden_results() {
+    golden_suite(true);
+}
+
+/// Runs the suite, checks the filter's benefit, then compares the results
+/// with the golden file, or writes them into it.
+fn golden_suite(write: bool) {
     let clock = std::time::Instant::now();
     let results = run_small_suite();
     println!(
@@ -214,7 +229,7 @@ fn small_suite_matches_the_golden_results() {
     );
 
     let path = golden_path();
-    if std::env::var(REGENERATE_VAR).is_ok_and(|v| v == "1") {
+    if write {
         let text = serde_json::to_string_pretty(&actual).unwrap() + "\n";
         std::fs::create_dir_all(path.parent().unwrap()).unwrap();
         std::fs::write(&path, text).unwrap();
@@ -223,7 +238,7 @@ fn small_suite_matches_the_golden_results() {
     }
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
         panic!(
-            "cannot read {}: {e}; create it with {REGENERATE_VAR}=1",
+            "cannot read {}: {e}; create it with {REGENERATE}",
             path.display()
         )
     });
@@ -242,7 +257,7 @@ fn small_suite_matches_the_golden_results() {
         changed.dedup();
         panic!(
             "the small suite no longer gives the golden results ({} differences; runs changed: {}):\n{}\n\
-             if the change is intended, regenerate with {REGENERATE_VAR}=1 and commit {}",
+             if the change is intended, regenerate with {REGENERATE} and commit {}",
             lines.len(),
             changed.join(", "),
             lines.iter().take(40).cloned().collect::<Vec<_>>().join("\n"),

@@ -44,9 +44,10 @@ replay_python_bag() {
 }
 
 decode_our_recording() {
-  ROWFOLLOW_INTEROP_DIR="$OUT" cargo test --quiet -p row-linux --test record_interop \
+  # The test writes into cargo's CARGO_TARGET_TMPDIR (target/tmp).
+  cargo test --quiet -p row-linux --test record_interop \
     write_interop_recording >/dev/null &&
-    "$PY" "$SCRIPT" check-ours "$OUT/ours.mcap" "$OUT/ours.expected.json"
+    "$PY" "$SCRIPT" check-ours "$TARGET/tmp/interop/ours.mcap" "$TARGET/tmp/interop/ours.expected.json"
 }
 
 check "replay a bag written by the Python mcap package" replay_python_bag
