@@ -21,7 +21,7 @@ use tungstenite::protocol::WebSocketConfig;
 use tungstenite::{Message, Utf8Bytes, WebSocket};
 
 use super::messages::{self, Encoder, Outgoing, CHANNELS};
-use super::server::Slot;
+use super::slot::Slot;
 use super::{
     LiveOptions, BEHIND_LIMIT, CLIENT_QUEUE, HANDSHAKE_TIMEOUT, MAX_HANDSHAKES, PING_INTERVAL,
     SILENCE_LIMIT,

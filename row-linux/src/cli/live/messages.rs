@@ -16,7 +16,7 @@ use row_hal::StopReason;
 use serde::Serialize;
 use serde_json::json;
 
-use super::server::Slot;
+use super::slot::Slot;
 use super::{COMMAND_TOPIC, ESTIMATE_TOPIC, FRAME, ROWS_TOPIC, SCAN_TOPIC, STATE_TOPIC};
 
 const ESTIMATE_SCHEMA: &str = r#"{"type":"object","properties":{"d_left":{"type":"number","description":"distance to the left row, m"},"d_right":{"type":"number","description":"distance to the right row, m"},"heading":{"type":"number","description":"heading to the rows, rad, positive toward the left row"},"cte":{"type":"number","description":"cross-track error, m, positive left of the centre"},"valid_left":{"type":"boolean"},"valid_right":{"type":"boolean"}}}"#;

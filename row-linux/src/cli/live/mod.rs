@@ -68,6 +68,8 @@ mod disabled;
 mod messages;
 #[cfg(feature = "live")]
 mod server;
+#[cfg(feature = "live")]
+mod slot;
 
 #[cfg(not(feature = "live"))]
 pub use disabled::LiveView;

@@ -8,40 +8,12 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Instant as StdInstant, SystemTime, UNIX_EPOCH};
 
-use row_core::{BeamGeometry, DriveCommand, RowFinderConfig, Scan, Step, UST10LX_BEAMS};
+use row_core::RowFinderConfig;
 use row_hal::StopReason;
 
 use super::connections::{self, Shared};
+use super::slot::Slot;
 use super::{LiveError, LiveFrame, LiveOptions, PublishCost, MAX_CLIENTS};
-
-/// One frame as the publisher gets it: an owned copy of a [`LiveFrame`],
-/// written in place (the scan inline, no allocation).
-#[derive(Clone, Debug)]
-pub(super) struct Slot {
-    /// Whether `scan` holds this frame's scan.
-    pub has_scan: bool,
-    pub scan: Scan<UST10LX_BEAMS>,
-    pub step: Option<Step>,
-    pub command: DriveCommand,
-    pub stopped: Option<StopReason>,
-    pub motors_on: bool,
-    /// Wall time the frame was handed over, ns since the Unix epoch.
-    pub stamp_ns: u64,
-}
-
-impl Slot {
-    pub(super) fn empty() -> Self {
-        Slot {
-            has_scan: false,
-            scan: Scan::empty(BeamGeometry::UST10LX),
-            step: None,
-            command: DriveCommand::STOP,
-            stopped: None,
-            motors_on: false,
-            stamp_ns: 0,
-        }
-    }
-}
 
 /// The live view: its publisher thread, and the buffer frames go through.
 pub struct LiveView {
