@@ -10,7 +10,7 @@ use row_linux::cli::check::{check_imu_on, Verdict};
 use row_linux::devices::bno055_gyro::{BiasConfig, Bno055Config};
 
 mod support;
-use support::bno055::{gyro_read, init, page0, ADDR};
+use support::bno055::{page0, start_sequence, ADDR};
 
 fn config(samples: u32) -> Bno055Config {
     Bno055Config {
@@ -23,18 +23,9 @@ fn config(samples: u32) -> Bno055Config {
     }
 }
 
-fn start(bias_samples: &[i16]) -> Vec<T> {
-    let mut t = init();
-    t.extend([page0(), T::write(ADDR, vec![0x3D, 0x08])]);
-    for z in bias_samples {
-        t.extend(gyro_read(*z));
-    }
-    t
-}
-
 #[test]
 fn a_chip_that_answers_passes_with_its_calibration_and_bias() {
-    let mut t = start(&[16, 17, 15, 16]);
+    let mut t = start_sequence(&[16, 17, 15, 16]);
     // CALIB_STAT: sys 1, gyro 3, accel 2, mag 0.
     t.extend([
         page0(),
@@ -74,7 +65,7 @@ fn another_chip_fails_with_the_address_to_set() {
 #[test]
 fn moving_during_the_bias_fails_and_says_keep_still() {
     // 0, 160, 0, 160: ±5 °/s swings.
-    let t = start(&[0, 160, 0, 160]);
+    let t = start_sequence(&[0, 160, 0, 160]);
     let mut i2c = Mock::new(&t);
     let line = check_imu_on(i2c.clone(), &config(4), &mut NoopDelay);
     assert_eq!(line.verdict, Verdict::Fail, "{line}");

@@ -7,12 +7,10 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
-use row_linux::devices::sysfs_pwm::create_fake_pwm_chip;
 use row_linux::scip::{emulator, EmulatorConfig, SensorParams};
-use row_linux::sim_scans::{Carrier, FieldScanSource};
 
 mod drive_support;
-use drive_support::{both, config, start_emulator, NEUTRAL_NS};
+use drive_support::{both, config, fake_pwm, lane_source, Rig, NEUTRAL_NS};
 
 fn check(cfg: &Path, extra: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_row-follow"))
@@ -47,11 +45,13 @@ fn closed_port() -> u16 {
 
 #[test]
 fn everything_configured_passes_and_only_neutral_is_written() {
-    let dir = tempfile::tempdir().unwrap();
-    let root = dir.path().join("pwm");
-    create_fake_pwm_chip(&root, 0, &[0, 1]).unwrap();
-    let emu = start_emulator("127.0.0.1:0".parse().unwrap());
-    let cfg = config(dir.path(), emu.local_addr().port(), &root);
+    // The folder is kept (bound) until the test ends.
+    let Rig {
+        dir: _dir,
+        root,
+        emu,
+        cfg,
+    } = Rig::start();
     let out = check(&cfg, &[]);
     let (stdout, _) = text(&out);
     assert_eq!(out.status.code(), Some(0));
@@ -136,18 +136,8 @@ root = "{dir}/no-pwm"
 
 #[test]
 fn a_sensor_with_another_geometry_is_named() {
-    let dir = tempfile::tempdir().unwrap();
-    let root = dir.path().join("pwm");
-    create_fake_pwm_chip(&root, 0, &[0, 1]).unwrap();
-    let spec = row_sim::scenario("lane-a").unwrap();
-    let source = FieldScanSource::new(
-        &spec,
-        1,
-        Carrier::Centreline {
-            start: 5.0,
-            speed: 0.5,
-        },
-    );
+    let (dir, root) = fake_pwm();
+    let source = lane_source(1, 5.0, 0.5);
     let mut ec = EmulatorConfig::new("127.0.0.1:0".parse().unwrap());
     ec.params = SensorParams {
         model: "URG-04LX".into(),

@@ -1,7 +1,7 @@
 //! `row-follow estimate` as a user runs it.
 
 mod support;
-use support::{assert_success, row_follow};
+use support::{assert_success, json_lines, row_follow};
 
 fn example() -> String {
     format!(
@@ -17,11 +17,7 @@ fn estimates_the_example_lane() {
         .output()
         .unwrap();
     assert_success(&out);
-    let text = String::from_utf8(out.stdout).unwrap();
-    let lines: Vec<serde_json::Value> = text
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    let lines = json_lines(out.stdout);
     assert_eq!(lines.len(), 40);
     for (k, l) in lines.iter().enumerate() {
         let keys: Vec<&str> = l.as_object().unwrap().keys().map(String::as_str).collect();

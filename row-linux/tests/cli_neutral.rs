@@ -6,10 +6,10 @@
 use std::path::Path;
 use std::process::Command;
 
-use row_linux::devices::sysfs_pwm::create_fake_pwm_chip;
-
 mod drive_support;
-use drive_support::{both, config, NEUTRAL_NS};
+mod support;
+use drive_support::{both, config, fake_pwm, NEUTRAL_NS};
+use support::assert_success;
 
 fn neutral(cfg: &Path) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_row-follow"))
@@ -27,9 +27,7 @@ fn read(root: &Path, channel: u32, file: &str) -> String {
 
 #[test]
 fn outputs_left_driving_are_put_back_to_neutral() {
-    let dir = tempfile::tempdir().unwrap();
-    let root = dir.path().join("pwm");
-    create_fake_pwm_chip(&root, 0, &[0, 1]).unwrap();
+    let (dir, root) = fake_pwm();
     // As `drive` leaves them when killed mid-run: 50 Hz, enabled, driving.
     for (ch, duty) in [(0, "1800000"), (1, "1250000")] {
         let d = root.join(format!("pwmchip0/pwm{ch}"));
@@ -39,11 +37,7 @@ fn outputs_left_driving_are_put_back_to_neutral() {
     }
     let cfg = config(dir.path(), 1, &root);
     let out = neutral(&cfg);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     assert_eq!(both(&root), Some((NEUTRAL_NS, NEUTRAL_NS)));
     for ch in [0, 1] {
         assert_eq!(read(&root, ch, "enable"), "1");
@@ -58,16 +52,10 @@ fn outputs_left_driving_are_put_back_to_neutral() {
 
 #[test]
 fn channels_not_set_up_yet_are_opened_at_neutral() {
-    let dir = tempfile::tempdir().unwrap();
-    let root = dir.path().join("pwm");
-    create_fake_pwm_chip(&root, 0, &[0, 1]).unwrap();
+    let (dir, root) = fake_pwm();
     let cfg = config(dir.path(), 1, &root);
     let out = neutral(&cfg);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     assert_eq!(both(&root), Some((NEUTRAL_NS, NEUTRAL_NS)));
     assert_eq!(read(&root, 0, "period"), "20000000");
     assert_eq!(read(&root, 1, "enable"), "1");

@@ -6,12 +6,12 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use row_linux::devices::sysfs_pwm::create_fake_pwm_chip;
 use row_linux::scip::{emulator, EmulatorConfig};
-use row_linux::sim_scans::{Carrier, FieldScanSource};
 
 mod drive_support;
-use drive_support::{duty, wait_for, NEUTRAL_NS};
+mod support;
+use drive_support::{duty, fake_pwm, lane_source, wait_for, NEUTRAL_NS};
+use support::assert_success;
 
 fn bin() -> &'static str {
     env!("CARGO_BIN_EXE_row-follow")
@@ -134,11 +134,7 @@ fn estimate_and_replay_stop_quietly_on_a_closed_stdout() {
         ])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let rec = rec.to_str().unwrap();
     for args in [
         vec!["replay", rec],
@@ -163,18 +159,8 @@ fn estimate_and_replay_stop_quietly_on_a_closed_stdout() {
 
 #[test]
 fn drive_keeps_driving_with_stdout_closed_and_ends_at_neutral() {
-    let dir = tempfile::tempdir().unwrap();
-    let root = dir.path().join("pwm");
-    create_fake_pwm_chip(&root, 0, &[0, 1]).unwrap();
-    let spec = row_sim::scenario("lane-a").unwrap();
-    let source = FieldScanSource::new(
-        &spec,
-        3,
-        Carrier::Centreline {
-            start: 20.0,
-            speed: 0.7,
-        },
-    );
+    let (dir, root) = fake_pwm();
+    let source = lane_source(3, 20.0, 0.7);
     let emu = emulator::start(EmulatorConfig::new("127.0.0.1:0".parse().unwrap()), source).unwrap();
     let cfg = dir.path().join("drive.toml");
     std::fs::write(

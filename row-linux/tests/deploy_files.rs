@@ -4,6 +4,9 @@
 //! keeps an edited configuration; the Foxglove layout shows the live view's
 //! topics. `systemd-analyze verify` checks the unit where it is installed.
 
+mod support;
+use support::assert_success;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -59,11 +62,7 @@ fn install_puts_everything_in_place_and_keeps_an_edited_configuration() {
             .unwrap()
     };
     let out = run();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let r = root.path();
     let bin = r.join("usr/local/bin/row-follow");
     assert!(bin.is_file());

@@ -15,7 +15,7 @@ use row_linux::devices::bno055_gyro::{
 use row_linux::devices::ManualClock;
 
 mod support;
-use support::bno055::{gyro_read, imu_mode, init, page0, ADDR};
+use support::bno055::{gyro_read, imu_mode, init, page0, start_sequence, ADDR};
 
 fn config(samples: u32) -> Bno055Config {
     Bno055Config {
@@ -27,13 +27,12 @@ fn config(samples: u32) -> Bno055Config {
     }
 }
 
-fn start_sequence(bias_samples: &[i16]) -> Vec<T> {
-    let mut t = init();
-    t.extend(imu_mode());
-    for z in bias_samples {
-        t.extend(gyro_read(*z));
-    }
-    t
+/// Starts the gyro on `i2c` with a clock at zero and no real delays.
+fn start(
+    i2c: Mock,
+    cfg: &Bno055Config,
+) -> Result<Bno055Gyro<Mock, ManualClock>, Bno055Error<I2cErrorKind>> {
+    Bno055Gyro::start(i2c, cfg, ManualClock::default(), &mut NoopDelay)
 }
 
 #[test]
@@ -70,7 +69,7 @@ fn inverted_mounting_flips_the_sign() {
         inverted: true,
         ..config(2)
     };
-    let mut gyro = Bno055Gyro::start(i2c, &cfg, ManualClock::default(), &mut NoopDelay).unwrap();
+    let mut gyro = start(i2c, &cfg).unwrap();
     assert!((gyro.bias().bias - 1f32.to_radians()).abs() < 1e-6);
     let s = gyro.poll_yaw_rate().unwrap().unwrap();
     assert!((s.value - 4f32.to_radians()).abs() < 1e-5, "{}", s.value);
@@ -82,13 +81,7 @@ fn motion_during_start_up_is_refused() {
     // A 20 °/s bump among still samples.
     let expected = start_sequence(&[0, 0, 320, 0]);
     let mut i2c = Mock::new(&expected);
-    let err = Bno055Gyro::start(
-        i2c.clone(),
-        &config(4),
-        ManualClock::default(),
-        &mut NoopDelay,
-    )
-    .unwrap_err();
+    let err = start(i2c.clone(), &config(4)).unwrap_err();
     assert!(
         matches!(err, Bno055Error::Bias(BiasError::Moving { .. })),
         "{err:?}"
@@ -105,13 +98,7 @@ fn the_wrong_chip_is_refused() {
         T::write_read(ADDR, vec![0x00], vec![0x42]),
     ];
     let mut i2c = Mock::new(&expected);
-    let err = Bno055Gyro::start(
-        i2c.clone(),
-        &config(1),
-        ManualClock::default(),
-        &mut NoopDelay,
-    )
-    .unwrap_err();
+    let err = start(i2c.clone(), &config(1)).unwrap_err();
     assert!(matches!(err, Bno055Error::InvalidChipId(0x42)), "{err:?}");
     assert_eq!(err.kind(), ErrorKind::DeviceFault);
     i2c.done();
@@ -129,8 +116,7 @@ fn the_other_address_and_bad_addresses() {
         address: 0x29,
         ..config(1)
     };
-    let err =
-        Bno055Gyro::start(i2c.clone(), &cfg, ManualClock::default(), &mut NoopDelay).unwrap_err();
+    let err = start(i2c.clone(), &cfg).unwrap_err();
     assert!(matches!(err, Bno055Error::InvalidChipId(0)));
     i2c.done();
 
@@ -149,8 +135,7 @@ fn a_bus_error_while_polling_is_reported_with_its_kind() {
     let mut expected = start_sequence(&[0]);
     expected.push(page0().with_error(I2cErrorKind::NoAcknowledge(NoAcknowledgeSource::Address)));
     let i2c = Mock::new(&expected);
-    let mut gyro =
-        Bno055Gyro::start(i2c, &config(1), ManualClock::default(), &mut NoopDelay).unwrap();
+    let mut gyro = start(i2c, &config(1)).unwrap();
     let err = gyro.poll_yaw_rate().unwrap_err();
     assert!(matches!(err, Bno055Error::I2c(_)));
     assert_eq!(err.kind(), ErrorKind::Disconnected);
@@ -189,7 +174,7 @@ fn a_saved_profile_is_loaded_at_start_up() {
         calibration_file: Some(path),
         ..config(1)
     };
-    let gyro = Bno055Gyro::start(i2c, &cfg, ManualClock::default(), &mut NoopDelay).unwrap();
+    let gyro = start(i2c, &cfg).unwrap();
     assert!(gyro.calibration_loaded());
     gyro.release().done();
 }
@@ -203,7 +188,7 @@ fn a_missing_profile_file_is_skipped_and_a_bad_one_refused() {
         calibration_file: Some(missing),
         ..config(1)
     };
-    let gyro = Bno055Gyro::start(i2c, &cfg, ManualClock::default(), &mut NoopDelay).unwrap();
+    let gyro = start(i2c, &cfg).unwrap();
     assert!(!gyro.calibration_loaded());
     gyro.release().done();
 
@@ -214,8 +199,7 @@ fn a_missing_profile_file_is_skipped_and_a_bad_one_refused() {
         calibration_file: Some(bad.clone()),
         ..config(1)
     };
-    let err =
-        Bno055Gyro::start(i2c.clone(), &cfg, ManualClock::default(), &mut NoopDelay).unwrap_err();
+    let err = start(i2c.clone(), &cfg).unwrap_err();
     let msg = err.to_string();
     assert!(msg.contains("bad.cal") && msg.contains("zz"), "{msg}");
     i2c.done();
@@ -238,7 +222,7 @@ fn the_profile_is_read_from_the_chip_and_saved() {
         calibration_file: Some(path.clone()),
         ..config(1)
     };
-    let mut gyro = Bno055Gyro::start(i2c, &cfg, ManualClock::default(), &mut NoopDelay).unwrap();
+    let mut gyro = start(i2c, &cfg).unwrap();
     let written = gyro.save_calibration_profile(None, &mut NoopDelay).unwrap();
     assert_eq!(written, path);
     let text = std::fs::read_to_string(&path).unwrap();

@@ -244,30 +244,22 @@ fn non_finite_and_non_positive_values() {
     assert_invalid(with("speed = nan"), "speed");
     assert_invalid(with("speed = -0.1"), "speed");
     assert_invalid(with("info_interval = 0"), "info_interval");
-    assert_invalid(in_table("lidar", "rate = inf"), "lidar.rate");
-    assert_invalid(in_table("pid", "kp = -1"), "pid.kp");
-    assert_invalid(in_table("pid", "output_limit = 0"), "pid.output_limit");
-    assert_invalid(in_table("guidance", "b = 0"), "guidance.b");
-    assert_invalid(in_table("ekf", "r = [0.05, -0.05, 0.5]"), "ekf.r");
-    assert_invalid(in_table("ekf", "q_period = nan"), "ekf.q_period");
-    assert_invalid(
-        in_table("geometry", "wheel_radius = 0"),
-        "geometry.wheel_radius",
-    );
-    assert_invalid(
-        in_table("geometry", "ticks_per_rev = 0"),
-        "geometry.ticks_per_rev",
-    );
-    assert_invalid(in_table("imu", "bias_max_sd = 0"), "imu.bias_max_sd");
-    assert_invalid(
-        in_table("encoders", "debounce = -0.001"),
-        "encoders.debounce",
-    );
-    assert_invalid(
-        in_table("prediction", "max_step = 0"),
-        "prediction.max_step",
-    );
-    assert_invalid(in_table("timeouts", "motion = 0"), "timeouts.motion");
+    for (table, line, key) in [
+        ("lidar", "rate = inf", "lidar.rate"),
+        ("pid", "kp = -1", "pid.kp"),
+        ("pid", "output_limit = 0", "pid.output_limit"),
+        ("guidance", "b = 0", "guidance.b"),
+        ("ekf", "r = [0.05, -0.05, 0.5]", "ekf.r"),
+        ("ekf", "q_period = nan", "ekf.q_period"),
+        ("geometry", "wheel_radius = 0", "geometry.wheel_radius"),
+        ("geometry", "ticks_per_rev = 0", "geometry.ticks_per_rev"),
+        ("imu", "bias_max_sd = 0", "imu.bias_max_sd"),
+        ("encoders", "debounce = -0.001", "encoders.debounce"),
+        ("prediction", "max_step = 0", "prediction.max_step"),
+        ("timeouts", "motion = 0", "timeouts.motion"),
+    ] {
+        assert_invalid(in_table(table, line), key);
+    }
 }
 
 #[test]
@@ -275,25 +267,27 @@ fn out_of_range_values() {
     let msg = assert_invalid(with("speed = 9"), "speed");
     assert!(msg.contains("got 9"), "{msg}");
     assert_invalid(with("speed = 1.5"), "speed"); // above max_wheel_speed
-    assert_invalid(in_table("lidar", "rate = 0.5"), "lidar.rate");
-    assert_invalid(in_table("lidar", "port = 0"), "lidar.port");
-    assert_invalid(in_table("finder", "lane_width = 10"), "finder.lane_width");
-    assert_invalid(in_table("finder", "bin_width = 0.001"), "finder.bin_width");
-    assert_invalid(in_table("finder", "min_points = 1"), "finder.min_points");
-    assert_invalid(
-        in_table("finder", "max_line_tilt = 2"),
-        "finder.max_line_tilt",
-    );
-    assert_invalid(
-        in_table("geometry", "track_width_factor = 0.5"),
-        "geometry.track_width_factor",
-    );
-    assert_invalid(in_table("motors", "neutral_us = 3000"), "motors.neutral_us");
-    assert_invalid(in_table("imu", "bias_samples = 1"), "imu.bias_samples");
-    assert_invalid(in_table("imu", "sample_period = 5"), "imu.sample_period");
-    assert_invalid(in_table("encoders", "window = 1"), "encoders.window");
-    assert_invalid(in_table("encoders", "window = 17"), "encoders.window");
-    assert_invalid(in_table("timeouts", "row_loss = 100"), "timeouts.row_loss");
+    for (table, line, key) in [
+        ("lidar", "rate = 0.5", "lidar.rate"),
+        ("lidar", "port = 0", "lidar.port"),
+        ("finder", "lane_width = 10", "finder.lane_width"),
+        ("finder", "bin_width = 0.001", "finder.bin_width"),
+        ("finder", "min_points = 1", "finder.min_points"),
+        ("finder", "max_line_tilt = 2", "finder.max_line_tilt"),
+        (
+            "geometry",
+            "track_width_factor = 0.5",
+            "geometry.track_width_factor",
+        ),
+        ("motors", "neutral_us = 3000", "motors.neutral_us"),
+        ("imu", "bias_samples = 1", "imu.bias_samples"),
+        ("imu", "sample_period = 5", "imu.sample_period"),
+        ("encoders", "window = 1", "encoders.window"),
+        ("encoders", "window = 17", "encoders.window"),
+        ("timeouts", "row_loss = 100", "timeouts.row_loss"),
+    ] {
+        assert_invalid(in_table(table, line), key);
+    }
 }
 
 #[test]
@@ -328,34 +322,41 @@ fn bad_names_and_addresses() {
 
 #[test]
 fn inconsistent_values() {
-    assert_invalid(
-        in_table("motors", "left_channel = 1\nright_channel = 1"),
-        "motors.right_channel",
-    );
-    assert_invalid(
-        in_table("motors", "min_us = 1600\nneutral_us = 1500"),
-        "motors.neutral_us",
-    );
-    assert_invalid(
-        in_table("motors", "period_us = 2500\nmax_us = 2500"),
-        "motors.max_us",
-    );
-    assert_invalid(
-        in_table("finder", "box_x_min = 1.0\nbox_x_max = 0.5"),
-        "finder.box_x_max",
-    );
-    assert_invalid(
-        in_table("encoders", "left_lines = [17]\nright_lines = [17]"),
-        "encoders.right_lines",
-    );
-    assert_invalid(
-        in_table("encoders", "left_lines = []\nright_lines = []"),
-        "encoders.left_lines",
-    );
-    assert_invalid(
-        in_table("encoders", "min_interval = 0.5\ntimeout = 0.25"),
-        "encoders.min_interval",
-    );
+    for (table, line, key) in [
+        (
+            "motors",
+            "left_channel = 1\nright_channel = 1",
+            "motors.right_channel",
+        ),
+        (
+            "motors",
+            "min_us = 1600\nneutral_us = 1500",
+            "motors.neutral_us",
+        ),
+        ("motors", "period_us = 2500\nmax_us = 2500", "motors.max_us"),
+        (
+            "finder",
+            "box_x_min = 1.0\nbox_x_max = 0.5",
+            "finder.box_x_max",
+        ),
+        (
+            "encoders",
+            "left_lines = [17]\nright_lines = [17]",
+            "encoders.right_lines",
+        ),
+        (
+            "encoders",
+            "left_lines = []\nright_lines = []",
+            "encoders.left_lines",
+        ),
+        (
+            "encoders",
+            "min_interval = 0.5\ntimeout = 0.25",
+            "encoders.min_interval",
+        ),
+    ] {
+        assert_invalid(in_table(table, line), key);
+    }
     // A scan timeout shorter than two scan periods would never let it drive.
     assert_invalid(
         config::parse(

@@ -20,10 +20,16 @@ fn config(root: &Path, channel: u32) -> SysfsPwmConfig {
     }
 }
 
+/// A temporary folder holding a fake PWM chip 0 with `channels` exported.
+fn chip(channels: &[u32]) -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    create_fake_pwm_chip(dir.path(), 0, channels).unwrap();
+    dir
+}
+
 #[test]
 fn open_sets_50_hz_neutral_and_enables() {
-    let dir = tempfile::tempdir().unwrap();
-    create_fake_pwm_chip(dir.path(), 0, &[0, 1]).unwrap();
+    let dir = chip(&[0, 1]);
     let pwm = SysfsPwm::open(&config(dir.path(), 1)).unwrap();
     let ch = dir.path().join("pwmchip0/pwm1");
     assert_eq!(pwm.channel_dir(), ch);
@@ -41,8 +47,7 @@ fn open_sets_50_hz_neutral_and_enables() {
 
 #[test]
 fn duty_steps_are_microseconds_and_clamped() {
-    let dir = tempfile::tempdir().unwrap();
-    create_fake_pwm_chip(dir.path(), 0, &[0]).unwrap();
+    let dir = chip(&[0]);
     let mut pwm = SysfsPwm::open(&config(dir.path(), 0)).unwrap();
     pwm.set_duty_cycle(2_000).unwrap();
     assert_eq!(pwm.read_duty_ns().unwrap(), 2_000_000);
@@ -56,8 +61,7 @@ fn duty_steps_are_microseconds_and_clamped() {
 
 #[test]
 fn export_is_written_and_the_channel_awaited() {
-    let dir = tempfile::tempdir().unwrap();
-    create_fake_pwm_chip(dir.path(), 0, &[]).unwrap();
+    let dir = chip(&[]);
     let root = dir.path().to_path_buf();
     // Play the kernel: create pwm0 once "0" is written to export.
     let kernel = std::thread::spawn(move || {
@@ -78,8 +82,7 @@ fn export_is_written_and_the_channel_awaited() {
 
 #[test]
 fn a_channel_that_never_appears_times_out_naming_it() {
-    let dir = tempfile::tempdir().unwrap();
-    create_fake_pwm_chip(dir.path(), 0, &[]).unwrap();
+    let dir = chip(&[]);
     let err = SysfsPwm::open(&config(dir.path(), 3)).unwrap_err();
     assert!(
         matches!(err, SysfsPwmError::ExportTimeout { .. }),
@@ -119,8 +122,7 @@ fn bad_configurations_are_refused() {
 
 #[test]
 fn dropping_leaves_neutral() {
-    let dir = tempfile::tempdir().unwrap();
-    create_fake_pwm_chip(dir.path(), 0, &[0]).unwrap();
+    let dir = chip(&[0]);
     let mut pwm = SysfsPwm::open(&config(dir.path(), 0)).unwrap();
     pwm.set_duty_cycle(1_900).unwrap();
     drop(pwm);
@@ -132,8 +134,7 @@ fn dropping_leaves_neutral() {
 
 #[test]
 fn a_pwm_drive_over_two_channels() {
-    let dir = tempfile::tempdir().unwrap();
-    create_fake_pwm_chip(dir.path(), 0, &[0, 1]).unwrap();
+    let dir = chip(&[0, 1]);
     let left = SysfsPwm::open(&config(dir.path(), 0)).unwrap();
     let right = SysfsPwm::open(&config(dir.path(), 1)).unwrap();
     let mut drive = PwmDrive::new(

@@ -6,22 +6,22 @@
 use std::process::Command;
 use std::time::Duration;
 
-use row_linux::devices::sysfs_pwm::create_fake_pwm_chip;
-
 mod drive_support;
+mod support;
 use drive_support::{
-    both, config, recorded_states, spawn_drive, start_emulator, wait_for, NEUTRAL_NS,
+    both, recorded_states, spawn_drive, start_emulator, wait_for, Rig, NEUTRAL_NS,
 };
+use support::assert_success;
 
 #[test]
 fn outputs_go_neutral_when_the_sensor_stops_and_drive_again_when_it_returns() {
-    let dir = tempfile::tempdir().unwrap();
-    let root = dir.path().join("pwm");
-    create_fake_pwm_chip(&root, 0, &[0, 1]).unwrap();
-
-    let emu = start_emulator("127.0.0.1:0".parse().unwrap());
+    let Rig {
+        dir,
+        root,
+        emu,
+        cfg,
+    } = Rig::start();
     let addr = emu.local_addr();
-    let cfg = config(dir.path(), addr.port(), &root);
     let recording = dir.path().join("drive.mcap");
     let mut driver = spawn_drive(&cfg, &recording, false);
 
@@ -35,9 +35,7 @@ fn outputs_go_neutral_when_the_sensor_stops_and_drive_again_when_it_returns() {
 
     // The sensor goes away: neutral within 200 ms.
     emu.stop();
-    let neutral = wait_for(&root, Duration::from_secs(2), |l, r| {
-        l == NEUTRAL_NS && r == NEUTRAL_NS
-    });
+    let neutral = wait_for(&root, Duration::from_secs(2), drive_support::neutral);
     let took = neutral.expect("outputs stayed non-neutral after the sensor stopped");
     eprintln!("neutral {took:?} after the sensor stopped");
     assert!(
@@ -90,11 +88,7 @@ fn outputs_go_neutral_when_the_sensor_stops_and_drive_again_when_it_returns() {
         .args(["replay", recording.to_str().unwrap(), "--pipeline", "pl"])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let lines = String::from_utf8(out.stdout).unwrap();
     assert!(
         lines.lines().count() > 20,

@@ -10,10 +10,9 @@ use std::time::Duration;
 use row_core::field::{TurnSide, TurnStep};
 use row_core::FieldConfig;
 use row_linux::config::{self, ConfigError, ConfigWarning};
-use row_linux::devices::sysfs_pwm::create_fake_pwm_chip;
 
 mod drive_support;
-use drive_support::{both, config, recorded_states, spawn_drive, start_emulator, wait_for};
+use drive_support::{both, recorded_states, spawn_drive, wait_for, Rig};
 
 const DEVICES: &str = r#"
 [lidar]
@@ -163,11 +162,12 @@ fn field_mode_without_motion_sensors_is_warned_about() {
 
 #[test]
 fn drive_with_a_pattern_reports_the_field_state() {
-    let dir = tempfile::tempdir().unwrap();
-    let root = dir.path().join("pwm");
-    create_fake_pwm_chip(&root, 0, &[0, 1]).unwrap();
-    let emu = start_emulator("127.0.0.1:0".parse().unwrap());
-    let cfg = config(dir.path(), emu.local_addr().port(), &root);
+    let Rig {
+        dir,
+        root,
+        emu,
+        cfg,
+    } = Rig::start();
     let mut text = std::fs::read_to_string(&cfg).unwrap();
     text.push_str("\n[field]\nlanes = 3\npattern = [\"1L\", \"1R\"]\n");
     std::fs::write(&cfg, text).unwrap();

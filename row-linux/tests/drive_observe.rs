@@ -10,21 +10,21 @@ use std::io::Read;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use row_linux::devices::sysfs_pwm::create_fake_pwm_chip;
-
 mod drive_support;
-use drive_support::{both, config, start_emulator, wait_for, Driver, NEUTRAL_NS};
+use drive_support::{both, wait_for, Driver, Rig, NEUTRAL_NS};
 
 mod support_ws;
 use support_ws::FoxgloveClient;
 
 #[test]
 fn observe_mode_runs_the_lane_and_writes_only_neutral() {
-    let dir = tempfile::tempdir().unwrap();
-    let root = dir.path().join("pwm");
-    create_fake_pwm_chip(&root, 0, &[0, 1]).unwrap();
-    let emu = start_emulator("127.0.0.1:0".parse().unwrap());
-    let cfg = config(dir.path(), emu.local_addr().port(), &root);
+    // The folder is kept (bound) until the test ends.
+    let Rig {
+        dir: _dir,
+        root,
+        emu,
+        cfg,
+    } = Rig::start();
     // A free port for the live view.
     let live = std::net::TcpListener::bind("127.0.0.1:0")
         .unwrap()

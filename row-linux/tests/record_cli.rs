@@ -3,11 +3,12 @@
 //! sentence with exit code 2.
 
 mod record_support;
+mod support;
 
 use std::collections::BTreeMap;
 use std::io::Cursor;
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
 use mcap::records::MessageHeader;
 use row_core::{Instant, PipelineName};
@@ -15,14 +16,7 @@ use row_linux::record::ros_msgs::{Header, Imu, LaserScan, Odometry, RosMessage, 
 use row_linux::record::RecorderOptions;
 
 use record_support::record_sim_run;
-
-fn replay(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_row-follow"))
-        .arg("replay")
-        .args(args)
-        .output()
-        .unwrap()
-}
+use support::{assert_success, json_lines, replay};
 
 fn sim_recording(dir: &Path, metres: f32) -> (std::path::PathBuf, Vec<row_core::Report>) {
     let (run, out) = record_sim_run(
@@ -53,16 +47,8 @@ fn replays_a_sim_recording_to_its_estimates() {
     let (path, reports) = sim_recording(dir.path(), 4.0);
     let json = dir.path().join("out.json");
     let out = replay(&[path.to_str().unwrap(), "--json", json.to_str().unwrap()]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
-    let lines: Vec<serde_json::Value> = text
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    assert_success(&out);
+    let lines = json_lines(out.stdout);
     assert_eq!(lines.len(), reports.len() + 1);
     for (l, r) in lines.iter().zip(&reports) {
         let f = |k: &str| l[k].as_f64().unwrap() as f32;
@@ -259,16 +245,8 @@ fn a_ros2_bag_with_another_lidar_replays_resampled() {
     let mut args = vec![p];
     args.extend(topics);
     let out = replay(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
-    let lines: Vec<serde_json::Value> = text
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    assert_success(&out);
+    let lines = json_lines(out.stdout);
     assert_eq!(lines.len(), 11);
     for l in &lines[..10] {
         assert_eq!(l["valid_left"], true, "{l}");

@@ -4,17 +4,19 @@ use std::io::Cursor;
 
 use row_linux::record::{ReplayReader, ReplayTopics};
 
+/// The bytes of the fuzz corpus file `name` of the replay reader target.
+fn corpus(name: &str) -> Vec<u8> {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../fuzz/corpus/replay_reader");
+    std::fs::read(format!("{dir}/{name}")).unwrap()
+}
+
 /// A channel record whose topic string claims 4 GB: the `mcap` crate reserves
 /// the claimed length before reading (an upstream weakness; it fails cleanly
 /// on 64-bit Linux, where the reservation is virtual). The reader must refuse
 /// the file, not panic.
 #[test]
 fn a_channel_string_claiming_4_gb_is_refused() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../fuzz/corpus/replay_reader/seed-regression-huge-channel-string"
-    );
-    let bytes = std::fs::read(path).unwrap();
+    let bytes = corpus("seed-regression-huge-channel-string");
     match ReplayReader::new(Cursor::new(bytes), ReplayTopics::default()) {
         Err(e) => assert!(!e.to_string().is_empty()),
         Ok(reader) => {
@@ -35,11 +37,7 @@ fn a_channel_string_claiming_4_gb_is_refused() {
 /// reads it.
 #[test]
 fn a_record_running_past_its_chunk_is_refused() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../fuzz/corpus/replay_reader/seed-regression-chunk-record-overrun"
-    );
-    let bytes = std::fs::read(path).unwrap();
+    let bytes = corpus("seed-regression-chunk-record-overrun");
     let err = ReplayReader::new(Cursor::new(bytes), ReplayTopics::default())
         .err()
         .expect("refused");

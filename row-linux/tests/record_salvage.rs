@@ -4,15 +4,16 @@
 //! cut falls.
 
 mod record_support;
+mod support;
 
 use std::io::Cursor;
 use std::path::Path;
-use std::process::{Command, Output};
 
 use row_core::PipelineName;
 use row_linux::record::{RecorderOptions, ReplayError, ReplayReader, ReplayTopics};
 
 use record_support::record_sim_run;
+use support::replay;
 
 /// A rowfollow recording of `metres` of lane-a in small chunks, and per
 /// chunk its byte range and messages (from the file's own chunk index).
@@ -148,14 +149,6 @@ fn no_cut_makes_salvage_panic_and_more_bytes_never_give_fewer_messages() {
         assert!(got >= last, "cut at {cut}: {got} < {last}");
         last = got;
     }
-}
-
-fn replay(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_row-follow"))
-        .arg("replay")
-        .args(args)
-        .output()
-        .unwrap()
 }
 
 fn write(dir: &Path, name: &str, bytes: &[u8]) -> String {

@@ -36,13 +36,7 @@ struct Raw {
 
 impl Raw {
     fn connect(addr: SocketAddr) -> Raw {
-        let stream = TcpStream::connect_timeout(&addr, Duration::from_secs(1)).unwrap();
-        stream
-            .set_read_timeout(Some(Duration::from_millis(500)))
-            .unwrap();
-        stream
-            .set_write_timeout(Some(Duration::from_millis(500)))
-            .unwrap();
+        let stream = support::connect_bounded(addr);
         stream.set_nodelay(true).unwrap();
         Raw {
             stream,
@@ -89,6 +83,17 @@ fn scan_stamp(bytes: &[u8], status: Status) -> u32 {
     stamp
 }
 
+/// Runs `body` within 20 s on one raw session with a fresh 40 Hz emulator,
+/// given the instant just before the emulator started; stops the emulator.
+fn with_session(body: impl FnOnce(&mut Raw, Instant) + Send + 'static) {
+    within(Duration::from_secs(20), || {
+        let (emu, before) = emulator_40hz();
+        let mut raw = Raw::connect(emu.local_addr());
+        body(&mut raw, before);
+        emu.stop();
+    });
+}
+
 /// The earliest instant at which the rotation stamped `stamp` has completed.
 fn completed_no_earlier_than(before: Instant, stamp: u32) -> Instant {
     before + Duration::from_millis(u64::from(stamp + PERIOD_MS))
@@ -96,9 +101,7 @@ fn completed_no_earlier_than(before: Instant, stamp: u32) -> Instant {
 
 #[test]
 fn md_stamps_are_exactly_one_period_apart() {
-    within(Duration::from_secs(20), || {
-        let (emu, before) = emulator_40hz();
-        let mut raw = Raw::connect(emu.local_addr());
+    with_session(|raw, before| {
         assert_eq!(raw.ask(b"BM\n"), b"BM\n00P\n\n");
         assert_eq!(raw.ask(b"MD0000108000000\n"), b"MD0000108000000\n00P\n\n");
         let mut stamps = Vec::new();
@@ -121,15 +124,12 @@ fn md_stamps_are_exactly_one_period_apart() {
             gaps.iter().all(|g| *g == PERIOD_MS),
             "stamp gaps not all {PERIOD_MS} ms: {gaps:?}"
         );
-        emu.stop();
     });
 }
 
 #[test]
 fn md_with_an_interval_sends_every_nth_rotation() {
-    within(Duration::from_secs(20), || {
-        let (emu, _) = emulator_40hz();
-        let mut raw = Raw::connect(emu.local_addr());
+    with_session(|raw, _| {
         // Interval 2: one rotation in three; 5 scans.
         assert_eq!(raw.ask(b"MD0000108000205\n"), b"MD0000108000205\n00P\n\n");
         let stamps: Vec<u32> = (0..5)
@@ -138,15 +138,12 @@ fn md_with_an_interval_sends_every_nth_rotation() {
         for w in stamps.windows(2) {
             assert_eq!(w[1] - w[0], 3 * PERIOD_MS, "{stamps:?}");
         }
-        emu.stop();
     });
 }
 
 #[test]
 fn back_to_back_gds_are_one_rotation_apart() {
-    within(Duration::from_secs(20), || {
-        let (emu, before) = emulator_40hz();
-        let mut raw = Raw::connect(emu.local_addr());
+    with_session(|raw, before| {
         assert_eq!(raw.ask(b"BM\n"), b"BM\n00P\n\n");
         let mut stamps = Vec::new();
         let mut arrivals = Vec::new();
@@ -181,15 +178,12 @@ fn back_to_back_gds_are_one_rotation_apart() {
             one >= 8,
             "only {one} of 10 GD pairs one rotation apart: {gaps:?}"
         );
-        emu.stop();
     });
 }
 
 #[test]
 fn two_gds_in_one_line_batch_get_consecutive_rotations() {
-    within(Duration::from_secs(20), || {
-        let (emu, before) = emulator_40hz();
-        let mut raw = Raw::connect(emu.local_addr());
+    with_session(|raw, before| {
         // Both GDs and the QT after them arrive together; the second GD waits
         // for a rotation, and QT is answered after it, in order.
         raw.send(b"BM\nGD0000108000;a\nGD0000108000;b\nQT\n");
@@ -205,15 +199,12 @@ fn two_gds_in_one_line_batch_get_consecutive_rotations() {
         assert_eq!(b - a, PERIOD_MS);
         assert!(at >= completed_no_earlier_than(before, b));
         assert_eq!(raw.reply().0, b"QT\n00P\n\n");
-        emu.stop();
     });
 }
 
 #[test]
 fn st_reports_the_state_of_the_session() {
-    within(Duration::from_secs(20), || {
-        let (emu, _) = emulator_40hz();
-        let mut raw = Raw::connect(emu.local_addr());
+    with_session(|raw, _| {
         let state = |raw: &mut Raw| {
             let bytes = raw.ask(b"%ST\n");
             UstState::parse(&Reply::parse(&bytes).expect("a well-formed reply"))
@@ -223,9 +214,9 @@ fn st_reports_the_state_of_the_session() {
         raw.ask(b"BM\n");
         assert_eq!(raw.ask(b"%ST\n"), b"%ST\n00P\n003C\n\n");
         raw.ask(b"QT\n");
-        assert_eq!(state(&mut raw), UstState::Standby);
+        assert_eq!(state(raw), UstState::Standby);
         raw.ask(b"TM0\n");
-        assert_eq!(state(&mut raw), UstState::TimeAdjust);
+        assert_eq!(state(raw), UstState::TimeAdjust);
         raw.ask(b"TM2\n");
         // While streaming, the %ST reply comes between scans.
         raw.ask(b"MD0000108000000\n");
@@ -250,12 +241,11 @@ fn st_reports_the_state_of_the_session() {
                 break;
             }
         }
-        assert_eq!(state(&mut raw), UstState::Standby);
+        assert_eq!(state(raw), UstState::Standby);
         // Sleep and reboot are not emulated (docs/emulator.md says why).
         assert_eq!(raw.ask(b"%SL\n"), b"%SL\n0Ee\n\n");
         assert_eq!(raw.ask(b"RB\n"), b"RB\n0Ee\n\n");
-        assert_eq!(state(&mut raw), UstState::Standby);
-        emu.stop();
+        assert_eq!(state(raw), UstState::Standby);
     });
 }
 

@@ -195,13 +195,7 @@ struct Raw {
 
 impl Raw {
     fn connect(addr: SocketAddr) -> Raw {
-        let stream = TcpStream::connect_timeout(&addr, Duration::from_secs(1)).unwrap();
-        stream
-            .set_read_timeout(Some(Duration::from_millis(500)))
-            .unwrap();
-        stream
-            .set_write_timeout(Some(Duration::from_millis(500)))
-            .unwrap();
+        let stream = support::connect_bounded(addr);
         Raw {
             stream,
             rx: Vec::new(),

@@ -1,6 +1,9 @@
 //! `row-follow sim --record` then `row-follow replay`: the replay gives the
 //! recorded run's estimates bit for bit, across interventions and resets.
 
+mod support;
+use support::{assert_success, json_lines};
+
 use std::path::Path;
 use std::process::Command;
 
@@ -41,11 +44,7 @@ fn check(field: &Path, pipeline: &str, dir: &Path) -> usize {
         "--json",
         json.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let run: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let interventions = run["results"][0]["interventions"]["total"]
@@ -56,16 +55,10 @@ fn check(field: &Path, pipeline: &str, dir: &Path) -> usize {
     let recorded = recorded_estimates(&rec);
     assert_eq!(recorded.len(), scans, "one estimate per scan of the run");
     let out = row_follow(&["replay", rec.to_str().unwrap(), "--pipeline", pipeline]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8(out.stdout).unwrap();
-    let replayed: Vec<serde_json::Value> = text
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .filter(|v: &serde_json::Value| v.get("t").is_some())
+    assert_success(&out);
+    let replayed: Vec<serde_json::Value> = json_lines(out.stdout)
+        .into_iter()
+        .filter(|v| v.get("t").is_some())
         .collect();
     assert_eq!(replayed.len(), recorded.len());
     for (k, (r, m)) in replayed.iter().zip(&recorded).enumerate() {

@@ -8,6 +8,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use tempfile::TempDir;
+
+use row_linux::devices::sysfs_pwm::create_fake_pwm_chip;
 use row_linux::record::ros_msgs::{RosMessage, StringMsg};
 use row_linux::scip::{emulator, EmulatorConfig, EmulatorHandle};
 use row_linux::sim_scans::{Carrier, FieldScanSource};
@@ -20,22 +23,58 @@ pub const NEUTRAL_NS: u64 = 1_500_000;
 pub fn start_emulator(addr: SocketAddr) -> EmulatorHandle {
     let deadline = Instant::now() + Duration::from_secs(5);
     loop {
-        let spec = row_sim::scenario("lane-a").unwrap();
-        let source = FieldScanSource::new(
-            &spec,
-            3,
-            Carrier::Centreline {
-                start: 20.0,
-                speed: 0.7,
-            },
-        );
-        match emulator::start(EmulatorConfig::new(addr), source) {
+        match emulator::start(EmulatorConfig::new(addr), lane_source(3, 20.0, 0.7)) {
             Ok(h) => return h,
             Err(e) if Instant::now() < deadline => {
                 eprintln!("bind {addr}: {e}, retrying");
                 std::thread::sleep(Duration::from_millis(100));
             }
             Err(e) => panic!("cannot start the emulator: {e}"),
+        }
+    }
+}
+
+/// Scans of the `lane-a` scenario (field seed `seed`) seen from a carrier
+/// on the centreline that starts at `start` m and moves at `speed` m/s.
+pub fn lane_source(seed: u64, start: f32, speed: f32) -> FieldScanSource {
+    let spec = row_sim::scenario("lane-a").unwrap();
+    FieldScanSource::new(&spec, seed, Carrier::Centreline { start, speed })
+}
+
+/// A temporary folder with a fake sysfs PWM chip 0 (channels 0 and 1) in
+/// its `pwm/` subfolder; returns the folder and the PWM root.
+pub fn fake_pwm() -> (TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("pwm");
+    create_fake_pwm_chip(&root, 0, &[0, 1]).unwrap();
+    (dir, root)
+}
+
+/// What most drive tests start from: a fake PWM tree, the emulator on a
+/// free loopback port, and a drive configuration naming both.
+pub struct Rig {
+    /// The temporary folder holding everything below.
+    pub dir: TempDir,
+    /// The fake sysfs PWM root.
+    pub root: PathBuf,
+    /// The virtual UST-10LX.
+    pub emu: EmulatorHandle,
+    /// The drive configuration file.
+    pub cfg: PathBuf,
+}
+
+impl Rig {
+    /// Sets up the fake PWM tree, starts the emulator and writes the
+    /// configuration.
+    pub fn start() -> Rig {
+        let (dir, root) = fake_pwm();
+        let emu = start_emulator("127.0.0.1:0".parse().unwrap());
+        let cfg = config(dir.path(), emu.local_addr().port(), &root);
+        Rig {
+            dir,
+            root,
+            emu,
+            cfg,
         }
     }
 }

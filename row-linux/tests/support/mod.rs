@@ -3,6 +3,7 @@
 //! transactions.
 #![allow(dead_code)]
 
+use std::net::{SocketAddr, TcpStream};
 use std::process::{Command, Output};
 use std::sync::mpsc;
 use std::time::Duration;
@@ -13,6 +14,20 @@ pub fn row_follow() -> Command {
     Command::new(env!("CARGO_BIN_EXE_row-follow"))
 }
 
+/// `row-follow replay ARGS…`, run to its end.
+pub fn replay(args: &[&str]) -> Output {
+    row_follow().arg("replay").args(args).output().unwrap()
+}
+
+/// Stdout of a command that prints one JSON document a line, parsed.
+pub fn json_lines(stdout: Vec<u8>) -> Vec<serde_json::Value> {
+    String::from_utf8(stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
 /// Fails the test, showing stderr, unless the command succeeded.
 pub fn assert_success(out: &Output) {
     assert!(
@@ -20,6 +35,19 @@ pub fn assert_success(out: &Output) {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+/// A TCP connection to `addr` (at most 1 s to connect) whose reads and
+/// writes give up after 500 ms.
+pub fn connect_bounded(addr: SocketAddr) -> TcpStream {
+    let stream = TcpStream::connect_timeout(&addr, Duration::from_secs(1)).unwrap();
+    stream
+        .set_read_timeout(Some(Duration::from_millis(500)))
+        .unwrap();
+    stream
+        .set_write_timeout(Some(Duration::from_millis(500)))
+        .unwrap();
+    stream
 }
 
 /// Runs `f` on its own thread and fails if it takes longer than `limit`.
@@ -67,6 +95,16 @@ pub mod bno055 {
     /// Switching to the IMU fusion mode.
     pub fn imu_mode() -> Vec<T> {
         vec![page0(), T::write(ADDR, vec![0x3D, 0x08])]
+    }
+
+    /// `init()`, IMU mode, then one gyro read per bias sample (raw z).
+    pub fn start_sequence(bias_samples: &[i16]) -> Vec<T> {
+        let mut t = init();
+        t.extend(imu_mode());
+        for z in bias_samples {
+            t.extend(gyro_read(*z));
+        }
+        t
     }
 
     /// One gyro read returning raw z (1/16 °/s).
