@@ -13,9 +13,12 @@
 // Matrix algebra reads best with the indices of the formulas.
 #![allow(clippy::needless_range_loop)]
 
+mod support;
+
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRng, TestRunner};
-use row_core::{Ekf, EkfConfig, Estimator, RowEstimate, RowMeasurement, RowState, SideFit};
+use row_core::{Ekf, EkfConfig, Estimator, RowEstimate, RowState};
+use support::measurement;
 
 type V3 = [f64; 3];
 type M3 = [[f64; 3]; 3];
@@ -187,19 +190,6 @@ fn agree(what: &str, e: &RowEstimate, x: &V3, p: &M3) -> Result<(), String> {
         }
     }
     Ok(())
-}
-
-fn measurement(z: (f32, f32, f32)) -> RowMeasurement {
-    RowMeasurement {
-        d_left: z.0,
-        d_right: z.1,
-        heading: z.2,
-        valid_left: true,
-        valid_right: true,
-        valid_heading: true,
-        left: SideFit::NONE,
-        right: SideFit::NONE,
-    }
 }
 
 fn widen_z(z: (f32, f32, f32)) -> V3 {

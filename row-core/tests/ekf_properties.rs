@@ -1,21 +1,11 @@
 //! EKF invariants: any finite bounded inputs keep the covariance symmetric,
 //! positive definite and finite; consistent measurements are converged to.
 
-use proptest::prelude::*;
-use row_core::{Ekf, EkfConfig, Estimator, RowMeasurement, RowState, SideFit};
+mod support;
 
-fn measurement(z: (f32, f32, f32)) -> RowMeasurement {
-    RowMeasurement {
-        d_left: z.0,
-        d_right: z.1,
-        heading: z.2,
-        valid_left: true,
-        valid_right: true,
-        valid_heading: true,
-        left: SideFit::NONE,
-        right: SideFit::NONE,
-    }
-}
+use proptest::prelude::*;
+use row_core::{Ekf, EkfConfig, Estimator, RowState};
+use support::measurement;
 
 /// Symmetric, finite, and positive definite (all leading principal minors > 0).
 fn healthy(p: &[[f32; 3]; 3]) -> Result<(), String> {

@@ -10,7 +10,7 @@ mod support;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRng, TestRunner};
 use row_core::{BeamGeometry, Follower, FollowerConfig, Instant, PipelineName, Scan, Step};
-use support::hostile::{event, Event};
+use support::hostile::{event, feed};
 use support::{Lane, World};
 
 proptest! {
@@ -21,38 +21,17 @@ proptest! {
         let name = if ekf { PipelineName::PlEkf } else { PipelineName::Pl };
         let config = FollowerConfig::default();
         let mut follower: Follower = Follower::for_pipeline(name, &config).unwrap();
-        let mut now = Instant::ZERO;
-        for e in events {
-            match e {
-                Event::Scan { ranges, dt_us } => {
-                    now = now.plus_micros(dt_us);
-                    let mut scan: Scan = Scan::empty(BeamGeometry::UST10LX);
-                    scan.fill_from(&ranges, now).unwrap();
-                    if let Ok(step) = follower.on_scan(&scan) {
-                        let w = step.command.yaw_rate;
-                        prop_assert!(w.is_finite() && w.abs() <= config.pid.output_limit, "ω = {}", w);
-                        prop_assert!(step.command.speed.is_finite());
-                        let est = step.report.estimate;
-                        prop_assert!(est.state.is_finite(), "{:?}", est);
-                        prop_assert!(est.covariance.iter().flatten().all(|v| v.is_finite()));
-                        let m = step.report.measurement;
-                        prop_assert!(m.d_left.is_finite() && m.d_right.is_finite() && m.heading.is_finite());
-                    } else {
-                        prop_assert_eq!(dt_us, 0, "only a scan at the same time is refused");
-                    }
-                }
-                Event::Speed { v, dt_us } => {
-                    now = now.plus_micros(dt_us);
-                    let r = follower.on_speed(now, v);
-                    prop_assert_eq!(r.is_ok(), v.is_finite());
-                }
-                Event::YawRate { w, dt_us } => {
-                    now = now.plus_micros(dt_us);
-                    let r = follower.on_yaw_rate(now, w);
-                    prop_assert_eq!(r.is_ok(), w.is_finite());
-                }
-            }
-        }
+        feed(&mut follower, events, |step| {
+            let w = step.command.yaw_rate;
+            prop_assert!(w.is_finite() && w.abs() <= config.pid.output_limit, "ω = {}", w);
+            prop_assert!(step.command.speed.is_finite());
+            let est = step.report.estimate;
+            prop_assert!(est.state.is_finite(), "{:?}", est);
+            prop_assert!(est.covariance.iter().flatten().all(|v| v.is_finite()));
+            let m = step.report.measurement;
+            prop_assert!(m.d_left.is_finite() && m.d_right.is_finite() && m.heading.is_finite());
+            Ok(())
+        })?;
     }
 }
 

@@ -11,7 +11,7 @@ use row_core::{
     ParallelFinderConfig, ParallelRowFinder, PipelineName, RowFinder, RowMeasurement, RowState,
     Scan, SideFit,
 };
-use support::hostile::{any_f32, event, Event};
+use support::hostile::{any_f32, event, feed};
 
 fn measured(z: (f32, f32, f32), valid: (bool, bool), length: f32) -> RowMeasurement {
     let side = SideFit {
@@ -139,35 +139,16 @@ proptest! {
         let config = FollowerConfig::default();
         let limit = config.pid.output_limit;
         let mut follower: Follower = Follower::for_pipeline(PipelineName::Robust, &config).unwrap();
-        let mut now = Instant::ZERO;
-        for e in events {
-            match e {
-                Event::Scan { ranges, dt_us } => {
-                    now = now.plus_micros(dt_us);
-                    let mut scan: Scan = Scan::empty(BeamGeometry::UST10LX);
-                    scan.fill_from(&ranges, now).unwrap();
-                    if let Ok(step) = follower.on_scan(&scan) {
-                        let w = step.command.yaw_rate;
-                        prop_assert!(w.is_finite() && w.abs() <= limit + 1e-5, "ω = {}", w);
-                        let v = step.command.speed;
-                        prop_assert!(v.is_finite() && v >= 0.0 && v <= config.speed, "v = {}", v);
-                        let est = step.report.estimate;
-                        prop_assert!(est.state.is_finite(), "{:?}", est);
-                        prop_assert!(est.covariance.iter().flatten().all(|v| v.is_finite()));
-                    } else {
-                        prop_assert_eq!(dt_us, 0, "only a scan at the same time is refused");
-                    }
-                }
-                Event::Speed { v, dt_us } => {
-                    now = now.plus_micros(dt_us);
-                    prop_assert_eq!(follower.on_speed(now, v).is_ok(), v.is_finite());
-                }
-                Event::YawRate { w, dt_us } => {
-                    now = now.plus_micros(dt_us);
-                    prop_assert_eq!(follower.on_yaw_rate(now, w).is_ok(), w.is_finite());
-                }
-            }
-        }
+        feed(&mut follower, events, |step| {
+            let w = step.command.yaw_rate;
+            prop_assert!(w.is_finite() && w.abs() <= limit + 1e-5, "ω = {}", w);
+            let v = step.command.speed;
+            prop_assert!(v.is_finite() && v >= 0.0 && v <= config.speed, "v = {}", v);
+            let est = step.report.estimate;
+            prop_assert!(est.state.is_finite(), "{:?}", est);
+            prop_assert!(est.covariance.iter().flatten().all(|v| v.is_finite()));
+            Ok(())
+        })?;
     }
 
     #[test]

@@ -6,7 +6,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
-use row_core::{BeamGeometry, Instant, Scan};
+use row_core::{BeamGeometry, Instant, RowMeasurement, Scan, SideFit};
 
 /// A straight lane seen from a robot at a lateral offset and heading.
 #[derive(Clone, Copy, Debug)]
@@ -122,6 +122,8 @@ impl World {
 /// non-finite and huge values weighted up, and random scan / motion events.
 pub mod hostile {
     use proptest::prelude::*;
+    use proptest::test_runner::TestCaseError;
+    use row_core::{BeamGeometry, Follower, Instant, Scan, Step};
 
     /// Mostly plausible ranges (0–5 m), often NaN, ±∞, huge or any bits.
     pub fn any_f32() -> impl Strategy<Value = f32> {
@@ -154,5 +156,55 @@ pub mod hostile {
             (any_f32(), 0u64..50_000).prop_map(|(v, dt_us)| Event::Speed { v, dt_us }),
             (any_f32(), 0u64..50_000).prop_map(|(w, dt_us)| Event::YawRate { w, dt_us }),
         ]
+    }
+
+    /// Feeds `events` to `follower` in order, the clock advanced by each
+    /// event's `dt_us`. A scan may be refused only when it comes at the same
+    /// time as the event before it; `on_step` checks every step a scan
+    /// gives. A motion sample is accepted exactly when it is finite.
+    pub fn feed(
+        follower: &mut Follower,
+        events: Vec<Event>,
+        mut on_step: impl FnMut(&Step) -> Result<(), TestCaseError>,
+    ) -> Result<(), TestCaseError> {
+        let mut now = Instant::ZERO;
+        for e in events {
+            match e {
+                Event::Scan { ranges, dt_us } => {
+                    now = now.plus_micros(dt_us);
+                    let mut scan: Scan = Scan::empty(BeamGeometry::UST10LX);
+                    scan.fill_from(&ranges, now).unwrap();
+                    if let Ok(step) = follower.on_scan(&scan) {
+                        on_step(&step)?;
+                    } else {
+                        prop_assert_eq!(dt_us, 0, "only a scan at the same time is refused");
+                    }
+                }
+                Event::Speed { v, dt_us } => {
+                    now = now.plus_micros(dt_us);
+                    prop_assert_eq!(follower.on_speed(now, v).is_ok(), v.is_finite());
+                }
+                Event::YawRate { w, dt_us } => {
+                    now = now.plus_micros(dt_us);
+                    prop_assert_eq!(follower.on_yaw_rate(now, w).is_ok(), w.is_finite());
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A measurement of both rows and the heading, all valid, without fit
+/// details: `z` is (d_left m, d_right m, heading rad).
+pub fn measurement(z: (f32, f32, f32)) -> RowMeasurement {
+    RowMeasurement {
+        d_left: z.0,
+        d_right: z.1,
+        heading: z.2,
+        valid_left: true,
+        valid_right: true,
+        valid_heading: true,
+        left: SideFit::NONE,
+        right: SideFit::NONE,
     }
 }

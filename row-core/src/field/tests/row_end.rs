@@ -88,17 +88,24 @@ fn leaf(a: (f32, f32), b: (f32, f32)) -> Vec<(f32, f32)> {
         .collect()
 }
 
+/// Four rows 0.76 m apart from 1 m behind to `end` m ahead, with leaves
+/// reaching from both rows of the lane to its middle 1.05 m and 1.6 m ahead.
+fn leafy_rows(end: f32) -> Vec<(f32, f32)> {
+    let mut p = rows(&[-0.38, 0.38, 1.14, -1.14], -1.0, end, 0.18, None);
+    for x in [1.05, 1.6] {
+        p.extend(leaf((x, -0.36), (x + 0.05, -0.02)));
+        p.extend(leaf((x, 0.36), (x + 0.05, 0.02)));
+    }
+    p
+}
+
 #[test]
 fn leaves_across_the_lane_hide_the_rows_beyond_them() {
     let config = RowEndConfig::default();
     // The rows go on, but leaves reach from both rows to the lane's middle
     // 1.05 m and 1.6 m ahead: the beams toward the rows further out stop on
     // them, in the lane.
-    let mut p = rows(&[-0.38, 0.38, 1.14, -1.14], -1.0, 20.0, 0.18, None);
-    for x in [1.05, 1.6] {
-        p.extend(leaf((x, -0.36), (x + 0.05, -0.02)));
-        p.extend(leaf((x, 0.36), (x + 0.05, 0.02)));
-    }
+    let p = leafy_rows(20.0);
     let c = counts(&p);
     let [left, right] = c.band_hidden;
     assert!(
@@ -108,11 +115,7 @@ fn leaves_across_the_lane_hide_the_rows_beyond_them() {
     assert!(!c.is_seen(&config) && !c.is_open(&config), "{c:?}");
     // The same leaves where the rows have ended leave the ground beyond
     // them hidden too: it does not count as open.
-    let mut p = rows(&[-0.38, 0.38, 1.14, -1.14], -1.0, 0.9, 0.18, None);
-    for x in [1.05, 1.6] {
-        p.extend(leaf((x, -0.36), (x + 0.05, -0.02)));
-        p.extend(leaf((x, 0.36), (x + 0.05, 0.02)));
-    }
+    let p = leafy_rows(0.9);
     let c = counts(&p);
     assert!(!c.is_open(&config), "{c:?}");
     // Bare ground beyond the ends: every beam toward the rows' lines gets
@@ -140,11 +143,7 @@ fn leaves_hide_the_rows_also_for_a_robot_off_centre_and_turned() {
         let table = BeamTable::new(scan.geometry);
         count_ahead(&scan, &table, &state, &config)
     };
-    let mut p = rows(&[-0.38, 0.38, 1.14, -1.14], -1.0, 20.0, 0.18, None);
-    for x in [1.05, 1.6] {
-        p.extend(leaf((x, -0.36), (x + 0.05, -0.02)));
-        p.extend(leaf((x, 0.36), (x + 0.05, 0.02)));
-    }
+    let p = leafy_rows(20.0);
     let c = count(&p);
     let [left, right] = c.band_hidden;
     assert!(

@@ -147,17 +147,21 @@ fn corridor_past_an_alley(
     f.corridor()
 }
 
+/// The plot being left ends 0.6 m ahead (rows 0.30 m left, 0.40 m right);
+/// the next plot stands from 1.1 m to 2.1 m, rows 0.42 m left, 0.33 m right.
+const ALLEY: [(f32, f32, f32); 4] = [
+    (0.30, 0.12, 0.6),
+    (-0.40, 0.12, 0.6),
+    (0.42, 1.1, 2.1),
+    (-0.33, 1.1, 2.1),
+];
+
 #[test]
 fn past_an_alley_the_old_plots_row_inside_the_new_lane_bounds_the_corridor() {
     // The plot being left ends 0.6 m ahead; the next plot from 1.1 m:
     // rows 0.42 m left, 0.33 m right. Its left row stands 0.12 m outside
     // the old one.
-    let alley = [
-        (0.30, 0.12, 0.6),
-        (-0.40, 0.12, 0.6),
-        (0.42, 1.1, 2.1),
-        (-0.33, 1.1, 2.1),
-    ];
+    let alley = ALLEY;
     let c = corridor_past_an_alley(&alley, ParallelFinderConfig::default()).unwrap();
     assert!(c.left_inset > 0.08 && c.left_inset < 0.14, "{c:?}");
     assert_eq!(c.right_inset, 0.0, "{c:?}");
@@ -171,12 +175,7 @@ fn past_an_alley_the_old_plots_row_inside_the_new_lane_bounds_the_corridor() {
 
 #[test]
 fn an_alley_starts_a_new_section_unless_the_cut_is_off() {
-    let alley = wall_pieces(&[
-        (0.30, 0.12, 0.6),
-        (-0.40, 0.12, 0.6),
-        (0.42, 1.1, 2.1),
-        (-0.33, 1.1, 2.1),
-    ]);
+    let alley = wall_pieces(&ALLEY);
     let prior = RowState {
         d_left: 0.30,
         d_right: 0.40,
