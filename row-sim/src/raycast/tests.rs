@@ -22,6 +22,30 @@ fn brute(scene: &Scene, ox: f32, oy: f32, dx: f32, dy: f32, max: f32) -> Option<
 
 /// A fan of `n` beams over `fov` radians centred on `yaw`, as the LiDAR
 /// computes its directions.
+/// `n` segments starting uniformly in `x` × `y`, m, pointing any way, of a
+/// length drawn from `len`, m (drawn in that order: x, y, angle, length).
+fn random_segments(
+    rng: &mut ChaCha8Rng,
+    n: usize,
+    x: std::ops::Range<f32>,
+    y: std::ops::Range<f32>,
+    len: std::ops::Range<f32>,
+) -> Vec<Segment> {
+    (0..n)
+        .map(|_| {
+            let (x, y): (f32, f32) = (rng.random_range(x.clone()), rng.random_range(y.clone()));
+            let a: f32 = rng.random_range(0.0..6.3);
+            let l: f32 = rng.random_range(len.clone());
+            Segment {
+                ax: x,
+                ay: y,
+                bx: x + l * a.cos(),
+                by: y + l * a.sin(),
+            }
+        })
+        .collect()
+}
+
 fn fan_dirs(n: usize, fov: f32, yaw: f32) -> (f32, f32, Vec<f32>, Vec<f32>) {
     let (angle_min, inc) = (-0.5 * fov, fov / (n - 1) as f32);
     let (cy, sy) = (yaw.cos(), yaw.sin());
@@ -100,19 +124,7 @@ fn sweep_is_bit_identical_to_brute_force() {
         y: rng.random_range(-2.0..2.0),
         r: rng.random_range(0.1..0.6),
     }));
-    let segments: Vec<Segment> = (0..150)
-        .map(|_| {
-            let (x, y): (f32, f32) = (rng.random_range(-12.0..12.0), rng.random_range(-3.0..3.0));
-            let a: f32 = rng.random_range(0.0..6.3);
-            let l: f32 = rng.random_range(0.02..2.0);
-            Segment {
-                ax: x,
-                ay: y,
-                bx: x + l * a.cos(),
-                by: y + l * a.sin(),
-            }
-        })
-        .collect();
+    let segments = random_segments(&mut rng, 150, -12.0..12.0, -3.0..3.0, 0.02..2.0);
     let scene = Scene::new(circles, segments, 0.2);
     let mut out = vec![0.0; 1081];
     let (mut hits, mut misses) = (0, 0);
@@ -328,19 +340,7 @@ fn grid_agrees_with_brute_force() {
             r: rng.random_range(0.005..0.1),
         })
         .collect();
-    let segments: Vec<Segment> = (0..100)
-        .map(|_| {
-            let (x, y): (f32, f32) = (rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0));
-            let a: f32 = rng.random_range(0.0..6.3);
-            let l: f32 = rng.random_range(0.05..2.0);
-            Segment {
-                ax: x,
-                ay: y,
-                bx: x + l * a.cos(),
-                by: y + l * a.sin(),
-            }
-        })
-        .collect();
+    let segments = random_segments(&mut rng, 100, -5.0..5.0, -5.0..5.0, 0.05..2.0);
     let scene = Scene::new(circles, segments, 0.3);
     for _ in 0..3000 {
         let (ox, oy): (f32, f32) = (rng.random_range(-6.0..6.0), rng.random_range(-6.0..6.0));
