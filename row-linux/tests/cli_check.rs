@@ -10,7 +10,7 @@ use std::process::{Command, Output};
 use row_linux::scip::{emulator, EmulatorConfig, SensorParams};
 
 mod drive_support;
-use drive_support::{both, config, fake_pwm, lane_source, Rig, NEUTRAL_NS};
+use drive_support::{both, config, fake_pwm, lane_source, rig, NEUTRAL_NS};
 
 fn check(cfg: &Path, extra: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_row-follow"))
@@ -45,13 +45,7 @@ fn closed_port() -> u16 {
 
 #[test]
 fn everything_configured_passes_and_only_neutral_is_written() {
-    // The folder is kept (bound) until the test ends.
-    let Rig {
-        dir: _dir,
-        root,
-        emu,
-        cfg,
-    } = Rig::start();
+    let (_dir, root, emu, cfg) = rig();
     let out = check(&cfg, &[]);
     let (stdout, _) = text(&out);
     assert_eq!(out.status.code(), Some(0));

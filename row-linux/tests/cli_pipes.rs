@@ -67,33 +67,23 @@ fn sim_and_trial_stop_quietly_on_a_closed_stdout() {
     let field = tiny_field(dir.path());
     let field = field.to_str().unwrap();
     let json = dir.path().join("out.json");
-    let cases: Vec<Vec<&str>> = vec![
-        vec!["sim", "--field", field, "--pipeline", "pl"],
-        vec!["sim", "--field", field, "--pipeline", "pl", "--json", "-"],
-        vec![
-            "trial",
-            "--field",
-            field,
-            "--pipelines",
-            "pl",
-            "--seeds",
-            "1",
-        ],
-        vec![
-            "trial",
-            "--field",
-            field,
-            "--pipelines",
-            "pl",
-            "--seeds",
-            "1",
-            "--json",
-            "-",
-        ],
+    // sim, then trial, each without and with JSON on stdout.
+    let sim = ["sim", "--field", field, "--pipeline", "pl"];
+    let trial = [
+        "trial",
+        "--field",
+        field,
+        "--pipelines",
+        "pl",
+        "--seeds",
+        "1",
     ];
-    for args in &cases {
-        let out = with_closed_stdout(args);
-        assert_quiet_stop(args, &out);
+    let cases = [&sim[..], &trial[..]]
+        .into_iter()
+        .flat_map(|run| [run.to_vec(), [run, &["--json", "-"]].concat()]);
+    for args in cases {
+        let out = with_closed_stdout(&args);
+        assert_quiet_stop(&args, &out);
     }
     // With stdout gone, the files asked for are still written.
     let args = [

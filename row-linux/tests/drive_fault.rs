@@ -9,18 +9,13 @@ use std::time::Duration;
 mod drive_support;
 mod support;
 use drive_support::{
-    both, recorded_states, spawn_drive, start_emulator, wait_for, Rig, NEUTRAL_NS,
+    both, recorded_states, rig, spawn_drive, start_emulator, wait_for, NEUTRAL_NS,
 };
 use support::assert_success;
 
 #[test]
 fn outputs_go_neutral_when_the_sensor_stops_and_drive_again_when_it_returns() {
-    let Rig {
-        dir,
-        root,
-        emu,
-        cfg,
-    } = Rig::start();
+    let (dir, root, emu, cfg) = rig();
     let addr = emu.local_addr();
     let recording = dir.path().join("drive.mcap");
     let mut driver = spawn_drive(&cfg, &recording, false);

@@ -4,7 +4,6 @@
 //! UST-10LX, reporting the field state on its info line and in its
 //! recording. Loopback only; every wait is bounded.
 
-use std::io::Read;
 use std::time::Duration;
 
 use row_core::field::{TurnSide, TurnStep};
@@ -12,7 +11,7 @@ use row_core::FieldConfig;
 use row_linux::config::{self, ConfigError, ConfigWarning};
 
 mod drive_support;
-use drive_support::{both, recorded_states, spawn_drive, wait_for, Rig};
+use drive_support::{both, recorded_states, rig, spawn_drive, wait_for};
 
 const DEVICES: &str = r#"
 [lidar]
@@ -162,12 +161,7 @@ fn field_mode_without_motion_sensors_is_warned_about() {
 
 #[test]
 fn drive_with_a_pattern_reports_the_field_state() {
-    let Rig {
-        dir,
-        root,
-        emu,
-        cfg,
-    } = Rig::start();
+    let (dir, root, emu, cfg) = rig();
     let mut text = std::fs::read_to_string(&cfg).unwrap();
     text.push_str("\n[field]\nlanes = 3\npattern = [\"1L\", \"1R\"]\n");
     std::fs::write(&cfg, text).unwrap();
@@ -192,22 +186,7 @@ fn drive_with_a_pattern_reports_the_field_state() {
     assert!(status.success(), "{status:?}");
     emu.stop();
 
-    let mut stdout = String::new();
-    let mut stderr = String::new();
-    let child = &mut driver.0;
-    child
-        .stdout
-        .take()
-        .unwrap()
-        .read_to_string(&mut stdout)
-        .unwrap();
-    child
-        .stderr
-        .take()
-        .unwrap()
-        .read_to_string(&mut stderr)
-        .unwrap();
-    eprintln!("stdout:\n{stdout}\nstderr:\n{stderr}");
+    let (stdout, stderr) = driver.output();
     assert!(stderr.contains("field mode: 3 lane(s)"), "{stderr}");
     let resumed = stderr
         .find("operator: resumed (in row 1/3), neutral until fresh data")

@@ -6,25 +6,18 @@
 //! reported at exit. Loopback only; every wait is bounded.
 #![cfg(feature = "live")]
 
-use std::io::Read;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 mod drive_support;
-use drive_support::{both, wait_for, Driver, Rig, NEUTRAL_NS};
+use drive_support::{both, rig, wait_for, Driver, NEUTRAL_NS};
 
 mod support_ws;
 use support_ws::FoxgloveClient;
 
 #[test]
 fn observe_mode_runs_the_lane_and_writes_only_neutral() {
-    // The folder is kept (bound) until the test ends.
-    let Rig {
-        dir: _dir,
-        root,
-        emu,
-        cfg,
-    } = Rig::start();
+    let (_dir, root, emu, cfg) = rig();
     // A free port for the live view.
     let live = std::net::TcpListener::bind("127.0.0.1:0")
         .unwrap()
@@ -85,23 +78,7 @@ fn observe_mode_runs_the_lane_and_writes_only_neutral() {
     assert!(status.success(), "{status:?}");
     assert_eq!(both(&root), Some((NEUTRAL_NS, NEUTRAL_NS)));
 
-    let mut stdout = String::new();
-    let mut stderr = String::new();
-    driver
-        .0
-        .stdout
-        .take()
-        .unwrap()
-        .read_to_string(&mut stdout)
-        .unwrap();
-    driver
-        .0
-        .stderr
-        .take()
-        .unwrap()
-        .read_to_string(&mut stderr)
-        .unwrap();
-    eprintln!("stdout:\n{stdout}\nstderr:\n{stderr}");
+    let (stdout, stderr) = driver.output();
     // The pipeline ran and would have driven at the configured 0.7 m/s.
     let driving: Vec<_> = stdout
         .lines()

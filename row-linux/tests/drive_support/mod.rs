@@ -3,6 +3,7 @@
 //! configuration, and a child process that is killed if a test fails.
 #![allow(dead_code)]
 
+use std::io::Read;
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -50,33 +51,15 @@ pub fn fake_pwm() -> (TempDir, PathBuf) {
     (dir, root)
 }
 
-/// What most drive tests start from: a fake PWM tree, the emulator on a
-/// free loopback port, and a drive configuration naming both.
-pub struct Rig {
-    /// The temporary folder holding everything below.
-    pub dir: TempDir,
-    /// The fake sysfs PWM root.
-    pub root: PathBuf,
-    /// The virtual UST-10LX.
-    pub emu: EmulatorHandle,
-    /// The drive configuration file.
-    pub cfg: PathBuf,
-}
-
-impl Rig {
-    /// Sets up the fake PWM tree, starts the emulator and writes the
-    /// configuration.
-    pub fn start() -> Rig {
-        let (dir, root) = fake_pwm();
-        let emu = start_emulator("127.0.0.1:0".parse().unwrap());
-        let cfg = config(dir.path(), emu.local_addr().port(), &root);
-        Rig {
-            dir,
-            root,
-            emu,
-            cfg,
-        }
-    }
+/// What most drive tests start from: a temporary folder with a fake PWM
+/// tree (its root second), the emulator on a free loopback port, and a drive
+/// configuration naming both (its path last). Keep the folder bound until
+/// the test ends.
+pub fn rig() -> (TempDir, PathBuf, EmulatorHandle, PathBuf) {
+    let (dir, root) = fake_pwm();
+    let emu = start_emulator("127.0.0.1:0".parse().unwrap());
+    let cfg = config(dir.path(), emu.local_addr().port(), &root);
+    (dir, root, emu, cfg)
 }
 
 pub fn duty(root: &Path, channel: u32) -> Option<u64> {
@@ -176,6 +159,27 @@ lane_width = 0.76
 }
 
 impl Driver {
+    /// Everything the (exited) drive wrote to its piped stdout and stderr,
+    /// also shown on the test's stderr.
+    pub fn output(&mut self) -> (String, String) {
+        let (mut stdout, mut stderr) = (String::new(), String::new());
+        let child = &mut self.0;
+        child
+            .stdout
+            .take()
+            .unwrap()
+            .read_to_string(&mut stdout)
+            .unwrap();
+        child
+            .stderr
+            .take()
+            .unwrap()
+            .read_to_string(&mut stderr)
+            .unwrap();
+        eprintln!("stdout:\n{stdout}\nstderr:\n{stderr}");
+        (stdout, stderr)
+    }
+
     /// Sends SIGTERM and waits (at most 5 s) for a clean exit.
     pub fn terminate(&mut self) -> std::process::ExitStatus {
         let pid = self.0.id().to_string();
