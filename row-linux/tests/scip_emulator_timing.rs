@@ -4,15 +4,15 @@
 //! reporting the state. These tests read raw sensor stamps; they check
 //! stamps and orderings, not speed, and every one runs under a deadline.
 
-use std::io::{Read, Write};
-use std::net::{SocketAddr, TcpStream};
+use std::io::Read;
+use std::net::SocketAddr;
 use std::time::{Duration, Instant};
 
 use row_linux::scip::emulator::{self, EmulatorConfig, EmulatorHandle, TestPattern};
-use row_linux::scip::{reply_len, Reply, ScanReply, Status, UstState};
+use row_linux::scip::{Reply, ScanReply, Status, UstState};
 
 mod support;
-use support::within;
+use support::{within, RawScip};
 
 /// The UST-10LX's scan period at 40 Hz, ms.
 const PERIOD_MS: u32 = 25;
@@ -27,44 +27,11 @@ fn emulator_40hz() -> (EmulatorHandle, Instant) {
     (emu, before)
 }
 
-/// A raw SCIP session: send lines, frame replies by their empty line, note
-/// when each reply was complete.
-struct Raw {
-    stream: TcpStream,
-    rx: Vec<u8>,
-}
-
-impl Raw {
-    fn connect(addr: SocketAddr) -> Raw {
-        let stream = support::connect_bounded(addr);
-        stream.set_nodelay(true).unwrap();
-        Raw {
-            stream,
-            rx: Vec::new(),
-        }
-    }
-
-    fn send(&mut self, line: &[u8]) {
-        self.stream.write_all(line).unwrap();
-    }
-
-    /// The next reply and the instant its last byte was read.
-    fn reply(&mut self) -> (Vec<u8>, Instant) {
-        let mut chunk = [0u8; 8192];
-        loop {
-            if let Some(n) = reply_len(&self.rx) {
-                return (self.rx.drain(..n).collect(), Instant::now());
-            }
-            let n = self.stream.read(&mut chunk).expect("a reply in time");
-            assert!(n > 0, "server closed");
-            self.rx.extend_from_slice(&chunk[..n]);
-        }
-    }
-
-    fn ask(&mut self, line: &[u8]) -> Vec<u8> {
-        self.send(line);
-        self.reply().0
-    }
+/// A raw SCIP session with Nagle off, so that each line goes out at once.
+fn connect(addr: SocketAddr) -> RawScip {
+    let raw = RawScip::connect(addr);
+    raw.stream.set_nodelay(true).unwrap();
+    raw
 }
 
 /// The raw stamp of a scan reply, checked against the test pattern.
@@ -85,10 +52,10 @@ fn scan_stamp(bytes: &[u8], status: Status) -> u32 {
 
 /// Runs `body` within 20 s on one raw session with a fresh 40 Hz emulator,
 /// given the instant just before the emulator started; stops the emulator.
-fn with_session(body: impl FnOnce(&mut Raw, Instant) + Send + 'static) {
+fn with_session(body: impl FnOnce(&mut RawScip, Instant) + Send + 'static) {
     within(Duration::from_secs(20), || {
         let (emu, before) = emulator_40hz();
-        let mut raw = Raw::connect(emu.local_addr());
+        let mut raw = connect(emu.local_addr());
         body(&mut raw, before);
         emu.stop();
     });
@@ -106,7 +73,7 @@ fn md_stamps_are_exactly_one_period_apart() {
         assert_eq!(raw.ask(b"MD0000108000000\n"), b"MD0000108000000\n00P\n\n");
         let mut stamps = Vec::new();
         for _ in 0..40 {
-            let (bytes, at) = raw.reply();
+            let (bytes, at) = raw.reply_at();
             let stamp = scan_stamp(&bytes, Status::Data);
             // Sent once its rotation is complete, never before.
             assert!(
@@ -133,7 +100,7 @@ fn md_with_an_interval_sends_every_nth_rotation() {
         // Interval 2: one rotation in three; 5 scans.
         assert_eq!(raw.ask(b"MD0000108000205\n"), b"MD0000108000205\n00P\n\n");
         let stamps: Vec<u32> = (0..5)
-            .map(|_| scan_stamp(&raw.reply().0, Status::Data))
+            .map(|_| scan_stamp(&raw.reply(), Status::Data))
             .collect();
         for w in stamps.windows(2) {
             assert_eq!(w[1] - w[0], 3 * PERIOD_MS, "{stamps:?}");
@@ -150,7 +117,7 @@ fn back_to_back_gds_are_one_rotation_apart() {
         for _ in 0..11 {
             // The next GD goes out as soon as the previous reply is in.
             raw.send(b"GD0000108000\n");
-            let (bytes, at) = raw.reply();
+            let (bytes, at) = raw.reply_at();
             let stamp = scan_stamp(&bytes, Status::Ok);
             assert!(
                 at >= completed_no_earlier_than(before, stamp),
@@ -187,10 +154,10 @@ fn two_gds_in_one_line_batch_get_consecutive_rotations() {
         // Both GDs and the QT after them arrive together; the second GD waits
         // for a rotation, and QT is answered after it, in order.
         raw.send(b"BM\nGD0000108000;a\nGD0000108000;b\nQT\n");
-        assert_eq!(raw.reply().0, b"BM\n00P\n\n");
-        let (first, _) = raw.reply();
+        assert_eq!(raw.reply(), b"BM\n00P\n\n");
+        let (first, _) = raw.reply_at();
         assert!(first.starts_with(b"GD0000108000;a\n"));
-        let (second, at) = raw.reply();
+        let (second, at) = raw.reply_at();
         assert!(second.starts_with(b"GD0000108000;b\n"));
         let (a, b) = (
             scan_stamp(&first, Status::Ok),
@@ -198,14 +165,14 @@ fn two_gds_in_one_line_batch_get_consecutive_rotations() {
         );
         assert_eq!(b - a, PERIOD_MS);
         assert!(at >= completed_no_earlier_than(before, b));
-        assert_eq!(raw.reply().0, b"QT\n00P\n\n");
+        assert_eq!(raw.reply(), b"QT\n00P\n\n");
     });
 }
 
 #[test]
 fn st_reports_the_state_of_the_session() {
     with_session(|raw, _| {
-        let state = |raw: &mut Raw| {
+        let state = |raw: &mut RawScip| {
             let bytes = raw.ask(b"%ST\n");
             UstState::parse(&Reply::parse(&bytes).expect("a well-formed reply"))
                 .expect("a state code")
@@ -222,7 +189,7 @@ fn st_reports_the_state_of_the_session() {
         raw.ask(b"MD0000108000000\n");
         raw.send(b"%ST\n");
         let st = loop {
-            let (bytes, _) = raw.reply();
+            let (bytes, _) = raw.reply_at();
             if bytes.starts_with(b"%ST") {
                 break bytes;
             }
@@ -235,7 +202,7 @@ fn st_reports_the_state_of_the_session() {
         assert_eq!(st, b"%ST\n00P\n004D\n\n");
         raw.send(b"QT\n");
         loop {
-            let (bytes, _) = raw.reply();
+            let (bytes, _) = raw.reply_at();
             if bytes.starts_with(b"QT") {
                 assert_eq!(bytes, b"QT\n00P\n\n");
                 break;
@@ -255,12 +222,12 @@ fn an_idle_session_stops_promptly_and_a_new_client_starts_fresh() {
         let (emu, _) = emulator_40hz();
         let addr = emu.local_addr();
         {
-            let mut raw = Raw::connect(addr);
+            let mut raw = connect(addr);
             raw.ask(b"BM\n");
             assert_eq!(raw.ask(b"%ST\n"), b"%ST\n00P\n003C\n\n");
         }
         // The next client finds the laser off again.
-        let mut raw = Raw::connect(addr);
+        let mut raw = connect(addr);
         assert_eq!(raw.ask(b"%ST\n"), b"%ST\n00P\n000@\n\n");
         // Stopping with a client connected and idle does not wait for it.
         let start = Instant::now();

@@ -2,7 +2,6 @@
 //! operation has a timeout and every test runs under a deadline, so a hang
 //! fails the test instead of stalling the suite.
 
-use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::time::Duration;
 
@@ -10,12 +9,12 @@ use row_core::{BeamGeometry, Scan};
 use row_linux::scip::codec::parse_time_reply;
 use row_linux::scip::emulator::{self, EmulatorConfig, EmulatorHandle, Faults, TestPattern};
 use row_linux::scip::{
-    reply_len, ClientConfig, ClientError, Command, DecodeError, Reply, ScanReply, SensorInfo,
-    SensorParams, Status, StatusError, Ust10lx, UstState, VersionInfo,
+    ClientConfig, ClientError, Command, DecodeError, Reply, ScanReply, SensorInfo, SensorParams,
+    Status, StatusError, Ust10lx, UstState, VersionInfo,
 };
 
 mod support;
-use support::within;
+use support::{within, RawScip};
 
 const BEAMS: usize = 1081;
 
@@ -187,43 +186,6 @@ fn no_server_gives_a_prompt_error() {
     });
 }
 
-/// A raw SCIP session: send lines, frame replies by their empty line.
-struct Raw {
-    stream: TcpStream,
-    rx: Vec<u8>,
-}
-
-impl Raw {
-    fn connect(addr: SocketAddr) -> Raw {
-        let stream = support::connect_bounded(addr);
-        Raw {
-            stream,
-            rx: Vec::new(),
-        }
-    }
-
-    fn send(&mut self, line: &[u8]) {
-        self.stream.write_all(line).unwrap();
-    }
-
-    fn reply(&mut self) -> Vec<u8> {
-        let mut chunk = [0u8; 4096];
-        loop {
-            if let Some(n) = reply_len(&self.rx) {
-                return self.rx.drain(..n).collect();
-            }
-            let n = self.stream.read(&mut chunk).expect("a reply in time");
-            assert!(n > 0, "server closed");
-            self.rx.extend_from_slice(&chunk[..n]);
-        }
-    }
-
-    fn ask(&mut self, line: &[u8]) -> Vec<u8> {
-        self.send(line);
-        self.reply()
-    }
-}
-
 fn status_of(bytes: &[u8]) -> Status {
     Reply::parse(bytes).expect("a well-formed reply").status()
 }
@@ -232,7 +194,7 @@ fn status_of(bytes: &[u8]) -> Status {
 fn the_emulator_answers_like_a_sensor() {
     within(Duration::from_secs(10), || {
         let emu = emulator(Faults::default(), 200.0, 0);
-        let mut raw = Raw::connect(emu.local_addr());
+        let mut raw = RawScip::connect(emu.local_addr());
 
         assert_eq!(raw.ask(b"\n"), b"\n", "a bare LF gets an empty line");
         assert_eq!(raw.ask(b"QT\n"), b"QT\n00P\n\n");
@@ -347,7 +309,7 @@ fn the_emulator_answers_like_a_sensor() {
 fn a_flood_of_input_is_dropped_and_commands_after_it_are_answered() {
     within(Duration::from_secs(10), || {
         let emu = emulator(Faults::default(), 200.0, 0);
-        let mut raw = Raw::connect(emu.local_addr());
+        let mut raw = RawScip::connect(emu.local_addr());
         // 200 kB without a line ending, then a command.
         let mut flood = vec![b'x'; 200_000];
         flood.extend_from_slice(b"\nQT\n");
@@ -372,7 +334,7 @@ fn clients_are_served_one_after_another_and_stop_is_prompt() {
         let emu = emulator(Faults::default(), 200.0, 0);
         let addr = emu.local_addr();
         for _ in 0..3 {
-            let mut raw = Raw::connect(addr);
+            let mut raw = RawScip::connect(addr);
             assert_eq!(raw.ask(b"QT\n"), b"QT\n00P\n\n");
         }
         let start = std::time::Instant::now();

@@ -3,10 +3,13 @@
 //! transactions.
 #![allow(dead_code)]
 
+use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::process::{Command, Output};
 use std::sync::mpsc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
+
+use row_linux::scip::reply_len;
 
 /// The `row-follow` binary this test run built, as a command to add
 /// arguments to.
@@ -48,6 +51,53 @@ pub fn connect_bounded(addr: SocketAddr) -> TcpStream {
         .set_write_timeout(Some(Duration::from_millis(500)))
         .unwrap();
     stream
+}
+
+/// A raw SCIP session over [`connect_bounded`]: send lines, frame replies
+/// by their empty line.
+pub struct RawScip {
+    /// The connection.
+    pub stream: TcpStream,
+    rx: Vec<u8>,
+}
+
+impl RawScip {
+    /// Connects to a SCIP server at `addr`.
+    pub fn connect(addr: SocketAddr) -> RawScip {
+        RawScip {
+            stream: connect_bounded(addr),
+            rx: Vec::new(),
+        }
+    }
+
+    /// Sends `line` as it is.
+    pub fn send(&mut self, line: &[u8]) {
+        self.stream.write_all(line).unwrap();
+    }
+
+    /// The next reply and the instant its last byte was read.
+    pub fn reply_at(&mut self) -> (Vec<u8>, Instant) {
+        let mut chunk = [0u8; 8192];
+        loop {
+            if let Some(n) = reply_len(&self.rx) {
+                return (self.rx.drain(..n).collect(), Instant::now());
+            }
+            let n = self.stream.read(&mut chunk).expect("a reply in time");
+            assert!(n > 0, "server closed");
+            self.rx.extend_from_slice(&chunk[..n]);
+        }
+    }
+
+    /// The next reply.
+    pub fn reply(&mut self) -> Vec<u8> {
+        self.reply_at().0
+    }
+
+    /// Sends `line` and returns the next reply.
+    pub fn ask(&mut self, line: &[u8]) -> Vec<u8> {
+        self.send(line);
+        self.reply()
+    }
 }
 
 /// Runs `f` on its own thread and fails if it takes longer than `limit`.
