@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 mod support;
-use support::{assert_success, row_follow};
+use support::{assert_success, row_follow, write_file};
 
 /// Three 12 m lanes with headland turns.
 const FIELD: &str = r#"
@@ -16,9 +16,7 @@ leaves_per_plant = 0.05
 "#;
 
 fn field_file(dir: &Path) -> PathBuf {
-    let path = dir.join("three-lanes.toml");
-    std::fs::write(&path, FIELD).unwrap();
-    path
+    write_file(dir, "three-lanes.toml", FIELD)
 }
 
 /// The picture's parts a reader looks for.

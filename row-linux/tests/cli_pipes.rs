@@ -11,7 +11,7 @@ use row_linux::scip::{emulator, EmulatorConfig};
 mod drive_support;
 mod support;
 use drive_support::{duty, fake_pwm, lane_source, wait_for, NEUTRAL_NS};
-use support::assert_success;
+use support::{assert_success, write_file};
 
 fn bin() -> &'static str {
     env!("CARGO_BIN_EXE_row-follow")
@@ -19,9 +19,7 @@ fn bin() -> &'static str {
 
 /// A short lane: a run takes well under a second.
 fn tiny_field(dir: &Path) -> PathBuf {
-    let path = dir.join("tiny.toml");
-    std::fs::write(&path, "name = \"tiny\"\nlength = 8\n").unwrap();
-    path
+    write_file(dir, "tiny.toml", "name = \"tiny\"\nlength = 8\n")
 }
 
 /// Runs `args` with stdout a pipe whose reader is closed before the command

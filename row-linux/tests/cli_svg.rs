@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::Output;
 
 mod support;
-use support::{assert_success, row_follow};
+use support::{assert_success, row_follow, write_file};
 
 /// 20 m of lane with a 3.5 m gap, leaves, weeds, fallen and lodged stalks:
 /// the unfiltered `pl` pipeline needs the operator here.
@@ -23,9 +23,7 @@ side = "both"
 "#;
 
 fn field_file(dir: &Path) -> PathBuf {
-    let path = dir.join("short-gap.toml");
-    std::fs::write(&path, FIELD).unwrap();
-    path
+    write_file(dir, "short-gap.toml", FIELD)
 }
 
 fn sim(field: &Path, svg: &Path) -> Output {

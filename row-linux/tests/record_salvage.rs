@@ -13,7 +13,7 @@ use row_core::PipelineName;
 use row_linux::record::{RecorderOptions, ReplayError, ReplayReader, ReplayTopics};
 
 use record_support::record_sim_run;
-use support::replay;
+use support::{replay, write_file};
 
 /// A rowfollow recording of `metres` of lane-a in small chunks, and per
 /// chunk its byte range and messages (from the file's own chunk index).
@@ -152,9 +152,7 @@ fn no_cut_makes_salvage_panic_and_more_bytes_never_give_fewer_messages() {
 }
 
 fn write(dir: &Path, name: &str, bytes: &[u8]) -> String {
-    let p = dir.join(name);
-    std::fs::write(&p, bytes).unwrap();
-    p.to_str().unwrap().to_string()
+    write_file(dir, name, bytes).to_str().unwrap().to_string()
 }
 
 #[test]

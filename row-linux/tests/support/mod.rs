@@ -5,6 +5,7 @@
 
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
@@ -15,6 +16,13 @@ use row_linux::scip::reply_len;
 /// arguments to.
 pub fn row_follow() -> Command {
     Command::new(env!("CARGO_BIN_EXE_row-follow"))
+}
+
+/// Writes `contents` to the file `name` in `dir`; returns its path.
+pub fn write_file(dir: &Path, name: &str, contents: impl AsRef<[u8]>) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, contents).unwrap();
+    path
 }
 
 /// `row-follow replay ARGS…`, run to its end.
