@@ -155,6 +155,15 @@ fn empty() -> Scan {
     Scan::default()
 }
 
+/// Polls at `t` with an empty scan stamped `t` waiting, the motion sensors
+/// left as they are.
+fn poll_with_empty_scan<P: Pilot<1081>>(nav: &mut Nav<P>, t: Instant) -> row_hal::Tick {
+    let mut scan = empty();
+    scan.stamp = t;
+    nav.lidar_mut().0 = Some(scan);
+    nav.poll(t)
+}
+
 #[test]
 fn a_turn_is_not_stopped_by_the_row_loss_rule() {
     let mut nav = scripted(TURN);
@@ -301,10 +310,7 @@ fn stale_scans_and_silent_motion_stop_a_turn() {
         stamp: t,
         value: 0.4,
     }));
-    let mut scan = empty();
-    scan.stamp = t;
-    nav.lidar_mut().0 = Some(scan);
-    let tick = nav.poll(t);
+    let tick = poll_with_empty_scan(&mut nav, t);
     assert_eq!(tick.stopped, Some(StopReason::StaleGyro));
     assert_eq!(tick.command, DriveCommand::STOP);
 }
@@ -659,10 +665,7 @@ fn stale_data_stop_every_headland_phase_backing_up_included() {
             };
             *nav.gyro_mut() = OneSample((silent != "gyro").then_some(fresh));
             *nav.odometry_mut() = OneSample((silent != "odometry").then_some(fresh));
-            let mut scan = empty();
-            scan.stamp = t;
-            nav.lidar_mut().0 = Some(scan);
-            let tick = nav.poll(t);
+            let tick = poll_with_empty_scan(&mut nav, t);
             assert_eq!(tick.stopped, Some(reason), "{phase:?} {silent}");
             assert_eq!(tick.command, DriveCommand::STOP);
             assert_eq!(feed(&mut nav, ms + 25, Some(empty())).stopped, None);
