@@ -18,7 +18,7 @@ mod support;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRng, TestRunner};
 use row_core::{Ekf, EkfConfig, Estimator, RowEstimate, RowState};
-use support::measurement;
+use support::{filter_step, measurement, FilterStep as Step};
 
 type V3 = [f64; 3];
 type M3 = [[f64; 3]; 3];
@@ -248,21 +248,11 @@ fn a_heading_innovation_across_pi_matches_the_exact_equations() {
     agree("update across ±π", &ekf.estimate(), &x1, &p1).unwrap();
 }
 
-#[derive(Clone, Debug)]
-enum Step {
-    Predict { v: f32, w: f32, dt: f32 },
-    Update { z: (f32, f32, f32) },
-}
-
 fn step() -> impl Strategy<Value = Step> {
-    prop_oneof![
-        (-2.0f32..2.0, -2.0f32..2.0, 0.001f32..0.2).prop_map(|(v, w, dt)| Step::Predict {
-            v,
-            w,
-            dt
-        }),
-        (0.0f32..1.2, 0.0f32..1.2, -1.0f32..1.0).prop_map(|z| Step::Update { z }),
-    ]
+    filter_step(
+        (-2.0..2.0, -2.0..2.0, 0.001..0.2),
+        (0.0..1.2, 0.0..1.2, -1.0..1.0),
+    )
 }
 
 /// Random sequences of steps from random starts: each step, from the filter's

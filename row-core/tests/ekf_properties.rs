@@ -5,7 +5,7 @@ mod support;
 
 use proptest::prelude::*;
 use row_core::{Ekf, EkfConfig, Estimator, RowState};
-use support::measurement;
+use support::{filter_step, measurement, FilterStep as Input};
 
 /// Symmetric, finite, and positive definite (all leading principal minors > 0).
 fn healthy(p: &[[f32; 3]; 3]) -> Result<(), String> {
@@ -32,21 +32,11 @@ fn healthy(p: &[[f32; 3]; 3]) -> Result<(), String> {
     }
 }
 
-#[derive(Clone, Debug)]
-enum Input {
-    Predict { v: f32, w: f32, dt: f32 },
-    Update { z: (f32, f32, f32) },
-}
-
 fn input() -> impl Strategy<Value = Input> {
-    prop_oneof![
-        (-3.0f32..3.0, -5.0f32..5.0, 0.0f32..0.2).prop_map(|(v, w, dt)| Input::Predict {
-            v,
-            w,
-            dt
-        }),
-        (-5.0f32..5.0, -5.0f32..5.0, -4.0f32..4.0).prop_map(|z| Input::Update { z }),
-    ]
+    filter_step(
+        (-3.0..3.0, -5.0..5.0, 0.0..0.2),
+        (-5.0..5.0, -5.0..5.0, -4.0..4.0),
+    )
 }
 
 proptest! {

@@ -3,6 +3,9 @@
 
 #![allow(dead_code)]
 
+use std::ops::Range;
+
+use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -207,4 +210,25 @@ pub fn measurement(z: (f32, f32, f32)) -> RowMeasurement {
         left: SideFit::NONE,
         right: SideFit::NONE,
     }
+}
+
+/// One input to a row-state filter (EKF or lane filter).
+#[derive(Clone, Debug)]
+pub enum FilterStep {
+    /// Predict with speed `v` m/s and yaw rate `w` rad/s over `dt` s.
+    Predict { v: f32, w: f32, dt: f32 },
+    /// Update with the measurement (d_left m, d_right m, heading rad).
+    Update { z: (f32, f32, f32) },
+}
+
+/// Predictions with (v, w, dt) drawn from the ranges of `predict` and
+/// updates with z drawn from the ranges of `update`, equally often.
+pub fn filter_step(
+    predict: (Range<f32>, Range<f32>, Range<f32>),
+    update: (Range<f32>, Range<f32>, Range<f32>),
+) -> impl Strategy<Value = FilterStep> {
+    prop_oneof![
+        predict.prop_map(|(v, w, dt)| FilterStep::Predict { v, w, dt }),
+        update.prop_map(|z| FilterStep::Update { z }),
+    ]
 }
