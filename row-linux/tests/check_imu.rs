@@ -10,7 +10,7 @@ use row_linux::cli::check::{check_imu_on, Verdict};
 use row_linux::devices::bno055_gyro::{BiasConfig, Bno055Config};
 
 mod support;
-use support::bno055::{page0, start_sequence, ADDR};
+use support::bno055::{chip_id_read, page0, start_sequence, ADDR};
 
 fn config(samples: u32) -> Bno055Config {
     Bno055Config {
@@ -47,11 +47,7 @@ fn a_chip_that_answers_passes_with_its_calibration_and_bias() {
 
 #[test]
 fn another_chip_fails_with_the_address_to_set() {
-    let t = vec![
-        page0(),
-        page0(),
-        T::write_read(ADDR, vec![0x00], vec![0x42]),
-    ];
+    let t = chip_id_read(0x42);
     let mut i2c = Mock::new(&t);
     let line = check_imu_on(i2c.clone(), &config(1), &mut NoopDelay);
     assert_eq!(line.verdict, Verdict::Fail);

@@ -15,7 +15,7 @@ use row_linux::devices::bno055_gyro::{
 use row_linux::devices::ManualClock;
 
 mod support;
-use support::bno055::{gyro_read, imu_mode, init, page0, start_sequence, ADDR};
+use support::bno055::{chip_id_read, gyro_read, imu_mode, init, page0, start_sequence, ADDR};
 
 fn config(samples: u32) -> Bno055Config {
     Bno055Config {
@@ -92,11 +92,7 @@ fn motion_during_start_up_is_refused() {
 
 #[test]
 fn the_wrong_chip_is_refused() {
-    let expected = vec![
-        page0(),
-        page0(),
-        T::write_read(ADDR, vec![0x00], vec![0x42]),
-    ];
+    let expected = chip_id_read(0x42);
     let mut i2c = Mock::new(&expected);
     let err = start(i2c.clone(), &config(1)).unwrap_err();
     assert!(matches!(err, Bno055Error::InvalidChipId(0x42)), "{err:?}");

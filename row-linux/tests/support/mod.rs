@@ -150,6 +150,12 @@ pub mod bno055 {
         ]
     }
 
+    /// The start of `init()` on a chip whose id register answers `id`
+    /// (a BNO055 answers 0xA0), where a driver must stop.
+    pub fn chip_id_read(id: u8) -> Vec<T> {
+        vec![page0(), page0(), T::write_read(ADDR, vec![0x00], vec![id])]
+    }
+
     /// Switching to the IMU fusion mode.
     pub fn imu_mode() -> Vec<T> {
         vec![page0(), T::write(ADDR, vec![0x3D, 0x08])]
