@@ -7,6 +7,9 @@ use std::process::{Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
+mod support;
+use support::write_file;
+
 fn row_follow() -> Command {
     Command::new(env!("CARGO_BIN_EXE_row-follow"))
 }
@@ -43,12 +46,11 @@ fn one_sentence(out: &std::process::Output) -> String {
 #[test]
 fn an_oversized_field_is_refused_before_it_is_generated() {
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("huge.toml");
-    std::fs::write(
-        &path,
+    let path = write_file(
+        dir.path(),
+        "huge.toml",
         "length = 1000\nrows = 64\nplant_spacing = 0.01\nleaves_per_plant = 20\n",
-    )
-    .unwrap();
+    );
     let started = Instant::now();
     // Under 1 GB of address space: generating this field would need ~27 GB.
     let out = row_follow_limited(
@@ -81,12 +83,11 @@ fn a_field_under_the_old_object_count_but_over_the_memory_is_refused() {
     // About 7.7 M objects: under a 20 M object count, but ~1.7 GB to build
     // (measured), and trial builds one field per worker.
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("dense.toml");
-    std::fs::write(
-        &path,
+    let path = write_file(
+        dir.path(),
+        "dense.toml",
         "length = 2000\nplant_spacing = 0.01\nleaves_per_plant = 20\n",
-    )
-    .unwrap();
+    );
     let out = row_follow_limited(
         1 << 20,
         &["trial", "--field", path.to_str().unwrap(), "--seeds", "1"],

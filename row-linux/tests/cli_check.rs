@@ -11,6 +11,8 @@ use row_linux::scip::{emulator, EmulatorConfig, SensorParams};
 
 mod drive_support;
 use drive_support::{both, config, fake_pwm, lane_source, rig, NEUTRAL_NS};
+mod support;
+use support::write_file;
 
 fn check(cfg: &Path, extra: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_row-follow"))
@@ -160,12 +162,11 @@ fn a_sensor_with_another_geometry_is_named() {
 #[test]
 fn a_bad_configuration_is_bad_input() {
     let dir = tempfile::tempdir().unwrap();
-    let cfg = dir.path().join("drive.toml");
-    std::fs::write(
-        &cfg,
+    let cfg = write_file(
+        dir.path(),
+        "drive.toml",
         "imu = \"none\"\nencoders = \"none\"\n[lidar]\nrate = -3\n[motors]\n",
-    )
-    .unwrap();
+    );
     let out = check(&cfg, &[]);
     assert_eq!(out.status.code(), Some(2));
     let (_, stderr) = text(&out);
