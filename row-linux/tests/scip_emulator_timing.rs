@@ -66,6 +66,18 @@ fn completed_no_earlier_than(before: Instant, stamp: u32) -> Instant {
     before + Duration::from_millis(u64::from(stamp + PERIOD_MS))
 }
 
+/// The stamp of the next scan reply (with `status`) and when it arrived,
+/// checked to be sent once its rotation was complete, never before.
+fn next_stamp(raw: &mut RawScip, before: Instant, status: Status) -> (u32, Instant) {
+    let (bytes, at) = raw.reply_at();
+    let stamp = scan_stamp(&bytes, status);
+    assert!(
+        at >= completed_no_earlier_than(before, stamp),
+        "stamp {stamp}"
+    );
+    (stamp, at)
+}
+
 #[test]
 fn md_stamps_are_exactly_one_period_apart() {
     with_session(|raw, before| {
@@ -73,14 +85,7 @@ fn md_stamps_are_exactly_one_period_apart() {
         assert_eq!(raw.ask(b"MD0000108000000\n"), b"MD0000108000000\n00P\n\n");
         let mut stamps = Vec::new();
         for _ in 0..40 {
-            let (bytes, at) = raw.reply_at();
-            let stamp = scan_stamp(&bytes, Status::Data);
-            // Sent once its rotation is complete, never before.
-            assert!(
-                at >= completed_no_earlier_than(before, stamp),
-                "stamp {stamp}"
-            );
-            stamps.push(stamp);
+            stamps.push(next_stamp(raw, before, Status::Data).0);
         }
         let gaps: Vec<u32> = stamps.windows(2).map(|w| w[1] - w[0]).collect();
         eprintln!(
@@ -117,12 +122,7 @@ fn back_to_back_gds_are_one_rotation_apart() {
         for _ in 0..11 {
             // The next GD goes out as soon as the previous reply is in.
             raw.send(b"GD0000108000\n");
-            let (bytes, at) = raw.reply_at();
-            let stamp = scan_stamp(&bytes, Status::Ok);
-            assert!(
-                at >= completed_no_earlier_than(before, stamp),
-                "stamp {stamp}"
-            );
+            let (stamp, at) = next_stamp(raw, before, Status::Ok);
             stamps.push(stamp);
             arrivals.push(at);
         }
