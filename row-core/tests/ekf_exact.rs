@@ -13,9 +13,12 @@
 // Matrix algebra reads best with the indices of the formulas.
 #![allow(clippy::needless_range_loop)]
 
+mod support;
+
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRng, TestRunner};
-use row_core::{Ekf, EkfConfig, Estimator, RowEstimate, RowMeasurement, RowState, SideFit};
+use row_core::{Ekf, EkfConfig, Estimator, RowEstimate, RowState};
+use support::{filter_step, measurement, FilterStep as Step};
 
 type V3 = [f64; 3];
 type M3 = [[f64; 3]; 3];
@@ -189,19 +192,6 @@ fn agree(what: &str, e: &RowEstimate, x: &V3, p: &M3) -> Result<(), String> {
     Ok(())
 }
 
-fn measurement(z: (f32, f32, f32)) -> RowMeasurement {
-    RowMeasurement {
-        d_left: z.0,
-        d_right: z.1,
-        heading: z.2,
-        valid_left: true,
-        valid_right: true,
-        valid_heading: true,
-        left: SideFit::NONE,
-        right: SideFit::NONE,
-    }
-}
-
 fn widen_z(z: (f32, f32, f32)) -> V3 {
     [f64::from(z.0), f64::from(z.1), f64::from(z.2)]
 }
@@ -258,21 +248,11 @@ fn a_heading_innovation_across_pi_matches_the_exact_equations() {
     agree("update across ±π", &ekf.estimate(), &x1, &p1).unwrap();
 }
 
-#[derive(Clone, Debug)]
-enum Step {
-    Predict { v: f32, w: f32, dt: f32 },
-    Update { z: (f32, f32, f32) },
-}
-
 fn step() -> impl Strategy<Value = Step> {
-    prop_oneof![
-        (-2.0f32..2.0, -2.0f32..2.0, 0.001f32..0.2).prop_map(|(v, w, dt)| Step::Predict {
-            v,
-            w,
-            dt
-        }),
-        (0.0f32..1.2, 0.0f32..1.2, -1.0f32..1.0).prop_map(|z| Step::Update { z }),
-    ]
+    filter_step(
+        (-2.0..2.0, -2.0..2.0, 0.001..0.2),
+        (0.0..1.2, 0.0..1.2, -1.0..1.0),
+    )
 }
 
 /// Random sequences of steps from random starts: each step, from the filter's

@@ -6,12 +6,12 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use row_linux::devices::sysfs_pwm::create_fake_pwm_chip;
 use row_linux::scip::{emulator, EmulatorConfig};
-use row_linux::sim_scans::{Carrier, FieldScanSource};
 
 mod drive_support;
-use drive_support::{duty, wait_for, NEUTRAL_NS};
+mod support;
+use drive_support::{duty, fake_pwm, lane_source, wait_for, NEUTRAL_NS};
+use support::{assert_success, write_file};
 
 fn bin() -> &'static str {
     env!("CARGO_BIN_EXE_row-follow")
@@ -19,9 +19,7 @@ fn bin() -> &'static str {
 
 /// A short lane: a run takes well under a second.
 fn tiny_field(dir: &Path) -> PathBuf {
-    let path = dir.join("tiny.toml");
-    std::fs::write(&path, "name = \"tiny\"\nlength = 8\n").unwrap();
-    path
+    write_file(dir, "tiny.toml", "name = \"tiny\"\nlength = 8\n")
 }
 
 /// Runs `args` with stdout a pipe whose reader is closed before the command
@@ -67,33 +65,23 @@ fn sim_and_trial_stop_quietly_on_a_closed_stdout() {
     let field = tiny_field(dir.path());
     let field = field.to_str().unwrap();
     let json = dir.path().join("out.json");
-    let cases: Vec<Vec<&str>> = vec![
-        vec!["sim", "--field", field, "--pipeline", "pl"],
-        vec!["sim", "--field", field, "--pipeline", "pl", "--json", "-"],
-        vec![
-            "trial",
-            "--field",
-            field,
-            "--pipelines",
-            "pl",
-            "--seeds",
-            "1",
-        ],
-        vec![
-            "trial",
-            "--field",
-            field,
-            "--pipelines",
-            "pl",
-            "--seeds",
-            "1",
-            "--json",
-            "-",
-        ],
+    // sim, then trial, each without and with JSON on stdout.
+    let sim = ["sim", "--field", field, "--pipeline", "pl"];
+    let trial = [
+        "trial",
+        "--field",
+        field,
+        "--pipelines",
+        "pl",
+        "--seeds",
+        "1",
     ];
-    for args in &cases {
-        let out = with_closed_stdout(args);
-        assert_quiet_stop(args, &out);
+    let cases = [&sim[..], &trial[..]]
+        .into_iter()
+        .flat_map(|run| [run.to_vec(), [run, &["--json", "-"]].concat()]);
+    for args in cases {
+        let out = with_closed_stdout(&args);
+        assert_quiet_stop(&args, &out);
     }
     // With stdout gone, the files asked for are still written.
     let args = [
@@ -134,11 +122,7 @@ fn estimate_and_replay_stop_quietly_on_a_closed_stdout() {
         ])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let rec = rec.to_str().unwrap();
     for args in [
         vec!["replay", rec],
@@ -163,18 +147,8 @@ fn estimate_and_replay_stop_quietly_on_a_closed_stdout() {
 
 #[test]
 fn drive_keeps_driving_with_stdout_closed_and_ends_at_neutral() {
-    let dir = tempfile::tempdir().unwrap();
-    let root = dir.path().join("pwm");
-    create_fake_pwm_chip(&root, 0, &[0, 1]).unwrap();
-    let spec = row_sim::scenario("lane-a").unwrap();
-    let source = FieldScanSource::new(
-        &spec,
-        3,
-        Carrier::Centreline {
-            start: 20.0,
-            speed: 0.7,
-        },
-    );
+    let (dir, root) = fake_pwm();
+    let source = lane_source(3, 20.0, 0.7);
     let emu = emulator::start(EmulatorConfig::new("127.0.0.1:0".parse().unwrap()), source).unwrap();
     let cfg = dir.path().join("drive.toml");
     std::fs::write(

@@ -3,11 +3,15 @@
 //! configuration, and a child process that is killed if a test fails.
 #![allow(dead_code)]
 
+use std::io::Read;
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use tempfile::TempDir;
+
+use row_linux::devices::sysfs_pwm::create_fake_pwm_chip;
 use row_linux::record::ros_msgs::{RosMessage, StringMsg};
 use row_linux::scip::{emulator, EmulatorConfig, EmulatorHandle};
 use row_linux::sim_scans::{Carrier, FieldScanSource};
@@ -20,16 +24,7 @@ pub const NEUTRAL_NS: u64 = 1_500_000;
 pub fn start_emulator(addr: SocketAddr) -> EmulatorHandle {
     let deadline = Instant::now() + Duration::from_secs(5);
     loop {
-        let spec = row_sim::scenario("lane-a").unwrap();
-        let source = FieldScanSource::new(
-            &spec,
-            3,
-            Carrier::Centreline {
-                start: 20.0,
-                speed: 0.7,
-            },
-        );
-        match emulator::start(EmulatorConfig::new(addr), source) {
+        match emulator::start(EmulatorConfig::new(addr), lane_source(3, 20.0, 0.7)) {
             Ok(h) => return h,
             Err(e) if Instant::now() < deadline => {
                 eprintln!("bind {addr}: {e}, retrying");
@@ -38,6 +33,33 @@ pub fn start_emulator(addr: SocketAddr) -> EmulatorHandle {
             Err(e) => panic!("cannot start the emulator: {e}"),
         }
     }
+}
+
+/// Scans of the `lane-a` scenario (field seed `seed`) seen from a carrier
+/// on the centreline that starts at `start` m and moves at `speed` m/s.
+pub fn lane_source(seed: u64, start: f32, speed: f32) -> FieldScanSource {
+    let spec = row_sim::scenario("lane-a").unwrap();
+    FieldScanSource::new(&spec, seed, Carrier::Centreline { start, speed })
+}
+
+/// A temporary folder with a fake sysfs PWM chip 0 (channels 0 and 1) in
+/// its `pwm/` subfolder; returns the folder and the PWM root.
+pub fn fake_pwm() -> (TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("pwm");
+    create_fake_pwm_chip(&root, 0, &[0, 1]).unwrap();
+    (dir, root)
+}
+
+/// What most drive tests start from: a temporary folder with a fake PWM
+/// tree (its root second), the emulator on a free loopback port, and a drive
+/// configuration naming both (its path last). Keep the folder bound until
+/// the test ends.
+pub fn rig() -> (TempDir, PathBuf, EmulatorHandle, PathBuf) {
+    let (dir, root) = fake_pwm();
+    let emu = start_emulator("127.0.0.1:0".parse().unwrap());
+    let cfg = config(dir.path(), emu.local_addr().port(), &root);
+    (dir, root, emu, cfg)
 }
 
 pub fn duty(root: &Path, channel: u32) -> Option<u64> {
@@ -137,6 +159,27 @@ lane_width = 0.76
 }
 
 impl Driver {
+    /// Everything the (exited) drive wrote to its piped stdout and stderr,
+    /// also shown on the test's stderr.
+    pub fn output(&mut self) -> (String, String) {
+        let (mut stdout, mut stderr) = (String::new(), String::new());
+        let child = &mut self.0;
+        child
+            .stdout
+            .take()
+            .unwrap()
+            .read_to_string(&mut stdout)
+            .unwrap();
+        child
+            .stderr
+            .take()
+            .unwrap()
+            .read_to_string(&mut stderr)
+            .unwrap();
+        eprintln!("stdout:\n{stdout}\nstderr:\n{stderr}");
+        (stdout, stderr)
+    }
+
     /// Sends SIGTERM and waits (at most 5 s) for a clean exit.
     pub fn terminate(&mut self) -> std::process::ExitStatus {
         let pid = self.0.id().to_string();
