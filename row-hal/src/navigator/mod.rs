@@ -325,6 +325,33 @@ fn age_refusal(sensor: Sensor, now: Instant, taken: Instant, limit_us: u64) -> O
     }
 }
 
+/// Takes up to [`MAX_SAMPLES_PER_POLL`] samples from `next`: a sample within
+/// `limit_us` of `now` goes to `take`, an older one (or one stamped further
+/// ahead) is left out and `refusal` says why until a good one comes. Returns
+/// the kind of the device's error, which ends the reading.
+fn drain_samples<E: crate::error::Error>(
+    sensor: Sensor,
+    now: Instant,
+    limit_us: u64,
+    refusal: &mut Option<StopReason>,
+    mut next: impl FnMut() -> Result<Option<crate::sample::Sample>, E>,
+    mut take: impl FnMut(crate::sample::Sample),
+) -> Option<ErrorKind> {
+    for _ in 0..MAX_SAMPLES_PER_POLL {
+        match next() {
+            Ok(Some(s)) => {
+                *refusal = age_refusal(sensor, now, s.stamp, limit_us);
+                if refusal.is_none() {
+                    take(s);
+                }
+            }
+            Ok(None) => return None,
+            Err(e) => return Some(e.kind()),
+        }
+    }
+    None
+}
+
 fn older_than(now: Instant, then: Option<Instant>, timeout_us: u64) -> bool {
     match then {
         // A stamp from the future (clock skew) counts as fresh, not stale.
@@ -445,50 +472,43 @@ where
         let mut error: Option<NavigatorError> = None;
 
         // Motion first, so the follower has integrated up to the scan.
-        for _ in 0..MAX_SAMPLES_PER_POLL {
-            match self.gyro.poll_yaw_rate() {
-                Ok(Some(s)) => {
-                    let c = self.config.motion_timeout_us;
-                    self.gyro_age_refusal = age_refusal(Sensor::Gyro, now, s.stamp, c);
-                    if self.gyro_age_refusal.is_some() {
-                        continue;
-                    }
-                    if let Ok(command) = self.pilot.on_yaw_rate(s.stamp, s.value) {
-                        self.last_gyro = Some(s.stamp);
-                        if let Some(c) = command {
-                            self.command = c;
-                        }
+        let limit_us = self.config.motion_timeout_us;
+        let gyro = drain_samples(
+            Sensor::Gyro,
+            now,
+            limit_us,
+            &mut self.gyro_age_refusal,
+            || self.gyro.poll_yaw_rate(),
+            |s| {
+                if let Ok(command) = self.pilot.on_yaw_rate(s.stamp, s.value) {
+                    self.last_gyro = Some(s.stamp);
+                    if let Some(c) = command {
+                        self.command = c;
                     }
                 }
-                Ok(None) => break,
-                Err(e) => {
-                    error.get_or_insert(NavigatorError::Gyro(e.kind()));
-                    break;
-                }
-            }
+            },
+        );
+        if let Some(k) = gyro {
+            error.get_or_insert(NavigatorError::Gyro(k));
         }
-        for _ in 0..MAX_SAMPLES_PER_POLL {
-            match self.odometry.poll_speed() {
-                Ok(Some(s)) => {
-                    let c = self.config.motion_timeout_us;
-                    self.odometry_age_refusal = age_refusal(Sensor::Odometry, now, s.stamp, c);
-                    if self.odometry_age_refusal.is_some() {
-                        continue;
-                    }
-                    if let Ok(command) = self.pilot.on_speed(s.stamp, s.value) {
-                        self.last_odometry = Some(s.stamp);
-                        self.speed = s.value;
-                        if let Some(c) = command {
-                            self.command = c;
-                        }
+        let odometry = drain_samples(
+            Sensor::Odometry,
+            now,
+            limit_us,
+            &mut self.odometry_age_refusal,
+            || self.odometry.poll_speed(),
+            |s| {
+                if let Ok(command) = self.pilot.on_speed(s.stamp, s.value) {
+                    self.last_odometry = Some(s.stamp);
+                    self.speed = s.value;
+                    if let Some(c) = command {
+                        self.command = c;
                     }
                 }
-                Ok(None) => break,
-                Err(e) => {
-                    error.get_or_insert(NavigatorError::Odometry(e.kind()));
-                    break;
-                }
-            }
+            },
+        );
+        if let Some(k) = odometry {
+            error.get_or_insert(NavigatorError::Odometry(k));
         }
         let mut step = None;
         let mut scanned = false;
