@@ -203,8 +203,8 @@ pub fn run(args: &ReplayArgs) -> Result<(), CliError> {
             "whole: its data ends with its last record".to_string()
         } else {
             format!(
-                "cut short at byte {}: reading up to byte {}, the end of its last whole chunk ({} chunks)",
-                point.file_size, point.whole_end, point.chunks
+                "cut short at byte {}: reading up to byte {}, the end of its last whole record ({} chunks or loose messages)",
+                point.file_size, point.whole_end, point.data_records
             )
         };
         note(format_args!("salvaging {}: {cut}", file.display()));

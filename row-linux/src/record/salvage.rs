@@ -30,8 +30,9 @@ pub struct SalvagePoint {
     pub file_size: u64,
     /// End of the last whole record, bytes from the start: what is read.
     pub whole_end: u64,
-    /// Whole chunks (and messages outside chunks) before it.
-    pub chunks: u64,
+    /// Whole data records before it: chunks, and messages written outside
+    /// any chunk.
+    pub data_records: u64,
     /// The data section ended whole (the cut, if any, is in the summary).
     pub data_complete: bool,
 }
@@ -57,7 +58,7 @@ pub fn salvage_point<R: Read + Seek>(source: &mut R) -> Result<SalvagePoint, Rep
     let mut point = SalvagePoint {
         file_size,
         whole_end: MAGIC.len() as u64,
-        chunks: 0,
+        data_records: 0,
         data_complete: false,
     };
     let mut at = point.whole_end;
@@ -80,12 +81,12 @@ pub fn salvage_point<R: Read + Seek>(source: &mut R) -> Result<SalvagePoint, Rep
             break;
         }
         if opcode == OPCODE_CHUNK || opcode == OPCODE_MESSAGE {
-            point.chunks += 1;
+            point.data_records += 1;
         }
         point.whole_end = end;
         at = end;
     }
-    if point.chunks == 0 {
+    if point.data_records == 0 {
         return Err(ReplayError::Corrupt(format!(
             "it is cut short at byte {file_size}, before its first whole chunk: nothing to salvage"
         )));
@@ -177,11 +178,18 @@ mod tests {
         let whole = file.len() as u64;
         for cut in [after_first + 1, after_first + 9, whole - 1] {
             let p = salvage_point(&mut Cursor::new(&file[..cut as usize])).unwrap();
-            assert_eq!((p.whole_end, p.chunks), (after_first, 1), "cut at {cut}");
+            assert_eq!(
+                (p.whole_end, p.data_records),
+                (after_first, 1),
+                "cut at {cut}"
+            );
             assert!(!p.data_complete);
         }
         let p = salvage_point(&mut Cursor::new(&file)).unwrap();
-        assert_eq!((p.whole_end, p.chunks, p.file_size), (whole, 2, whole));
+        assert_eq!(
+            (p.whole_end, p.data_records, p.file_size),
+            (whole, 2, whole)
+        );
         // Cut in the header or the magic: nothing to salvage, said so.
         for cut in [0, 3, 8, 12, 20] {
             let e = salvage_point(&mut Cursor::new(&file[..cut])).unwrap_err();
