@@ -54,6 +54,7 @@ pub mod row_finder;
 pub mod rows;
 pub mod scan;
 pub mod sensor_stamp;
+pub mod text;
 pub mod time;
 
 pub use beam_table::BeamTable;

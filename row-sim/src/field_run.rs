@@ -313,18 +313,7 @@ pub(crate) fn run_field_tuned(
         hint_s = truth.s;
         let progress = lane.progress(truth.s, length);
         if clock.scan_due() {
-            hooks.on_truth(
-                now,
-                &TruthSample {
-                    s: truth.s,
-                    d_left: truth.d_left,
-                    d_right: truth.d_right,
-                    heading: truth.heading,
-                    x: pose.x,
-                    y: pose.y,
-                    yaw: pose.yaw,
-                },
-            );
+            hooks.on_truth(now, &TruthSample::new(&truth, pose));
             nav.lidar_mut().capture(field.scan_scene(), pose, now);
             hooks.on_scan(now, nav.lidar_mut().last_scan());
         }
@@ -342,10 +331,7 @@ pub(crate) fn run_field_tuned(
             scans += 1;
             let est = s.report.estimate.state;
             accuracy.add(est.d_left, est.d_right, est.heading, &truth);
-            last_error = Some(EstimateError {
-                cte: est.cte() - truth.cte(),
-                heading: scoring::wrap(est.heading - truth.heading),
-            });
+            last_error = Some(EstimateError::between(&est, &truth));
         }
         let ff = nav.pilot();
 

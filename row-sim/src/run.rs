@@ -270,18 +270,7 @@ fn closed_loop<L: Lidar<UST10LX_BEAMS>>(
         let truth = Truth::at(layout, pose, lidar_s);
         lidar_s = truth.s;
         if clock.scan_due() {
-            hooks.on_truth(
-                now,
-                &TruthSample {
-                    s: truth.s,
-                    d_left: truth.d_left,
-                    d_right: truth.d_right,
-                    heading: truth.heading,
-                    x: pose.x,
-                    y: pose.y,
-                    yaw: pose.yaw,
-                },
-            );
+            hooks.on_truth(now, &TruthSample::new(&truth, pose));
             side.capture(nav.lidar_mut(), field, pose, now, hooks);
             last_scan_truth = Some(truth);
         }
@@ -295,10 +284,7 @@ fn closed_loop<L: Lidar<UST10LX_BEAMS>>(
             scans += 1;
             let est = step.report.estimate.state;
             accuracy.add(est.d_left, est.d_right, est.heading, &truth);
-            last_error = Some(EstimateError {
-                cte: est.cte() - truth.cte(),
-                heading: scoring::wrap(est.heading - truth.heading),
-            });
+            last_error = Some(EstimateError::between(&est, &truth));
             if let Some(tr) = trace.as_mut() {
                 let m = &step.report.measurement;
                 tr.push(TracePoint {

@@ -10,7 +10,8 @@ use row_core::{Instant, PipelineName, Scan, UST10LX_BEAMS};
 use row_hal::Tick;
 
 use crate::field_file::FieldFileError;
-use crate::scoring::{Cause, EstimateError, Interventions, Rmse, Trigger};
+use crate::lidar::SensorPose;
+use crate::scoring::{Cause, EstimateError, Interventions, Rmse, Trigger, Truth};
 
 /// How to run a field.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -229,6 +230,21 @@ pub struct TruthSample {
     pub y: f32,
     /// World yaw of the LiDAR (direction of beam 540), radians.
     pub yaw: f32,
+}
+
+impl TruthSample {
+    /// The truth of the lane at a scan, with the LiDAR's pose in the world.
+    pub fn new(truth: &Truth, pose: SensorPose) -> Self {
+        TruthSample {
+            s: truth.s,
+            d_left: truth.d_left,
+            d_right: truth.d_right,
+            heading: truth.heading,
+            x: pose.x,
+            y: pose.y,
+            yaw: pose.yaw,
+        }
+    }
 }
 
 /// Callbacks of [`run_with`](crate::run::run_with) and [`run_with_lidar`](crate::run::run_with_lidar), for recording a run.

@@ -16,6 +16,7 @@
 //! footprint is clear of stalks and fallen stalks ([`reset_place`]). One
 //! obstacle is therefore one intervention, not one for every half metre of it.
 
+use row_core::RowState;
 use serde::Serialize;
 
 use crate::field::Field;
@@ -124,6 +125,14 @@ pub struct EstimateError {
 }
 
 impl EstimateError {
+    /// The error of the estimate `est` against the truth `truth` it was made at.
+    pub fn between(est: &RowState, truth: &Truth) -> Self {
+        EstimateError {
+            cte: est.cte() - truth.cte(),
+            heading: wrap(est.heading - truth.heading),
+        }
+    }
+
     /// Whether the estimate counts as a perception failure.
     pub fn is_wrong(&self) -> bool {
         self.cte.abs() > PERCEPTION_CTE_M

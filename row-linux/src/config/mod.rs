@@ -18,7 +18,8 @@ mod schema;
 
 use std::path::Path;
 
-use crate::excerpt::{excerpt, shorten_quoted};
+use crate::excerpt::{excerpt, QUOTE_LIMIT};
+use row_core::text::shorten_quoted;
 
 pub use drive::{
     DriveConfig, LidarConfig, MotorsConfig, DEFAULT_LIDAR_ADDRESS, DEFAULT_LIDAR_PORT,
@@ -90,7 +91,7 @@ fn one_line(value: &toml::de::DeValue<'_>) -> String {
 pub fn parse(text: &str) -> Result<DriveConfig, ConfigError> {
     let root = toml::de::DeTable::parse(text).map_err(|e| ConfigError::Syntax {
         line: e.span().map(|s| line_of(text, s.start)),
-        message: shorten_quoted(e.message().trim()),
+        message: shorten_quoted(e.message().trim(), QUOTE_LIMIT).to_string(),
     })?;
     let box_half_width_given = root
         .get_ref()
@@ -110,7 +111,8 @@ pub fn parse(text: &str) -> Result<DriveConfig, ConfigError> {
                     excerpt(&key)
                 },
                 line: inner.span().map(|s| line_of(text, s.start)),
-                message: shorten_quoted(&plain_types(inner.message().trim())),
+                message: shorten_quoted(&plain_types(inner.message().trim()), QUOTE_LIMIT)
+                    .to_string(),
             }
         })?;
     drive::resolve(raw, text, box_half_width_given)

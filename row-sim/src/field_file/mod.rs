@@ -37,7 +37,7 @@ pub use budget::{
     ObjectEstimate, FALLEN_BYTES, GRID_CELL_BYTES, LEAF_BYTES, LEAF_BYTES_PER_M, STALK_BYTES,
     WEED_BYTES,
 };
-use wording::{dotted_key, num, plain_problem, shorten_quoted};
+use wording::{dotted_key, num, plain_problem};
 
 /// Tightest curve radius the robot follows, metres: a skid steer at 0.7 m/s
 /// and the controller's 1.5 rad/s limit turns on ~0.5 m, but the perception
@@ -357,7 +357,10 @@ impl FieldSpec {
         let deserializer = toml::Deserializer::parse(text).map_err(|e| {
             FieldFileError::new(
                 "",
-                format!("is not valid TOML: {}", shorten_quoted(e.message().trim())),
+                format!(
+                    "is not valid TOML: {}",
+                    row_core::text::shorten_quoted(e.message().trim(), QUOTE_LIMIT)
+                ),
             )
         })?;
         let spec: FieldSpec = serde_path_to_error::deserialize(deserializer).map_err(|e| {

@@ -1,7 +1,13 @@
 //! Field files: defaults, every class of mistake, quoting and the budget.
 
 use super::wording::excerpt;
+
 use super::*;
+
+/// A message with its quoted values cut as field-file errors cut them.
+fn shortened(message: &str) -> String {
+    row_core::text::shorten_quoted(message, QUOTE_LIMIT).to_string()
+}
 
 fn err(text: &str) -> FieldFileError {
     FieldSpec::from_toml_str(text).unwrap_err()
@@ -214,11 +220,11 @@ fn long_values_are_quoted_short() {
     assert_eq!(excerpt("short"), "short");
     assert_eq!(excerpt(&"é".repeat(41)), format!("{}…", "é".repeat(40)));
     assert_eq!(
-        shorten_quoted(&format!("unknown `{long}`, expected \"ab\"")),
+        shortened(&format!("unknown `{long}`, expected \"ab\"")),
         format!("unknown `{}…`, expected \"ab\"", "x".repeat(40))
     );
-    assert_eq!(shorten_quoted("no quotes"), "no quotes");
-    assert_eq!(shorten_quoted("open `abc"), "open `abc");
+    assert_eq!(shortened("no quotes"), "no quotes");
+    assert_eq!(shortened("open `abc"), "open `abc");
 }
 
 #[test]

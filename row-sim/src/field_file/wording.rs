@@ -2,42 +2,11 @@
 //! messages about a field file turned into the file's own words.
 
 use super::QUOTE_LIMIT;
+use row_core::text;
 
 /// `text` cut to [`QUOTE_LIMIT`] characters, with an ellipsis if it was longer.
 pub(super) fn excerpt(text: &str) -> String {
-    match text.char_indices().nth(QUOTE_LIMIT) {
-        Some((end, _)) => format!("{}…", text.get(..end).unwrap_or_default()),
-        None => text.to_string(),
-    }
-}
-
-/// `message` with every span between backticks or double quotes longer than
-/// [`QUOTE_LIMIT`] cut short: for messages of the TOML parser, which quote
-/// what they refuse.
-pub(super) fn shorten_quoted(message: &str) -> String {
-    let mut out = String::with_capacity(message.len().min(4 * QUOTE_LIMIT));
-    let mut rest = message;
-    while let Some(open) = rest.find(['`', '"']) {
-        let (before, tail) = rest.split_at(open);
-        out.push_str(before);
-        let quote = if tail.starts_with('`') { '`' } else { '"' };
-        let inner = tail.get(1..).unwrap_or_default();
-        match inner.find(quote) {
-            Some(close) => {
-                out.push(quote);
-                out.push_str(&excerpt(inner.get(..close).unwrap_or_default()));
-                out.push(quote);
-                rest = inner.get(close + 1..).unwrap_or_default();
-            }
-            None => {
-                out.push(quote);
-                out.push_str(&excerpt(inner));
-                rest = "";
-            }
-        }
-    }
-    out.push_str(rest);
-    out
+    text::excerpt(text, QUOTE_LIMIT).to_string()
 }
 
 /// A number for a message: plain when short, else in scientific notation
@@ -108,7 +77,7 @@ pub(super) fn plain_found(found: &str) -> String {
         "boolean" => "a boolean".into(),
         "sequence" => "an array".into(),
         "map" => "a table".into(),
-        _ => shorten_quoted(found),
+        _ => text::shorten_quoted(found, QUOTE_LIMIT).to_string(),
     }
 }
 
@@ -122,7 +91,7 @@ pub(super) fn plain_expected(expected: &str) -> String {
         "a sequence" => "an array of tables".into(),
         e if e.starts_with("struct ") => "a table".into(),
         e if e.starts_with("enum ") => "a string".into(),
-        e => shorten_quoted(e),
+        e => text::shorten_quoted(e, QUOTE_LIMIT).to_string(),
     }
 }
 
@@ -170,5 +139,5 @@ pub(super) fn plain_problem(message: &str) -> String {
             );
         }
     }
-    shorten_quoted(message)
+    text::shorten_quoted(message, QUOTE_LIMIT).to_string()
 }
