@@ -9,7 +9,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::{Estimator, EstimatorError, RowEstimate, RowState};
+use super::{checked_step, has_time_to_predict, Estimator, EstimatorError, RowEstimate, RowState};
 use crate::angle::wrap;
 use crate::config_error::{check, positive, ConfigError};
 use crate::rows::RowMeasurement;
@@ -88,20 +88,13 @@ impl Ekf {
 }
 
 /// Symmetric, finite and with a Cholesky factor (positive definite).
-fn is_healthy(p: &Matrix3<f32>) -> bool {
-    p.iter().all(|v| v.is_finite()) && p.cholesky().is_some()
-}
-
 fn diag(v: [f32; 3]) -> Matrix3<f32> {
     Matrix3::from_diagonal(&Vector3::new(v[0], v[1], v[2]))
 }
 
 impl Estimator for Ekf {
     fn predict(&mut self, speed: f32, yaw_rate: f32, dt: f32) -> Result<(), EstimatorError> {
-        if !(speed.is_finite() && yaw_rate.is_finite() && dt.is_finite() && dt >= 0.0) {
-            return Err(EstimatorError::NonFiniteInput);
-        }
-        if dt == 0.0 {
+        if !has_time_to_predict(speed, yaw_rate, dt)? {
             return Ok(());
         }
         let phi = self.x.z;
@@ -116,12 +109,7 @@ impl Estimator for Ekf {
         f.m23 = speed * c * dt;
         let q = diag(self.config.q) * (dt / self.config.q_period);
         let p = f * self.p * f.transpose() + q;
-        let p = 0.5 * (p + p.transpose());
-        if !(x.iter().all(|v| v.is_finite()) && is_healthy(&p)) {
-            return Err(EstimatorError::CovarianceBroken);
-        }
-        self.x = x;
-        self.p = p;
+        (self.x, self.p) = checked_step(x, p)?;
         Ok(())
     }
 
@@ -141,12 +129,7 @@ impl Estimator for Ekf {
         x.z = wrap(x.z);
         let i_k = Matrix3::identity() - k;
         let p = i_k * self.p * i_k.transpose() + k * r * k.transpose();
-        let p = 0.5 * (p + p.transpose());
-        if !(x.iter().all(|v| v.is_finite()) && is_healthy(&p)) {
-            return Err(EstimatorError::CovarianceBroken);
-        }
-        self.x = x;
-        self.p = p;
+        (self.x, self.p) = checked_step(x, p)?;
         Ok(())
     }
 
@@ -158,11 +141,8 @@ impl Estimator for Ekf {
                 d_right: self.x.y,
                 heading: self.x.z,
             },
-            covariance: [
-                [p.m11, p.m12, p.m13],
-                [p.m21, p.m22, p.m23],
-                [p.m31, p.m32, p.m33],
-            ],
+            // Row-major: the arrays of a matrix are its columns.
+            covariance: p.transpose().into(),
         }
     }
 

@@ -18,7 +18,7 @@
 
 use nalgebra::{Matrix4, Vector4};
 
-use super::{Estimator, EstimatorError, RowEstimate, RowState};
+use super::{checked_step, has_time_to_predict, Estimator, EstimatorError, RowEstimate, RowState};
 use crate::angle::wrap;
 use crate::config_error::{check, non_negative, positive, ConfigError};
 use crate::rows::{RowMeasurement, SideFit, SideVerdict};
@@ -154,10 +154,6 @@ pub struct LaneFilter {
     section_left: u16,
 }
 
-fn healthy(p: &Matrix4<f32>) -> bool {
-    p.iter().all(|v| v.is_finite()) && p.cholesky().is_some()
-}
-
 impl LaneFilter {
     /// A filter at `initial` with the configured initial uncertainty.
     pub fn new(config: LaneFilterConfig, initial: RowState) -> Result<Self, ConfigError> {
@@ -266,12 +262,7 @@ impl LaneFilter {
         self.clamp_state(&mut x);
         let i_kh = Matrix4::identity() - k * h.transpose();
         let p = i_kh * self.p * i_kh.transpose() + k * k.transpose() * r;
-        let p = 0.5 * (p + p.transpose());
-        if !(x.iter().all(|v| v.is_finite()) && healthy(&p)) {
-            return Err(EstimatorError::CovarianceBroken);
-        }
-        self.x = x;
-        self.p = p;
+        (self.x, self.p) = checked_step(x, p)?;
         if let Some(c) = self.rejected.get_mut(slot) {
             *c = 0;
         }
@@ -293,10 +284,7 @@ impl LaneFilter {
 
 impl Estimator for LaneFilter {
     fn predict(&mut self, speed: f32, yaw_rate: f32, dt: f32) -> Result<(), EstimatorError> {
-        if !(speed.is_finite() && yaw_rate.is_finite() && dt.is_finite() && dt >= 0.0) {
-            return Err(EstimatorError::NonFiniteInput);
-        }
-        if dt == 0.0 {
+        if !has_time_to_predict(speed, yaw_rate, dt)? {
             return Ok(());
         }
         let c = &self.config;
@@ -312,12 +300,7 @@ impl Estimator for LaneFilter {
         let scale = dt / c.q_period;
         let q = Matrix4::from_diagonal(&Vector4::from(c.q)) * scale;
         let p = f * self.p * f.transpose() + q;
-        let p = 0.5 * (p + p.transpose());
-        if !(x.iter().all(|v| v.is_finite()) && healthy(&p)) {
-            return Err(EstimatorError::CovarianceBroken);
-        }
-        self.x = x;
-        self.p = p;
+        (self.x, self.p) = checked_step(x, p)?;
         Ok(())
     }
 
@@ -414,11 +397,8 @@ impl Estimator for LaneFilter {
                 d_right: half + e,
                 heading: self.x.y,
             },
-            covariance: [
-                [c.m11, c.m12, c.m13],
-                [c.m21, c.m22, c.m23],
-                [c.m31, c.m32, c.m33],
-            ],
+            // Row-major: the arrays of a matrix are its columns.
+            covariance: c.transpose().into(),
         }
     }
 

@@ -11,8 +11,37 @@ pub use ekf::{Ekf, EkfConfig};
 pub use lane_filter::{LaneFilter, LaneFilterConfig};
 pub use passthrough::Passthrough;
 
+use nalgebra::{SMatrix, SVector};
+
 use crate::rows::RowMeasurement;
 pub use crate::rows::RowState;
+
+/// Checks a prediction's inputs (speed m/s, yaw rate rad/s, `dt` s): all
+/// finite and `dt` not negative, else [`EstimatorError::NonFiniteInput`].
+/// `Ok(false)` for `dt = 0`, where there is nothing to predict.
+fn has_time_to_predict(speed: f32, yaw_rate: f32, dt: f32) -> Result<bool, EstimatorError> {
+    if !(speed.is_finite() && yaw_rate.is_finite() && dt.is_finite() && dt >= 0.0) {
+        return Err(EstimatorError::NonFiniteInput);
+    }
+    Ok(dt > 0.0)
+}
+
+/// A filter's new state `x` and covariance `p` after a step, with `p`
+/// symmetrised: refused as [`EstimatorError::CovarianceBroken`] unless `x`
+/// is finite and `p` finite and positive definite, so that a refused step
+/// leaves the filter as it was.
+fn checked_step<const D: usize>(
+    x: SVector<f32, D>,
+    p: SMatrix<f32, D, D>,
+) -> Result<(SVector<f32, D>, SMatrix<f32, D, D>), EstimatorError> {
+    let p = 0.5 * (p + p.transpose());
+    let finite = x.iter().chain(p.iter()).all(|v| v.is_finite());
+    if finite && p.cholesky().is_some() {
+        Ok((x, p))
+    } else {
+        Err(EstimatorError::CovarianceBroken)
+    }
+}
 
 /// An estimate: the state and its covariance (order `d_left`, `d_right`,
 /// `heading`; m², m·rad, rad²).

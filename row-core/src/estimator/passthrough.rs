@@ -1,6 +1,6 @@
 //! The no-filter baseline (the paper's "PL"): the estimate is the measurement.
 
-use super::{Estimator, EstimatorError, RowEstimate, RowState};
+use super::{has_time_to_predict, Estimator, EstimatorError, RowEstimate, RowState};
 use crate::rows::RowMeasurement;
 
 /// Passes measurements through unchanged and ignores motion. Its covariance is
@@ -23,10 +23,7 @@ impl Passthrough {
 
 impl Estimator for Passthrough {
     fn predict(&mut self, speed: f32, yaw_rate: f32, dt: f32) -> Result<(), EstimatorError> {
-        if !(speed.is_finite() && yaw_rate.is_finite() && dt.is_finite() && dt >= 0.0) {
-            return Err(EstimatorError::NonFiniteInput);
-        }
-        Ok(())
+        has_time_to_predict(speed, yaw_rate, dt).map(|_| ())
     }
 
     fn update(&mut self, m: &RowMeasurement) -> Result<(), EstimatorError> {
