@@ -270,11 +270,7 @@ fn session(client: TcpStream, upstream: SocketAddr, shared: Arc<Shared>) {
                         break;
                     }
                 }
-                Err(e)
-                    if matches!(
-                        e.kind(),
-                        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
-                    ) => {}
+                Err(e) if read_timed_out(&e) => {}
                 Err(_) => break,
             }
         }
@@ -345,11 +341,7 @@ fn session(client: TcpStream, upstream: SocketAddr, shared: Arc<Shared>) {
         match up_in.read(&mut buf) {
             Ok(0) => break,
             Ok(n) => pending.extend_from_slice(&buf[..n]),
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
-                ) => {}
+            Err(e) if read_timed_out(&e) => {}
             Err(_) => break,
         }
         while let Some(end) = pending.windows(2).position(|w| w == b"\n\n") {
@@ -548,4 +540,12 @@ fn every_fault_stops_the_motors_within_100_ms_of_the_data_growing_old_and_fresh_
             .any(|s| s == "neutral: scans are late (older than the age limit)"),
         "{states:?}"
     );
+}
+
+/// A read that found nothing before its timeout (not an error of the stream).
+fn read_timed_out(e: &std::io::Error) -> bool {
+    matches!(
+        e.kind(),
+        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+    )
 }

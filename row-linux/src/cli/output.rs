@@ -113,10 +113,7 @@ pub fn one_line(message: &str) -> String {
         .map(|c| if c == '\n' || c == '\r' { ' ' } else { c })
         .take(MAX_MESSAGE_CHARS + 1)
         .collect();
-    match flat.char_indices().nth(MAX_MESSAGE_CHARS) {
-        Some((end, _)) => format!("{}…", flat.get(..end).unwrap_or_default()),
-        None => flat,
-    }
+    row_core::text::excerpt(&flat, MAX_MESSAGE_CHARS).to_string()
 }
 
 #[cfg(test)]
@@ -128,6 +125,16 @@ mod tests {
         room: usize,
         kind: io::ErrorKind,
         got: Vec<u8>,
+    }
+
+    impl Pipe {
+        fn new(room: usize, kind: io::ErrorKind) -> Self {
+            Pipe {
+                room,
+                kind,
+                got: Vec::new(),
+            }
+        }
     }
 
     impl Write for Pipe {
@@ -147,12 +154,7 @@ mod tests {
 
     #[test]
     fn a_broken_pipe_closes_quietly() {
-        let pipe = Pipe {
-            room: 4,
-            kind: io::ErrorKind::BrokenPipe,
-            got: Vec::new(),
-        };
-        let mut out = Out::new(pipe, "stdout");
+        let mut out = Out::new(Pipe::new(4, io::ErrorKind::BrokenPipe), "stdout");
         assert_eq!(out.line("ab"), Ok(()));
         assert!(!out.is_closed());
         assert_eq!(out.line("cdef"), Ok(()));
@@ -172,12 +174,7 @@ mod tests {
 
     #[test]
     fn other_write_errors_are_runtime_failures() {
-        let pipe = Pipe {
-            room: 0,
-            kind: io::ErrorKind::StorageFull,
-            got: Vec::new(),
-        };
-        let mut out = Out::new(pipe, "stdout");
+        let mut out = Out::new(Pipe::new(0, io::ErrorKind::StorageFull), "stdout");
         let e = out.line("x").unwrap_err();
         assert_eq!(e.exit_code(), 1);
         assert!(e.to_string().starts_with("cannot write to stdout"), "{e}");

@@ -64,6 +64,12 @@ impl<'a> CdrWriter<'a> {
         self.out.resize(self.out.len() + pad, 0);
     }
 
+    /// A primitive of `N` bytes, aligned to its size as CDR wants.
+    fn aligned<const N: usize>(&mut self, bytes: [u8; N]) {
+        self.align(N);
+        self.out.extend_from_slice(&bytes);
+    }
+
     /// An `octet`/`uint8`.
     pub fn u8(&mut self, v: u8) {
         self.out.push(v);
@@ -76,26 +82,22 @@ impl<'a> CdrWriter<'a> {
 
     /// An `int32`.
     pub fn i32(&mut self, v: i32) {
-        self.align(4);
-        self.out.extend_from_slice(&v.to_le_bytes());
+        self.aligned(v.to_le_bytes());
     }
 
     /// A `uint32`.
     pub fn u32(&mut self, v: u32) {
-        self.align(4);
-        self.out.extend_from_slice(&v.to_le_bytes());
+        self.aligned(v.to_le_bytes());
     }
 
     /// A `float32`.
     pub fn f32(&mut self, v: f32) {
-        self.align(4);
-        self.out.extend_from_slice(&v.to_le_bytes());
+        self.aligned(v.to_le_bytes());
     }
 
     /// A `float64`.
     pub fn f64(&mut self, v: f64) {
-        self.align(8);
-        self.out.extend_from_slice(&v.to_le_bytes());
+        self.aligned(v.to_le_bytes());
     }
 
     /// A `string`: length including the NUL, bytes, NUL.

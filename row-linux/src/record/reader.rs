@@ -206,6 +206,18 @@ fn read_summary<R: Read + Seek>(source: &mut R) -> Result<Option<mcap::Summary>,
     Ok(reader.finish())
 }
 
+/// Checks every chunk of `source`, then rewinds it: the options to read its
+/// messages with (record lengths bounded, chunk CRCs checked).
+fn checked_from_start<R: Read + Seek>(source: &mut R) -> Result<LinearReaderOptions, ReplayError> {
+    super::chunk_check::check_chunks(source)?;
+    source
+        .seek(SeekFrom::Start(0))
+        .map_err(|e| ReplayError::Io(e.to_string()))?;
+    Ok(LinearReaderOptions::default()
+        .with_record_length_limit(RECORD_LIMIT)
+        .with_validate_chunk_crcs(true))
+}
+
 /// A file without the MCAP magic at its end: cut short if it starts with it.
 fn truncated_or_not_mcap<R: Read + Seek>(source: &mut R, size: u64) -> ReplayError {
     let mut start = [0u8; 8];
@@ -233,14 +245,8 @@ impl<R: Read + Seek> ReplayReader<Prefix<R>> {
         let point = salvage_point(&mut source)?;
         let mut prefix =
             Prefix::new(source, point.whole_end).map_err(|e| ReplayError::Io(e.to_string()))?;
-        super::chunk_check::check_chunks(&mut prefix)?;
-        prefix
-            .seek(SeekFrom::Start(0))
-            .map_err(|e| ReplayError::Io(e.to_string()))?;
-        // The prefix ends at a record boundary, with no end magic.
-        let options = LinearReaderOptions::default()
-            .with_record_length_limit(RECORD_LIMIT)
-            .with_validate_chunk_crcs(true)
+        let options = checked_from_start(&mut prefix)?
+            // The prefix ends at a record boundary, with no end magic.
             .with_skip_end_magic(true);
         // The recorded settings ride on the estimate channel, which the
         // recorder writes with the first scan: look for it among the first
@@ -302,13 +308,7 @@ impl<R: Read + Seek> ReplayReader<R> {
                 }
             }
         }
-        super::chunk_check::check_chunks(&mut source)?;
-        source
-            .seek(SeekFrom::Start(0))
-            .map_err(|e| ReplayError::Io(e.to_string()))?;
-        let options = LinearReaderOptions::default()
-            .with_record_length_limit(RECORD_LIMIT)
-            .with_validate_chunk_crcs(true);
+        let options = checked_from_start(&mut source)?;
         Ok(ReplayReader::with_messages(
             source, options, topics, run_info,
         ))
