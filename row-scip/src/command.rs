@@ -168,6 +168,26 @@ fn check_tag(tag: &[u8]) -> Result<(), ParameterOutOfRange> {
     Ok(())
 }
 
+/// For a scan command (`MD`/`ME`, `GD`/`GE`): whether it asks for the
+/// intensities too (`?E`), and its parameters, which must be `len` bytes.
+fn scan_params(body: &[u8], len: usize) -> Result<(bool, &[u8]), CommandError> {
+    let params = body.get(2..).unwrap_or(&[]);
+    if params.len() != len {
+        return Err(CommandError::WrongLength);
+    }
+    Ok((body.get(1) == Some(&b'E'), params))
+}
+
+/// The decimal number in the bytes `at` of a command's parameters, or
+/// [`CommandError::Parameter`] with the parameter's number `n` (1 = the
+/// first) if they are missing or not digits.
+fn decimal_field(params: &[u8], at: core::ops::Range<usize>, n: u8) -> Result<u32, CommandError> {
+    params
+        .get(at)
+        .and_then(parse_decimal)
+        .ok_or(CommandError::Parameter(n))
+}
+
 fn parse_decimal(digits: &[u8]) -> Option<u32> {
     if digits.is_empty() {
         return None;
@@ -291,20 +311,10 @@ impl Command {
             None if body.is_empty() => Ok(Command::Empty),
             None => Err(CommandError::Undefined),
             Some(b"MD") | Some(b"ME") => {
-                let intensity = body.get(1) == Some(&b'E');
-                let params = body.get(2..).unwrap_or(&[]);
-                if params.len() != 13 {
-                    return Err(CommandError::WrongLength);
-                }
+                let (intensity, params) = scan_params(body, 13)?;
                 let range = Self::parse_range(params, max_step)?;
-                let field = |a: usize, b: usize, n: u8| {
-                    params
-                        .get(a..b)
-                        .and_then(parse_decimal)
-                        .ok_or(CommandError::Parameter(n))
-                };
-                let interval = field(10, 11, 6)?;
-                let count = field(11, 13, 7)?;
+                let interval = decimal_field(params, 10..11, 6)?;
+                let count = decimal_field(params, 11..13, 7)?;
                 Ok(Command::Stream {
                     intensity,
                     range,
@@ -314,11 +324,7 @@ impl Command {
                 })
             }
             Some(b"GD") | Some(b"GE") => {
-                let intensity = body.get(1) == Some(&b'E');
-                let params = body.get(2..).unwrap_or(&[]);
-                if params.len() != 10 {
-                    return Err(CommandError::WrongLength);
-                }
+                let (intensity, params) = scan_params(body, 10)?;
                 let range = Self::parse_range(params, max_step)?;
                 Ok(Command::Single { intensity, range })
             }
@@ -343,15 +349,9 @@ impl Command {
 
     /// Start (4), end (4), cluster (2) digits at the front of `params`.
     fn parse_range(params: &[u8], max_step: u16) -> Result<StepRange, CommandError> {
-        let field = |a: usize, b: usize, n: u8| {
-            params
-                .get(a..b)
-                .and_then(parse_decimal)
-                .ok_or(CommandError::Parameter(n))
-        };
-        let start = field(0, 4, 1)?;
-        let end = field(4, 8, 2)?;
-        let cluster = field(8, 10, 3)?;
+        let start = decimal_field(params, 0..4, 1)?;
+        let end = decimal_field(params, 4..8, 2)?;
+        let cluster = decimal_field(params, 8..10, 3)?;
         if end > u32::from(max_step) {
             return Err(CommandError::Parameter(4));
         }

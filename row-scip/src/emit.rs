@@ -256,6 +256,22 @@ mod tests {
     use super::*;
     use crate::codec::{Reply, ScanReply};
 
+    /// Checks a reply of 22 ranges of 5432 mm stamped 25 ms (echo
+    /// `MD0000002100000`): its first data line is 64 characters, the second
+    /// starts with the rest of a value split there.
+    pub(super) fn assert_split_values_reply(out: &[u8]) {
+        let text = core::str::from_utf8(out).unwrap();
+        let lines: std::vec::Vec<&str> = text.split('\n').collect();
+        assert_eq!(lines[3].len(), 65);
+        assert_eq!(&lines[3][63..64], "1");
+        assert_eq!(&lines[4][..2], "Dh");
+        let reply = Reply::parse(out).unwrap();
+        let scan = ScanReply::parse(&reply).unwrap();
+        assert_eq!(scan.timestamp_ms(), 25);
+        assert!(scan.ranges_mm().all(|v| v == 5432));
+        assert_eq!(scan.len(), 22);
+    }
+
     #[test]
     fn status_lines() {
         let mut buf = [0u8; 16];
@@ -302,16 +318,7 @@ mod tests {
         .unwrap();
         let out = w.into_written();
         assert_eq!(out.len(), scan_reply_len(15, 22, false));
-        let text = core::str::from_utf8(out).unwrap();
-        let lines: std::vec::Vec<&str> = text.split('\n').collect();
-        assert_eq!(lines[3].len(), 65);
-        assert_eq!(&lines[3][63..64], "1");
-        assert_eq!(&lines[4][..2], "Dh");
-        let reply = Reply::parse(out).unwrap();
-        let scan = ScanReply::parse(&reply).unwrap();
-        assert_eq!(scan.timestamp_ms(), 25);
-        assert!(scan.ranges_mm().all(|v| v == 5432));
-        assert_eq!(scan.len(), 22);
+        assert_split_values_reply(out);
     }
 
     #[test]

@@ -328,6 +328,14 @@ mod tests {
         w.written().to_vec()
     }
 
+    /// `q` has the numbers of a UST-10LX: 1081 steps, 25 ms a scan, step 540
+    /// straight ahead.
+    pub(super) fn assert_ust10lx_numbers<M>(q: &Params<M>) {
+        assert_eq!(q.steps(), 1081);
+        assert_eq!(q.scan_period_us(), 25_000);
+        assert!(q.step_angle(540).abs() < 1e-7);
+    }
+
     /// The URG-04LX `PP` reply of the SCIP 2.0 specification, byte for byte
     /// (checksums as printed there, except `MODL`, computed here).
     #[test]
@@ -363,9 +371,7 @@ mod tests {
         let reply = Reply::parse(&bytes).unwrap();
         let q = ParamsView::parse(&reply).unwrap();
         assert_eq!(p, q);
-        assert_eq!(q.steps(), 1081);
-        assert_eq!(q.scan_period_us(), 25_000);
-        assert!(q.step_angle(540).abs() < 1e-7);
+        assert_ust10lx_numbers(&q);
         assert!((q.step_angle(0) + 135f32.to_radians()).abs() < 1e-6);
         assert!((q.step_increment() - 0.25f32.to_radians()).abs() < 1e-7);
         // Too small a buffer: nothing written.

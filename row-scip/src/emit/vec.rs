@@ -139,7 +139,7 @@ pub fn emit_scan<R, I>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::codec::{Reply, ScanReply, LF};
+    use crate::codec::LF;
     use crate::emit::scan_reply_len;
     use crate::writer::Writer;
     use std::vec;
@@ -172,16 +172,7 @@ mod tests {
             core::iter::repeat(5432).take(22),
             None::<[u32; 0]>,
         );
-        let text = core::str::from_utf8(&out).unwrap();
-        let lines: Vec<&str> = text.split('\n').collect();
-        assert_eq!(lines[3].len(), 65);
-        assert_eq!(&lines[3][63..64], "1");
-        assert_eq!(&lines[4][..2], "Dh");
-        let reply = Reply::parse(&out).unwrap();
-        let scan = ScanReply::parse(&reply).unwrap();
-        assert_eq!(scan.timestamp_ms(), 25);
-        assert!(scan.ranges_mm().all(|v| v == 5432));
-        assert_eq!(scan.len(), 22);
+        crate::emit::tests::assert_split_values_reply(&out);
     }
 
     #[test]
@@ -194,26 +185,20 @@ mod tests {
             } else {
                 b"MD0000108000000"
             };
+            let ranges = || ranges.iter().copied();
+            let intensities = || with_intensities.then_some(intensities.iter().copied());
             let mut grown = b"prefix".to_vec();
             emit_scan(
                 &mut grown,
                 echo,
                 Status::Data,
                 0xABCDE,
-                ranges.iter().copied(),
-                with_intensities.then_some(intensities.iter().copied()),
+                ranges(),
+                intensities(),
             );
             let mut fixed = vec![0u8; scan_reply_len(echo.len(), 1081, with_intensities)];
             let mut w = Writer::new(&mut fixed);
-            slice::emit_scan(
-                &mut w,
-                echo,
-                Status::Data,
-                0xABCDE,
-                ranges.iter().copied(),
-                with_intensities.then_some(intensities.iter().copied()),
-            )
-            .unwrap();
+            slice::emit_scan(&mut w, echo, Status::Data, 0xABCDE, ranges(), intensities()).unwrap();
             assert_eq!(w.remaining(), 0);
             assert_eq!(&grown[..6], b"prefix");
             assert_eq!(&grown[6..], &fixed[..]);

@@ -206,9 +206,7 @@ mod tests {
         let reply = Reply::parse(&bytes).unwrap();
         let q = SensorParams::parse(&reply).unwrap();
         assert_eq!(p, q);
-        assert_eq!(q.steps(), 1081);
-        assert_eq!(q.scan_period_us(), 25_000);
-        assert!(q.step_angle(540).abs() < 1e-7);
+        crate::params::tests::assert_ust10lx_numbers(&q);
         // The same bytes as the borrowed view writes.
         let mut buf = [0u8; 256];
         let mut w = crate::writer::Writer::new(&mut buf);
