@@ -125,6 +125,17 @@ mod tests {
     use embedded_hal_mock::eh1::pwm::{Mock, Transaction as T};
     use embedded_hal_mock::eh1::MockError;
 
+    /// A drive on the two mock channels with the default mixer and mappings.
+    fn default_drive(left: Mock, right: Mock) -> PwmDrive<Mock, Mock> {
+        PwmDrive::new(
+            left,
+            right,
+            SkidSteerMixer::default(),
+            PpmMapping::default(),
+            PpmMapping::default(),
+        )
+    }
+
     #[test]
     fn forward_and_neutral_duties() {
         // Full duty 20 000 = 20 ms → 1 unit per µs.
@@ -140,13 +151,7 @@ mod tests {
             T::max_duty_cycle(20_000),
             T::set_duty_cycle(1500),
         ]);
-        let mut drive = PwmDrive::new(
-            left,
-            right,
-            SkidSteerMixer::default(),
-            PpmMapping::default(),
-            PpmMapping::default(),
-        );
+        let mut drive = default_drive(left, right);
         drive
             .drive(DriveCommand {
                 speed: 0.7,
@@ -166,13 +171,7 @@ mod tests {
             T::set_duty_cycle(1500).with_error(MockError::Io(std::io::ErrorKind::Other)),
         ]);
         let right = Mock::new(&[T::max_duty_cycle(20_000), T::set_duty_cycle(1500)]);
-        let mut drive = PwmDrive::new(
-            left,
-            right,
-            SkidSteerMixer::default(),
-            PpmMapping::default(),
-            PpmMapping::default(),
-        );
+        let mut drive = default_drive(left, right);
         let err = drive.neutral().unwrap_err();
         assert!(matches!(err, DriveError::Left(_)));
         assert_eq!(err.kind(), ErrorKind::DeviceFault);

@@ -8,7 +8,7 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 mod support;
-use support::write_file;
+use support::temp_file;
 
 fn row_follow() -> Command {
     Command::new(env!("CARGO_BIN_EXE_row-follow"))
@@ -45,9 +45,7 @@ fn one_sentence(out: &std::process::Output) -> String {
 
 #[test]
 fn an_oversized_field_is_refused_before_it_is_generated() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = write_file(
-        dir.path(),
+    let (_dir, path) = temp_file(
         "huge.toml",
         "length = 1000\nrows = 64\nplant_spacing = 0.01\nleaves_per_plant = 20\n",
     );
@@ -82,9 +80,7 @@ fn an_oversized_field_is_refused_before_it_is_generated() {
 fn a_field_under_the_old_object_count_but_over_the_memory_is_refused() {
     // About 7.7 M objects: under a 20 M object count, but ~1.7 GB to build
     // (measured), and trial builds one field per worker.
-    let dir = tempfile::tempdir().unwrap();
-    let path = write_file(
-        dir.path(),
+    let (_dir, path) = temp_file(
         "dense.toml",
         "length = 2000\nplant_spacing = 0.01\nleaves_per_plant = 20\n",
     );

@@ -12,7 +12,7 @@ use row_linux::scip::{emulator, EmulatorConfig, SensorParams};
 mod drive_support;
 use drive_support::{both, config, fake_pwm, lane_source, rig, NEUTRAL_NS};
 mod support;
-use support::write_file;
+use support::temp_file;
 
 fn check(cfg: &Path, extra: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_row-follow"))
@@ -161,9 +161,7 @@ fn a_sensor_with_another_geometry_is_named() {
 
 #[test]
 fn a_bad_configuration_is_bad_input() {
-    let dir = tempfile::tempdir().unwrap();
-    let cfg = write_file(
-        dir.path(),
+    let (_dir, cfg) = temp_file(
         "drive.toml",
         "imu = \"none\"\nencoders = \"none\"\n[lidar]\nrate = -3\n[motors]\n",
     );

@@ -14,6 +14,7 @@ use foxglove::messages::{LaserScan, SceneUpdate};
 use foxglove::Decode;
 use serde_json::{json, Value};
 
+mod support;
 mod support_ws;
 use support_ws::FoxgloveClient;
 
@@ -264,19 +265,13 @@ fn a_client_over_the_limit_is_refused_and_a_silent_connection_closed() {
 fn the_live_view_is_off_unless_asked() {
     // Without --live nothing listens: a run of a short field finishes
     // without ever announcing an address.
-    let out = Command::new(env!("CARGO_BIN_EXE_row-follow"))
-        .args(["sim", "--field", "lane-a", "--speed", "1.2"])
-        .output()
-        .unwrap();
+    let out = support::sim(&["--field", "lane-a", "--speed", "1.2"]);
     assert!(out.status.success());
     assert!(!String::from_utf8_lossy(&out.stderr).contains("live view"));
 }
 
 #[test]
 fn a_bad_live_address_is_bad_input() {
-    let out = Command::new(env!("CARGO_BIN_EXE_row-follow"))
-        .args(["sim", "--field", "lane-a", "--live", "not-an-address"])
-        .output()
-        .unwrap();
+    let out = support::sim(&["--field", "lane-a", "--live", "not-an-address"]);
     assert_eq!(out.status.code(), Some(2));
 }

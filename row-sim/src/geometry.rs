@@ -183,6 +183,10 @@ impl OrientedBox {
 mod tests {
     use super::*;
 
+    fn circle(x: f32, y: f32, r: f32) -> Circle {
+        Circle { x, y, r }
+    }
+
     #[test]
     fn box_contacts() {
         let b = OrientedBox {
@@ -193,21 +197,9 @@ mod tests {
             half_length: 0.27,
             half_width: 0.16,
         };
-        assert!(b.touches_circle(&Circle {
-            x: 0.0,
-            y: 0.17,
-            r: 0.015
-        }));
-        assert!(!b.touches_circle(&Circle {
-            x: 0.0,
-            y: 0.18,
-            r: 0.015
-        }));
-        assert!(!b.touches_circle(&Circle {
-            x: 0.29,
-            y: 0.18,
-            r: 0.015
-        }));
+        assert!(b.touches_circle(&circle(0.0, 0.17, 0.015)));
+        assert!(!b.touches_circle(&circle(0.0, 0.18, 0.015)));
+        assert!(!b.touches_circle(&circle(0.29, 0.18, 0.015)));
         let s = Segment {
             ax: -1.0,
             ay: 0.1,
@@ -227,15 +219,7 @@ mod tests {
             uy: 1.0,
             ..b
         };
-        assert!(r.touches_circle(&Circle {
-            x: 0.0,
-            y: 0.27,
-            r: 0.01
-        }));
-        assert!(!r.touches_circle(&Circle {
-            x: 0.17,
-            y: 0.0,
-            r: 0.005
-        }));
+        assert!(r.touches_circle(&circle(0.0, 0.27, 0.01)));
+        assert!(!r.touches_circle(&circle(0.17, 0.0, 0.005)));
     }
 }

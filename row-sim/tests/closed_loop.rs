@@ -8,6 +8,15 @@ fn short_lane_a() -> row_sim::FieldSpec {
     spec
 }
 
+/// Options of a run of `pipeline` with field seed `seed` that keeps its
+/// per-scan trace.
+fn traced(pipeline: PipelineName, seed: u64) -> RunOptions {
+    RunOptions {
+        record_trace: true,
+        ..RunOptions::new(pipeline, seed)
+    }
+}
+
 #[test]
 fn thirty_metres_of_lane_a_with_the_ekf_need_no_intervention() {
     let result = run(&short_lane_a(), &RunOptions::new(PipelineName::PlEkf, 1)).unwrap();
@@ -29,10 +38,7 @@ fn thirty_metres_of_lane_a_with_the_ekf_need_no_intervention() {
 #[test]
 fn the_same_seed_gives_identical_json() {
     let spec = short_lane_a();
-    let options = RunOptions {
-        record_trace: true,
-        ..RunOptions::new(PipelineName::Pl, 7)
-    };
+    let options = traced(PipelineName::Pl, 7);
     let a = serde_json::to_string(&run(&spec, &options).unwrap()).unwrap();
     let b = serde_json::to_string(&run(&spec, &options).unwrap()).unwrap();
     assert_eq!(a, b);
@@ -126,10 +132,7 @@ fn trials_keep_job_order() {
 fn a_tuning_changes_only_the_robust_runs_and_an_invalid_one_is_named() {
     use row_sim::{run_trial_tuned, run_tuned};
     let spec = short_lane_a();
-    let robust = RunOptions {
-        record_trace: true,
-        ..RunOptions::new(PipelineName::Robust, 3)
-    };
+    let robust = traced(PipelineName::Robust, 3);
     let json = |r: row_sim::RunResult| serde_json::to_string(&r).unwrap();
     let plain = json(run(&spec, &robust).unwrap());
     // Changing nothing is the plain run, bit for bit.

@@ -363,20 +363,27 @@ mod tests {
         }
     }
 
+    /// A finder with `trim_passes` refits that needs 4 points a side, and a
+    /// scan of 10 points at y = 0.42 and 3 off the row at y = 0.47.
+    fn row_and_off_row_points(trim_passes: u8) -> (HistogramRowFinder<1081>, Scan<1081>) {
+        let config = RowFinderConfig {
+            trim_passes,
+            min_points: 4,
+            ..Default::default()
+        };
+        let finder = HistogramRowFinder::new(config).unwrap();
+        let mut scan: Scan<1081> = Scan::empty(BeamGeometry::UST10LX);
+        place(&mut scan, 0.42, 0.3, 1.5, 10);
+        place(&mut scan, 0.47, 0.6, 1.2, 3);
+        (finder, scan)
+    }
+
     /// By hand: 10 points at y = 0.42 (bin 8 of 0.05 m), 3 at y = 0.47 (bin 9),
     /// 4 at y = 0.27 (bin 5). The peak is bin 8; with its neighbours (7, 9) the
     /// plain paper fit uses 13 points and leaves bin 5 out.
     #[test]
     fn histogram_peak_and_neighbours() {
-        let config = RowFinderConfig {
-            trim_passes: 0,
-            min_points: 4,
-            ..Default::default()
-        };
-        let mut finder: HistogramRowFinder<1081> = HistogramRowFinder::new(config).unwrap();
-        let mut scan: Scan<1081> = Scan::empty(BeamGeometry::UST10LX);
-        place(&mut scan, 0.42, 0.3, 1.5, 10);
-        place(&mut scan, 0.47, 0.6, 1.2, 3);
+        let (mut finder, mut scan) = row_and_off_row_points(0);
         place(&mut scan, 0.27, 0.5, 0.65, 4);
         finder.project_and_bin(&scan, 0.0);
         let counts: std::vec::Vec<u32> = finder.bins[LEFT][..10].iter().map(|b| b.n).collect();
@@ -398,14 +405,7 @@ mod tests {
     /// and the line lies on y = 0.42.
     #[test]
     fn trimmed_refit_drops_off_row_points() {
-        let config = RowFinderConfig {
-            min_points: 4,
-            ..Default::default()
-        };
-        let mut finder: HistogramRowFinder<1081> = HistogramRowFinder::new(config).unwrap();
-        let mut scan: Scan<1081> = Scan::empty(BeamGeometry::UST10LX);
-        place(&mut scan, 0.42, 0.3, 1.5, 10);
-        place(&mut scan, 0.47, 0.6, 1.2, 3);
+        let (mut finder, scan) = row_and_off_row_points(RowFinderConfig::default().trim_passes);
         let m = finder.find(&scan, 0.0);
         assert_eq!(m.left.points, 10);
         assert!((m.left.distance - 0.42).abs() < 1e-3, "{:?}", m.left);

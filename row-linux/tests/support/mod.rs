@@ -25,6 +25,19 @@ pub fn write_file(dir: &Path, name: &str, contents: impl AsRef<[u8]>) -> PathBuf
     path
 }
 
+/// Writes `contents` to the file `name` in a new temporary folder; returns
+/// the folder (removed when dropped) and the file's path.
+pub fn temp_file(name: &str, contents: impl AsRef<[u8]>) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_file(dir.path(), name, contents);
+    (dir, path)
+}
+
+/// `row-follow sim ARGS…`, run to its end.
+pub fn sim(args: &[&str]) -> Output {
+    row_follow().arg("sim").args(args).output().unwrap()
+}
+
 /// `row-follow replay ARGS…`, run to its end.
 pub fn replay(args: &[&str]) -> Output {
     row_follow().arg("replay").args(args).output().unwrap()
