@@ -9,8 +9,8 @@ use row_core::row_finder::line_fit::LineFit;
 use row_core::{
     BeamGeometry, Controller, Ekf, EkfConfig, Estimator, Follower, FollowerConfig, Guidance,
     HistogramRowFinder, Instant, LaneFilter, LaneFilterConfig, ParallelFinderConfig,
-    ParallelRowFinder, Pid, PidConfig, PipelineName, RowFinder, RowFinderConfig, RowState, Scan,
-    SideValidator, VectorFieldConfig, VectorFieldGuidance, UST10LX_BEAMS,
+    ParallelRowFinder, Pid, PidConfig, PipelineName, RowFinder, RowFinderConfig, RowMeasurement,
+    RowState, Scan, SideValidator, VectorFieldConfig, VectorFieldGuidance, UST10LX_BEAMS,
 };
 use rowfollow_examples::{simulated_scans, SceneKind};
 
@@ -63,16 +63,8 @@ fn stages(c: &mut Criterion) {
     });
     let mut finder: HistogramRowFinder<UST10LX_BEAMS> = HistogramRowFinder::new(config).unwrap();
     let m = finder.find(&scans()[0].1, 0.0);
-    // Each update starts from the same predicted filter: repeated updates alone
-    // would shrink the covariance into denormals and measure those.
     ekf.predict(0.7, 0.0, 0.025).unwrap();
-    c.bench_function("ekf update", |b| {
-        b.iter_batched(
-            || ekf.clone(),
-            |mut e| e.update(black_box(&m)),
-            BatchSize::SmallInput,
-        )
-    });
+    bench_update(c, "ekf update", &ekf, &m);
     let guidance = VectorFieldGuidance::new(VectorFieldConfig::default()).unwrap();
     let state = RowState {
         d_left: 0.3,
@@ -85,6 +77,24 @@ fn stages(c: &mut Criterion) {
     let mut pid = Pid::new(PidConfig::default()).unwrap();
     c.bench_function("pid", |b| {
         b.iter(|| pid.update(black_box(0.05), black_box(0.01), black_box(0.025)))
+    });
+}
+
+/// Benchmarks one update of `filter` with `m`. Each update starts from a
+/// copy of the same filter: repeated updates alone would shrink the
+/// covariance into denormals and measure those.
+fn bench_update<E: Estimator + Clone>(
+    c: &mut Criterion,
+    name: &str,
+    filter: &E,
+    m: &RowMeasurement,
+) {
+    c.bench_function(name, |b| {
+        b.iter_batched(
+            || filter.clone(),
+            |mut e| e.update(black_box(m)),
+            BatchSize::SmallInput,
+        )
     });
 }
 
@@ -102,11 +112,7 @@ fn robust_stages(c: &mut Criterion) {
         let mut prior = RowState::centred(0.76);
         for _ in 0..20 {
             let m = finder.find_with_prior(&scan, &prior);
-            prior = RowState {
-                d_left: m.d_left,
-                d_right: m.d_right,
-                heading: m.heading,
-            };
+            prior = m.state();
         }
         c.bench_function(
             &format!("{name}/parallel finder (robust measurement)"),
@@ -119,13 +125,7 @@ fn robust_stages(c: &mut Criterion) {
     let mut finder: ParallelRowFinder<UST10LX_BEAMS> = ParallelRowFinder::new(config).unwrap();
     let m = finder.find_with_prior(&scans()[0].1, &RowState::centred(0.76));
     filter.predict(0.7, 0.0, 0.025).unwrap();
-    c.bench_function("lane filter update", |b| {
-        b.iter_batched(
-            || filter.clone(),
-            |mut f| f.update(black_box(&m)),
-            BatchSize::SmallInput,
-        )
-    });
+    bench_update(c, "lane filter update", &filter, &m);
 }
 
 fn whole_scan(c: &mut Criterion) {

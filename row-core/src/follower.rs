@@ -297,22 +297,25 @@ where
 
     /// A wheel-odometry sample: forward speed in m/s at `now`.
     pub fn on_speed(&mut self, now: Instant, speed: f32) -> Result<(), InputError> {
-        if !speed.is_finite() {
-            return Err(InputError::NonFinite);
-        }
-        self.advance(now);
-        self.held_speed = speed;
+        self.held_speed = self.motion_sample(now, speed)?;
         Ok(())
     }
 
     /// A gyro sample: yaw rate in rad/s (positive left) at `now`.
     pub fn on_yaw_rate(&mut self, now: Instant, yaw_rate: f32) -> Result<(), InputError> {
-        if !yaw_rate.is_finite() {
+        self.held_yaw_rate = self.motion_sample(now, yaw_rate)?;
+        Ok(())
+    }
+
+    /// A motion sample's `value` once the estimator has been carried up to
+    /// `now` with the values held until then; a non-finite value is refused
+    /// before anything moves.
+    fn motion_sample(&mut self, now: Instant, value: f32) -> Result<f32, InputError> {
+        if !value.is_finite() {
             return Err(InputError::NonFinite);
         }
         self.advance(now);
-        self.held_yaw_rate = yaw_rate;
-        Ok(())
+        Ok(value)
     }
 
     /// Processes one scan and returns the drive command. A scan not newer than

@@ -96,6 +96,16 @@ pub struct RowMeasurement {
 }
 
 impl RowMeasurement {
+    /// The measured distances (metres) and heading (radians) as a state,
+    /// whether or not each came from this scan.
+    pub fn state(&self) -> RowState {
+        RowState {
+            d_left: self.d_left,
+            d_right: self.d_right,
+            heading: self.heading,
+        }
+    }
+
     /// Cross-track error `0.5 (d_right - d_left)`, metres, positive when the robot
     /// is left of the lane centre.
     pub fn cte(&self) -> f32 {

@@ -27,11 +27,7 @@ impl Estimator for Passthrough {
     }
 
     fn update(&mut self, m: &RowMeasurement) -> Result<(), EstimatorError> {
-        let next = RowState {
-            d_left: m.d_left,
-            d_right: m.d_right,
-            heading: m.heading,
-        };
+        let next = m.state();
         if !next.is_finite() {
             return Err(EstimatorError::NonFiniteInput);
         }

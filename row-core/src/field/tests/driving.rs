@@ -2,6 +2,20 @@
 
 use super::*;
 
+/// The default field layer for `n` lanes.
+fn lanes(n: u16) -> FieldConfig {
+    FieldConfig {
+        lanes: n,
+        ..FieldConfig::default()
+    }
+}
+
+/// Four rows of plants every 0.2 m over 8 m: the lane the robot starts in
+/// and the two to its left.
+fn three_lanes_of_8_m() -> Vec<(f32, f32)> {
+    rows(&[-0.38, 0.38, 1.14, 1.90], 0.0, 8.0, 0.2, None)
+}
+
 #[test]
 fn turn_plans_respect_the_lane_offset_and_the_headland() {
     let c = FieldConfig::default();
@@ -72,11 +86,8 @@ fn a_gap_is_driven_through() {
 
 #[test]
 fn a_left_turn_enters_the_next_lane() {
-    let plants = rows(&[-0.38, 0.38, 1.14, 1.90], 0.0, 8.0, 0.2, None);
-    let config = FieldConfig {
-        lanes: 2,
-        ..FieldConfig::default()
-    };
+    let plants = three_lanes_of_8_m();
+    let config = lanes(2);
     let o = drive(config, &plants, 60.0);
     assert_eq!(o.turns, 1, "{:?}", o.events);
     assert_eq!(o.lane, 1);
@@ -154,7 +165,7 @@ proptest! {
         x in -5.0f32..5.0, y in -5.0f32..5.0, yaw in -4.0f32..4.0,
         lanes in 1u8..5, left in any::<bool>(), phase in 0usize..6,
     ) {
-        let mut ff = field_follower(FieldConfig { lanes: 3, ..FieldConfig::default() });
+        let mut ff = field_follower(lanes(3));
         let side = if left { TurnSide::Left } else { TurnSide::Right };
         ff.plan = Some(TurnPlan::new(TurnStep { lanes, side }, &ff.config));
         ff.pose = TurnPose { x, y, yaw };
@@ -171,7 +182,7 @@ proptest! {
 
 #[test]
 fn after_a_failed_turn_the_operator_resumes_in_the_lane_it_was_turning_into() {
-    let plants = rows(&[-0.38, 0.38, 1.14, 1.90], 0.0, 8.0, 0.2, None);
+    let plants = three_lanes_of_8_m();
     let config = FieldConfig {
         lanes: 3,
         // Too short for driving out past the row end: the turn fails.
@@ -202,10 +213,7 @@ fn a_resume_changes_nothing_at_the_end_of_the_field_or_during_a_turn() {
     assert_eq!(o.ff.state(), FieldState::Done);
     // A turn under way goes on; only a turn the loop gave up is resumed in
     // its target lane.
-    let config = FieldConfig {
-        lanes: 2,
-        ..FieldConfig::default()
-    };
+    let config = lanes(2);
     let mut ff = field_follower(config);
     let step = TurnStep {
         lanes: 1,
@@ -222,11 +230,8 @@ fn a_resume_changes_nothing_at_the_end_of_the_field_or_during_a_turn() {
 
 #[test]
 fn a_turn_that_would_leave_the_headland_stops_at_its_edge() {
-    let plants = rows(&[-0.38, 0.38, 1.14, 1.90], 0.0, 8.0, 0.2, None);
-    let config = FieldConfig {
-        lanes: 2,
-        ..FieldConfig::default()
-    };
+    let plants = three_lanes_of_8_m();
+    let config = lanes(2);
     // The robot does not turn: it drives on into the headland.
     let o = drive_steering(config, &plants, 60.0, 0.0);
     assert_eq!(o.state, FieldState::Failed, "{:?}", o.events);
@@ -289,7 +294,7 @@ fn a_turn_found_late_starts_where_the_robot_is_and_fits() {
 
 #[test]
 fn a_row_end_found_late_backs_up_to_the_turn_start() {
-    let plants = rows(&[-0.38, 0.38, 1.14, 1.90], 0.0, 8.0, 0.2, None);
+    let plants = three_lanes_of_8_m();
     // Rows declared ended only with the LiDAR 1.5 m past their end (the body
     // 1.2 m past it, well past the first arc's start).
     let late = RowEndConfig {
@@ -346,10 +351,7 @@ fn a_row_end_found_late_backs_up_to_the_turn_start() {
 
 #[test]
 fn a_stray_plant_in_the_arcs_path_makes_the_turn_point_turns() {
-    let config = FieldConfig {
-        lanes: 2,
-        ..FieldConfig::default()
-    };
+    let config = lanes(2);
     let step = TurnStep {
         lanes: 1,
         side: TurnSide::Left,

@@ -47,11 +47,7 @@ fn straight_rows_are_found_with_heading() {
     assert!(first.heading > 0.05 && first.heading < 0.08, "{first:?}");
     for _ in 0..5 {
         let m = f.find_with_prior(&scan, &prior);
-        prior = RowState {
-            d_left: m.d_left,
-            d_right: m.d_right,
-            heading: m.heading,
-        };
+        prior = m.state();
     }
     let m = f.find_with_prior(&scan, &prior);
     assert!(m.valid_left && m.valid_right, "{m:?}");
