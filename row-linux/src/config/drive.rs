@@ -783,6 +783,20 @@ fn core_rule(key: &str) -> String {
     }
 }
 
+/// Microseconds in seconds, for a message.
+fn us_in_s(us: u64) -> f64 {
+    us as f64 * 1e-6
+}
+
+/// The error of the timeout `key`, `value_us` µs, for being shorter than
+/// `rule` says (the rule names its own length).
+fn too_short(key: &str, value_us: u64, rule: &str) -> ConfigError {
+    ConfigError::invalid(
+        key,
+        format!("({} s) must be at least {rule}", us_in_s(value_us)),
+    )
+}
+
 fn resolve_timeouts(
     raw: &RawDriveConfig,
     rate_hz: f32,
@@ -791,44 +805,36 @@ fn resolve_timeouts(
 ) -> Result<NavigatorConfig, ConfigError> {
     let t = &raw.timeouts;
     let scaled = NavigatorConfig::for_scan_rate(rate_hz);
-    let scan_timeout_us = match t.scan {
-        Some(s) => seconds_us("timeouts.scan", s, 10.0)?,
-        None => scaled.scan_timeout_us,
+    // The timeout `timeouts.NAME` as given (seconds, at most `max_s`), else
+    // the one scaled to the rate.
+    let timeout = |name: &str, given: Option<f32>, max_s: f32, scaled_us: u64| {
+        given.map_or(Ok(scaled_us), |s| {
+            seconds_us(&format!("timeouts.{name}"), s, max_s)
+        })
     };
+    let scan_timeout_us = timeout("scan", t.scan, 10.0, scaled.scan_timeout_us)?;
     let period_us = (1e6 / f64::from(rate_hz)) as u64;
     if scan_timeout_us < 2 * period_us {
-        return Err(ConfigError::invalid(
-            "timeouts.scan",
-            format!(
-                "({} s) must be at least two scan periods at lidar.rate = {rate_hz} Hz ({} s)",
-                scan_timeout_us as f64 * 1e-6,
-                2.0 * period_us as f64 * 1e-6
-            ),
-        ));
+        let rule = format!(
+            "two scan periods at lidar.rate = {rate_hz} Hz ({} s)",
+            us_in_s(2 * period_us)
+        );
+        return Err(too_short("timeouts.scan", scan_timeout_us, &rule));
     }
-    let max_scan_age_us = match t.scan_age {
-        Some(s) => seconds_us("timeouts.scan_age", s, 10.0)?,
-        None => scaled.max_scan_age_us,
-    };
+    let max_scan_age_us = timeout("scan_age", t.scan_age, 10.0, scaled.max_scan_age_us)?;
     if max_scan_age_us < period_us {
-        return Err(ConfigError::invalid(
-            "timeouts.scan_age",
-            format!(
-                "({} s) must be at least one scan period at lidar.rate = {rate_hz} Hz ({} s), at most 10 s",
-                max_scan_age_us as f64 * 1e-6,
-                period_us as f64 * 1e-6
-            ),
-        ));
+        let rule = format!(
+            "one scan period at lidar.rate = {rate_hz} Hz ({} s), at most 10 s",
+            us_in_s(period_us)
+        );
+        return Err(too_short("timeouts.scan_age", max_scan_age_us, &rule));
     }
     let min_scan_rate_percent = match t.min_scan_rate {
         // Within [0, 1]: the product rounds into 0..=100.
         Some(f) => (within("timeouts.min_scan_rate", f, 0.0, 1.0)? * 100.0).round() as u32,
         None => scaled.min_scan_rate_percent,
     };
-    let motion_timeout_us = match t.motion {
-        Some(s) => seconds_us("timeouts.motion", s, 10.0)?,
-        None => scaled.motion_timeout_us,
-    };
+    let motion_timeout_us = timeout("motion", t.motion, 10.0, scaled.motion_timeout_us)?;
     for (key, period) in [
         ("imu.sample_period", imu.map(|i| i.sample_period_us)),
         (
@@ -836,27 +842,13 @@ fn resolve_timeouts(
             encoders.map(|e| e.sample_period_us),
         ),
     ] {
-        if let Some(p) = period {
-            if motion_timeout_us < 2 * p {
-                return Err(ConfigError::invalid(
-                    "timeouts.motion",
-                    format!(
-                        "({} s) must be at least twice {key} ({} s)",
-                        motion_timeout_us as f64 * 1e-6,
-                        p as f64 * 1e-6
-                    ),
-                ));
-            }
+        if let Some(p) = period.filter(|p| motion_timeout_us < 2 * p) {
+            let rule = format!("twice {key} ({} s)", us_in_s(p));
+            return Err(too_short("timeouts.motion", motion_timeout_us, &rule));
         }
     }
-    let row_loss_timeout_us = match t.row_loss {
-        Some(s) => seconds_us("timeouts.row_loss", s, 60.0)?,
-        None => scaled.row_loss_timeout_us,
-    };
-    let headland_timeout_us = match t.headland {
-        Some(s) => seconds_us("timeouts.headland", s, 600.0)?,
-        None => scaled.headland_timeout_us,
-    };
+    let row_loss_timeout_us = timeout("row_loss", t.row_loss, 60.0, scaled.row_loss_timeout_us)?;
+    let headland_timeout_us = timeout("headland", t.headland, 600.0, scaled.headland_timeout_us)?;
     Ok(NavigatorConfig {
         headland_timeout_us,
         scan_timeout_us,
