@@ -486,6 +486,14 @@ mod tests {
         LaneFilter::new(LaneFilterConfig::default(), RowState::centred(0.75)).unwrap()
     }
 
+    /// `scans` steps of 25 ms straight on at 0.7 m/s, each measuring `m`.
+    fn drive_straight(f: &mut LaneFilter, scans: usize, m: &RowMeasurement) {
+        for _ in 0..scans {
+            f.predict(0.7, 0.0, 0.025).unwrap();
+            f.update(m).unwrap();
+        }
+    }
+
     #[test]
     fn prediction_moves_the_lane_by_hand() {
         let mut f = filter();
@@ -524,16 +532,10 @@ mod tests {
     #[test]
     fn one_row_keeps_the_lane_through_the_width() {
         let mut f = filter();
-        for _ in 0..200 {
-            f.predict(0.7, 0.0, 0.025).unwrap();
-            f.update(&measured(0.30, 0.40, 0.0, true, true)).unwrap();
-        }
+        drive_straight(&mut f, 200, &measured(0.30, 0.40, 0.0, true, true));
         assert!((f.lane_state()[2] - 0.70).abs() < 0.01);
         // The right row disappears; the robot is at 0.25 from the left row.
-        for _ in 0..200 {
-            f.predict(0.7, 0.0, 0.025).unwrap();
-            f.update(&measured(0.25, 0.40, 0.0, true, false)).unwrap();
-        }
+        drive_straight(&mut f, 200, &measured(0.25, 0.40, 0.0, true, false));
         let est = f.estimate().state;
         assert!((est.d_left - 0.25).abs() < 0.01, "{est:?}");
         assert!((est.d_right - 0.45).abs() < 0.02, "{est:?}");
@@ -550,10 +552,7 @@ mod tests {
     #[test]
     fn an_outlier_is_gated_then_reacquired() {
         let mut f = filter();
-        for _ in 0..100 {
-            f.predict(0.7, 0.0, 0.025).unwrap();
-            f.update(&measured(0.375, 0.375, 0.0, true, true)).unwrap();
-        }
+        drive_straight(&mut f, 100, &measured(0.375, 0.375, 0.0, true, true));
         let before = f.estimate().state;
         f.update(&measured(0.10, 0.375, 0.0, true, false)).unwrap();
         assert!((f.estimate().state.d_left - before.d_left).abs() < 1e-6);
@@ -566,10 +565,7 @@ mod tests {
     #[test]
     fn a_row_found_away_beside_a_row_in_place_moves_alone() {
         let mut f = filter();
-        for _ in 0..100 {
-            f.predict(0.7, 0.0, 0.025).unwrap();
-            f.update(&measured(0.30, 0.30, 0.0, true, true)).unwrap();
-        }
+        drive_straight(&mut f, 100, &measured(0.30, 0.30, 0.0, true, true));
         // The right row of a new plot sits 0.3 m farther; the left row is
         // where it was. Once the gate gives up, the right row jumps and the
         // left one stays.

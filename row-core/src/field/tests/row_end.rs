@@ -99,20 +99,23 @@ fn leafy_rows(end: f32) -> Vec<(f32, f32)> {
     p
 }
 
+/// Most of both rows' bands are hidden: the rows are neither seen nor open.
+fn assert_mostly_hidden(c: &AheadCount, config: &RowEndConfig) {
+    let [left, right] = c.band_hidden;
+    assert!(
+        2 * left > c.band_bins[0] && 2 * right > c.band_bins[1],
+        "{c:?}"
+    );
+    assert!(!c.is_seen(config) && !c.is_open(config), "{c:?}");
+}
+
 #[test]
 fn leaves_across_the_lane_hide_the_rows_beyond_them() {
     let config = RowEndConfig::default();
     // The rows go on, but leaves reach from both rows to the lane's middle
     // 1.05 m and 1.6 m ahead: the beams toward the rows further out stop on
     // them, in the lane.
-    let p = leafy_rows(20.0);
-    let c = counts(&p);
-    let [left, right] = c.band_hidden;
-    assert!(
-        2 * left > c.band_bins[0] && 2 * right > c.band_bins[1],
-        "{c:?}"
-    );
-    assert!(!c.is_seen(&config) && !c.is_open(&config), "{c:?}");
+    assert_mostly_hidden(&counts(&leafy_rows(20.0)), &config);
     // The same leaves where the rows have ended leave the ground beyond
     // them hidden too: it does not count as open.
     let p = leafy_rows(0.9);
@@ -143,14 +146,7 @@ fn leaves_hide_the_rows_also_for_a_robot_off_centre_and_turned() {
         let table = BeamTable::new(scan.geometry);
         count_ahead(&scan, &table, &state, &config)
     };
-    let p = leafy_rows(20.0);
-    let c = count(&p);
-    let [left, right] = c.band_hidden;
-    assert!(
-        2 * left > c.band_bins[0] && 2 * right > c.band_bins[1],
-        "{c:?}"
-    );
-    assert!(!c.is_seen(&config) && !c.is_open(&config), "{c:?}");
+    assert_mostly_hidden(&count(&leafy_rows(20.0)), &config);
     // Bare ground beyond the rows' ends: nothing hidden, open.
     let c = count(&rows(&[-0.38, 0.38, 1.14, -1.14], -1.0, 0.9, 0.18, None));
     assert_eq!(c.band_hidden, [0, 0], "{c:?}");
@@ -245,6 +241,15 @@ fn a_row_is_a_run_of_planted_bins() {
     );
 }
 
+/// Rows end after 0.5 m of open ground, 0.5 m ahead of the LiDAR.
+fn short_open_travel() -> RowEndConfig {
+    RowEndConfig {
+        open_travel: 0.5,
+        lead: 0.5,
+        ..RowEndConfig::default()
+    }
+}
+
 fn seen(left: &[usize], right: &[usize]) -> AheadCount {
     AheadCount {
         left: band(left),
@@ -259,11 +264,7 @@ fn seen(left: &[usize], right: &[usize]) -> AheadCount {
 
 #[test]
 fn unclear_scans_show_rows_but_no_open_ground() {
-    let config = RowEndConfig {
-        open_travel: 0.5,
-        lead: 0.5,
-        ..RowEndConfig::default()
-    };
+    let config = short_open_travel();
     let mut d = RowEndDetector::new(config);
     // Rows on both sides going on to 1 + 0.25 * 4 = 2 m, three scans.
     let both = seen(&[0, 1, 2, 3], &[0, 1, 2, 3]);
@@ -313,11 +314,7 @@ fn unclear_scans_show_rows_but_no_open_ground() {
 
 #[test]
 fn the_detector_ends_the_rows_where_they_were_seen_to_stop() {
-    let config = RowEndConfig {
-        open_travel: 0.5,
-        lead: 0.5,
-        ..RowEndConfig::default()
-    };
+    let config = short_open_travel();
     let mut d = RowEndDetector::new(config);
     let open = seen(&[5], &[]);
     // Rows on both sides, the right one going on to 1 + 0.25 * 6 = 2.5 m,

@@ -227,16 +227,8 @@ fn a_narrow_lane_known_to_the_estimator_has_no_corridor() {
     // points reach into it; handed over from the estimator's rows, they
     // reach nowhere.
     let walls = [(0.25, 0.12, 2.1), (-0.25, 0.12, 2.1)];
-    let prior = RowState {
-        d_left: 0.25,
-        d_right: 0.25,
-        heading: 0.0,
-    };
-    let mut f = ParallelRowFinder::<1081>::new(ParallelFinderConfig {
-        stalk_radius: 0.0,
-        ..Default::default()
-    })
-    .unwrap();
+    let prior = RowState::centred(0.5);
+    let mut f = wall_finder();
     f.find_with_prior(&wall_pieces(&walls), &prior);
     assert_eq!(f.corridor(), None);
 }
