@@ -256,9 +256,20 @@ mod tests {
     use super::*;
     use crate::codec::{Reply, ScanReply};
 
-    /// Checks a reply of 22 ranges of 5432 mm stamped 25 ms (echo
-    /// `MD0000002100000`): its first data line is 64 characters, the second
-    /// starts with the rest of a value split there.
+    /// The echo of a scan of the 22 [`split_values`].
+    pub(super) const SPLIT_ECHO: &[u8] = b"MD0000002100000";
+    /// No intensities, typed for the emitters.
+    pub(super) const NO_INTENSITIES: Option<[u32; 0]> = None;
+
+    /// 22 ranges of 5432 mm, three characters each: the last one is split
+    /// across the first two data lines of 64 characters.
+    pub(super) fn split_values() -> impl Iterator<Item = u32> {
+        core::iter::repeat(5432).take(22)
+    }
+
+    /// Checks a reply of the 22 [`split_values`] stamped 25 ms: its first
+    /// data line is 64 characters, the second starts with the rest of a value
+    /// split there.
     pub(super) fn assert_split_values_reply(out: &[u8]) {
         let text = core::str::from_utf8(out).unwrap();
         let lines: std::vec::Vec<&str> = text.split('\n').collect();
@@ -309,11 +320,11 @@ mod tests {
         let mut w = Writer::new(&mut buf);
         emit_scan(
             &mut w,
-            b"MD0000002100000",
+            SPLIT_ECHO,
             Status::Data,
             25,
-            core::iter::repeat(5432).take(22),
-            None::<[u32; 0]>,
+            split_values(),
+            NO_INTENSITIES,
         )
         .unwrap();
         let out = w.into_written();

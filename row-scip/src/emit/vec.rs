@@ -141,6 +141,7 @@ mod tests {
     use super::*;
     use crate::codec::LF;
     use crate::emit::scan_reply_len;
+    use crate::emit::tests::{split_values, NO_INTENSITIES, SPLIT_ECHO};
     use crate::writer::Writer;
     use std::vec;
 
@@ -166,11 +167,11 @@ mod tests {
         let mut out = Vec::new();
         emit_scan(
             &mut out,
-            b"MD0000002100000",
+            SPLIT_ECHO,
             Status::Data,
             25,
-            core::iter::repeat(5432).take(22),
-            None::<[u32; 0]>,
+            split_values(),
+            NO_INTENSITIES,
         );
         crate::emit::tests::assert_split_values_reply(&out);
     }

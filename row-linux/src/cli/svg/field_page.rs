@@ -300,21 +300,10 @@ pub(super) fn render_field(
     doc.push(FIELD_STYLE);
 
     // Header.
-    doc.push("<g id=\"header\">");
-    doc.text(
-        PLOT_X0 - 70.0,
-        30.0,
-        "t1",
-        &format!(
-            "{} \u{b7} {} \u{b7} seed {} \u{b7} {} lanes of {:.0} m \u{b7} {} Hz \u{b7} {} m/s",
-            result.scenario,
-            result.pipeline,
-            result.seed,
-            lanes,
-            length,
-            result.rate_hz,
-            result.speed_mps
-        ),
+    open_header(
+        &mut doc,
+        result,
+        &format!("{lanes} lanes of {length:.0} m \u{b7} "),
     );
     let iv = &result.interventions;
     let mean_turn = if result.turn_seconds.is_empty() {
@@ -390,25 +379,12 @@ pub(super) fn render_field(
     );
     doc.text(x + 139.0, y + 4.0, "", "back in the rows");
     y += 22.0;
-    y = legend_row(
-        &mut doc,
-        y,
-        "interventions",
-        &[
-            (Swatch::Cause(Cause::Turn), "turn"),
-            (Swatch::Cause(Cause::Gap), "gap"),
-            (Swatch::Cause(Cause::Perception), "perception"),
-            (Swatch::Cause(Cause::Control), "control"),
-            (Swatch::Cause(Cause::BadStart), "bad start"),
-            (Swatch::Trigger(Trigger::Collision), "hit a plant"),
-            (
-                Swatch::Trigger(Trigger::LeftLane),
-                "left the lane / headland",
-            ),
-            (Swatch::Trigger(Trigger::Heading), "heading > 45\u{b0}"),
-            (Swatch::Trigger(Trigger::Stalled), "stalled / turn given up"),
-        ],
-    ) + 22.0;
+    let triggers = [
+        "hit a plant",
+        "left the lane / headland",
+        "stalled / turn given up",
+    ];
+    y = interventions_row(&mut doc, y, true, triggers) + 22.0;
     doc.push("</g>");
 
     // Overview.

@@ -89,3 +89,34 @@ pub(super) fn series_legend(doc: &mut Doc, y: f64, with_truth: bool) -> f64 {
     items.push((Swatch::Band("gapz"), "gap in the rows"));
     legend_row(doc, y, "series", &items)
 }
+
+/// The interventions' legend row at `y` (see [`legend_row`]): their causes,
+/// the turn first when `with_turns`, then the triggers a page draws, with
+/// the page's names for hitting a plant, leaving the lane and stalling.
+#[cfg(feature = "sim")]
+pub(super) fn interventions_row(
+    doc: &mut Doc,
+    y: f64,
+    with_turns: bool,
+    [hit, left, stalled]: [&str; 3],
+) -> f64 {
+    let causes = [
+        (Cause::Turn, "turn"),
+        (Cause::Gap, "gap"),
+        (Cause::Perception, "perception"),
+        (Cause::Control, "control"),
+        (Cause::BadStart, "bad start"),
+    ];
+    let mut items: Vec<(Swatch, &str)> = causes
+        .into_iter()
+        .filter(|(cause, _)| with_turns || *cause != Cause::Turn)
+        .map(|(cause, label)| (Swatch::Cause(cause), label))
+        .collect();
+    items.extend([
+        (Swatch::Trigger(Trigger::Collision), hit),
+        (Swatch::Trigger(Trigger::LeftLane), left),
+        (Swatch::Trigger(Trigger::Heading), "heading > 45\u{b0}"),
+        (Swatch::Trigger(Trigger::Stalled), stalled),
+    ]);
+    legend_row(doc, y, "interventions", &items)
+}

@@ -167,16 +167,7 @@ pub(super) fn render_run(spec: &FieldSpec, options: &RunOptions, result: &RunRes
 
     let mut doc = Doc::new();
     // Header.
-    doc.push("<g id=\"header\">");
-    doc.text(
-        PLOT_X0 - 70.0,
-        30.0,
-        "t1",
-        &format!(
-            "{} \u{b7} {} \u{b7} seed {} \u{b7} {} Hz \u{b7} {} m/s",
-            result.scenario, result.pipeline, result.seed, result.rate_hz, result.speed_mps
-        ),
-    );
+    open_header(&mut doc, result, "");
     let iv = &result.interventions;
     let per = result.distance_per_intervention_m.map_or_else(
         || "no interventions".to_string(),
@@ -248,20 +239,11 @@ pub(super) fn render_run(spec: &FieldSpec, options: &RunOptions, result: &RunRes
         lane_items.push((Swatch::Thick("body"), "robot width"));
     }
     y = legend_row(&mut doc, y, "lane", &lane_items) + 22.0;
-    y = legend_row(
+    y = interventions_row(
         &mut doc,
         y,
-        "interventions",
-        &[
-            (Swatch::Cause(Cause::Gap), "gap"),
-            (Swatch::Cause(Cause::Perception), "perception"),
-            (Swatch::Cause(Cause::Control), "control"),
-            (Swatch::Cause(Cause::BadStart), "bad start"),
-            (Swatch::Trigger(Trigger::Collision), "hit a stalk"),
-            (Swatch::Trigger(Trigger::LeftLane), "left the lane"),
-            (Swatch::Trigger(Trigger::Heading), "heading > 45\u{b0}"),
-            (Swatch::Trigger(Trigger::Stalled), "stalled"),
-        ],
+        false,
+        ["hit a stalk", "left the lane", "stalled"],
     ) + 22.0;
     if !series.is_empty() {
         y = series_legend(&mut doc, y, true) + 22.0;
@@ -309,4 +291,15 @@ pub(super) fn render_run(spec: &FieldSpec, options: &RunOptions, result: &RunRes
         );
     }
     doc.finish(y)
+}
+
+/// Opens the header group with the title line of `result`: field, pipeline,
+/// seed, then `extra` (empty, or ending in a separator), rate and speed.
+pub(super) fn open_header(doc: &mut Doc, result: &RunResult, extra: &str) {
+    doc.push("<g id=\"header\">");
+    let title = format!(
+        "{} \u{b7} {} \u{b7} seed {} \u{b7} {extra}{} Hz \u{b7} {} m/s",
+        result.scenario, result.pipeline, result.seed, result.rate_hz, result.speed_mps
+    );
+    doc.text(PLOT_X0 - 70.0, 30.0, "t1", &title);
 }
