@@ -1,10 +1,8 @@
 //! `row-follow sim --svg` and `trial --svg` on a field of several lanes: the
 //! whole-field picture as a user makes it.
 
-use std::path::{Path, PathBuf};
-
 mod support;
-use support::{assert_success, row_follow, write_file};
+use support::{assert_success, row_follow, temp_file};
 
 /// Three 12 m lanes with headland turns.
 const FIELD: &str = r#"
@@ -14,10 +12,6 @@ lanes = 3
 headland = 3.0
 leaves_per_plant = 0.05
 "#;
-
-fn field_file(dir: &Path) -> PathBuf {
-    write_file(dir, "three-lanes.toml", FIELD)
-}
 
 /// The picture's parts a reader looks for.
 fn check_field_picture(svg: &str) {
@@ -42,8 +36,7 @@ fn check_field_picture(svg: &str) {
 
 #[test]
 fn sim_draws_the_whole_field() {
-    let dir = tempfile::tempdir().unwrap();
-    let field = field_file(dir.path());
+    let (dir, field) = temp_file("three-lanes.toml", FIELD);
     let svg = dir.path().join("field.svg");
     let out = row_follow()
         .args(["sim", "--pipeline", "pl-ekf", "--seed", "3", "--field"])
@@ -61,8 +54,7 @@ fn sim_draws_the_whole_field() {
 
 #[test]
 fn trial_draws_the_first_seed_of_each_field() {
-    let dir = tempfile::tempdir().unwrap();
-    let field = field_file(dir.path());
+    let (dir, field) = temp_file("three-lanes.toml", FIELD);
     let pictures = dir.path().join("pictures");
     let out = row_follow()
         .args([

@@ -172,17 +172,7 @@ fn free_place(
             let (x, y, yaw, s) = place_in(&field.layout, lane, p);
             (x, y, yaw, s, p)
         })
-        .find(|&(x, y, yaw, _, _)| {
-            let b = crate::geometry::OrientedBox {
-                cx: x,
-                cy: y,
-                ux: yaw.cos(),
-                uy: yaw.sin(),
-                half_length: 0.5 * LENGTH,
-                half_width: 0.5 * WIDTH,
-            };
-            !field.body_scene().touches(&b)
-        })
+        .find(|&(x, y, yaw, _, _)| !field.body_scene().touches(&Robot::footprint_at(x, y, yaw)))
 }
 
 /// True if a corner of the body lies outside the field and its headlands.

@@ -202,11 +202,17 @@ impl Robot {
 
     /// The footprint.
     pub fn footprint(&self) -> OrientedBox {
+        Self::footprint_at(self.x, self.y, self.yaw)
+    }
+
+    /// The footprint of a robot centred at `(x, y)` (metres) heading `yaw`
+    /// (radians).
+    pub fn footprint_at(x: f32, y: f32, yaw: f32) -> OrientedBox {
         OrientedBox {
-            cx: self.x,
-            cy: self.y,
-            ux: self.yaw.cos(),
-            uy: self.yaw.sin(),
+            cx: x,
+            cy: y,
+            ux: yaw.cos(),
+            uy: yaw.sin(),
             half_length: 0.5 * LENGTH,
             half_width: 0.5 * WIDTH,
         }

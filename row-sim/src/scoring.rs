@@ -23,7 +23,7 @@ use crate::field::Field;
 use crate::geometry::OrientedBox;
 use crate::layout::Layout;
 use crate::lidar::SensorPose;
-use crate::robot::{self, Robot};
+use crate::robot::Robot;
 
 /// Distance after a start or reset within which a failure is a bad start, metres.
 pub const BAD_START_M: f32 = 1.0;
@@ -179,14 +179,7 @@ pub struct ResetPlace {
 impl ResetPlace {
     /// The robot's footprint put down here.
     pub fn footprint(&self) -> OrientedBox {
-        OrientedBox {
-            cx: self.x,
-            cy: self.y,
-            ux: self.yaw.cos(),
-            uy: self.yaw.sin(),
-            half_length: 0.5 * robot::LENGTH,
-            half_width: 0.5 * robot::WIDTH,
-        }
+        Robot::footprint_at(self.x, self.y, self.yaw)
     }
 }
 
