@@ -98,6 +98,14 @@ def stamp(ns):
     return {"sec": ns // 10**9, "nanosec": ns % 10**9}
 
 
+def vector(z=0.0):
+    return {"x": 0.0, "y": 0.0, "z": z}
+
+
+def identity():
+    return {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}
+
+
 def write_bag(path):
     ranges = lane_ranges()
     with open(path, "wb") as f:
@@ -105,69 +113,49 @@ def write_bag(path):
         scan_s = w.register_msgdef("sensor_msgs/msg/LaserScan", LASER_SCAN)
         imu_s = w.register_msgdef("sensor_msgs/msg/Imu", IMU)
         odom_s = w.register_msgdef("nav_msgs/msg/Odometry", ODOMETRY)
+
+        # A message stamped t, logged log_delay_ns later.
+        def put(topic, schema, t, frame_id, fields, log_delay_ns=0):
+            message = {"header": {"stamp": stamp(t), "frame_id": frame_id}, **fields}
+            logged = t + log_delay_ns
+            w.write_message(topic, schema, message, log_time=logged, publish_time=logged)
+
         step_ns = 5_000_000
         for k in range(SCANS * 5):
             t = T0_NS + k * step_ns
             if k % 2 == 0:
-                w.write_message(
-                    "/imu",
-                    imu_s,
-                    {
-                        "header": {"stamp": stamp(t), "frame_id": "imu_link"},
-                        "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
-                        "orientation_covariance": [-1.0] + [0.0] * 8,
-                        "angular_velocity": {"x": 0.0, "y": 0.0, "z": 0.0},
-                        "angular_velocity_covariance": [0.0] * 9,
-                        "linear_acceleration": {"x": 0.0, "y": 0.0, "z": 9.81},
-                        "linear_acceleration_covariance": [0.0] * 9,
-                    },
-                    log_time=t,
-                    publish_time=t,
-                )
+                put("/imu", imu_s, t, "imu_link", {
+                    "orientation": identity(),
+                    "orientation_covariance": [-1.0] + [0.0] * 8,
+                    "angular_velocity": vector(),
+                    "angular_velocity_covariance": [0.0] * 9,
+                    "linear_acceleration": vector(9.81),
+                    "linear_acceleration_covariance": [0.0] * 9,
+                })
             if k % 4 == 0:
-                w.write_message(
-                    "/odom",
-                    odom_s,
-                    {
-                        "header": {"stamp": stamp(t), "frame_id": "odom"},
-                        "child_frame_id": "base_link",
-                        "pose": {
-                            "pose": {
-                                "position": {"x": 0.0, "y": 0.0, "z": 0.0},
-                                "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
-                            },
-                            "covariance": [0.0] * 36,
-                        },
-                        "twist": {
-                            "twist": {
-                                "linear": {"x": 0.0, "y": 0.0, "z": 0.0},
-                                "angular": {"x": 0.0, "y": 0.0, "z": 0.0},
-                            },
-                            "covariance": [0.0] * 36,
-                        },
+                put("/odom", odom_s, t, "odom", {
+                    "child_frame_id": "base_link",
+                    "pose": {
+                        "pose": {"position": vector(), "orientation": identity()},
+                        "covariance": [0.0] * 36,
                     },
-                    log_time=t,
-                    publish_time=t,
-                )
+                    "twist": {
+                        "twist": {"linear": vector(), "angular": vector()},
+                        "covariance": [0.0] * 36,
+                    },
+                })
             if k % 5 == 0:
-                w.write_message(
-                    "/scan",
-                    scan_s,
-                    {
-                        "header": {"stamp": stamp(t), "frame_id": "laser"},
-                        "angle_min": math.radians(-135.0),
-                        "angle_max": math.radians(135.0),
-                        "angle_increment": math.radians(0.25),
-                        "time_increment": 0.0,
-                        "scan_time": 0.025,
-                        "range_min": 0.02,
-                        "range_max": 30.0,
-                        "ranges": ranges,
-                        "intensities": [],
-                    },
-                    log_time=t + 1000,
-                    publish_time=t + 1000,
-                )
+                put("/scan", scan_s, t, "laser", log_delay_ns=1000, fields={
+                    "angle_min": math.radians(-135.0),
+                    "angle_max": math.radians(135.0),
+                    "angle_increment": math.radians(0.25),
+                    "time_increment": 0.0,
+                    "scan_time": 0.025,
+                    "range_min": 0.02,
+                    "range_max": 30.0,
+                    "ranges": ranges,
+                    "intensities": [],
+                })
         w.finish()
     print(f"wrote {SCANS} scans, Imu and Odometry to {path}")
 
