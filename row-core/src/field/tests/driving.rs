@@ -3,7 +3,7 @@
 use super::*;
 
 /// The default field layer for `n` lanes.
-fn lanes(n: u16) -> FieldConfig {
+fn with_lanes(n: u16) -> FieldConfig {
     FieldConfig {
         lanes: n,
         ..FieldConfig::default()
@@ -87,7 +87,7 @@ fn a_gap_is_driven_through() {
 #[test]
 fn a_left_turn_enters_the_next_lane() {
     let plants = three_lanes_of_8_m();
-    let config = lanes(2);
+    let config = with_lanes(2);
     let o = drive(config, &plants, 60.0);
     assert_eq!(o.turns, 1, "{:?}", o.events);
     assert_eq!(o.lane, 1);
@@ -165,7 +165,7 @@ proptest! {
         x in -5.0f32..5.0, y in -5.0f32..5.0, yaw in -4.0f32..4.0,
         lanes in 1u8..5, left in any::<bool>(), phase in 0usize..6,
     ) {
-        let mut ff = field_follower(lanes(3));
+        let mut ff = field_follower(with_lanes(3));
         let side = if left { TurnSide::Left } else { TurnSide::Right };
         ff.plan = Some(TurnPlan::new(TurnStep { lanes, side }, &ff.config));
         ff.pose = TurnPose { x, y, yaw };
@@ -213,7 +213,7 @@ fn a_resume_changes_nothing_at_the_end_of_the_field_or_during_a_turn() {
     assert_eq!(o.ff.state(), FieldState::Done);
     // A turn under way goes on; only a turn the loop gave up is resumed in
     // its target lane.
-    let config = lanes(2);
+    let config = with_lanes(2);
     let mut ff = field_follower(config);
     let step = TurnStep {
         lanes: 1,
@@ -231,7 +231,7 @@ fn a_resume_changes_nothing_at_the_end_of_the_field_or_during_a_turn() {
 #[test]
 fn a_turn_that_would_leave_the_headland_stops_at_its_edge() {
     let plants = three_lanes_of_8_m();
-    let config = lanes(2);
+    let config = with_lanes(2);
     // The robot does not turn: it drives on into the headland.
     let o = drive_steering(config, &plants, 60.0, 0.0);
     assert_eq!(o.state, FieldState::Failed, "{:?}", o.events);
@@ -351,7 +351,7 @@ fn a_row_end_found_late_backs_up_to_the_turn_start() {
 
 #[test]
 fn a_stray_plant_in_the_arcs_path_makes_the_turn_point_turns() {
-    let config = lanes(2);
+    let config = with_lanes(2);
     let step = TurnStep {
         lanes: 1,
         side: TurnSide::Left,
