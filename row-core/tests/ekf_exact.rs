@@ -16,9 +16,8 @@
 mod support;
 
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestRng, TestRunner};
 use row_core::{Ekf, EkfConfig, Estimator, RowEstimate, RowState};
-use support::{filter_step, measurement, FilterStep as Step};
+use support::{deterministic_runner, filter_step, measurement, FilterStep as Step};
 
 type V3 = [f64; 3];
 type M3 = [[f64; 3]; 3];
@@ -259,13 +258,7 @@ fn step() -> impl Strategy<Value = Step> {
 /// own state at that moment, must match the exact equations.
 #[test]
 fn every_step_of_random_sequences_matches_the_exact_equations() {
-    let config = Config {
-        cases: 256,
-        failure_persistence: None,
-        ..Config::default()
-    };
-    let rng = TestRng::deterministic_rng(config.rng_algorithm);
-    let mut runner = TestRunner::new_with_rng(config, rng);
+    let mut runner = deterministic_runner(256);
     let start = (0.1f32..1.0, 0.1f32..1.0, -0.8f32..0.8);
     runner
         .run(

@@ -12,10 +12,9 @@
 mod support;
 
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestRng, TestRunner};
 use row_core::{HistogramRowFinder, Instant, RowFinder, RowFinderConfig};
 use std::cell::Cell;
-use support::{Lane, World};
+use support::{deterministic_runner, Lane, World};
 
 fn lanes() -> impl Strategy<Value = (Lane, u64)> {
     (
@@ -61,14 +60,8 @@ fn recover(lane: &Lane, seed: u64) -> (f32, f32, f32) {
 fn recovers_the_rows_in_at_least_95_percent_of_cases() {
     let cases = 400u32;
     let ok = Cell::new(0u32);
-    let config = Config {
-        cases,
-        failure_persistence: None,
-        ..Config::default()
-    };
     // A fixed generator: the same 400 lanes every time.
-    let rng = TestRng::deterministic_rng(config.rng_algorithm);
-    let mut runner = TestRunner::new_with_rng(config, rng);
+    let mut runner = deterministic_runner(cases);
     runner
         .run(&lanes(), |(lane, seed)| {
             let (el, er, eh) = recover(&lane, seed);

@@ -8,10 +8,9 @@
 mod support;
 
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestRng, TestRunner};
 use row_core::{BeamGeometry, Follower, FollowerConfig, Instant, PipelineName, Scan, Step};
 use support::hostile::{event, feed};
-use support::{Lane, World};
+use support::{deterministic_runner, Lane, World};
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
@@ -196,13 +195,7 @@ proptest! {
 /// 40 scans and stay there.
 #[test]
 fn on_clean_lanes_the_estimate_converges() {
-    let config = Config {
-        cases: 64,
-        failure_persistence: None,
-        ..Config::default()
-    };
-    let rng = TestRng::deterministic_rng(config.rng_algorithm);
-    let mut runner = TestRunner::new_with_rng(config, rng);
+    let mut runner = deterministic_runner(64);
     let clean = (lane(), any::<u64>()).prop_map(|(lane, seed)| (Lane { leaves: 0, ..lane }, seed));
     runner
         .run(&clean, |(lane, seed)| {

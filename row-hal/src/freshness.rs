@@ -239,11 +239,19 @@ mod tests {
         assert_ne!(returns_hash(&base[..10]), h, "one beam fewer");
     }
 
+    /// A judge of 40 Hz scans that has passed scans of the sensor stamps
+    /// `stamps` (ms), each of them fresh.
+    fn fresh_after(stamps: &[u32]) -> ScanFreshness {
+        let mut f = ScanFreshness::new(25_000, 0);
+        for &ms in stamps {
+            assert_eq!(f.judge(&scan(Some(ms), 0.0), true), Ok(()), "{ms} ms");
+        }
+        f
+    }
+
     #[test]
     fn a_repeated_stamp_is_stale_and_a_moving_one_fresh() {
-        let mut f = ScanFreshness::new(25_000, 0);
-        assert_eq!(f.judge(&scan(Some(100), 0.0), true), Ok(()));
-        assert_eq!(f.judge(&scan(Some(125), 0.0), true), Ok(()));
+        let mut f = fresh_after(&[100, 125]);
         for _ in 0..50 {
             assert_eq!(
                 f.judge(&scan(Some(125), 0.0), true),
@@ -262,10 +270,8 @@ mod tests {
 
     #[test]
     fn the_24_bit_wrap_is_not_a_step_back() {
-        let mut f = ScanFreshness::new(25_000, 0);
         let top = (1u32 << 24) - 10;
-        assert_eq!(f.judge(&scan(Some(top), 0.0), true), Ok(()));
-        assert_eq!(f.judge(&scan(Some(15), 0.0), true), Ok(()));
+        let mut f = fresh_after(&[top, 15]);
         assert_eq!(
             f.judge(&scan(Some(top), 0.0), true),
             Err(Staleness::BackwardStamp)
@@ -274,9 +280,7 @@ mod tests {
 
     #[test]
     fn alternating_old_frames_never_pass_but_a_restarted_sensor_does() {
-        let mut f = ScanFreshness::new(25_000, 0);
-        assert_eq!(f.judge(&scan(Some(1000), 0.0), true), Ok(()));
-        assert_eq!(f.judge(&scan(Some(1025), 0.0), true), Ok(()));
+        let mut f = fresh_after(&[1000, 1025]);
         // A switch replaying the last two frames in turn.
         for k in 0..40 {
             let s = if k % 2 == 0 { 1000 } else { 1025 };

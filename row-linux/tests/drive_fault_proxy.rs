@@ -27,11 +27,9 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use row_linux::devices::sysfs_pwm::create_fake_pwm_chip;
-
 mod drive_support;
 use drive_support::{
-    both, config, moving, neutral, recorded_states, spawn_drive, start_emulator, wait_for,
+    both, config, fake_pwm, moving, neutral, recorded_states, spawn_drive, start_emulator, wait_for,
 };
 
 /// What the proxy does to the stream.
@@ -399,9 +397,7 @@ fn ms(d: Duration) -> f64 {
 
 #[test]
 fn every_fault_stops_the_motors_within_100_ms_of_the_data_growing_old_and_fresh_data_resume_them() {
-    let dir = tempfile::tempdir().unwrap();
-    let root = dir.path().join("pwm");
-    create_fake_pwm_chip(&root, 0, &[0, 1]).unwrap();
+    let (dir, root) = fake_pwm();
     let emu = start_emulator("127.0.0.1:0".parse().unwrap());
     let proxy = Proxy::start(emu.local_addr());
     let cfg = config(dir.path(), proxy.addr.port(), &root);

@@ -23,13 +23,12 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use row_linux::devices::sysfs_pwm::create_fake_pwm_chip;
 use tungstenite::client::IntoClientRequest;
 use tungstenite::http::HeaderValue;
 
 mod drive_support;
 mod support_ws;
-use drive_support::{both, config, moving, neutral, start_emulator, wait_for, Driver};
+use drive_support::{both, config, fake_pwm, moving, neutral, start_emulator, wait_for, Driver};
 use support_ws::{FoxgloveClient, SUBPROTOCOL};
 
 /// The two tests load the machine: one at a time.
@@ -357,9 +356,7 @@ fn hostile_count(wanted: usize) -> usize {
 fn a_flood_of_hostile_clients_leaves_the_loop_at_40_hz_and_the_view_serving() {
     let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let hostile_total = hostile_count(HOSTILE);
-    let dir = tempfile::tempdir().unwrap();
-    let root = dir.path().join("pwm");
-    create_fake_pwm_chip(&root, 0, &[0, 1]).unwrap();
+    let (dir, root) = fake_pwm();
     let emu = start_emulator("127.0.0.1:0".parse().unwrap());
     let relay = Relay::start(emu.local_addr());
     let cfg = config(dir.path(), relay.addr.port(), &root);

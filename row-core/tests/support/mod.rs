@@ -6,10 +6,23 @@
 use std::ops::Range;
 
 use proptest::prelude::*;
+use proptest::test_runner::{Config, TestRng, TestRunner};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use row_core::{BeamGeometry, Instant, RowMeasurement, Scan, SideFit};
+
+/// A runner of `cases` cases from a fixed generator (the same cases every
+/// run), saving no failures to disk.
+pub fn deterministic_runner(cases: u32) -> TestRunner {
+    let config = Config {
+        cases,
+        failure_persistence: None,
+        ..Config::default()
+    };
+    let rng = TestRng::deterministic_rng(config.rng_algorithm);
+    TestRunner::new_with_rng(config, rng)
+}
 
 /// A straight lane seen from a robot at a lateral offset and heading.
 #[derive(Clone, Copy, Debug)]
