@@ -36,13 +36,17 @@ fn steady_ticks_give_distance_over_time() {
     assert!((w.speed(us(last + 15_000)) - 0.5).abs() < 1e-4);
 }
 
+/// The speed right after a tick at `t_us`.
+fn speed_at_tick(w: &mut TickSpeed, t_us: u64) -> f32 {
+    w.on_tick(us(t_us));
+    w.speed(us(t_us))
+}
+
 #[test]
 fn one_tick_is_no_speed_yet() {
     let mut w = TickSpeed::new(config());
-    w.on_tick(us(10_000));
-    assert_eq!(w.speed(us(10_000)), 0.0);
-    w.on_tick(us(30_000));
-    assert!((w.speed(us(30_000)) - 0.5).abs() < 1e-4);
+    assert_eq!(speed_at_tick(&mut w, 10_000), 0.0);
+    assert!((speed_at_tick(&mut w, 30_000) - 0.5).abs() < 1e-4);
 }
 
 #[test]
@@ -89,10 +93,8 @@ fn a_restart_after_standing_still_ignores_the_pause() {
     w.on_tick(us(0));
     w.on_tick(us(20_000));
     // Stood still for 2 s, then rolls at 0.25 m/s.
-    w.on_tick(us(2_020_000));
-    assert_eq!(w.speed(us(2_020_000)), 0.0);
-    w.on_tick(us(2_060_000));
-    assert!((w.speed(us(2_060_000)) - 0.25).abs() < 1e-4);
+    assert_eq!(speed_at_tick(&mut w, 2_020_000), 0.0);
+    assert!((speed_at_tick(&mut w, 2_060_000) - 0.25).abs() < 1e-4);
 }
 
 #[test]
