@@ -256,6 +256,33 @@ mod tests {
     use super::*;
     use crate::codec::{Reply, ScanReply};
 
+    /// The echo of a scan of the 22 [`split_values`].
+    pub(super) const SPLIT_ECHO: &[u8] = b"MD0000002100000";
+    /// No intensities, typed for the emitters.
+    pub(super) const NO_INTENSITIES: Option<[u32; 0]> = None;
+
+    /// 22 ranges of 5432 mm, three characters each: the last one is split
+    /// across the first two data lines of 64 characters.
+    pub(super) fn split_values() -> impl Iterator<Item = u32> {
+        core::iter::repeat(5432).take(22)
+    }
+
+    /// Checks a reply of the 22 [`split_values`] stamped 25 ms: its first
+    /// data line is 64 characters, the second starts with the rest of a value
+    /// split there.
+    pub(super) fn assert_split_values_reply(out: &[u8]) {
+        let text = core::str::from_utf8(out).unwrap();
+        let lines: std::vec::Vec<&str> = text.split('\n').collect();
+        assert_eq!(lines[3].len(), 65);
+        assert_eq!(&lines[3][63..64], "1");
+        assert_eq!(&lines[4][..2], "Dh");
+        let reply = Reply::parse(out).unwrap();
+        let scan = ScanReply::parse(&reply).unwrap();
+        assert_eq!(scan.timestamp_ms(), 25);
+        assert!(scan.ranges_mm().all(|v| v == 5432));
+        assert_eq!(scan.len(), 22);
+    }
+
     #[test]
     fn status_lines() {
         let mut buf = [0u8; 16];
@@ -293,25 +320,16 @@ mod tests {
         let mut w = Writer::new(&mut buf);
         emit_scan(
             &mut w,
-            b"MD0000002100000",
+            SPLIT_ECHO,
             Status::Data,
             25,
-            core::iter::repeat(5432).take(22),
-            None::<[u32; 0]>,
+            split_values(),
+            NO_INTENSITIES,
         )
         .unwrap();
         let out = w.into_written();
         assert_eq!(out.len(), scan_reply_len(15, 22, false));
-        let text = core::str::from_utf8(out).unwrap();
-        let lines: std::vec::Vec<&str> = text.split('\n').collect();
-        assert_eq!(lines[3].len(), 65);
-        assert_eq!(&lines[3][63..64], "1");
-        assert_eq!(&lines[4][..2], "Dh");
-        let reply = Reply::parse(out).unwrap();
-        let scan = ScanReply::parse(&reply).unwrap();
-        assert_eq!(scan.timestamp_ms(), 25);
-        assert!(scan.ranges_mm().all(|v| v == 5432));
-        assert_eq!(scan.len(), 22);
+        assert_split_values_reply(out);
     }
 
     #[test]

@@ -172,17 +172,7 @@ fn free_place(
             let (x, y, yaw, s) = place_in(&field.layout, lane, p);
             (x, y, yaw, s, p)
         })
-        .find(|&(x, y, yaw, _, _)| {
-            let b = crate::geometry::OrientedBox {
-                cx: x,
-                cy: y,
-                ux: yaw.cos(),
-                uy: yaw.sin(),
-                half_length: 0.5 * LENGTH,
-                half_width: 0.5 * WIDTH,
-            };
-            !field.body_scene().touches(&b)
-        })
+        .find(|&(x, y, yaw, _, _)| !field.body_scene().touches(&Robot::footprint_at(x, y, yaw)))
 }
 
 /// True if a corner of the body lies outside the field and its headlands.
@@ -313,18 +303,7 @@ pub(crate) fn run_field_tuned(
         hint_s = truth.s;
         let progress = lane.progress(truth.s, length);
         if clock.scan_due() {
-            hooks.on_truth(
-                now,
-                &TruthSample {
-                    s: truth.s,
-                    d_left: truth.d_left,
-                    d_right: truth.d_right,
-                    heading: truth.heading,
-                    x: pose.x,
-                    y: pose.y,
-                    yaw: pose.yaw,
-                },
-            );
+            hooks.on_truth(now, &TruthSample::new(&truth, pose));
             nav.lidar_mut().capture(field.scan_scene(), pose, now);
             hooks.on_scan(now, nav.lidar_mut().last_scan());
         }
@@ -342,10 +321,7 @@ pub(crate) fn run_field_tuned(
             scans += 1;
             let est = s.report.estimate.state;
             accuracy.add(est.d_left, est.d_right, est.heading, &truth);
-            last_error = Some(EstimateError {
-                cte: est.cte() - truth.cte(),
-                heading: scoring::wrap(est.heading - truth.heading),
-            });
+            last_error = Some(EstimateError::between(&est, &truth));
         }
         let ff = nav.pilot();
 

@@ -16,13 +16,14 @@
 //! footprint is clear of stalks and fallen stalks ([`reset_place`]). One
 //! obstacle is therefore one intervention, not one for every half metre of it.
 
+use row_core::RowState;
 use serde::Serialize;
 
 use crate::field::Field;
 use crate::geometry::OrientedBox;
 use crate::layout::Layout;
 use crate::lidar::SensorPose;
-use crate::robot::{self, Robot};
+use crate::robot::Robot;
 
 /// Distance after a start or reset within which a failure is a bad start, metres.
 pub const BAD_START_M: f32 = 1.0;
@@ -124,6 +125,14 @@ pub struct EstimateError {
 }
 
 impl EstimateError {
+    /// The error of the estimate `est` against the truth `truth` it was made at.
+    pub fn between(est: &RowState, truth: &Truth) -> Self {
+        EstimateError {
+            cte: est.cte() - truth.cte(),
+            heading: wrap(est.heading - truth.heading),
+        }
+    }
+
     /// Whether the estimate counts as a perception failure.
     pub fn is_wrong(&self) -> bool {
         self.cte.abs() > PERCEPTION_CTE_M
@@ -170,14 +179,7 @@ pub struct ResetPlace {
 impl ResetPlace {
     /// The robot's footprint put down here.
     pub fn footprint(&self) -> OrientedBox {
-        OrientedBox {
-            cx: self.x,
-            cy: self.y,
-            ux: self.yaw.cos(),
-            uy: self.yaw.sin(),
-            half_length: 0.5 * robot::LENGTH,
-            half_width: 0.5 * robot::WIDTH,
-        }
+        Robot::footprint_at(self.x, self.y, self.yaw)
     }
 }
 

@@ -18,7 +18,7 @@
 
 use nalgebra::{Matrix4, Vector4};
 
-use super::{Estimator, EstimatorError, RowEstimate, RowState};
+use super::{checked_step, has_time_to_predict, Estimator, EstimatorError, RowEstimate, RowState};
 use crate::angle::wrap;
 use crate::config_error::{check, non_negative, positive, ConfigError};
 use crate::rows::{RowMeasurement, SideFit, SideVerdict};
@@ -154,10 +154,6 @@ pub struct LaneFilter {
     section_left: u16,
 }
 
-fn healthy(p: &Matrix4<f32>) -> bool {
-    p.iter().all(|v| v.is_finite()) && p.cholesky().is_some()
-}
-
 impl LaneFilter {
     /// A filter at `initial` with the configured initial uncertainty.
     pub fn new(config: LaneFilterConfig, initial: RowState) -> Result<Self, ConfigError> {
@@ -266,12 +262,7 @@ impl LaneFilter {
         self.clamp_state(&mut x);
         let i_kh = Matrix4::identity() - k * h.transpose();
         let p = i_kh * self.p * i_kh.transpose() + k * k.transpose() * r;
-        let p = 0.5 * (p + p.transpose());
-        if !(x.iter().all(|v| v.is_finite()) && healthy(&p)) {
-            return Err(EstimatorError::CovarianceBroken);
-        }
-        self.x = x;
-        self.p = p;
+        (self.x, self.p) = checked_step(x, p)?;
         if let Some(c) = self.rejected.get_mut(slot) {
             *c = 0;
         }
@@ -293,10 +284,7 @@ impl LaneFilter {
 
 impl Estimator for LaneFilter {
     fn predict(&mut self, speed: f32, yaw_rate: f32, dt: f32) -> Result<(), EstimatorError> {
-        if !(speed.is_finite() && yaw_rate.is_finite() && dt.is_finite() && dt >= 0.0) {
-            return Err(EstimatorError::NonFiniteInput);
-        }
-        if dt == 0.0 {
+        if !has_time_to_predict(speed, yaw_rate, dt)? {
             return Ok(());
         }
         let c = &self.config;
@@ -312,12 +300,7 @@ impl Estimator for LaneFilter {
         let scale = dt / c.q_period;
         let q = Matrix4::from_diagonal(&Vector4::from(c.q)) * scale;
         let p = f * self.p * f.transpose() + q;
-        let p = 0.5 * (p + p.transpose());
-        if !(x.iter().all(|v| v.is_finite()) && healthy(&p)) {
-            return Err(EstimatorError::CovarianceBroken);
-        }
-        self.x = x;
-        self.p = p;
+        (self.x, self.p) = checked_step(x, p)?;
         Ok(())
     }
 
@@ -414,11 +397,8 @@ impl Estimator for LaneFilter {
                 d_right: half + e,
                 heading: self.x.y,
             },
-            covariance: [
-                [c.m11, c.m12, c.m13],
-                [c.m21, c.m22, c.m23],
-                [c.m31, c.m32, c.m33],
-            ],
+            // Row-major: the arrays of a matrix are its columns.
+            covariance: c.transpose().into(),
         }
     }
 
@@ -506,6 +486,14 @@ mod tests {
         LaneFilter::new(LaneFilterConfig::default(), RowState::centred(0.75)).unwrap()
     }
 
+    /// `scans` steps of 25 ms straight on at 0.7 m/s, each measuring `m`.
+    fn drive_straight(f: &mut LaneFilter, scans: usize, m: &RowMeasurement) {
+        for _ in 0..scans {
+            f.predict(0.7, 0.0, 0.025).unwrap();
+            f.update(m).unwrap();
+        }
+    }
+
     #[test]
     fn prediction_moves_the_lane_by_hand() {
         let mut f = filter();
@@ -544,16 +532,10 @@ mod tests {
     #[test]
     fn one_row_keeps_the_lane_through_the_width() {
         let mut f = filter();
-        for _ in 0..200 {
-            f.predict(0.7, 0.0, 0.025).unwrap();
-            f.update(&measured(0.30, 0.40, 0.0, true, true)).unwrap();
-        }
+        drive_straight(&mut f, 200, &measured(0.30, 0.40, 0.0, true, true));
         assert!((f.lane_state()[2] - 0.70).abs() < 0.01);
         // The right row disappears; the robot is at 0.25 from the left row.
-        for _ in 0..200 {
-            f.predict(0.7, 0.0, 0.025).unwrap();
-            f.update(&measured(0.25, 0.40, 0.0, true, false)).unwrap();
-        }
+        drive_straight(&mut f, 200, &measured(0.25, 0.40, 0.0, true, false));
         let est = f.estimate().state;
         assert!((est.d_left - 0.25).abs() < 0.01, "{est:?}");
         assert!((est.d_right - 0.45).abs() < 0.02, "{est:?}");
@@ -570,10 +552,7 @@ mod tests {
     #[test]
     fn an_outlier_is_gated_then_reacquired() {
         let mut f = filter();
-        for _ in 0..100 {
-            f.predict(0.7, 0.0, 0.025).unwrap();
-            f.update(&measured(0.375, 0.375, 0.0, true, true)).unwrap();
-        }
+        drive_straight(&mut f, 100, &measured(0.375, 0.375, 0.0, true, true));
         let before = f.estimate().state;
         f.update(&measured(0.10, 0.375, 0.0, true, false)).unwrap();
         assert!((f.estimate().state.d_left - before.d_left).abs() < 1e-6);
@@ -586,10 +565,7 @@ mod tests {
     #[test]
     fn a_row_found_away_beside_a_row_in_place_moves_alone() {
         let mut f = filter();
-        for _ in 0..100 {
-            f.predict(0.7, 0.0, 0.025).unwrap();
-            f.update(&measured(0.30, 0.30, 0.0, true, true)).unwrap();
-        }
+        drive_straight(&mut f, 100, &measured(0.30, 0.30, 0.0, true, true));
         // The right row of a new plot sits 0.3 m farther; the left row is
         // where it was. Once the gate gives up, the right row jumps and the
         // left one stays.

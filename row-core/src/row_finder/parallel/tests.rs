@@ -47,11 +47,7 @@ fn straight_rows_are_found_with_heading() {
     assert!(first.heading > 0.05 && first.heading < 0.08, "{first:?}");
     for _ in 0..5 {
         let m = f.find_with_prior(&scan, &prior);
-        prior = RowState {
-            d_left: m.d_left,
-            d_right: m.d_right,
-            heading: m.heading,
-        };
+        prior = m.state();
     }
     let m = f.find_with_prior(&scan, &prior);
     assert!(m.valid_left && m.valid_right, "{m:?}");
@@ -231,16 +227,8 @@ fn a_narrow_lane_known_to_the_estimator_has_no_corridor() {
     // points reach into it; handed over from the estimator's rows, they
     // reach nowhere.
     let walls = [(0.25, 0.12, 2.1), (-0.25, 0.12, 2.1)];
-    let prior = RowState {
-        d_left: 0.25,
-        d_right: 0.25,
-        heading: 0.0,
-    };
-    let mut f = ParallelRowFinder::<1081>::new(ParallelFinderConfig {
-        stalk_radius: 0.0,
-        ..Default::default()
-    })
-    .unwrap();
+    let prior = RowState::centred(0.5);
+    let mut f = wall_finder();
     f.find_with_prior(&wall_pieces(&walls), &prior);
     assert_eq!(f.corridor(), None);
 }
