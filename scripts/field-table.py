@@ -5,6 +5,9 @@
         --seed-start 100 --json field.json
     python3 scripts/field-table.py field.json
 
+The file may also be a results file of `trial --out` or `trial merge --out`
+(a header line, then one run a line), plain or gzip'd.
+
 Per field and pipeline: fields driven to the end without any intervention,
 the share of headland turns done without help, the mean time of a done turn
 (from the row end to the follower taking the new lane), the row-end
@@ -16,15 +19,35 @@ Standard library only; reads `-` as stdin. scripts/results.py uses the same
 functions for docs/results.md.
 """
 
+import gzip
 import json
 import sys
 
 
-def load(path: str) -> list:
-    """The runs of a results document (`-`: stdin)."""
-    src = sys.stdin if path == "-" else open(path, encoding="utf-8")
-    with src:
-        doc = json.load(src)
+def load(path) -> list:
+    """The runs of a results document or results file, plain or gzip'd
+    (`-`: stdin), in run order."""
+    if str(path) == "-":
+        data = sys.stdin.buffer.read()
+    else:
+        with open(path, "rb") as f:
+            data = f.read()
+    if data[:2] == b"\x1f\x8b":
+        data = gzip.decompress(data)
+    text = data.decode("utf-8")
+    first = text.split("\n", 1)[0]
+    try:
+        header = json.loads(first)
+    except ValueError:
+        header = None
+    if isinstance(header, dict) and str(header.get("format", "")).startswith("rowfollow-trial-results/"):
+        # A results file: runs in the order they finished; a last line cut
+        # short by a kill is left out, as row-follow does.
+        lines = text.split("\n")[1:]
+        runs = [json.loads(l) for l in lines[:-1] if l.strip()]
+        runs.sort(key=lambda r: r["run"])
+        return runs
+    doc = json.loads(text)
     return doc["results"] if isinstance(doc, dict) else doc
 
 

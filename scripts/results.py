@@ -15,9 +15,9 @@ docs/results.md or the README is not what the data give.
 Standard library only (Python 3.11).
 """
 
-import gzip
 import importlib.util
 import json
+import math
 import re
 import sys
 from pathlib import Path
@@ -56,12 +56,12 @@ def field_table():
 
 
 def read_json(name: str) -> list | None:
-    """The runs of DATA/NAME.json (or .json.gz), None when absent."""
-    for path, opener in ((DATA / f"{name}.json", open), (DATA / f"{name}.json.gz", gzip.open)):
+    """The runs of DATA/NAME.json or NAME.jsonl (either may be gzip'd), None
+    when absent."""
+    for suffix in (".json", ".json.gz", ".jsonl", ".jsonl.gz"):
+        path = DATA / f"{name}{suffix}"
         if path.exists():
-            with opener(path, "rt", encoding="utf-8") as f:
-                doc = json.load(f)
-            return doc["results"] if isinstance(doc, dict) else doc
+            return field_table().load(path)
     return None
 
 
@@ -87,30 +87,34 @@ def printed(name: str) -> list:
 # The paper-style table, as row-sim's summary computes and prints it.
 
 def summarize(results: list) -> list:
-    """Rows per (scenario, rate, pipeline), in order of first appearance."""
+    """Rows per (scenario, rate, pipeline), in order of first appearance;
+    sums exact until rounded once (math.fsum), as row-sim sums them."""
     rows = {}
+    sums = ("distance_m", "dl", "dr", "h", "lw", "sim_seconds")
     for r in results:
         key = (r["scenario"], r["pipeline"], r["rate_hz"])
         row = rows.get(key)
         if row is None:
             row = rows[key] = {
                 "scenario": r["scenario"], "pipeline": r["pipeline"], "rate_hz": r["rate_hz"],
-                "runs": 0, "distance_m": 0.0, "end_of_lane": 0,
+                "runs": 0, "end_of_lane": 0,
                 "iv": {k: 0 for k in ("bad_start", "control", "gap", "perception", "total")},
-                "dl": 0.0, "dr": 0.0, "h": 0.0, "lw": 0.0, "sim_seconds": 0.0,
+                **{k: [] for k in sums},
             }
         row["runs"] += 1
-        row["distance_m"] += r["distance_m"]
+        row["distance_m"].append(r["distance_m"])
         for k in row["iv"]:
             row["iv"][k] += r["interventions"][k]
         row["end_of_lane"] += r["end_of_lane"]
-        row["dl"] += r["rmse"]["d_left"]
-        row["dr"] += r["rmse"]["d_right"]
-        row["h"] += r["rmse"]["heading_deg"]
-        row["lw"] += r["lane_width_within_5cm"]
-        row["sim_seconds"] += r["sim_seconds"]
+        row["dl"].append(r["rmse"]["d_left"])
+        row["dr"].append(r["rmse"]["d_right"])
+        row["h"].append(r["rmse"]["heading_deg"])
+        row["lw"].append(r["lane_width_within_5cm"])
+        row["sim_seconds"].append(r["sim_seconds"])
     out = list(rows.values())
     for row in out:
+        for k in sums:
+            row[k] = math.fsum(row[k]) + 0.0
         n = max(row["runs"], 1)
         for k in ("dl", "dr", "h", "lw"):
             row[k] /= n

@@ -29,6 +29,7 @@ pub mod robot;
 pub mod run;
 mod run_data;
 pub mod scoring;
+pub mod shard;
 pub mod suite;
 pub mod summary;
 pub mod trial;
@@ -51,5 +52,5 @@ pub use run::{
 };
 pub use scoring::{Cause, Interventions, Rmse, Trigger};
 pub use suite::{field_suite, paper_suite, scenario, SCENARIOS};
-pub use summary::{format_table, summarize, SummaryRow};
+pub use summary::{format_table, summarize, Summary, SummaryRow};
 pub use trial::{jobs, run_trial, run_trial_tuned, Job, Progress};

@@ -4,7 +4,7 @@
 //! The lane runs of [`crate::run`] and the field runs of
 //! [`crate::field_run`] share them.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use row_core::{Instant, PipelineName, Scan, UST10LX_BEAMS};
 use row_hal::Tick;
@@ -64,7 +64,7 @@ impl core::fmt::Display for SimError {
 impl std::error::Error for SimError {}
 
 /// One intervention.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
 pub struct InterventionEvent {
     /// Simulated time, seconds.
     pub time_s: f64,
@@ -88,7 +88,7 @@ pub struct InterventionEvent {
 }
 
 /// One scan's worth of the time series.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
 pub struct TracePoint {
     /// Simulated time, seconds.
     pub t: f64,
@@ -132,7 +132,7 @@ pub struct TracePoint {
 
 /// The result of one run (field names of the results JSON in docs/cli.md;
 /// extra fields added).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
 pub struct RunResult {
     /// Scenario (field) name.
     pub scenario: String,
@@ -186,7 +186,7 @@ pub struct RunResult {
 }
 
 /// Headland turns of a run.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
 pub struct TurnCounts {
     /// Turns that ended with the follower in the right lane.
     pub done: u32,
@@ -195,7 +195,7 @@ pub struct TurnCounts {
 }
 
 /// End-of-row overshoot per lane end, and the largest.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
 pub struct Overshoot {
     /// Per lane end, in order, metres.
     pub lanes: Vec<f32>,

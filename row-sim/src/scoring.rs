@@ -16,7 +16,7 @@
 //! footprint is clear of stalks and fallen stalks ([`reset_place`]). One
 //! obstacle is therefore one intervention, not one for every half metre of it.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::field::Field;
 use crate::geometry::OrientedBox;
@@ -46,7 +46,7 @@ pub const RESET_SEARCH_STEP_M: f32 = 0.02;
 pub const LANE_WIDTH_TOLERANCE_M: f32 = 0.05;
 
 /// What the robot did that needed the operator.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Trigger {
     /// The footprint touched a stalk or a fallen stalk.
@@ -60,7 +60,7 @@ pub enum Trigger {
 }
 
 /// The paper's intervention causes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Cause {
     /// Within 1 m of a start or reset.
@@ -115,7 +115,7 @@ impl Truth {
 }
 
 /// An estimate's error against the truth at the time it was made.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
 pub struct EstimateError {
     /// Cross-track error of the estimate minus the truth, metres.
     pub cte: f32,
@@ -229,7 +229,7 @@ pub fn cause(layout: &Layout, s: f32, since_start: f32, error: Option<EstimateEr
 }
 
 /// Interventions by cause (names as in the results JSON, docs/cli.md).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
 pub struct Interventions {
     /// Within 1 m of a start or reset.
     pub bad_start: u32,
@@ -271,7 +271,7 @@ impl Interventions {
 
 /// Root-mean-square errors of the estimate (names as in the results JSON,
 /// docs/cli.md).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize, Serialize)]
 pub struct Rmse {
     /// Left distance, metres.
     pub d_left: f64,

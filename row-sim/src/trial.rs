@@ -199,6 +199,32 @@ impl<'a> Plan<'a> {
         }
     }
 
+    /// The fields, in plan order.
+    pub fn specs(&self) -> &'a [FieldSpec] {
+        self.specs
+    }
+
+    /// The pipelines, in plan order.
+    pub fn pipelines(&self) -> &'a [PipelineName] {
+        self.pipelines
+    }
+
+    /// Seeds per field and pipeline.
+    pub fn seeds(&self) -> u64 {
+        self.seeds
+    }
+
+    /// The first seed.
+    pub fn first_seed(&self) -> u64 {
+        self.first_seed
+    }
+
+    /// Runs of each field (pipelines × seeds): run `k` is of field
+    /// `k / runs_per_spec()`.
+    pub fn runs_per_spec(&self) -> usize {
+        self.len / self.specs.len().max(1)
+    }
+
     /// Runs in the plan.
     pub fn len(&self) -> usize {
         self.len
@@ -306,7 +332,39 @@ where
     )
 }
 
-/// Runs `total` runs on `threads` workers (at least one, at most `total`).
+/// Runs the runs `selected` (indices into `plan`) on `threads` threads (0:
+/// as [`workers`] picks) and hands each result with its index to `each` as
+/// it finishes, from the worker threads, in no particular order. Nothing is
+/// kept: memory does not grow with the runs. A worker thread that cannot be
+/// started stops the trial (the runs under way finish and are handed on).
+pub fn run_streamed<F>(
+    plan: &Plan<'_>,
+    selected: &[usize],
+    threads: usize,
+    each: F,
+) -> Result<(), SpawnError>
+where
+    F: Fn(usize, Result<RunResult, SimError>) + Sync,
+{
+    let threads = if threads == 0 {
+        workers(plan.specs, selected.len(), 0)
+    } else {
+        threads
+    };
+    run_each(
+        selected.len(),
+        |i| {
+            let k = *selected.get(i)?;
+            plan.get(k).map(|r| (k, r.spec, r.options))
+        },
+        threads,
+        &untuned,
+        |k, result| each(k, result),
+    )
+}
+
+/// Runs `total` runs on `threads` workers (at least one, at most `total`)
+/// and returns their results in order.
 fn run_indexed<'s, G, F>(
     total: usize,
     get: G,
@@ -318,26 +376,63 @@ where
     G: Fn(usize) -> Option<(&'s FieldSpec, RunOptions)> + Sync,
     F: Fn(Progress<'_>) + Sync,
 {
-    let threads = threads.clamp(1, total.max(1));
-    let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     // Filled as runs finish (not sized up front), sorted at the end.
     let finished: Mutex<Vec<(usize, Result<RunResult, SimError>)>> = Mutex::new(Vec::new());
-    let worker = || loop {
-        let k = next.fetch_add(1, Ordering::Relaxed);
-        let Some((spec, options)) = get(k) else { break };
-        let result = run_tuned(spec, &options, tune);
-        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-        progress(Progress {
-            done: n,
-            total,
-            result: result.as_ref().ok(),
-        });
-        if let Ok(mut f) = finished.lock() {
-            f.push((k, result));
+    run_each(
+        total,
+        |k| get(k).map(|(spec, options)| (k, spec, options)),
+        threads,
+        tune,
+        |k, result| {
+            let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+            progress(Progress {
+                done: n,
+                total,
+                result: result.as_ref().ok(),
+            });
+            if let Ok(mut f) = finished.lock() {
+                f.push((k, result));
+            }
+        },
+    )?;
+    let mut finished = finished.into_inner().unwrap_or_default();
+    finished.sort_by_key(|(k, _)| *k);
+    let mut out = Vec::with_capacity(total);
+    let mut runs = finished.into_iter().peekable();
+    for k in 0..total {
+        match runs.next_if(|(j, _)| *j == k) {
+            Some((_, r)) => out.push(r),
+            None => out.push(Err(SimError::Option("a run did not finish".into()))),
         }
+    }
+    Ok(out)
+}
+
+/// Runs `get(0..total)` on `threads` workers (at least one, at most
+/// `total`); `get(i)` names the run and the index `each` receives with its
+/// result.
+fn run_each<'s, G, F>(
+    total: usize,
+    get: G,
+    threads: usize,
+    tune: Tuning<'_>,
+    each: F,
+) -> Result<(), SpawnError>
+where
+    G: Fn(usize) -> Option<(usize, &'s FieldSpec, RunOptions)> + Sync,
+    F: Fn(usize, Result<RunResult, SimError>) + Sync,
+{
+    let threads = threads.clamp(1, total.max(1));
+    let next = AtomicUsize::new(0);
+    let worker = || loop {
+        let i = next.fetch_add(1, Ordering::Relaxed);
+        let Some((k, spec, options)) = get(i) else {
+            break;
+        };
+        each(k, run_tuned(spec, &options, tune));
     };
-    let spawned = thread::scope(|scope| {
+    thread::scope(|scope| {
         for started in 0..threads {
             if let Err(error) = thread::Builder::new().spawn_scoped(scope, worker) {
                 // No run is taken after this; the started ones end theirs.
@@ -350,19 +445,7 @@ where
             }
         }
         Ok(())
-    });
-    spawned?;
-    let mut finished = finished.into_inner().unwrap_or_default();
-    finished.sort_by_key(|(k, _)| *k);
-    let mut out = Vec::with_capacity(total);
-    let mut runs = finished.into_iter().peekable();
-    for k in 0..total {
-        match runs.next_if(|(j, _)| *j == k) {
-            Some((_, r)) => out.push(r),
-            None => out.push(Err(SimError::Option("a run did not finish".into()))),
-        }
-    }
-    Ok(out)
+    })
 }
 
 #[cfg(test)]

@@ -22,6 +22,12 @@ mod stop_signal;
 mod svg;
 #[cfg(feature = "sim")]
 pub mod trial;
+#[cfg(feature = "sim")]
+mod trial_file;
+#[cfg(feature = "sim")]
+mod trial_merge;
+#[cfg(feature = "sim")]
+mod trial_shard;
 
 pub use error::CliError;
 
