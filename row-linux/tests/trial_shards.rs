@@ -301,7 +301,7 @@ fn a_killed_shard_resumes_to_the_same_results() {
     let printed = stdout(&out);
     assert_eq!(table(&printed), straight_table);
     assert!(
-        printed.contains(&format!("({kept_runs} earlier runs from")),
+        printed.contains(&format!("(and {kept_runs} earlier runs from")),
         "{printed}"
     );
     assert_eq!(sorted_runs(&killed), sorted_runs(&straight));

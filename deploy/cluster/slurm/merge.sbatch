@@ -14,7 +14,7 @@
 set -euo pipefail
 
 row_follow="${ROW_FOLLOW:-row-follow}"
-dir="${TRIAL_DIR:?set TRIAL_DIR to the trial jobs' directory}"
+dir="${TRIAL_DIR:?set TRIAL_DIR to the directory of the trial job}"
 
 "$row_follow" trial merge "$dir"/part-*.jsonl \
     --json "$dir/results.json" --out "$dir/results.jsonl" >"$dir/table.txt"
