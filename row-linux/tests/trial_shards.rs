@@ -285,7 +285,7 @@ fn a_killed_shard_resumes_to_the_same_results() {
     child.wait().unwrap();
     let kept = std::fs::read_to_string(&killed).unwrap();
     let kept_runs = kept.lines().count() - 1;
-    assert!(kept_runs >= 3 && kept_runs < 24, "{kept_runs} runs kept");
+    assert!((3..24).contains(&kept_runs), "{kept_runs} runs kept");
     // As if the kill had come in the middle of writing a line.
     let mut f = std::fs::OpenOptions::new()
         .append(true)

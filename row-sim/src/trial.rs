@@ -359,7 +359,7 @@ where
         },
         threads,
         &untuned,
-        |k, result| each(k, result),
+        each,
     )
 }
 
