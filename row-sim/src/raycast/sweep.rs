@@ -53,6 +53,28 @@ pub(super) fn atan2_approx(y: f32, x: f32) -> f32 {
     }
 }
 
+/// [`atan2_approx`] without branches (each case a select), so that a loop
+/// of them runs in vector lanes; the same value, bit for bit.
+#[inline(always)]
+fn atan2_lanes(y: f32, x: f32) -> f32 {
+    use core::f32::consts::{FRAC_PI_2, PI};
+    let (ax, ay) = (x.abs(), y.abs());
+    let steep = ay > ax;
+    let (lo, hi) = if steep { (ax, ay) } else { (ay, ax) };
+    let a = lo / hi;
+    let s = a * a;
+    let r =
+        ((((0.020_835_1 * s - 0.085_133) * s + 0.180_141) * s - 0.330_299_5) * s + 0.999_866) * a;
+    let r = if steep { FRAC_PI_2 - r } else { r };
+    let r = if x < 0.0 { PI - r } else { r };
+    let r = if y < 0.0 { -r } else { r };
+    if hi == 0.0 {
+        0.0
+    } else {
+        r
+    }
+}
+
 /// `a` wrapped into `[-π, π]` (up to rounding; callers widen intervals).
 #[inline]
 fn wrap_angle(a: f32) -> f32 {
@@ -284,6 +306,12 @@ pub(super) struct SweepIndex {
     ny: usize,
     circle_start: Vec<u32>,
     circles: Vec<Circle>,
+    /// The circles' centres and radii again, each in an array of its own
+    /// (in `circles`' order), for the first pass of a sweep to work on
+    /// several circles at once.
+    circle_x: Vec<f32>,
+    circle_y: Vec<f32>,
+    circle_r: Vec<f32>,
     segment_start: Vec<u32>,
     segments: Vec<Segment>,
     /// Farthest any point of a circle lies from its centre, metres.
@@ -317,6 +345,9 @@ impl SweepIndex {
         };
         let cells: Vec<usize> = circles.iter().map(|c| index.cell_of(c.x, c.y)).collect();
         (index.circle_start, index.circles) = bin(circles, &cells, nx * ny);
+        index.circle_x = index.circles.iter().map(|c| c.x).collect();
+        index.circle_y = index.circles.iter().map(|c| c.y).collect();
+        index.circle_r = index.circles.iter().map(|c| c.r).collect();
         let cells: Vec<usize> = segments
             .iter()
             .map(|s| index.cell_of(0.5 * (s.ax + s.bx), 0.5 * (s.ay + s.by)))
@@ -340,7 +371,8 @@ impl SweepIndex {
         (i, j)
     }
 
-    /// Calls `f` with the objects (by `start`/`items`) of every cell whose
+    /// Calls `f` with the index range in `items` of the objects (by
+    /// `start`, never empty) of every cell whose
     /// reference points may lie within `radius` of `(x, y)`, nearer cells
     /// first: rows of cells from the one holding `(x, y)` outwards, and in
     /// each row the cells from its column outwards. (The order does not
@@ -356,7 +388,7 @@ impl SweepIndex {
         y: f32,
         radius: f32,
         skip: impl Fn(usize) -> (usize, usize),
-        mut f: impl FnMut(&'a [T]),
+        mut f: impl FnMut(usize, usize),
     ) {
         let (i0, j0) = self.coords(x - radius, y - radius);
         let (i1, j1) = self.coords(x + radius, y + radius);
@@ -371,8 +403,8 @@ impl SweepIndex {
                 if a < b {
                     let a = start[base + a] as usize;
                     let b = start[base + b] as usize;
-                    if a < b {
-                        f(&items[a..b]);
+                    if a < b && b <= items.len() {
+                        f(a, b);
                     }
                 }
             };
@@ -514,6 +546,40 @@ impl Scene {
                 }
             });
         };
+        // A circle's beams and tests, with every case the sweep's first pass
+        // leaves to it.
+        let one_circle = |c: &Circle, out: &mut [f32]| {
+            let (px, py) = (c.x - ox, c.y - oy);
+            let d2 = px * px + py * py;
+            let reach = max_range + c.r + 1e-3;
+            if d2 > reach * reach {
+                return;
+            }
+            // Rays within the widened radius may be counted as hits.
+            let e2 = c.r * c.r + CIRCLE_SLACK * (1.0 + d2);
+            if d2 <= e2 {
+                test_circle(c, 0, n - 1, out);
+                return;
+            }
+            let r_wide = e2.sqrt();
+            if view.blind(px, py, r_wide) {
+                return;
+            }
+            let (rx, ry) = view.rel(px, py);
+            let d = d2.sqrt();
+            let sin = r_wide / d;
+            // asin(x) <= 1.0472 x for x <= 0.5.
+            let half = if sin <= 0.5 {
+                1.048 * sin
+            } else {
+                1.0001 * sin.min(1.0).asin()
+            } + ANGLE_MARGIN;
+            let a = atan2_approx(ry, rx);
+            // Reaching behind the sensor, its turns too.
+            fan.beams(a - half, a + half, fan_ends, |i0, i1| {
+                test_circle(c, i0, i1, out);
+            });
+        };
         sweep.around(
             &sweep.circle_start,
             &sweep.circles,
@@ -521,62 +587,86 @@ impl Scene {
             oy,
             max_range + sweep.circle_reach,
             |j| sweep.blind_columns(&view, ox, oy, circle_margin, j),
-            |circles| {
+            |a, b| {
                 // Copies, not the captured references: read once per call,
                 // not after every store to `out`.
-                let (ox, oy, max_range, n) = (ox, oy, max_range, n);
-                // Two passes: each circle's beams first, then the tests. A
-                // circle's chain from its centre through its angle to its
-                // beams' square roots is long; apart, the first pass has no
-                // stores for the next circle to wait on, and more circles
-                // are in flight at once.
-                for chunk in circles.chunks(SPAN_CHUNK) {
-                    let mut m = 0;
-                    for (k, c) in chunk.iter().enumerate() {
-                        let (px, py) = (c.x - ox, c.y - oy);
+                let (ox, oy, max_range) = (ox, oy, max_range);
+                let circles = sweep.circles.get(a..b).unwrap_or(&[]);
+                let xs = sweep.circle_x.get(a..b).unwrap_or(&[]);
+                let ys = sweep.circle_y.get(a..b).unwrap_or(&[]);
+                let rs = sweep.circle_r.get(a..b).unwrap_or(&[]);
+                // Three passes: each circle's beams first, several circles
+                // at once (the same arithmetic as one by one, in vector
+                // lanes, without branches); then, one by one, the rare
+                // circles that need more care, and the list of the others'
+                // beams; then the tests. A circle's chain from its centre
+                // through its angle to its beams' square roots is long;
+                // apart, the first pass has no stores for the next circle to
+                // wait on, and more circles are in flight at once.
+                let (pi, [ax, ay, bx, by]) = (core::f32::consts::PI, view.blind);
+                let (cos, sin) = (view.cos, view.sin);
+                let (angle_min, (last, per_beam)) = (fan.angle_min, fan_ends);
+                let mut starts = [0f32; SPAN_CHUNK];
+                let mut ends = [0f32; SPAN_CHUNK];
+                let mut class = [0u8; SPAN_CHUNK];
+                let chunks = circles.chunks(SPAN_CHUNK).zip(
+                    xs.chunks(SPAN_CHUNK)
+                        .zip(ys.chunks(SPAN_CHUNK))
+                        .zip(rs.chunks(SPAN_CHUNK)),
+                );
+                for (chunk, ((xs, ys), rs)) in chunks {
+                    let lanes = starts.iter_mut().zip(ends.iter_mut()).zip(class.iter_mut());
+                    for (((fa, fb), cl), ((&x, &y), &r)) in lanes.zip(xs.iter().zip(ys).zip(rs)) {
+                        let (px, py) = (x - ox, y - oy);
                         let d2 = px * px + py * py;
-                        let reach = max_range + c.r + 1e-3;
-                        if d2 > reach * reach {
-                            continue;
-                        }
-                        // Rays within the widened radius may be counted as hits.
-                        let e2 = c.r * c.r + CIRCLE_SLACK * (1.0 + d2);
-                        if d2 <= e2 {
-                            test_circle(c, 0, n - 1, out);
-                            continue;
-                        }
+                        let reach = max_range + r + 1e-3;
+                        let far = d2 > reach * reach;
+                        let e2 = r * r + CIRCLE_SLACK * (1.0 + d2);
+                        let inside = d2 <= e2;
                         let r_wide = e2.sqrt();
-                        if view.blind(px, py, r_wide) {
-                            continue;
-                        }
-                        let (rx, ry) = view.rel(px, py);
+                        let m = r_wide + 1e-5;
+                        let blind = px * ax + py * ay > m && px * bx + py * by > m;
+                        let (rx, ry) = (px * cos + py * sin, -px * sin + py * cos);
                         let d = d2.sqrt();
                         let sin = r_wide / d;
-                        // asin(x) <= 1.0472 x for x <= 0.5.
-                        let half = if sin <= 0.5 {
-                            1.048 * sin
-                        } else {
-                            1.0001 * sin.min(1.0).asin()
-                        } + ANGLE_MARGIN;
-                        let a = atan2_approx(ry, rx);
+                        let half = 1.048 * sin + ANGLE_MARGIN;
+                        let a = atan2_lanes(ry, rx);
                         let (lo, hi) = (a - half, a + half);
-                        if lo < -core::f32::consts::PI || hi > core::f32::consts::PI {
-                            // Reaching behind the sensor (rare): its turns too.
-                            fan.beams(lo, hi, fan_ends, |i0, i1| {
-                                test_circle(c, i0, i1, out);
-                            });
-                            continue;
+                        let wrap = lo < -pi || hi > pi;
+                        *fa = ((lo - angle_min) * per_beam).max(0.0);
+                        *fb = ((hi - angle_min) * per_beam).min(last);
+                        // 0: nothing to test; 1: the beams `fa..=fb`, if
+                        // any; 2: one by one (in the sensor's reach, beside
+                        // it, reaching behind it, or from within the circle).
+                        let skip = far || (!inside && blind);
+                        let plain = !inside && sin <= 0.5 && !wrap;
+                        *cl = if skip {
+                            0
+                        } else if plain {
+                            1
+                        } else {
+                            2
+                        };
+                    }
+                    let mut m = 0;
+                    let lanes = class.iter().zip(starts.iter().zip(&ends));
+                    for (k, (c, (&cl, (&fa, &fb)))) in chunk.iter().zip(lanes).enumerate() {
+                        if cl == 1 {
+                            // Kept without a branch: written always, counted
+                            // only if it reaches the fan. (Not skipped when
+                            // its beams already hit something nearer: for a
+                            // circle's few beams one block of tests costs
+                            // less than checking, a branch that goes either
+                            // way as often.) Truncation is floor for
+                            // non-negative values; both lie in `[0, n - 1]`
+                            // when `fa <= fb`, else they mean nothing.
+                            if let Some(slot) = spans.get_mut(m) {
+                                *slot = (k as u32, fa as u32, fb as u32);
+                            }
+                            m += usize::from(fa <= fb);
+                        } else if cl == 2 {
+                            one_circle(c, out);
                         }
-                        // Kept without a branch: written always, counted
-                        // only if it reaches the fan. (Not skipped when its
-                        // beams already hit something nearer: for a circle's
-                        // few beams one block of tests costs less than
-                        // checking, a branch that goes either way as often.)
-                        let (i0, i1, any) = fan.span(lo, hi, fan_ends);
-                        if let Some(slot) = spans.get_mut(m) {
-                            *slot = (k as u32, i0, i1);
-                        }
-                        m += usize::from(any);
                     }
                     for &(k, i0, i1) in spans.iter().take(m) {
                         if let Some(c) = chunk.get(k as usize) {
@@ -612,7 +702,8 @@ impl Scene {
             oy,
             max_range + sweep.segment_reach,
             |j| sweep.blind_columns(&view, ox, oy, segment_margin, j),
-            |segments| {
+            |a, b| {
+                let segments = sweep.segments.get(a..b).unwrap_or(&[]);
                 // Two passes, as for the circles: each segment's beams, then
                 // the tests (skipped where its beams already hit nearer).
                 for chunk in segments.chunks(SPAN_CHUNK) {
