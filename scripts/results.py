@@ -302,6 +302,84 @@ def test_lines(name: str, pattern: str) -> list:
     return [l.strip() for l in path.read_text(encoding="utf-8").splitlines() if re.search(pattern, l)]
 
 
+def sim_speed():
+    """The simulation-speed section and the README's speed table, from
+    sim-speed.txt (what scripts/sim-speed.sh printed) and sim-profile.tsv (the
+    profile's shares, base against current), or None without them."""
+    text_path, prof_path = DATA / "sim-speed.txt", DATA / "sim-profile.tsv"
+    if not text_path.exists() or not prof_path.exists():
+        return None
+    lines = [l.rstrip() for l in text_path.read_text(encoding="utf-8").splitlines() if l.strip()]
+    per_core = [l for l in lines if l.startswith("per core")]
+    cpu = [l for l in lines if l.startswith("simulated s per CPU s")]
+    if not per_core or not cpu:
+        raise DataError("docs/results-data/sim-speed.txt lacks the ratios sim-speed.sh prints")
+    nums = lambda l: re.findall(r"([0-9.]+)×", l) + re.findall(r"ratio ([0-9.]+)", l)
+    (pb, pc, pr), (cb, cc, cr) = nums(per_core[-1]), nums(cpu[-1])
+    instr = [l for l in lines if l.startswith("instructions")]
+    if not instr:
+        raise DataError("docs/results-data/sim-speed.txt lacks the instruction counts")
+    ib, ic, ir = re.findall(r"base ([0-9,]+), current ([0-9,]+), ratio ([0-9.]+)", instr[-1])[0]
+    rows = read_tsv("sim-profile")
+    header, body = rows[0], rows[1:]
+    page = [
+        "## Simulation speed",
+        "",
+        "The README's main job against the revision before the simulator's speed-ups,",
+        "built and run one after the other on the same machine in one run:",
+        "",
+        "```sh",
+        "scripts/sim-speed.sh ab77970",
+        "```",
+        "",
+        "```",
+    ]
+    page.extend(lines)
+    page.extend([
+        "```",
+        "",
+        "`per core` is what the trial prints (simulated time over the summed wall time",
+        "of the runs); on a loaded machine it falls with the load, and so, less, does the",
+        "CPU time each binary used (a ratio of the per-core figures far from that of the",
+        "CPU times means the load changed between the two runs). The last line,",
+        "callgrind's count of the instructions",
+        "of one trial (`valgrind --tool=callgrind --callgrind-out-file=/dev/null",
+        "row-follow trial --field cluttered-f --pipelines pl,pl-ekf,robust --seeds 1",
+        "--threads 1` with each binary), does not depend on the load: it is the measure",
+        "to trust on a shared machine. Where the time of a closed-loop run goes, as shares",
+        "of the samples of `perf record --call-graph dwarf` over the paper suite with",
+        "one seed on one thread (each part with what it calls):",
+        "",
+        "| " + " | ".join(header) + " |",
+        "|" + "---|" * len(header),
+    ])
+    page.extend("| " + " | ".join(r) + " |" for r in body)
+    page.extend([
+        "",
+        "```sh",
+        "cargo build --release -p row-linux --bin row-follow   # the release profile keeps line tables",
+        "perf record -F 300 --call-graph dwarf,16384 target/release/row-follow trial --suite paper \\",
+        "    --pipelines pl,pl-ekf,robust --seeds 1 --threads 1",
+        "perf report --children --sort symbol",
+        "```",
+        "",
+        "The LiDAR model is the larger part of the time: casting the scan, then for every",
+        "beam that hit something a dropout draw and a Gaussian range noise sample from the",
+        "run's random stream, which must stay as they are for the results to stay the same.",
+        "The ray caster's first pass over the circles now works on several circles at once;",
+        "the other parts are the same code, and their shares grew as the whole shrank.",
+        "",
+    ])
+    readme = [
+        "| | main job, per core | main job, simulated s per CPU s | instructions, `cluttered-f` |",
+        "|---|---|---|---|",
+        f"| before (`ab77970`) | {pb}× | {cb}× | {ib} |",
+        f"| now | {pc}× | {cc}× | {ic} |",
+        f"| ratio | {pr} | {cr} | {ir} |",
+    ]
+    return {"page": page, "readme": readme}
+
+
 def fmt_int(n: float) -> str:
     return f"{n:,.0f}"
 
@@ -509,6 +587,10 @@ def build() -> tuple:
           f"`pl-ekf` scan, {share} % of the 25 ms scan period at 40 Hz.")
     w("")
 
+    speed = sim_speed()
+    if speed:
+        out.extend(speed["page"])
+
     finder = test_lines("finder-properties", r"recovered .* synthetic lanes")
     leaves = test_lines("estimate-leaves", r"^seed \d+ (leaves|clean)")
     if finder or leaves:
@@ -546,6 +628,8 @@ def build() -> tuple:
         "main": ["```"] + main_table + ["```"],
         "cost": cost,
     }
+    if speed:
+        blocks["speed"] = speed["readme"]
     return page, blocks
 
 
