@@ -370,12 +370,13 @@ def sim_speed():
         "the other parts are the same code, and their shares grew as the whole shrank.",
         "",
     ])
+    # Not the per-core figures: on a shared machine they follow the load.
     readme = [
-        "| | main job, per core | main job, simulated s per CPU s | instructions, `cluttered-f` |",
-        "|---|---|---|---|",
-        f"| before (`ab77970`) | {pb}× | {cb}× | {ib} |",
-        f"| now | {pc}× | {cc}× | {ic} |",
-        f"| ratio | {pr} | {cr} | {ir} |",
+        "| | main job, simulated s per CPU s | instructions of a `cluttered-f` trial |",
+        "|---|---|---|",
+        f"| before (`ab77970`) | {cb}× | {ib} |",
+        f"| now | {cc}× | {ic} |",
+        f"| speed-up | {cr} | {ir} |",
     ]
     return {"page": page, "readme": readme}
 
