@@ -11,6 +11,8 @@ use serde::Serialize;
 use crate::field_file::FieldSpec;
 use crate::geometry::{Circle, Segment};
 use crate::layout::{GapZone, Layout};
+use crate::map_field::MapField;
+use crate::plant_map::PlantKind;
 use crate::raycast::Scene;
 
 /// Cell size of the spatial indexes, metres: about two plants of a row per
@@ -89,6 +91,9 @@ pub struct Field {
     pub weed_blades: Vec<Segment>,
     /// Fallen stalks (in the scan plane and obstacles for the body).
     pub fallen: Vec<Segment>,
+    /// Plants and obstacles of a plant map lower than the scan plane: not
+    /// seen, but in the robot's way.
+    pub unseen: Vec<Circle>,
     scan_scene: Scene,
     body_scene: Scene,
 }
@@ -111,6 +116,10 @@ fn poisson(rng: &mut impl Rng, mean: f32) -> u32 {
     }
 }
 
+/// Diameter of an obstacle a plant map gives no size for, metres (a drink
+/// can).
+pub const OBSTACLE_DIAMETER_M: f32 = 0.066;
+
 /// How far inside the field a row may start or stop, metres.
 pub const RAGGED_END_M: f32 = 0.5;
 /// Extra chance a plant is missing within 1.5 m of a row end.
@@ -130,7 +139,10 @@ fn headland_clutter(
 ) {
     let lw = spec.lane_width;
     let lanes = spec.lanes.max(1) as f32;
-    let (lat0, lat1) = (-lw, lanes * lw);
+    // From a lane's width right of the rightmost lane's right row to as far
+    // left of the leftmost lane's left row.
+    let (low, high) = layout.lane_range;
+    let (lat0, lat1) = ((low as f32 - 1.0) * lw, (high as f32 + 1.0) * lw);
     let depth = spec.headland;
     let density = spec.weeds_per_m2.max(0.3);
     for end in [false, true] {
@@ -191,9 +203,58 @@ fn headland_clutter(
     }
 }
 
+/// Fallen stalks: broken at the base, lying along a row and into the
+/// lane, propped up by neighbours at scan height.
+fn fallen_stalks(spec: &FieldSpec, layout: &Layout, rng: &mut impl Rng) -> Vec<Segment> {
+    let multi = spec.lanes > 1;
+    let lanes = spec.lanes.max(1);
+    let lane_min = layout.lane_range.0;
+    // Fallen stalks: broken at the base, lying along a row and into the
+    // lane, propped up by neighbours at scan height.
+    let mut fallen = Vec::new();
+    for _ in 0..poisson(rng, spec.fallen_stalks_per_100m * spec.length / 100.0) {
+        let s = rng.random_range(0.0..spec.length);
+        let left_side = rng.random::<bool>();
+        let (left, right) = if multi {
+            let lane = lane_min + rng.random_range(0..lanes) as i32;
+            layout.lane_rows_of(lane, s)
+        } else {
+            layout.lane_rows(s)
+        };
+        let (row_off, inward) = if left_side {
+            (left, -1.0)
+        } else {
+            (right, 1.0)
+        };
+        let (x, y) = layout.point(s, row_off);
+        let theta = layout.centre(s).theta;
+        let forward = if rng.random::<bool>() {
+            0.0
+        } else {
+            std::f32::consts::PI
+        };
+        let alpha = rng.random_range(5f32.to_radians()..30f32.to_radians());
+        let intrusion = rng.random_range(0.05..0.25f32);
+        let len = (intrusion / alpha.sin()).min(2.0);
+        // Angle into the lane relative to the chosen direction along it.
+        let turn = if forward == 0.0 { inward } else { -inward };
+        let dir = theta + forward + turn * alpha;
+        fallen.push(Segment {
+            ax: x,
+            ay: y,
+            bx: x + len * dir.cos(),
+            by: y + len * dir.sin(),
+        });
+    }
+    fallen
+}
+
 impl Field {
     /// Generates the field of `spec` for `seed`.
     pub fn generate(spec: &FieldSpec, seed: u64) -> Field {
+        if let Some(map) = &spec.map {
+            return Field::from_map(spec, &map.0, seed);
+        }
         let mut rng = stream(seed, &spec.name, 1);
         let layout = Layout::new(spec, &mut rng);
         let lw = spec.lane_width;
@@ -288,7 +349,7 @@ impl Field {
         for _ in 0..poisson(&mut rng, spec.weeds_per_m2 * area) {
             let s = rng.random_range(0.0..spec.length);
             let (left, right) = if multi {
-                let lane = rng.random_range(0..lanes) as i32;
+                let lane = layout.lane_range.0 + rng.random_range(0..lanes) as i32;
                 layout.lane_rows_of(lane, s)
             } else {
                 layout.lane_rows(s)
@@ -317,43 +378,7 @@ impl Field {
                 });
             }
         }
-        // Fallen stalks: broken at the base, lying along a row and into the
-        // lane, propped up by neighbours at scan height.
-        let mut fallen = Vec::new();
-        for _ in 0..poisson(&mut rng, spec.fallen_stalks_per_100m * spec.length / 100.0) {
-            let s = rng.random_range(0.0..spec.length);
-            let left_side = rng.random::<bool>();
-            let (left, right) = if multi {
-                let lane = rng.random_range(0..lanes) as i32;
-                layout.lane_rows_of(lane, s)
-            } else {
-                layout.lane_rows(s)
-            };
-            let (row_off, inward) = if left_side {
-                (left, -1.0)
-            } else {
-                (right, 1.0)
-            };
-            let (x, y) = layout.point(s, row_off);
-            let theta = layout.centre(s).theta;
-            let forward = if rng.random::<bool>() {
-                0.0
-            } else {
-                std::f32::consts::PI
-            };
-            let alpha = rng.random_range(5f32.to_radians()..30f32.to_radians());
-            let intrusion = rng.random_range(0.05..0.25f32);
-            let len = (intrusion / alpha.sin()).min(2.0);
-            // Angle into the lane relative to the chosen direction along it.
-            let turn = if forward == 0.0 { inward } else { -inward };
-            let dir = theta + forward + turn * alpha;
-            fallen.push(Segment {
-                ax: x,
-                ay: y,
-                bx: x + len * dir.cos(),
-                by: y + len * dir.sin(),
-            });
-        }
+        let fallen = fallen_stalks(spec, &layout, &mut rng);
         if multi {
             headland_clutter(
                 spec,
@@ -372,11 +397,106 @@ impl Field {
             weed_stems,
             weed_blades,
             fallen,
+            unseen: Vec::new(),
             scan_scene: Scene::new(Vec::new(), Vec::new(), CELL),
             body_scene: Scene::new(Vec::new(), Vec::new(), CELL),
         };
         field.index();
         field
+    }
+
+    /// The field of a plant map (see [`crate::map_field`]) for `seed`:
+    /// each plant where the map puts it, stalk diameters the map does not
+    /// give drawn from `stalk_diameter`, leaves from the leaf keys (within
+    /// a plant's canopy radius when the map gives one), fallen stalks from
+    /// `fallen_stalks_per_100m`.
+    fn from_map(spec: &FieldSpec, map: &MapField, seed: u64) -> Field {
+        let mut rng = stream(seed, &spec.name, 1);
+        let layout = map.layout.clone();
+        let scan_height = spec.lidar.height;
+        let mut stalks = Vec::new();
+        let mut leaves = Vec::new();
+        let mut weed_stems = Vec::new();
+        let mut unseen = Vec::new();
+        let mut hint = 0.0f32;
+        for mp in &map.plants {
+            let p = &mp.plant;
+            let seen = p.height.is_none_or(|h| h >= scan_height);
+            let r = 0.5
+                * p.stem_diameter.unwrap_or_else(|| match p.kind {
+                    PlantKind::Crop => uniform(&mut rng, spec.stalk_diameter),
+                    PlantKind::Weed => rng.random_range(0.005..0.03f32),
+                    PlantKind::Obstacle => OBSTACLE_DIAMETER_M,
+                });
+            let c = Circle { x: p.x, y: p.y, r };
+            match (p.kind, seen) {
+                (PlantKind::Weed, true) => weed_stems.push(c),
+                (PlantKind::Weed, false) => {}
+                (_, false) => unseen.push(c),
+                (PlantKind::Obstacle, true) => stalks.push(Stalk {
+                    base: c,
+                    scan: c,
+                    row: 0,
+                    lodged: false,
+                }),
+                (PlantKind::Crop, true) => {
+                    stalks.push(Stalk {
+                        base: c,
+                        scan: c,
+                        row: mp.row,
+                        lodged: false,
+                    });
+                    let (s, _) = layout.project(p.x, p.y, hint);
+                    hint = s;
+                    let theta = layout.centre(s).theta;
+                    for _ in 0..poisson(&mut rng, spec.leaves_per_plant) {
+                        let side = if rng.random::<bool>() { 1.0 } else { -1.0 };
+                        let angle = rng.random_range(10f32.to_radians()..170f32.to_radians());
+                        let dir = theta + side * angle;
+                        let start = rng.random_range(0.0..0.12f32);
+                        let mut len = uniform(&mut rng, spec.leaf_length);
+                        if let Some(reach) = p.canopy_radius {
+                            len = len.min(reach - r - start);
+                        }
+                        if len <= 0.0 {
+                            continue;
+                        }
+                        let (ux, uy) = (dir.cos(), dir.sin());
+                        leaves.push(Segment {
+                            ax: c.x + ux * (r + start),
+                            ay: c.y + uy * (r + start),
+                            bx: c.x + ux * (r + start + len),
+                            by: c.y + uy * (r + start + len),
+                        });
+                    }
+                }
+            }
+        }
+        let fallen = fallen_stalks(spec, &layout, &mut rng);
+        let mut field = Field {
+            spec: spec.clone(),
+            layout,
+            stalks,
+            leaves,
+            weed_stems,
+            weed_blades: Vec::new(),
+            fallen,
+            unseen,
+            scan_scene: Scene::new(Vec::new(), Vec::new(), CELL),
+            body_scene: Scene::new(Vec::new(), Vec::new(), CELL),
+        };
+        field.index();
+        field
+    }
+
+    /// Where the robot starts: the field file's `start` on a plant map,
+    /// else centred between the first lane's rows at its start, aligned
+    /// with them.
+    pub fn start_place(&self) -> crate::scoring::ResetPlace {
+        match &self.spec.map {
+            Some(m) => m.0.start,
+            None => crate::scoring::centred_at(&self.layout, 0.0),
+        }
     }
 
     /// This field with `extra` fallen stalks added to the generated ones, in
@@ -396,11 +516,9 @@ impl Field {
         scan_segments.extend_from_slice(&self.weed_blades);
         scan_segments.extend_from_slice(&self.fallen);
         self.scan_scene = Scene::new(scan_circles, scan_segments, CELL);
-        self.body_scene = Scene::new(
-            self.stalks.iter().map(|s| s.base).collect(),
-            self.fallen.clone(),
-            CELL,
-        );
+        let mut body: Vec<Circle> = self.stalks.iter().map(|s| s.base).collect();
+        body.extend_from_slice(&self.unseen);
+        self.body_scene = Scene::new(body, self.fallen.clone(), CELL);
     }
 
     /// What the LiDAR sees: stalks at scan height, leaves, weeds, fallen stalks.

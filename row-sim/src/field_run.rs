@@ -61,8 +61,8 @@ struct LaneSpan {
 }
 
 fn lane_spans(field: &Field) -> Vec<LaneSpan> {
-    let lanes = field.spec.lanes.max(1) as i32;
     let layout = &field.layout;
+    let (low, high) = layout.lane_range;
     // Along-lane position of every stalk, by row.
     let mut by_row: std::collections::BTreeMap<i32, (f32, f32)> = Default::default();
     let mut hint = 0.0f32;
@@ -76,7 +76,7 @@ fn lane_spans(field: &Field) -> Vec<LaneSpan> {
         e.0 = e.0.min(s);
         e.1 = e.1.max(s);
     }
-    (0..lanes)
+    (low..=high)
         .map(|lane| {
             let (ri, li) = Layout::lane_row_indices(lane);
             let r = by_row.get(&ri).copied().unwrap_or((0.0, field.spec.length));
@@ -190,7 +190,8 @@ fn outside_headland(field: &Field, robot: &Robot, hint: f32) -> bool {
     let spec = &field.spec;
     let (c, s) = (robot.yaw.cos(), robot.yaw.sin());
     let lw = spec.lane_width;
-    let lanes = spec.lanes.max(1) as f32;
+    let (low, high) = field.layout.lane_range;
+    let begin = field.layout.begin;
     [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)]
         .iter()
         .any(|&(a, b)| {
@@ -198,9 +199,9 @@ fn outside_headland(field: &Field, robot: &Robot, hint: f32) -> bool {
             let (x, y) = (robot.x + u * c - v * s, robot.y + u * s + v * c);
             let (along, lateral) = field.layout.project(x, y, hint);
             along > spec.length + spec.headland
-                || along < -spec.headland
-                || lateral < -1.5 * lw
-                || lateral > (lanes + 0.5) * lw
+                || along < begin - spec.headland
+                || lateral < (low as f32 - 1.5) * lw
+                || lateral > (high as f32 + 1.5) * lw
         })
 }
 
@@ -250,7 +251,7 @@ pub(crate) fn run_field_tuned(
     let config = FieldConfig {
         lane_width: spec.lane_width,
         headland: spec.headland,
-        lanes: u16::try_from(spec.lanes).unwrap_or(u16::MAX),
+        lanes: u16::try_from(spec.lanes_to_drive()).unwrap_or(u16::MAX),
         pattern,
         ..FieldConfig::default()
     };
@@ -262,9 +263,10 @@ pub(crate) fn run_field_tuned(
         stream(seed, name, 3),
     );
     let spans = lane_spans(field);
+    let lane_low = layout.lane_range.0;
     let span = |lane: i32| -> LaneSpan {
         spans
-            .get(usize::try_from(lane).unwrap_or(usize::MAX))
+            .get(usize::try_from(lane - lane_low).unwrap_or(usize::MAX))
             .copied()
             .unwrap_or(LaneSpan {
                 first: 0.0,
@@ -294,14 +296,15 @@ pub(crate) fn run_field_tuned(
     // Time the follower took over the lane of a turn not yet confirmed.
     let mut entering: Option<u64> = None;
 
-    let mut hint_s = 0.0f32;
-    let mut body_hint = -0.5 * LENGTH;
-    let mut segment_progress = 0.0f32;
-    let mut last_progress = 0.0f32;
+    let start_s = field.start_place().s;
+    let mut hint_s = start_s;
+    let mut body_hint = start_s - 0.5 * LENGTH;
+    let mut segment_progress = start_s;
+    let mut last_progress = start_s;
     let mut distance = 0.0f64;
     let mut end_of_lane = 0u32;
     let mut last_error: Option<EstimateError> = None;
-    let mut progress_mark = (0u64, 0.0f32);
+    let mut progress_mark = (0u64, start_s);
     let lanes = spec.lanes.max(1) as f32;
     let limit_us = ((lanes * (4.0 * length / speed + 60.0)) * 1e6) as u64;
 

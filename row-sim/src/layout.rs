@@ -6,7 +6,7 @@
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::field_file::{Border, FieldSpec, Side};
+use crate::field_file::{Border, FieldSpec, LanesSide, Side};
 
 /// Spacing of neighbouring rows within a plot of a field planted plot by
 /// plot, as a share of the nominal spacing: the reference paper measured
@@ -18,7 +18,8 @@ const PLOT_SPACING_DRAWS: usize = 16;
 pub const LEAD_IN: f32 = 3.0;
 /// Distance past the lane end that the layout covers, metres.
 pub const LEAD_OUT: f32 = 5.0;
-const TABLE_STEP: f32 = 0.1;
+/// Step of the centreline table, metres.
+pub const TABLE_STEP: f32 = 0.1;
 
 /// Smooth 1-D noise of unit standard deviation: Gaussian values at knots every
 /// `period` metres, joined by cubic (Catmull–Rom) interpolation.
@@ -107,6 +108,9 @@ pub struct RowLine {
     wander_sd: f32,
     /// Lateral offset of each planted section (periodic gaps), metres.
     section_offsets: Vec<f32>,
+    /// A plant map's row: its offset at every point of the centreline
+    /// table, metres (in place of the nominal offset and its wander).
+    map_offsets: Option<Vec<f32>>,
 }
 
 /// The lane: centreline, rows and gaps.
@@ -114,11 +118,21 @@ pub struct RowLine {
 pub struct Layout {
     /// Lane length, metres.
     pub length: f32,
-    /// Lanes side by side (lane `k` lies `k` lanes left of the first).
+    /// Lanes side by side (lane `k` lies `k` lanes left of the first,
+    /// `-k` to its right).
     pub lanes: u32,
     /// Nominal row spacing, metres.
     pub lane_width: f32,
+    /// The lanes, from the rightmost to the leftmost (lane 0 is the first
+    /// one driven).
+    pub lane_range: (i32, i32),
+    /// Where the earliest row of the field begins, metres along the lane
+    /// (0 for a generated field; a plant map's other rows may begin before
+    /// the first lane's).
+    pub begin: f32,
     section_period: f32,
+    /// Arc length of the first table point, metres.
+    table_start: f32,
     table: Vec<CentrePoint>,
     rows: Vec<RowLine>,
     gaps: Vec<GapZone>,
@@ -162,9 +176,13 @@ impl Layout {
             theta += dtheta;
         }
         let lw = spec.lane_width;
-        // The other lanes of a field lie to the left of the first.
-        let left_rows = spec.rows - spec.rows / 2 + spec.lanes.max(1) - 1;
-        let right_rows = spec.rows / 2;
+        // The other lanes of a field lie to the left of the first, or to
+        // its right.
+        let extra_lanes = spec.lanes.max(1) - 1;
+        let (left_rows, right_rows) = match spec.lanes_side {
+            LanesSide::Left => (spec.rows - spec.rows / 2 + extra_lanes, spec.rows / 2),
+            LanesSide::Right => (spec.rows - spec.rows / 2, spec.rows / 2 + extra_lanes),
+        };
         let mut rows = Vec::new();
         // Each lane row wanders with sd lane_width_sd/√2, so the width varies with
         // sd lane_width_sd and the lane centre wanders a little too.
@@ -226,6 +244,7 @@ impl Layout {
                 wander,
                 wander_sd,
                 section_offsets,
+                map_offsets: None,
             });
         }
         let mut gaps: Vec<GapZone> = spec
@@ -255,7 +274,10 @@ impl Layout {
             length: spec.length,
             lanes: spec.lanes.max(1),
             lane_width: lw,
+            lane_range: spec.generated_lane_range(),
+            begin: 0.0,
             section_period: period.map_or(0.0, |(p, _)| p),
+            table_start: -LEAD_IN,
             table,
             rows,
             gaps,
@@ -264,7 +286,7 @@ impl Layout {
 
     /// The centreline at arc length `s` (clamped to the covered stretch).
     pub fn centre(&self, s: f32) -> CentrePoint {
-        let u = ((s + LEAD_IN) / TABLE_STEP).max(0.0);
+        let u = ((s - self.table_start) / TABLE_STEP).max(0.0);
         let last = self.table.len() - 1;
         let i = (u as usize).min(last - 1);
         let t = (u - i as f32).min(1.0 + (u - last as f32).max(0.0));
@@ -307,6 +329,9 @@ impl Layout {
 
     /// Lateral offset of `row` from the centreline at `s`, metres.
     pub fn row_offset(&self, row: &RowLine, s: f32) -> f32 {
+        if let Some(table) = &row.map_offsets {
+            return self.table_value(table, s);
+        }
         let section = if self.section_period > 0.0 {
             let k = (s.max(0.0) / self.section_period) as usize;
             row.section_offsets.get(k).copied().unwrap_or(0.0)
@@ -314,6 +339,68 @@ impl Layout {
             0.0
         };
         row.nominal + row.wander_sd * row.wander.at(s) + section
+    }
+
+    /// `table` (one value per centreline table point) at `s`, linearly
+    /// interpolated, held beyond its ends.
+    fn table_value(&self, table: &[f32], s: f32) -> f32 {
+        let u = ((s - self.table_start) / TABLE_STEP).max(0.0);
+        let i = u as usize;
+        let t = (u - i as f32).clamp(0.0, 1.0);
+        match (table.get(i), table.get(i + 1)) {
+            (Some(a), Some(b)) => a + (b - a) * t,
+            (Some(a), None) => *a,
+            _ => table.last().copied().unwrap_or(0.0),
+        }
+    }
+
+    /// A layout of a plant map: its centreline table from `table_start`
+    /// (arc length of the first point, metres), its rows' offsets
+    /// (`(index, offsets)`, right to left, one offset per table point) and
+    /// the holes in its rows.
+    pub(crate) fn from_map(parts: MapLayoutParts) -> Layout {
+        let rows = parts
+            .rows
+            .into_iter()
+            .map(|(index, offsets)| {
+                let nominal = offsets.iter().sum::<f32>() / offsets.len().max(1) as f32;
+                RowLine {
+                    index,
+                    nominal,
+                    wander: SmoothNoise {
+                        start: 0.0,
+                        period: 1.0,
+                        knots: Vec::new(),
+                    },
+                    wander_sd: 0.0,
+                    section_offsets: Vec::new(),
+                    map_offsets: Some(offsets),
+                }
+            })
+            .collect();
+        Layout {
+            length: parts.length,
+            lanes: u32::try_from(parts.lane_range.1 - parts.lane_range.0 + 1).unwrap_or(1),
+            lane_width: parts.lane_width,
+            lane_range: parts.lane_range,
+            begin: parts.begin,
+            section_period: 0.0,
+            table_start: parts.table_start,
+            table: parts.table,
+            rows,
+            gaps: parts.gaps,
+        }
+    }
+
+    /// The centreline table: points every [`TABLE_STEP`] from
+    /// [`Layout::table_start`].
+    pub fn table(&self) -> &[CentrePoint] {
+        &self.table
+    }
+
+    /// Arc length of the centreline table's first point, metres.
+    pub fn table_start(&self) -> f32 {
+        self.table_start
     }
 
     /// Offsets of the lane's left and right rows at `s`, metres (left positive).
@@ -396,6 +483,18 @@ impl Layout {
             })
             .collect()
     }
+}
+
+/// What a plant map's layout is made of (see [`Layout::from_map`]).
+pub(crate) struct MapLayoutParts {
+    pub(crate) length: f32,
+    pub(crate) lane_width: f32,
+    pub(crate) lane_range: (i32, i32),
+    pub(crate) begin: f32,
+    pub(crate) table_start: f32,
+    pub(crate) table: Vec<CentrePoint>,
+    pub(crate) rows: Vec<(i32, Vec<f32>)>,
+    pub(crate) gaps: Vec<GapZone>,
 }
 
 /// World points to lane coordinates (distance along the lane, lateral offset

@@ -22,7 +22,9 @@ pub mod imu;
 pub mod layout;
 pub mod leaf_scans;
 pub mod lidar;
+pub mod map_field;
 pub mod odometry;
+pub mod plant_map;
 pub mod raycast;
 mod rig;
 pub mod robot;
@@ -35,12 +37,14 @@ pub mod trial;
 
 pub use field::{Field, FieldGeometry, Stalk};
 pub use field_file::{
-    Border, Curve, FieldFileError, FieldSpec, Gap, GapsEvery, LidarSpec, RobotSpec, Side,
+    Border, Curve, FieldFileError, FieldSpec, Gap, GapsEvery, LanesSide, LidarSpec, RobotSpec,
+    Side, StartPose,
 };
 pub use field_run::{run_field, run_field_with};
 pub use imu::SimGyro;
 pub use lidar::{SensorPose, SimLidar};
 pub use odometry::SimOdometry;
+pub use plant_map::{Plant, PlantKind, PlantMap, PlantMapError};
 pub use raycast::Scene;
 pub use robot::{MotorChannel, Robot, RobotParams};
 pub use row_core::PipelineName;

@@ -15,7 +15,6 @@ use crate::imu::{SimGyro, GYRO_PERIOD_US};
 use crate::odometry::{SimOdometry, ODOMETRY_PERIOD_US};
 use crate::robot::{Robot, RobotParams, SimDrive};
 use crate::run_data::{RunHooks, RunOptions, SimError};
-use crate::scoring;
 
 /// Physics step, microseconds.
 pub const PHYSICS_STEP_US: u64 = 5_000;
@@ -92,7 +91,7 @@ impl<L: Lidar<UST10LX_BEAMS>, P: row_core::Pilot<UST10LX_BEAMS>> Rig<L, P> {
         let params = robot_params(spec, &mut physics_rng);
         // Put down as after an intervention: centred between the rows there
         // (not on the nominal centreline: a plot's rows may sit to one side).
-        let start = scoring::centred_at(&field.layout, 0.0);
+        let start = field.start_place();
         let (robot, drive) = Robot::new(params, start.x, start.y, start.yaw);
         let bias = Normal::new(0.0f32, 0.003).map_or(0.0, |n| n.sample(&mut physics_rng));
         let gyro = SimGyro::new(bias, 0.01, stream(seed, name, 4));

@@ -252,14 +252,15 @@ fn closed_loop<L: Lidar<UST10LX_BEAMS>>(
     let mut trace = options.record_trace.then(Vec::new);
     let mut scans = 0u64;
 
-    let mut centre_s = -0.5 * crate::robot::LENGTH;
-    let mut lidar_s = 0.0f32;
-    let mut segment_start = 0.0f32;
+    let start_s = field.start_place().s;
+    let mut centre_s = start_s - 0.5 * crate::robot::LENGTH;
+    let mut lidar_s = start_s;
+    let mut segment_start = start_s;
     let mut distance = 0.0f64;
     let mut end_of_lane = 0;
     let mut last_scan_truth: Option<Truth> = None;
     let mut last_error: Option<EstimateError> = None;
-    let mut progress_mark = (0u64, 0.0f32);
+    let mut progress_mark = (0u64, start_s);
     // Generous: four times the time the lane takes at speed, plus a minute.
     let limit_us = ((4.0 * spec.length / speed + 60.0) * 1e6) as u64;
 

@@ -61,7 +61,7 @@ pub fn load_file(path: &Path) -> Result<FieldSpec, CliError> {
     if text.len() as u64 > MAX_FIELD_FILE_BYTES {
         return Err(too_big(text.len() as u64));
     }
-    FieldSpec::from_toml_str(&text)
-        .and_then(|s| s.validate().map(|()| s))
+    let dir = path.parent().unwrap_or(Path::new("."));
+    FieldSpec::from_toml_str_in(&text, dir)
         .map_err(|e| CliError::BadInput(format!("field file {}: {e}", path.display())))
 }

@@ -93,6 +93,30 @@ pub enum Border {
     Right,
 }
 
+/// On which side of the first lane the field's other lanes lie, as seen
+/// driving it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LanesSide {
+    /// To the left: lane `k` lies `k` lanes left of the first.
+    #[default]
+    Left,
+    /// To the right.
+    Right,
+}
+
+/// Where the robot starts on a plant map: field-local metres and radians.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartPose {
+    /// x of the robot's centre, metres.
+    pub x: f32,
+    /// y of the robot's centre, metres.
+    pub y: f32,
+    /// Heading, radians (0: along +x, counter-clockwise positive).
+    pub heading: f32,
+}
+
 /// A planned gap: plants removed over `length` metres from `at`.
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
@@ -188,6 +212,9 @@ pub struct LidarSpec {
     pub dropout: f32,
     /// Longest usable range, metres (no return beyond).
     pub max_range: f32,
+    /// Height of the scan plane above the ground, metres: a plant of a plant
+    /// map lower than this is not seen (but can still be hit).
+    pub height: f32,
 }
 
 impl Default for LidarSpec {
@@ -197,6 +224,7 @@ impl Default for LidarSpec {
             range_noise: 0.013,
             dropout: 0.01,
             max_range: 10.0,
+            height: 0.25,
         }
     }
 }
@@ -250,6 +278,17 @@ pub struct FieldSpec {
     pub headland: f32,
     /// Turn pattern (`["2L", "1R"]`); empty: serpentine.
     pub pattern: Vec<String>,
+    /// Side of the first lane the other lanes lie on (generated fields).
+    pub lanes_side: LanesSide,
+    /// A plant map (CSV) to take the field from, relative to the field
+    /// file; its rows replace the generator's keys.
+    pub plants: Option<String>,
+    /// Where the robot starts on a plant map (default: centred at the
+    /// start of the map's rightmost lane, heading along +x).
+    pub start: Option<StartPose>,
+    /// The plant map named by `plants`, loaded with the field file.
+    #[serde(skip)]
+    pub map: Option<crate::map_field::MapHandle>,
     /// Planned gaps (`[[gap]]`).
     #[serde(rename = "gap")]
     pub gaps: Vec<Gap>,
@@ -293,6 +332,10 @@ impl Default for FieldSpec {
             lanes: 1,
             headland: 3.0,
             pattern: Vec::new(),
+            lanes_side: LanesSide::Left,
+            plants: None,
+            start: None,
+            map: None,
         }
     }
 }
@@ -309,7 +352,7 @@ pub struct FieldFileError {
 }
 
 impl FieldFileError {
-    fn new(key: impl Into<String>, problem: impl Into<String>) -> Self {
+    pub(crate) fn new(key: impl Into<String>, problem: impl Into<String>) -> Self {
         FieldFileError {
             key: key.into(),
             problem: problem.into(),
@@ -353,31 +396,111 @@ fn rows_problem(n: impl core::fmt::Display) -> String {
 impl FieldSpec {
     /// Parses and validates a field file's text: one TOML parse, one serde
     /// pass that names the key at fault, then [`FieldSpec::validate`].
+    /// A map named with `plants` is read relative to the current directory
+    /// (see [`FieldSpec::from_toml_str_in`]).
     pub fn from_toml_str(text: &str) -> Result<FieldSpec, FieldFileError> {
+        FieldSpec::from_toml_str_in(text, std::path::Path::new("."))
+    }
+
+    /// [`FieldSpec::from_toml_str`] for a file in directory `dir`: a plant
+    /// map named with `plants` is read relative to it.
+    pub fn from_toml_str_in(
+        text: &str,
+        dir: &std::path::Path,
+    ) -> Result<FieldSpec, FieldFileError> {
+        let mut spec = FieldSpec::parse_keys(text)?;
+        if spec.plants.is_some() {
+            crate::map_field::refuse_replaced_keys(text)?;
+            spec.load_map(dir)?;
+        } else if spec.start.is_some() {
+            return Err(FieldFileError::new(
+                "start",
+                "places the robot on a plant map and needs `plants`",
+            ));
+        }
+        spec.validate()?;
+        Ok(spec)
+    }
+
+    /// Loads the plant map named by `plants` (relative to `dir`), finds its
+    /// rows and lanes, and sets `length`, `lane_width`, `rows` and `lanes`
+    /// from them.
+    pub fn load_map(&mut self, dir: &std::path::Path) -> Result<(), FieldFileError> {
+        let Some(name) = &self.plants else {
+            return Ok(());
+        };
+        let path = dir.join(name);
+        let map = crate::plant_map::PlantMap::load(&path).map_err(|e| {
+            FieldFileError::new("plants", format!("names plant map {}: {e}", path.display()))
+        })?;
+        let built = crate::map_field::MapField::build(&map, self).map_err(|problem| {
+            FieldFileError::new(
+                "plants",
+                format!("names plant map {}, which {problem}", path.display()),
+            )
+        })?;
+        built.set_spec(self);
+        self.map = Some(crate::map_field::MapHandle(std::sync::Arc::new(built)));
+        Ok(())
+    }
+
+    /// The keys of a field file, checked against the schema.
+    fn parse_keys(text: &str) -> Result<FieldSpec, FieldFileError> {
         let deserializer = toml::Deserializer::parse(text).map_err(|e| {
             FieldFileError::new(
                 "",
                 format!("is not valid TOML: {}", shorten_quoted(e.message().trim())),
             )
         })?;
-        let spec: FieldSpec = serde_path_to_error::deserialize(deserializer).map_err(|e| {
+        serde_path_to_error::deserialize(deserializer).map_err(|e| {
             let key = dotted_key(e.path());
             FieldFileError::new(key, plain_problem(e.into_inner().message()))
-        })?;
-        spec.validate()?;
-        Ok(spec)
+        })
     }
 
     /// Reads a field file. An I/O failure is reported as an error without a key.
     pub fn load(path: &std::path::Path) -> Result<FieldSpec, FieldFileError> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| FieldFileError::new("", format!("cannot be read: {e}")))?;
-        FieldSpec::from_toml_str(&text)
+        let dir = path.parent().unwrap_or(std::path::Path::new("."));
+        FieldSpec::from_toml_str_in(&text, dir)
+    }
+
+    /// The lanes of a generated field, rightmost to leftmost (lane 0 is the
+    /// first driven; see [`LanesSide`]).
+    pub fn generated_lane_range(&self) -> (i32, i32) {
+        let extra = i32::try_from(self.lanes.max(1) - 1).unwrap_or(0);
+        match self.lanes_side {
+            LanesSide::Left => (0, extra),
+            LanesSide::Right => (-extra, 0),
+        }
+    }
+
+    /// The lanes of the field, rightmost to leftmost, in lanes left of the
+    /// first one driven (a plant map's, or a generated field's).
+    pub fn lane_range(&self) -> (i32, i32) {
+        match &self.map {
+            Some(m) => m.0.lane_range,
+            None => self.generated_lane_range(),
+        }
+    }
+
+    /// How many lanes the field layer drives: every lane of the field, or
+    /// for a serpentine from a lane inside a plant map, the lanes on the
+    /// side it turns to.
+    pub fn lanes_to_drive(&self) -> u32 {
+        let (low, high) = self.lane_range();
+        if self.map.is_some() && self.pattern.is_empty() {
+            let side = if high > 0 { high } else { -low };
+            u32::try_from(side).unwrap_or(0) + 1
+        } else {
+            self.lanes
+        }
     }
 
     /// `lanes`, `headland` and `pattern` fit together: every lane the
     /// pattern visits lies in the field (lanes are counted to the left of the
-    /// first, as seen driving it).
+    /// first, as seen driving it, and negative to its right).
     fn validate_lanes(&self) -> Result<(), FieldFileError> {
         if !(1..=200).contains(&self.lanes) {
             return Err(FieldFileError::new(
@@ -410,16 +533,16 @@ impl FieldSpec {
             }
         }
         let steps = self.turn_pattern()?;
+        let (low, high) = self.lane_range();
         let (mut lane, mut dir) = (0i64, 1i64);
         for (i, step) in steps.steps().iter().enumerate() {
             lane += dir * i64::from(step.signed_lanes());
             dir = -dir;
-            if lane < 0 || lane >= i64::from(self.lanes) {
+            if lane < i64::from(low) || lane > i64::from(high) {
                 return Err(FieldFileError::new(
                     format!("pattern[{i}]"),
                     format!(
-                        "leads out of the field (to lane {lane} of lanes 0 to {})",
-                        self.lanes - 1
+                        "leads out of the field (to lane {lane} of lanes {low} to {high}, counted to the left of the first; see lanes_side)"
                     ),
                 ));
             }
@@ -429,7 +552,13 @@ impl FieldSpec {
 
     /// The turn pattern (a serpentine, first turn to the left, when empty).
     pub fn turn_pattern(&self) -> Result<row_core::TurnPattern, FieldFileError> {
-        let mut p = row_core::TurnPattern::default();
+        // A serpentine turns first toward the field's other lanes.
+        let first = if self.lane_range().1 > 0 || self.lanes <= 1 {
+            row_core::TurnSide::Left
+        } else {
+            row_core::TurnSide::Right
+        };
+        let mut p = row_core::TurnPattern::serpentine(first);
         for (i, text) in self.pattern.iter().enumerate() {
             let step = row_core::TurnStep::parse(text).map_err(|e| {
                 FieldFileError::new(format!("pattern[{i}]"), format!("is not a turn: {e}"))
@@ -504,6 +633,12 @@ impl FieldSpec {
         }
         if self.name.trim().is_empty() {
             return Err(FieldFileError::new("name", "must not be empty"));
+        }
+        if self.plants.is_some() && self.map.is_none() {
+            return Err(FieldFileError::new(
+                "plants",
+                "names a plant map that was not loaded (read the field file with FieldSpec::load)",
+            ));
         }
         positive("length", self.length)?;
         self.validate_lanes()?;
@@ -743,6 +878,16 @@ impl FieldSpec {
             return Err(FieldFileError::new(
                 "lidar.max_range",
                 format!("must lie between 0.02 m and 30 m, not {}", num(l.max_range)),
+            ));
+        }
+        if self.map.is_some() {
+            // The map's own limits bound its size.
+            return Ok(());
+        }
+        if !(l.height.is_finite() && (0.02..=3.0).contains(&l.height)) {
+            return Err(FieldFileError::new(
+                "lidar.height",
+                format!("must lie between 0.02 m and 3 m, not {}", num(l.height)),
             ));
         }
         self.check_budget()
