@@ -13,10 +13,20 @@
 //!   lane): a plant touched, the body leaving the headland, the turn given
 //!   up, or the wrong lane entered is an intervention with cause `turn`; the
 //!   operator puts the robot at the start of the lane it should have entered;
+//! - in the headland, standing still for as long as a stall in a row is a
+//!   stuck turn (cause `turn`);
 //! - at each row end the field layer declares: the LiDAR's overshoot past
-//!   the last plant of the lane (negative: before it); a row end more than a
-//!   metre before the last plant counts in `row_ends_early`;
-//! - the run ends when the field layer stops at the end of the last lane.
+//!   the last plant of the lane (negative: before it); a row end more than
+//!   [`EARLY_ROW_END_M`] before the last plant counts in `row_ends_early`
+//!   and is an intervention (trigger `row_end_early`, the cause as for any
+//!   in the row): the operator puts the robot back in the lane further on,
+//!   and the field layer takes the row end back;
+//! - where nothing is clear to put the robot down in a lane, the operator
+//!   carries it on to the next lane of the pattern;
+//! - the run ends when the field layer stops at the end of the last lane
+//!   (or the last lane was carried to its end); a run stopped before that,
+//!   by [`MAX_FIELD_INTERVENTIONS_PER_LANE`] or by the time limit, says so
+//!   in `stopped`.
 
 use row_core::field::FieldEvent;
 use row_core::{DriveCommand, FieldConfig, FieldFollower, FieldState, Instant, UST10LX_BEAMS};
@@ -30,13 +40,17 @@ use crate::odometry::SimOdometry;
 use crate::rig::{physics_step, untuned, Clock, Rig, Setup, Tuning};
 use crate::robot::{Robot, LENGTH, WIDTH};
 use crate::run_data::{
-    InterventionEvent, NoHooks, Overshoot, RunHooks, RunOptions, RunResult, SimError, TruthSample,
-    TurnCounts,
+    InterventionEvent, NoHooks, Overshoot, RunHooks, RunOptions, RunResult, RunStop, SimError,
+    TruthSample, TurnCounts,
 };
 use crate::scoring::{
     self, Accuracy, Cause, EstimateError, Interventions, Trigger, Truth, MAX_HEADING_DEG,
     RESET_ADVANCE_M, RESET_SEARCH_STEP_M, STALL_SECONDS,
 };
+
+/// Most interventions per lane of the field before a run is stopped (and
+/// reported as stopped by the bound).
+pub const MAX_FIELD_INTERVENTIONS_PER_LANE: u32 = 5;
 
 /// A turn counts as done once the robot has driven this far into the new
 /// lane without an intervention, metres.
@@ -307,6 +321,12 @@ pub(crate) fn run_field_tuned(
     let mut progress_mark = (0u64, start_s);
     let lanes = spec.lanes.max(1) as f32;
     let limit_us = ((lanes * (4.0 * length / speed + 60.0)) * 1e6) as u64;
+    let intervention_bound = MAX_FIELD_INTERVENTIONS_PER_LANE * spec.lanes.max(1);
+    // Where the robot last moved a tenth of a metre: time, x, y.
+    let start_pose = field.start_place();
+    let mut motion_mark = (0u64, start_pose.x, start_pose.y);
+    let mut finished = false;
+    let mut stopped: Option<RunStop> = None;
 
     while clock.t_us < limit_us {
         let now = physics_step(&mut robot, &mut nav, &mut physics_rng, &mut clock, hooks);
@@ -371,19 +391,24 @@ pub(crate) fn run_field_tuned(
             length,
         );
         let mut turn_trouble: Option<Trigger> = None;
+        // A row end declared mid-lane: the operator stops the robot and
+        // puts it back in the lane further on.
+        let mut early_end = false;
         match field_event {
             Some(FieldEvent::RowEnd) => {
                 let over = progress - last_plant;
                 overshoot.add(over);
                 if over < -EARLY_ROW_END_M {
                     row_ends_early += 1;
+                    early_end = true;
                 } else {
                     lanes_completed += 1;
+                    turn_started = Some(t_us);
                 }
-                turn_started = Some(t_us);
             }
             Some(FieldEvent::LastRowEnd) if progress - last_plant < -EARLY_ROW_END_M => {
                 row_ends_early += 1;
+                early_end = true;
             }
             Some(FieldEvent::LaneEntered) => {
                 let next = Lane {
@@ -411,7 +436,7 @@ pub(crate) fn run_field_tuned(
             // The navigator's headland bound: the turn is lost.
             turn_trouble = turn_trouble.or(Some(Trigger::Stalled));
         }
-        if ff.state() == FieldState::Done {
+        if ff.state() == FieldState::Done && !early_end {
             // Stopped at the end of the last lane.
             let over = progress - last_plant;
             overshoot.add(over);
@@ -419,17 +444,25 @@ pub(crate) fn run_field_tuned(
                 lanes_completed += 1;
             }
             end_of_lane = 1;
+            finished = true;
             break;
         }
-        let in_headland = ff.state().in_headland() || ff.state() == FieldState::Failed;
+        let in_headland =
+            (ff.state().in_headland() || ff.state() == FieldState::Failed) && !early_end;
         let (s_body, _) = layout.project(robot.x, robot.y, body_hint);
         body_hint = s_body;
+        if (robot.x - motion_mark.1).hypot(robot.y - motion_mark.2) > 0.1 {
+            motion_mark = (t_us, robot.x, robot.y);
+        }
         if in_headland || turn_trouble.is_some() {
             if turn_trouble.is_none() {
                 if field.body_scene().touches(&robot.footprint()) {
                     turn_trouble = Some(Trigger::Collision);
                 } else if outside_headland(field, &robot, s_body) {
                     turn_trouble = Some(Trigger::LeftLane);
+                } else if (t_us - motion_mark.0) as f32 * 1e-6 > STALL_SECONDS {
+                    // Standing still in the headland: the turn is stuck.
+                    turn_trouble = Some(Trigger::Stalled);
                 }
             }
             if let Some(trigger) = turn_trouble {
@@ -450,7 +483,23 @@ pub(crate) fn run_field_tuned(
                     },
                     length,
                 );
-                let place = free_place(field, target, first_plant + 0.3, length - 1.0);
+                let mut target = target;
+                let mut place = free_place(field, target, first_plant + 0.3, length - 1.0);
+                if place.is_none() {
+                    // Nothing clear in that lane: the operator carries the
+                    // robot on to the lanes after it.
+                    nav.pilot_mut().reset_in_lane(target.index, target.dir);
+                    while place.is_none() {
+                        let Some((index, dir)) = nav.pilot_mut().skip_lane() else {
+                            break;
+                        };
+                        target = Lane { index, dir };
+                        let sp = span(index);
+                        let first =
+                            target.progress(if dir >= 0 { sp.first } else { sp.last }, length);
+                        place = free_place(field, target, first + 0.3, length - 1.0);
+                    }
+                }
                 let event = InterventionEvent {
                     time_s: t_us as f64 * 1e-6,
                     s: truth.s,
@@ -464,10 +513,16 @@ pub(crate) fn run_field_tuned(
                 hooks.on_intervention(&event);
                 events.push(event);
                 let Some((x, y, yaw, s, p)) = place else {
+                    finished = true;
                     break;
                 };
+                if interventions.total > intervention_bound {
+                    stopped = Some(RunStop::InterventionBound);
+                    break;
+                }
                 lane = target;
                 robot.place(x, y, yaw);
+                motion_mark = (t_us, x, y);
                 nav.pilot_mut().reset_in_lane(target.index, target.dir);
                 hint_s = s;
                 body_hint = s;
@@ -493,7 +548,9 @@ pub(crate) fn run_field_tuned(
         };
         // Past the last plant there are no rows to leave.
         let within_rows = lane.progress(s_body, length) <= last_plant;
-        let mut trig = if field.body_scene().touches(&robot.footprint()) {
+        let mut trig = if early_end {
+            Some(Trigger::RowEndEarly)
+        } else if field.body_scene().touches(&robot.footprint()) {
             Some(Trigger::Collision)
         } else if outside_headland(field, &robot, s_body) {
             Some(Trigger::LeftLane)
@@ -530,6 +587,11 @@ pub(crate) fn run_field_tuned(
                 scoring::cause(layout, truth.s, progress - segment_progress, last_error)
             };
             interventions.add(cause);
+            if early_end {
+                // The lane goes on: not done, its turn dropped.
+                nav.pilot_mut().undo_row_end(lane.index, lane.dir);
+                turn_started = None;
+            }
             let place = free_place(
                 field,
                 lane,
@@ -567,9 +629,15 @@ pub(crate) fn run_field_tuned(
                 }
             };
             let Some((x, y, yaw, s, p)) = place else {
+                finished = true;
                 break;
             };
+            if interventions.total > intervention_bound {
+                stopped = Some(RunStop::InterventionBound);
+                break;
+            }
             robot.place(x, y, yaw);
+            motion_mark = (t_us, x, y);
             let ff = nav.pilot_mut();
             if ff.state() != FieldState::InRow || ff.lane() != lane.index {
                 ff.reset_in_lane(lane.index, lane.dir);
@@ -582,6 +650,9 @@ pub(crate) fn run_field_tuned(
             last_error = None;
             restart(&mut nav, now);
         }
+    }
+    if !finished && stopped.is_none() {
+        stopped = Some(RunStop::TimeLimit);
     }
     let total = interventions.total;
     Ok(RunResult {
@@ -605,6 +676,7 @@ pub(crate) fn run_field_tuned(
         end_of_row_overshoot_m: overshoot,
         row_ends_early,
         events,
+        stopped,
         trace: None,
     })
 }

@@ -50,8 +50,8 @@ pub use robot::{MotorChannel, Robot, RobotParams};
 pub use row_core::PipelineName;
 pub use run::{
     run, run_on, run_tuned, run_with, run_with_lidar, run_with_tuned, InterventionEvent, LidarLink,
-    NoHooks, Overshoot, RunHooks, RunOptions, RunResult, SimError, TracePoint, TruthSample, Tuning,
-    TurnCounts,
+    NoHooks, Overshoot, RunHooks, RunOptions, RunResult, RunStop, SimError, TracePoint,
+    TruthSample, Tuning, TurnCounts,
 };
 pub use scoring::{Cause, Interventions, Rmse, Trigger};
 pub use suite::{field_suite, paper_suite, scenario, SCENARIOS};

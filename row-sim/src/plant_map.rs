@@ -12,8 +12,7 @@
 //! | `height_m` | no | plant height |
 //! | `row` | no | integer row index |
 //!
-//! An empty cell of an optional column takes the default. Lines starting
-//! with `#` are comments. Parsing never panics: any input gives a
+//! An empty cell of an optional column takes the default. Parsing never panics: any input gives a
 //! [`PlantMap`] or a [`PlantMapError`] naming the line (1 is the header) and
 //! the column at fault. Limits: [`MAX_PLANT_MAP_BYTES`], [`MAX_PLANTS`],
 //! coordinates within [`MAX_COORDINATE_M`], no two plants closer than
@@ -199,11 +198,17 @@ impl PlantMap {
         let mut reader = csv::ReaderBuilder::new()
             .has_headers(true)
             .trim(csv::Trim::All)
-            .comment(Some(b'#'))
             .flexible(false)
             .from_reader(bytes);
+        // Line numbers from byte offsets, counted once through the file.
+        let line_at = |byte: u64| {
+            let end = usize::try_from(byte).unwrap_or(usize::MAX).min(bytes.len());
+            1 + bytes
+                .get(..end)
+                .map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count()) as u64
+        };
         let csv_error = |e: csv::Error| {
-            let line = e.position().map_or(0, |p| p.line());
+            let line = e.position().map_or(0, |p| line_at(p.byte()));
             let problem = match e.kind() {
                 csv::ErrorKind::UnequalLengths {
                     expected_len, len, ..
@@ -214,7 +219,7 @@ impl PlantMap {
             PlantMapError::new(line, "", problem)
         };
         let header = reader.headers().map_err(csv_error)?.clone();
-        let header_line = reader.position().line().max(1);
+        let header_line = header.position().map_or(1, |p| line_at(p.byte()));
         let mut columns: Vec<Column> = Vec::with_capacity(header.len());
         for name in header.iter() {
             let column = COLUMNS
@@ -248,8 +253,25 @@ impl PlantMap {
         let coordinate = (-MAX_COORDINATE_M, MAX_COORDINATE_M);
         let mut plants = Vec::new();
         let mut record = csv::StringRecord::new();
+        // Newlines counted so far, up to byte `counted`.
+        let (mut counted, mut line) = (0usize, 1u64);
         while reader.read_record(&mut record).map_err(csv_error)? {
-            let line = record.position().map_or(0, |p| p.line());
+            let byte = record
+                .position()
+                .map_or(counted, |p| usize::try_from(p.byte()).unwrap_or(usize::MAX))
+                .min(bytes.len());
+            // The reported start may lie on blank lines skipped before it.
+            let skipped = bytes.get(byte..).map_or(0, |b| {
+                b.iter().take_while(|&&c| c == b'\n' || c == b'\r').count()
+            });
+            let byte = byte + skipped;
+            if byte > counted {
+                line += bytes
+                    .get(counted..byte)
+                    .map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count())
+                    as u64;
+                counted = byte;
+            }
             if plants.len() >= MAX_PLANTS {
                 return Err(PlantMapError::new(
                     line,
@@ -422,7 +444,7 @@ mod tests {
     #[test]
     fn columns_by_name_in_any_order() {
         let m = PlantMap::from_csv(
-            b"y_m,kind,x_m,row,height_m\n0.38,crop,1.5,2,1.8\n# a comment\n-0.1,weed,2.0,,\n",
+            b"y_m,kind,x_m,row,height_m\n0.38,crop,1.5,2,1.8\n\n-0.1,weed,2.0,,\n",
         )
         .unwrap();
         assert_eq!(m.plants.len(), 2);

@@ -31,8 +31,8 @@ use crate::scoring::{self, Accuracy, EstimateError, Interventions, Trigger, Trut
 
 pub use crate::rig::{Tuning, PHYSICS_STEP_US};
 pub use crate::run_data::{
-    InterventionEvent, NoHooks, Overshoot, RunHooks, RunOptions, RunResult, SimError, TracePoint,
-    TruthSample, TurnCounts,
+    InterventionEvent, NoHooks, Overshoot, RunHooks, RunOptions, RunResult, RunStop, SimError,
+    TracePoint, TruthSample, TurnCounts,
 };
 
 /// Stands between the simulation and a substituted LiDAR in
@@ -398,6 +398,7 @@ fn closed_loop<L: Lidar<UST10LX_BEAMS>>(
         end_of_row_overshoot_m: Overshoot::default(),
         row_ends_early: 0,
         events,
+        stopped: None,
         trace,
     })
 }

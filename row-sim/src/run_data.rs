@@ -180,9 +180,26 @@ pub struct RunResult {
     pub row_ends_early: u32,
     /// Every intervention, in order.
     pub events: Vec<InterventionEvent>,
+    /// Why a whole-field run stopped before the end of its last lane
+    /// (absent when it did not).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stopped: Option<RunStop>,
     /// Per-scan time series, when asked for.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub trace: Option<Vec<TracePoint>>,
+}
+
+/// Why a whole-field run stopped before its last lane was driven.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RunStop {
+    /// More interventions than
+    /// [`MAX_FIELD_INTERVENTIONS_PER_LANE`](crate::field_run::MAX_FIELD_INTERVENTIONS_PER_LANE)
+    /// per lane of the field.
+    InterventionBound,
+    /// The simulated time ran out (four times the field's lanes at speed,
+    /// plus a minute per lane).
+    TimeLimit,
 }
 
 /// Headland turns of a run.

@@ -55,8 +55,13 @@ pub enum Trigger {
     LeftLane,
     /// More than 45° off the rows.
     Heading,
-    /// No progress for [`STALL_SECONDS`].
+    /// No progress for [`STALL_SECONDS`] (in a headland: the turn given
+    /// up, or no motion for as long).
     Stalled,
+    /// The field layer declared the row end more than
+    /// [`EARLY_ROW_END_M`](crate::field_run::EARLY_ROW_END_M) before the
+    /// lane's last plant.
+    RowEndEarly,
 }
 
 /// The paper's intervention causes.

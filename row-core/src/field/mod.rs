@@ -149,6 +149,9 @@ pub struct FieldFollower<
     prior_end: Option<f32>,
     /// True if `prior_end` is only a lower bound (that lane had a reset).
     prior_end_short: bool,
+    /// `prior_end` and `prior_end_short` before the last row end, for
+    /// [`FieldFollower::undo_row_end`].
+    prior_before: (Option<f32>, bool),
     phase_start: Option<Instant>,
     /// Body-centre x of the turn frame where backing up began, metres.
     back_from: f32,
@@ -191,6 +194,7 @@ where
             lane_pos_short: false,
             prior_end: None,
             prior_end_short: false,
+            prior_before: (None, false),
             phase_start: None,
             back_from: 0.0,
             now: None,
@@ -229,6 +233,17 @@ where
         self.lane = lane;
         self.direction = if direction < 0 { -1 } else { 1 };
         self.reset();
+    }
+
+    /// Takes back the last row end: an operator found it declared where the
+    /// rows go on and put the robot back in `lane` driving in `direction`
+    /// (as [`reset_in_lane`](Self::reset_in_lane)). The lane is not counted
+    /// as done, the turn it began is dropped, and the next lane's row end is
+    /// checked against the lane before, as if this end had not been found.
+    pub fn undo_row_end(&mut self, lane: i32, direction: i32) {
+        self.lanes_done = self.lanes_done.saturating_sub(1);
+        (self.prior_end, self.prior_end_short) = self.prior_before;
+        self.reset_in_lane(lane, direction);
     }
 
     /// Restarts after an operator put the robot down and said so; `turn_lost`
@@ -614,6 +629,7 @@ where
 
     fn row_ended(&mut self, now: Instant, state: &crate::estimator::RowState) -> FieldEvent {
         self.lanes_done = self.lanes_done.saturating_add(1);
+        self.prior_before = (self.prior_end, self.prior_end_short);
         if let Some(end) = self.end_pos() {
             self.prior_end = Some(end);
             self.prior_end_short = self.lane_pos_short;

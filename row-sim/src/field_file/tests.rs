@@ -203,8 +203,9 @@ fn long_values_are_quoted_short() {
         format!("name = \"{long}"),
         format!("length = {long}"),
     ] {
+        // The value is cut short; the list of known keys is what remains.
         let m = err(&text).to_string();
-        assert!(m.len() < 400, "{} characters: {}", m.len(), &m[..400]);
+        assert!(m.len() < 500, "{} characters: {}", m.len(), &m[..500]);
     }
     let e = err(&format!("border = \"{long}\""));
     assert!(

@@ -28,6 +28,7 @@ pub(super) fn trigger_name(t: Trigger) -> &'static str {
         Trigger::LeftLane => "left the lane",
         Trigger::Heading => "heading > 45\u{b0}",
         Trigger::Stalled => "stalled",
+        Trigger::RowEndEarly => "row end declared early",
     }
 }
 
@@ -47,7 +48,7 @@ pub(super) fn trigger_symbol(doc: &mut Doc, t: Trigger, x: f64, y: f64, colour: 
             "<path d=\"M{:.1} {:.1}L{:.1} {:.1}L{:.1} {:.1}L{:.1} {:.1}Z\" fill=\"{colour}\" stroke=\"#fff\" stroke-width=\"0.8\"/>",
             x, y - r, x + r, y, x, y + r, x - r, y
         ),
-        Trigger::Stalled => format!(
+        Trigger::Stalled | Trigger::RowEndEarly => format!(
             "<rect x=\"{:.1}\" y=\"{:.1}\" width=\"{:.1}\" height=\"{:.1}\" fill=\"{colour}\" stroke=\"#fff\" stroke-width=\"0.8\"/>",
             x - r * 0.8, y - r * 0.8, r * 1.6, r * 1.6
         ),
