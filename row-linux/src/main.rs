@@ -35,6 +35,9 @@ enum Command {
     /// A virtual UST-10LX on the network serving simulated scans.
     #[cfg(feature = "sim")]
     Emulate(cli::emulate::EmulateArgs),
+    /// Fields from outside: `field import WORLD.sdf` prints a plant map.
+    #[cfg(feature = "sim")]
+    Field(cli::field_import::FieldArgs),
     /// Not in this build (it was built without the simulator).
     #[cfg(not(feature = "sim"))]
     #[command(hide = true)]
@@ -47,6 +50,10 @@ enum Command {
     #[cfg(not(feature = "sim"))]
     #[command(hide = true)]
     Emulate(NotBuilt),
+    /// Not in this build (it was built without the simulator).
+    #[cfg(not(feature = "sim"))]
+    #[command(hide = true)]
+    Field(NotBuilt),
     /// Drive the real robot (`--motors off`: observe with outputs at neutral).
     Drive(cli::drive::DriveArgs),
     /// Open every configured device and say what to fix.
@@ -93,12 +100,16 @@ fn main() -> ExitCode {
         Command::Trial(a) => cli::trial::run(&a),
         #[cfg(feature = "sim")]
         Command::Emulate(a) => cli::emulate::run(&a),
+        #[cfg(feature = "sim")]
+        Command::Field(a) => cli::field_import::run(&a),
         #[cfg(not(feature = "sim"))]
         Command::Sim(_) => not_built("sim"),
         #[cfg(not(feature = "sim"))]
         Command::Trial(_) => not_built("trial"),
         #[cfg(not(feature = "sim"))]
         Command::Emulate(_) => not_built("emulate"),
+        #[cfg(not(feature = "sim"))]
+        Command::Field(_) => not_built("field"),
         Command::Drive(a) => cli::drive::run(&a),
         Command::Check(a) => cli::check::run(&a),
         Command::Neutral(a) => cli::neutral::run(&a),

@@ -8,6 +8,8 @@ mod error;
 pub mod estimate;
 #[cfg(feature = "sim")]
 mod field_arg;
+#[cfg(feature = "sim")]
+pub mod field_import;
 pub mod live;
 pub mod neutral;
 pub mod output;
