@@ -802,3 +802,152 @@ impl MapField {
         spec.lanes = u32::try_from(self.lane_range.1 - self.lane_range.0 + 1).unwrap_or(1);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::field_file::StartPose;
+
+    fn crop(x: f32, y: f32, row: Option<i64>, line: u64) -> Plant {
+        Plant {
+            x,
+            y,
+            kind: PlantKind::Crop,
+            stem_diameter: None,
+            canopy_radius: None,
+            height: None,
+            row,
+            line,
+        }
+    }
+
+    /// `rows` straight rows 0.75 m apart along +x, of `length` metres, with
+    /// a 1.2 m hole in row 1 and plants 0.15 m apart.
+    fn straight(rows: usize, length: f32, with_row: bool) -> PlantMap {
+        let mut plants = Vec::new();
+        for r in 0..rows {
+            let mut x = 0.0;
+            let mut k = 0;
+            while x < length {
+                let wobble = 0.01 * ((k * 7 + r * 3) % 5) as f32 - 0.02;
+                if !(r == 1 && (5.0..6.2).contains(&x)) {
+                    let row = with_row.then_some(r as i64);
+                    plants.push(crop(
+                        x,
+                        0.75 * r as f32 + wobble,
+                        row,
+                        plants.len() as u64 + 2,
+                    ));
+                }
+                x += 0.15;
+                k += 1;
+            }
+        }
+        PlantMap { plants }
+    }
+
+    #[test]
+    fn straight_rows_are_found_and_make_lanes() {
+        for with_row in [false, true] {
+            let m = MapField::build(&straight(4, 12.0, with_row), &FieldSpec::default()).unwrap();
+            assert_eq!(m.rows, 4);
+            assert_eq!(m.lane_range, (0, 2));
+            let l = &m.layout;
+            assert!((l.lane_width - 0.75).abs() < 0.01, "{}", l.lane_width);
+            assert!((l.length - 11.9).abs() < 0.2, "{}", l.length);
+            // The first lane is the rightmost, centred on y = 0.375.
+            let (left, right) = l.lane_rows(5.0);
+            assert!(
+                (left - 0.375).abs() < 0.02 && (right + 0.375).abs() < 0.02,
+                "{left} {right}"
+            );
+            let (x, y) = l.point(5.0, 0.0);
+            assert!(
+                (x - 5.0).abs() < 0.05 && (y - 0.375).abs() < 0.02,
+                "{x} {y}"
+            );
+            // Lane 2's rows lie two lanes further left.
+            let (l2, r2) = l.lane_rows_of(2, 5.0);
+            assert!(
+                (l2 - 1.875).abs() < 0.03 && (r2 - 1.125).abs() < 0.03,
+                "{l2} {r2}"
+            );
+            // The hole in row 1 is a gap; every crop plant is in a row.
+            assert!(l.near_gap(5.5, 0.0) && !l.near_gap(9.0, 0.0));
+            assert!(m.plants.iter().all(|p| p.row != 0));
+            assert_eq!(m.start.s, 0.0);
+        }
+    }
+
+    #[test]
+    fn concentric_arcs_of_different_lengths_keep_their_spacing() {
+        // Four rows on arcs about (0, 8): inner radius 5 m, a quarter turn
+        // to the left; each row 0.75 m further out, so longer.
+        let mut plants = Vec::new();
+        for r in 0..4 {
+            let radius = 8.0 - 0.75 * r as f32;
+            let steps = (radius * std::f32::consts::FRAC_PI_2 / 0.15) as usize;
+            for k in 0..steps {
+                let a = k as f32 * 0.15 / radius;
+                plants.push(crop(
+                    radius * a.sin(),
+                    8.0 - radius * a.cos(),
+                    None,
+                    plants.len() as u64 + 2,
+                ));
+            }
+        }
+        let m = MapField::build(&PlantMap { plants }, &FieldSpec::default()).unwrap();
+        assert_eq!(m.rows, 4);
+        assert!(
+            (m.layout.lane_width - 0.75).abs() < 0.02,
+            "{}",
+            m.layout.lane_width
+        );
+        // Halfway round, the first lane is still 0.75 m wide and the
+        // centreline turns with it.
+        let s = 0.5 * 7.625 * std::f32::consts::FRAC_PI_2;
+        let (left, right) = m.layout.lane_rows(s);
+        assert!((left - right - 0.75).abs() < 0.03, "{left} {right}");
+        let theta = m.layout.centre(s).theta;
+        assert!(
+            (theta - std::f32::consts::FRAC_PI_4).abs() < 0.05,
+            "{theta}"
+        );
+    }
+
+    #[test]
+    fn a_start_in_a_middle_lane_facing_back_counts_lanes_from_there() {
+        let spec = FieldSpec {
+            start: Some(StartPose {
+                x: 11.0,
+                y: 1.125,
+                heading: std::f32::consts::PI,
+            }),
+            ..FieldSpec::default()
+        };
+        let m = MapField::build(&straight(5, 12.0, false), &spec).unwrap();
+        // Facing -x, lanes at y 1.875 and 2.625 lie to the right, those at
+        // 0.375 to the left.
+        assert_eq!(m.lane_range, (-2, 1));
+        assert!((m.start.yaw - std::f32::consts::PI).abs() < 1e-6);
+        let c = m.layout.centre(m.start.s);
+        assert!((c.y - 1.125).abs() < 0.03, "{c:?}");
+        let outside = FieldSpec {
+            start: Some(StartPose {
+                x: 3.0,
+                y: 9.0,
+                heading: 0.0,
+            }),
+            ..FieldSpec::default()
+        };
+        let e = MapField::build(&straight(3, 12.0, false), &outside).unwrap_err();
+        assert!(e.contains("outside the rows"), "{e}");
+    }
+
+    #[test]
+    fn too_few_rows_are_refused() {
+        let e = MapField::build(&straight(1, 5.0, false), &FieldSpec::default()).unwrap_err();
+        assert!(e.contains("1 row of crop plants"), "{e}");
+    }
+}

@@ -64,11 +64,16 @@ fn doc_text() -> String {
 
 /// The cells of the key tables in the "## Keys" section: key cell, default cell.
 fn documented_rows(text: &str) -> Vec<(DocKey, String)> {
+    documented_rows_in(text, "Keys")
+}
+
+/// The cells of the key tables in the `## {section}` section.
+fn documented_rows_in(text: &str, section: &str) -> Vec<(DocKey, String)> {
     let mut in_keys = false;
     let mut rows = Vec::new();
     for line in text.lines() {
         if let Some(heading) = line.strip_prefix("## ") {
-            in_keys = heading.trim() == "Keys";
+            in_keys = heading.trim() == section;
             continue;
         }
         if !in_keys || !line.starts_with("| `") {
@@ -197,7 +202,11 @@ fn same_value(a: &toml::Value, b: &toml::Value) -> bool {
 
 #[test]
 fn the_document_lists_exactly_the_keys_the_parser_accepts() {
-    let rows = documented_rows(&doc_text());
+    // The plant-map keys have no default to parse at (they name a file and
+    // a place on it): they are listed in their own section.
+    let text = doc_text();
+    let mut rows = documented_rows(&text);
+    rows.extend(documented_rows_in(&text, "Plant maps"));
     assert!(
         rows.len() > 10,
         "no key table found under `## Keys` in docs/field-files.md"

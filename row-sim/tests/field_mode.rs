@@ -79,3 +79,28 @@ fn field_keys_are_checked() {
         .unwrap();
     assert_eq!((ok.lanes, ok.headland, ok.pattern.len()), (4, 2.5, 2));
 }
+
+#[test]
+fn a_field_to_the_right_is_driven_to_its_last_lane() {
+    let spec = FieldSpec {
+        lanes_side: row_sim::LanesSide::Right,
+        ..small_field(3, &["1R", "1L"])
+    };
+    let r = run(&spec, &RunOptions::new(PipelineName::PlEkf, 100)).unwrap();
+    assert_eq!(r.end_of_lane, 1, "{:?}", r.events);
+    assert_eq!(r.lanes_completed, 3, "{:?}", r.events);
+    assert_eq!(r.stopped, None);
+}
+
+#[test]
+fn a_plant_map_is_driven_lane_by_lane() {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/fields/plant-map.toml");
+    let spec = FieldSpec::load(&path).unwrap();
+    assert_eq!(spec.lanes, 3);
+    let r = run(&spec, &RunOptions::new(PipelineName::PlEkf, 1)).unwrap();
+    assert_eq!(r.stopped, None, "{:?}", r.events);
+    assert_eq!(r.end_of_lane, 1, "{:?}", r.events);
+    assert!(r.lanes_completed + r.interventions.total >= 3, "{r:?}");
+    assert!(r.distance_m > 30.0, "{}", r.distance_m);
+}

@@ -88,6 +88,7 @@ pub struct ImportArgs {
 }
 
 /// Which globs make a name a crop, weed or obstacle.
+#[derive(Debug)]
 pub struct Globs {
     crop: Vec<Pattern>,
     weed: Vec<Pattern>,

@@ -392,3 +392,53 @@ fn range_errors_state_the_range_and_the_value() {
         assert!(e.problem.contains(expect), "{text}: {e}");
     }
 }
+
+#[test]
+fn plant_maps_replace_the_generator_keys() {
+    let dir = std::env::temp_dir().join(format!("row-sim-map-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut csv = String::from("x_m,y_m\n");
+    for r in 0..3 {
+        for k in 0..60 {
+            csv.push_str(&format!("{},{}\n", k as f32 * 0.15, r as f32 * 0.8));
+        }
+    }
+    std::fs::write(dir.join("m.csv"), csv).unwrap();
+    let spec = FieldSpec::from_toml_str_in("plants = \"m.csv\"\nheadland = 2.0", &dir).unwrap();
+    assert_eq!((spec.rows, spec.lanes), (3, 2));
+    assert!((spec.lane_width - 0.8).abs() < 0.01, "{}", spec.lane_width);
+    assert!((spec.length - 8.85).abs() < 0.05, "{}", spec.length);
+    let e = FieldSpec::from_toml_str_in("plants = \"m.csv\"\nlength = 30.0", &dir).unwrap_err();
+    assert_eq!(e.key, "length");
+    let e =
+        FieldSpec::from_toml_str_in("plants = \"m.csv\"\n[[curve]]\nat = 1.0", &dir).unwrap_err();
+    assert_eq!(e.key, "curve");
+    let e = FieldSpec::from_toml_str_in("plants = \"none.csv\"", &dir).unwrap_err();
+    assert_eq!(e.key, "plants");
+    std::fs::write(dir.join("bad.csv"), "x_m,y_m\n1,2\n3,inf\n").unwrap();
+    let e = FieldSpec::from_toml_str_in("plants = \"bad.csv\"", &dir).unwrap_err();
+    assert!(
+        e.to_string().contains("bad.csv: line 3, column `y_m`"),
+        "{e}"
+    );
+    let e = err("start = { x = 1.0, y = 0.0, heading = 0.0 }");
+    assert_eq!(e.key, "start");
+    // A pattern that leaves the map's two lanes.
+    let e =
+        FieldSpec::from_toml_str_in("plants = \"m.csv\"\npattern = [\"2L\"]", &dir).unwrap_err();
+    assert_eq!(e.key, "pattern[0]");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_field_may_lie_right_of_its_first_lane() {
+    let text = "lanes = 3\npattern = [\"1R\", \"1L\"]";
+    assert_eq!(err(text).key, "pattern[0]");
+    let spec = FieldSpec::from_toml_str(&format!("{text}\nlanes_side = \"right\"")).unwrap();
+    assert_eq!(spec.lane_range(), (-2, 0));
+    // A serpentine turns toward the field first.
+    let spec = FieldSpec::from_toml_str("lanes = 3\nlanes_side = \"right\"").unwrap();
+    let p = spec.turn_pattern().unwrap();
+    assert_eq!(p.turn_after(0, 3).unwrap().side, row_core::TurnSide::Right);
+    assert_eq!(err("lanes_side = \"up\"").key, "lanes_side");
+}
