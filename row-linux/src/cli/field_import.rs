@@ -28,8 +28,11 @@ pub const MAX_WORLD_BYTES: u64 = 64 << 20;
 
 /// Crop model names of the Field Robot Event's worlds.
 pub const DEFAULT_CROP: [&str; 2] = ["maize_*", "ghost_maize_*"];
-/// Weed model names of the Field Robot Event's worlds.
-pub const DEFAULT_WEED: [&str; 6] = [
+/// Weed model names of the Field Robot Event's worlds (numbered
+/// instances, and the bare model an unnamed `<include>` names).
+pub const DEFAULT_WEED: [&str; 8] = [
+    "nettle",
+    "unknown_weed",
     "nettle_*",
     "unknown_weed_*",
     "dandelion_*",
@@ -38,7 +41,14 @@ pub const DEFAULT_WEED: [&str; 6] = [
     "ghost_dandelion_*",
 ];
 /// Obstacle (litter) model names of the Field Robot Event's worlds.
-pub const DEFAULT_OBSTACLE: [&str; 14] = [
+pub const DEFAULT_OBSTACLE: [&str; 21] = [
+    "ale",
+    "beer",
+    "coke_can",
+    "retro_pepsi_can",
+    "box",
+    "stone_01",
+    "stone_02",
     "ale_*",
     "beer_*",
     "coke_can_*",

@@ -291,6 +291,8 @@ pub(super) fn render_field(
     let headland = f64::from(spec.headland);
     let lw = f64::from(spec.lane_width);
     let lanes = spec.lanes.max(1);
+    // Lanes counted to the left of the first (negative to its right).
+    let (low, high) = layout.lane_range;
     let events = &result.events;
     let pts = project_path(samples, layout, events);
     let turns = find_turns(&pts, length, events);
@@ -412,10 +414,10 @@ pub(super) fn render_field(
     doc.push("</g>");
 
     // Overview.
-    let s0 = -headland - 0.6;
+    let s0 = f64::from(layout.begin) - headland - 0.6;
     let s1 = length + headland + 0.6;
-    let d0 = -1.5 * lw - 0.15;
-    let d1 = (f64::from(lanes) + 0.5) * lw + 0.15;
+    let d0 = (f64::from(low) - 1.5) * lw - 0.15;
+    let d1 = (f64::from(high) + 1.5) * lw + 0.15;
     let lane_px = (440.0 / (f64::from(lanes) + 2.0)).clamp(30.0, 70.0);
     let py = lane_px / lw;
     let xs = Scale::new(s0, s1, PLOT_X0, PLOT_X1);
@@ -492,7 +494,7 @@ pub(super) fn render_field(
         }
     }
     order.sort_by(|a, b| a.1.total_cmp(&b.1));
-    for k in 0..i64::from(lanes) {
+    for k in i64::from(low)..=i64::from(high) {
         let yc = view.y(k as f64 * lw);
         let (label, arrow) = match order.iter().position(|o| o.0 == k) {
             Some(i) => (
@@ -886,8 +888,9 @@ fn draw_turn_close_up(
     if !dmin.is_finite() {
         return y0;
     }
-    let fd0 = -1.5 * lw;
-    let fd1 = (f64::from(spec.lanes.max(1)) + 0.5) * lw;
+    let (low, high) = field.layout.lane_range;
+    let fd0 = (f64::from(low) - 1.5) * lw;
+    let fd1 = (f64::from(high) + 1.5) * lw;
     let d0 = (dmin - 0.9 * lw).max(fd0 - 0.1);
     let d1 = (dmax + 0.9 * lw).min(fd1 + 0.1);
     let (s0, s1) = if turn.far {
@@ -1068,7 +1071,7 @@ fn draw_turn_close_up(
     doc.push("</g>");
     doc.rect(x0, view.y0, pw, ph, "frame");
     // Lane numbers at the edge, a 1 m bar.
-    for k in 0..i64::from(spec.lanes.max(1)) {
+    for k in i64::from(field.layout.lane_range.0)..=i64::from(field.layout.lane_range.1) {
         let d = k as f64 * lw;
         if d > d0 + 0.1 && d < d1 - 0.1 {
             let x = if turn.far { x0 + 4.0 } else { x0 + pw - 4.0 };
