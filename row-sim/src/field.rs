@@ -421,7 +421,7 @@ impl Field {
         let mut hint = 0.0f32;
         for mp in &map.plants {
             let p = &mp.plant;
-            let seen = p.height.is_none_or(|h| h >= scan_height);
+            let seen = p.height.map_or(true, |h| h >= scan_height);
             let r = 0.5
                 * p.stem_diameter.unwrap_or_else(|| match p.kind {
                     PlantKind::Crop => uniform(&mut rng, spec.stalk_diameter),

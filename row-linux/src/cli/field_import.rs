@@ -304,7 +304,7 @@ fn rows_direction(crops: &[(f64, f64)]) -> f64 {
                 for &j in grid.get(&(cx + dx, cy + dy)).map_or(&[][..], |v| v) {
                     let q = crops[j];
                     let d = (q.0 - p.0).hypot(q.1 - p.1);
-                    if j != i && d > 1e-6 && best.is_none_or(|b| d < b.0) {
+                    if j != i && d > 1e-6 && best.map_or(true, |b| d < b.0) {
                         best = Some((d, (q.0 - p.0, q.1 - p.1)));
                     }
                 }
