@@ -22,7 +22,9 @@ pub mod imu;
 pub mod layout;
 pub mod leaf_scans;
 pub mod lidar;
+pub mod map_field;
 pub mod odometry;
+pub mod plant_map;
 pub mod raycast;
 mod rig;
 pub mod robot;
@@ -36,19 +38,21 @@ pub mod trial;
 
 pub use field::{Field, FieldGeometry, Stalk};
 pub use field_file::{
-    Border, Curve, FieldFileError, FieldSpec, Gap, GapsEvery, LidarSpec, RobotSpec, Side,
+    Border, Curve, FieldFileError, FieldSpec, Gap, GapsEvery, LanesSide, LidarSpec, RobotSpec,
+    Side, StartPose,
 };
 pub use field_run::{run_field, run_field_with};
 pub use imu::SimGyro;
 pub use lidar::{SensorPose, SimLidar};
 pub use odometry::SimOdometry;
+pub use plant_map::{Plant, PlantKind, PlantMap, PlantMapError};
 pub use raycast::Scene;
 pub use robot::{MotorChannel, Robot, RobotParams};
 pub use row_core::PipelineName;
 pub use run::{
     run, run_on, run_tuned, run_with, run_with_lidar, run_with_tuned, InterventionEvent, LidarLink,
-    NoHooks, Overshoot, RunHooks, RunOptions, RunResult, SimError, TracePoint, TruthSample, Tuning,
-    TurnCounts,
+    NoHooks, Overshoot, RunHooks, RunOptions, RunResult, RunStop, SimError, TracePoint,
+    TruthSample, Tuning, TurnCounts,
 };
 pub use scoring::{Cause, Interventions, Rmse, Trigger};
 pub use suite::{field_suite, paper_suite, scenario, SCENARIOS};
