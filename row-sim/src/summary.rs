@@ -274,6 +274,7 @@ mod tests {
             end_of_row_overshoot_m: Default::default(),
             row_ends_early: 0,
             events: Vec::new(),
+            stopped: None,
             trace: None,
         }
     }
