@@ -1,6 +1,7 @@
 //! The Follower: row finder → estimator → guidance → controller, one call per
 //! scan and one per motion sample.
 
+use crate::acquire::{AcquireConfig, Acquired, Acquisition, LaneSearch};
 use crate::config_error::{check, positive, ConfigError};
 use crate::estimator::{EkfConfig, Estimator, EstimatorError, RowEstimate, RowState};
 use crate::guidance::{Guidance, VectorFieldConfig};
@@ -105,6 +106,8 @@ pub struct FollowerSettings {
     /// Largest yaw rate a curvature feed-forward may bring the command to,
     /// rad/s (the controller's own output limit).
     pub max_yaw_rate: f32,
+    /// The search for the lane after each start or reset.
+    pub acquire: AcquireConfig,
 }
 
 impl FollowerConfig {
@@ -116,6 +119,7 @@ impl FollowerConfig {
             max_prediction_step: self.max_prediction_step,
             max_motion_gap: self.max_motion_gap,
             max_yaw_rate: self.pid.output_limit,
+            acquire: AcquireConfig::default(),
         }
     }
 }
@@ -201,6 +205,8 @@ pub struct Follower<
     max_step: f32,
     max_gap: f32,
     max_yaw_rate: f32,
+    search: LaneSearch,
+    acquisition: Acquisition,
     held_speed: f32,
     held_yaw_rate: f32,
     predicted_to: Option<Instant>,
@@ -223,6 +229,11 @@ where
         settings: FollowerSettings,
     ) -> Self {
         let s = settings;
+        let acquire = if s.acquire.validate().is_ok() {
+            s.acquire
+        } else {
+            AcquireConfig::default()
+        };
         let mut follower = Follower {
             finder,
             estimator,
@@ -245,6 +256,11 @@ where
             } else {
                 1.5
             },
+            search: LaneSearch {
+                nominal_width: s.initial.lane_width(),
+                heading_range: acquire.heading_range,
+            },
+            acquisition: Acquisition::new(acquire),
             held_speed: 0.0,
             held_yaw_rate: 0.0,
             predicted_to: None,
@@ -255,8 +271,9 @@ where
     }
 
     /// Restarts as at power-on: centred, aligned, no memory (after an
-    /// intervention).
+    /// intervention), and searches for the lane again.
     pub fn reset(&mut self) {
+        self.acquisition.reset();
         self.finder.reset();
         self.estimator.reset(self.initial);
         self.controller.reset();
@@ -327,7 +344,20 @@ where
         };
         self.last_scan = Some(scan.stamp);
         self.advance(scan.stamp);
-        let prior = self.estimator.estimate().state;
+        let mut prior = self.estimator.estimate().state;
+        let acquiring = !self.acquisition.is_locked();
+        if acquiring {
+            // Until the lane is locked, each scan is searched for it from
+            // scratch; a lane found twice running away from the estimate
+            // restarts the estimator and the finder there.
+            let found = self.search.find(scan);
+            if let Acquired::Restart(lane) = self.acquisition.offer(found, &prior) {
+                self.finder.reset();
+                self.finder.search_around_estimate();
+                self.estimator.reset(lane);
+                prior = self.estimator.estimate().state;
+            }
+        }
         let curvature = self.estimator.curvature();
         if curvature != 0.0 {
             self.finder.predict_curvature(curvature);
@@ -338,6 +368,9 @@ where
         }
         let estimator_error = self.estimator.update(&measurement).err();
         let estimate = self.estimator.estimate();
+        if acquiring {
+            self.acquisition.settle(&estimate.state);
+        }
         // Obstacles inside the lane narrow it: the guidance then steers for
         // the middle of the free stretch instead of the middle of the rows.
         let corridor = self.finder.corridor();
@@ -398,5 +431,35 @@ where
     /// The estimator.
     pub fn estimator(&self) -> &E {
         &self.estimator
+    }
+
+    /// This follower with `config` for its acquisition phase (restarted as
+    /// after a reset).
+    pub fn with_acquisition(mut self, config: AcquireConfig) -> Self {
+        let config = if config.validate().is_ok() {
+            config
+        } else {
+            AcquireConfig::default()
+        };
+        self.search.heading_range = config.heading_range;
+        self.acquisition = Acquisition::new(config);
+        self.reset();
+        self
+    }
+
+    /// This follower starting (and restarting after each reset) from
+    /// `initial` instead of the centred, aligned lane, if it is finite.
+    pub fn with_start(mut self, initial: RowState) -> Self {
+        if initial.is_finite() {
+            self.initial = initial;
+        }
+        self.reset();
+        self
+    }
+
+    /// The lane is locked: the search from scratch after the last start or
+    /// reset is over.
+    pub fn lane_locked(&self) -> bool {
+        self.acquisition.is_locked()
     }
 }

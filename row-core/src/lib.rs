@@ -40,6 +40,7 @@
 #[cfg(test)]
 extern crate std;
 
+pub mod acquire;
 pub mod angle;
 pub mod beam_table;
 pub mod config_error;

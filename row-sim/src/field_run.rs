@@ -277,6 +277,7 @@ pub(crate) fn run_field_tuned(
         mut robot,
         mut nav,
         mut physics_rng,
+        mut operator,
     } = Rig::at_start(field, seed, rate, ff, lidar);
     let mut clock = Clock::new(period_us(rate));
     let mut last_command: Option<DriveCommand> = None;
@@ -464,6 +465,7 @@ pub(crate) fn run_field_tuned(
                     break;
                 };
                 lane = target;
+                let (x, y, yaw) = operator.place(field, (x, y, yaw));
                 robot.place(x, y, yaw);
                 nav.pilot_mut().reset_in_lane(target.index, target.dir);
                 hint_s = s;
@@ -566,6 +568,7 @@ pub(crate) fn run_field_tuned(
             let Some((x, y, yaw, s, p)) = place else {
                 break;
             };
+            let (x, y, yaw) = operator.place(field, (x, y, yaw));
             robot.place(x, y, yaw);
             let ff = nav.pilot_mut();
             if ff.state() != FieldState::InRow || ff.lane() != lane.index {

@@ -104,41 +104,75 @@ pub fn geometry(seed: u64, index: usize, leaves: bool) -> Geometry {
     let heading = rng.random_range(-5.0..5.0f32).to_radians();
     let field_seed: u64 = rng.random();
     let lidar_seed: u64 = rng.random();
-    let spec = field_spec(lane_width, true);
-    let mut field = Field::generate(&spec, field_seed);
-    if !leaves {
+    let pose = StillPose {
+        lane_width,
+        offset,
+        heading,
+        leaves,
+        field_seed,
+        lidar_seed,
+    };
+    let mut g = still_scans(&pose, SCANS_PER_GEOMETRY);
+    g.index = index;
+    g
+}
+
+/// A standing robot in a lane of its own: the lane, the pose in it and the
+/// seeds of the field and of the LiDAR's noise.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StillPose {
+    /// Row spacing of the lane, metres.
+    pub lane_width: f32,
+    /// Lateral offset of the LiDAR from the lane centre, metres, left positive.
+    pub offset: f32,
+    /// Heading to the rows, radians, nose toward the left row positive.
+    pub heading: f32,
+    /// Leaves cross the scan plane (one per [`LEAF_PLANTS`] plants), or none.
+    pub leaves: bool,
+    /// Seed of the field (stalks and leaves).
+    pub field_seed: u64,
+    /// Seed of the LiDAR's range noise and dropouts.
+    pub lidar_seed: u64,
+}
+
+/// `count` scans, 25 ms apart, of a robot standing at `pose` (index 0): a
+/// research-farm lane as [`geometry`] draws them, at any pose.
+pub fn still_scans(pose: &StillPose, count: usize) -> Geometry {
+    let spec = field_spec(pose.lane_width, true);
+    let mut field = Field::generate(&spec, pose.field_seed);
+    if !pose.leaves {
         field.leaves.clear();
         // Rebuilds the scan index without the leaves.
         field = field.with_fallen([]);
     }
     let centre = field.layout.centre(STAND_AT);
-    let (x, y) = field.layout.point(STAND_AT, offset);
-    let pose = SensorPose {
+    let (x, y) = field.layout.point(STAND_AT, pose.offset);
+    let sensor = SensorPose {
         x,
         y,
-        yaw: centre.theta + heading,
+        yaw: centre.theta + pose.heading,
     };
-    let truth = Truth::at(&field.layout, pose, STAND_AT);
+    let truth = Truth::at(&field.layout, sensor, STAND_AT);
     let mut lidar = SimLidar::new(
         &spec.lidar,
         40.0,
         0.0,
-        ChaCha8Rng::seed_from_u64(lidar_seed),
+        ChaCha8Rng::seed_from_u64(pose.lidar_seed),
     );
-    let scans = (0..SCANS_PER_GEOMETRY as u64)
+    let scans = (0..count as u64)
         .map(|k| {
             lidar.capture(
                 field.scan_scene(),
-                pose,
+                sensor,
                 Instant::from_micros(k * SCAN_PERIOD_US),
             );
             *lidar.last_scan().raw()
         })
         .collect();
     Geometry {
-        index,
-        lane_width,
-        offset,
+        index: 0,
+        lane_width: pose.lane_width,
+        offset: pose.offset,
         truth,
         leaves: field.leaves.len(),
         scans,

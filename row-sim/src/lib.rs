@@ -14,6 +14,7 @@
 //! Everything is deterministic: the same spec, seed and options give the same
 //! [`RunResult`], bit for bit.
 
+pub mod acquisition;
 pub mod field;
 pub mod field_file;
 pub mod field_run;
@@ -23,6 +24,7 @@ pub mod layout;
 pub mod leaf_scans;
 pub mod lidar;
 pub mod odometry;
+pub mod placement;
 pub mod raycast;
 mod rig;
 pub mod robot;
@@ -35,7 +37,7 @@ pub mod trial;
 
 pub use field::{Field, FieldGeometry, Stalk};
 pub use field_file::{
-    Border, Curve, FieldFileError, FieldSpec, Gap, GapsEvery, LidarSpec, RobotSpec, Side,
+    Border, Curve, FieldFileError, FieldSpec, Gap, GapsEvery, LidarSpec, Placement, RobotSpec, Side,
 };
 pub use field_run::{run_field, run_field_with};
 pub use imu::SimGyro;

@@ -13,6 +13,7 @@ use crate::field::{stream, Field};
 use crate::field_file::FieldSpec;
 use crate::imu::{SimGyro, GYRO_PERIOD_US};
 use crate::odometry::{SimOdometry, ODOMETRY_PERIOD_US};
+use crate::placement::Operator;
 use crate::robot::{Robot, RobotParams, SimDrive};
 use crate::run_data::{RunHooks, RunOptions, SimError};
 use crate::scoring;
@@ -82,6 +83,9 @@ pub(crate) struct Rig<L, P> {
     pub(crate) robot: Robot,
     pub(crate) nav: Navigator<L, SimGyro, SimOdometry, SimDrive, UST10LX_BEAMS, P>,
     pub(crate) physics_rng: ChaCha8Rng,
+    /// The operator who put it down, and puts it down after each
+    /// intervention.
+    pub(crate) operator: Operator,
 }
 
 impl<L: Lidar<UST10LX_BEAMS>, P: row_core::Pilot<UST10LX_BEAMS>> Rig<L, P> {
@@ -91,9 +95,12 @@ impl<L: Lidar<UST10LX_BEAMS>, P: row_core::Pilot<UST10LX_BEAMS>> Rig<L, P> {
         let mut physics_rng = stream(seed, name, 2);
         let params = robot_params(spec, &mut physics_rng);
         // Put down as after an intervention: centred between the rows there
-        // (not on the nominal centreline: a plot's rows may sit to one side).
+        // (not on the nominal centreline: a plot's rows may sit to one side),
+        // by the operator, as placed by hand.
         let start = scoring::centred_at(&field.layout, 0.0);
-        let (robot, drive) = Robot::new(params, start.x, start.y, start.yaw);
+        let mut operator = Operator::new(&spec.placement, seed, name);
+        let (x, y, yaw) = operator.place(field, (start.x, start.y, start.yaw));
+        let (robot, drive) = Robot::new(params, x, y, yaw);
         let bias = Normal::new(0.0f32, 0.003).map_or(0.0, |n| n.sample(&mut physics_rng));
         let gyro = SimGyro::new(bias, 0.01, stream(seed, name, 4));
         let nav = Navigator::new(
@@ -108,6 +115,7 @@ impl<L: Lidar<UST10LX_BEAMS>, P: row_core::Pilot<UST10LX_BEAMS>> Rig<L, P> {
             robot,
             nav,
             physics_rng,
+            operator,
         }
     }
 }

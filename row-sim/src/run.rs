@@ -242,6 +242,7 @@ fn closed_loop<L: Lidar<UST10LX_BEAMS>>(
         mut robot,
         mut nav,
         mut physics_rng,
+        mut operator,
     } = Rig::at_start(field, options.seed, rate, follower, lidar);
     let mut clock = Clock::new(period_us(rate));
     let mut last_command: Option<DriveCommand> = None;
@@ -362,7 +363,8 @@ fn closed_loop<L: Lidar<UST10LX_BEAMS>>(
                 break;
             };
             let s_new = place.s;
-            robot.place(place.x, place.y, place.yaw);
+            let (x, y, yaw) = operator.place(field, (place.x, place.y, place.yaw));
+            robot.place(x, y, yaw);
             centre_s = s_new - 0.5 * crate::robot::LENGTH;
             lidar_s = s_new;
             segment_start = s_new;

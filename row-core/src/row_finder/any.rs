@@ -55,6 +55,13 @@ impl<const N: usize> RowFinder<N> for AnyRowFinder<N> {
         }
     }
 
+    fn search_around_estimate(&mut self) {
+        match self {
+            AnyRowFinder::Histogram(f) => f.search_around_estimate(),
+            AnyRowFinder::Parallel(f) => f.search_around_estimate(),
+        }
+    }
+
     fn predict_curvature(&mut self, curvature: f32) {
         match self {
             AnyRowFinder::Histogram(f) => f.predict_curvature(curvature),

@@ -61,6 +61,14 @@ pub trait RowFinder<const N: usize> {
     /// straight lines ignores it (the default).
     fn predict_curvature(&mut self, _curvature: f32) {}
 
+    /// The lane was just found by a search from scratch (after a start from
+    /// a pose far from the centred, aligned one): until the next reset, a
+    /// finder that searches for the rows around a lane of its own (the
+    /// nominal one) searches around the estimate it is given instead while
+    /// that lies off its own. A finder whose search covers the whole box
+    /// keeps the default, which does nothing.
+    fn search_around_estimate(&mut self) {}
+
     /// The last scan was the first to see a new section of the rows ahead,
     /// past an alley across them. A finder that does not look for alleys
     /// keeps the default, `false`.
@@ -84,6 +92,9 @@ impl<const N: usize, T: RowFinder<N> + ?Sized> RowFinder<N> for &mut T {
     }
     fn predict_curvature(&mut self, curvature: f32) {
         T::predict_curvature(self, curvature)
+    }
+    fn search_around_estimate(&mut self) {
+        T::search_around_estimate(self)
     }
     fn new_section(&self) -> bool {
         T::new_section(self)

@@ -1,5 +1,7 @@
-//! `row-follow estimate --scans FILE [--pipeline P]`: a pipeline's perception
-//! and estimator on recorded scans (by default `pl`: the row finder alone).
+//! `row-follow estimate --scans FILE [--pipeline P] [--lane-width W]`: a
+//! pipeline's perception and estimator on recorded scans (by default `pl`:
+//! the row finder alone), configured for rows `W` metres apart (default
+//! 0.75 m).
 //!
 //! FILE holds one scan per line: 1081 comma-separated ranges in metres, where an
 //! empty field, `nan` or `0` means no return. Scans are taken 25 ms apart
@@ -18,6 +20,7 @@ use std::fs::File;
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 
+use row_core::row_finder::{MAX_LANE_WIDTH, MIN_LANE_WIDTH};
 use row_core::{
     BeamGeometry, Follower, FollowerConfig, Instant, PipelineName, Scan, UST10LX_BEAMS,
 };
@@ -41,6 +44,29 @@ pub struct EstimateArgs {
     /// Pipeline whose row finder and estimator run on the scans.
     #[arg(long, default_value = "pl", value_parser = super::parse_pipeline)]
     pub pipeline: PipelineName,
+    /// Nominal row spacing of the field, metres (0.2 to 3): the pipeline's
+    /// starting lane, its search box and its plausibility limits follow it.
+    #[arg(long, value_name = "W", default_value_t = DEFAULT_LANE_WIDTH, value_parser = parse_lane_width)]
+    pub lane_width: f32,
+}
+
+/// Nominal lane width `estimate` assumes without `--lane-width`, metres (the
+/// reference paper's rows).
+pub const DEFAULT_LANE_WIDTH: f32 = 0.75;
+
+/// Parses `--lane-width`: a number of metres from 0.2 to 3.
+pub fn parse_lane_width(s: &str) -> Result<f32, String> {
+    let w: f32 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("{:?} is not a lane width in metres", excerpt(s)))?;
+    if !(MIN_LANE_WIDTH..=MAX_LANE_WIDTH).contains(&w) {
+        return Err(format!(
+            "{} m is not a lane width this follower handles ({MIN_LANE_WIDTH} to {MAX_LANE_WIDTH} m)",
+            excerpt(s.trim())
+        ));
+    }
+    Ok(w)
 }
 
 /// One output line.
@@ -188,10 +214,12 @@ pub struct Estimator {
 }
 
 impl Estimator {
-    /// The follower of `pipeline` with the default configuration.
-    pub fn new(pipeline: PipelineName) -> Result<Self, CliError> {
-        let follower = Follower::for_pipeline(pipeline, &FollowerConfig::default())
-            .map_err(|e| CliError::Runtime(e.to_string()))?;
+    /// The follower of `pipeline` with the default configuration for rows
+    /// `lane_width` metres apart.
+    pub fn new(pipeline: PipelineName, lane_width: f32) -> Result<Self, CliError> {
+        let config = FollowerConfig::for_lane_width(lane_width);
+        let follower = Follower::for_pipeline(pipeline, &config)
+            .map_err(|e| CliError::BadInput(format!("--lane-width {lane_width}: {e}")))?;
         Ok(Estimator { follower, scans: 0 })
     }
 
@@ -228,12 +256,14 @@ impl Estimator {
     }
 }
 
-/// The estimates of `pipeline` for a sequence of scans, 25 ms apart (40 Hz).
+/// The estimates of `pipeline`, for rows `lane_width` metres apart, for a
+/// sequence of scans, 25 ms apart (40 Hz).
 pub fn estimate(
     scans: &[[f32; UST10LX_BEAMS]],
     pipeline: PipelineName,
+    lane_width: f32,
 ) -> Result<Vec<EstimateLine>, CliError> {
-    let mut estimator = Estimator::new(pipeline)?;
+    let mut estimator = Estimator::new(pipeline, lane_width)?;
     Ok(scans.iter().map(|r| estimator.feed(r)).collect())
 }
 
@@ -244,9 +274,9 @@ fn estimate_all<R: BufRead>(
     lines: &mut ScanLines<R>,
     out: &mut Out<impl std::io::Write>,
     flush_each: bool,
-    pipeline: PipelineName,
+    args: &EstimateArgs,
 ) -> Result<u64, CliError> {
-    let mut estimator = Estimator::new(pipeline)?;
+    let mut estimator = Estimator::new(args.pipeline, args.lane_width)?;
     let mut ranges = [f32::NAN; UST10LX_BEAMS];
     let mut n = 0u64;
     while lines.next_scan(&mut ranges)? {
@@ -272,7 +302,7 @@ pub fn run(args: &EstimateArgs) -> Result<(), CliError> {
     if args.scans.as_os_str() == "-" {
         let stdin = std::io::stdin();
         let mut lines = ScanLines::new(stdin.lock(), "stdin");
-        if estimate_all(&mut lines, &mut out, true, args.pipeline)? == 0 {
+        if estimate_all(&mut lines, &mut out, true, args)? == 0 {
             return Err(no_scans("stdin"));
         }
         return Ok(());
@@ -284,7 +314,7 @@ pub fn run(args: &EstimateArgs) -> Result<(), CliError> {
     if !regular {
         // A FIFO or a device: one pass, as it arrives.
         let mut lines = ScanLines::new(BufReader::new(file), name.clone());
-        if estimate_all(&mut lines, &mut out, true, args.pipeline)? == 0 {
+        if estimate_all(&mut lines, &mut out, true, args)? == 0 {
             return Err(no_scans(&name));
         }
         return Ok(());
@@ -301,7 +331,7 @@ pub fn run(args: &EstimateArgs) -> Result<(), CliError> {
     }
     // Second pass: estimate and print.
     let mut lines = ScanLines::new(BufReader::new(open(path)?), name);
-    estimate_all(&mut lines, &mut out, false, args.pipeline)?;
+    estimate_all(&mut lines, &mut out, false, args)?;
     Ok(())
 }
 
@@ -362,6 +392,22 @@ mod tests {
             e,
             format!("value 3 (\"{}…\") is not a number", "y".repeat(40))
         );
+    }
+
+    #[test]
+    fn lane_widths_are_checked() {
+        assert_eq!(parse_lane_width("0.9"), Ok(0.9));
+        assert_eq!(parse_lane_width(" 0.6 "), Ok(0.6));
+        assert_eq!(
+            parse_lane_width("wide"),
+            Err("\"wide\" is not a lane width in metres".into())
+        );
+        assert_eq!(
+            parse_lane_width("5"),
+            Err("5 m is not a lane width this follower handles (0.2 to 3 m)".into())
+        );
+        assert!(parse_lane_width("NaN").is_err());
+        assert!(parse_lane_width("0.1").is_err());
     }
 
     #[test]

@@ -201,6 +201,21 @@ impl Default for LidarSpec {
     }
 }
 
+/// The `[placement]` table: how a person sets the robot down in a lane, at
+/// the start and after each intervention. Both spreads 0 (the default): the
+/// robot is put down centred between the rows and aligned with them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Placement {
+    /// Sideways error of the LiDAR from the centre between the rows,
+    /// standard deviation, metres (drawn from a normal clamped at two of
+    /// them).
+    pub offset_sd: f32,
+    /// Heading error from the rows' direction, standard deviation, degrees
+    /// (drawn from a normal clamped at two of them).
+    pub heading_sd_deg: f32,
+}
+
 /// A field: the lane the robot drives and everything around it. Field files
 /// deserialise into it; every key has the documented default.
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
@@ -262,6 +277,8 @@ pub struct FieldSpec {
     pub robot: RobotSpec,
     /// The LiDAR.
     pub lidar: LidarSpec,
+    /// How the operator sets the robot down.
+    pub placement: Placement,
 }
 
 impl Default for FieldSpec {
@@ -290,6 +307,7 @@ impl Default for FieldSpec {
             curves: Vec::new(),
             robot: RobotSpec::default(),
             lidar: LidarSpec::default(),
+            placement: Placement::default(),
             lanes: 1,
             headland: 3.0,
             pattern: Vec::new(),
@@ -743,6 +761,28 @@ impl FieldSpec {
             return Err(FieldFileError::new(
                 "lidar.max_range",
                 format!("must lie between 0.02 m and 30 m, not {}", num(l.max_range)),
+            ));
+        }
+        let pl = &self.placement;
+        non_negative("placement.offset_sd", pl.offset_sd)?;
+        if pl.offset_sd > 0.125 * self.lane_width {
+            return Err(FieldFileError::new(
+                "placement.offset_sd",
+                format!(
+                    "must lie between 0 and lane_width / 8 ({} m: two of them put the robot a quarter of the lane off centre), not {}",
+                    num(0.125 * self.lane_width),
+                    num(pl.offset_sd)
+                ),
+            ));
+        }
+        non_negative("placement.heading_sd_deg", pl.heading_sd_deg)?;
+        if pl.heading_sd_deg > 10.0 {
+            return Err(FieldFileError::new(
+                "placement.heading_sd_deg",
+                format!(
+                    "must lie between 0 and 10 degrees, not {}",
+                    num(pl.heading_sd_deg)
+                ),
             ));
         }
         self.check_budget()

@@ -104,6 +104,9 @@ pub struct ParallelRowFinder<const N: usize> {
     /// How far the plot being left reaches into the lane after the last
     /// scan (left, right; metres), while it bounds it.
     alley_reaches: Option<(f32, f32)>,
+    /// The lane was found by a search from scratch: a row whose estimate
+    /// lies off the nominal lane is searched for around the estimate.
+    around_estimate: bool,
 }
 
 /// Per-side statistics of a fit.
@@ -211,6 +214,7 @@ impl<const N: usize> ParallelRowFinder<N> {
             alley: AlleyBound::new(),
             old_faces: None,
             alley_reaches: None,
+            around_estimate: false,
         })
     }
 
@@ -623,8 +627,18 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
         };
         // The rows are searched for around a centred lane of the nominal
         // width: each side's gate, the robust weights and the corridor keep
-        // the fit on its row.
-        let (d_left, d_right) = (half, half);
+        // the fit on its row. A lane found by a search from scratch may lie
+        // well off it (a robot put down off centre, a lane wider than the
+        // nominal one): a row estimated farther from the nominal lane than
+        // half a gate is then searched for where it is estimated.
+        let around = |d: f32| {
+            if self.around_estimate && known && libm::fabsf(d - half) > 0.5 * c.gate {
+                d
+            } else {
+                half
+            }
+        };
+        let (d_left, d_right) = (around(prior.d_left), around(prior.d_right));
         let geometry_ok = scan.geometry.validate().is_ok();
         if geometry_ok && *self.table.geometry() != scan.geometry {
             self.table.rebuild(scan.geometry);
@@ -795,6 +809,11 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
         self.alley.reset();
         self.old_faces = None;
         self.alley_reaches = None;
+        self.around_estimate = false;
+    }
+
+    fn search_around_estimate(&mut self) {
+        self.around_estimate = true;
     }
 
     fn new_section(&self) -> bool {
