@@ -500,7 +500,11 @@ mod tests {
             nominal_width: 0.75,
             heading_range: 20f32.to_radians(),
         };
-        for (dl, dr, deg) in [(0.3, 0.45, 12.0), (0.5, 0.32, -15.0), (0.36, 0.39, 0.0)] {
+        for (dl, dr, deg) in [
+            (0.3f32, 0.45f32, 12.0f32),
+            (0.5, 0.32, -15.0),
+            (0.36, 0.39, 0.0),
+        ] {
             let found = search.find(&posts(dl, dr, deg.to_radians())).unwrap();
             assert!(
                 (found.heading.to_degrees() - deg).abs() <= 0.6,

@@ -62,7 +62,7 @@ pub trait RowFinder<const N: usize> {
     fn predict_curvature(&mut self, _curvature: f32) {}
 
     /// The lane was just found by a search from scratch (after a start from
-    /// a pose far from the centred, aligned one): until the next reset, a
+    /// a pose far from the centred, aligned one): for its next scans, a
     /// finder that searches for the rows around a lane of its own (the
     /// nominal one) searches around the estimate it is given instead while
     /// that lies off its own. A finder whose search covers the whole box

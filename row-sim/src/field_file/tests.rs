@@ -203,8 +203,10 @@ fn long_values_are_quoted_short() {
         format!("name = \"{long}"),
         format!("length = {long}"),
     ] {
+        // Short: the quoted excerpt and, for an unknown key, the list of
+        // the keys known there (about 400 characters at the top level).
         let m = err(&text).to_string();
-        assert!(m.len() < 400, "{} characters: {}", m.len(), &m[..400]);
+        assert!(m.len() < 600, "{} characters: {}", m.len(), &m[..600]);
     }
     let e = err(&format!("border = \"{long}\""));
     assert!(

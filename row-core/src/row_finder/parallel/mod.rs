@@ -55,6 +55,13 @@ use crate::scan::{BeamGeometry, Scan};
 /// when the first fit's heading is far from the prediction.
 const REFINE_SCANS: u16 = 10;
 
+/// Scans after a lane was found by a search from scratch during which a row
+/// estimated off the nominal lane is searched for where it is estimated (2 s
+/// at 40 Hz: the acquisition and the first metre of driving; past it the
+/// guidance has centred the robot and the nominal lane is the search's
+/// anchor again, as it must be across alleys to plots planted to one side).
+const AROUND_ESTIMATE_SCANS: u16 = 80;
+
 /// The near faces of a plot's rows (left, right; metres outward), each when
 /// seen.
 type OldFaces = (Option<f32>, Option<f32>);
@@ -104,9 +111,10 @@ pub struct ParallelRowFinder<const N: usize> {
     /// How far the plot being left reaches into the lane after the last
     /// scan (left, right; metres), while it bounds it.
     alley_reaches: Option<(f32, f32)>,
-    /// The lane was found by a search from scratch: a row whose estimate
-    /// lies off the nominal lane is searched for around the estimate.
-    around_estimate: bool,
+    /// Scans left in which a row whose estimate lies off the nominal lane is
+    /// searched for around the estimate (after the lane was found by a
+    /// search from scratch).
+    around_estimate: u16,
 }
 
 /// Per-side statistics of a fit.
@@ -214,7 +222,7 @@ impl<const N: usize> ParallelRowFinder<N> {
             alley: AlleyBound::new(),
             old_faces: None,
             alley_reaches: None,
-            around_estimate: false,
+            around_estimate: 0,
         })
     }
 
@@ -632,13 +640,14 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
         // nominal one): a row estimated farther from the nominal lane than
         // half a gate is then searched for where it is estimated.
         let around = |d: f32| {
-            if self.around_estimate && known && libm::fabsf(d - half) > 0.5 * c.gate {
+            if self.around_estimate > 0 && known && libm::fabsf(d - half) > 0.5 * c.gate {
                 d
             } else {
                 half
             }
         };
         let (d_left, d_right) = (around(prior.d_left), around(prior.d_right));
+        self.around_estimate = self.around_estimate.saturating_sub(1);
         let geometry_ok = scan.geometry.validate().is_ok();
         if geometry_ok && *self.table.geometry() != scan.geometry {
             self.table.rebuild(scan.geometry);
@@ -809,11 +818,11 @@ impl<const N: usize> RowFinder<N> for ParallelRowFinder<N> {
         self.alley.reset();
         self.old_faces = None;
         self.alley_reaches = None;
-        self.around_estimate = false;
+        self.around_estimate = 0;
     }
 
     fn search_around_estimate(&mut self) {
-        self.around_estimate = true;
+        self.around_estimate = AROUND_ESTIMATE_SCANS;
     }
 
     fn new_section(&self) -> bool {
