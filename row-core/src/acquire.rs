@@ -424,6 +424,11 @@ impl Acquisition {
         *self = Acquisition::new(self.config);
     }
 
+    /// Ends the phase at once: no search until the next reset.
+    pub fn lock(&mut self) {
+        self.locked = true;
+    }
+
     /// The lane is locked (or acquisition is off).
     pub fn is_locked(&self) -> bool {
         self.locked

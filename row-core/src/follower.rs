@@ -283,6 +283,15 @@ where
         self.last_scan = None;
     }
 
+    /// Restarts as [`reset`](Self::reset) does but without the search for
+    /// the lane: for a robot steering into a lane under its own control (a
+    /// headland turn's end), not put down in it, whose rows the pipeline's
+    /// own finder takes up as the robot enters.
+    pub fn reset_tracking(&mut self) {
+        self.reset();
+        self.acquisition.lock();
+    }
+
     /// Integrates the held motion inputs up to `now`. Samples older than the last
     /// prediction only update the held inputs.
     fn advance(&mut self, now: Instant) {

@@ -692,7 +692,9 @@ where
         self.state = state;
         self.phase_start = Some(now);
         if state == FieldState::Enter {
-            self.follower.reset();
+            // Steering into the lane from the turn: the finder takes up the
+            // rows as they come into view, no search for a lane to lock on.
+            self.follower.reset_tracking();
             self.both_valid = 0;
         }
     }
