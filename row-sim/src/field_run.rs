@@ -283,6 +283,7 @@ pub(crate) fn run_field_tuned(
         mut robot,
         mut nav,
         mut physics_rng,
+        mut operator,
     } = Rig::at_start(field, seed, rate, ff, lidar);
     let mut clock = Clock::new(period_us(rate));
     let mut last_command: Option<DriveCommand> = None;
@@ -497,6 +498,7 @@ pub(crate) fn run_field_tuned(
                     break;
                 }
                 lane = target;
+                let (x, y, yaw) = operator.place(field, (x, y, yaw));
                 robot.place(x, y, yaw);
                 motion_mark = (t_us, x, y);
                 nav.pilot_mut().reset_in_lane(target.index, target.dir);
@@ -612,6 +614,7 @@ pub(crate) fn run_field_tuned(
                 stopped = Some(RunStop::InterventionBound);
                 break;
             }
+            let (x, y, yaw) = operator.place(field, (x, y, yaw));
             robot.place(x, y, yaw);
             motion_mark = (t_us, x, y);
             let ff = nav.pilot_mut();

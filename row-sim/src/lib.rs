@@ -14,6 +14,7 @@
 //! Everything is deterministic: the same spec, seed and options give the same
 //! [`RunResult`], bit for bit.
 
+pub mod acquisition;
 pub mod field;
 pub mod field_file;
 pub mod field_run;
@@ -25,6 +26,7 @@ pub mod lidar;
 pub mod map_field;
 pub mod odometry;
 pub mod plant_map;
+pub mod placement;
 pub mod raycast;
 mod rig;
 pub mod robot;
@@ -38,8 +40,8 @@ pub mod trial;
 
 pub use field::{Field, FieldGeometry, Stalk};
 pub use field_file::{
-    Border, Curve, FieldFileError, FieldSpec, Gap, GapsEvery, LanesSide, LidarSpec, RobotSpec,
-    Side, StartPose,
+    Border, Curve, FieldFileError, FieldSpec, Gap, GapsEvery, LanesSide, LidarSpec, Placement,
+    RobotSpec, Side, StartPose,
 };
 pub use field_run::{run_field, run_field_with};
 pub use imu::SimGyro;

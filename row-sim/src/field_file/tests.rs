@@ -209,9 +209,10 @@ fn long_values_are_quoted_short() {
         format!("name = \"{long}"),
         format!("length = {long}"),
     ] {
-        // The value is cut short; the list of known keys is what remains.
+        // Short: the quoted excerpt and, for an unknown key, the list of
+        // the keys known there (about 400 characters at the top level).
         let m = err(&text).to_string();
-        assert!(m.len() < 500, "{} characters: {}", m.len(), &m[..500]);
+        assert!(m.len() < 600, "{} characters: {}", m.len(), &m[..600]);
     }
     let e = err(&format!("border = \"{long}\""));
     assert!(
