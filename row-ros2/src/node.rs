@@ -1,0 +1,644 @@
+//! The `row_follow` node: a pilot (a row follower, or the field layer around
+//! one) behind row-hal's Navigator, on ROS 2 topics.
+//!
+//! In: `/scan`, `/imu/data`, `/odom` (best effort), `/clock` with
+//! `use_sim_time`, `/tf_static` (reliable, transient local). Out: `/cmd_vel`
+//! (Twist, or TwistStamped with `cmd_vel_stamped`), `/row_follow/estimate`
+//! after every scan the follower processed, `/diagnostics` once a second;
+//! the service `/row_follow/resume` (std_srvs/srv/Trigger) in whole-field
+//! mode. Topic names go through the `-r` remappings.
+//!
+//! Safety: every message becomes a device sample the Navigator judges (see
+//! [`crate::devices`]), with header stamps read against the node's clock
+//! (wall time, or `/clock`): a silent, late, frozen (repeated stamp or
+//! identical ranges) or malformed input stops the robot as it does on the
+//! robot's own devices. A malformed message — a stamp that is not a time, a
+//! NaN rate, a frame that changed, a beam count that changed, a scan the
+//! buffer cannot take — is refused and named on `/diagnostics`. `/cmd_vel`
+//! is published after every scan, at once when the Navigator stops or
+//! drives again, and otherwise repeated at `command_rate`, so a base with
+//! its own command timeout also sees the stop. At exit a zero Twist.
+
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use ros2_client::{Publisher, ServiceMapping, ServiceTypeName, Subscription};
+use row_core::{DriveCommand, Instant, Pilot, UST10LX_BEAMS};
+use row_hal::{Navigator, NavigatorConfig, Sample, StopReason, Tick};
+use rustdds::mio1::{Events, Interest, Poll, Token};
+
+use crate::args::{RosArgs, NODE_NAME};
+use crate::dds;
+use crate::devices::{TopicLidar, TopicOdometry, TopicSamples, TwistDrive};
+use crate::msg::{
+    self, Clock, DiagnosticArray, DiagnosticStatus, Header, Imu, KeyValue, LaserScan, Odometry,
+    RowEstimate, TfMessage, Time, TriggerRequest, TriggerResponse, Twist, TwistStamped,
+};
+use crate::params::Params;
+use crate::scan_map::{map_scan, Mount};
+
+/// The topics the node uses, by their default names.
+pub mod topics {
+    /// LaserScans in.
+    pub const SCAN: &str = "/scan";
+    /// Imu in.
+    pub const IMU: &str = "/imu/data";
+    /// Odometry in.
+    pub const ODOM: &str = "/odom";
+    /// Clock in.
+    pub const CLOCK: &str = "/clock";
+    /// Static transforms in.
+    pub const TF_STATIC: &str = "/tf_static";
+    /// Commands out.
+    pub const CMD_VEL: &str = "/cmd_vel";
+    /// Row estimates out.
+    pub const ESTIMATE: &str = "/row_follow/estimate";
+    /// Diagnostics out.
+    pub const DIAGNOSTICS: &str = "/diagnostics";
+    /// The resume service.
+    pub const RESUME: &str = "/row_follow/resume";
+}
+
+/// How the node runs besides its pilot.
+pub struct NodeSetup<'a> {
+    /// ROS arguments and environment.
+    pub args: &'a RosArgs,
+    /// The parameters.
+    pub params: &'a Params,
+    /// The Navigator's timeouts.
+    pub navigator: NavigatorConfig,
+    /// The pipeline's name, for the diagnostics.
+    pub pipeline: &'a str,
+    /// Ends the loop when set.
+    pub stop: &'a AtomicBool,
+    /// Messages for a person (the command line prints them).
+    pub note: &'a mut dyn FnMut(String),
+}
+
+/// What a run did, at exit.
+#[derive(Clone, Debug, Default)]
+pub struct RunSummary {
+    /// Scans taken.
+    pub scans: u64,
+    /// Scans refused as malformed.
+    pub refused: u64,
+    /// Time from taking a scan to publishing its `/cmd_vel`, ms: p50 and p99.
+    pub latency_ms: Option<(f64, f64)>,
+}
+
+enum CmdVel {
+    Plain(Publisher<Twist>),
+    Stamped(Publisher<TwistStamped>),
+}
+
+/// A topic's first frame and message count.
+#[derive(Default)]
+struct Input {
+    frame: Option<String>,
+    count: u32,
+    last_stamp: Option<Instant>,
+}
+
+impl Input {
+    /// Checks `frame` against the first one seen.
+    fn frame(&mut self, frame: &str) -> Result<(), String> {
+        match &self.frame {
+            None => {
+                self.frame = Some(frame.to_owned());
+                Ok(())
+            }
+            Some(f) if f == frame => Ok(()),
+            Some(f) => Err(format!("frame_id changed from {f:?} to {frame:?}")),
+        }
+    }
+}
+
+fn stamp_of(t: Time) -> Result<Instant, String> {
+    t.to_instant()
+        .ok_or_else(|| format!("header stamp {}.{:09} s is not a time", t.sec, t.nanosec))
+}
+
+fn wall_now() -> Instant {
+    let d = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap_or_default();
+    Instant::from_micros(u64::try_from(d.as_micros()).unwrap_or(u64::MAX))
+}
+
+/// The percentile `q` (0..1) of sorted `v`.
+fn percentile(v: &[f64], q: f64) -> f64 {
+    let i = ((v.len() as f64 - 1.0) * q).round() as usize;
+    v.get(i).copied().unwrap_or(f64::NAN)
+}
+
+/// Runs the node with `pilot` until `setup.stop` is set; publishes a zero
+/// Twist last.
+pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<RunSummary, String> {
+    let NodeSetup {
+        args,
+        params,
+        navigator,
+        pipeline,
+        stop,
+        note,
+    } = setup;
+    let context = dds::context(args)?;
+    let mut node = dds::node(&context, NODE_NAME)?;
+    let create = |e: ros2_client::CreateError| format!("cannot create a reader or writer: {e:?}");
+
+    let scan_t =
+        dds::topic::<LaserScan>(&mut node, &args.topic(topics::SCAN), &dds::sensor_qos(5))?;
+    let imu_t = dds::topic::<Imu>(&mut node, &args.topic(topics::IMU), &dds::sensor_qos(10))?;
+    let odom_t =
+        dds::topic::<Odometry>(&mut node, &args.topic(topics::ODOM), &dds::sensor_qos(10))?;
+    let clock_t = dds::topic::<Clock>(&mut node, &args.topic(topics::CLOCK), &dds::sensor_qos(1))?;
+    let tf_t = dds::topic::<TfMessage>(
+        &mut node,
+        &args.topic(topics::TF_STATIC),
+        &dds::latched_qos(),
+    )?;
+    let mut scan_sub: Subscription<LaserScan> =
+        node.create_subscription(&scan_t, None).map_err(create)?;
+    let mut imu_sub: Subscription<Imu> = node.create_subscription(&imu_t, None).map_err(create)?;
+    let mut odom_sub: Subscription<Odometry> =
+        node.create_subscription(&odom_t, None).map_err(create)?;
+    let mut clock_sub: Subscription<Clock> =
+        node.create_subscription(&clock_t, None).map_err(create)?;
+    let mut tf_sub: Subscription<TfMessage> =
+        node.create_subscription(&tf_t, None).map_err(create)?;
+
+    let cmd_name = args.topic(topics::CMD_VEL);
+    let cmd_vel = if params.cmd_vel_stamped {
+        let t = dds::topic::<TwistStamped>(&mut node, &cmd_name, &dds::reliable_qos(10))?;
+        CmdVel::Stamped(node.create_publisher(&t, None).map_err(create)?)
+    } else {
+        let t = dds::topic::<Twist>(&mut node, &cmd_name, &dds::reliable_qos(10))?;
+        CmdVel::Plain(node.create_publisher(&t, None).map_err(create)?)
+    };
+    let est_t = dds::topic::<RowEstimate>(
+        &mut node,
+        &args.topic(topics::ESTIMATE),
+        &dds::reliable_qos(10),
+    )?;
+    let estimate_pub: Publisher<RowEstimate> =
+        node.create_publisher(&est_t, None).map_err(create)?;
+    let diag_t = dds::topic::<DiagnosticArray>(
+        &mut node,
+        &args.topic(topics::DIAGNOSTICS),
+        &dds::reliable_qos(10),
+    )?;
+    let diag_pub: Publisher<DiagnosticArray> =
+        node.create_publisher(&diag_t, None).map_err(create)?;
+    let resume_name = args.topic(topics::RESUME);
+    let service_qos = dds::reliable_qos(10);
+    let resume = node
+        .create_server::<TriggerRequest, TriggerResponse>(
+            ServiceMapping::Enhanced,
+            &dds::name(&resume_name)?,
+            &ServiceTypeName::new("std_srvs", "Trigger"),
+            service_qos.clone(),
+            service_qos,
+        )
+        .map_err(create)?;
+
+    let mut poll = Poll::new().map_err(|e| format!("cannot poll: {e}"))?;
+    let reg = poll.registry();
+    let io = |e: std::io::Error| format!("cannot poll a reader: {e}");
+    reg.register(&mut scan_sub, Token(0), Interest::READABLE)
+        .map_err(io)?;
+    reg.register(&mut imu_sub, Token(1), Interest::READABLE)
+        .map_err(io)?;
+    reg.register(&mut odom_sub, Token(2), Interest::READABLE)
+        .map_err(io)?;
+    reg.register(&mut clock_sub, Token(3), Interest::READABLE)
+        .map_err(io)?;
+    reg.register(&mut tf_sub, Token(4), Interest::READABLE)
+        .map_err(io)?;
+    let mut events = Events::with_capacity(16);
+
+    let mut nav = Navigator::new(
+        pilot,
+        TopicLidar::default(),
+        TopicSamples::default(),
+        TopicOdometry::default(),
+        TwistDrive::default(),
+        navigator,
+    );
+    let mut sim_now: Option<Instant> = None;
+    let now_of = |sim: Option<Instant>| {
+        if params.use_sim_time {
+            sim.unwrap_or(Instant::ZERO)
+        } else {
+            wall_now()
+        }
+    };
+    nav.start(now_of(sim_now))
+        .map_err(|e| format!("cannot command a stop: {e:?}"))?;
+    note(format!(
+        "node /{NODE_NAME} on domain {}{}: {pipeline} from {} to {}{}",
+        args.domain_id,
+        if args.localhost_only {
+            " (loopback only)"
+        } else {
+            ""
+        },
+        args.topic(topics::SCAN),
+        cmd_name,
+        if params.cmd_vel_stamped {
+            " (TwistStamped)"
+        } else {
+            ""
+        }
+    ));
+
+    let mut tf: BTreeMap<String, Mount> = BTreeMap::new();
+    let (mut scan_in, mut imu_in, mut odom_in) =
+        (Input::default(), Input::default(), Input::default());
+    let mut beams: Option<usize> = None;
+    let mut refusal: Option<String> = None;
+    let mut summary = RunSummary::default();
+    let mut repeated = 0u64;
+    let mut latencies: Vec<f64> = Vec::new();
+    let mut last_stopped: Option<Option<StopReason>> = None;
+    let mut last_publish: Option<Instant> = None;
+    let repeat_us = (1e6 / params.command_rate.max(1.0)) as u64;
+    let mut last_tick: Option<Tick> = None;
+    let mut next_diag = std::time::Instant::now();
+    let mut diag_window = std::time::Instant::now();
+    let mut scan_frame = String::new();
+    let mut mount_source = "parameters";
+
+    let publish_cmd = |cmd: DriveCommand, stamp: Instant, cmd_vel: &CmdVel| {
+        let twist = Twist::planar(f64::from(cmd.speed), f64::from(cmd.yaw_rate));
+        let _ = match cmd_vel {
+            CmdVel::Plain(p) => p.publish(twist).map_err(|_| ()),
+            CmdVel::Stamped(p) => p
+                .publish(TwistStamped {
+                    header: Header::new(stamp, &params.base_frame),
+                    twist,
+                })
+                .map_err(|_| ()),
+        };
+    };
+
+    while !stop.load(Ordering::Relaxed) {
+        let _ = poll.poll(&mut events, Some(Duration::from_millis(5)));
+        while let Ok(Some((c, _))) = clock_sub.take() {
+            if let Some(t) = c.clock.to_instant() {
+                sim_now = Some(t);
+            }
+        }
+        while let Ok(Some((m, _))) = tf_sub.take() {
+            for t in m.transforms {
+                if t.header.frame_id.trim_start_matches('/') != params.base_frame {
+                    continue;
+                }
+                let tr = t.transform;
+                let q = tr.rotation;
+                if let Some(mount) = Mount::from_transform(
+                    [tr.translation.x, tr.translation.y, tr.translation.z],
+                    [q.x, q.y, q.z, q.w],
+                ) {
+                    tf.insert(t.child_frame_id.trim_start_matches('/').to_owned(), mount);
+                }
+            }
+        }
+        while let Ok(Some((m, _))) = imu_sub.take() {
+            imu_in.count += 1;
+            let checked = stamp_of(m.header.stamp).and_then(|stamp| {
+                imu_in.frame(&m.header.frame_id)?;
+                let z = m.angular_velocity.z;
+                if !z.is_finite() {
+                    return Err(format!("angular_velocity.z is {z}"));
+                }
+                Ok(Sample {
+                    stamp,
+                    value: z as f32,
+                })
+            });
+            match checked {
+                Ok(s) => {
+                    imu_in.last_stamp = Some(s.stamp);
+                    nav.gyro_mut().push(s);
+                }
+                Err(e) => {
+                    refusal = Some(format!("{}: {e}", args.topic(topics::IMU)));
+                    nav.gyro_mut().refuse();
+                }
+            }
+        }
+        while let Ok(Some((m, _))) = odom_sub.take() {
+            odom_in.count += 1;
+            let checked = stamp_of(m.header.stamp).and_then(|stamp| {
+                odom_in.frame(&m.header.frame_id)?;
+                let v = m.twist.twist.linear.x;
+                if !v.is_finite() {
+                    return Err(format!("twist.twist.linear.x is {v}"));
+                }
+                Ok(Sample {
+                    stamp,
+                    value: v as f32,
+                })
+            });
+            match checked {
+                Ok(s) => {
+                    odom_in.last_stamp = Some(s.stamp);
+                    nav.odometry_mut().0.push(s);
+                }
+                Err(e) => {
+                    refusal = Some(format!("{}: {e}", args.topic(topics::ODOM)));
+                    nav.odometry_mut().0.refuse();
+                }
+            }
+        }
+        let mut polled = false;
+        while let Ok(Some((m, _))) = scan_sub.take() {
+            let arrived = std::time::Instant::now();
+            scan_in.count += 1;
+            let frame = m.header.frame_id.trim_start_matches('/').to_owned();
+            let checked = stamp_of(m.header.stamp).and_then(|stamp| {
+                scan_in.frame(&m.header.frame_id)?;
+                let n = m.ranges.len();
+                if let Some(b) = beams.filter(|b| *b != n) {
+                    return Err(format!("the beam count changed from {b} to {n}"));
+                }
+                beams = Some(n);
+                Ok(stamp)
+            });
+            let stamp = match checked {
+                Ok(s) => s,
+                Err(e) => {
+                    summary.refused += 1;
+                    refusal = Some(format!("{}: {e}", args.topic(topics::SCAN)));
+                    nav.lidar_mut().refuse();
+                    let now = now_of(sim_now);
+                    let tick = nav.poll(now);
+                    handle(
+                        &mut HandleCtx {
+                            tick: &tick,
+                            now,
+                            stamp: now,
+                            last_stopped: &mut last_stopped,
+                            last_publish: &mut last_publish,
+                            repeat_us,
+                            force: true,
+                        },
+                        &|c, s| publish_cmd(c, s, &cmd_vel),
+                    );
+                    last_tick = Some(tick);
+                    polled = true;
+                    continue;
+                }
+            };
+            if scan_in.last_stamp.is_some_and(|l| stamp <= l) {
+                // The same scan again, or an older one: not new data.
+                repeated += 1;
+                continue;
+            }
+            scan_in.last_stamp = Some(stamp);
+            let mount = if frame == params.base_frame {
+                mount_source = "the base frame itself";
+                Mount::default()
+            } else if let Some(m) = tf.get(&frame) {
+                mount_source = "/tf_static";
+                *m
+            } else {
+                mount_source = "parameters";
+                params.mount
+            };
+            scan_frame.clone_from(&frame);
+            let buffer = nav.lidar_mut().buffer();
+            match map_scan(&m, &mount, buffer) {
+                Ok(_) => {
+                    buffer.stamp = stamp;
+                    buffer.sensor_stamp = None;
+                    nav.lidar_mut().deliver();
+                    summary.scans += 1;
+                }
+                Err(e) => {
+                    summary.refused += 1;
+                    refusal = Some(format!("{}: {e}", args.topic(topics::SCAN)));
+                    nav.lidar_mut().refuse();
+                }
+            }
+            let now = now_of(sim_now);
+            let tick = nav.poll(now);
+            polled = true;
+            if let Some(step) = &tick.step {
+                let e = step.report.estimate.state;
+                let ms = &step.report.measurement;
+                let _ = estimate_pub.publish(RowEstimate {
+                    header: Header::new(stamp, &frame),
+                    d_left: e.d_left,
+                    d_right: e.d_right,
+                    heading: e.heading,
+                    cte: e.cte(),
+                    lane_width: e.d_left + e.d_right,
+                    valid_left: ms.valid_left,
+                    valid_right: ms.valid_right,
+                    reference_heading: step.report.reference_heading,
+                    speed: tick.command.speed,
+                    yaw_rate: tick.command.yaw_rate,
+                    driving: tick.stopped.is_none(),
+                    stop_reason: tick.stopped.map(|r| r.to_string()).unwrap_or_default(),
+                    state: tick.state.to_string(),
+                });
+            }
+            handle(
+                &mut HandleCtx {
+                    tick: &tick,
+                    now,
+                    stamp,
+                    last_stopped: &mut last_stopped,
+                    last_publish: &mut last_publish,
+                    repeat_us,
+                    force: true,
+                },
+                &|c, s| publish_cmd(c, s, &cmd_vel),
+            );
+            if latencies.len() < 1_000_000 {
+                latencies.push(arrived.elapsed().as_secs_f64() * 1e3);
+            }
+            last_tick = Some(tick);
+        }
+        if !polled {
+            let now = now_of(sim_now);
+            let tick = nav.poll(now);
+            handle(
+                &mut HandleCtx {
+                    tick: &tick,
+                    now,
+                    stamp: now,
+                    last_stopped: &mut last_stopped,
+                    last_publish: &mut last_publish,
+                    repeat_us,
+                    force: false,
+                },
+                &|c, s| publish_cmd(c, s, &cmd_vel),
+            );
+            if let Some(last) = last_tick.as_mut() {
+                last.stopped = tick.stopped;
+                last.command = tick.command;
+                last.state = tick.state;
+            } else {
+                last_tick = Some(tick);
+            }
+        }
+        while let Ok(Some((id, _req))) = resume.receive_request() {
+            let now = now_of(sim_now);
+            let response = if !params.field {
+                TriggerResponse {
+                    success: false,
+                    message: "not in whole-field mode (-p field:=true): nothing to resume".into(),
+                }
+            } else {
+                match nav.resume(now) {
+                    Ok(true) => {
+                        note(format!("operator: resumed ({})", nav.pilot().state()));
+                        TriggerResponse {
+                            success: true,
+                            message: format!(
+                                "resumed ({}), stopped until fresh data",
+                                nav.pilot().state()
+                            ),
+                        }
+                    }
+                    Ok(false) => TriggerResponse {
+                        success: false,
+                        message: format!("nothing to resume ({})", nav.pilot().state()),
+                    },
+                    Err(e) => TriggerResponse {
+                        success: false,
+                        message: format!("resume failed: {e:?}"),
+                    },
+                }
+            };
+            let _ = resume.send_response(id, response);
+        }
+        if std::time::Instant::now() >= next_diag {
+            let now = now_of(sim_now);
+            let seconds = diag_window.elapsed().as_secs_f64().max(1e-3);
+            diag_window = std::time::Instant::now();
+            next_diag = diag_window + Duration::from_secs(1);
+            let age = |s: Option<Instant>| {
+                s.and_then(|s| now.micros_since(s)).map_or_else(
+                    || "none".to_string(),
+                    |us| format!("{:.1}", us as f64 * 1e-3),
+                )
+            };
+            let mut sorted = latencies.clone();
+            sorted.sort_by(f64::total_cmp);
+            let (p50, p99) = (percentile(&sorted, 0.5), percentile(&sorted, 0.99));
+            let stopped = last_tick.as_ref().and_then(|t| t.stopped);
+            let level = match stopped {
+                None => msg::level::OK,
+                Some(StopReason::NoScanYet | StopReason::EndOfRow) => msg::level::WARN,
+                Some(_) => msg::level::ERROR,
+            };
+            let kv = |k: &str, v: String| KeyValue {
+                key: k.into(),
+                value: v,
+            };
+            let values = vec![
+                kv("driving", stopped.is_none().to_string()),
+                kv(
+                    "stop_reason",
+                    stopped.map(|r| r.to_string()).unwrap_or_default(),
+                ),
+                kv(
+                    "state",
+                    last_tick
+                        .as_ref()
+                        .map(|t| t.state.to_string())
+                        .unwrap_or_default(),
+                ),
+                kv("pipeline", pipeline.to_owned()),
+                kv(
+                    "scan_rate_hz",
+                    format!("{:.1}", f64::from(scan_in.count) / seconds),
+                ),
+                kv(
+                    "imu_rate_hz",
+                    format!("{:.1}", f64::from(imu_in.count) / seconds),
+                ),
+                kv(
+                    "odom_rate_hz",
+                    format!("{:.1}", f64::from(odom_in.count) / seconds),
+                ),
+                kv("scan_age_ms", age(scan_in.last_stamp)),
+                kv("imu_age_ms", age(imu_in.last_stamp)),
+                kv("odom_age_ms", age(odom_in.last_stamp)),
+                kv("last_refusal", refusal.clone().unwrap_or_default()),
+                kv("scans", summary.scans.to_string()),
+                kv("scans_refused", summary.refused.to_string()),
+                kv("scans_repeated", repeated.to_string()),
+                kv("scan_frame", scan_frame.clone()),
+                kv("lidar_mount_from", mount_source.to_owned()),
+                kv("scan_to_cmd_vel_p50_ms", format!("{p50:.3}")),
+                kv("scan_to_cmd_vel_p99_ms", format!("{p99:.3}")),
+            ];
+            let message = match stopped {
+                None => "driving".to_string(),
+                Some(StopReason::DeviceError(_)) => match &refusal {
+                    Some(r) => format!("stopped: {r}"),
+                    None => "stopped: a device error".into(),
+                },
+                Some(r) => format!("stopped: {r}"),
+            };
+            let _ = diag_pub.publish(DiagnosticArray {
+                header: Header::new(now, ""),
+                status: vec![DiagnosticStatus {
+                    level,
+                    name: format!("{NODE_NAME}: navigator"),
+                    message,
+                    hardware_id: NODE_NAME.into(),
+                    values,
+                }],
+            });
+            scan_in.count = 0;
+            imu_in.count = 0;
+            odom_in.count = 0;
+        }
+    }
+    let _ = nav.stop();
+    let now = now_of(sim_now);
+    publish_cmd(DriveCommand::STOP, now, &cmd_vel);
+    // Reliable delivery of the last zero needs the writer alive a moment.
+    std::thread::sleep(Duration::from_millis(100));
+    latencies.sort_by(f64::total_cmp);
+    if !latencies.is_empty() {
+        summary.latency_ms = Some((percentile(&latencies, 0.5), percentile(&latencies, 0.99)));
+    }
+    Ok(summary)
+}
+
+struct HandleCtx<'a> {
+    tick: &'a Tick,
+    now: Instant,
+    stamp: Instant,
+    last_stopped: &'a mut Option<Option<StopReason>>,
+    last_publish: &'a mut Option<Instant>,
+    repeat_us: u64,
+    /// A scan was processed: its command goes out whatever the timing.
+    force: bool,
+}
+
+/// Publishes the tick's command after a scan, when the Navigator stopped
+/// or drives again, or when it was last sent `repeat_us` ago.
+fn handle(c: &mut HandleCtx<'_>, publish: &dyn Fn(DriveCommand, Instant)) {
+    let changed = *c.last_stopped != Some(c.tick.stopped);
+    let due = c
+        .last_publish
+        .is_none_or(|t| c.now.micros_since(t).is_none_or(|d| d >= c.repeat_us));
+    if c.force || changed || due {
+        let command = if c.tick.stopped.is_some() {
+            DriveCommand::STOP
+        } else {
+            c.tick.command
+        };
+        publish(command, c.stamp);
+        *c.last_publish = Some(c.now);
+        *c.last_stopped = Some(c.tick.stopped);
+    }
+}
