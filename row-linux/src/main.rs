@@ -55,6 +55,9 @@ enum Command {
     Neutral(cli::neutral::NeutralArgs),
     /// Runs a pipeline on a recording (rowfollow or ROS 2 MCAP).
     Replay(cli::replay::ReplayArgs),
+    /// The row follower as the ROS 2 node `row_follow`.
+    #[cfg(feature = "ros2")]
+    Ros2(cli::ros2::Ros2Args),
 }
 
 /// The arguments of a simulator command in a build without the simulator:
@@ -103,6 +106,8 @@ fn main() -> ExitCode {
         Command::Check(a) => cli::check::run(&a),
         Command::Neutral(a) => cli::neutral::run(&a),
         Command::Replay(a) => cli::replay::run(&a),
+        #[cfg(feature = "ros2")]
+        Command::Ros2(a) => cli::ros2::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

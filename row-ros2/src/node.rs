@@ -58,6 +58,9 @@ pub mod topics {
     pub const DIAGNOSTICS: &str = "/diagnostics";
     /// The resume service.
     pub const RESUME: &str = "/row_follow/resume";
+    /// The reset service: the pilot restarts as at start (a simulator's
+    /// operator carried the robot on).
+    pub const RESET: &str = "/row_follow/reset";
 }
 
 /// How the node runs besides its pilot.
@@ -196,6 +199,17 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
         .create_server::<TriggerRequest, TriggerResponse>(
             ServiceMapping::Enhanced,
             &dds::name(&resume_name)?,
+            &ServiceTypeName::new("std_srvs", "Trigger"),
+            service_qos.clone(),
+            service_qos,
+        )
+        .map_err(create)?;
+    let reset_name = args.topic(topics::RESET);
+    let service_qos = dds::reliable_qos(10);
+    let reset = node
+        .create_server::<TriggerRequest, TriggerResponse>(
+            ServiceMapping::Enhanced,
+            &dds::name(&reset_name)?,
             &ServiceTypeName::new("std_srvs", "Trigger"),
             service_qos.clone(),
             service_qos,
@@ -515,6 +529,24 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
                 }
             };
             let _ = resume.send_response(id, response);
+        }
+        while let Ok(Some((id, _req))) = reset.receive_request() {
+            let now = now_of(sim_now);
+            let response = match nav.reset(now) {
+                Ok(()) => {
+                    // The next scan is judged afresh, whatever its stamp.
+                    scan_in.last_stamp = None;
+                    TriggerResponse {
+                        success: true,
+                        message: "reset: stopped until fresh data".into(),
+                    }
+                }
+                Err(e) => TriggerResponse {
+                    success: false,
+                    message: format!("reset failed: {e:?}"),
+                },
+            };
+            let _ = reset.send_response(id, response);
         }
         if std::time::Instant::now() >= next_diag {
             let now = now_of(sim_now);

@@ -9,7 +9,7 @@
 
 use std::time::Duration;
 
-use ros2_client::{Node, Publisher, Subscription};
+use ros2_client::{Client, Node, Publisher, ServiceMapping, ServiceTypeName, Subscription};
 use row_core::{BeamGeometry, DriveCommand, Instant};
 use rustdds::mio1::{Events, Interest, Poll, Token};
 
@@ -17,8 +17,8 @@ use crate::args::RosArgs;
 use crate::dds;
 use crate::msg::{
     Clock, Header, Imu, LaserScan, Odometry, Point, Pose, PoseWithCovariance, Quaternion,
-    RowEstimate, TfMessage, Time, Transform, TransformStamped, Twist, TwistStamped,
-    TwistWithCovariance, Vector3,
+    RowEstimate, TfMessage, Time, Transform, TransformStamped, TriggerRequest, TriggerResponse,
+    Twist, TwistStamped, TwistWithCovariance, Vector3,
 };
 use crate::node::topics;
 
@@ -55,6 +55,7 @@ pub struct World {
     tf: Publisher<TfMessage>,
     cmd: CmdSub,
     estimate: Subscription<RowEstimate>,
+    reset: Client<TriggerRequest, TriggerResponse>,
     poll: Poll,
     events: Events,
     cmd_topic: String,
@@ -109,6 +110,16 @@ impl World {
             &dds::reliable_qos(10),
         )?;
         let estimate = node.create_subscription(&t, None).map_err(create)?;
+        let qos = dds::reliable_qos(10);
+        let reset = node
+            .create_client::<TriggerRequest, TriggerResponse>(
+                ServiceMapping::Enhanced,
+                &dds::name(&args.topic(topics::RESET))?,
+                &ServiceTypeName::new("std_srvs", "Trigger"),
+                qos.clone(),
+                qos,
+            )
+            .map_err(create)?;
         Ok(World {
             node,
             clock,
@@ -118,6 +129,7 @@ impl World {
             tf,
             cmd,
             estimate,
+            reset,
             poll,
             events: Events::with_capacity(4),
             cmd_topic,
@@ -300,5 +312,24 @@ impl World {
             }
             std::thread::sleep(Duration::from_micros(200));
         }
+    }
+
+    /// Asks the controller to restart its pilot (`/row_follow/reset`), waiting
+    /// at most `timeout` for the answer; `false` if none came (a controller
+    /// without the service).
+    pub fn request_reset(&mut self, timeout: Duration) -> bool {
+        let Ok(id) = self.reset.send_request(TriggerRequest::default()) else {
+            return false;
+        };
+        let end = std::time::Instant::now() + timeout;
+        while std::time::Instant::now() < end {
+            if let Ok(Some((rid, r))) = self.reset.receive_response() {
+                if rid == id {
+                    return r.success;
+                }
+            }
+            std::thread::sleep(Duration::from_micros(200));
+        }
+        false
     }
 }

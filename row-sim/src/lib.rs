@@ -45,9 +45,9 @@ pub use raycast::Scene;
 pub use robot::{MotorChannel, Robot, RobotParams};
 pub use row_core::PipelineName;
 pub use run::{
-    run, run_on, run_tuned, run_with, run_with_lidar, run_with_tuned, InterventionEvent, LidarLink,
-    NoHooks, Overshoot, RunHooks, RunOptions, RunResult, SimError, TracePoint, TruthSample, Tuning,
-    TurnCounts,
+    run, run_on, run_tuned, run_with, run_with_lidar, run_with_pilot, run_with_tuned,
+    InterventionEvent, LidarLink, NoHooks, Overshoot, RunHooks, RunOptions, RunResult, SimError,
+    TracePoint, TruthSample, Tuning, TurnCounts,
 };
 pub use scoring::{Cause, Interventions, Rmse, Trigger};
 pub use suite::{field_suite, paper_suite, scenario, SCENARIOS};

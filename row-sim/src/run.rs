@@ -20,7 +20,7 @@
 //! a [`LidarLink`]. [`run_tuned`] runs the `robust` pipeline with changes to
 //! its configuration (a [`Tuning`]), for studies of what its parts do.
 
-use row_core::{DriveCommand, Instant, Scan, UST10LX_BEAMS};
+use row_core::{DriveCommand, Instant, Pilot, Scan, UST10LX_BEAMS};
 use row_hal::{ErrorType, Lidar};
 
 use crate::field::{stream, Field};
@@ -194,7 +194,58 @@ pub fn run_with_tuned(
         spec.ground_hits_prob,
         stream(options.seed, &spec.name, 3),
     );
+    let Setup {
+        rate,
+        speed,
+        follower,
+    } = setup;
+    let setup = LoopSetup {
+        rate,
+        speed,
+        pilot: follower,
+    };
     closed_loop(field, options, setup, wall, hooks, lidar, &mut Simulated)
+}
+
+/// [`run_with`] with `pilot` in place of the named pipeline: the same
+/// field, simulated devices, Navigator and scoring, but every scan and
+/// motion sample goes to `pilot` and the drive command comes from it (a
+/// controller outside the process, say). Accuracy is scored from the
+/// reports of the steps it returns. Single-lane fields only.
+pub fn run_with_pilot<P: Pilot<UST10LX_BEAMS>>(
+    field: &Field,
+    options: &RunOptions,
+    hooks: &mut dyn RunHooks,
+    pilot: P,
+) -> Result<RunResult, SimError> {
+    if field.spec.lanes > 1 {
+        return Err(SimError::Option(
+            "an outside pilot drives single-lane fields only".into(),
+        ));
+    }
+    let wall = std::time::Instant::now();
+    let setup = Setup::new(field, options, &untuned)?;
+    let spec = &field.spec;
+    let lidar = SimLidar::new(
+        &spec.lidar,
+        setup.rate,
+        spec.ground_hits_prob,
+        stream(options.seed, &spec.name, 3),
+    );
+    let setup = LoopSetup {
+        rate: setup.rate,
+        speed: setup.speed,
+        pilot,
+    };
+    closed_loop(field, options, setup, wall, hooks, lidar, &mut Simulated)
+}
+
+/// What the closed loop runs: the LiDAR rate (Hz), the speed (m/s) and the
+/// pilot.
+struct LoopSetup<P> {
+    rate: f32,
+    speed: f32,
+    pilot: P,
 }
 
 /// [`run_with`] with `lidar` in place of the simulated UST-10LX: the same
@@ -212,37 +263,42 @@ pub fn run_with_lidar<L: Lidar<UST10LX_BEAMS>>(
     link: &mut dyn LidarLink<L>,
 ) -> Result<RunResult, SimError> {
     let wall = std::time::Instant::now();
-    let setup = Setup::new(field, options, &untuned)?;
+    let Setup {
+        rate,
+        speed,
+        follower,
+    } = Setup::new(field, options, &untuned)?;
     let lidar = Tapped {
         inner: lidar,
         scan: Scan::default(),
         fresh: false,
     };
+    let setup = LoopSetup {
+        rate,
+        speed,
+        pilot: follower,
+    };
     closed_loop(field, options, setup, wall, hooks, lidar, &mut Linked(link))
 }
 
 /// The closed loop, on whichever LiDAR.
-fn closed_loop<L: Lidar<UST10LX_BEAMS>>(
+fn closed_loop<L: Lidar<UST10LX_BEAMS>, P: Pilot<UST10LX_BEAMS>>(
     field: &Field,
     options: &RunOptions,
-    setup: Setup,
+    setup: LoopSetup<P>,
     wall: std::time::Instant,
     hooks: &mut dyn RunHooks,
     lidar: L,
     side: &mut dyn LidarSide<L>,
 ) -> Result<RunResult, SimError> {
     let spec = &field.spec;
-    let Setup {
-        rate,
-        speed,
-        follower,
-    } = setup;
+    let LoopSetup { rate, speed, pilot } = setup;
     let layout = &field.layout;
     let Rig {
         mut robot,
         mut nav,
         mut physics_rng,
-    } = Rig::at_start(field, options.seed, rate, follower, lidar);
+    } = Rig::at_start(field, options.seed, rate, pilot, lidar);
     let mut clock = Clock::new(period_us(rate));
     let mut last_command: Option<DriveCommand> = None;
 

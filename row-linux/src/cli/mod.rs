@@ -14,10 +14,14 @@ pub mod output;
 pub mod replay;
 #[cfg(feature = "sim")]
 mod results_json;
+#[cfg(feature = "ros2")]
+pub mod ros2;
 #[cfg(feature = "sim")]
 pub mod sim;
 #[cfg(feature = "sim")]
 mod sim_record;
+#[cfg(all(feature = "sim", feature = "ros2"))]
+mod sim_ros2;
 mod stop_signal;
 mod svg;
 #[cfg(feature = "sim")]

@@ -46,6 +46,22 @@ pub struct SimArgs {
     /// e.g. 127.0.0.1:8765; the simulation then runs at real time.
     #[arg(long, value_name = "ADDR")]
     pub live: Option<std::net::SocketAddr>,
+    /// Be a ROS 2 world: publish the simulated robot's /scan, /imu/data,
+    /// /odom, /clock and /tf_static, drive on /cmd_vel (the command that
+    /// follows each scan), and score the run as usual.
+    #[arg(long)]
+    pub ros2: bool,
+    /// With --ros2: read geometry_msgs/msg/TwistStamped on /cmd_vel (each
+    /// command matched to its scan by stamp).
+    #[arg(long, requires = "ros2")]
+    pub cmd_vel_stamped: bool,
+    /// With --ros2: the longest wait for the controller's command after a
+    /// scan, seconds (none by then: the robot stops for that scan).
+    #[arg(long, value_name = "SECONDS", default_value_t = 1.0, requires = "ros2")]
+    pub ros2_wait: f32,
+    /// With --ros2: ROS arguments (`--ros-args -r FROM:=TO`).
+    #[arg(num_args = 0.., trailing_var_arg = true, allow_hyphen_values = true, value_name = "--ros-args …")]
+    pub ros: Vec<String>,
 }
 
 pub use super::parse_pipeline;
@@ -82,6 +98,21 @@ pub fn check_rate_and_speed(rate: Option<f32>, speed: Option<f32>) -> Result<(),
 /// Runs `sim`.
 pub fn run_sim(args: &SimArgs) -> Result<(), CliError> {
     check_rate_and_speed(args.rate, args.speed)?;
+    if args.ros2 {
+        #[cfg(feature = "ros2")]
+        return super::sim_ros2::run(args);
+        #[cfg(not(feature = "ros2"))]
+        return Err(CliError::BadInput(
+            "`sim --ros2` is not in this build: it needs the cargo feature `ros2` (on by default)"
+                .into(),
+        ));
+    }
+    if !args.ros.is_empty() {
+        return Err(CliError::BadInput(format!(
+            "unexpected argument {:?} (ROS arguments go with --ros2)",
+            args.ros[0]
+        )));
+    }
     let spec = field_arg::resolve(&args.field)?;
     let options = RunOptions {
         pipeline: args.pipeline,
@@ -165,8 +196,19 @@ pub fn run_sim(args: &SimArgs) -> Result<(), CliError> {
                 .summary(std::time::Duration::from_secs_f32(1.0 / rate.max(1.0))),
         );
     }
+    write_outputs(args, &spec, &options, &result, field_path.as_ref())
+}
+
+/// The table, the interventions, and the JSON and SVG files asked for.
+pub(super) fn write_outputs(
+    args: &SimArgs,
+    spec: &row_sim::FieldSpec,
+    options: &RunOptions,
+    result: &row_sim::RunResult,
+    field_path: Option<&super::svg::PathRecorder>,
+) -> Result<(), CliError> {
     let mut out = results_json::human_output(args.json.as_deref());
-    out.text(&format_table(&summarize(std::slice::from_ref(&result))))?;
+    out.text(&format_table(&summarize(std::slice::from_ref(result))))?;
     for e in &result.events {
         out.line(format_args!(
             "  intervention at {:.1} m ({:.1} s): {:?}, cause {:?}",
@@ -175,14 +217,14 @@ pub fn run_sim(args: &SimArgs) -> Result<(), CliError> {
     }
     out.flush()?;
     if let Some(path) = &args.json {
-        results_json::write(path, std::slice::from_ref(&result))?;
+        results_json::write(path, std::slice::from_ref(result))?;
     }
     if let Some(path) = &args.svg {
-        match &field_path {
+        match field_path {
             Some(fp) => {
-                super::svg::write_field(path, &spec, &options, &result, &fp.samples)?;
+                super::svg::write_field(path, spec, options, result, &fp.samples)?;
             }
-            None => super::svg::write_run(path, &spec, &options, &result)?,
+            None => super::svg::write_run(path, spec, options, result)?,
         }
     }
     Ok(())
