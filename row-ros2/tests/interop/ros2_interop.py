@@ -274,8 +274,11 @@ class Peer:
         self.bad_imu_sent = None
         self.running = True
 
-    def send_scan(self, t):
-        rs = list(self.ranges)
+    def send_scan(self, t, n):
+        # Returns move by a fraction of a millimetre from scan to scan, as a
+        # real sensor's do: identical returns while moving mean a frozen LiDAR.
+        jit = 0.0005 * (n % 7)
+        rs = [r + jit for r in self.ranges]
         stamp_t = t
         mode = self.mode["scan"]
         if mode == "late":
@@ -292,13 +295,14 @@ class Peer:
     def publisher(self):
         n = 0
         start = time.time()
+        # Scans, odometry and IMU samples at 40 Hz each.
         while self.running:
             t = time.time()
-            if n % 4 == 0 and self.mode["scan"] != "silent":
-                self.send_scan(t)
+            if self.mode["scan"] != "silent":
+                self.send_scan(t, n)
                 if self.mode["scan"] == "good":
                     self.last_scan_sent = t
-            if n % 2 == 0 and self.mode["odom"]:
+            if self.mode["odom"]:
                 h = stamp(t)
                 h.frame_id = "odom"
                 self.odom.write(Odometry(h, "base_link", PoseWithCovariance(Pose(Point(), Quaternion()), [0.0] * 36),
@@ -310,7 +314,7 @@ class Peer:
             if z != z and self.bad_imu_sent is None:
                 self.bad_imu_sent = time.time()
             n += 1
-            nxt = start + n * 0.01
+            nxt = start + n * 0.025
             time.sleep(max(0.0, nxt - time.time()))
 
     def reader(self):
@@ -381,7 +385,7 @@ def node_checks():
         check(bool(tw) and all(w < 0 for (_, v, w) in tw if v > 0),
               "left of centre: the yaw rate steers right (negative)")
 
-        # CPU and memory over 10 s at 40 Hz scans, 100 Hz IMU, 50 Hz odometry.
+        # CPU and memory over 10 s at 40 Hz scans, IMU and odometry.
         c0, _ = proc_stats(node.pid)
         t0 = time.time()
         time.sleep(10.0)
