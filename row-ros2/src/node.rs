@@ -660,9 +660,9 @@ struct HandleCtx<'a> {
 /// or drives again, or when it was last sent `repeat_us` ago.
 fn handle(c: &mut HandleCtx<'_>, publish: &dyn Fn(DriveCommand, Instant)) {
     let changed = *c.last_stopped != Some(c.tick.stopped);
-    let due = c
-        .last_publish
-        .is_none_or(|t| c.now.micros_since(t).is_none_or(|d| d >= c.repeat_us));
+    let due = c.last_publish.map_or(true, |t| {
+        c.now.micros_since(t).map_or(true, |d| d >= c.repeat_us)
+    });
     if c.force || changed || due {
         let command = if c.tick.stopped.is_some() {
             DriveCommand::STOP

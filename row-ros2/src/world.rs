@@ -284,7 +284,7 @@ impl World {
         let end = std::time::Instant::now() + timeout;
         loop {
             while let Some(c) = self.take_command() {
-                if c.stamp.is_none_or(|s| s >= stamp) {
+                if c.stamp.map_or(true, |s| s >= stamp) {
                     return Some(c);
                 }
             }

@@ -12,8 +12,9 @@ use rustdds::CDRSerializerAdapter;
 use serde::Serialize;
 
 fn bytes<T: Serialize>(m: &T) -> Vec<u8> {
-    let body = <CDRSerializerAdapter<T, byteorder::LittleEndian> as SerializerAdapter<T>>::to_bytes(m)
-        .unwrap();
+    let body =
+        <CDRSerializerAdapter<T, byteorder::LittleEndian> as SerializerAdapter<T>>::to_bytes(m)
+            .unwrap();
     let mut out = vec![0x00, 0x01, 0x00, 0x00];
     out.extend_from_slice(&body);
     out
@@ -53,9 +54,17 @@ fn every_message_the_node_and_the_world_publish_is_written_for_the_peer() {
             header: header("imu_link"),
             orientation: Quaternion::from_yaw(0.0),
             orientation_covariance: cov,
-            angular_velocity: Vector3 { x: 0.0, y: 0.0, z: -0.125 },
+            angular_velocity: Vector3 {
+                x: 0.0,
+                y: 0.0,
+                z: -0.125,
+            },
             angular_velocity_covariance: [0.0; 9],
-            linear_acceleration: Vector3 { x: 0.0, y: 0.0, z: 9.81 },
+            linear_acceleration: Vector3 {
+                x: 0.0,
+                y: 0.0,
+                z: 9.81,
+            },
             linear_acceleration_covariance: [0.0; 9],
         },
     );
@@ -95,7 +104,11 @@ fn every_message_the_node_and_the_world_publish_is_written_for_the_peer() {
                 header: header("base_link"),
                 child_frame_id: "laser".into(),
                 transform: Transform {
-                    translation: Vector3 { x: 0.3, y: 0.0, z: 0.2 },
+                    translation: Vector3 {
+                        x: 0.3,
+                        y: 0.0,
+                        z: 0.2,
+                    },
                     rotation: Quaternion::from_yaw(0.0),
                 },
             }],

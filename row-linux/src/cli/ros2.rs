@@ -30,15 +30,15 @@ pub struct Ros2Args {
     /// The pipeline (the ROS parameter `pipeline` wins).
     #[arg(long, value_parser = parse_pipeline)]
     pub pipeline: Option<PipelineName>,
-    /// ROS arguments: `--ros-args -r FROM:=TO -p NAME:=VALUE --params-file FILE`.
-    #[arg(num_args = 0.., trailing_var_arg = true, allow_hyphen_values = true, value_name = "--ros-args …")]
+    /// ROS arguments, last: `--ros-args -r FROM:=TO -p NAME:=VALUE --params-file FILE`.
+    #[arg(long = "ros-args", num_args = 0.., allow_hyphen_values = true, value_name = "ARG")]
     pub ros: Vec<String>,
 }
 
 /// Runs the node until SIGINT or SIGTERM.
 pub fn run(a: &Ros2Args) -> Result<(), CliError> {
     let bad = CliError::BadInput;
-    let ros = row_ros2::args::parse(&a.ros, |k| std::env::var(k).ok()).map_err(bad)?;
+    let ros = row_ros2::args::parse(&ros_tokens(&a.ros), |k| std::env::var(k).ok()).map_err(bad)?;
     let params = row_ros2::params::read(&ros).map_err(CliError::BadInput)?;
     let cfg = match &a.config {
         Some(path) => {
@@ -101,4 +101,11 @@ pub fn run(a: &Ros2Args) -> Result<(), CliError> {
         None => note(format_args!("stopped after {} scans", summary.scans)),
     }
     Ok(())
+}
+
+/// The values of `--ros-args` as the ROS argument parser reads them.
+pub(super) fn ros_tokens(values: &[String]) -> Vec<String> {
+    std::iter::once("--ros-args".to_string())
+        .chain(values.iter().cloned())
+        .collect()
 }

@@ -59,8 +59,8 @@ pub struct SimArgs {
     /// scan, seconds (none by then: the robot stops for that scan).
     #[arg(long, value_name = "SECONDS", default_value_t = 1.0, requires = "ros2")]
     pub ros2_wait: f32,
-    /// With --ros2: ROS arguments (`--ros-args -r FROM:=TO`).
-    #[arg(num_args = 0.., trailing_var_arg = true, allow_hyphen_values = true, value_name = "--ros-args …")]
+    /// With --ros2: ROS arguments, last (`--ros-args -r FROM:=TO …`).
+    #[arg(long = "ros-args", num_args = 0.., allow_hyphen_values = true, value_name = "ARG")]
     pub ros: Vec<String>,
 }
 
@@ -108,10 +108,9 @@ pub fn run_sim(args: &SimArgs) -> Result<(), CliError> {
         ));
     }
     if !args.ros.is_empty() {
-        return Err(CliError::BadInput(format!(
-            "unexpected argument {:?} (ROS arguments go with --ros2)",
-            args.ros[0]
-        )));
+        return Err(CliError::BadInput(
+            "--ros-args goes with --ros2 (the simulator as a ROS 2 world)".into(),
+        ));
     }
     let spec = field_arg::resolve(&args.field)?;
     let options = RunOptions {

@@ -188,8 +188,10 @@ pub fn run(args: &SimArgs) -> Result<(), CliError> {
             args.field, spec.lanes
         )));
     }
-    let ros =
-        row_ros2::args::parse(&args.ros, |k| std::env::var(k).ok()).map_err(CliError::BadInput)?;
+    let ros = row_ros2::args::parse(&super::ros2::ros_tokens(&args.ros), |k| {
+        std::env::var(k).ok()
+    })
+    .map_err(CliError::BadInput)?;
     let world = World::new(&ros, args.cmd_vel_stamped).map_err(CliError::Runtime)?;
     world.publish_tf_static();
     note(format_args!(
