@@ -83,7 +83,9 @@ pub fn read(args: &RosArgs) -> Result<Params, String> {
 
 fn bounded(name: &str, v: &serde_yaml::Value, lo: f64, hi: f64) -> Result<f32, String> {
     let x = number(name, v)?;
-    if !(x > lo && x <= hi) && !(lo < 0.0 && x >= lo && x <= hi) {
+    // Positive quantities exclude their lower bound; signed ones include it.
+    let low_ok = if lo < 0.0 { x >= lo } else { x > lo };
+    if !(low_ok && x <= hi) {
         return Err(format!("parameter {name}: {x} is outside {lo} to {hi}"));
     }
     Ok(x as f32)

@@ -49,7 +49,7 @@ impl Mount {
     pub fn from_transform(t: [f64; 3], q: [f64; 4]) -> Option<Mount> {
         let [x, y, z, w] = q;
         let n = (x * x + y * y + z * z + w * w).sqrt();
-        if !(n.is_finite() && n > 1e-9) || !t.iter().all(|v| v.is_finite()) {
+        if !(n.is_finite() && n > 1e-9 && t.iter().all(|v| v.is_finite())) {
             return None;
         }
         let (x, y, z, w) = (x / n, y / n, z / n, w / n);
