@@ -463,6 +463,42 @@ fn merge_refuses_other_builds_other_trials_overlaps_and_missing_runs() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(!merged.exists());
+
+    // --out naming one of the parts is refused before anything is written,
+    // and the part keeps its runs.
+    let before = std::fs::read(&parts[1]).unwrap();
+    let out = row_follow()
+        .args(["trial", "merge", "--out"])
+        .arg(&parts[1])
+        .args(&parts)
+        .output()
+        .unwrap();
+    bad_input(&out, &["is the part", "p1.jsonl"]);
+    assert_eq!(
+        std::fs::read(&parts[1]).unwrap(),
+        before,
+        "the part is untouched"
+    );
+
+    // --resume of a gzip'd part is refused, and the file is left as it was.
+    let packed = dir.path().join("p0.jsonl.gz");
+    let mut enc = flate2::write::GzEncoder::new(
+        std::fs::File::create(&packed).unwrap(),
+        flate2::Compression::default(),
+    );
+    std::io::Write::write_all(&mut enc, &std::fs::read(&parts[0]).unwrap()).unwrap();
+    enc.finish().unwrap();
+    let packed_bytes = std::fs::read(&packed).unwrap();
+    let mut again = args.clone();
+    again.extend(["--shard", "0/3", "--resume", "--out"].map(String::from));
+    again.push(packed.display().to_string());
+    let out = trial(&again).output().unwrap();
+    bad_input(&out, &["gzip-compressed", "p0.jsonl.gz"]);
+    assert_eq!(
+        std::fs::read(&packed).unwrap(),
+        packed_bytes,
+        "the gzip'd part is untouched"
+    );
 }
 
 #[test]

@@ -38,8 +38,8 @@ const STRAY_TO_ROW_M: f32 = 0.2;
 /// Holes in a row longer than this are gaps for the scoring's `gap` cause,
 /// metres.
 pub const GAP_M: f32 = 0.5;
-/// Most rows a map may have.
-pub const MAX_MAP_ROWS: usize = 201;
+/// Most rows a map may have: as many as a generated field.
+pub const MAX_MAP_ROWS: usize = crate::field_file::MAX_ROWS as usize;
 /// Keys whose values a plant map gives, refused beside `plants`.
 pub const REPLACED_KEYS: [&str; 17] = [
     "length",

@@ -343,7 +343,7 @@ impl PlantMap {
                                 format!("{} is not a whole number", quote(cell)),
                             )
                         })?;
-                        if v.abs() > MAX_ROW_INDEX {
+                        if v.unsigned_abs() > MAX_ROW_INDEX.unsigned_abs() {
                             return Err(PlantMapError::new(
                                 line,
                                 name,
@@ -484,6 +484,9 @@ mod tests {
         assert_eq!((e.line, e.column.as_str()), (2, "kind"));
         let e = err("x_m,y_m,row\n1,2,1.5\n");
         assert_eq!((e.line, e.column.as_str()), (2, "row"));
+        let e = err("x_m,y_m,row\n1,2,-9223372036854775808\n");
+        assert_eq!((e.line, e.column.as_str()), (2, "row"), "{e}");
+        assert!(e.to_string().contains("must lie between"), "{e}");
         let e = err("x_m,y_m,row\n1,2,1\n2,2,\n");
         assert_eq!((e.line, e.column.as_str()), (3, "row"));
         let e = err("x_m,y_m\n1,2,3\n");

@@ -147,6 +147,14 @@ impl Writer {
     /// whole lines [`read_results`] found; a line cut short by a kill is
     /// dropped, to be written again).
     pub fn append(path: &Path, keep: u64) -> Result<Writer, CliError> {
+        if is_gzip(path) {
+            // `keep` counts the unpacked bytes: cutting the packed file
+            // there and appending plain lines would ruin it.
+            return Err(CliError::BadInput(format!(
+                "{} is gzip-compressed: --resume continues only a plain results file (gunzip it first)",
+                path.display()
+            )));
+        }
         let mut file = std::fs::OpenOptions::new()
             .write(true)
             .open(path)
@@ -171,6 +179,18 @@ impl Writer {
     }
 }
 
+/// gzip's magic bytes, which start every gzip file.
+const GZIP_MAGIC: [u8; 2] = [0x1f, 0x8b];
+
+/// Whether `path` starts with gzip's magic bytes (false when it cannot be
+/// read).
+fn is_gzip(path: &Path) -> bool {
+    let mut magic = [0u8; 2];
+    File::open(path)
+        .and_then(|mut f| f.read_exact(&mut magic))
+        .is_ok_and(|()| magic == GZIP_MAGIC)
+}
+
 /// Opens a results file, gunzipping it when it starts with gzip's magic
 /// bytes.
 pub fn open(path: &Path) -> Result<Box<dyn BufRead>, CliError> {
@@ -180,7 +200,7 @@ pub fn open(path: &Path) -> Result<Box<dyn BufRead>, CliError> {
     let n = file.read(&mut magic).unwrap_or(0);
     file.seek(SeekFrom::Start(0))
         .map_err(|e| CliError::BadInput(format!("cannot read {}: {e}", path.display())))?;
-    if n == 2 && magic == [0x1f, 0x8b] {
+    if n == 2 && magic == GZIP_MAGIC {
         Ok(Box::new(BufReader::new(flate2::read::MultiGzDecoder::new(
             file,
         ))))
@@ -284,6 +304,17 @@ pub fn read_header(path: &Path) -> Result<Option<Header>, CliError> {
     Ok(header)
 }
 
+/// Field specs compared as a results file holds them: a plant map's plants
+/// are not written there (its path and what it set are), so a live spec
+/// with its map loaded equals the same spec read back.
+fn same_specs(a: &[FieldSpec], b: &[FieldSpec]) -> bool {
+    let written = |s: &FieldSpec| FieldSpec {
+        map: None,
+        ..s.clone()
+    };
+    a.len() == b.len() && a.iter().zip(b).all(|(a, b)| written(a) == written(b))
+}
+
 /// How `theirs` differs from `ours`, as the end of a sentence about the file
 /// holding `theirs`; `None` when they are of one build, trial and shard.
 pub fn difference(ours: &Header, theirs: &Header, compare_shard: bool) -> Option<String> {
@@ -307,7 +338,11 @@ pub fn difference(ours: &Header, theirs: &Header, compare_shard: bool) -> Option
             b.seeds, b.seed_start, a.seeds, a.seed_start
         ));
     }
-    if a.suite != b.suite || a.fields != b.fields || a.specs != b.specs || a.runs != b.runs {
+    if a.suite != b.suite
+        || a.fields != b.fields
+        || !same_specs(&a.specs, &b.specs)
+        || a.runs != b.runs
+    {
         return Some("is of other fields (suite, --field or a field's keys differ)".into());
     }
     if compare_shard && ours.shard != theirs.shard {

@@ -40,6 +40,16 @@ const SHARDS_NAMED: usize = 8;
 
 /// Runs `trial merge`.
 pub fn run(args: &MergeArgs) -> Result<(), CliError> {
+    if let Some(out) = &args.out {
+        if let Some(part) = args.parts.iter().find(|p| same_file(p, out)) {
+            // Checked before anything is written or removed: the part stays.
+            return Err(CliError::BadInput(format!(
+                "--out {} is the part {}: the merged file would overwrite it; write it elsewhere",
+                out.display(),
+                part.display()
+            )));
+        }
+    }
     let result = merge(args);
     if result.is_err() {
         if let Some(out) = &args.out {
@@ -48,6 +58,14 @@ pub fn run(args: &MergeArgs) -> Result<(), CliError> {
         }
     }
     result
+}
+
+/// Whether two paths name one existing file.
+fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
 }
 
 fn merge(args: &MergeArgs) -> Result<(), CliError> {
