@@ -125,7 +125,9 @@ fn the_node_drives_lane_b_from_the_ros2_world_as_the_in_process_run_does() {
         "{dist} vs {}",
         local.distance_m
     );
-    let rmse = r["rmse"]["d_left"].as_f64().unwrap();
+    let rmse = r["rmse"]["d_left"]
+        .as_f64()
+        .unwrap_or_else(|| panic!("no estimate was scored: {r}"));
     assert!(
         (rmse - local.rmse.d_left).abs() < 0.01,
         "the node's estimate scored {rmse} m, in process {} m",

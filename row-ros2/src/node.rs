@@ -276,7 +276,6 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
     let mut latencies: Vec<f64> = Vec::new();
     let mut last_stopped: Option<Option<StopReason>> = None;
     let mut last_publish: Option<Instant> = None;
-    let mut last_now: Option<Instant> = None;
     let repeat_us = (1e6 / params.command_rate.max(1.0)) as u64;
     let mut last_tick: Option<Tick> = None;
     let mut next_diag = std::time::Instant::now();
@@ -304,18 +303,6 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
                 sim_now = Some(t);
             }
         }
-        let now = now_of(sim_now);
-        if last_now.is_some_and(|last| now < last) {
-            // The node's clock stepped back (the wall clock set back, a
-            // simulator or a bag restarted): the Navigator starts again on
-            // its next poll, and stamps seen before are no longer the newest.
-            scan_in.last_stamp = None;
-            imu_in.last_stamp = None;
-            odom_in.last_stamp = None;
-            last_publish = None;
-            refusal = Some("the node's clock stepped back: waiting for fresh data".into());
-        }
-        last_now = Some(now);
         while let Ok(Some((m, _))) = tf_sub.take() {
             for t in m.transforms {
                 if t.header.frame_id.trim_start_matches('/') != params.base_frame {

@@ -298,7 +298,12 @@ pub struct Accuracy {
 
 impl Accuracy {
     /// Adds one scan's estimate `(d_left, d_right, heading)` against `truth`.
+    /// A scan without a finite estimate (a controller over ROS 2 whose
+    /// estimate for that scan did not come in time) is not scored.
     pub fn add(&mut self, d_left: f32, d_right: f32, heading: f32, truth: &Truth) {
+        if !(d_left.is_finite() && d_right.is_finite() && heading.is_finite()) {
+            return;
+        }
         let e = [
             f64::from(d_left - truth.d_left),
             f64::from(d_right - truth.d_right),

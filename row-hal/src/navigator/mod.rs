@@ -305,9 +305,6 @@ pub struct Navigator<L, G, O, D, const N: usize = { row_core::UST10LX_BEAMS }, P
     last_odometry: Option<Instant>,
     last_rows: Option<Instant>,
     started: Option<Instant>,
-    /// The `now` of the last poll: a `now` before it means the host's clock
-    /// stepped back.
-    last_poll: Option<Instant>,
     /// When the pilot left the rows, while it is in the headland.
     headland_since: Option<Instant>,
     /// The headland timeout passed; cleared by a reset.
@@ -405,7 +402,6 @@ where
             last_odometry: None,
             last_rows: None,
             started: None,
-            last_poll: None,
             headland_since: None,
             turn_timed_out: false,
         }
@@ -473,15 +469,6 @@ where
             // First poll: neutral before anything else.
             let _ = self.start(now);
         }
-        if self.last_poll.is_some_and(|last| now < last) {
-            // The host's clock stepped back (a wall clock set back, a
-            // simulator's clock restarted): every stamp judged so far lies in
-            // its future and would look fresh, and the pilot's own time
-            // lies ahead too: the robot stands and starts again as after an
-            // intervention, on fresh data of the new timeline.
-            let _ = self.reset(now);
-        }
-        self.last_poll = Some(now);
         let mut error: Option<NavigatorError> = None;
 
         // Motion first, so the follower has integrated up to the scan.

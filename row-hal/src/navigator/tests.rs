@@ -505,33 +505,3 @@ fn timeouts_scale_with_the_scan_rate() {
         100_000
     );
 }
-
-#[test]
-fn a_host_clock_that_steps_back_stops_the_robot_until_fresh_data() {
-    let mut nav = navigator();
-    for k in 1..=40 {
-        let t = feed(&mut nav, 10_000 + 25 * k, true);
-        assert_eq!(t.stopped, None, "scan {k}: {t:?}");
-    }
-    // The host's clock is set back 5 s: the data of a moment ago now lie
-    // in the future and must not count as fresh.
-    let t = nav.poll(Instant::from_millis(5_000));
-    assert!(t.stopped.is_some(), "{t:?}");
-    assert_eq!(t.command, DriveCommand::STOP);
-    assert_eq!(nav.drive.0.last(), Some(&None), "neutral written");
-    for ms in (5_005..=5_200).step_by(5) {
-        let t = nav.poll(Instant::from_millis(ms));
-        assert!(t.stopped.is_some(), "at {ms}: {t:?}");
-        assert_eq!(t.command, DriveCommand::STOP, "at {ms}");
-    }
-    // Fresh data on the new timeline drive again.
-    let first_drive = (1..=40u64).find(|k| {
-        let t = feed(&mut nav, 5_200 + 25 * k, true);
-        t.stopped.is_none() && t.command.speed > 0.0
-    });
-    let limit = u64::from(crate::freshness::RESYNC_SCANS) + 4;
-    assert!(
-        first_drive.is_some_and(|k| k <= limit),
-        "fresh data after the step drive again within {limit} scans: {first_drive:?}"
-    );
-}

@@ -32,6 +32,10 @@ const DISCOVERY: Duration = Duration::from_secs(30);
 /// Longest wait for an estimate once a controller has sent one.
 const ESTIMATE_WAIT: Duration = Duration::from_millis(50);
 
+/// Scans over which a controller's estimate is waited for before it is
+/// taken to publish none.
+const PROBE_SCANS: u32 = 40;
+
 /// A pilot that is a ROS 2 controller somewhere else.
 struct RemotePilot {
     world: World,
@@ -43,22 +47,28 @@ struct RemotePilot {
     yaw_rate: f32,
     last_odom: Option<Instant>,
     estimates_seen: bool,
+    /// Scans that came without an estimate.
+    scans_unanswered: u32,
     /// Scans the controller did not answer in time (shared with the run).
     missed: std::rc::Rc<std::cell::Cell<u64>>,
 }
 
 impl RemotePilot {
     fn step_of(&mut self, scan: &Scan<UST10LX_BEAMS>, command: DriveCommand) -> Step {
-        let e = self.world.wait_estimate(
-            scan.stamp,
-            if self.estimates_seen {
-                ESTIMATE_WAIT
-            } else {
-                Duration::ZERO
-            },
-        );
+        // The estimate may arrive just after the command: it is waited for
+        // while the controller is known to publish one, and over the first
+        // scans, to find out whether it does (one that never does then costs
+        // no more wait).
+        let wait = if self.estimates_seen || self.scans_unanswered < PROBE_SCANS {
+            ESTIMATE_WAIT
+        } else {
+            Duration::ZERO
+        };
+        let e = self.world.wait_estimate(scan.stamp, wait);
         if e.is_some() {
             self.estimates_seen = true;
+        } else {
+            self.scans_unanswered = self.scans_unanswered.saturating_add(1);
         }
         // A controller that reports nothing is trusted to see the rows (its
         // accuracy is then not scored: NaN estimates).
@@ -229,6 +239,7 @@ pub fn run(args: &SimArgs) -> Result<(), CliError> {
         yaw_rate: 0.0,
         last_odom: None,
         estimates_seen: false,
+        scans_unanswered: 0,
         missed: std::rc::Rc::clone(&missed),
     };
     let result = run_with_pilot(&field, &options, &mut NoHooks, pilot).map_err(bad)?;
