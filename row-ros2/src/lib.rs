@@ -18,8 +18,10 @@
 pub mod args;
 pub mod dds;
 pub mod devices;
+pub mod latency;
 pub mod msg;
 pub mod node;
 pub mod params;
 pub mod scan_map;
+pub mod tf;
 pub mod world;

@@ -19,7 +19,6 @@
 //! drives again, and otherwise repeated at `command_rate`, so a base with
 //! its own command timeout also sees the stop. At exit a zero Twist.
 
-use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
@@ -31,12 +30,14 @@ use rustdds::mio1::{Events, Interest, Poll, Token};
 use crate::args::{RosArgs, NODE_NAME};
 use crate::dds;
 use crate::devices::{TopicLidar, TopicOdometry, TopicSamples, TwistDrive};
+use crate::latency::Histogram;
 use crate::msg::{
     self, Clock, DiagnosticArray, DiagnosticStatus, Header, Imu, KeyValue, LaserScan, Odometry,
     RowEstimate, TfMessage, Time, TriggerRequest, TriggerResponse, Twist, TwistStamped,
 };
 use crate::params::Params;
 use crate::scan_map::{map_scan, Mount};
+use crate::tf::{Rigid, Tree};
 
 /// The topics the node uses, by their default names.
 pub mod topics {
@@ -71,6 +72,11 @@ pub struct NodeSetup<'a> {
     pub params: &'a Params,
     /// The Navigator's timeouts.
     pub navigator: NavigatorConfig,
+    /// The LiDAR's rate was given (a parameter, a configuration): the
+    /// timeouts stay as `navigator` has them. Otherwise they are set from
+    /// the first scan's `scan_time` (or, where that is 0, from the gap
+    /// between the first two scans' stamps).
+    pub rate_known: bool,
     /// The pipeline's name, for the diagnostics.
     pub pipeline: &'a str,
     /// Ends the loop when set.
@@ -129,10 +135,49 @@ fn wall_now() -> Instant {
     Instant::from_micros(u64::try_from(d.as_micros()).unwrap_or(u64::MAX))
 }
 
-/// The percentile `q` (0..1) of sorted `v`.
-fn percentile(v: &[f64], q: f64) -> f64 {
-    let i = ((v.len() as f64 - 1.0) * q).round() as usize;
-    v.get(i).copied().unwrap_or(f64::NAN)
+/// A reader of `name` with `qos`.
+fn subscribe<M: 'static + msg::RosType + serde::de::DeserializeOwned>(
+    node: &mut ros2_client::Node,
+    name: &str,
+    qos: &ros2_client::QosProfile,
+) -> Result<Subscription<M>, String> {
+    let t = dds::topic::<M>(node, name, qos)?;
+    node.create_subscription(&t, None)
+        .map_err(|e| format!("cannot create a reader of {name}: {e:?}"))
+}
+
+/// A std_srvs/srv/Trigger server on `name`.
+fn trigger_server(
+    node: &mut ros2_client::Node,
+    name: &str,
+) -> Result<ros2_client::Server<TriggerRequest, TriggerResponse>, String> {
+    let qos = dds::reliable_qos(10);
+    node.create_server::<TriggerRequest, TriggerResponse>(
+        ServiceMapping::Enhanced,
+        &dds::name(name)?,
+        &ServiceTypeName::new("std_srvs", "Trigger"),
+        qos.clone(),
+        qos,
+    )
+    .map_err(|e| format!("cannot create the service {name}: {e:?}"))
+}
+
+/// A step back of the node's clock longer than this, µs, is taken as the
+/// clock being set back (a wall clock stepped, a simulator or a bag
+/// restarted): every stamp seen before belongs to another timeline.
+pub const CLOCK_STEP_US: u64 = 1_000;
+
+/// The LiDAR's rate a LaserScan's own `scan_time` (s) gives, if it is one
+/// the node accepts (1 to 200 Hz).
+pub fn rate_of_scan_time(scan_time: f32) -> Option<f32> {
+    (scan_time.is_finite() && (0.005..=1.0).contains(&scan_time)).then(|| 1.0 / scan_time)
+}
+
+/// The LiDAR's rate two scan stamps `gap_us` apart give (1 to 200 Hz).
+pub fn rate_of_gap(gap_us: u64) -> Option<f32> {
+    (5_000..=1_000_000)
+        .contains(&gap_us)
+        .then(|| 1e6 / gap_us as f32)
 }
 
 /// Runs the node with `pilot` until `setup.stop` is set; publishes a zero
@@ -142,6 +187,7 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
         args,
         params,
         navigator,
+        rate_known,
         pipeline,
         stop,
         note,
@@ -150,26 +196,19 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
     let mut node = dds::node(&context, NODE_NAME)?;
     let create = |e: ros2_client::CreateError| format!("cannot create a reader or writer: {e:?}");
 
-    let scan_t =
-        dds::topic::<LaserScan>(&mut node, &args.topic(topics::SCAN), &dds::sensor_qos(5))?;
-    let imu_t = dds::topic::<Imu>(&mut node, &args.topic(topics::IMU), &dds::sensor_qos(10))?;
-    let odom_t =
-        dds::topic::<Odometry>(&mut node, &args.topic(topics::ODOM), &dds::sensor_qos(10))?;
-    let clock_t = dds::topic::<Clock>(&mut node, &args.topic(topics::CLOCK), &dds::sensor_qos(1))?;
-    let tf_t = dds::topic::<TfMessage>(
+    let mut scan_sub: Subscription<LaserScan> =
+        subscribe(&mut node, &args.topic(topics::SCAN), &dds::sensor_qos(5))?;
+    let mut imu_sub: Subscription<Imu> =
+        subscribe(&mut node, &args.topic(topics::IMU), &dds::sensor_qos(10))?;
+    let mut odom_sub: Subscription<Odometry> =
+        subscribe(&mut node, &args.topic(topics::ODOM), &dds::sensor_qos(10))?;
+    let mut clock_sub: Subscription<Clock> =
+        subscribe(&mut node, &args.topic(topics::CLOCK), &dds::sensor_qos(1))?;
+    let mut tf_sub: Subscription<TfMessage> = subscribe(
         &mut node,
         &args.topic(topics::TF_STATIC),
         &dds::latched_qos(),
     )?;
-    let mut scan_sub: Subscription<LaserScan> =
-        node.create_subscription(&scan_t, None).map_err(create)?;
-    let mut imu_sub: Subscription<Imu> = node.create_subscription(&imu_t, None).map_err(create)?;
-    let mut odom_sub: Subscription<Odometry> =
-        node.create_subscription(&odom_t, None).map_err(create)?;
-    let mut clock_sub: Subscription<Clock> =
-        node.create_subscription(&clock_t, None).map_err(create)?;
-    let mut tf_sub: Subscription<TfMessage> =
-        node.create_subscription(&tf_t, None).map_err(create)?;
 
     let cmd_name = args.topic(topics::CMD_VEL);
     let cmd_vel = if params.cmd_vel_stamped {
@@ -193,42 +232,23 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
     )?;
     let diag_pub: Publisher<DiagnosticArray> =
         node.create_publisher(&diag_t, None).map_err(create)?;
-    let resume_name = args.topic(topics::RESUME);
-    let service_qos = dds::reliable_qos(10);
-    let resume = node
-        .create_server::<TriggerRequest, TriggerResponse>(
-            ServiceMapping::Enhanced,
-            &dds::name(&resume_name)?,
-            &ServiceTypeName::new("std_srvs", "Trigger"),
-            service_qos.clone(),
-            service_qos,
-        )
-        .map_err(create)?;
-    let reset_name = args.topic(topics::RESET);
-    let service_qos = dds::reliable_qos(10);
-    let reset = node
-        .create_server::<TriggerRequest, TriggerResponse>(
-            ServiceMapping::Enhanced,
-            &dds::name(&reset_name)?,
-            &ServiceTypeName::new("std_srvs", "Trigger"),
-            service_qos.clone(),
-            service_qos,
-        )
-        .map_err(create)?;
+    let resume = trigger_server(&mut node, &args.topic(topics::RESUME))?;
+    let reset = trigger_server(&mut node, &args.topic(topics::RESET))?;
 
     let mut poll = Poll::new().map_err(|e| format!("cannot poll: {e}"))?;
     let reg = poll.registry();
     let io = |e: std::io::Error| format!("cannot poll a reader: {e}");
-    reg.register(&mut scan_sub, Token(0), Interest::READABLE)
-        .map_err(io)?;
-    reg.register(&mut imu_sub, Token(1), Interest::READABLE)
-        .map_err(io)?;
-    reg.register(&mut odom_sub, Token(2), Interest::READABLE)
-        .map_err(io)?;
-    reg.register(&mut clock_sub, Token(3), Interest::READABLE)
-        .map_err(io)?;
-    reg.register(&mut tf_sub, Token(4), Interest::READABLE)
-        .map_err(io)?;
+    let sources: [&mut dyn rustdds::mio1::event::Source; 5] = [
+        &mut scan_sub,
+        &mut imu_sub,
+        &mut odom_sub,
+        &mut clock_sub,
+        &mut tf_sub,
+    ];
+    for (k, source) in sources.into_iter().enumerate() {
+        reg.register(source, Token(k), Interest::READABLE)
+            .map_err(io)?;
+    }
     let mut events = Events::with_capacity(16);
 
     let mut nav = Navigator::new(
@@ -266,14 +286,17 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
         }
     ));
 
-    let mut tf: BTreeMap<String, Mount> = BTreeMap::new();
+    let mut tf = Tree::default();
     let (mut scan_in, mut imu_in, mut odom_in) =
         (Input::default(), Input::default(), Input::default());
     let mut beams: Option<usize> = None;
     let mut refusal: Option<String> = None;
     let mut summary = RunSummary::default();
     let mut repeated = 0u64;
-    let mut latencies: Vec<f64> = Vec::new();
+    let mut latencies = Histogram::default();
+    let mut last_now: Option<Instant> = None;
+    // The LiDAR's rate still to be learnt: the first scan's stamp once seen.
+    let mut rate_pending: Option<Option<Instant>> = (!rate_known).then_some(None);
     let mut last_stopped: Option<Option<StopReason>> = None;
     let mut last_publish: Option<Instant> = None;
     let repeat_us = (1e6 / params.command_rate.max(1.0)) as u64;
@@ -303,18 +326,36 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
                 sim_now = Some(t);
             }
         }
+        let now = now_of(sim_now);
+        if let Some(back) = last_now
+            .and_then(|last| last.micros_since(now))
+            .filter(|us| *us > CLOCK_STEP_US)
+        {
+            // The clock was set back: stamps from before lie in its future
+            // and would look fresh. The pilot starts again, stopped until
+            // data of the new timeline come.
+            scan_in.last_stamp = None;
+            imu_in.last_stamp = None;
+            odom_in.last_stamp = None;
+            let _ = nav.reset(now);
+            refusal = Some(format!(
+                "the node's clock stepped back {:.1} ms: stopped until fresh data",
+                back as f64 * 1e-3
+            ));
+            publish_cmd(DriveCommand::STOP, now, &cmd_vel);
+            last_publish = Some(now);
+            last_stopped = None;
+        }
+        last_now = Some(now);
         while let Ok(Some((m, _))) = tf_sub.take() {
             for t in m.transforms {
-                if t.header.frame_id.trim_start_matches('/') != params.base_frame {
-                    continue;
-                }
                 let tr = t.transform;
                 let q = tr.rotation;
-                if let Some(mount) = Mount::from_transform(
+                if let Some(pose) = Rigid::checked(
                     [tr.translation.x, tr.translation.y, tr.translation.z],
                     [q.x, q.y, q.z, q.w],
                 ) {
-                    tf.insert(t.child_frame_id.trim_start_matches('/').to_owned(), mount);
+                    tf.insert(&t.header.frame_id, &t.child_frame_id, pose);
                 }
             }
         }
@@ -367,11 +408,20 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
             }
         }
         let mut polled = false;
+        let ahead_limit_us = nav.config().max_scan_age_us;
         while let Ok(Some((m, _))) = scan_sub.take() {
             let arrived = std::time::Instant::now();
             scan_in.count += 1;
             let frame = m.header.frame_id.trim_start_matches('/').to_owned();
             let checked = stamp_of(m.header.stamp).and_then(|stamp| {
+                if let Some(ahead) = stamp.micros_since(now).filter(|a| *a > ahead_limit_us) {
+                    // Taken as new, it would make every later scan look old.
+                    return Err(format!(
+                        "header stamp {:.1} ms ahead of the node's clock (at most {:.0} ms)",
+                        ahead as f64 * 1e-3,
+                        ahead_limit_us as f64 * 1e-3
+                    ));
+                }
                 scan_in.frame(&m.header.frame_id)?;
                 let n = m.ranges.len();
                 if let Some(b) = beams.filter(|b| *b != n) {
@@ -411,12 +461,41 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
                 continue;
             }
             scan_in.last_stamp = Some(stamp);
+            if let Some(first) = rate_pending {
+                let hz = rate_of_scan_time(m.scan_time).or_else(|| {
+                    first
+                        .and_then(|f| stamp.micros_since(f))
+                        .and_then(rate_of_gap)
+                });
+                match hz {
+                    Some(hz) => {
+                        nav.set_config(NavigatorConfig::for_scan_rate(hz));
+                        note(format!(
+                            "the LiDAR scans at {hz:.1} Hz: a scan is stale after {:.0} ms",
+                            nav.config().scan_timeout_us as f64 * 1e-3
+                        ));
+                        rate_pending = None;
+                    }
+                    None if first.is_some() => {
+                        note(format!(
+                            "the scans give no rate (scan_time {} s): timeouts for {:.1} Hz (-p scan_rate:=HZ sets them)",
+                            m.scan_time,
+                            1e6 / nav.config().scan_period_us.max(1) as f64
+                        ));
+                        rate_pending = None;
+                    }
+                    None => rate_pending = Some(Some(stamp)),
+                }
+            }
             let mount = if frame == params.base_frame {
                 mount_source = "the base frame itself";
                 Mount::default()
-            } else if let Some(m) = tf.get(&frame) {
+            } else if let Some(m) = tf
+                .lookup(&params.base_frame, &frame)
+                .and_then(|p| Mount::from_transform(p.t, p.q))
+            {
                 mount_source = "/tf_static";
-                *m
+                m
             } else {
                 mount_source = "parameters";
                 params.mount
@@ -471,9 +550,7 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
                 },
                 &|c, s| publish_cmd(c, s, &cmd_vel),
             );
-            if latencies.len() < 1_000_000 {
-                latencies.push(arrived.elapsed().as_secs_f64() * 1e3);
-            }
+            latencies.record(u64::try_from(arrived.elapsed().as_micros()).unwrap_or(u64::MAX));
             last_tick = Some(tick);
         }
         if !polled {
@@ -559,9 +636,10 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
                     |us| format!("{:.1}", us as f64 * 1e-3),
                 )
             };
-            let mut sorted = latencies.clone();
-            sorted.sort_by(f64::total_cmp);
-            let (p50, p99) = (percentile(&sorted, 0.5), percentile(&sorted, 0.99));
+            let (p50, p99) = (
+                latencies.quantile_ms(0.5).unwrap_or(f64::NAN),
+                latencies.quantile_ms(0.99).unwrap_or(f64::NAN),
+            );
             let stopped = last_tick.as_ref().and_then(|t| t.stopped);
             let level = match stopped {
                 None => msg::level::OK,
@@ -638,10 +716,7 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
     publish_cmd(DriveCommand::STOP, now, &cmd_vel);
     // Reliable delivery of the last zero needs the writer alive a moment.
     std::thread::sleep(Duration::from_millis(100));
-    latencies.sort_by(f64::total_cmp);
-    if !latencies.is_empty() {
-        summary.latency_ms = Some((percentile(&latencies, 0.5), percentile(&latencies, 0.99)));
-    }
+    summary.latency_ms = latencies.quantile_ms(0.5).zip(latencies.quantile_ms(0.99));
     Ok(summary)
 }
 

@@ -11,8 +11,9 @@
 //! return is kept (a finer LiDAR), and buffer beams no source beam reaches
 //! have no return (a coarser one). Ranges are never interpolated.
 //!
-//! REP 117: +inf is no return, −inf too close, NaN an invalid measurement:
-//! all three are "no return" for the row finder. A finite range outside the
+//! REP 117: +inf is no return, NaN an invalid measurement (both "no
+//! return" for the row finder), −inf too close: something stands nearer
+//! than `range_min`, kept as a return at `range_min`. A finite range outside the
 //! message's own `range_min`..`range_max` breaks the convention and refuses
 //! the scan, as do geometry that does not describe beams, more than
 //! [`MAX_BEAMS`] beams, beams more than [`MAX_STEP_DEG`] apart, and a scan
@@ -25,6 +26,10 @@ use crate::msg::LaserScan;
 
 /// Most beams a scan may have.
 pub const MAX_BEAMS: usize = 100_000;
+
+/// The range a "too close" beam (−inf) is given where the message's
+/// `range_min` is 0, m.
+pub const MIN_RANGE_M: f32 = 0.001;
 
 /// Widest beam step accepted, degrees.
 pub const MAX_STEP_DEG: f64 = 2.0;
@@ -160,6 +165,14 @@ pub fn map_scan(
                 *c = true;
             }
         }
+        // REP 117: -inf is a return nearer than the sensor can measure,
+        // kept as one at the nearest distance it reports (something is
+        // there); +inf and NaN are no return.
+        let r = if r == f32::NEG_INFINITY {
+            range_min.max(MIN_RANGE_M)
+        } else {
+            r
+        };
         if !r.is_finite() {
             continue;
         }
@@ -241,14 +254,20 @@ mod tests {
     }
 
     #[test]
-    fn rep_117_infinities_are_no_returns_and_out_of_limit_ranges_refuse() {
+    fn rep_117_infinities_nan_and_out_of_limit_ranges() {
         let mut msg = scan(-135.0, 0.25, 1081, 1.0);
         msg.ranges[10] = f32::INFINITY;
         msg.ranges[11] = f32::NEG_INFINITY;
         msg.ranges[12] = f32::NAN;
         let mut out = buffer();
-        assert_eq!(map_scan(&msg, &Mount::default(), &mut out), Ok(1078));
-        assert!(out.raw()[10].is_nan() && out.raw()[11].is_nan() && out.raw()[12].is_nan());
+        assert_eq!(map_scan(&msg, &Mount::default(), &mut out), Ok(1079));
+        assert!(out.raw()[10].is_nan() && out.raw()[12].is_nan());
+        // Too close: a return at range_min, which the row finder believes.
+        assert_eq!(out.raw()[11], msg.range_min);
+        assert_eq!(out.range(11), Some(msg.range_min));
+        msg.range_min = 0.0;
+        map_scan(&msg, &Mount::default(), &mut out).unwrap();
+        assert_eq!(out.range(11), Some(MIN_RANGE_M));
         msg.ranges[20] = 40.0;
         let e = map_scan(&msg, &Mount::default(), &mut out).unwrap_err();
         assert!(e.0.starts_with("beam 20 has range 40 m"), "{e}");

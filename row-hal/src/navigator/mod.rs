@@ -354,8 +354,13 @@ fn drain_samples<E: crate::error::Error>(
 
 fn older_than(now: Instant, then: Option<Instant>, timeout_us: u64) -> bool {
     match then {
-        // A stamp from the future (clock skew) counts as fresh, not stale.
-        Some(t) => now.micros_since(t).is_some_and(|age| age > timeout_us),
+        // A stamp a little ahead (clock skew) counts as fresh; one further
+        // ahead than the timeout says the clock stepped back since, and
+        // data from before the step cannot be judged: stale.
+        Some(t) => match now.micros_since(t) {
+            Some(age) => age > timeout_us,
+            None => t.micros_since(now).is_some_and(|ahead| ahead > timeout_us),
+        },
         None => true,
     }
 }
@@ -405,6 +410,20 @@ where
             headland_since: None,
             turn_timed_out: false,
         }
+    }
+
+    /// The timeouts in use.
+    pub fn config(&self) -> NavigatorConfig {
+        self.config
+    }
+
+    /// Changes the timeouts and the scan period (a LiDAR whose rate is
+    /// learnt after the start); the judges of scan freshness and scan rate
+    /// start again.
+    pub fn set_config(&mut self, config: NavigatorConfig) {
+        self.config = config;
+        self.freshness = ScanFreshness::new(config.scan_period_us, config.identical_scans_limit);
+        self.scan_rate.clear();
     }
 
     /// Commands neutral (VESC safe start) and starts the clocks at `now`.

@@ -505,3 +505,47 @@ fn timeouts_scale_with_the_scan_rate() {
         100_000
     );
 }
+
+#[test]
+fn data_from_before_a_clock_step_back_are_stale_not_fresh() {
+    let mut nav = navigator();
+    for k in 1..=40 {
+        let t = feed(&mut nav, 10_000 + 25 * k, true);
+        assert_eq!(t.stopped, None, "scan {k}: {t:?}");
+    }
+    // The clock is set back 5 s and nothing new comes: the last data lie
+    // 5 s ahead of it and must not keep the robot going.
+    let t = nav.poll(Instant::from_millis(5_000));
+    assert!(t.stopped.is_some(), "{t:?}");
+    assert_eq!(t.command, DriveCommand::STOP);
+    // A step back within the timeout still stops once the data are that
+    // old on the new clock: at most the timeout plus the step.
+    let mut nav = navigator();
+    for k in 1..=40 {
+        feed(&mut nav, 10_000 + 25 * k, true);
+    }
+    assert_eq!(nav.poll(Instant::from_millis(10_950)).stopped, None);
+    assert!(nav.poll(Instant::from_millis(11_101)).stopped.is_some());
+}
+
+#[test]
+fn a_new_scan_rate_changes_the_timeouts() {
+    let mut nav = navigator();
+    nav.set_config(NavigatorConfig::for_scan_rate(10.0));
+    assert_eq!(nav.config().scan_timeout_us, 400_000);
+    // Scans 100 ms apart drive: neither stale nor a low rate.
+    let mut last = None;
+    for k in 1..=30 {
+        last = Some(feed(&mut nav, 100 * k, true));
+        for ms in [20, 40, 60, 80] {
+            let t = Instant::from_millis(100 * k + ms);
+            nav.gyro.0 = Some(t);
+            nav.odometry.0 = Some(t);
+            let tick = nav.poll(t);
+            if k > 10 {
+                assert_eq!(tick.stopped, None, "at {} ms: {tick:?}", 100 * k + ms);
+            }
+        }
+    }
+    assert_eq!(last.and_then(|t| t.stopped), None);
+}

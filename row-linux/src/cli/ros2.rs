@@ -76,6 +76,7 @@ pub fn run(a: &Ros2Args) -> Result<(), CliError> {
         args: &ros,
         params: &params,
         navigator,
+        rate_known: params.scan_rate.is_some() || cfg.is_some(),
         pipeline: pipeline.as_str(),
         stop: &stop,
         note: &mut say,
