@@ -23,5 +23,6 @@ pub mod msg;
 pub mod node;
 pub mod params;
 pub mod scan_map;
+pub mod synthetic;
 pub mod tf;
 pub mod world;

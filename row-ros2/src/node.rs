@@ -297,9 +297,11 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
     let mut last_now: Option<Instant> = None;
     // The LiDAR's rate still to be learnt: the first scan's stamp once seen.
     let mut rate_pending: Option<Option<Instant>> = (!rate_known).then_some(None);
-    let mut last_stopped: Option<Option<StopReason>> = None;
-    let mut last_publish: Option<Instant> = None;
-    let repeat_us = (1e6 / params.command_rate.max(1.0)) as u64;
+    let mut commands = Commands {
+        last_stopped: None,
+        last_publish: None,
+        repeat_us: (1e6 / params.command_rate.max(1.0)) as u64,
+    };
     let mut last_tick: Option<Tick> = None;
     let mut next_diag = std::time::Instant::now();
     let mut diag_window = std::time::Instant::now();
@@ -343,8 +345,8 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
                 back as f64 * 1e-3
             ));
             publish_cmd(DriveCommand::STOP, now, &cmd_vel);
-            last_publish = Some(now);
-            last_stopped = None;
+            commands.last_publish = Some(now);
+            commands.last_stopped = None;
         }
         last_now = Some(now);
         while let Ok(Some((m, _))) = tf_sub.take() {
@@ -438,18 +440,7 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
                     nav.lidar_mut().refuse();
                     let now = now_of(sim_now);
                     let tick = nav.poll(now);
-                    handle(
-                        &mut HandleCtx {
-                            tick: &tick,
-                            now,
-                            stamp: now,
-                            last_stopped: &mut last_stopped,
-                            last_publish: &mut last_publish,
-                            repeat_us,
-                            force: true,
-                        },
-                        &|c, s| publish_cmd(c, s, &cmd_vel),
-                    );
+                    commands.send(&tick, now, now, true, &|c, s| publish_cmd(c, s, &cmd_vel));
                     last_tick = Some(tick);
                     polled = true;
                     continue;
@@ -538,36 +529,14 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
                     state: tick.state.to_string(),
                 });
             }
-            handle(
-                &mut HandleCtx {
-                    tick: &tick,
-                    now,
-                    stamp,
-                    last_stopped: &mut last_stopped,
-                    last_publish: &mut last_publish,
-                    repeat_us,
-                    force: true,
-                },
-                &|c, s| publish_cmd(c, s, &cmd_vel),
-            );
+            commands.send(&tick, now, stamp, true, &|c, s| publish_cmd(c, s, &cmd_vel));
             latencies.record(u64::try_from(arrived.elapsed().as_micros()).unwrap_or(u64::MAX));
             last_tick = Some(tick);
         }
         if !polled {
             let now = now_of(sim_now);
             let tick = nav.poll(now);
-            handle(
-                &mut HandleCtx {
-                    tick: &tick,
-                    now,
-                    stamp: now,
-                    last_stopped: &mut last_stopped,
-                    last_publish: &mut last_publish,
-                    repeat_us,
-                    force: false,
-                },
-                &|c, s| publish_cmd(c, s, &cmd_vel),
-            );
+            commands.send(&tick, now, now, false, &|c, s| publish_cmd(c, s, &cmd_vel));
             if let Some(last) = last_tick.as_mut() {
                 last.stopped = tick.stopped;
                 last.command = tick.command;
@@ -720,32 +689,38 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
     Ok(summary)
 }
 
-struct HandleCtx<'a> {
-    tick: &'a Tick,
-    now: Instant,
-    stamp: Instant,
-    last_stopped: &'a mut Option<Option<StopReason>>,
-    last_publish: &'a mut Option<Instant>,
+/// When `/cmd_vel` was last published, and with what stop.
+struct Commands {
+    last_stopped: Option<Option<StopReason>>,
+    last_publish: Option<Instant>,
     repeat_us: u64,
-    /// A scan was processed: its command goes out whatever the timing.
-    force: bool,
 }
 
-/// Publishes the tick's command after a scan, when the Navigator stopped
-/// or drives again, or when it was last sent `repeat_us` ago.
-fn handle(c: &mut HandleCtx<'_>, publish: &dyn Fn(DriveCommand, Instant)) {
-    let changed = *c.last_stopped != Some(c.tick.stopped);
-    let due = c.last_publish.map_or(true, |t| {
-        c.now.micros_since(t).map_or(true, |d| d >= c.repeat_us)
-    });
-    if c.force || changed || due {
-        let command = if c.tick.stopped.is_some() {
-            DriveCommand::STOP
-        } else {
-            c.tick.command
-        };
-        publish(command, c.stamp);
-        *c.last_publish = Some(c.now);
-        *c.last_stopped = Some(c.tick.stopped);
+impl Commands {
+    /// Publishes `tick`'s command (stamped `stamp`) after a scan (`force`),
+    /// when the Navigator stopped or drives again, or when it was last sent
+    /// `repeat_us` ago.
+    fn send(
+        &mut self,
+        tick: &Tick,
+        now: Instant,
+        stamp: Instant,
+        force: bool,
+        publish: &dyn Fn(DriveCommand, Instant),
+    ) {
+        let changed = self.last_stopped != Some(tick.stopped);
+        let due = self.last_publish.map_or(true, |t| {
+            now.micros_since(t).map_or(true, |d| d >= self.repeat_us)
+        });
+        if force || changed || due {
+            let command = if tick.stopped.is_some() {
+                DriveCommand::STOP
+            } else {
+                tick.command
+            };
+            publish(command, stamp);
+            self.last_publish = Some(now);
+            self.last_stopped = Some(tick.stopped);
+        }
     }
 }

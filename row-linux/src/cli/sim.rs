@@ -95,6 +95,17 @@ pub fn check_rate_and_speed(rate: Option<f32>, speed: Option<f32>) -> Result<(),
     check_within("speed", speed, MIN_SPEED_MPS, MAX_SPEED_MPS, "m/s")
 }
 
+/// The run's options from the command line (a trace only for a picture).
+pub(super) fn run_options(args: &SimArgs) -> RunOptions {
+    RunOptions {
+        pipeline: args.pipeline,
+        seed: args.seed,
+        rate_hz: args.rate,
+        speed_mps: args.speed,
+        record_trace: args.svg.is_some(),
+    }
+}
+
 /// Runs `sim`.
 pub fn run_sim(args: &SimArgs) -> Result<(), CliError> {
     check_rate_and_speed(args.rate, args.speed)?;
@@ -113,13 +124,7 @@ pub fn run_sim(args: &SimArgs) -> Result<(), CliError> {
         ));
     }
     let spec = field_arg::resolve(&args.field)?;
-    let options = RunOptions {
-        pipeline: args.pipeline,
-        seed: args.seed,
-        rate_hz: args.rate,
-        speed_mps: args.speed,
-        record_trace: args.svg.is_some(),
-    };
+    let options = run_options(args);
     let bad = |e: row_sim::SimError| CliError::BadInput(format!("field {}: {e}", args.field));
     let mut live = match args.live {
         Some(addr) => {

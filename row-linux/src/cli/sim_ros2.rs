@@ -20,10 +20,10 @@ use row_core::{
     RowState, Scan, SideFit, Step, UST10LX_BEAMS,
 };
 use row_ros2::world::World;
-use row_sim::{run_with_pilot, Field, NoHooks, RunOptions};
+use row_sim::{run_with_pilot, Field, NoHooks};
 
 use super::output::note;
-use super::sim::{check_rate_and_speed, write_outputs, SimArgs};
+use super::sim::{check_rate_and_speed, run_options, write_outputs, SimArgs};
 use super::{field_arg, CliError};
 
 /// Longest wait for a controller to appear.
@@ -221,13 +221,7 @@ pub fn run(args: &SimArgs) -> Result<(), CliError> {
             DISCOVERY.as_secs()
         )));
     }
-    let options = RunOptions {
-        pipeline: args.pipeline,
-        seed: args.seed,
-        rate_hz: args.rate,
-        speed_mps: args.speed,
-        record_trace: args.svg.is_some(),
-    };
+    let options = run_options(args);
     let rate = options.rate_hz.unwrap_or(spec.lidar.rate);
     let field = Field::generate(&spec, options.seed);
     let missed = std::rc::Rc::new(std::cell::Cell::new(0u64));
