@@ -14,7 +14,11 @@
 //! identical ranges) or malformed input stops the robot as it does on the
 //! robot's own devices. A malformed message — a stamp that is not a time, a
 //! NaN rate, a frame that changed, a beam count that changed, a scan the
-//! buffer cannot take — is refused and named on `/diagnostics`. `/cmd_vel`
+//! buffer cannot take, a stamp further ahead of the node's clock than a
+//! scan may be old — is refused and named on `/diagnostics`. A clock that
+//! steps back (more than [`CLOCK_STEP_US`]) restarts the pilot, stopped
+//! until data of the new timeline come. Without a `scan_rate`, the
+//! timeouts follow the first scans' own rate. `/cmd_vel`
 //! is published after every scan, at once when the Navigator stops or
 //! drives again, and otherwise repeated at `command_rate`, so a base with
 //! its own command timeout also sees the stop. At exit a zero Twist.
