@@ -252,6 +252,14 @@ fn fallen_stalks(spec: &FieldSpec, layout: &Layout, rng: &mut impl Rng) -> Vec<S
 impl Field {
     /// Generates the field of `spec` for `seed`.
     pub fn generate(spec: &FieldSpec, seed: u64) -> Field {
+        if spec.fre.is_some() && spec.map.is_none() {
+            // An FRE scenario draws its map per seed; a map that cannot be
+            // built (never seen: the suite's tests build many seeds) leaves
+            // the scenario's generated 0.75 m field.
+            if let Ok(std::borrow::Cow::Owned(drawn)) = spec.for_seed(seed) {
+                return Field::generate(&drawn, seed);
+            }
+        }
         if let Some(map) = &spec.map {
             return Field::from_map(spec, &map.0, seed);
         }

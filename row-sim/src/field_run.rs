@@ -307,6 +307,9 @@ pub(crate) fn run_field_tuned(
     let mut segment_progress = start_s;
     let mut last_progress = start_s;
     let mut distance = 0.0f64;
+    // The FRE's score: the distance driven in the task's time.
+    let task_us = (crate::fre::TASK_SECONDS * 1e6) as u64;
+    let mut distance_in_task: Option<f64> = None;
     let mut end_of_lane = 0u32;
     let mut last_error: Option<EstimateError> = None;
     let mut progress_mark = (0u64, start_s);
@@ -357,6 +360,9 @@ pub(crate) fn run_field_tuned(
             }
         }
         last_progress = progress;
+        if distance_in_task.is_none() && t_us >= task_us {
+            distance_in_task = Some(distance);
+        }
 
         let lane_span = span(lane.index);
         let last_plant = lane.progress(
@@ -634,6 +640,9 @@ pub(crate) fn run_field_tuned(
         stopped = Some(RunStop::TimeLimit);
     }
     let total = interventions.total;
+    let fre = spec.fre.map(|task| {
+        crate::fre::FreScore::new(task, distance_in_task.unwrap_or(distance), &events, total)
+    });
     Ok(RunResult {
         scenario: spec.name.clone(),
         pipeline: options.pipeline.as_str().to_string(),
@@ -656,6 +665,7 @@ pub(crate) fn run_field_tuned(
         row_ends_early,
         events,
         stopped,
+        fre,
         trace: None,
     })
 }

@@ -18,6 +18,7 @@ pub mod acquisition;
 pub mod field;
 pub mod field_file;
 pub mod field_run;
+pub mod fre;
 pub mod geometry;
 pub mod imu;
 pub mod layout;
@@ -44,6 +45,7 @@ pub use field_file::{
     RobotSpec, Side, StartPose,
 };
 pub use field_run::{run_field, run_field_with};
+pub use fre::{fre_suite, FreScore, FreTask, FRE_SCENARIOS};
 pub use imu::SimGyro;
 pub use lidar::{SensorPose, SimLidar};
 pub use odometry::SimOdometry;

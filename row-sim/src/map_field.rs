@@ -508,8 +508,18 @@ impl MapField {
             project_on(&reference, mid).1
         };
         let mut keyed: Vec<(f32, Row)> = rows.drain(..).map(|r| (lateral_of(&r), r)).collect();
-        keyed.sort_by(|a, b| a.0.total_cmp(&b.0));
-        for w in keyed.windows(2) {
+        if given {
+            // The file's row numbers give the order across (the lateral of
+            // a row's middle can mislead where rows bend more sharply than
+            // the field is wide); the laterals only say which end is right.
+            let (a, b) = (keyed.first().map(|k| k.0), keyed.last().map(|k| k.0));
+            if a > b {
+                keyed.reverse();
+            }
+        } else {
+            keyed.sort_by(|a, b| a.0.total_cmp(&b.0));
+        }
+        for w in keyed.windows(2).filter(|_| !given) {
             if (w[1].0 - w[0].0).abs() < 0.2 {
                 return Err(format!(
                     "has two rows less than 0.2 m apart (near x = {:.2}, y = {:.2}); give each plant its row in a `row` column",

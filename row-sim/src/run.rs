@@ -155,7 +155,8 @@ pub fn run_tuned(
     tune: Tuning<'_>,
 ) -> Result<RunResult, SimError> {
     spec.validate().map_err(SimError::Field)?;
-    let field = Field::generate(spec, options.seed);
+    let spec = spec.for_seed(options.seed).map_err(SimError::Field)?;
+    let field = Field::generate(&spec, options.seed);
     run_with_tuned(&field, options, &mut NoHooks, tune)
 }
 
@@ -443,6 +444,7 @@ fn closed_loop<L: Lidar<UST10LX_BEAMS>, P: Pilot<UST10LX_BEAMS>>(
         row_ends_early: 0,
         events,
         stopped: None,
+        fre: None,
         trace,
     })
 }

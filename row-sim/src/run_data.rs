@@ -185,6 +185,10 @@ pub struct RunResult {
     /// (absent when it did not).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub stopped: Option<RunStop>,
+    /// The Field Robot Event's scores of a run of the FRE suite (absent
+    /// elsewhere).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fre: Option<crate::fre::FreScore>,
     /// Per-scan time series, when asked for.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub trace: Option<Vec<TracePoint>>,

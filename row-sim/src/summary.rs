@@ -275,6 +275,7 @@ mod tests {
             row_ends_early: 0,
             events: Vec::new(),
             stopped: None,
+            fre: None,
             trace: None,
         }
     }

@@ -3,7 +3,7 @@
 use std::io::Read;
 use std::path::Path;
 
-use row_sim::{field_suite, scenario, FieldSpec, SCENARIOS};
+use row_sim::{field_suite, scenario, FieldSpec, FreTask, SCENARIOS};
 
 use super::CliError;
 use crate::excerpt::excerpt;
@@ -19,6 +19,9 @@ pub fn resolve(arg: &str) -> Result<FieldSpec, CliError> {
     }
     if let Some(spec) = field_suite().into_iter().find(|s| s.name == arg) {
         return Ok(spec);
+    }
+    if let Some(task) = FreTask::from_name(arg) {
+        return Ok(task.spec());
     }
     let path = Path::new(arg);
     if !path.exists() {

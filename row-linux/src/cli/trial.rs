@@ -28,8 +28,9 @@ pub struct TrialArgs {
     /// `trial merge PART...`: the shards' results as one trial.
     #[command(subcommand)]
     pub command: Option<TrialCommand>,
-    /// A built-in suite: `paper` (the default when no --field is given) or
-    /// `field` (whole fields with headland turns).
+    /// A built-in suite: `paper` (the default when no --field is given),
+    /// `field` (whole fields with headland turns) or `fre` (Field Robot
+    /// Event navigation tasks, a field drawn per seed).
     #[arg(long, value_name = "NAME")]
     pub suite: Option<String>,
     /// A field file or built-in scenario to add (repeatable).
@@ -98,9 +99,13 @@ fn trial_specs(args: &TrialArgs) -> Result<(Option<String>, Vec<FieldSpec>), Cli
             specs.extend(field_suite());
             Some("field")
         }
+        Some("fre") => {
+            specs.extend(row_sim::fre_suite());
+            Some("fre")
+        }
         Some(other) => {
             return Err(CliError::BadInput(format!(
-                "unknown suite {other:?} (known: paper, field)"
+                "unknown suite {other:?} (known: paper, field, fre)"
             )));
         }
         None if args.field.is_empty() => {

@@ -304,6 +304,10 @@ pub struct FieldSpec {
     /// The plant map named by `plants`, loaded with the field file.
     #[serde(skip)]
     pub map: Option<crate::map_field::MapHandle>,
+    /// A Field Robot Event task whose plant map is drawn per seed (see
+    /// [`crate::fre`]); not a field file key.
+    #[serde(skip)]
+    pub fre: Option<crate::fre::FreTask>,
     /// Planned gaps (`[[gap]]`).
     #[serde(rename = "gap")]
     pub gaps: Vec<Gap>,
@@ -354,6 +358,7 @@ impl Default for FieldSpec {
             plants: None,
             start: None,
             map: None,
+            fre: None,
         }
     }
 }
