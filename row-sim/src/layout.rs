@@ -277,7 +277,9 @@ impl Layout {
             lane_range: spec.generated_lane_range(),
             begin: 0.0,
             section_period: period.map_or(0.0, |(p, _)| p),
-            table_start: -LEAD_IN,
+            // The table begins at s0: before the headland of a field of
+            // several lanes, farther back than a single lane's lead-in.
+            table_start: s0,
             table,
             rows,
             gaps,
@@ -556,6 +558,36 @@ mod tests {
     use crate::field_file::Curve;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn a_field_of_lanes_has_its_lane_start_at_the_origin() {
+        // The headland's lead (5 m) is longer than a lane's lead-in: the
+        // centreline's arc length must still be measured from the origin,
+        // and a curve must begin where its `at` says.
+        for headland in [1.5, 3.0, 5.0] {
+            let spec = FieldSpec {
+                length: 30.0,
+                lanes: 3,
+                headland,
+                curves: vec![Curve {
+                    at: 10.0,
+                    length: 5.0,
+                    radius: 20.0,
+                }],
+                ..FieldSpec::default()
+            };
+            let layout = Layout::new(&spec, &mut ChaCha8Rng::seed_from_u64(1));
+            let c = layout.centre(0.0);
+            assert!(c.x.abs() < 1e-3 && c.y.abs() < 1e-3, "{headland}: {c:?}");
+            let before = layout.centre(9.9);
+            assert!(
+                (before.x - 9.9).abs() < 1e-3 && before.theta == 0.0,
+                "{before:?}"
+            );
+            let after = layout.centre(15.0);
+            assert!((after.theta - 0.25).abs() < 1e-3, "{after:?}");
+        }
+    }
 
     #[test]
     fn a_quarter_circle_ends_where_geometry_says() {
