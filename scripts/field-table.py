@@ -103,6 +103,34 @@ def totals(results: list) -> list:
     return lines
 
 
+def fre_table(results: list) -> list:
+    """The Field Robot Event's scores of the runs that carry them (the FRE
+    suite), per field and pipeline: the mean distance driven in the task's
+    time, plants touched and interventions per field; empty without any."""
+    groups = {}
+    for r in results:
+        if r.get("fre"):
+            groups.setdefault((r["scenario"], r["pipeline"]), []).append(r)
+    if not groups:
+        return []
+    lines = [
+        "| field | pipeline | fields without intervention | distance in the task's time (m, mean) "
+        "| plants touched (mean / most) | interventions (mean / most) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for (scenario, pipeline), runs in groups.items():
+        n = len(runs)
+        clean = sum(1 for r in runs if r["fre"]["interventions"] == 0 and r["end_of_lane"] == 1)
+        dist = sum(r["fre"]["distance_in_task_m"] for r in runs) / n
+        touched = [r["fre"]["plants_touched"] for r in runs]
+        iv = [r["fre"]["interventions"] for r in runs]
+        lines.append(
+            f"| {scenario} | `{pipeline}` | {clean}/{n} | {dist:.1f} "
+            f"| {sum(touched) / n:.2f} / {max(touched)} | {sum(iv) / n:.2f} / {max(iv)} |"
+        )
+    return lines
+
+
 def main() -> int:
     if len(sys.argv) != 2:
         print(__doc__.strip(), file=sys.stderr)
@@ -115,6 +143,10 @@ def main() -> int:
     print("\n".join(table(results)))
     print()
     print("\n".join(totals(results)))
+    fre = fre_table(results)
+    if fre:
+        print()
+        print("\n".join(fre))
     return 0
 
 
