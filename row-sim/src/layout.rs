@@ -559,6 +559,19 @@ mod tests {
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
+    /// A lane of `length` with one curve.
+    fn curved(length: f32, at: f32, arc: f32, radius: f32) -> FieldSpec {
+        FieldSpec {
+            length,
+            curves: vec![Curve {
+                at,
+                length: arc,
+                radius,
+            }],
+            ..FieldSpec::default()
+        }
+    }
+
     #[test]
     fn a_field_of_lanes_has_its_lane_start_at_the_origin() {
         // The headland's lead (5 m) is longer than a lane's lead-in: the
@@ -566,15 +579,9 @@ mod tests {
         // and a curve must begin where its `at` says.
         for headland in [1.5, 3.0, 5.0] {
             let spec = FieldSpec {
-                length: 30.0,
                 lanes: 3,
                 headland,
-                curves: vec![Curve {
-                    at: 10.0,
-                    length: 5.0,
-                    radius: 20.0,
-                }],
-                ..FieldSpec::default()
+                ..curved(30.0, 10.0, 5.0, 20.0)
             };
             let layout = Layout::new(&spec, &mut ChaCha8Rng::seed_from_u64(1));
             let c = layout.centre(0.0);
@@ -680,15 +687,7 @@ mod tests {
 
     #[test]
     fn straightening_a_curve_recovers_distance_and_offset_even_from_a_bad_hint() {
-        let spec = FieldSpec {
-            length: 60.0,
-            curves: vec![Curve {
-                at: 20.0,
-                length: 20.0,
-                radius: 8.0,
-            }],
-            ..Default::default()
-        };
+        let spec = curved(60.0, 20.0, 20.0, 8.0);
         let layout = Layout::new(&spec, &mut ChaCha8Rng::seed_from_u64(3));
         let st = Straightener::new(&layout);
         for (s, d) in [(5.0, 0.3), (30.0, -0.38), (35.0, 0.2), (55.0, -0.1)] {
