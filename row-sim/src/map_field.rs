@@ -118,7 +118,14 @@ struct Row {
 }
 
 fn dist(a: (f32, f32), b: (f32, f32)) -> f32 {
-    (a.0 - b.0).hypot(a.1 - b.1)
+    // Field-local coordinates stay within a few kilometres: the plain root
+    // cannot overflow, and is several times cheaper than `hypot`.
+    dist2(a, b).sqrt()
+}
+
+/// Squared distance, for comparisons.
+fn dist2(a: (f32, f32), b: (f32, f32)) -> f32 {
+    (a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)
 }
 
 /// Union-find root with path halving.
@@ -558,7 +565,7 @@ impl MapField {
                     .line
                     .iter()
                     .copied()
-                    .min_by(|a, b| dist(*a, p).total_cmp(&dist(*b, p)))
+                    .min_by(|a, b| dist2(*a, p).total_cmp(&dist2(*b, p)))
                     .unwrap_or(p);
                 mids.push(((p.0 + nearest.0) * 0.5, (p.1 + nearest.1) * 0.5));
             }

@@ -18,8 +18,6 @@
 //! coordinates within [`MAX_COORDINATE_M`], no two plants closer than
 //! [`DUPLICATE_M`], sizes within the bounds of each column.
 
-use std::collections::HashMap;
-
 /// Largest plant map read, bytes (16 MiB: about 300,000 lines of all seven
 /// columns).
 pub const MAX_PLANT_MAP_BYTES: usize = 16 << 20;
@@ -379,33 +377,49 @@ impl PlantMap {
 
     /// Refuses two plants closer than [`DUPLICATE_M`], naming both lines.
     fn check_duplicates(&self) -> Result<(), PlantMapError> {
+        // Plants keyed by their cell of the duplicate distance, sorted: the
+        // three cells (cx + dx, cy - 1 ..= cy + 1) of each column are one
+        // run of the sorted keys, found by binary search (no hashing).
         let cell = |v: f32| (v / DUPLICATE_M).floor() as i64;
-        let mut grid: HashMap<(i64, i64), Vec<usize>> = HashMap::with_capacity(self.plants.len());
+        let mut keyed: Vec<((i64, i64), usize)> = self
+            .plants
+            .iter()
+            .enumerate()
+            .map(|(i, p)| ((cell(p.x), cell(p.y)), i))
+            .collect();
+        keyed.sort_unstable();
+        // The first plant (in file order) with an earlier one too close,
+        // and the earliest such other.
+        let mut found: Option<(usize, usize)> = None;
         for (i, p) in self.plants.iter().enumerate() {
             let (cx, cy) = (cell(p.x), cell(p.y));
             for dx in -1..=1 {
-                for dy in -1..=1 {
-                    let Some(others) = grid.get(&(cx + dx, cy + dy)) else {
+                let from = keyed.partition_point(|k| k.0 < (cx + dx, cy - 1));
+                let to = keyed.partition_point(|k| k.0 <= (cx + dx, cy + 1));
+                for &(_, j) in keyed.get(from..to).unwrap_or(&[]) {
+                    let Some(q) = self.plants.get(j) else {
                         continue;
                     };
-                    for &j in others {
-                        let Some(q) = self.plants.get(j) else {
-                            continue;
-                        };
-                        if (p.x - q.x).hypot(p.y - q.y) < DUPLICATE_M {
-                            return Err(PlantMapError::new(
-                                p.line,
-                                "x_m",
-                                format!(
-                                    "puts a plant where line {} has one already (closer than {DUPLICATE_M} m)",
-                                    q.line
-                                ),
-                            ));
-                        }
+                    let close = j < i && (p.x - q.x).hypot(p.y - q.y) < DUPLICATE_M;
+                    if close && found.map_or(true, |(_, k)| j < k) {
+                        found = Some((i, j));
                     }
                 }
             }
-            grid.entry((cx, cy)).or_default().push(i);
+            if found.is_some() {
+                break;
+            }
+        }
+        if let Some((i, j)) = found {
+            let line = |k: usize| self.plants.get(k).map_or(0, |p| p.line);
+            return Err(PlantMapError::new(
+                line(i),
+                "x_m",
+                format!(
+                    "puts a plant where line {} has one already (closer than {DUPLICATE_M} m)",
+                    line(j)
+                ),
+            ));
         }
         Ok(())
     }
