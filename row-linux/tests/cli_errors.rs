@@ -265,3 +265,36 @@ fn follower_settings_out_of_range_state_the_accepted_range() {
         bad_input(&["check", "--config", &f], &[&f, expect]);
     }
 }
+
+#[test]
+fn an_unknown_suite_lists_the_known_ones() {
+    bad_input(
+        &["trial", "--suite", "fre-2019"],
+        &["fre-2019", "paper", "field", "fre"],
+    );
+}
+
+#[test]
+fn an_fre_task_drives_by_name() {
+    let out = row_follow(&[
+        "sim",
+        "--field",
+        "fre-2021-task3",
+        "--seed",
+        "5",
+        "--json",
+        "-",
+    ]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let v = &doc["results"][0];
+    assert_eq!(v["fre"]["task"], "fre-2021-task3", "{text}");
+    assert!(v["fre"]["distance_in_task_m"].as_f64().unwrap() > 0.0);
+    assert!(v["lanes_completed"].as_u64().unwrap() > 0);
+}
