@@ -118,7 +118,14 @@ struct Row {
 }
 
 fn dist(a: (f32, f32), b: (f32, f32)) -> f32 {
-    (a.0 - b.0).hypot(a.1 - b.1)
+    // Field-local coordinates stay within a few kilometres: the plain root
+    // cannot overflow, and is several times cheaper than `hypot`.
+    dist2(a, b).sqrt()
+}
+
+/// Squared distance, for comparisons.
+fn dist2(a: (f32, f32), b: (f32, f32)) -> f32 {
+    (a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)
 }
 
 /// Union-find root with path halving.
@@ -508,8 +515,18 @@ impl MapField {
             project_on(&reference, mid).1
         };
         let mut keyed: Vec<(f32, Row)> = rows.drain(..).map(|r| (lateral_of(&r), r)).collect();
-        keyed.sort_by(|a, b| a.0.total_cmp(&b.0));
-        for w in keyed.windows(2) {
+        if given {
+            // The file's row numbers give the order across (the lateral of
+            // a row's middle can mislead where rows bend more sharply than
+            // the field is wide); the laterals only say which end is right.
+            let (a, b) = (keyed.first().map(|k| k.0), keyed.last().map(|k| k.0));
+            if a > b {
+                keyed.reverse();
+            }
+        } else {
+            keyed.sort_by(|a, b| a.0.total_cmp(&b.0));
+        }
+        for w in keyed.windows(2).filter(|_| !given) {
             if (w[1].0 - w[0].0).abs() < 0.2 {
                 return Err(format!(
                     "has two rows less than 0.2 m apart (near x = {:.2}, y = {:.2}); give each plant its row in a `row` column",
@@ -548,7 +565,7 @@ impl MapField {
                     .line
                     .iter()
                     .copied()
-                    .min_by(|a, b| dist(*a, p).total_cmp(&dist(*b, p)))
+                    .min_by(|a, b| dist2(*a, p).total_cmp(&dist2(*b, p)))
                     .unwrap_or(p);
                 mids.push(((p.0 + nearest.0) * 0.5, (p.1 + nearest.1) * 0.5));
             }
