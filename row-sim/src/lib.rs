@@ -27,6 +27,7 @@ pub mod map_field;
 pub mod odometry;
 pub mod placement;
 pub mod plant_map;
+mod range_noise;
 pub mod raycast;
 mod rig;
 pub mod robot;

@@ -5,11 +5,12 @@
 
 use rand::{Rng, RngCore};
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Normal};
+use rand_distr::Normal;
 use row_core::{BeamGeometry, Instant, Scan, SensorStamp, UST10LX_BEAMS};
 use row_hal::{ErrorType, Lidar};
 
 use crate::field_file::LidarSpec;
+use crate::range_noise::RangeNoise;
 use crate::raycast::{Fan, Scene};
 
 /// Shortest range the UST-10LX measures, metres.
@@ -39,7 +40,7 @@ pub struct SensorPose {
 pub struct SimLidar {
     rate_hz: f32,
     max_range: f32,
-    noise: Option<Normal<f32>>,
+    noise: Option<RangeNoise>,
     dropout: f32,
     /// `dropout` as a bound on the top 24 bits of a 32-bit draw: the uniform
     /// `k / 2^24` those bits make is below `dropout` exactly when `k` is
@@ -76,7 +77,8 @@ impl SimLidar {
             max_range: spec.max_range,
             noise: (spec.range_noise > 0.0)
                 .then(|| Normal::new(0.0, spec.range_noise).ok())
-                .flatten(),
+                .flatten()
+                .map(RangeNoise::new),
             dropout: spec.dropout,
             // Exact: scaling by a power of two, then an integer of at most
             // 2^24 + 1 (NaN gives 0: no dropouts, as the comparison would).
@@ -156,32 +158,40 @@ impl SimLidar {
         scene.cast_fan(&fan, max, &mut self.hits);
         let ranges = self.scan.raw_mut();
         let beams = self.hits.iter().zip(self.cos.iter().zip(&self.sin));
-        for (r, (&t, (&cb, &sb))) in ranges.iter_mut().zip(beams) {
-            let mut hit = (t <= max).then_some(t);
-            if let Some((r0, k)) = ground {
-                let denom = cb - k * sb;
-                if denom > 0.05 {
-                    let t = r0 / denom;
-                    if t < hit.unwrap_or(f32::INFINITY) && t <= max {
-                        hit = Some(t + self.rng.random_range(-0.03..0.03f32));
-                    }
+        // The draws, in beam order: a ground hit's jitter, then for a beam
+        // that returns its dropout and its range noise.
+        let (rng, noise, max) = (&mut self.rng, self.noise.as_ref(), max);
+        let dropout = (self.dropout > 0.0).then_some(self.dropout_below);
+        let reading = |t: f32, rng: &mut ChaCha8Rng| {
+            if dropout.is_some_and(|below| (rng.next_u32() >> 8) < below) {
+                return f32::NAN;
+            }
+            let noisy = t + noise.map_or(0.0, |n| n.sample(rng));
+            if noisy >= MIN_RANGE && noisy <= max {
+                noisy
+            } else {
+                f32::NAN
+            }
+        };
+        match ground {
+            None => {
+                for (r, &t) in ranges.iter_mut().zip(&self.hits) {
+                    *r = if t <= max { reading(t, rng) } else { f32::NAN };
                 }
             }
-            *r = match hit {
-                Some(t) => {
-                    if self.dropout > 0.0 && (self.rng.next_u32() >> 8) < self.dropout_below {
-                        f32::NAN
-                    } else {
-                        let noisy = t + self.noise.map_or(0.0, |n| n.sample(&mut self.rng));
-                        if noisy >= MIN_RANGE && noisy <= max {
-                            noisy
-                        } else {
-                            f32::NAN
+            Some((r0, k)) => {
+                for (r, (&t, (&cb, &sb))) in ranges.iter_mut().zip(beams) {
+                    let mut hit = (t <= max).then_some(t);
+                    let denom = cb - k * sb;
+                    if denom > 0.05 {
+                        let t = r0 / denom;
+                        if t < hit.unwrap_or(f32::INFINITY) && t <= max {
+                            hit = Some(t + rng.random_range(-0.03..0.03f32));
                         }
                     }
+                    *r = hit.map_or(f32::NAN, |t| reading(t, rng));
                 }
-                None => f32::NAN,
-            };
+            }
         }
         self.scan.stamp = stamp;
         // The sensor's own 24-bit millisecond counter, as a UST-10LX sends it
