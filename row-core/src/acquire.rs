@@ -353,17 +353,18 @@ impl LaneSearch {
         let (lo, hi) = (WIDTH_RANGE.0 * w0, WIDTH_RANGE.1 * w0);
         let nearest = ((NEAREST_ROW * w0 * inv_bin) as usize).max(1);
         let mut best: Option<Best> = None;
+        // Each side's windows once, not once per pair of bins.
+        let rights: [Window; BINS] = core::array::from_fn(|j| right.window(j));
         for i in nearest..BINS {
             let l = left.window(i);
             if l.n < MIN_POINTS {
                 continue;
             }
-            for j in nearest..BINS {
+            for (j, r) in rights.iter().enumerate().skip(nearest) {
                 let width = (i + j + 1) as f32 * bin;
                 if width < lo || width > hi {
                     continue;
                 }
-                let r = right.window(j);
                 if r.n < MIN_POINTS {
                     continue;
                 }
