@@ -157,41 +157,34 @@ impl ScanFreshness {
     }
 }
 
-/// FNV-1a style over the returns' bit patterns, two beams' 32-bit words
-/// per 64-bit step (half the multiplies of a word per step, on every scan),
-/// in [`HASH_LANES`] independent chains, one per residue of the pair index,
-/// so that the multiplications do not wait on each other (one chain over
-/// 1081 beams was a long serial run of multiplies, on every scan). A beam
-/// with no return (not finite, or not positive) is hashed as one fixed word
-/// that no return has (all ones, a NaN pattern), so which beams returned
-/// still counts but not what "no return" was written as: equal returns,
-/// equal hashes; a 64-bit collision between two different noisy scans is
-/// not a concern.
+/// FNV-1a style over the returns' bit patterns, a whole 32-bit word per step
+/// (a quarter of the work of a byte-wise hash, on every scan), in
+/// [`HASH_LANES`] independent chains, one per residue of the beam index, so
+/// that the multiplications do not wait on each other (one chain over 1081
+/// beams was a long serial run of multiplies, on every scan). A beam with no
+/// return (not finite, or not positive) is hashed as one fixed word, so
+/// which beams returned still counts but not what "no return" was written
+/// as: equal returns, equal hashes; a 64-bit collision between two different
+/// noisy scans is not a concern.
 fn returns_hash(ranges: &[f32]) -> u64 {
     const PRIME: u64 = 0x0000_0100_0000_01b3;
-    const NO_RETURN: u32 = u32::MAX;
+    const NO_RETURN: u64 = 0x1_0000_0000;
     let word = |r: &f32| {
         if r.is_finite() && *r > 0.0 {
-            r.to_bits()
+            u64::from(r.to_bits())
         } else {
             NO_RETURN
         }
     };
-    let pair = |p: &[f32]| {
-        let lo = p.first().map_or(NO_RETURN, word);
-        // A lone last beam is paired with a zero word, which no beam gives.
-        let hi = p.get(1).map_or(0, word);
-        u64::from(lo) | (u64::from(hi) << 32)
-    };
     let mut lanes = [0xcbf2_9ce4_8422_2325u64; HASH_LANES];
-    let mut chunks = ranges.chunks_exact(2 * HASH_LANES);
+    let mut chunks = ranges.chunks_exact(HASH_LANES);
     for chunk in &mut chunks {
-        for (h, p) in lanes.iter_mut().zip(chunk.chunks_exact(2)) {
-            *h = (*h ^ pair(p)).wrapping_mul(PRIME);
+        for (h, r) in lanes.iter_mut().zip(chunk) {
+            *h = (*h ^ word(r)).wrapping_mul(PRIME);
         }
     }
-    for (h, p) in lanes.iter_mut().zip(chunks.remainder().chunks(2)) {
-        *h = (*h ^ pair(p)).wrapping_mul(PRIME);
+    for (h, r) in lanes.iter_mut().zip(chunks.remainder()) {
+        *h = (*h ^ word(r)).wrapping_mul(PRIME);
     }
     // The lanes in turn, as FNV over their words: a permutation of the
     // ranges between lanes still changes the hash.
@@ -217,8 +210,7 @@ mod tests {
 
     #[test]
     fn the_hash_sees_every_beam_and_their_order() {
-        // 11 beams: a whole round of the lanes (four pairs) and a remainder
-        // of three (a pair and a lone beam).
+        // 11 beams: two whole rounds of the lanes and a remainder of three.
         let base: [f32; 11] = core::array::from_fn(|i| 1.0 + i as f32 * 0.01);
         let h = returns_hash(&base);
         assert_eq!(h, returns_hash(&base), "equal ranges, equal hashes");
@@ -235,21 +227,14 @@ mod tests {
         assert_ne!(
             h,
             returns_hash(&swapped),
-            "beams 0 and 1 swapped (one word)"
+            "beams 0 and 1 swapped (two lanes)"
         );
         let mut swapped = base;
         swapped.swap(0, 4);
         assert_ne!(
             h,
             returns_hash(&swapped),
-            "beams 0 and 4 swapped (two lanes)"
-        );
-        let mut swapped = base;
-        swapped.swap(0, 8);
-        assert_ne!(
-            h,
-            returns_hash(&swapped),
-            "beams 0 and 8 swapped (one lane)"
+            "beams 0 and 4 swapped (one lane)"
         );
         assert_ne!(returns_hash(&base[..10]), h, "one beam fewer");
     }
