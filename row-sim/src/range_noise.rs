@@ -150,7 +150,8 @@ impl RngCore for Scripted {
 mod tests {
     use super::*;
     use proptest::prelude::*;
-    use rand::SeedableRng;
+    // Named, not by the globs: proptest's prelude has an `RngCore` too.
+    use rand::{RngCore, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
     /// `RangeNoise` against `Normal::sample` on two copies of one stream,
