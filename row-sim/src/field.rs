@@ -8,7 +8,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal, Poisson};
 use serde::Serialize;
 
-use crate::field_file::FieldSpec;
+use crate::field_file::{FieldSpec, ALLEY_EDGE_M};
 use crate::geometry::{Circle, Segment};
 use crate::layout::{GapZone, Layout};
 use crate::map_field::MapField;
@@ -113,6 +113,69 @@ fn poisson(rng: &mut impl Rng, mean: f32) -> u32 {
     match Poisson::new(f64::from(mean)) {
         Ok(p) => p.sample(rng) as u32,
         Err(_) => 0,
+    }
+}
+
+/// One weed or grass blade at `s` metres along a lane (a random lane of a
+/// multi-lane field), at a random place across it clear of the rows: a stem
+/// (circle) or a blade (segment).
+fn weed(
+    spec: &FieldSpec,
+    layout: &Layout,
+    rng: &mut ChaCha8Rng,
+    s: f32,
+    weed_stems: &mut Vec<Circle>,
+    weed_blades: &mut Vec<Segment>,
+) {
+    let multi = spec.lanes > 1;
+    let lanes = spec.lanes.max(1);
+    let (left, right) = if multi {
+        let lane = layout.lane_range.0 + rng.random_range(0..lanes) as i32;
+        layout.lane_rows_of(lane, s)
+    } else {
+        layout.lane_rows(s)
+    };
+    let margin = 0.04;
+    if left - right <= 2.0 * margin {
+        return;
+    }
+    let d = rng.random_range(right + margin..left - margin);
+    let (x, y) = layout.point(s, d);
+    if rng.random::<f32>() < 0.6 {
+        weed_stems.push(Circle {
+            x,
+            y,
+            r: 0.5 * rng.random_range(0.005..0.03f32),
+        });
+    } else {
+        let a = rng.random_range(0.0..std::f32::consts::TAU);
+        let l = rng.random_range(0.05..0.25f32);
+        let (hx, hy) = (0.5 * l * a.cos(), 0.5 * l * a.sin());
+        weed_blades.push(Segment {
+            ax: x - hx,
+            ay: y - hy,
+            bx: x + hx,
+            by: y + hy,
+        });
+    }
+}
+
+/// Extra leaves (mean per plant) of a plant `s` metres along a lane of
+/// periodic plots: `gaps_every.end_leaves` within
+/// [`ALLEY_EDGE_M`] of an alley, else 0.
+pub(crate) fn alley_edge_leaves(spec: &FieldSpec, s: f32) -> f32 {
+    let Some(e) = spec.gaps_every.filter(|e| e.end_leaves > 0.0) else {
+        return 0.0;
+    };
+    let period = e.section + e.gap;
+    let u = s.rem_euclid(period);
+    let after_alley = s >= period && u < ALLEY_EDGE_M;
+    let before_alley =
+        u < e.section && u > e.section - ALLEY_EDGE_M && s - u + period <= spec.length;
+    if after_alley || before_alley {
+        e.end_leaves
+    } else {
+        0.0
     }
 }
 
@@ -319,7 +382,8 @@ impl Field {
                     lodged,
                 });
                 let theta = layout.centre(here).theta;
-                for _ in 0..poisson(&mut rng, spec.leaves_per_plant) {
+                let leaves_here = spec.leaves_per_plant + alley_edge_leaves(spec, here);
+                for _ in 0..poisson(&mut rng, leaves_here) {
                     // Leaves grow on both sides of the stalk; one pointing into
                     // a lane crosses it at any angle from the row direction.
                     let side = if rng.random::<bool>() {
@@ -348,34 +412,30 @@ impl Field {
         let area = spec.length * lw * lanes as f32;
         for _ in 0..poisson(&mut rng, spec.weeds_per_m2 * area) {
             let s = rng.random_range(0.0..spec.length);
-            let (left, right) = if multi {
-                let lane = layout.lane_range.0 + rng.random_range(0..lanes) as i32;
-                layout.lane_rows_of(lane, s)
-            } else {
-                layout.lane_rows(s)
-            };
-            let margin = 0.04;
-            if left - right <= 2.0 * margin {
-                continue;
-            }
-            let d = rng.random_range(right + margin..left - margin);
-            let (x, y) = layout.point(s, d);
-            if rng.random::<f32>() < 0.6 {
-                weed_stems.push(Circle {
-                    x,
-                    y,
-                    r: 0.5 * rng.random_range(0.005..0.03f32),
-                });
-            } else {
-                let a = rng.random_range(0.0..std::f32::consts::TAU);
-                let l = rng.random_range(0.05..0.25f32);
-                let (hx, hy) = (0.5 * l * a.cos(), 0.5 * l * a.sin());
-                weed_blades.push(Segment {
-                    ax: x - hx,
-                    ay: y - hy,
-                    bx: x + hx,
-                    by: y + hy,
-                });
+            weed(
+                spec,
+                &layout,
+                &mut rng,
+                s,
+                &mut weed_stems,
+                &mut weed_blades,
+            );
+        }
+        // Alleys between plots are not cultivated: their own weeds and grass.
+        if let Some(e) = spec.gaps_every.filter(|e| e.alley_weeds_per_m2 > 0.0) {
+            for zone in layout.gaps().iter().filter(|g| g.all_rows) {
+                let alley = (zone.end - zone.start) * lw * lanes as f32;
+                for _ in 0..poisson(&mut rng, e.alley_weeds_per_m2 * alley) {
+                    let s = rng.random_range(zone.start..zone.end.max(zone.start + 1e-3));
+                    weed(
+                        spec,
+                        &layout,
+                        &mut rng,
+                        s,
+                        &mut weed_stems,
+                        &mut weed_blades,
+                    );
+                }
             }
         }
         let fallen = fallen_stalks(spec, &layout, &mut rng);
@@ -588,5 +648,78 @@ mod tests {
         // Same seed, same field; another seed, another field.
         assert_eq!(Field::generate(&spec, 3).stalks, f.stalks);
         assert_ne!(Field::generate(&spec, 4).stalks, f.stalks);
+    }
+
+    /// Plots' end plants carry `end_leaves` more leaves and the alleys
+    /// their own weeds; with both 0 the field is the one without the keys.
+    #[test]
+    fn alley_edges_are_bushier_and_alleys_weedy() {
+        let plain = FieldSpec {
+            length: 55.0,
+            leaves_per_plant: 0.2,
+            gaps_every: Some(crate::field_file::GapsEvery {
+                section: 5.0,
+                gap: 0.5,
+                ..Default::default()
+            }),
+            ..Default::default()
+        };
+        let mut bushy = plain.clone();
+        if let Some(e) = &mut bushy.gaps_every {
+            e.end_leaves = 2.0;
+            e.alley_weeds_per_m2 = 10.0;
+        }
+        // Which plants are end plants: the ones within 0.5 m of an alley,
+        // not at the lane's start or end.
+        assert_eq!(alley_edge_leaves(&bushy, 0.2), 0.0);
+        assert_eq!(alley_edge_leaves(&bushy, 4.7), 2.0);
+        assert_eq!(alley_edge_leaves(&bushy, 5.7), 2.0);
+        assert_eq!(alley_edge_leaves(&bushy, 2.5), 0.0);
+        assert_eq!(alley_edge_leaves(&bushy, 54.8), 0.0);
+        assert_eq!(alley_edge_leaves(&plain, 4.7), 0.0);
+        let a = Field::generate(&plain, 5);
+        let b = Field::generate(&bushy, 5);
+        let near_alley = |f: &Field, x: f32| {
+            let (s, _) = f.layout.project(x, 0.0, x);
+            alley_edge_leaves(&bushy, s) > 0.0
+        };
+        // Mid-plot: at least a metre from any alley.
+        let mid_plot = |f: &Field, x: f32| {
+            let (s, _) = f.layout.project(x, 0.0, x);
+            (1.0..4.0).contains(&s.rem_euclid(5.5))
+        };
+        let count = |f: &Field| {
+            let n = f.leaves.iter().filter(|l| near_alley(f, l.ax)).count();
+            let m = f.leaves.iter().filter(|l| mid_plot(f, l.ax)).count();
+            (n, m)
+        };
+        let (near_a, far_a) = count(&a);
+        let (near_b, far_b) = count(&b);
+        // Ten alleys, ~2 × 0.5 m of end plants on each side of each of 4
+        // rows at 10 plants a metre: ~400 end plants, 2 leaves more each.
+        assert!(near_b > near_a + 500, "{near_a} → {near_b}");
+        let far = far_b as f32 / far_a as f32;
+        assert!((0.85..1.15).contains(&far), "{far_a} → {far_b}");
+        // 10 weeds per m² over ten 0.5 m × 0.76 m alleys: ~38, all in them.
+        let in_alley = |x: f32| {
+            let (s, _) = b.layout.project(x, 0.0, x);
+            b.layout
+                .gaps()
+                .iter()
+                .any(|g| (g.start..g.end).contains(&s))
+        };
+        let extra = b.weed_stems.len() + b.weed_blades.len();
+        assert!((20..60).contains(&extra), "{extra}");
+        assert!(b.weed_stems.iter().all(|w| in_alley(w.x)));
+        assert_eq!(a.weed_stems.len() + a.weed_blades.len(), 0);
+        // Without the keys nothing changes: same stalks, same leaves.
+        let mut zero = bushy.clone();
+        if let Some(e) = &mut zero.gaps_every {
+            e.end_leaves = 0.0;
+            e.alley_weeds_per_m2 = 0.0;
+        }
+        let z = Field::generate(&zero, 5);
+        assert_eq!(z.leaves, a.leaves);
+        assert_eq!(z.stalks, a.stalks);
     }
 }

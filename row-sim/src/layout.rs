@@ -592,6 +592,7 @@ mod tests {
                 section: 5.0,
                 gap: 0.5,
                 offset_sd: 0.19,
+                ..Default::default()
             }),
             ..Default::default()
         };
@@ -628,6 +629,7 @@ mod tests {
                 section: 5.0,
                 gap: 0.5,
                 offset_sd: 0.0,
+                ..Default::default()
             }),
             ..Default::default()
         };

@@ -40,8 +40,8 @@ pub mod trial;
 
 pub use field::{Field, FieldGeometry, Stalk};
 pub use field_file::{
-    Border, Curve, FieldFileError, FieldSpec, Gap, GapsEvery, LanesSide, LidarSpec, Placement,
-    RobotSpec, Side, StartPose,
+    Border, Curve, FieldFileError, FieldSpec, Gap, GapsEvery, Ground, LanesSide, LidarSpec,
+    Placement, RobotSpec, Side, StartPose,
 };
 pub use field_run::{run_field, run_field_with};
 pub use imu::SimGyro;

@@ -1,6 +1,7 @@
 //! A TerraSentia-like robot: 0.54 m × 0.32 m, the LiDAR at the front centre,
 //! skid-steer kinematics with first-order motor lag, wheel slip and yaw
-//! disturbances from rough ground. Its motors are simulated embedded-hal
+//! disturbances from rough ground, and soft spots where one side's wheels
+//! sink and lose grip (the `[ground]` table). Its motors are simulated embedded-hal
 //! [`SetDutyCycle`] channels, so the navigator drives it through row-hal's
 //! real [`PwmDrive`]: the duty becomes a PPM pulse, the pulse a wheel speed
 //! ([`PpmMapping::speed_for_pulse`]).
@@ -9,6 +10,7 @@ use std::cell::Cell;
 use std::rc::Rc;
 
 use embedded_hal::pwm::{ErrorType as PwmErrorType, SetDutyCycle};
+use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use row_hal::{PpmMapping, PwmDrive, SkidSteerMixer};
@@ -63,6 +65,14 @@ pub struct RobotParams {
     pub yaw_disturbance_sd: f32,
     /// Correlation time of slip and disturbance, seconds.
     pub disturbance_time: f32,
+    /// Soft spots met per metre driven, mean (0: none, and no random draw
+    /// is made for them, so the physics stream is the same as without).
+    pub soft_spots_per_m: f32,
+    /// Length of a soft spot, uniform range, metres.
+    pub soft_spot_length: [f32; 2],
+    /// Share of the sinking side's wheel speed that still moves the robot,
+    /// uniform range.
+    pub soft_spot_grip: [f32; 2],
 }
 
 impl Default for RobotParams {
@@ -74,6 +84,9 @@ impl Default for RobotParams {
             slip_sd: 0.015,
             yaw_disturbance_sd: 0.05,
             disturbance_time: 0.4,
+            soft_spots_per_m: 0.0,
+            soft_spot_length: [0.2, 0.6],
+            soft_spot_grip: [0.0, 0.5],
         }
     }
 }
@@ -95,6 +108,25 @@ pub struct Robot {
     speed: f32,
     duty: [Rc<Cell<u16>>; 2],
     ppm: PpmMapping,
+    soft: Option<SoftSpot>,
+}
+
+/// A soft spot the robot is crossing: which side sinks (0 left, 1 right),
+/// the distance still to go over it (metres) and the grip left on that side.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct SoftSpot {
+    side: usize,
+    left_m: f32,
+    grip: f32,
+}
+
+/// A uniform draw from `[a, b]` (`a` when the range is empty).
+fn uniform(rng: &mut ChaCha8Rng, [a, b]: [f32; 2]) -> f32 {
+    if b > a {
+        rng.random_range(a..=b)
+    } else {
+        a
+    }
 }
 
 impl Robot {
@@ -127,6 +159,7 @@ impl Robot {
             speed: 0.0,
             duty,
             ppm,
+            soft: None,
         };
         (robot, drive)
     }
@@ -139,6 +172,39 @@ impl Robot {
         self.wheel = [0.0; 2];
         self.yaw_rate = 0.0;
         self.speed = 0.0;
+        self.soft = None;
+    }
+
+    /// Whether a wheel side is in a soft spot now.
+    pub fn in_soft_spot(&self) -> bool {
+        self.soft.is_some()
+    }
+
+    /// The soft spot under the robot after driving `travel` metres: the one
+    /// it is in shrinks, and a new one begins with chance `rate · travel`.
+    /// Returns the grip of each side (1: full).
+    fn soft_grip(&mut self, travel: f32, rng: &mut ChaCha8Rng) -> [f32; 2] {
+        let p = self.params;
+        if p.soft_spots_per_m <= 0.0 {
+            return [1.0; 2];
+        }
+        if let Some(spot) = &mut self.soft {
+            spot.left_m -= travel;
+            if spot.left_m <= 0.0 {
+                self.soft = None;
+            }
+        } else if rng.random::<f32>() < p.soft_spots_per_m * travel {
+            self.soft = Some(SoftSpot {
+                side: usize::from(rng.random::<bool>()),
+                left_m: uniform(rng, p.soft_spot_length),
+                grip: uniform(rng, p.soft_spot_grip),
+            });
+        }
+        let mut grip = [1.0; 2];
+        if let Some(spot) = self.soft {
+            grip[spot.side] = spot.grip;
+        }
+        grip
     }
 
     /// Wheel speed commanded on a side by its PWM channel, m/s.
@@ -166,8 +232,12 @@ impl Robot {
         let slip = (p.slip_mean + p.slip_sd * self.slip_noise).clamp(0.0, 0.5);
         let [l, r] = self.wheel;
         let moving = (0.5 * (l.abs() + r.abs())).min(1.0) / 0.7;
-        self.speed = 0.5 * (l + r) * (1.0 - slip);
-        self.yaw_rate = (r - l) / p.effective_track * (1.0 - slip)
+        // A sinking side's wheels spin: the encoders count their turns, the
+        // ground moves by the grip's share of them.
+        let [gl, gr] = self.soft_grip(self.speed.abs() * dt, rng);
+        let (gl_speed, gr_speed) = (l * gl, r * gr);
+        self.speed = 0.5 * (gl_speed + gr_speed) * (1.0 - slip);
+        self.yaw_rate = (gr_speed - gl_speed) / p.effective_track * (1.0 - slip)
             + p.yaw_disturbance_sd * self.yaw_noise * moving.min(1.5);
         let mid = self.yaw + 0.5 * self.yaw_rate * dt;
         self.x += self.speed * mid.cos() * dt;
@@ -272,5 +342,62 @@ mod tests {
         );
         let l = robot.lidar_pose();
         assert!(((l.x - robot.x).hypot(l.y - robot.y) - 0.27).abs() < 1e-5);
+    }
+
+    fn quiet(soft_spots_per_m: f32, grip: [f32; 2]) -> RobotParams {
+        RobotParams {
+            slip_mean: 0.0,
+            slip_sd: 0.0,
+            yaw_disturbance_sd: 0.0,
+            soft_spots_per_m,
+            soft_spot_length: [0.5, 0.5],
+            soft_spot_grip: grip,
+            ..Default::default()
+        }
+    }
+
+    /// Drives `metres` straight ahead as commanded; returns the robot, the
+    /// encoders' travel and the physics stream after it.
+    fn drive_straight(params: RobotParams, seconds: f32) -> (Robot, f32, ChaCha8Rng) {
+        let (mut robot, mut drive) = Robot::new(params, 0.0, 0.0, 0.0);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        drive
+            .drive(DriveCommand {
+                speed: 0.7,
+                yaw_rate: 0.0,
+            })
+            .unwrap();
+        let mut counted = 0.0;
+        for _ in 0..(seconds / 0.005) as usize {
+            let (l, r) = robot.step(0.005, &mut rng);
+            counted += 0.5 * (l + r);
+        }
+        (robot, counted, rng)
+    }
+
+    /// A stalled side turns the robot toward it while the encoders count
+    /// the commanded travel; without soft spots no random draw is made.
+    #[test]
+    fn soft_spots_turn_the_robot_and_fool_the_encoders() {
+        use rand::RngCore;
+        let (robot, counted, mut rng) = drive_straight(quiet(0.0, [0.0, 0.0]), 2.0);
+        assert!(robot.yaw.abs() < 1e-6 && !robot.in_soft_spot());
+        let mut fresh = ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..800 {
+            // Two normals per step, as without the key.
+            let _: f32 = StandardNormal.sample(&mut fresh);
+        }
+        assert_eq!(rng.next_u64(), fresh.next_u64());
+        assert!((robot.x - counted).abs() < 1e-3);
+        // Three soft spots a metre, the sinking side stalled: the robot
+        // swings off straight and the ground travel falls behind the
+        // encoders'.
+        let (robot, counted, _) = drive_straight(quiet(3.0, [0.0, 0.0]), 2.0);
+        assert!(robot.yaw.abs() > 0.3, "yaw {}", robot.yaw);
+        let travel = robot.x.hypot(robot.y);
+        assert!(travel < 0.9 * counted, "{travel} of {counted}");
+        // Full grip: the spots change nothing.
+        let (robot, _, _) = drive_straight(quiet(3.0, [1.0, 1.0]), 2.0);
+        assert!(robot.yaw.abs() < 1e-6, "yaw {}", robot.yaw);
     }
 }

@@ -6,7 +6,7 @@
 //! R4–R5 under the canopy, and each is there for the failure it produces;
 //! every constructor documents which.
 
-use crate::field_file::{Border, Curve, FieldSpec, Gap, GapsEvery, Side};
+use crate::field_file::{Border, Curve, FieldSpec, Gap, GapsEvery, Ground, Placement, Side};
 
 /// Scenario names of the paper suite, in table order.
 pub const SCENARIOS: [&str; 9] = [
@@ -21,6 +21,16 @@ pub const SCENARIOS: [&str; 9] = [
     "es2",
 ];
 
+/// How the paper's operators set the robot down, at each start and after each
+/// intervention: by eye, a 0.32 m robot in a 0.76 m lane. The spreads are
+/// the project's estimate, not measurements (the reference paper gives
+/// none): 5 cm and 5°, clamped at two of them, which keeps the body's
+/// corners about 10 cm from the rows.
+pub const PAPER_PLACEMENT: Placement = Placement {
+    offset_sd: 0.05,
+    heading_sd_deg: 5.0,
+};
+
 /// A well-kept research-farm lane (the common base of lanes A and B): the
 /// default field's 220 m of four rows 0.76 m apart, with a few missing
 /// plants, few leaves and weeds and some ground hits.
@@ -31,6 +41,7 @@ fn research_lane(name: &str) -> FieldSpec {
         leaves_per_plant: 0.04,
         weeds_per_m2: 0.2,
         ground_hits_prob: 0.01,
+        placement: PAPER_PLACEMENT,
         ..FieldSpec::default()
     }
 }
@@ -180,9 +191,13 @@ pub fn production() -> FieldSpec {
 /// and each plot was planted on its own, so its rows sit a few centimetres
 /// (sd 9 cm, at most 18 cm) to the side of the last plot's: after each alley
 /// the lane jumps sideways and may narrow (the shifts alone never below
-/// 0.55 m), while the row
-/// finder's lines mix stalks of both plots. The gaps dominate its
-/// interventions.
+/// 0.55 m), while the row finder's lines mix stalks of both plots. The
+/// plants at a plot's ends grow bushier into the alley's light and the
+/// uncultivated alleys grow weeds, so a gap's far end is hidden behind leaves
+/// and grass (the reference paper names gap ends blocked by leaves and
+/// weeds). Soft spots at the rate of the paper's control interventions
+/// there (7 in 6.55 km, about one per km) make one side's wheels lose grip.
+/// The gaps dominate its interventions.
 pub fn es1() -> FieldSpec {
     FieldSpec {
         name: "es1".into(),
@@ -191,24 +206,41 @@ pub fn es1() -> FieldSpec {
             section: 5.0,
             gap: 0.5,
             offset_sd: 0.09,
+            end_leaves: 1.0,
+            alley_weeds_per_m2: 4.0,
         }),
+        ground: Ground {
+            soft_spots_per_100m: 0.2,
+            ..Ground::default()
+        },
         ..research_lane("es1")
     }
 }
 
 /// `es2`: third-party research field (ES 2), 397 m lanes of seventy-five 4.8 m
-/// sections with 0.5 m gaps and 0.8 m rows; plots better aligned (sd 2 cm)
-/// and well kept otherwise, so the EKF crosses nearly every gap.
+/// sections with 0.5 m gaps and 0.8 m rows. The sections were planted one by
+/// one with a plot planter, so each sits a few centimetres (sd 5 cm) to the
+/// side of the last; plot ends bushier and alleys weedy as in ES 1 but less;
+/// late-season leaves hang into the lane (it was driven from late July to
+/// late August) and soft spots come at the rate of its control
+/// interventions (13 in 28.2 km, about one per 2 km).
 pub fn es2() -> FieldSpec {
     FieldSpec {
         name: "es2".into(),
         length: 397.0,
         lane_width: 0.8,
+        leaves_per_plant: 0.08,
         gaps_every: Some(GapsEvery {
             section: 4.8,
             gap: 0.5,
-            offset_sd: 0.02,
+            offset_sd: 0.05,
+            end_leaves: 0.6,
+            alley_weeds_per_m2: 3.0,
         }),
+        ground: Ground {
+            soft_spots_per_100m: 0.08,
+            ..Ground::default()
+        },
         ..research_lane("es2")
     }
 }

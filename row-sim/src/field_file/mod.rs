@@ -152,6 +152,13 @@ pub struct GapsEvery {
     /// deviation, metres: plots are planted one at a time, so consecutive
     /// sections do not line up exactly.
     pub offset_sd: f32,
+    /// Extra leaves crossing the scan plane per plant within
+    /// [`ALLEY_EDGE_M`] of an alley, mean: plants at a plot's ends get the
+    /// alley's light and grow bushier, so a gap's ends are hidden.
+    pub end_leaves: f32,
+    /// Weeds and grass in the alleys (the bare ground between sections),
+    /// per square metre: alleys are not cultivated with the plots.
+    pub alley_weeds_per_m2: f32,
 }
 
 impl Default for GapsEvery {
@@ -160,6 +167,8 @@ impl Default for GapsEvery {
             section: 5.0,
             gap: 0.5,
             offset_sd: 0.0,
+            end_leaves: 0.0,
+            alley_weeds_per_m2: 0.0,
         }
     }
 }
@@ -225,6 +234,37 @@ impl Default for LidarSpec {
             dropout: 0.01,
             max_range: 10.0,
             height: 0.25,
+        }
+    }
+}
+
+/// How far from an alley a plant counts as one of a plot's end plants
+/// (`gaps_every.end_leaves`), metres.
+pub const ALLEY_EDGE_M: f32 = 0.5;
+
+/// The `[ground]` table: soft or wet spots where the wheels of one side sink
+/// and lose grip, so the skid-steer turns toward that side whatever it is
+/// commanded (a control failure the perception cannot prevent). The default
+/// has none.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Ground {
+    /// Soft spots met per 100 m driven, mean (a Poisson process in
+    /// distance).
+    pub soft_spots_per_100m: f32,
+    /// Length of a soft spot along the robot's path, uniform range, metres.
+    pub soft_spot_length: [f32; 2],
+    /// Share of the sinking side's wheel speed that still moves the robot,
+    /// uniform range (0: the side stalls; 1: no effect).
+    pub soft_spot_grip: [f32; 2],
+}
+
+impl Default for Ground {
+    fn default() -> Self {
+        Ground {
+            soft_spots_per_100m: 0.0,
+            soft_spot_length: [0.2, 0.6],
+            soft_spot_grip: [0.0, 0.5],
         }
     }
 }
@@ -318,6 +358,8 @@ pub struct FieldSpec {
     pub lidar: LidarSpec,
     /// How the operator sets the robot down.
     pub placement: Placement,
+    /// Soft ground under the wheels.
+    pub ground: Ground,
 }
 
 impl Default for FieldSpec {
@@ -347,6 +389,7 @@ impl Default for FieldSpec {
             robot: RobotSpec::default(),
             lidar: LidarSpec::default(),
             placement: Placement::default(),
+            ground: Ground::default(),
             lanes: 1,
             headland: 3.0,
             pattern: Vec::new(),
@@ -626,6 +669,37 @@ impl FieldSpec {
                 ))
             }
         }
+        /// A value from 0 to `max`.
+        fn at_most(key: &str, v: f32, max: f32) -> Result<(), FieldFileError> {
+            if v.is_finite() && (0.0..=max).contains(&v) {
+                return Ok(());
+            }
+            Err(FieldFileError::new(
+                key,
+                format!("must lie between 0 and {}, not {}", num(max), num(v)),
+            ))
+        }
+        /// A range (already checked by `range`) whose maximum is at most
+        /// `max` (`unit` appended to it in the message).
+        fn range_within(
+            key: &str,
+            r: [f32; 2],
+            max: f32,
+            unit: &str,
+        ) -> Result<(), FieldFileError> {
+            if r[1] <= max {
+                return Ok(());
+            }
+            Err(FieldFileError::new(
+                key,
+                format!(
+                    "must lie within 0 to {}{unit}, not [{}, {}]",
+                    num(max),
+                    num(r[0]),
+                    num(r[1])
+                ),
+            ))
+        }
         fn range(key: &str, r: [f32; 2], allow_zero: bool) -> Result<(), FieldFileError> {
             let [a, b] = r;
             let ok_low = if allow_zero { a >= 0.0 } else { a > 0.0 };
@@ -808,6 +882,8 @@ impl FieldSpec {
                     ),
                 ));
             }
+            at_most("gaps_every.end_leaves", e.end_leaves, 20.0)?;
+            at_most("gaps_every.alley_weeds_per_m2", e.alley_weeds_per_m2, 200.0)?;
             if e.section < 0.5 {
                 return Err(FieldFileError::new(
                     "gaps_every.section",
@@ -923,6 +999,12 @@ impl FieldSpec {
                 ),
             ));
         }
+        let g = &self.ground;
+        at_most("ground.soft_spots_per_100m", g.soft_spots_per_100m, 100.0)?;
+        range("ground.soft_spot_length", g.soft_spot_length, false)?;
+        range_within("ground.soft_spot_length", g.soft_spot_length, 10.0, " m")?;
+        range("ground.soft_spot_grip", g.soft_spot_grip, true)?;
+        range_within("ground.soft_spot_grip", g.soft_spot_grip, 1.0, "")?;
         if !(l.height.is_finite() && (0.02..=3.0).contains(&l.height)) {
             return Err(FieldFileError::new(
                 "lidar.height",
