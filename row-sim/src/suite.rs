@@ -192,25 +192,28 @@ pub fn production() -> FieldSpec {
 /// (sd 9 cm, at most 18 cm) to the side of the last plot's: after each alley
 /// the lane jumps sideways and may narrow (the shifts alone never below
 /// 0.55 m), while the row finder's lines mix stalks of both plots. The
-/// plants at a plot's ends grow bushier into the alley's light and the
-/// uncultivated alleys grow weeds, so a gap's far end is hidden behind leaves
-/// and grass (the reference paper names gap ends blocked by leaves and
-/// weeds). Soft spots at the rate of the paper's control interventions
-/// there (7 in 6.55 km, about one per km) make one side's wheels lose grip.
-/// The gaps dominate its interventions.
+/// plants at a plot's ends grow a little bushier into the alley's light and
+/// the uncultivated alleys grow some weeds, so a gap's far end is partly
+/// hidden (the reference paper names gap ends blocked by leaves and weeds);
+/// it was driven late in the season (August to September), with more leaves
+/// hanging into the lane than the research farm's lanes. Soft spots make one
+/// side's wheels lose grip, at half the paper's rate of control
+/// interventions there (7 in 6.55 km): the simulated robot has control
+/// failures of its own besides. The gaps dominate its interventions.
 pub fn es1() -> FieldSpec {
     FieldSpec {
         name: "es1".into(),
         length: 140.0,
+        leaves_per_plant: 0.06,
         gaps_every: Some(GapsEvery {
             section: 5.0,
             gap: 0.5,
             offset_sd: 0.09,
-            end_leaves: 1.0,
-            alley_weeds_per_m2: 4.0,
+            end_leaves: 0.1,
+            alley_weeds_per_m2: 0.3,
         }),
         ground: Ground {
-            soft_spots_per_100m: 0.2,
+            soft_spots_per_100m: 0.05,
             ..Ground::default()
         },
         ..research_lane("es1")
@@ -219,11 +222,11 @@ pub fn es1() -> FieldSpec {
 
 /// `es2`: third-party research field (ES 2), 397 m lanes of seventy-five 4.8 m
 /// sections with 0.5 m gaps and 0.8 m rows. The sections were planted one by
-/// one with a plot planter, so each sits a few centimetres (sd 5 cm) to the
-/// side of the last; plot ends bushier and alleys weedy as in ES 1 but less;
-/// late-season leaves hang into the lane (it was driven from late July to
-/// late August) and soft spots come at the rate of its control
-/// interventions (13 in 28.2 km, about one per 2 km).
+/// one with a plot planter, so each sits a little (sd 3 cm) to the side of
+/// the last; plot ends a little bushier and alleys a little weedy, less than
+/// in ES 1; late-season leaves hang into the lane (it was driven from late
+/// July to late August), and soft spots come at the paper's rate of control
+/// interventions there (13 in 28.2 km, about one per 2 km).
 pub fn es2() -> FieldSpec {
     FieldSpec {
         name: "es2".into(),
@@ -233,12 +236,12 @@ pub fn es2() -> FieldSpec {
         gaps_every: Some(GapsEvery {
             section: 4.8,
             gap: 0.5,
-            offset_sd: 0.05,
-            end_leaves: 0.6,
-            alley_weeds_per_m2: 3.0,
+            offset_sd: 0.03,
+            end_leaves: 0.03,
+            alley_weeds_per_m2: 0.2,
         }),
         ground: Ground {
-            soft_spots_per_100m: 0.08,
+            soft_spots_per_100m: 0.04,
             ..Ground::default()
         },
         ..research_lane("es2")
