@@ -223,10 +223,11 @@ pub fn es1() -> FieldSpec {
 /// `es2`: third-party research field (ES 2), 397 m lanes of seventy-five 4.8 m
 /// sections with 0.5 m gaps and 0.8 m rows. The sections were planted one by
 /// one with a plot planter, so each sits a little (sd 3 cm) to the side of
-/// the last; plot ends a little bushier and alleys a little weedy, less than
-/// in ES 1; late-season leaves hang into the lane (it was driven from late
-/// July to late August), and soft spots come at the paper's rate of control
-/// interventions there (13 in 28.2 km, about one per 2 km).
+/// the last; its plot ends and alleys are as clean as its plots. It was
+/// driven from late July to late August, with late-season leaves hanging
+/// into the lane, and its soft spots come at the paper's rate of control
+/// interventions there (13 in 28.2 km: 0.05 per 100 m) and a little more,
+/// since not every spot stops the robot.
 pub fn es2() -> FieldSpec {
     FieldSpec {
         name: "es2".into(),
@@ -237,11 +238,10 @@ pub fn es2() -> FieldSpec {
             section: 4.8,
             gap: 0.5,
             offset_sd: 0.03,
-            end_leaves: 0.03,
-            alley_weeds_per_m2: 0.2,
+            ..GapsEvery::default()
         }),
         ground: Ground {
-            soft_spots_per_100m: 0.04,
+            soft_spots_per_100m: 0.08,
             ..Ground::default()
         },
         ..research_lane("es2")
