@@ -141,6 +141,17 @@ fn weed(
     }
     let d = rng.random_range(right + margin..left - margin);
     let (x, y) = layout.point(s, d);
+    weed_or_blade(rng, x, y, weed_stems, weed_blades);
+}
+
+/// A weed stem (circle, 60 %) or a grass blade (segment) at `(x, y)`.
+fn weed_or_blade(
+    rng: &mut impl Rng,
+    x: f32,
+    y: f32,
+    weed_stems: &mut Vec<Circle>,
+    weed_blades: &mut Vec<Segment>,
+) {
     if rng.random::<f32>() < 0.6 {
         weed_stems.push(Circle {
             x,
@@ -221,23 +232,7 @@ fn headland_clutter(
             let s = rng.random_range(s0..s1);
             let d = rng.random_range(lat0..lat1);
             let (x, y) = layout.point(s, d);
-            if rng.random::<f32>() < 0.6 {
-                weed_stems.push(Circle {
-                    x,
-                    y,
-                    r: 0.5 * rng.random_range(0.005..0.03f32),
-                });
-            } else {
-                let a = rng.random_range(0.0..std::f32::consts::TAU);
-                let l = rng.random_range(0.05..0.25f32);
-                let (hx, hy) = (0.5 * l * a.cos(), 0.5 * l * a.sin());
-                weed_blades.push(Segment {
-                    ax: x - hx,
-                    ay: y - hy,
-                    bx: x + hx,
-                    by: y + hy,
-                });
-            }
+            weed_or_blade(rng, x, y, weed_stems, weed_blades);
         }
         // Stray plants, far enough out that a turn passes inside them.
         let (a, b) = if end {
@@ -657,11 +652,7 @@ mod tests {
         let plain = FieldSpec {
             length: 55.0,
             leaves_per_plant: 0.2,
-            gaps_every: Some(crate::field_file::GapsEvery {
-                section: 5.0,
-                gap: 0.5,
-                ..Default::default()
-            }),
+            gaps_every: Some(Default::default()),
             ..Default::default()
         };
         let mut bushy = plain.clone();

@@ -62,9 +62,7 @@ pub(crate) fn robot_params(spec: &FieldSpec, rng: &mut impl Rng) -> RobotParams 
         effective_track: base.effective_track * rng.random_range(0.92..1.08f32),
         yaw_disturbance_sd: base.yaw_disturbance_sd + 0.6 * spec.ground_hits_prob,
         slip_mean: base.slip_mean + 0.2 * spec.ground_hits_prob,
-        soft_spots_per_m: 0.01 * spec.ground.soft_spots_per_100m,
-        soft_spot_length: spec.ground.soft_spot_length,
-        soft_spot_grip: spec.ground.soft_spot_grip,
+        ground: spec.ground,
         ..base
     }
 }

@@ -15,6 +15,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use row_hal::{PpmMapping, PwmDrive, SkidSteerMixer};
 
+use crate::field_file::Ground;
 use crate::geometry::OrientedBox;
 use crate::lidar::SensorPose;
 
@@ -65,14 +66,9 @@ pub struct RobotParams {
     pub yaw_disturbance_sd: f32,
     /// Correlation time of slip and disturbance, seconds.
     pub disturbance_time: f32,
-    /// Soft spots met per metre driven, mean (0: none, and no random draw
-    /// is made for them, so the physics stream is the same as without).
-    pub soft_spots_per_m: f32,
-    /// Length of a soft spot, uniform range, metres.
-    pub soft_spot_length: [f32; 2],
-    /// Share of the sinking side's wheel speed that still moves the robot,
-    /// uniform range.
-    pub soft_spot_grip: [f32; 2],
+    /// Soft spots under the wheels (none: no random draw is made for them,
+    /// so the physics stream is the same as without).
+    pub ground: Ground,
 }
 
 impl Default for RobotParams {
@@ -84,9 +80,7 @@ impl Default for RobotParams {
             slip_sd: 0.015,
             yaw_disturbance_sd: 0.05,
             disturbance_time: 0.4,
-            soft_spots_per_m: 0.0,
-            soft_spot_length: [0.2, 0.6],
-            soft_spot_grip: [0.0, 0.5],
+            ground: Ground::default(),
         }
     }
 }
@@ -184,8 +178,9 @@ impl Robot {
     /// it is in shrinks, and a new one begins with chance `rate · travel`.
     /// Returns the grip of each side (1: full).
     fn soft_grip(&mut self, travel: f32, rng: &mut ChaCha8Rng) -> [f32; 2] {
-        let p = self.params;
-        if p.soft_spots_per_m <= 0.0 {
+        let p = self.params.ground;
+        let per_m = 0.01 * p.soft_spots_per_100m;
+        if per_m <= 0.0 {
             return [1.0; 2];
         }
         if let Some(spot) = &mut self.soft {
@@ -193,7 +188,7 @@ impl Robot {
             if spot.left_m <= 0.0 {
                 self.soft = None;
             }
-        } else if rng.random::<f32>() < p.soft_spots_per_m * travel {
+        } else if rng.random::<f32>() < per_m * travel {
             self.soft = Some(SoftSpot {
                 side: usize::from(rng.random::<bool>()),
                 left_m: uniform(rng, p.soft_spot_length),
@@ -349,9 +344,11 @@ mod tests {
             slip_mean: 0.0,
             slip_sd: 0.0,
             yaw_disturbance_sd: 0.0,
-            soft_spots_per_m,
-            soft_spot_length: [0.5, 0.5],
-            soft_spot_grip: grip,
+            ground: Ground {
+                soft_spots_per_100m: 100.0 * soft_spots_per_m,
+                soft_spot_length: [0.5, 0.5],
+                soft_spot_grip: grip,
+            },
             ..Default::default()
         }
     }
