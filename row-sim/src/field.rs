@@ -405,16 +405,12 @@ impl Field {
         let mut weed_blades = Vec::new();
         let lanes = spec.lanes.max(1);
         let area = spec.length * lw * lanes as f32;
+        let mut add_weed = |rng: &mut ChaCha8Rng, s: f32| {
+            weed(spec, &layout, rng, s, &mut weed_stems, &mut weed_blades);
+        };
         for _ in 0..poisson(&mut rng, spec.weeds_per_m2 * area) {
             let s = rng.random_range(0.0..spec.length);
-            weed(
-                spec,
-                &layout,
-                &mut rng,
-                s,
-                &mut weed_stems,
-                &mut weed_blades,
-            );
+            add_weed(&mut rng, s);
         }
         // Alleys between plots are not cultivated: their own weeds and grass.
         if let Some(e) = spec.gaps_every.filter(|e| e.alley_weeds_per_m2 > 0.0) {
@@ -422,14 +418,7 @@ impl Field {
                 let alley = (zone.end - zone.start) * lw * lanes as f32;
                 for _ in 0..poisson(&mut rng, e.alley_weeds_per_m2 * alley) {
                     let s = rng.random_range(zone.start..zone.end.max(zone.start + 1e-3));
-                    weed(
-                        spec,
-                        &layout,
-                        &mut rng,
-                        s,
-                        &mut weed_stems,
-                        &mut weed_blades,
-                    );
+                    add_weed(&mut rng, s);
                 }
             }
         }
