@@ -631,6 +631,7 @@ mod tests {
                 section: 5.0,
                 gap: 0.5,
                 offset_sd: 0.19,
+                ..Default::default()
             }),
             ..Default::default()
         };
@@ -667,6 +668,7 @@ mod tests {
                 section: 5.0,
                 gap: 0.5,
                 offset_sd: 0.0,
+                ..Default::default()
             }),
             ..Default::default()
         };

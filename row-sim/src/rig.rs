@@ -62,6 +62,7 @@ pub(crate) fn robot_params(spec: &FieldSpec, rng: &mut impl Rng) -> RobotParams 
         effective_track: base.effective_track * rng.random_range(0.92..1.08f32),
         yaw_disturbance_sd: base.yaw_disturbance_sd + 0.6 * spec.ground_hits_prob,
         slip_mean: base.slip_mean + 0.2 * spec.ground_hits_prob,
+        ground: spec.ground,
         ..base
     }
 }
