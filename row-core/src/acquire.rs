@@ -33,13 +33,17 @@ const BINS: usize = 64;
 /// Narrowest lateral bin, metres.
 const MIN_BIN: f32 = 0.02;
 /// Near and far edge of the stretch ahead searched, metres.
-const X_RANGE: (f32, f32) = (0.15, 2.5);
+const X_RANGE: (f32, f32) = (-0.5, 2.5);
 /// Lane widths searched, as fractions of the nominal one.
 const WIDTH_RANGE: (f32, f32) = (0.7, 1.3);
 /// Nearest a row may be to the LiDAR, as a fraction of the nominal lane
 /// width: a robot put down in the lane has its body between the rows (a row
 /// nearer is a leaf or a weed).
-const NEAREST_ROW: f32 = 0.15;
+const NEAREST_ROW: f32 = 0.2;
+/// Farthest the LiDAR may be from the lane's centre, as a fraction of the
+/// half-lane: beyond it a person would have put the robot down against a
+/// row (the pose box acquisition is for reaches 0.4).
+const MAX_OFF_CENTRE: f32 = 0.5;
 /// Length of a cell along the rows, metres: a row has points in most cells
 /// of the stretch ahead, a leaf in a few.
 const CELL: f32 = 0.1;
@@ -56,6 +60,21 @@ const MIN_POINTS: u32 = 8;
 const STALK_RADIUS: f32 = 0.012;
 /// Largest range weight, metres (a point's weight is its range).
 const MAX_WEIGHT: f32 = 3.0;
+
+/// Coarse headings searched at most (the widest heading range over the
+/// coarse step, both sides).
+const MAX_COARSE: usize = 48;
+/// Peaks of the coarse search refined and compared.
+const CANDIDATES: usize = 4;
+/// Half-width of the band around a refined row in which its points count,
+/// metres: the stalks' spread about their planting line.
+const TIGHT: f32 = 0.015;
+
+/// The cell along the rows of a point `x` metres ahead (at most 30 cells of
+/// 0.1 m over the 3 m searched; 31 past it).
+fn cell_of(x: f32) -> u32 {
+    (((x - X_RANGE.0) / CELL) as u32).min(31)
+}
 
 /// Parameters of the acquisition phase.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -184,23 +203,61 @@ impl LaneSearch {
         if scan.geometry.validate().is_err() || !positive(w0) || !positive(self.heading_range) {
             return None;
         }
-        let coarse = (self.heading_range / COARSE_STEP) as i32;
-        let mut best: Option<(f32, Best)> = None;
-        let consider = |phi: f32, best: &mut Option<(f32, Best)>| {
-            if let Some(b) = self.at_heading(scan, phi) {
-                if best.map_or(true, |(_, o)| b.score > o.score) {
-                    *best = Some((phi, b));
+        let coarse = ((self.heading_range / COARSE_STEP) as usize).min(MAX_COARSE / 2);
+        // The histogram's best at each coarse heading, from the most negative.
+        let mut at = [None::<Best>; MAX_COARSE + 1];
+        for (k, slot) in at.iter_mut().enumerate().take(2 * coarse + 1) {
+            *slot = self.at_heading(scan, (k as f32 - coarse as f32) * COARSE_STEP);
+        }
+        let score = |k: usize| at.get(k).copied().flatten().map(|b| b.score);
+        // The histogram's scores differ little between near headings and
+        // between a lane and a leaf read as a row, so several of its peaks
+        // are each refined and the refined lanes compared on the points
+        // close to their lines.
+        let mut peaks = [None::<(f32, usize)>; CANDIDATES];
+        for k in 0..=2 * coarse {
+            let Some(s) = score(k) else { continue };
+            let left = k.checked_sub(1).and_then(score).unwrap_or(f32::MIN);
+            let right = score(k + 1).unwrap_or(f32::MIN);
+            if s < left || s < right {
+                continue;
+            }
+            // Insert into the descending list of peaks.
+            let mut item = Some((s, k));
+            for slot in peaks.iter_mut() {
+                if let Some(new) = item {
+                    if slot.map_or(true, |(old, _)| new.0 > old) {
+                        item = *slot;
+                        *slot = Some(new);
+                    }
                 }
             }
-        };
-        for k in -coarse..=coarse {
-            consider(k as f32 * COARSE_STEP, &mut best);
         }
-        let (centre, _) = best?;
+        let mut best: Option<(f32, RowState)> = None;
+        for (_, k) in peaks.iter().flatten() {
+            let centre = (*k as f32 - coarse as f32) * COARSE_STEP;
+            let Some(lane) = self.refined_near(scan, centre) else {
+                continue;
+            };
+            let s = self.tight_score(scan, &lane);
+            if best.map_or(true, |(b, _)| s > b) {
+                best = Some((s, lane));
+            }
+        }
+        best.map(|(_, lane)| lane)
+    }
+
+    /// The lane of the fine search around the coarse heading `centre`
+    /// (radians), refined by least squares.
+    fn refined_near<const N: usize>(&self, scan: &Scan<N>, centre: f32) -> Option<RowState> {
         let fine = (COARSE_STEP / FINE_STEP) as i32;
+        let mut best: Option<(f32, Best)> = None;
         for k in -fine..=fine {
-            if k != 0 {
-                consider(centre + k as f32 * FINE_STEP, &mut best);
+            let phi = centre + k as f32 * FINE_STEP;
+            if let Some(b) = self.at_heading(scan, phi) {
+                if best.map_or(true, |(_, o)| b.score > o.score) {
+                    best = Some((phi, b));
+                }
             }
         }
         let (phi, b) = best?;
@@ -212,13 +269,49 @@ impl LaneSearch {
         // The histogram places the rows to a bin and the heading to where
         // they stop gathering more cells; a least-squares fit of both rows
         // with one heading, on the points near them, places them exactly.
+        // A refit that turns the rows farther than a coarse step from the
+        // histogram's heading followed something else (a leaf, the next row).
         for gate in REFINE_GATES {
             match self.refined(scan, &lane, gate) {
-                Some(next) => lane = next,
-                None => break,
+                Some(next) if libm::fabsf(wrap(next.heading - phi)) <= COARSE_STEP => lane = next,
+                _ => break,
             }
         }
         Some(lane)
+    }
+
+    /// How well `lane` fits the scan: the cells along the rows with a point
+    /// within [`TIGHT`] metres of either line, times 1000, plus those
+    /// points' weight.
+    fn tight_score<const N: usize>(&self, scan: &Scan<N>, lane: &RowState) -> f32 {
+        let g = &scan.geometry;
+        let (r_min, r_max) = (g.range_min.max(0.0), g.range_max);
+        let (faces_l, faces_r) = (lane.d_left - STALK_RADIUS, lane.d_right - STALK_RADIUS);
+        let mut cells = [0u32; 2];
+        let mut weight = 0.0f32;
+        for (i, &r) in scan.raw().iter().enumerate() {
+            if !(r > r_min && r <= r_max) {
+                continue;
+            }
+            let a = g.angle(i) + lane.heading;
+            let (s, c) = libm::sincosf(a);
+            let (x, y) = (r * c, r * s);
+            if !(x > X_RANGE.0 && x < X_RANGE.1) {
+                continue;
+            }
+            let side = if libm::fabsf(y - faces_l) < TIGHT {
+                0
+            } else if libm::fabsf(y + faces_r) < TIGHT {
+                1
+            } else {
+                continue;
+            };
+            if let Some(m) = cells.get_mut(side) {
+                *m |= 1 << cell_of(x);
+                weight += r.min(MAX_WEIGHT);
+            }
+        }
+        (cells[0].count_ones() + cells[1].count_ones()) as f32 * 1000.0 + weight
     }
 
     /// The lane refitted on the points within `gate` metres of the rows of
@@ -249,14 +342,19 @@ impl LaneSearch {
             if !(x > X_RANGE.0 && x < X_RANGE.1) {
                 continue;
             }
-            let side = if libm::fabsf(y - faces_l) < gate {
-                0
+            let (side, off) = if libm::fabsf(y - faces_l) < gate {
+                (0, y - faces_l)
             } else if libm::fabsf(y + faces_r) < gate {
-                1
+                (1, y + faces_r)
             } else {
                 continue;
             };
-            let w = r.min(MAX_WEIGHT);
+            // Tukey's biweight: a point at the gate counts nothing, so that a
+            // leaf reaching in from a stalk pulls the line less the farther
+            // its points are from it.
+            let u = off / gate;
+            let t = 1.0 - u * u;
+            let w = r.min(MAX_WEIGHT) * t * t;
             if let (Some(sm), Some(n)) = (sums.get_mut(side), counts.get_mut(side)) {
                 sm[0] += w;
                 sm[1] += w * x;
@@ -283,6 +381,8 @@ impl LaneSearch {
         let plausible = next.is_finite()
             && next.d_left > 0.0
             && next.d_right > 0.0
+            && libm::fabsf(next.d_left - next.d_right)
+                <= MAX_OFF_CENTRE * (next.d_left + next.d_right)
             && libm::fabsf(wrap(next.heading - lane.heading)) < 4.0 * COARSE_STEP;
         plausible.then_some(next)
     }
@@ -344,9 +444,7 @@ impl LaneSearch {
                 *w += weight;
                 *wy += weight * ay;
                 *n = n.saturating_add(1);
-                // At most 24 cells of 0.1 m over the 2.35 m searched.
-                let cell = (((x - X_RANGE.0) / CELL) as u32).min(31);
-                *cells |= 1 << cell;
+                *cells |= 1 << cell_of(x);
             }
         }
         let [left, right] = &sides;
@@ -361,6 +459,12 @@ impl LaneSearch {
             for j in nearest..BINS {
                 let width = (i + j + 1) as f32 * bin;
                 if width < lo || width > hi {
+                    continue;
+                }
+                // The LiDAR no farther off the lane's centre than a share of
+                // the half-lane (a person puts the robot down between the
+                // rows, not against one).
+                if (i as f32 - j as f32).abs() > MAX_OFF_CENTRE * (i + j + 1) as f32 {
                     continue;
                 }
                 let r = right.window(j);
