@@ -65,7 +65,7 @@ fn last(p: PipelineName, nominal: f32, g: &Geometry, start: Start) -> Option<Row
 
 proptest! {
     #![proptest_config(ProptestConfig {
-        cases: 24,
+        cases: 256,
         rng_seed: RngSeed::Fixed(20),
         failure_persistence: None,
         ..ProptestConfig::default()
@@ -97,6 +97,48 @@ proptest! {
             }
         }
     }
+}
+
+/// The corners and edge midpoints of the pose box on clean rows, for both
+/// ends of the nominal widths: `robust` within 3 cm / 2° of the truth after
+/// 20 scans at every one, the others no worse than from the truth by more
+/// than that.
+#[test]
+fn every_pipeline_acquires_clean_rows_at_the_corners_of_the_pose_box() {
+    let mut failures = Vec::new();
+    for nominal in [0.6f32, 1.0] {
+        for width_factor in [0.8f32, 1.0, 1.2] {
+            for offset_fraction in [-0.4f32, 0.0, 0.4] {
+                for heading_deg in [-15.0f32, 0.0, 15.0] {
+                    let p = pose(
+                        nominal,
+                        width_factor,
+                        offset_fraction,
+                        heading_deg,
+                        false,
+                        (7, 8),
+                    );
+                    let g = still_scans(&p, SCANS);
+                    for &pipeline in PipelineName::ALL {
+                        let e = last(pipeline, nominal, &g, Start::Searching);
+                        let ok = if pipeline == PipelineName::Robust {
+                            e.is_some_and(|e| within(&e, &g))
+                        } else {
+                            let t = last(pipeline, nominal, &g, Start::AtTruth);
+                            e.zip(t).is_some_and(|(e, t)| no_worse(&e, &t, &g))
+                        };
+                        if !ok {
+                            failures.push(format!(
+                                "{pipeline} nominal {nominal} x{width_factor} off {offset_fraction} {heading_deg}°: {e:?}, truth {:?}",
+                                g.truth
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
 }
 
 /// Shares of 60 leafy poses (seed 1) within 3 cm / 2° of the truth after
