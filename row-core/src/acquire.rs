@@ -87,11 +87,10 @@ pub struct AcquireConfig {
     /// Largest heading to the rows searched, radians (default 20°, 0.349).
     pub heading_range: f32,
     /// Largest difference in heading between the search and the estimate
-    /// for them to agree, radians (default 1°, 0.0175).
+    /// for them to agree, radians (default 2°, 0.0349).
     pub agree_heading: f32,
     /// Largest difference in either row distance for them to agree, metres
-    /// (default 0.02: tighter than the 3 cm a locked lane must be within, so
-    /// that a pipeline settling off the searched lane is restarted on it).
+    /// (default 0.04).
     pub agree_distance: f32,
     /// Consecutive scans the estimate must agree with the search for the
     /// lane to be locked (default 5).
@@ -106,8 +105,8 @@ impl Default for AcquireConfig {
         AcquireConfig {
             enabled: true,
             heading_range: 20.0 * core::f32::consts::PI / 180.0,
-            agree_heading: 1.0 * core::f32::consts::PI / 180.0,
-            agree_distance: 0.02,
+            agree_heading: 2.0 * core::f32::consts::PI / 180.0,
+            agree_distance: 0.04,
             lock_scans: 5,
             max_scans: 80,
         }

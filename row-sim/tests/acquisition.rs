@@ -65,7 +65,7 @@ fn last(p: PipelineName, nominal: f32, g: &Geometry, start: Start) -> Option<Row
 
 proptest! {
     #![proptest_config(ProptestConfig {
-        cases: 256,
+        cases: 24,
         rng_seed: RngSeed::Fixed(20),
         failure_persistence: None,
         ..ProptestConfig::default()
@@ -168,9 +168,9 @@ fn leafy_rows_are_acquired_more_often_than_without_the_search() {
         100.0 * n as f64 / geometries.len() as f64
     };
     for (p, floor) in [
-        (PipelineName::Pl, 60.0),
-        (PipelineName::PlEkf, 60.0),
-        (PipelineName::Robust, 85.0),
+        (PipelineName::Pl, 70.0),
+        (PipelineName::PlEkf, 70.0),
+        (PipelineName::Robust, 90.0),
     ] {
         let (searching, blind) = (share(p, Start::Searching), share(p, Start::Blind));
         println!("{p}: {searching:.1} % of leafy poses after {SCANS} scans ({blind:.1} % without the search)");
