@@ -9,11 +9,13 @@
 //! toward the prediction). After a start or reset the follower therefore
 //! searches each scan for the lane on its own ([`LaneSearch`]): over every
 //! heading within [`AcquireConfig::heading_range`] of the rows it projects
-//! the points ahead into the rows' frame and takes the heading and the pair
-//! of rows, one each side, a plausible lane width apart, that gather the
-//! most stalks (each point weighted by its range, so that a stalk counts the
-//! same near and far, and a leaf close to the LiDAR does not outnumber a
-//! row). When two scans in a row give the same lane and the estimate is
+//! the points ahead and beside the LiDAR into the rows' frame and finds, per
+//! heading, the pair of rows, one each side, a plausible lane width apart and
+//! with the LiDAR not far off their centre, that gather the most stalks (each
+//! point weighted by its range, so that a stalk counts the same near and far,
+//! and a leaf close to the LiDAR does not outnumber a row); the best few
+//! headings are refitted and the lane whose rows gather the most points
+//! close to their lines is taken. When two scans in a row give the same lane and the estimate is
 //! elsewhere, the estimator and the finder restart from that lane; once the
 //! estimate has agreed with the search for [`AcquireConfig::lock_scans`]
 //! scans (or after [`AcquireConfig::max_scans`]), the lane is locked and the

@@ -55,12 +55,12 @@ fn main() {
         .collect();
     let geometries: Vec<_> = poses.iter().map(|p| still_scans(p, args.scans)).collect();
     println!(
-        "pipeline  poses  at6  at20  at{}  lock_median  lock_p90  lock_max  never",
+        "pipeline  poses  at6  at10  at20  at{}  lock_median  lock_p90  lock_max  never",
         args.scans
     );
     for &p in PipelineName::ALL {
         let mut locks = Vec::new();
-        let (mut at6, mut at20, mut at_end, mut never) = (0, 0, 0, 0);
+        let (mut at6, mut at10, mut at20, mut at_end, mut never) = (0, 0, 0, 0, 0);
         for g in &geometries {
             let e = estimates_from(
                 p,
@@ -73,6 +73,7 @@ fn main() {
                 },
             );
             at6 += usize::from(e.get(5).is_some_and(|e| within(e, g)));
+            at10 += usize::from(e.get(9).is_some_and(|e| within(e, g)));
             at20 += usize::from(e.get(19).is_some_and(|e| within(e, g)));
             at_end += usize::from(e.last().is_some_and(|e| within(e, g)));
             match scans_to_lock(&e, g) {
@@ -143,10 +144,11 @@ fn main() {
                 .map_or("-".to_string(), |k| k.to_string())
         };
         println!(
-            "{:<8} {:>6} {:>4} {:>5} {:>5} {:>12} {:>9} {:>9} {:>6}",
+            "{:<8} {:>6} {:>4} {:>5} {:>5} {:>5} {:>12} {:>9} {:>9} {:>6}",
             p.as_str(),
             geometries.len(),
             at6,
+            at10,
             at20,
             at_end,
             q(0.5),
