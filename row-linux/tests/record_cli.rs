@@ -217,7 +217,7 @@ fn foreign_bag(path: &Path, step_deg: f64, first_deg: f64, count: usize) {
                 header: Header::new(t, "odom"),
                 ..Default::default()
             };
-            o.twist.linear.x = 0.5;
+            o.twist.twist.linear.x = 0.5;
             bag.write(odom, ns, &o);
             bag.write(other, ns, &Twist::default());
         }

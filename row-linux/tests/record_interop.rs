@@ -18,7 +18,8 @@ use std::io::Cursor;
 
 use row_core::PipelineName;
 use row_linux::record::ros_msgs::{
-    Header, Imu, LaserScan, Odometry, Quaternion, RosMessage, StringMsg, TfMessage, Twist, Vector3,
+    Header, Imu, LaserScan, Odometry, Point, Quaternion, RosMessage, StringMsg, TfMessage, Twist,
+    Vector3,
 };
 use row_linux::record::{RecorderOptions, RowEstimateMsg};
 use serde_json::{json, Value};
@@ -45,6 +46,10 @@ fn header(h: &Header) -> Value {
 
 fn vector(v: &Vector3) -> Value {
     json!({"x": num(v.x), "y": num(v.y), "z": num(v.z)})
+}
+
+fn point(p: &Point) -> Value {
+    json!({"x": num(p.x), "y": num(p.y), "z": num(p.z)})
 }
 
 fn quaternion(q: &Quaternion) -> Value {
@@ -90,10 +95,13 @@ fn fields(schema: &str, data: &[u8]) -> Value {
                 "header": header(&m.header),
                 "child_frame_id": m.child_frame_id,
                 "pose": {
-                    "pose": {"position": vector(&m.position), "orientation": quaternion(&m.orientation)},
-                    "covariance": nums(&m.pose_covariance),
+                    "pose": {
+                        "position": point(&m.pose.pose.position),
+                        "orientation": quaternion(&m.pose.pose.orientation),
+                    },
+                    "covariance": nums(&m.pose.covariance),
                 },
-                "twist": {"twist": twist(&m.twist), "covariance": nums(&m.twist_covariance)},
+                "twist": {"twist": twist(&m.twist.twist), "covariance": nums(&m.twist.covariance)},
             })
         }
         "geometry_msgs/msg/Twist" => twist(&Twist::decode(data).unwrap()),
@@ -107,8 +115,8 @@ fn fields(schema: &str, data: &[u8]) -> Value {
                         "header": header(&t.header),
                         "child_frame_id": t.child_frame_id,
                         "transform": {
-                            "translation": vector(&t.translation),
-                            "rotation": quaternion(&t.rotation),
+                            "translation": vector(&t.transform.translation),
+                            "rotation": quaternion(&t.transform.rotation),
                         },
                     })
                 })

@@ -454,7 +454,7 @@ impl<R: Read> ReplayReader<R> {
                 self.counts.odom += 1;
                 ReplayInput::Speed(Sample {
                     stamp: stamp_of(&m.header, log_time),
-                    value: m.twist.linear.x as f32,
+                    value: m.twist.twist.linear.x as f32,
                 })
             }
             Role::Reset => {

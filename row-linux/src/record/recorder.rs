@@ -25,8 +25,8 @@ use row_hal::{Sample, StopReason};
 
 use super::error::RecordError;
 use super::ros_msgs::{
-    Header, Imu, LaserScan, Odometry, Quaternion, RosMessage, StringMsg, TfMessage,
-    TransformStamped, Twist, Vector3,
+    Header, Imu, LaserScan, Odometry, Point, Pose, PoseWithCovariance, Quaternion, RosMessage,
+    StringMsg, TfMessage, Transform, TransformStamped, Twist, TwistWithCovariance, Vector3,
 };
 use super::row_estimate_msg::RowEstimateMsg;
 use super::run_info::RunInfo;
@@ -303,36 +303,28 @@ impl<W: Write + Seek> Recorder<W> {
         let msg = Odometry {
             header: Header::new(sample.stamp, topics::ODOM_FRAME),
             child_frame_id: topics::BASE_LINK.to_owned(),
-            position: Vector3 {
-                x: p.x,
-                y: p.y,
-                z: 0.0,
-            },
-            orientation: Quaternion::from_yaw(p.yaw),
-            twist: Twist {
-                linear: Vector3 {
-                    x: f64::from(sample.value),
-                    ..Default::default()
+            pose: PoseWithCovariance {
+                pose: Pose {
+                    position: Point {
+                        x: p.x,
+                        y: p.y,
+                        z: 0.0,
+                    },
+                    orientation: Quaternion::from_yaw(p.yaw),
                 },
                 ..Default::default()
             },
-            ..Default::default()
+            twist: TwistWithCovariance {
+                twist: Twist::planar(f64::from(sample.value), 0.0),
+                ..Default::default()
+            },
         };
         self.write(self.channels.odom, now, &msg)
     }
 
     /// The command sent to the drive (`/cmd_vel`: `linear.x` m/s, `angular.z` rad/s).
     pub fn cmd(&mut self, now: Instant, command: DriveCommand) -> Result<(), RecordError> {
-        let msg = Twist {
-            linear: Vector3 {
-                x: f64::from(command.speed),
-                ..Default::default()
-            },
-            angular: Vector3 {
-                z: f64::from(command.yaw_rate),
-                ..Default::default()
-            },
-        };
+        let msg = Twist::planar(f64::from(command.speed), f64::from(command.yaw_rate));
         self.write(self.channels.cmd_vel, now, &msg)
     }
 
@@ -363,8 +355,10 @@ impl<W: Write + Seek> Recorder<W> {
             TransformStamped {
                 header: Header::new(stamp, parent),
                 child_frame_id: child.to_owned(),
-                translation,
-                rotation,
+                transform: Transform {
+                    translation,
+                    rotation,
+                },
             }
         };
         let msg = TfMessage {
@@ -420,12 +414,14 @@ impl<W: Write + Seek> Recorder<W> {
             transforms: vec![TransformStamped {
                 header: Header::new(stamp, topics::WORLD),
                 child_frame_id: topics::BASE_LINK_TRUTH.to_owned(),
-                translation: Vector3 {
-                    x: f64::from(truth.x),
-                    y: f64::from(truth.y),
-                    z: 0.0,
+                transform: Transform {
+                    translation: Vector3 {
+                        x: f64::from(truth.x),
+                        y: f64::from(truth.y),
+                        z: 0.0,
+                    },
+                    rotation: Quaternion::from_yaw(f64::from(truth.yaw)),
                 },
-                rotation: Quaternion::from_yaw(f64::from(truth.yaw)),
             }],
         };
         self.write(self.channels.tf, now, &msg)

@@ -1,22 +1,31 @@
-//! The standard ROS 2 message types rowfollow records and replays, as plain
-//! structs with CDR encoding and decoding (field order and types exactly as in
-//! their `.msg` definitions, see the `schemas` module).
+//! The standard ROS 2 messages rowfollow records and replays: the types of
+//! `row-ros-msgs` (the same structs the ROS 2 node sends over DDS), written
+//! to and read from CDR here (field order and types exactly as in their
+//! `.msg` definitions, see the `schemas` module).
 
-use row_core::Instant;
+pub use row_ros_msgs::{
+    Header, Imu, LaserScan, Odometry, Point, Pose, PoseWithCovariance, Quaternion, TfMessage, Time,
+    Transform, TransformStamped, Twist, TwistWithCovariance, Vector3,
+};
 
 use super::cdr::{CdrError, CdrReader, CdrWriter};
 use super::schemas;
 
+/// A message or a part of one (a nested type such as `Header` or `Vector3`)
+/// in CDR: its fields in their definition's order.
+pub trait CdrFields: Sized {
+    /// Writes the fields.
+    fn encode_fields(&self, w: &mut CdrWriter<'_>);
+    /// Reads the fields.
+    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError>;
+}
+
 /// A ROS 2 message type that can be written to and read from CDR.
-pub trait RosMessage: Sized {
+pub trait RosMessage: CdrFields {
     /// The full type name, e.g. `sensor_msgs/msg/LaserScan` (the MCAP schema name).
     const NAME: &'static str;
     /// The `ros2msg` schema text: the definition followed by its dependencies.
     const DEFINITION: &'static str;
-    /// Writes the message's fields.
-    fn encode_fields(&self, w: &mut CdrWriter<'_>);
-    /// Reads the message's fields.
-    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError>;
 
     /// The message as one CDR payload (encapsulation header included), written
     /// into `out` (cleared first, so its capacity is reused).
@@ -33,49 +42,13 @@ pub trait RosMessage: Sized {
     }
 }
 
-/// `builtin_interfaces/msg/Time`: seconds and nanoseconds.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Time {
-    /// Whole seconds.
-    pub sec: i32,
-    /// Nanoseconds, `0..1_000_000_000`.
-    pub nanosec: u32,
-}
-
-impl Time {
-    /// The time of a row-core [`Instant`] (microseconds since its epoch).
-    /// Saturates past year 2038 of a `sec` counted from 1970.
-    pub fn from_instant(t: Instant) -> Self {
-        let us = t.as_micros();
-        Time {
-            sec: i32::try_from(us / 1_000_000).unwrap_or(i32::MAX),
-            nanosec: (us % 1_000_000) as u32 * 1000,
-        }
-    }
-
-    /// The [`Instant`] of this time, truncated to whole microseconds; `None`
-    /// for a negative time or nanoseconds out of range.
-    pub fn to_instant(self) -> Option<Instant> {
-        let sec = u64::try_from(self.sec).ok()?;
-        if self.nanosec >= 1_000_000_000 {
-            return None;
-        }
-        Some(Instant::from_micros(
-            sec * 1_000_000 + u64::from(self.nanosec / 1000),
-        ))
-    }
-
-    /// Nanoseconds since the epoch (0 for negative times).
-    pub fn as_nanos(self) -> u64 {
-        u64::try_from(self.sec).unwrap_or(0) * 1_000_000_000 + u64::from(self.nanosec)
-    }
-
-    pub(crate) fn encode(&self, w: &mut CdrWriter<'_>) {
+impl CdrFields for Time {
+    fn encode_fields(&self, w: &mut CdrWriter<'_>) {
         w.i32(self.sec);
         w.u32(self.nanosec);
     }
 
-    pub(crate) fn decode(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
+    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
         Ok(Time {
             sec: r.i32()?,
             nanosec: r.u32()?,
@@ -83,32 +56,15 @@ impl Time {
     }
 }
 
-/// `std_msgs/msg/Header`: time stamp and coordinate frame.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Header {
-    /// When the data were measured.
-    pub stamp: Time,
-    /// The frame the data are expressed in.
-    pub frame_id: String,
-}
-
-impl Header {
-    /// A header at `stamp` in `frame_id`.
-    pub fn new(stamp: Instant, frame_id: &str) -> Self {
-        Header {
-            stamp: Time::from_instant(stamp),
-            frame_id: frame_id.to_owned(),
-        }
-    }
-
-    pub(crate) fn encode(&self, w: &mut CdrWriter<'_>) {
-        self.stamp.encode(w);
+impl CdrFields for Header {
+    fn encode_fields(&self, w: &mut CdrWriter<'_>) {
+        self.stamp.encode_fields(w);
         w.string(&self.frame_id);
     }
 
-    pub(crate) fn decode(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
+    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
         Ok(Header {
-            stamp: Time::decode(r)?,
+            stamp: Time::decode_fields(r)?,
             frame_id: r.string()?,
         })
     }
@@ -117,14 +73,6 @@ impl Header {
 impl RosMessage for Header {
     const NAME: &'static str = "std_msgs/msg/Header";
     const DEFINITION: &'static str = schemas::HEADER;
-
-    fn encode_fields(&self, w: &mut CdrWriter<'_>) {
-        self.encode(w);
-    }
-
-    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        Header::decode(r)
-    }
 }
 
 /// `std_msgs/msg/String`: one text.
@@ -134,10 +82,7 @@ pub struct StringMsg {
     pub data: String,
 }
 
-impl RosMessage for StringMsg {
-    const NAME: &'static str = "std_msgs/msg/String";
-    const DEFINITION: &'static str = schemas::STRING;
-
+impl CdrFields for StringMsg {
     fn encode_fields(&self, w: &mut CdrWriter<'_>) {
         w.string(&self.data);
     }
@@ -147,120 +92,48 @@ impl RosMessage for StringMsg {
     }
 }
 
-/// `geometry_msgs/msg/Vector3` (also the wire layout of `geometry_msgs/msg/Point`).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Vector3 {
-    /// x.
-    pub x: f64,
-    /// y.
-    pub y: f64,
-    /// z.
-    pub z: f64,
+impl RosMessage for StringMsg {
+    const NAME: &'static str = "std_msgs/msg/String";
+    const DEFINITION: &'static str = schemas::STRING;
 }
 
-impl Vector3 {
-    pub(crate) fn encode(&self, w: &mut CdrWriter<'_>) {
-        w.f64(self.x);
-        w.f64(self.y);
-        w.f64(self.z);
-    }
-
-    pub(crate) fn decode(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        Ok(Vector3 {
-            x: r.f64()?,
-            y: r.f64()?,
-            z: r.f64()?,
-        })
-    }
-}
-
-/// `geometry_msgs/msg/Quaternion`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Quaternion {
-    /// x.
-    pub x: f64,
-    /// y.
-    pub y: f64,
-    /// z.
-    pub z: f64,
-    /// w.
-    pub w: f64,
-}
-
-impl Default for Quaternion {
-    fn default() -> Self {
-        Quaternion::IDENTITY
-    }
-}
-
-impl Quaternion {
-    /// No rotation.
-    pub const IDENTITY: Quaternion = Quaternion {
-        x: 0.0,
-        y: 0.0,
-        z: 0.0,
-        w: 1.0,
-    };
-
-    /// A rotation of `yaw` radians about z (counter-clockwise positive).
-    pub fn from_yaw(yaw: f64) -> Self {
-        let h = 0.5 * yaw;
-        Quaternion {
-            x: 0.0,
-            y: 0.0,
-            z: h.sin(),
-            w: h.cos(),
-        }
-    }
-
-    pub(crate) fn encode(&self, w: &mut CdrWriter<'_>) {
-        w.f64(self.x);
-        w.f64(self.y);
-        w.f64(self.z);
-        w.f64(self.w);
-    }
-
-    pub(crate) fn decode(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        Ok(Quaternion {
-            x: r.f64()?,
-            y: r.f64()?,
-            z: r.f64()?,
-            w: r.f64()?,
-        })
-    }
-}
-
-/// `sensor_msgs/msg/LaserScan`: one planar scan.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct LaserScan {
-    /// Stamp of the first beam, and the LiDAR's frame.
-    pub header: Header,
-    /// Angle of the first beam, radians.
-    pub angle_min: f32,
-    /// Angle of the last beam, radians.
-    pub angle_max: f32,
-    /// Angle between beams, radians.
-    pub angle_increment: f32,
-    /// Time between beams, seconds.
-    pub time_increment: f32,
-    /// Time between scans, seconds.
-    pub scan_time: f32,
-    /// Shortest believable range, metres.
-    pub range_min: f32,
-    /// Longest believable range, metres.
-    pub range_max: f32,
-    /// Ranges, metres (NaN or out of limits: no return).
-    pub ranges: Vec<f32>,
-    /// Intensities (device units; may be empty).
-    pub intensities: Vec<f32>,
-}
-
-impl RosMessage for LaserScan {
-    const NAME: &'static str = "sensor_msgs/msg/LaserScan";
-    const DEFINITION: &'static str = schemas::LASER_SCAN;
-
+impl CdrFields for Vector3 {
     fn encode_fields(&self, w: &mut CdrWriter<'_>) {
-        self.header.encode(w);
+        w.f64_array(&[self.x, self.y, self.z]);
+    }
+
+    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
+        let [x, y, z] = r.f64_array()?;
+        Ok(Vector3 { x, y, z })
+    }
+}
+
+/// `geometry_msgs/msg/Point` has the wire layout of `Vector3`.
+impl CdrFields for Point {
+    fn encode_fields(&self, w: &mut CdrWriter<'_>) {
+        w.f64_array(&[self.x, self.y, self.z]);
+    }
+
+    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
+        let [x, y, z] = r.f64_array()?;
+        Ok(Point { x, y, z })
+    }
+}
+
+impl CdrFields for Quaternion {
+    fn encode_fields(&self, w: &mut CdrWriter<'_>) {
+        w.f64_array(&[self.x, self.y, self.z, self.w]);
+    }
+
+    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
+        let [x, y, z, w] = r.f64_array()?;
+        Ok(Quaternion { x, y, z, w })
+    }
+}
+
+impl CdrFields for LaserScan {
+    fn encode_fields(&self, w: &mut CdrWriter<'_>) {
+        self.header.encode_fields(w);
         for v in [
             self.angle_min,
             self.angle_max,
@@ -277,7 +150,7 @@ impl RosMessage for LaserScan {
     }
 
     fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        let header = Header::decode(r)?;
+        let header = Header::decode_fields(r)?;
         let mut f = [0f32; 7];
         for v in &mut f {
             *v = r.f32()?;
@@ -303,186 +176,149 @@ impl RosMessage for LaserScan {
     }
 }
 
-/// `sensor_msgs/msg/Imu`. rowfollow uses the yaw rate (`angular_velocity.z`).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Imu {
-    /// Stamp and frame.
-    pub header: Header,
-    /// Orientation (unknown: covariance element 0 is -1).
-    pub orientation: Quaternion,
-    /// Row-major covariance of the orientation.
-    pub orientation_covariance: [f64; 9],
-    /// Angular velocity, rad/s.
-    pub angular_velocity: Vector3,
-    /// Row-major covariance of the angular velocity.
-    pub angular_velocity_covariance: [f64; 9],
-    /// Linear acceleration, m/s².
-    pub linear_acceleration: Vector3,
-    /// Row-major covariance of the acceleration.
-    pub linear_acceleration_covariance: [f64; 9],
+impl RosMessage for LaserScan {
+    const NAME: &'static str = "sensor_msgs/msg/LaserScan";
+    const DEFINITION: &'static str = schemas::LASER_SCAN;
 }
 
-impl RosMessage for Imu {
-    const NAME: &'static str = "sensor_msgs/msg/Imu";
-    const DEFINITION: &'static str = schemas::IMU;
-
+impl CdrFields for Imu {
     fn encode_fields(&self, w: &mut CdrWriter<'_>) {
-        self.header.encode(w);
-        self.orientation.encode(w);
+        self.header.encode_fields(w);
+        self.orientation.encode_fields(w);
         w.f64_array(&self.orientation_covariance);
-        self.angular_velocity.encode(w);
+        self.angular_velocity.encode_fields(w);
         w.f64_array(&self.angular_velocity_covariance);
-        self.linear_acceleration.encode(w);
+        self.linear_acceleration.encode_fields(w);
         w.f64_array(&self.linear_acceleration_covariance);
     }
 
     fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
         Ok(Imu {
-            header: Header::decode(r)?,
-            orientation: Quaternion::decode(r)?,
+            header: Header::decode_fields(r)?,
+            orientation: Quaternion::decode_fields(r)?,
             orientation_covariance: r.f64_array()?,
-            angular_velocity: Vector3::decode(r)?,
+            angular_velocity: Vector3::decode_fields(r)?,
             angular_velocity_covariance: r.f64_array()?,
-            linear_acceleration: Vector3::decode(r)?,
+            linear_acceleration: Vector3::decode_fields(r)?,
             linear_acceleration_covariance: r.f64_array()?,
         })
     }
 }
 
-/// `geometry_msgs/msg/Twist`: linear and angular velocity.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Twist {
-    /// m/s; `x` is forward speed.
-    pub linear: Vector3,
-    /// rad/s; `z` is the yaw rate (positive left).
-    pub angular: Vector3,
+impl RosMessage for Imu {
+    const NAME: &'static str = "sensor_msgs/msg/Imu";
+    const DEFINITION: &'static str = schemas::IMU;
+}
+
+impl CdrFields for Twist {
+    fn encode_fields(&self, w: &mut CdrWriter<'_>) {
+        self.linear.encode_fields(w);
+        self.angular.encode_fields(w);
+    }
+
+    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
+        Ok(Twist {
+            linear: Vector3::decode_fields(r)?,
+            angular: Vector3::decode_fields(r)?,
+        })
+    }
 }
 
 impl RosMessage for Twist {
     const NAME: &'static str = "geometry_msgs/msg/Twist";
     const DEFINITION: &'static str = schemas::TWIST;
+}
 
+impl CdrFields for Pose {
     fn encode_fields(&self, w: &mut CdrWriter<'_>) {
-        self.linear.encode(w);
-        self.angular.encode(w);
+        self.position.encode_fields(w);
+        self.orientation.encode_fields(w);
     }
 
     fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        Ok(Twist {
-            linear: Vector3::decode(r)?,
-            angular: Vector3::decode(r)?,
+        Ok(Pose {
+            position: Point::decode_fields(r)?,
+            orientation: Quaternion::decode_fields(r)?,
         })
     }
 }
 
-/// `nav_msgs/msg/Odometry`. rowfollow records the wheel speed as
-/// `twist.twist.linear.x` and its dead-reckoned pose.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Odometry {
-    /// Stamp and the pose's parent frame.
-    pub header: Header,
-    /// The frame the twist is expressed in.
-    pub child_frame_id: String,
-    /// Position, metres (`geometry_msgs/msg/Point`).
-    pub position: Vector3,
-    /// Orientation.
-    pub orientation: Quaternion,
-    /// Row-major 6×6 covariance of the pose.
-    pub pose_covariance: [f64; 36],
-    /// Velocity in the child frame.
-    pub twist: Twist,
-    /// Row-major 6×6 covariance of the twist.
-    pub twist_covariance: [f64; 36],
+impl CdrFields for PoseWithCovariance {
+    fn encode_fields(&self, w: &mut CdrWriter<'_>) {
+        self.pose.encode_fields(w);
+        w.f64_array(&self.covariance);
+    }
+
+    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
+        Ok(PoseWithCovariance {
+            pose: Pose::decode_fields(r)?,
+            covariance: r.f64_array()?,
+        })
+    }
 }
 
-impl Default for Odometry {
-    fn default() -> Self {
-        Odometry {
-            header: Header::default(),
-            child_frame_id: String::new(),
-            position: Vector3::default(),
-            orientation: Quaternion::IDENTITY,
-            pose_covariance: [0.0; 36],
-            twist: Twist::default(),
-            twist_covariance: [0.0; 36],
-        }
+impl CdrFields for TwistWithCovariance {
+    fn encode_fields(&self, w: &mut CdrWriter<'_>) {
+        self.twist.encode_fields(w);
+        w.f64_array(&self.covariance);
+    }
+
+    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
+        Ok(TwistWithCovariance {
+            twist: Twist::decode_fields(r)?,
+            covariance: r.f64_array()?,
+        })
+    }
+}
+
+impl CdrFields for Odometry {
+    fn encode_fields(&self, w: &mut CdrWriter<'_>) {
+        self.header.encode_fields(w);
+        w.string(&self.child_frame_id);
+        self.pose.encode_fields(w);
+        self.twist.encode_fields(w);
+    }
+
+    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
+        Ok(Odometry {
+            header: Header::decode_fields(r)?,
+            child_frame_id: r.string()?,
+            pose: PoseWithCovariance::decode_fields(r)?,
+            twist: TwistWithCovariance::decode_fields(r)?,
+        })
     }
 }
 
 impl RosMessage for Odometry {
     const NAME: &'static str = "nav_msgs/msg/Odometry";
     const DEFINITION: &'static str = schemas::ODOMETRY;
+}
 
+impl CdrFields for TransformStamped {
     fn encode_fields(&self, w: &mut CdrWriter<'_>) {
-        self.header.encode(w);
+        self.header.encode_fields(w);
         w.string(&self.child_frame_id);
-        self.position.encode(w);
-        self.orientation.encode(w);
-        w.f64_array(&self.pose_covariance);
-        self.twist.encode_fields(w);
-        w.f64_array(&self.twist_covariance);
+        self.transform.translation.encode_fields(w);
+        self.transform.rotation.encode_fields(w);
     }
 
     fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        Ok(Odometry {
-            header: Header::decode(r)?,
-            child_frame_id: r.string()?,
-            position: Vector3::decode(r)?,
-            orientation: Quaternion::decode(r)?,
-            pose_covariance: r.f64_array()?,
-            twist: Twist::decode_fields(r)?,
-            twist_covariance: r.f64_array()?,
-        })
-    }
-}
-
-/// `geometry_msgs/msg/TransformStamped`: the pose of `child_frame_id` in
-/// `header.frame_id`.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct TransformStamped {
-    /// Stamp and parent frame.
-    pub header: Header,
-    /// The child frame.
-    pub child_frame_id: String,
-    /// Translation, metres.
-    pub translation: Vector3,
-    /// Rotation.
-    pub rotation: Quaternion,
-}
-
-impl TransformStamped {
-    pub(crate) fn encode(&self, w: &mut CdrWriter<'_>) {
-        self.header.encode(w);
-        w.string(&self.child_frame_id);
-        self.translation.encode(w);
-        self.rotation.encode(w);
-    }
-
-    pub(crate) fn decode(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
         Ok(TransformStamped {
-            header: Header::decode(r)?,
+            header: Header::decode_fields(r)?,
             child_frame_id: r.string()?,
-            translation: Vector3::decode(r)?,
-            rotation: Quaternion::decode(r)?,
+            transform: Transform {
+                translation: Vector3::decode_fields(r)?,
+                rotation: Quaternion::decode_fields(r)?,
+            },
         })
     }
 }
 
-/// `tf2_msgs/msg/TFMessage`: a batch of transforms (the `/tf` topic).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct TfMessage {
-    /// The transforms.
-    pub transforms: Vec<TransformStamped>,
-}
-
-impl RosMessage for TfMessage {
-    const NAME: &'static str = "tf2_msgs/msg/TFMessage";
-    const DEFINITION: &'static str = schemas::TF_MESSAGE;
-
+impl CdrFields for TfMessage {
     fn encode_fields(&self, w: &mut CdrWriter<'_>) {
         w.seq_len(self.transforms.len());
         for t in &self.transforms {
-            t.encode(w);
+            t.encode_fields(w);
         }
     }
 
@@ -491,15 +327,21 @@ impl RosMessage for TfMessage {
         let n = r.seq_len(72)?;
         let mut transforms = Vec::with_capacity(n);
         for _ in 0..n {
-            transforms.push(TransformStamped::decode(r)?);
+            transforms.push(TransformStamped::decode_fields(r)?);
         }
         Ok(TfMessage { transforms })
     }
 }
 
+impl RosMessage for TfMessage {
+    const NAME: &'static str = "tf2_msgs/msg/TFMessage";
+    const DEFINITION: &'static str = schemas::TF_MESSAGE;
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use row_core::Instant;
 
     fn round_trip<M: RosMessage + PartialEq + core::fmt::Debug>(m: &M) {
         let mut buf = Vec::new();
@@ -534,11 +376,19 @@ mod tests {
         round_trip(&Odometry {
             header: Header::new(Instant::from_millis(7), "odom"),
             child_frame_id: "base_link".into(),
-            twist: Twist {
-                linear: Vector3 {
-                    x: 0.7,
-                    ..Default::default()
+            pose: PoseWithCovariance {
+                pose: Pose {
+                    position: Point {
+                        x: 1.5,
+                        y: -2.0,
+                        z: 0.0,
+                    },
+                    orientation: Quaternion::from_yaw(0.2),
                 },
+                covariance: [0.5; 36],
+            },
+            twist: TwistWithCovariance {
+                twist: Twist::planar(0.7, -0.1),
                 ..Default::default()
             },
             ..Default::default()
@@ -547,12 +397,14 @@ mod tests {
             transforms: vec![TransformStamped {
                 header: Header::new(Instant::from_millis(9), "odom"),
                 child_frame_id: "base_link".into(),
-                translation: Vector3 {
-                    x: 1.0,
-                    y: 2.0,
-                    z: 0.0,
+                transform: Transform {
+                    translation: Vector3 {
+                        x: 1.0,
+                        y: 2.0,
+                        z: 0.0,
+                    },
+                    rotation: Quaternion::from_yaw(0.3),
                 },
-                rotation: Quaternion::from_yaw(0.3),
             }],
         });
     }

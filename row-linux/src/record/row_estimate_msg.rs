@@ -4,7 +4,7 @@
 use row_core::{Instant, Report, RowState};
 
 use super::cdr::{CdrError, CdrReader, CdrWriter};
-use super::ros_msgs::{Header, RosMessage};
+use super::ros_msgs::{CdrFields, Header, RosMessage};
 use super::schemas;
 
 /// A row estimate on the wire. Units as in row-core: metres and radians.
@@ -62,9 +62,11 @@ impl RowEstimateMsg {
 impl RosMessage for RowEstimateMsg {
     const NAME: &'static str = "rowfollow_msgs/msg/RowEstimate";
     const DEFINITION: &'static str = schemas::ROW_ESTIMATE;
+}
 
+impl CdrFields for RowEstimateMsg {
     fn encode_fields(&self, w: &mut CdrWriter<'_>) {
-        self.header.encode(w);
+        self.header.encode_fields(w);
         w.f32(self.d_left);
         w.f32(self.d_right);
         w.f32(self.heading);
@@ -76,7 +78,7 @@ impl RosMessage for RowEstimateMsg {
     }
 
     fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        let header = Header::decode(r)?;
+        let header = Header::decode_fields(r)?;
         let (d_left, d_right, heading) = (r.f32()?, r.f32()?, r.f32()?);
         let (valid_left, valid_right) = (r.bool()?, r.bool()?);
         let mut covariance = [0f32; 9];
