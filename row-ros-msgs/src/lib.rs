@@ -439,6 +439,15 @@ mod tests {
     fn times_round_trip_and_refuse_bad_values() {
         let t = Instant::from_micros(1_234_567_890);
         assert_eq!(Time::from_instant(t).to_instant(), Some(t));
+        let t = Time::from_instant(Instant::from_micros(3_000_250));
+        assert_eq!(
+            t,
+            Time {
+                sec: 3,
+                nanosec: 250_000
+            }
+        );
+        assert_eq!(t.as_nanos(), 3_000_250_000);
         assert_eq!(
             Time {
                 sec: -1,

@@ -408,26 +408,4 @@ mod tests {
             }],
         });
     }
-
-    #[test]
-    fn time_conversions() {
-        let t = Time::from_instant(Instant::from_micros(3_000_250));
-        assert_eq!(
-            t,
-            Time {
-                sec: 3,
-                nanosec: 250_000
-            }
-        );
-        assert_eq!(t.to_instant(), Some(Instant::from_micros(3_000_250)));
-        assert_eq!(t.as_nanos(), 3_000_250_000);
-        assert_eq!(
-            Time {
-                sec: -1,
-                nanosec: 0
-            }
-            .to_instant(),
-            None
-        );
-    }
 }
