@@ -81,6 +81,31 @@ pub struct AcquireConfig {
     pub max_scans: u16,
 }
 
+/// The returns of `scan` as points in the frame of rows at heading `phi`
+/// (radians): `(range, x, y)` in metres, x along the rows, for each beam
+/// with a range within the scan's limits, pointing ahead in that frame (a
+/// beam pointing behind cannot reach the stretch ahead) and landing within
+/// `X_RANGE` along the rows.
+fn points_ahead<const N: usize>(
+    scan: &Scan<N>,
+    phi: f32,
+) -> impl Iterator<Item = (f32, f32, f32)> + '_ {
+    let g = &scan.geometry;
+    let (r_min, r_max) = (g.range_min.max(0.0), g.range_max);
+    scan.raw().iter().enumerate().filter_map(move |(i, &r)| {
+        if !(r > r_min && r <= r_max) {
+            return None;
+        }
+        let a = g.angle(i) + phi;
+        if !(libm::fabsf(a) < core::f32::consts::FRAC_PI_2) {
+            return None;
+        }
+        let (s, c) = libm::sincosf(a);
+        let (x, y) = (r * c, r * s);
+        (x > X_RANGE.0 && x < X_RANGE.1).then_some((r, x, y))
+    })
+}
+
 impl Default for AcquireConfig {
     fn default() -> Self {
         AcquireConfig {
@@ -230,25 +255,11 @@ impl LaneSearch {
         lane: &RowState,
         gate: f32,
     ) -> Option<RowState> {
-        let g = &scan.geometry;
-        let (r_min, r_max) = (g.range_min.max(0.0), g.range_max);
         let (faces_l, faces_r) = (lane.d_left - STALK_RADIUS, lane.d_right - STALK_RADIUS);
         // Weighted sums per row: w, w x, w y, w x², w x y; and counts.
         let mut sums = [[0.0f32; 5]; 2];
         let mut counts = [0u32; 2];
-        for (i, &r) in scan.raw().iter().enumerate() {
-            if !(r > r_min && r <= r_max) {
-                continue;
-            }
-            let a = g.angle(i) + lane.heading;
-            if !(libm::fabsf(a) < core::f32::consts::FRAC_PI_2) {
-                continue;
-            }
-            let (s, c) = libm::sincosf(a);
-            let (x, y) = (r * c, r * s);
-            if !(x > X_RANGE.0 && x < X_RANGE.1) {
-                continue;
-            }
+        for (r, x, y) in points_ahead(scan, lane.heading) {
             let side = if libm::fabsf(y - faces_l) < gate {
                 0
             } else if libm::fabsf(y + faces_r) < gate {
@@ -311,23 +322,7 @@ impl LaneSearch {
         let bin = (reach / BINS as f32).max(MIN_BIN);
         let inv_bin = 1.0 / bin;
         let mut sides = [Side::EMPTY; 2];
-        let g = &scan.geometry;
-        let (r_min, r_max) = (g.range_min.max(0.0), g.range_max);
-        for (i, &r) in scan.raw().iter().enumerate() {
-            if !(r > r_min && r <= r_max) {
-                continue;
-            }
-            // The beam's direction in the rows' frame; beams pointing behind
-            // cannot reach the stretch ahead.
-            let a = g.angle(i) + phi;
-            if !(libm::fabsf(a) < core::f32::consts::FRAC_PI_2) {
-                continue;
-            }
-            let (s, c) = libm::sincosf(a);
-            let (x, y) = (r * c, r * s);
-            if !(x > X_RANGE.0 && x < X_RANGE.1) {
-                continue;
-            }
+        for (r, x, y) in points_ahead(scan, phi) {
             let ay = libm::fabsf(y);
             let k = (ay * inv_bin) as usize;
             let side = usize::from(y < 0.0);
