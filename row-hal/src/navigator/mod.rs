@@ -327,22 +327,26 @@ fn age_refusal(sensor: Sensor, now: Instant, taken: Instant, limit_us: u64) -> O
 
 /// Takes up to [`MAX_SAMPLES_PER_POLL`] samples from `next`: a sample within
 /// `limit_us` of `now` goes to `take`, an older one (or one stamped further
-/// ahead) is left out and `refusal` says why until a good one comes. Returns
-/// the kind of the device's error, which ends the reading.
+/// ahead) is left out and `refusal` says why until a good one comes. A drive
+/// command `take` returns (the pilot's answer to the sample) becomes
+/// `command`. Returns the kind of the device's error, which ends the reading.
 fn drain_samples<E: crate::error::Error>(
     sensor: Sensor,
     now: Instant,
     limit_us: u64,
     refusal: &mut Option<StopReason>,
+    command: &mut DriveCommand,
     mut next: impl FnMut() -> Result<Option<crate::sample::Sample>, E>,
-    mut take: impl FnMut(crate::sample::Sample),
+    mut take: impl FnMut(crate::sample::Sample) -> Option<DriveCommand>,
 ) -> Option<ErrorKind> {
     for _ in 0..MAX_SAMPLES_PER_POLL {
         match next() {
             Ok(Some(s)) => {
                 *refusal = age_refusal(sensor, now, s.stamp, limit_us);
                 if refusal.is_none() {
-                    take(s);
+                    if let Some(c) = take(s) {
+                        *command = c;
+                    }
                 }
             }
             Ok(None) => return None,
@@ -478,14 +482,12 @@ where
             now,
             limit_us,
             &mut self.gyro_age_refusal,
+            &mut self.command,
             || self.gyro.poll_yaw_rate(),
             |s| {
-                if let Ok(command) = self.pilot.on_yaw_rate(s.stamp, s.value) {
-                    self.last_gyro = Some(s.stamp);
-                    if let Some(c) = command {
-                        self.command = c;
-                    }
-                }
+                let command = self.pilot.on_yaw_rate(s.stamp, s.value).ok()?;
+                self.last_gyro = Some(s.stamp);
+                command
             },
         );
         if let Some(k) = gyro {
@@ -496,15 +498,13 @@ where
             now,
             limit_us,
             &mut self.odometry_age_refusal,
+            &mut self.command,
             || self.odometry.poll_speed(),
             |s| {
-                if let Ok(command) = self.pilot.on_speed(s.stamp, s.value) {
-                    self.last_odometry = Some(s.stamp);
-                    self.speed = s.value;
-                    if let Some(c) = command {
-                        self.command = c;
-                    }
-                }
+                let command = self.pilot.on_speed(s.stamp, s.value).ok()?;
+                self.last_odometry = Some(s.stamp);
+                self.speed = s.value;
+                command
             },
         );
         if let Some(k) = odometry {
