@@ -235,27 +235,6 @@ where
     }
 }
 
-impl<const N: usize, F, E, G, C> FieldFollower<N, F, E, G, C>
-where
-    F: RowFinder<N>,
-    E: Estimator,
-    G: Guidance,
-    C: Controller,
-{
-    /// Lanes the field layer will drive in all, the first included.
-    pub fn planned_lanes(&self) -> u16 {
-        let c = self.config();
-        if c.lanes > 0 {
-            c.lanes
-        } else if c.pattern.is_serpentine() {
-            // A serpentine without a count never turns.
-            1
-        } else {
-            u16::try_from(c.pattern.steps().len().saturating_add(1)).unwrap_or(u16::MAX)
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

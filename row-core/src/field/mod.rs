@@ -339,6 +339,19 @@ where
         &self.config
     }
 
+    /// Lanes the field layer will drive in all, the first included.
+    pub fn planned_lanes(&self) -> u16 {
+        let c = self.config();
+        if c.lanes > 0 {
+            c.lanes
+        } else if c.pattern.is_serpentine() {
+            // A serpentine without a count never turns.
+            1
+        } else {
+            u16::try_from(c.pattern.steps().len().saturating_add(1)).unwrap_or(u16::MAX)
+        }
+    }
+
     /// Lanes whose end has been reached.
     pub fn lanes_done(&self) -> u16 {
         self.lanes_done
