@@ -32,12 +32,12 @@ use row_core::field::FieldEvent;
 use row_core::{DriveCommand, FieldConfig, FieldFollower, FieldState, Instant, UST10LX_BEAMS};
 use row_hal::{Navigator, StopReason};
 
-use crate::field::{stream, Field};
+use crate::field::Field;
 use crate::imu::SimGyro;
 use crate::layout::Layout;
 use crate::lidar::{period_us, SensorPose, SimLidar};
 use crate::odometry::SimOdometry;
-use crate::rig::{physics_step, untuned, Clock, Rig, Setup, Tuning};
+use crate::rig::{field_lidar, physics_step, untuned, Clock, Rig, Setup, Tuning};
 use crate::robot::{Robot, LENGTH, WIDTH};
 use crate::run_data::{
     InterventionEvent, NoHooks, Overshoot, RunHooks, RunOptions, RunResult, RunStop, SimError,
@@ -249,7 +249,6 @@ pub(crate) fn run_field_tuned(
     } = Setup::new(field, options, tune)?;
     let spec = &field.spec;
     let layout = &field.layout;
-    let name = &spec.name;
     let seed = options.seed;
     let pattern = spec.turn_pattern().map_err(SimError::Field)?;
     let config = FieldConfig {
@@ -260,12 +259,7 @@ pub(crate) fn run_field_tuned(
         ..FieldConfig::default()
     };
     let ff = FieldFollower::new(follower, config).map_err(SimError::Config)?;
-    let lidar = SimLidar::new(
-        &spec.lidar,
-        rate,
-        spec.ground_hits_prob,
-        stream(seed, name, 3),
-    );
+    let lidar = field_lidar(spec, rate, seed);
     let spans = lane_spans(field);
     let lane_low = layout.lane_range.0;
     let span = |lane: i32| -> LaneSpan {

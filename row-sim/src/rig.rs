@@ -12,6 +12,7 @@ use row_hal::{Lidar, Navigator, NavigatorConfig};
 use crate::field::{stream, Field};
 use crate::field_file::FieldSpec;
 use crate::imu::{SimGyro, GYRO_PERIOD_US};
+use crate::lidar::SimLidar;
 use crate::odometry::{SimOdometry, ODOMETRY_PERIOD_US};
 use crate::placement::Operator;
 use crate::robot::{Robot, RobotParams, SimDrive};
@@ -73,6 +74,17 @@ pub type Tuning<'a> = &'a (dyn Fn(&mut RobustConfig) + Sync);
 
 /// The tuning that changes nothing.
 pub(crate) fn untuned(_: &mut RobustConfig) {}
+
+/// The field's simulated UST-10LX at `rate` Hz, its noise from the run's
+/// `seed` (the stream a run's LiDAR draws from).
+pub(crate) fn field_lidar(spec: &FieldSpec, rate: f32, seed: u64) -> SimLidar {
+    SimLidar::new(
+        &spec.lidar,
+        rate,
+        spec.ground_hits_prob,
+        stream(seed, &spec.name, 3),
+    )
+}
 
 /// The simulated robot put down at the start of the first lane, the
 /// Navigator that drives it with `pilot` on the simulated gyro, odometry and

@@ -23,10 +23,10 @@
 use row_core::{DriveCommand, Instant, Pilot, Scan, UST10LX_BEAMS};
 use row_hal::{ErrorType, Lidar};
 
-use crate::field::{stream, Field};
+use crate::field::Field;
 use crate::field_file::FieldSpec;
 use crate::lidar::{period_us, SensorPose, SimLidar};
-use crate::rig::{physics_step, untuned, Clock, Rig, Setup};
+use crate::rig::{field_lidar, physics_step, untuned, Clock, Rig, Setup};
 use crate::scoring::{self, Accuracy, EstimateError, Interventions, Trigger, Truth, STALL_SECONDS};
 
 pub use crate::rig::{Tuning, PHYSICS_STEP_US};
@@ -188,12 +188,7 @@ pub fn run_with_tuned(
     let wall = std::time::Instant::now();
     let setup = Setup::new(field, options, tune)?;
     let spec = &field.spec;
-    let lidar = SimLidar::new(
-        &spec.lidar,
-        setup.rate,
-        spec.ground_hits_prob,
-        stream(options.seed, &spec.name, 3),
-    );
+    let lidar = field_lidar(spec, setup.rate, options.seed);
     let Setup {
         rate,
         speed,
@@ -226,12 +221,7 @@ pub fn run_with_pilot<P: Pilot<UST10LX_BEAMS>>(
     let wall = std::time::Instant::now();
     let setup = Setup::new(field, options, &untuned)?;
     let spec = &field.spec;
-    let lidar = SimLidar::new(
-        &spec.lidar,
-        setup.rate,
-        spec.ground_hits_prob,
-        stream(options.seed, &spec.name, 3),
-    );
+    let lidar = field_lidar(spec, setup.rate, options.seed);
     let setup = LoopSetup {
         rate: setup.rate,
         speed: setup.speed,
