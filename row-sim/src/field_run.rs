@@ -39,13 +39,14 @@ use crate::lidar::{period_us, SensorPose, SimLidar};
 use crate::odometry::SimOdometry;
 use crate::rig::{field_lidar, physics_step, untuned, Clock, Rig, Setup, Tuning};
 use crate::robot::{Robot, LENGTH, WIDTH};
+use crate::run::Tally;
 use crate::run_data::{
     InterventionEvent, NoHooks, Overshoot, RunHooks, RunOptions, RunResult, RunStop, SimError,
     TruthSample, TurnCounts,
 };
 use crate::scoring::{
-    self, Accuracy, Cause, EstimateError, Interventions, Trigger, Truth, MAX_HEADING_DEG,
-    RESET_ADVANCE_M, RESET_SEARCH_STEP_M, STALL_SECONDS,
+    self, Cause, EstimateError, Trigger, Truth, MAX_HEADING_DEG, RESET_ADVANCE_M,
+    RESET_SEARCH_STEP_M, STALL_SECONDS,
 };
 
 /// Most interventions per lane of the field before a run is stopped (and
@@ -282,10 +283,7 @@ pub(crate) fn run_field_tuned(
     let mut clock = Clock::new(period_us(rate));
     let mut last_command: Option<DriveCommand> = None;
 
-    let mut interventions = Interventions::default();
-    let mut events = Vec::new();
-    let mut accuracy = Accuracy::default();
-    let mut scans = 0u64;
+    let mut tally = Tally::default();
     let mut turns = TurnCounts::default();
     let mut turn_seconds = Vec::new();
     let mut overshoot = Overshoot::default();
@@ -300,8 +298,6 @@ pub(crate) fn run_field_tuned(
     let mut body_hint = start_s - 0.5 * LENGTH;
     let mut segment_progress = start_s;
     let mut last_progress = start_s;
-    let mut distance = 0.0f64;
-    let mut end_of_lane = 0u32;
     let mut last_error: Option<EstimateError> = None;
     let mut progress_mark = (0u64, start_s);
     let lanes = spec.lanes.max(1) as f32;
@@ -336,9 +332,11 @@ pub(crate) fn run_field_tuned(
         }
         let field_event = tick.event;
         if let Some(s) = tick.step.filter(|_| state_before == FieldState::InRow) {
-            scans += 1;
+            tally.scans += 1;
             let est = s.report.estimate.state;
-            accuracy.add(est.d_left, est.d_right, est.heading, &truth);
+            tally
+                .accuracy
+                .add(est.d_left, est.d_right, est.heading, &truth);
             last_error = Some(EstimateError::between(&est, &truth));
         }
         let ff = nav.pilot();
@@ -347,7 +345,7 @@ pub(crate) fn run_field_tuned(
         if ff.state() == FieldState::InRow || state_before == FieldState::InRow {
             let d = progress - last_progress;
             if d > 0.0 && d < 1.0 {
-                distance += f64::from(d);
+                tally.distance += f64::from(d);
             }
         }
         last_progress = progress;
@@ -414,7 +412,7 @@ pub(crate) fn run_field_tuned(
             if over >= -EARLY_ROW_END_M {
                 lanes_completed += 1;
             }
-            end_of_lane = 1;
+            tally.end_of_lane = 1;
             finished = true;
             break;
         }
@@ -437,7 +435,7 @@ pub(crate) fn run_field_tuned(
                 }
             }
             if let Some(trigger) = turn_trouble {
-                interventions.add(Cause::Turn);
+                tally.interventions.add(Cause::Turn);
                 turns.failed += 1;
                 turn_started = None;
                 // The lane it should have entered, from its start.
@@ -482,12 +480,12 @@ pub(crate) fn run_field_tuned(
                     resumed_s: place.map(|p| p.3),
                 };
                 hooks.on_intervention(&event);
-                events.push(event);
+                tally.events.push(event);
                 let Some((x, y, yaw, s, p)) = place else {
                     finished = true;
                     break;
                 };
-                if interventions.total > intervention_bound {
+                if tally.interventions.total > intervention_bound {
                     stopped = Some(RunStop::InterventionBound);
                     break;
                 }
@@ -558,7 +556,7 @@ pub(crate) fn run_field_tuned(
             } else {
                 scoring::cause(layout, truth.s, progress - segment_progress, last_error)
             };
-            interventions.add(cause);
+            tally.interventions.add(cause);
             if early_end {
                 // The lane goes on: not done, its turn dropped.
                 nav.pilot_mut().undo_row_end(lane.index, lane.dir);
@@ -581,7 +579,7 @@ pub(crate) fn run_field_tuned(
                 resumed_s: place.map(|p| p.3),
             };
             hooks.on_intervention(&event);
-            events.push(event);
+            tally.events.push(event);
             let place = match place {
                 Some(p) => Some(p),
                 None => {
@@ -604,7 +602,7 @@ pub(crate) fn run_field_tuned(
                 finished = true;
                 break;
             };
-            if interventions.total > intervention_bound {
+            if tally.interventions.total > intervention_bound {
                 stopped = Some(RunStop::InterventionBound);
                 break;
             }
@@ -627,29 +625,13 @@ pub(crate) fn run_field_tuned(
     if !finished && stopped.is_none() {
         stopped = Some(RunStop::TimeLimit);
     }
-    let total = interventions.total;
     Ok(RunResult {
-        scenario: spec.name.clone(),
-        pipeline: options.pipeline.as_str().to_string(),
-        seed,
-        rate_hz: rate,
-        speed_mps: speed,
-        distance_m: distance,
-        interventions,
-        end_of_lane,
-        distance_per_intervention_m: (total > 0).then(|| distance / f64::from(total)),
-        rmse: accuracy.rmse(),
-        lane_width_within_5cm: accuracy.lane_width_within(),
-        sim_seconds: clock.t_us as f64 * 1e-6,
-        wall_seconds: wall.elapsed().as_secs_f64(),
-        scans,
         lanes_completed,
         turns,
         turn_seconds,
         end_of_row_overshoot_m: overshoot,
         row_ends_early,
-        events,
         stopped,
-        trace: None,
+        ..tally.result(spec, options, rate, speed, clock.t_us, wall)
     })
 }

@@ -271,6 +271,65 @@ pub fn run_with_lidar<L: Lidar<UST10LX_BEAMS>>(
     closed_loop(field, options, setup, wall, hooks, lidar, &mut Linked(link))
 }
 
+/// What every run scores as it goes, in a single lane or a whole field.
+#[derive(Default)]
+pub(crate) struct Tally {
+    /// Interventions so far.
+    pub interventions: Interventions,
+    /// One record per intervention.
+    pub events: Vec<InterventionEvent>,
+    /// The estimates' errors against the truth.
+    pub accuracy: Accuracy,
+    /// Scans the follower took.
+    pub scans: u64,
+    /// Autonomous distance, m.
+    pub distance: f64,
+    /// 1 once the (last) lane's end was reached.
+    pub end_of_lane: u32,
+}
+
+impl Tally {
+    /// The run's result after `t_us` simulated microseconds, `wall` its
+    /// start on the host: a single lane's (no turns; lanes completed: the
+    /// lane's end reached or not).
+    pub(crate) fn result(
+        self,
+        spec: &FieldSpec,
+        options: &RunOptions,
+        rate: f32,
+        speed: f32,
+        t_us: u64,
+        wall: std::time::Instant,
+    ) -> RunResult {
+        let total = self.interventions.total;
+        let distance = self.distance;
+        RunResult {
+            scenario: spec.name.clone(),
+            pipeline: options.pipeline.as_str().to_string(),
+            seed: options.seed,
+            rate_hz: rate,
+            speed_mps: speed,
+            distance_m: distance,
+            interventions: self.interventions,
+            end_of_lane: self.end_of_lane,
+            distance_per_intervention_m: (total > 0).then(|| distance / f64::from(total)),
+            rmse: self.accuracy.rmse(),
+            lane_width_within_5cm: self.accuracy.lane_width_within(),
+            sim_seconds: t_us as f64 * 1e-6,
+            wall_seconds: wall.elapsed().as_secs_f64(),
+            scans: self.scans,
+            lanes_completed: self.end_of_lane,
+            turns: TurnCounts::default(),
+            turn_seconds: Vec::new(),
+            end_of_row_overshoot_m: Overshoot::default(),
+            row_ends_early: 0,
+            events: self.events,
+            stopped: None,
+            trace: None,
+        }
+    }
+}
+
 /// The closed loop, on whichever LiDAR.
 fn closed_loop<L: Lidar<UST10LX_BEAMS>, P: Pilot<UST10LX_BEAMS>>(
     field: &Field,
@@ -293,18 +352,13 @@ fn closed_loop<L: Lidar<UST10LX_BEAMS>, P: Pilot<UST10LX_BEAMS>>(
     let mut clock = Clock::new(period_us(rate));
     let mut last_command: Option<DriveCommand> = None;
 
-    let mut interventions = Interventions::default();
-    let mut events = Vec::new();
-    let mut accuracy = Accuracy::default();
+    let mut tally = Tally::default();
     let mut trace = options.record_trace.then(Vec::new);
-    let mut scans = 0u64;
 
     let start_s = field.start_place().s;
     let mut centre_s = start_s - 0.5 * crate::robot::LENGTH;
     let mut lidar_s = start_s;
     let mut segment_start = start_s;
-    let mut distance = 0.0f64;
-    let mut end_of_lane = 0;
     let mut last_scan_truth: Option<Truth> = None;
     let mut last_error: Option<EstimateError> = None;
     let mut progress_mark = (0u64, start_s);
@@ -329,9 +383,11 @@ fn closed_loop<L: Lidar<UST10LX_BEAMS>, P: Pilot<UST10LX_BEAMS>>(
             last_command = Some(tick.command);
         }
         if let (Some(step), Some(truth)) = (tick.step, last_scan_truth) {
-            scans += 1;
+            tally.scans += 1;
             let est = step.report.estimate.state;
-            accuracy.add(est.d_left, est.d_right, est.heading, &truth);
+            tally
+                .accuracy
+                .add(est.d_left, est.d_right, est.heading, &truth);
             last_error = Some(EstimateError::between(&est, &truth));
             if let Some(tr) = trace.as_mut() {
                 let m = &step.report.measurement;
@@ -361,8 +417,8 @@ fn closed_loop<L: Lidar<UST10LX_BEAMS>, P: Pilot<UST10LX_BEAMS>>(
             }
         }
         if lidar_s >= spec.length {
-            distance += f64::from((lidar_s - segment_start).max(0.0));
-            end_of_lane = 1;
+            tally.distance += f64::from((lidar_s - segment_start).max(0.0));
+            tally.end_of_lane = 1;
             break;
         }
         let (mut trig, s_body) = scoring::trigger(field, &robot, centre_s);
@@ -374,7 +430,7 @@ fn closed_loop<L: Lidar<UST10LX_BEAMS>, P: Pilot<UST10LX_BEAMS>>(
         }
         if let Some(trigger) = trig {
             let cause = scoring::cause(layout, lidar_s, lidar_s - segment_start, last_error);
-            interventions.add(cause);
+            tally.interventions.add(cause);
             // The operator carries the robot on past what it touched.
             let place = scoring::reset_place(field, lidar_s.max(segment_start));
             let event = InterventionEvent {
@@ -388,11 +444,11 @@ fn closed_loop<L: Lidar<UST10LX_BEAMS>, P: Pilot<UST10LX_BEAMS>>(
                 resumed_s: place.map(|p| p.s),
             };
             hooks.on_intervention(&event);
-            events.push(event);
-            distance += f64::from((lidar_s - segment_start).max(0.0));
+            tally.events.push(event);
+            tally.distance += f64::from((lidar_s - segment_start).max(0.0));
             let Some(place) = place else {
                 // Nothing clear before the lane end: the run is over.
-                end_of_lane = 1;
+                tally.end_of_lane = 1;
                 break;
             };
             let s_new = place.s;
@@ -410,29 +466,8 @@ fn closed_loop<L: Lidar<UST10LX_BEAMS>, P: Pilot<UST10LX_BEAMS>>(
             let _ = nav.reset(now);
         }
     }
-    let total = interventions.total;
     Ok(RunResult {
-        scenario: spec.name.clone(),
-        pipeline: options.pipeline.as_str().to_string(),
-        seed: options.seed,
-        rate_hz: rate,
-        speed_mps: speed,
-        distance_m: distance,
-        interventions,
-        end_of_lane,
-        distance_per_intervention_m: (total > 0).then(|| distance / f64::from(total)),
-        rmse: accuracy.rmse(),
-        lane_width_within_5cm: accuracy.lane_width_within(),
-        sim_seconds: clock.t_us as f64 * 1e-6,
-        wall_seconds: wall.elapsed().as_secs_f64(),
-        scans,
-        lanes_completed: end_of_lane,
-        turns: TurnCounts::default(),
-        turn_seconds: Vec::new(),
-        end_of_row_overshoot_m: Overshoot::default(),
-        row_ends_early: 0,
-        events,
-        stopped: None,
         trace,
+        ..tally.result(spec, options, rate, speed, clock.t_us, wall)
     })
 }
