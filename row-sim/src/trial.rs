@@ -66,6 +66,16 @@ pub fn workers(specs: &[FieldSpec], runs: usize, requested: usize) -> usize {
     wanted.min(fit).min(runs).max(1)
 }
 
+/// `threads` as asked, or when 0 as many as [`workers`] picks for `runs`
+/// runs of `specs`.
+fn threads_for(specs: &[FieldSpec], runs: usize, threads: usize) -> usize {
+    if threads == 0 {
+        workers(specs, runs, 0)
+    } else {
+        threads
+    }
+}
+
 /// A worker thread the operating system would not start (out of memory or
 /// of threads); the workers already started finish their current run and
 /// stop.
@@ -318,11 +328,7 @@ pub fn run_plan<F>(
 where
     F: Fn(Progress<'_>) + Sync,
 {
-    let threads = if threads == 0 {
-        workers(plan.specs, plan.len(), 0)
-    } else {
-        threads
-    };
+    let threads = threads_for(plan.specs, plan.len(), threads);
     run_indexed(
         plan.len(),
         |k| plan.get(k).map(|r| (r.spec, r.options)),
@@ -346,11 +352,7 @@ pub fn run_streamed<F>(
 where
     F: Fn(usize, Result<RunResult, SimError>) + Sync,
 {
-    let threads = if threads == 0 {
-        workers(plan.specs, selected.len(), 0)
-    } else {
-        threads
-    };
+    let threads = threads_for(plan.specs, selected.len(), threads);
     run_each(
         selected.len(),
         |i| {
