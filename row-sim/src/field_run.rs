@@ -75,6 +75,18 @@ struct LaneSpan {
     last: f32,
 }
 
+impl LaneSpan {
+    /// Where the first plant met (`last` false) or the last one (`last`
+    /// true) stands when the lane is driven in direction `dir`, metres.
+    fn plant(self, dir: i32, last: bool) -> f32 {
+        if (dir >= 0) == last {
+            self.last
+        } else {
+            self.first
+        }
+    }
+}
+
 fn lane_spans(field: &Field) -> Vec<LaneSpan> {
     let layout = &field.layout;
     let (low, high) = layout.lane_range;
@@ -351,14 +363,7 @@ pub(crate) fn run_field_tuned(
         last_progress = progress;
 
         let lane_span = span(lane.index);
-        let last_plant = lane.progress(
-            if lane.dir >= 0 {
-                lane_span.last
-            } else {
-                lane_span.first
-            },
-            length,
-        );
+        let last_plant = lane.progress(lane_span.plant(lane.dir, true), length);
         let mut turn_trouble: Option<Trigger> = None;
         // A row end declared mid-lane: the operator stops the robot and
         // puts it back in the lane further on.
@@ -444,14 +449,7 @@ pub(crate) fn run_field_tuned(
                     dir: -lane.dir,
                 };
                 let target_span = span(target.index);
-                let first_plant = target.progress(
-                    if target.dir >= 0 {
-                        target_span.first
-                    } else {
-                        target_span.last
-                    },
-                    length,
-                );
+                let first_plant = target.progress(target_span.plant(target.dir, false), length);
                 let mut target = target;
                 let mut place = free_place(field, target, first_plant + 0.3, length - 1.0);
                 if place.is_none() {
@@ -464,8 +462,7 @@ pub(crate) fn run_field_tuned(
                         };
                         target = Lane { index, dir };
                         let sp = span(index);
-                        let first =
-                            target.progress(if dir >= 0 { sp.first } else { sp.last }, length);
+                        let first = target.progress(sp.plant(dir, false), length);
                         place = free_place(field, target, first + 0.3, length - 1.0);
                     }
                 }
@@ -590,8 +587,7 @@ pub(crate) fn run_field_tuned(
                         Some((index, dir)) => {
                             lane = Lane { index, dir };
                             let sp = span(index);
-                            let first =
-                                lane.progress(if dir >= 0 { sp.first } else { sp.last }, length);
+                            let first = lane.progress(sp.plant(dir, false), length);
                             free_place(field, lane, first + 0.3, length - 1.0)
                         }
                         None => None,
