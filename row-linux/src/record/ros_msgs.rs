@@ -389,9 +389,8 @@ mod tests {
             },
             twist: TwistWithCovariance {
                 twist: Twist::planar(0.7, -0.1),
-                ..Default::default()
+                covariance: [0.25; 36],
             },
-            ..Default::default()
         });
         round_trip(&TfMessage {
             transforms: vec![TransformStamped {
