@@ -32,20 +32,21 @@ use row_core::field::FieldEvent;
 use row_core::{DriveCommand, FieldConfig, FieldFollower, FieldState, Instant, UST10LX_BEAMS};
 use row_hal::{Navigator, StopReason};
 
-use crate::field::{stream, Field};
+use crate::field::Field;
 use crate::imu::SimGyro;
 use crate::layout::Layout;
 use crate::lidar::{period_us, SensorPose, SimLidar};
 use crate::odometry::SimOdometry;
-use crate::rig::{physics_step, untuned, Clock, Rig, Setup, Tuning};
+use crate::rig::{field_lidar, physics_step, untuned, Clock, Rig, Setup, Tuning};
 use crate::robot::{Robot, LENGTH, WIDTH};
+use crate::run::Tally;
 use crate::run_data::{
     InterventionEvent, NoHooks, Overshoot, RunHooks, RunOptions, RunResult, RunStop, SimError,
     TruthSample, TurnCounts,
 };
 use crate::scoring::{
-    self, Accuracy, Cause, EstimateError, Interventions, Trigger, Truth, MAX_HEADING_DEG,
-    RESET_ADVANCE_M, RESET_SEARCH_STEP_M, STALL_SECONDS,
+    self, Cause, EstimateError, Trigger, Truth, MAX_HEADING_DEG, RESET_ADVANCE_M,
+    RESET_SEARCH_STEP_M, STALL_SECONDS,
 };
 
 /// Most interventions per lane of the field before a run is stopped (and
@@ -72,6 +73,18 @@ pub fn run_field(field: &Field, options: &RunOptions) -> Result<RunResult, SimEr
 struct LaneSpan {
     first: f32,
     last: f32,
+}
+
+impl LaneSpan {
+    /// Where the first plant met (`last` false) or the last one (`last`
+    /// true) stands when the lane is driven in direction `dir`, metres.
+    fn plant(self, dir: i32, last: bool) -> f32 {
+        if (dir >= 0) == last {
+            self.last
+        } else {
+            self.first
+        }
+    }
 }
 
 fn lane_spans(field: &Field) -> Vec<LaneSpan> {
@@ -249,7 +262,6 @@ pub(crate) fn run_field_tuned(
     } = Setup::new(field, options, tune)?;
     let spec = &field.spec;
     let layout = &field.layout;
-    let name = &spec.name;
     let seed = options.seed;
     let pattern = spec.turn_pattern().map_err(SimError::Field)?;
     let config = FieldConfig {
@@ -260,12 +272,7 @@ pub(crate) fn run_field_tuned(
         ..FieldConfig::default()
     };
     let ff = FieldFollower::new(follower, config).map_err(SimError::Config)?;
-    let lidar = SimLidar::new(
-        &spec.lidar,
-        rate,
-        spec.ground_hits_prob,
-        stream(seed, name, 3),
-    );
+    let lidar = field_lidar(spec, rate, seed);
     let spans = lane_spans(field);
     let lane_low = layout.lane_range.0;
     let span = |lane: i32| -> LaneSpan {
@@ -288,10 +295,7 @@ pub(crate) fn run_field_tuned(
     let mut clock = Clock::new(period_us(rate));
     let mut last_command: Option<DriveCommand> = None;
 
-    let mut interventions = Interventions::default();
-    let mut events = Vec::new();
-    let mut accuracy = Accuracy::default();
-    let mut scans = 0u64;
+    let mut tally = Tally::default();
     let mut turns = TurnCounts::default();
     let mut turn_seconds = Vec::new();
     let mut overshoot = Overshoot::default();
@@ -306,11 +310,9 @@ pub(crate) fn run_field_tuned(
     let mut body_hint = start_s - 0.5 * LENGTH;
     let mut segment_progress = start_s;
     let mut last_progress = start_s;
-    let mut distance = 0.0f64;
     // The FRE's score: the distance driven in the task's time.
     let task_us = (crate::fre::TASK_SECONDS * 1e6) as u64;
     let mut distance_in_task: Option<f64> = None;
-    let mut end_of_lane = 0u32;
     let mut last_error: Option<EstimateError> = None;
     let mut progress_mark = (0u64, start_s);
     let lanes = spec.lanes.max(1) as f32;
@@ -345,9 +347,11 @@ pub(crate) fn run_field_tuned(
         }
         let field_event = tick.event;
         if let Some(s) = tick.step.filter(|_| state_before == FieldState::InRow) {
-            scans += 1;
+            tally.scans += 1;
             let est = s.report.estimate.state;
-            accuracy.add(est.d_left, est.d_right, est.heading, &truth);
+            tally
+                .accuracy
+                .add(est.d_left, est.d_right, est.heading, &truth);
             last_error = Some(EstimateError::between(&est, &truth));
         }
         let ff = nav.pilot();
@@ -356,23 +360,16 @@ pub(crate) fn run_field_tuned(
         if ff.state() == FieldState::InRow || state_before == FieldState::InRow {
             let d = progress - last_progress;
             if d > 0.0 && d < 1.0 {
-                distance += f64::from(d);
+                tally.distance += f64::from(d);
             }
         }
         last_progress = progress;
         if distance_in_task.is_none() && t_us >= task_us {
-            distance_in_task = Some(distance);
+            distance_in_task = Some(tally.distance);
         }
 
         let lane_span = span(lane.index);
-        let last_plant = lane.progress(
-            if lane.dir >= 0 {
-                lane_span.last
-            } else {
-                lane_span.first
-            },
-            length,
-        );
+        let last_plant = lane.progress(lane_span.plant(lane.dir, true), length);
         let mut turn_trouble: Option<Trigger> = None;
         // A row end declared mid-lane: the operator stops the robot and
         // puts it back in the lane further on.
@@ -426,7 +423,7 @@ pub(crate) fn run_field_tuned(
             if over >= -EARLY_ROW_END_M {
                 lanes_completed += 1;
             }
-            end_of_lane = 1;
+            tally.end_of_lane = 1;
             finished = true;
             break;
         }
@@ -449,7 +446,7 @@ pub(crate) fn run_field_tuned(
                 }
             }
             if let Some(trigger) = turn_trouble {
-                interventions.add(Cause::Turn);
+                tally.interventions.add(Cause::Turn);
                 turns.failed += 1;
                 turn_started = None;
                 // The lane it should have entered, from its start.
@@ -458,14 +455,7 @@ pub(crate) fn run_field_tuned(
                     dir: -lane.dir,
                 };
                 let target_span = span(target.index);
-                let first_plant = target.progress(
-                    if target.dir >= 0 {
-                        target_span.first
-                    } else {
-                        target_span.last
-                    },
-                    length,
-                );
+                let first_plant = target.progress(target_span.plant(target.dir, false), length);
                 let mut target = target;
                 let mut place = free_place(field, target, first_plant + 0.3, length - 1.0);
                 if place.is_none() {
@@ -478,8 +468,7 @@ pub(crate) fn run_field_tuned(
                         };
                         target = Lane { index, dir };
                         let sp = span(index);
-                        let first =
-                            target.progress(if dir >= 0 { sp.first } else { sp.last }, length);
+                        let first = target.progress(sp.plant(dir, false), length);
                         place = free_place(field, target, first + 0.3, length - 1.0);
                     }
                 }
@@ -494,12 +483,12 @@ pub(crate) fn run_field_tuned(
                     resumed_s: place.map(|p| p.3),
                 };
                 hooks.on_intervention(&event);
-                events.push(event);
+                tally.events.push(event);
                 let Some((x, y, yaw, s, p)) = place else {
                     finished = true;
                     break;
                 };
-                if interventions.total > intervention_bound {
+                if tally.interventions.total > intervention_bound {
                     stopped = Some(RunStop::InterventionBound);
                     break;
                 }
@@ -570,7 +559,7 @@ pub(crate) fn run_field_tuned(
             } else {
                 scoring::cause(layout, truth.s, progress - segment_progress, last_error)
             };
-            interventions.add(cause);
+            tally.interventions.add(cause);
             if early_end {
                 // The lane goes on: not done, its turn dropped.
                 nav.pilot_mut().undo_row_end(lane.index, lane.dir);
@@ -593,7 +582,7 @@ pub(crate) fn run_field_tuned(
                 resumed_s: place.map(|p| p.3),
             };
             hooks.on_intervention(&event);
-            events.push(event);
+            tally.events.push(event);
             let place = match place {
                 Some(p) => Some(p),
                 None => {
@@ -604,8 +593,7 @@ pub(crate) fn run_field_tuned(
                         Some((index, dir)) => {
                             lane = Lane { index, dir };
                             let sp = span(index);
-                            let first =
-                                lane.progress(if dir >= 0 { sp.first } else { sp.last }, length);
+                            let first = lane.progress(sp.plant(dir, false), length);
                             free_place(field, lane, first + 0.3, length - 1.0)
                         }
                         None => None,
@@ -616,7 +604,7 @@ pub(crate) fn run_field_tuned(
                 finished = true;
                 break;
             };
-            if interventions.total > intervention_bound {
+            if tally.interventions.total > intervention_bound {
                 stopped = Some(RunStop::InterventionBound);
                 break;
             }
@@ -639,33 +627,23 @@ pub(crate) fn run_field_tuned(
     if !finished && stopped.is_none() {
         stopped = Some(RunStop::TimeLimit);
     }
-    let total = interventions.total;
     let fre = spec.fre.map(|task| {
-        crate::fre::FreScore::new(task, distance_in_task.unwrap_or(distance), &events, total)
+        crate::fre::FreScore::new(
+            task,
+            distance_in_task.unwrap_or(tally.distance),
+            &tally.events,
+            tally.interventions.total,
+        )
     });
     Ok(RunResult {
-        scenario: spec.name.clone(),
-        pipeline: options.pipeline.as_str().to_string(),
-        seed,
-        rate_hz: rate,
-        speed_mps: speed,
-        distance_m: distance,
-        interventions,
-        end_of_lane,
-        distance_per_intervention_m: (total > 0).then(|| distance / f64::from(total)),
-        rmse: accuracy.rmse(),
-        lane_width_within_5cm: accuracy.lane_width_within(),
-        sim_seconds: clock.t_us as f64 * 1e-6,
-        wall_seconds: wall.elapsed().as_secs_f64(),
-        scans,
         lanes_completed,
         turns,
         turn_seconds,
         end_of_row_overshoot_m: overshoot,
         row_ends_early,
-        events,
         stopped,
         fre,
         trace: None,
+        ..tally.result(spec, options, rate, speed, clock.t_us, wall)
     })
 }
