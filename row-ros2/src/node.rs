@@ -127,6 +127,43 @@ impl Input {
     }
 }
 
+impl Input {
+    /// Counts a message and checks its stamp, its frame and that `value`
+    /// (the field `name`) is finite.
+    fn sample(&mut self, t: Time, frame: &str, name: &str, value: f64) -> Result<Sample, String> {
+        self.count += 1;
+        let stamp = stamp_of(t)?;
+        self.frame(frame)?;
+        if !value.is_finite() {
+            return Err(format!("{name} is {value}"));
+        }
+        Ok(Sample {
+            stamp,
+            value: value as f32,
+        })
+    }
+}
+
+/// Pushes a checked sample into `samples` (noting its stamp in `input`), or
+/// refuses the topic and returns the error.
+fn deliver(
+    checked: Result<Sample, String>,
+    input: &mut Input,
+    samples: &mut TopicSamples,
+) -> Option<String> {
+    match checked {
+        Ok(s) => {
+            input.last_stamp = Some(s.stamp);
+            samples.push(s);
+            None
+        }
+        Err(e) => {
+            samples.refuse();
+            Some(e)
+        }
+    }
+}
+
 fn stamp_of(t: Time) -> Result<Instant, String> {
     t.to_instant()
         .ok_or_else(|| format!("header stamp {}.{:09} s is not a time", t.sec, t.nanosec))
@@ -148,6 +185,28 @@ fn subscribe<M: 'static + msg::RosType + serde::de::DeserializeOwned>(
     let t = dds::topic::<M>(node, name, qos)?;
     node.create_subscription(&t, None)
         .map_err(|e| format!("cannot create a reader of {name}: {e:?}"))
+}
+
+/// Refuses a scan (counted in `summary`) and returns what to tell the user.
+fn refuse_scan(
+    summary: &mut RunSummary,
+    lidar: &mut TopicLidar,
+    args: &RosArgs,
+    e: &dyn std::fmt::Display,
+) -> String {
+    summary.refused += 1;
+    lidar.refuse();
+    format!("{}: {e}", args.topic(topics::SCAN))
+}
+
+/// A writer of `name` with reliable delivery (depth 10).
+fn reliable_publisher<M: msg::RosType + serde::Serialize>(
+    node: &mut ros2_client::Node,
+    name: &str,
+) -> Result<Publisher<M>, String> {
+    let t = dds::topic::<M>(node, name, &dds::reliable_qos(10))?;
+    node.create_publisher(&t, None)
+        .map_err(|e| format!("cannot create a reader or writer: {e:?}"))
 }
 
 /// A std_srvs/srv/Trigger server on `name`.
@@ -222,20 +281,10 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
         let t = dds::topic::<Twist>(&mut node, &cmd_name, &dds::reliable_qos(10))?;
         CmdVel::Plain(node.create_publisher(&t, None).map_err(create)?)
     };
-    let est_t = dds::topic::<RowEstimate>(
-        &mut node,
-        &args.topic(topics::ESTIMATE),
-        &dds::reliable_qos(10),
-    )?;
     let estimate_pub: Publisher<RowEstimate> =
-        node.create_publisher(&est_t, None).map_err(create)?;
-    let diag_t = dds::topic::<DiagnosticArray>(
-        &mut node,
-        &args.topic(topics::DIAGNOSTICS),
-        &dds::reliable_qos(10),
-    )?;
+        reliable_publisher(&mut node, &args.topic(topics::ESTIMATE))?;
     let diag_pub: Publisher<DiagnosticArray> =
-        node.create_publisher(&diag_t, None).map_err(create)?;
+        reliable_publisher(&mut node, &args.topic(topics::DIAGNOSTICS))?;
     let resume = trigger_server(&mut node, &args.topic(topics::RESUME))?;
     let reset = trigger_server(&mut node, &args.topic(topics::RESET))?;
 
@@ -366,51 +415,25 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
             }
         }
         while let Ok(Some((m, _))) = imu_sub.take() {
-            imu_in.count += 1;
-            let checked = stamp_of(m.header.stamp).and_then(|stamp| {
-                imu_in.frame(&m.header.frame_id)?;
-                let z = m.angular_velocity.z;
-                if !z.is_finite() {
-                    return Err(format!("angular_velocity.z is {z}"));
-                }
-                Ok(Sample {
-                    stamp,
-                    value: z as f32,
-                })
-            });
-            match checked {
-                Ok(s) => {
-                    imu_in.last_stamp = Some(s.stamp);
-                    nav.gyro_mut().push(s);
-                }
-                Err(e) => {
-                    refusal = Some(format!("{}: {e}", args.topic(topics::IMU)));
-                    nav.gyro_mut().refuse();
-                }
+            let checked = imu_in.sample(
+                m.header.stamp,
+                &m.header.frame_id,
+                "angular_velocity.z",
+                m.angular_velocity.z,
+            );
+            if let Some(e) = deliver(checked, &mut imu_in, nav.gyro_mut()) {
+                refusal = Some(format!("{}: {e}", args.topic(topics::IMU)));
             }
         }
         while let Ok(Some((m, _))) = odom_sub.take() {
-            odom_in.count += 1;
-            let checked = stamp_of(m.header.stamp).and_then(|stamp| {
-                odom_in.frame(&m.header.frame_id)?;
-                let v = m.twist.twist.linear.x;
-                if !v.is_finite() {
-                    return Err(format!("twist.twist.linear.x is {v}"));
-                }
-                Ok(Sample {
-                    stamp,
-                    value: v as f32,
-                })
-            });
-            match checked {
-                Ok(s) => {
-                    odom_in.last_stamp = Some(s.stamp);
-                    nav.odometry_mut().0.push(s);
-                }
-                Err(e) => {
-                    refusal = Some(format!("{}: {e}", args.topic(topics::ODOM)));
-                    nav.odometry_mut().0.refuse();
-                }
+            let checked = odom_in.sample(
+                m.header.stamp,
+                &m.header.frame_id,
+                "twist.twist.linear.x",
+                m.twist.twist.linear.x,
+            );
+            if let Some(e) = deliver(checked, &mut odom_in, &mut nav.odometry_mut().0) {
+                refusal = Some(format!("{}: {e}", args.topic(topics::ODOM)));
             }
         }
         let mut polled = false;
@@ -439,9 +462,7 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
             let stamp = match checked {
                 Ok(s) => s,
                 Err(e) => {
-                    summary.refused += 1;
-                    refusal = Some(format!("{}: {e}", args.topic(topics::SCAN)));
-                    nav.lidar_mut().refuse();
+                    refusal = Some(refuse_scan(&mut summary, nav.lidar_mut(), args, &e));
                     let now = now_of(sim_now);
                     let tick = nav.poll(now);
                     commands.send(&tick, now, now, true, &|c, s| publish_cmd(c, s, &cmd_vel));
@@ -505,9 +526,7 @@ pub fn run<P: Pilot<UST10LX_BEAMS>>(pilot: P, setup: NodeSetup<'_>) -> Result<Ru
                     summary.scans += 1;
                 }
                 Err(e) => {
-                    summary.refused += 1;
-                    refusal = Some(format!("{}: {e}", args.topic(topics::SCAN)));
-                    nav.lidar_mut().refuse();
+                    refusal = Some(refuse_scan(&mut summary, nav.lidar_mut(), args, &e));
                 }
             }
             let now = now_of(sim_now);
