@@ -82,10 +82,8 @@ pub fn parse(tokens: &[String], env: impl Fn(&str) -> Option<String>) -> Result<
             "-r" | "--remap" => {
                 let rule = it.next().ok_or("-r needs a FROM:=TO rule")?;
                 let (from, to) = split_rule(rule, "-r")?;
-                let from = match from.split_once(':') {
-                    Some((node, rest)) if node == NODE_NAME => rest,
-                    Some(_) => continue,
-                    None => from,
+                let Some(from) = for_this_node(from) else {
+                    continue;
                 };
                 if from.starts_with("__") {
                     return Err(format!(
@@ -97,10 +95,8 @@ pub fn parse(tokens: &[String], env: impl Fn(&str) -> Option<String>) -> Result<
             "-p" | "--param" => {
                 let rule = it.next().ok_or("-p needs a NAME:=VALUE rule")?;
                 let (name, value) = split_rule(rule, "-p")?;
-                let name = match name.split_once(':') {
-                    Some((node, rest)) if node == NODE_NAME => rest,
-                    Some(_) => continue,
-                    None => name,
+                let Some(name) = for_this_node(name) else {
+                    continue;
                 };
                 let value: Value = serde_yaml::from_str(value)
                     .map_err(|e| format!("-p {rule}: the value is not YAML: {e}"))?;
@@ -123,6 +119,16 @@ pub fn parse(tokens: &[String], env: impl Fn(&str) -> Option<String>) -> Result<
         }
     }
     Ok(out)
+}
+
+/// `name` without a `node:` prefix naming this node; `None` when the prefix
+/// names another node (the rule is not for us).
+fn for_this_node(name: &str) -> Option<&str> {
+    match name.split_once(':') {
+        Some((node, rest)) if node == NODE_NAME => Some(rest),
+        Some(_) => None,
+        None => Some(name),
+    }
 }
 
 fn split_rule<'a>(rule: &'a str, flag: &str) -> Result<(&'a str, &'a str), String> {
