@@ -224,18 +224,30 @@ mod tests {
     use crate::geometry::Segment;
     use rand::SeedableRng;
 
-    #[test]
-    fn a_wall_ahead_reads_its_distance() {
-        let wall = Scene::new(
+    /// The sensor at the origin, beam 540 along +x.
+    const AT_ORIGIN: SensorPose = SensorPose {
+        x: 0.0,
+        y: 0.0,
+        yaw: 0.0,
+    };
+
+    /// A 10 m wall across the x axis at `x`, metres (0.2 m grid cells).
+    fn wall_ahead(x: f32) -> Scene {
+        Scene::new(
             vec![],
             vec![Segment {
-                ax: 2.0,
+                ax: x,
                 ay: -5.0,
-                bx: 2.0,
+                bx: x,
                 by: 5.0,
             }],
             0.2,
-        );
+        )
+    }
+
+    #[test]
+    fn a_wall_ahead_reads_its_distance() {
+        let wall = wall_ahead(2.0);
         let spec = LidarSpec {
             range_noise: 0.0,
             dropout: 0.0,
@@ -245,15 +257,7 @@ mod tests {
         assert_eq!(lidar.period_us(), 25_000);
         let mut scan = Scan::default();
         assert!(!lidar.poll_scan(&mut scan).unwrap());
-        lidar.capture(
-            &wall,
-            SensorPose {
-                x: 0.0,
-                y: 0.0,
-                yaw: 0.0,
-            },
-            Instant::from_millis(5),
-        );
+        lidar.capture(&wall, AT_ORIGIN, Instant::from_millis(5));
         assert!(lidar.poll_scan(&mut scan).unwrap());
         assert!(
             !lidar.poll_scan(&mut scan).unwrap(),
@@ -271,15 +275,7 @@ mod tests {
             ..spec
         };
         let mut lidar = SimLidar::new(&near, 40.0, 0.0, ChaCha8Rng::seed_from_u64(1));
-        lidar.capture(
-            &wall,
-            SensorPose {
-                x: 0.0,
-                y: 0.0,
-                yaw: 0.0,
-            },
-            Instant::ZERO,
-        );
+        lidar.capture(&wall, AT_ORIGIN, Instant::ZERO);
         assert!(lidar.last_scan().range(540).is_none());
     }
 
@@ -310,30 +306,13 @@ mod tests {
 
     #[test]
     fn noise_dropouts_and_ground_hits() {
-        let wall = Scene::new(
-            vec![],
-            vec![Segment {
-                ax: 5.0,
-                ay: -5.0,
-                bx: 5.0,
-                by: 5.0,
-            }],
-            0.2,
-        );
+        let wall = wall_ahead(5.0);
         let spec = LidarSpec {
             dropout: 0.1,
             ..Default::default()
         };
         let mut lidar = SimLidar::new(&spec, 40.0, 1.0, ChaCha8Rng::seed_from_u64(2));
-        lidar.capture(
-            &wall,
-            SensorPose {
-                x: 0.0,
-                y: 0.0,
-                yaw: 0.0,
-            },
-            Instant::ZERO,
-        );
+        lidar.capture(&wall, AT_ORIGIN, Instant::ZERO);
         let s = lidar.last_scan();
         let forward = 360..720;
         let dropped = forward.clone().filter(|&i| s.raw()[i].is_nan()).count();
