@@ -372,6 +372,12 @@ mod tests {
         Field::generate(&spec, 1)
     }
 
+    /// The trigger of a robot at (`x`, `y`), m, heading along the lane, at
+    /// progress `x`.
+    fn trigger_at(f: &Field, x: f32, y: f32) -> Option<Trigger> {
+        trigger(f, &robot_at(x, y, 0.0), x).0
+    }
+
     fn robot_at(x: f32, y: f32, yaw: f32) -> Robot {
         Robot::new(RobotParams::default(), x, y, yaw).0
     }
@@ -379,7 +385,7 @@ mod tests {
     #[test]
     fn centred_and_aligned_is_fine() {
         let f = field();
-        assert_eq!(trigger(&f, &robot_at(5.0, 0.0, 0.0), 5.0).0, None);
+        assert_eq!(trigger_at(&f, 5.0, 0.0), None);
         assert_eq!(trigger(&f, &robot_at(5.0, 0.15, 0.2), 5.0).0, None);
     }
 
@@ -387,14 +393,8 @@ mod tests {
     fn touching_a_stalk_is_a_collision() {
         // Rows at ±0.38 with 1 cm stalks: the body edge at 0.16 + 0.22 = 0.38.
         let f = field();
-        assert_eq!(
-            trigger(&f, &robot_at(5.0, 0.22, 0.0), 5.0).0,
-            Some(Trigger::Collision)
-        );
-        assert_eq!(
-            trigger(&f, &robot_at(5.0, -0.22, 0.0), 5.0).0,
-            Some(Trigger::Collision)
-        );
+        assert_eq!(trigger_at(&f, 5.0, 0.22), Some(Trigger::Collision));
+        assert_eq!(trigger_at(&f, 5.0, -0.22), Some(Trigger::Collision));
     }
 
     #[test]
@@ -414,15 +414,9 @@ mod tests {
     fn leaving_the_lane_through_a_gap() {
         // In the gap there are no stalks to touch; the centre crosses the row line.
         let f = field();
-        assert_eq!(
-            trigger(&f, &robot_at(11.0, 0.40, 0.0), 11.0).0,
-            Some(Trigger::LeftLane)
-        );
-        assert_eq!(
-            trigger(&f, &robot_at(11.0, -0.40, 0.0), 11.0).0,
-            Some(Trigger::LeftLane)
-        );
-        assert_eq!(trigger(&f, &robot_at(11.0, 0.30, 0.0), 11.0).0, None);
+        assert_eq!(trigger_at(&f, 11.0, 0.40), Some(Trigger::LeftLane));
+        assert_eq!(trigger_at(&f, 11.0, -0.40), Some(Trigger::LeftLane));
+        assert_eq!(trigger_at(&f, 11.0, 0.30), None);
     }
 
     #[test]
