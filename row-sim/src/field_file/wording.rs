@@ -81,6 +81,11 @@ pub(super) fn plain_found(found: &str) -> String {
     }
 }
 
+/// "must be EXPECTED, not FOUND", serde's `expected` in the file's words.
+fn must_be(expected: &str, found: &str) -> String {
+    format!("must be {}, not {found}", plain_expected(expected))
+}
+
 /// What serde expected, in the file's words.
 pub(super) fn plain_expected(expected: &str) -> String {
     match expected {
@@ -117,27 +122,21 @@ pub(super) fn plain_problem(message: &str) -> String {
             );
         }
     }
-    if let Some(rest) = message.strip_prefix("invalid type: ") {
-        if let Some((found, expected)) = rest.rsplit_once(", expected ") {
-            return format!(
-                "must be {}, not {}",
-                plain_expected(expected),
-                plain_found(found)
-            );
-        }
+    if let Some((found, expected)) = message
+        .strip_prefix("invalid type: ")
+        .and_then(|rest| rest.rsplit_once(", expected "))
+    {
+        return must_be(expected, &plain_found(found));
     }
     if message == "wanted string or table" {
         // The TOML deserialiser's own words for a non-string enum value.
         return "must be a string".into();
     }
-    if let Some(rest) = message.strip_prefix("invalid length ") {
-        if let Some((n, expected)) = rest.split_once(", expected ") {
-            return format!(
-                "must be {}, not an array of {}",
-                plain_expected(expected),
-                excerpt(n)
-            );
-        }
+    if let Some((n, expected)) = message
+        .strip_prefix("invalid length ")
+        .and_then(|rest| rest.split_once(", expected "))
+    {
+        return must_be(expected, &format!("an array of {}", excerpt(n)));
     }
     text::shorten_quoted(message, QUOTE_LIMIT).to_string()
 }
