@@ -106,6 +106,15 @@ mod tests {
         }
     }
 
+    /// A Slurm array task's id, the array's first id and its task count.
+    fn slurm_task<'a>(id: &'a str, min: &'a str, count: &'a str) -> [(&'a str, &'a str); 3] {
+        [
+            ("SLURM_ARRAY_TASK_ID", id),
+            ("SLURM_ARRAY_TASK_MIN", min),
+            ("SLURM_ARRAY_TASK_COUNT", count),
+        ]
+    }
+
     fn err(r: Result<Shard, CliError>) -> String {
         match r {
             Err(CliError::BadInput(m)) => m,
@@ -133,40 +142,20 @@ mod tests {
 
     #[test]
     fn slurm_array_tasks() {
-        let task = [
-            ("SLURM_ARRAY_TASK_ID", "12"),
-            ("SLURM_ARRAY_TASK_MIN", "10"),
-            ("SLURM_ARRAY_TASK_COUNT", "4"),
-        ];
+        let task = slurm_task("12", "10", "4");
         assert_eq!(
             resolve(Some("auto"), None, env(&task)).unwrap(),
             Shard { index: 2, count: 4 }
         );
-        let past = [
-            ("SLURM_ARRAY_TASK_ID", "14"),
-            ("SLURM_ARRAY_TASK_MIN", "10"),
-            ("SLURM_ARRAY_TASK_COUNT", "4"),
-        ];
+        let past = slurm_task("14", "10", "4");
         assert!(err(resolve(Some("auto"), None, env(&past))).contains("shard 4/4"));
         let no_count = [("SLURM_ARRAY_TASK_ID", "1"), ("SLURM_ARRAY_TASK_MIN", "0")];
         assert!(err(resolve(Some("auto"), None, env(&no_count))).contains("SLURM_ARRAY_TASK_COUNT"));
-        let garbled = [
-            ("SLURM_ARRAY_TASK_ID", "one"),
-            ("SLURM_ARRAY_TASK_MIN", "0"),
-            ("SLURM_ARRAY_TASK_COUNT", "4"),
-        ];
+        let garbled = slurm_task("one", "0", "4");
         assert!(err(resolve(Some("auto"), None, env(&garbled))).contains("\"one\""));
-        let zero = [
-            ("SLURM_ARRAY_TASK_ID", "0"),
-            ("SLURM_ARRAY_TASK_MIN", "0"),
-            ("SLURM_ARRAY_TASK_COUNT", "0"),
-        ];
+        let zero = slurm_task("0", "0", "0");
         assert!(err(resolve(Some("auto"), None, env(&zero))).contains("0 shards"));
-        let below = [
-            ("SLURM_ARRAY_TASK_ID", "1"),
-            ("SLURM_ARRAY_TASK_MIN", "2"),
-            ("SLURM_ARRAY_TASK_COUNT", "4"),
-        ];
+        let below = slurm_task("1", "2", "4");
         assert!(err(resolve(Some("auto"), None, env(&below))).contains("below"));
     }
 
