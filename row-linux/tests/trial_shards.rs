@@ -64,6 +64,24 @@ fn trial(args: &[String]) -> Command {
     cmd
 }
 
+/// `trial ARGS --shard auto FLAGS --out OUT`, for a scheduler's environment
+/// to be added.
+fn auto_shard(args: &[String], flags: &[&str], out: &Path) -> Command {
+    let mut cmd = trial(args);
+    cmd.args(["--shard", "auto"])
+        .args(flags)
+        .arg("--out")
+        .arg(out);
+    cmd
+}
+
+/// `DIR/PREFIX-0.jsonl` to `DIR/PREFIX-(N-1).jsonl`: one results file a shard.
+fn part_files(dir: &Path, prefix: &str, n: usize) -> Vec<PathBuf> {
+    (0..n)
+        .map(|k| dir.join(format!("{prefix}-{k}.jsonl")))
+        .collect()
+}
+
 fn stdout(out: &Output) -> String {
     String::from_utf8(out.stdout.clone()).unwrap()
 }
@@ -144,15 +162,10 @@ fn slurm_and_kubernetes_shards_merge_to_the_unsharded_table_byte_for_byte() {
 
     // A Slurm array job `--array=10-12`: every task has the array's job id,
     // its own task id and the array's bounds.
-    let slurm: Vec<PathBuf> = (0..3)
-        .map(|k| dir.path().join(format!("slurm-{k}.jsonl")))
-        .collect();
+    let slurm = part_files(dir.path(), "slurm", 3);
     let tasks = (0..3)
         .map(|k| {
-            let mut a = args.clone();
-            a.extend(["--shard", "auto", "--out"].map(String::from));
-            a.push(slurm[k].display().to_string());
-            let mut cmd = trial(&a);
+            let mut cmd = auto_shard(&args, &[], &slurm[k]);
             cmd.env("SLURM_ARRAY_JOB_ID", "4242")
                 .env("SLURM_JOB_ID", (4242 + k).to_string())
                 .env("SLURM_ARRAY_TASK_ID", (10 + k).to_string())
@@ -171,15 +184,10 @@ fn slurm_and_kubernetes_shards_merge_to_the_unsharded_table_byte_for_byte() {
     assert!(stderr(&out).contains("merged 12 runs"), "{}", stderr(&out));
 
     // A Kubernetes Indexed Job of 4 completions: each pod has its index.
-    let pods: Vec<PathBuf> = (0..4)
-        .map(|k| dir.path().join(format!("pod-{k}.jsonl")))
-        .collect();
+    let pods = part_files(dir.path(), "pod", 4);
     let jobs = (0..4)
         .map(|k| {
-            let mut a = args.clone();
-            a.extend(["--shard", "auto", "--shards", "4", "--out"].map(String::from));
-            a.push(pods[k].display().to_string());
-            let mut cmd = trial(&a);
+            let mut cmd = auto_shard(&args, &["--shards", "4"], &pods[k]);
             cmd.env("JOB_COMPLETION_INDEX", k.to_string());
             cmd
         })
