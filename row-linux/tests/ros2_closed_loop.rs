@@ -37,6 +37,18 @@ fn row_follow(domain: u16) -> Command {
     c
 }
 
+/// Waits for `child` to exit, polling every 50 ms; fails with `what` once
+/// [`DEADLINE`] has passed since `start`.
+fn wait_by_deadline(child: &mut Child, start: Instant, what: &str) -> std::process::ExitStatus {
+    loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            return s;
+        }
+        assert!(start.elapsed() < DEADLINE, "{what}");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
 #[test]
 fn the_node_drives_lane_b_from_the_ros2_world_as_the_in_process_run_does() {
     let seed = 1;
@@ -82,31 +94,13 @@ fn the_node_drives_lane_b_from_the_ros2_world_as_the_in_process_run_does() {
             .unwrap(),
     );
     let start = Instant::now();
-    let status = loop {
-        if let Some(s) = world.0.try_wait().unwrap() {
-            break s;
-        }
-        assert!(
-            start.elapsed() < DEADLINE,
-            "the ROS 2 run did not end in time"
-        );
-        std::thread::sleep(Duration::from_millis(200));
-    };
+    let status = wait_by_deadline(&mut world.0, start, "the ROS 2 run did not end in time");
     assert!(status.success(), "sim --ros2 failed: {status:?}");
     // SIGINT: the node publishes a zero Twist and exits 0.
     let pid = nix::unistd::Pid::from_raw(node.0.id() as i32);
     nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGINT).unwrap();
     let mut node = node;
-    let node_status = loop {
-        if let Some(s) = node.0.try_wait().unwrap() {
-            break s;
-        }
-        assert!(
-            start.elapsed() < DEADLINE,
-            "the node did not stop on SIGINT"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    };
+    let node_status = wait_by_deadline(&mut node.0, start, "the node did not stop on SIGINT");
     assert!(node_status.success(), "the node's exit: {node_status:?}");
 
     let v: serde_json::Value =
