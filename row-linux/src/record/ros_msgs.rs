@@ -42,38 +42,80 @@ pub trait RosMessage: CdrFields {
     }
 }
 
-impl CdrFields for Time {
+/// `RosMessage` for a type named `$name` with the schema `$definition`.
+macro_rules! ros_message {
+    ($ty:ident, $name:literal, $definition:path) => {
+        impl RosMessage for $ty {
+            const NAME: &'static str = $name;
+            const DEFINITION: &'static str = $definition;
+        }
+    };
+}
+
+/// `CdrFields` for a struct whose fields are each `CdrFields`: written and
+/// read in the order listed, which must be the definition's.
+macro_rules! cdr_fields {
+    ($ty:ident { $($field:ident),+ $(,)? }) => {
+        impl CdrFields for $ty {
+            fn encode_fields(&self, w: &mut CdrWriter<'_>) {
+                $(self.$field.encode_fields(w);)+
+            }
+
+            fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
+                // Struct fields are evaluated in the order written.
+                Ok($ty {
+                    $($field: CdrFields::decode_fields(r)?,)+
+                })
+            }
+        }
+    };
+}
+
+/// `CdrFields` for a primitive the writer and reader have a method for.
+macro_rules! cdr_primitive {
+    ($($ty:ident),+) => {
+        $(impl CdrFields for $ty {
+            fn encode_fields(&self, w: &mut CdrWriter<'_>) {
+                w.$ty(*self);
+            }
+
+            fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
+                r.$ty()
+            }
+        })+
+    };
+}
+
+cdr_primitive!(i32, u32, f64);
+
+impl CdrFields for String {
     fn encode_fields(&self, w: &mut CdrWriter<'_>) {
-        w.i32(self.sec);
-        w.u32(self.nanosec);
+        w.string(self);
     }
 
     fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        Ok(Time {
-            sec: r.i32()?,
-            nanosec: r.u32()?,
-        })
+        r.string()
     }
 }
 
-impl CdrFields for Header {
+/// A fixed `float64[K]` array (a covariance).
+impl<const K: usize> CdrFields for [f64; K] {
     fn encode_fields(&self, w: &mut CdrWriter<'_>) {
-        self.stamp.encode_fields(w);
-        w.string(&self.frame_id);
+        for v in self {
+            w.f64(*v);
+        }
     }
 
     fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        Ok(Header {
-            stamp: Time::decode_fields(r)?,
-            frame_id: r.string()?,
-        })
+        r.f64_array()
     }
 }
 
-impl RosMessage for Header {
-    const NAME: &'static str = "std_msgs/msg/Header";
-    const DEFINITION: &'static str = schemas::HEADER;
-}
+cdr_fields!(Time { sec, nanosec });
+
+cdr_fields!(Header { stamp, frame_id });
+
+ros_message!(Header, "std_msgs/msg/Header", schemas::HEADER);
 
 /// `std_msgs/msg/String`: one text.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -82,54 +124,16 @@ pub struct StringMsg {
     pub data: String,
 }
 
-impl CdrFields for StringMsg {
-    fn encode_fields(&self, w: &mut CdrWriter<'_>) {
-        w.string(&self.data);
-    }
+cdr_fields!(StringMsg { data });
 
-    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        Ok(StringMsg { data: r.string()? })
-    }
-}
+ros_message!(StringMsg, "std_msgs/msg/String", schemas::STRING);
 
-impl RosMessage for StringMsg {
-    const NAME: &'static str = "std_msgs/msg/String";
-    const DEFINITION: &'static str = schemas::STRING;
-}
+cdr_fields!(Vector3 { x, y, z });
 
-impl CdrFields for Vector3 {
-    fn encode_fields(&self, w: &mut CdrWriter<'_>) {
-        w.f64_array(&[self.x, self.y, self.z]);
-    }
+// `geometry_msgs/msg/Point` has the wire layout of `Vector3`.
+cdr_fields!(Point { x, y, z });
 
-    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        let [x, y, z] = r.f64_array()?;
-        Ok(Vector3 { x, y, z })
-    }
-}
-
-/// `geometry_msgs/msg/Point` has the wire layout of `Vector3`.
-impl CdrFields for Point {
-    fn encode_fields(&self, w: &mut CdrWriter<'_>) {
-        w.f64_array(&[self.x, self.y, self.z]);
-    }
-
-    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        let [x, y, z] = r.f64_array()?;
-        Ok(Point { x, y, z })
-    }
-}
-
-impl CdrFields for Quaternion {
-    fn encode_fields(&self, w: &mut CdrWriter<'_>) {
-        w.f64_array(&[self.x, self.y, self.z, self.w]);
-    }
-
-    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        let [x, y, z, w] = r.f64_array()?;
-        Ok(Quaternion { x, y, z, w })
-    }
-}
+cdr_fields!(Quaternion { x, y, z, w });
 
 impl CdrFields for LaserScan {
     fn encode_fields(&self, w: &mut CdrWriter<'_>) {
@@ -176,143 +180,51 @@ impl CdrFields for LaserScan {
     }
 }
 
-impl RosMessage for LaserScan {
-    const NAME: &'static str = "sensor_msgs/msg/LaserScan";
-    const DEFINITION: &'static str = schemas::LASER_SCAN;
-}
+ros_message!(LaserScan, "sensor_msgs/msg/LaserScan", schemas::LASER_SCAN);
 
-impl CdrFields for Imu {
-    fn encode_fields(&self, w: &mut CdrWriter<'_>) {
-        self.header.encode_fields(w);
-        self.orientation.encode_fields(w);
-        w.f64_array(&self.orientation_covariance);
-        self.angular_velocity.encode_fields(w);
-        w.f64_array(&self.angular_velocity_covariance);
-        self.linear_acceleration.encode_fields(w);
-        w.f64_array(&self.linear_acceleration_covariance);
-    }
+cdr_fields!(Imu {
+    header,
+    orientation,
+    orientation_covariance,
+    angular_velocity,
+    angular_velocity_covariance,
+    linear_acceleration,
+    linear_acceleration_covariance
+});
 
-    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        Ok(Imu {
-            header: Header::decode_fields(r)?,
-            orientation: Quaternion::decode_fields(r)?,
-            orientation_covariance: r.f64_array()?,
-            angular_velocity: Vector3::decode_fields(r)?,
-            angular_velocity_covariance: r.f64_array()?,
-            linear_acceleration: Vector3::decode_fields(r)?,
-            linear_acceleration_covariance: r.f64_array()?,
-        })
-    }
-}
+ros_message!(Imu, "sensor_msgs/msg/Imu", schemas::IMU);
 
-impl RosMessage for Imu {
-    const NAME: &'static str = "sensor_msgs/msg/Imu";
-    const DEFINITION: &'static str = schemas::IMU;
-}
+cdr_fields!(Twist { linear, angular });
 
-impl CdrFields for Twist {
-    fn encode_fields(&self, w: &mut CdrWriter<'_>) {
-        self.linear.encode_fields(w);
-        self.angular.encode_fields(w);
-    }
+ros_message!(Twist, "geometry_msgs/msg/Twist", schemas::TWIST);
 
-    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        Ok(Twist {
-            linear: Vector3::decode_fields(r)?,
-            angular: Vector3::decode_fields(r)?,
-        })
-    }
-}
+cdr_fields!(Pose {
+    position,
+    orientation
+});
 
-impl RosMessage for Twist {
-    const NAME: &'static str = "geometry_msgs/msg/Twist";
-    const DEFINITION: &'static str = schemas::TWIST;
-}
+cdr_fields!(PoseWithCovariance { pose, covariance });
 
-impl CdrFields for Pose {
-    fn encode_fields(&self, w: &mut CdrWriter<'_>) {
-        self.position.encode_fields(w);
-        self.orientation.encode_fields(w);
-    }
+cdr_fields!(TwistWithCovariance { twist, covariance });
 
-    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        Ok(Pose {
-            position: Point::decode_fields(r)?,
-            orientation: Quaternion::decode_fields(r)?,
-        })
-    }
-}
+cdr_fields!(Odometry {
+    header,
+    child_frame_id,
+    pose,
+    twist
+});
 
-impl CdrFields for PoseWithCovariance {
-    fn encode_fields(&self, w: &mut CdrWriter<'_>) {
-        self.pose.encode_fields(w);
-        w.f64_array(&self.covariance);
-    }
+ros_message!(Odometry, "nav_msgs/msg/Odometry", schemas::ODOMETRY);
 
-    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        Ok(PoseWithCovariance {
-            pose: Pose::decode_fields(r)?,
-            covariance: r.f64_array()?,
-        })
-    }
-}
-
-impl CdrFields for TwistWithCovariance {
-    fn encode_fields(&self, w: &mut CdrWriter<'_>) {
-        self.twist.encode_fields(w);
-        w.f64_array(&self.covariance);
-    }
-
-    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        Ok(TwistWithCovariance {
-            twist: Twist::decode_fields(r)?,
-            covariance: r.f64_array()?,
-        })
-    }
-}
-
-impl CdrFields for Odometry {
-    fn encode_fields(&self, w: &mut CdrWriter<'_>) {
-        self.header.encode_fields(w);
-        w.string(&self.child_frame_id);
-        self.pose.encode_fields(w);
-        self.twist.encode_fields(w);
-    }
-
-    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        Ok(Odometry {
-            header: Header::decode_fields(r)?,
-            child_frame_id: r.string()?,
-            pose: PoseWithCovariance::decode_fields(r)?,
-            twist: TwistWithCovariance::decode_fields(r)?,
-        })
-    }
-}
-
-impl RosMessage for Odometry {
-    const NAME: &'static str = "nav_msgs/msg/Odometry";
-    const DEFINITION: &'static str = schemas::ODOMETRY;
-}
-
-impl CdrFields for TransformStamped {
-    fn encode_fields(&self, w: &mut CdrWriter<'_>) {
-        self.header.encode_fields(w);
-        w.string(&self.child_frame_id);
-        self.transform.translation.encode_fields(w);
-        self.transform.rotation.encode_fields(w);
-    }
-
-    fn decode_fields(r: &mut CdrReader<'_>) -> Result<Self, CdrError> {
-        Ok(TransformStamped {
-            header: Header::decode_fields(r)?,
-            child_frame_id: r.string()?,
-            transform: Transform {
-                translation: Vector3::decode_fields(r)?,
-                rotation: Quaternion::decode_fields(r)?,
-            },
-        })
-    }
-}
+cdr_fields!(Transform {
+    translation,
+    rotation
+});
+cdr_fields!(TransformStamped {
+    header,
+    child_frame_id,
+    transform
+});
 
 impl CdrFields for TfMessage {
     fn encode_fields(&self, w: &mut CdrWriter<'_>) {
@@ -333,10 +245,7 @@ impl CdrFields for TfMessage {
     }
 }
 
-impl RosMessage for TfMessage {
-    const NAME: &'static str = "tf2_msgs/msg/TFMessage";
-    const DEFINITION: &'static str = schemas::TF_MESSAGE;
-}
+ros_message!(TfMessage, "tf2_msgs/msg/TFMessage", schemas::TF_MESSAGE);
 
 #[cfg(test)]
 mod tests {
