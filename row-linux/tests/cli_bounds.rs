@@ -151,7 +151,15 @@ fn a_thread_the_system_refuses_is_an_error_never_a_panic() {
             ],
         );
         let err = String::from_utf8_lossy(&out.stderr);
-        assert!(!err.contains("panicked"), "{mib} MiB: {err}");
+        // The standard library itself gives up when the limit leaves no room
+        // for a new thread's signal stack: an allocation the limit refused
+        // before any of the trial's code ran in that thread, like the abort
+        // below.
+        let std_out_of_memory = err.contains("failed to allocate an alternative stack");
+        assert!(
+            !err.contains("panicked") || std_out_of_memory,
+            "{mib} MiB: {err}"
+        );
         match out.status.code() {
             Some(0) => finished += 1,
             Some(1) => {
