@@ -251,69 +251,29 @@ mod tests {
 
     #[test]
     fn settings_that_would_switch_a_rule_off_are_refused() {
-        let row_end = |r: RowEndConfig| FieldConfig {
-            row_end: r,
-            ..FieldConfig::default()
-        };
-        let d = RowEndConfig::default();
+        /// The defaults with one setting changed.
+        fn with(set: impl FnOnce(&mut FieldConfig)) -> FieldConfig {
+            let mut c = FieldConfig::default();
+            set(&mut c);
+            c
+        }
+        let with_row_end = |set: fn(&mut RowEndConfig)| with(|c| set(&mut c.row_end));
         for (config, field) in [
             (
-                row_end(RowEndConfig {
-                    confirm_scans: u32::MAX,
-                    ..d
-                }),
+                with_row_end(|r| r.confirm_scans = u32::MAX),
                 "confirm_scans",
             ),
             (
-                row_end(RowEndConfig {
-                    confirm_scans: MAX_CONFIRM_SCANS + 1,
-                    ..d
-                }),
+                with_row_end(|r| r.confirm_scans = MAX_CONFIRM_SCANS + 1),
                 "confirm_scans",
             ),
-            (
-                row_end(RowEndConfig {
-                    open_travel: 1e9,
-                    ..d
-                }),
-                "open_travel",
-            ),
-            (row_end(RowEndConfig { far: 1e9, ..d }), "far"),
-            (
-                FieldConfig {
-                    entry_depth: 1e9,
-                    ..FieldConfig::default()
-                },
-                "entry_depth",
-            ),
-            (
-                FieldConfig {
-                    entry_scans: 0,
-                    ..FieldConfig::default()
-                },
-                "entry_scans",
-            ),
-            (
-                FieldConfig {
-                    min_row_travel: 1e9,
-                    ..FieldConfig::default()
-                },
-                "min_row_travel",
-            ),
-            (
-                FieldConfig {
-                    phase_timeout: f32::INFINITY,
-                    ..FieldConfig::default()
-                },
-                "phase_timeout",
-            ),
-            (
-                FieldConfig {
-                    max_back_up: 100.0,
-                    ..FieldConfig::default()
-                },
-                "max_back_up",
-            ),
+            (with_row_end(|r| r.open_travel = 1e9), "open_travel"),
+            (with_row_end(|r| r.far = 1e9), "far"),
+            (with(|c| c.entry_depth = 1e9), "entry_depth"),
+            (with(|c| c.entry_scans = 0), "entry_scans"),
+            (with(|c| c.min_row_travel = 1e9), "min_row_travel"),
+            (with(|c| c.phase_timeout = f32::INFINITY), "phase_timeout"),
+            (with(|c| c.max_back_up = 100.0), "max_back_up"),
         ] {
             assert_eq!(config.validate(), Err(ConfigError { field }));
         }
