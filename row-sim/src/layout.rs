@@ -559,6 +559,23 @@ mod tests {
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
+    /// `rows` rows of even spacing planted in 5 m plots with 0.5 m gaps
+    /// between them, each plot shifted sideways by a normal draw of
+    /// `offset_sd`, metres.
+    fn plots(rows: u32, offset_sd: f32) -> FieldSpec {
+        FieldSpec {
+            rows,
+            lane_width_sd: 0.0,
+            gaps_every: Some(crate::field_file::GapsEvery {
+                section: 5.0,
+                gap: 0.5,
+                offset_sd,
+                ..Default::default()
+            }),
+            ..Default::default()
+        }
+    }
+
     /// A lane of `length` with one curve.
     fn curved(length: f32, at: f32, arc: f32, radius: f32) -> FieldSpec {
         FieldSpec {
@@ -624,17 +641,7 @@ mod tests {
     fn plots_planted_one_at_a_time_keep_their_rows_a_lane_apart() {
         // Shifts as large as validation allows: unconstrained, neighbouring
         // rows would often come closer than the robot is wide.
-        let spec = FieldSpec {
-            rows: 6,
-            lane_width_sd: 0.0,
-            gaps_every: Some(crate::field_file::GapsEvery {
-                section: 5.0,
-                gap: 0.5,
-                offset_sd: 0.19,
-                ..Default::default()
-            }),
-            ..Default::default()
-        };
+        let spec = plots(6, 0.19);
         let lw = spec.lane_width;
         let (mut narrowest, mut widest) = (f32::INFINITY, 0.0f32);
         let mut shifts = 0;
@@ -661,17 +668,7 @@ mod tests {
 
     #[test]
     fn rows_and_gaps() {
-        let spec = FieldSpec {
-            rows: 4,
-            lane_width_sd: 0.0,
-            gaps_every: Some(crate::field_file::GapsEvery {
-                section: 5.0,
-                gap: 0.5,
-                offset_sd: 0.0,
-                ..Default::default()
-            }),
-            ..Default::default()
-        };
+        let spec = plots(4, 0.0);
         let l = Layout::new(&spec, &mut ChaCha8Rng::seed_from_u64(1));
         let idx: Vec<i32> = l.rows().iter().map(|r| r.index).collect();
         assert_eq!(idx, [-2, -1, 1, 2]);
