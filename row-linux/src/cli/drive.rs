@@ -404,14 +404,7 @@ where
     } = devices;
     let Some(path) = options.record.as_deref() else {
         let mut nav = Navigator::new(pilot, lidar, gyro, encoders, drive, cfg.navigator);
-        let result = run_loop(
-            &mut nav,
-            cfg,
-            stop,
-            options.resume.as_deref(),
-            live.as_mut(),
-            |_, _| {},
-        );
+        let result = run_loop(&mut nav, cfg, stop, options, live.as_mut(), |_, _| {});
         report_live(live.as_ref(), cfg);
         return result;
     };
@@ -439,14 +432,9 @@ where
         drive,
         cfg.navigator,
     );
-    let result = run_loop(
-        &mut nav,
-        cfg,
-        stop,
-        options.resume.as_deref(),
-        live.as_mut(),
-        |now, tick| record_tick(&shared, now, tick),
-    );
+    let result = run_loop(&mut nav, cfg, stop, options, live.as_mut(), |now, tick| {
+        record_tick(&shared, now, tick)
+    });
     drop(nav);
     report_live(live.as_ref(), cfg);
     let recorder = Rc::try_unwrap(shared)
@@ -474,13 +462,13 @@ fn report_live(live: Option<&(LiveView, SharedScan)>, cfg: &DriveConfig) {
 type SharedScan = Rc<RefCell<Box<Scan<UST10LX_BEAMS>>>>;
 
 /// Polls the navigator every millisecond until `stop`, with the info line and
-/// stop/resume messages; an operator's `resume` restarts the pilot
+/// stop/resume messages; an operator's resume (`options.resume`) restarts the pilot
 /// ([`Navigator::resume`]); `after` sees every tick. Ends with neutral.
 fn run_loop<L, G, O, D, P>(
     nav: &mut Navigator<L, G, O, GatedDrive<D>, UST10LX_BEAMS, P>,
     cfg: &DriveConfig,
     stop: &AtomicBool,
-    resume: Option<&AtomicBool>,
+    options: &DriveOptions,
     mut live: Option<&mut (LiveView, SharedScan)>,
     mut after: impl FnMut(Instant, &Tick),
 ) -> Result<(), CliError>
@@ -491,6 +479,7 @@ where
     D: Drive,
     P: Pilot<UST10LX_BEAMS>,
 {
+    let resume = options.resume.as_deref();
     let motors = nav.drive_mut().motors();
     let clock = MonotonicClock;
     nav.start(clock.now())
