@@ -447,6 +447,17 @@ fn rows_never_seen_never_end() {
 /// A detector that has held both rows to 2.5 m ahead for three scans, then
 /// seen the bands open while the LiDAR drove 2.2 m on (the rows' end 0.3 m
 /// ahead), and the open count.
+/// Counts `open` now and after travelling each of `steps`, metres: the end
+/// comes with the last step, not before.
+fn ends_after(d: &mut RowEndDetector, open: AheadCount, steps: &[f32]) {
+    assert!(!d.on_count(open), "the end before any step");
+    for (k, &step) in steps.iter().enumerate() {
+        d.travelled(step);
+        let last = k + 1 == steps.len();
+        assert_eq!(d.on_count(open), last, "step {k} of {steps:?}");
+    }
+}
+
 fn detector_short_of_the_end(config: RowEndConfig) -> (RowEndDetector, AheadCount) {
     let mut d = RowEndDetector::new(config);
     let row = seen(&[0, 1, 2, 3, 4, 5], &[0, 1, 2, 3, 4, 5]);
@@ -500,11 +511,7 @@ fn rows_back_in_view_end_no_lane_even_before_they_count() {
     // it still in the way): no end for a quarter metre after, then the end.
     let (mut d2, _) = detector_short_of_the_end(config);
     assert!(!d2.on_count(seen(&[5, 6, 7, 8, 9, 10], &[])));
-    assert!(!d2.on_count(open));
-    d2.travelled(0.2);
-    assert!(!d2.on_count(open));
-    d2.travelled(0.06);
-    assert!(d2.on_count(open));
+    ends_after(&mut d2, open, &[0.2, 0.06]);
     // A short line of headland weeds in one scan is no row coming back.
     let (mut d3, _) = detector_short_of_the_end(config);
     assert!(d3.on_count(seen(&[8, 9, 10], &[])));
@@ -532,13 +539,7 @@ fn both_rows_long_in_one_scan_restart_the_open_ground() {
     );
     // Open again: a metre more of it, and the LiDAR within half a metre of
     // where the rows were seen to go on to, before the end.
-    assert!(!d.on_count(open));
-    d.travelled(1.0);
-    assert!(!d.on_count(open));
-    d.travelled(1.95);
-    assert!(!d.on_count(open));
-    d.travelled(0.1);
-    assert!(d.on_count(open));
+    ends_after(&mut d, open, &[1.0, 1.95, 0.1]);
     // One long row alone, the other band empty, is not enough there.
     let (mut d2, _) = detector_short_of_the_end(config);
     d2.travelled(1.3);
